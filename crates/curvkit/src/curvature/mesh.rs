@@ -1,0 +1,1 @@
+//! Triangle-mesh curvature: discrete operators and curvature tensors.

@@ -1,0 +1,1 @@
+//! Point-cloud curvature: neighbourhoods, oriented normals, n-jet fitting.

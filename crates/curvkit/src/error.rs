@@ -1,0 +1,80 @@
+//! The one error type of the library. Every fallible public function returns [`Result`].
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in curvkit, phrased so that the message alone tells a user what
+/// to fix.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Reading or writing a file failed at the operating-system level.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file's contents do not follow its format. `location` is a line number, byte offset or
+    /// element name when one is known.
+    #[error("{format}: {message}{}", location.as_ref().map(|l| format!(" (at {l})")).unwrap_or_default())]
+    Format {
+        format: &'static str,
+        message: String,
+        location: Option<String>,
+    },
+    /// Input that is well-formed but cannot be used: too few samples, wrong dimensions,
+    /// non-finite coordinates, a grid smaller than the stencil, and the like.
+    #[error("invalid input: {0}")]
+    InvalidInput(String),
+    /// A parameter outside its documented range.
+    #[error("invalid parameter `{name}`: {message}")]
+    InvalidParameter { name: &'static str, message: String },
+    /// The input holds nothing to work on (no points, no faces, no surface in the band).
+    #[error("empty input: {0}")]
+    Empty(String),
+    /// A format feature that curvkit does not read or write.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+}
+
+/// Shorthand for results carrying [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// A format error without a location.
+    pub fn format(format: &'static str, message: impl Into<String>) -> Self {
+        Error::Format {
+            format,
+            message: message.into(),
+            location: None,
+        }
+    }
+
+    /// A format error at a known location (line number, byte offset, element name).
+    pub fn format_at(
+        format: &'static str,
+        message: impl Into<String>,
+        location: impl ToString,
+    ) -> Self {
+        Error::Format {
+            format,
+            message: message.into(),
+            location: Some(location.to_string()),
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A parameter outside its documented range.
+    pub fn parameter(name: &'static str, message: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            name,
+            message: message.into(),
+        }
+    }
+}

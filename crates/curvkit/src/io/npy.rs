@@ -1,0 +1,1 @@
+//! NumPy .npy import of dense arrays.

@@ -1,0 +1,1 @@
+//! Point-cloud text formats: XYZ, CSV, PTS.

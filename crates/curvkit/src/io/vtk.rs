@@ -1,0 +1,1 @@
+//! VTK XML: ImageData (.vti) read and write, PolyData (.vtp) write.

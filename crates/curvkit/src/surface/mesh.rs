@@ -1,0 +1,1 @@
+//! Triangle meshes with the connectivity the discrete operators need.

@@ -1,0 +1,1 @@
+//! Point clouds in 2D and 3D.
