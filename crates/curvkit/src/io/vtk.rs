@@ -1,1 +1,0 @@
-//! VTK XML: ImageData (.vti) read and write, PolyData (.vtp) write.

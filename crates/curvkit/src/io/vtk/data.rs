@@ -1,0 +1,650 @@
+//! Encoding and decoding of VTK XML `DataArray` contents.
+//!
+//! The layouts follow VTK's XML file format description ("VTK File Formats", section "XML File
+//! Formats") and what `vtkXMLWriter` writes:
+//! - `format="ascii"`: whitespace-separated numbers in the element text;
+//! - `format="binary"`: base64 text inside the element;
+//! - `format="appended"`: bytes at `offset` after the `_` of `<AppendedData>`, raw or base64.
+//!
+//! Binary data starts with a header of `header_type` words (UInt32 or UInt64). Uncompressed, the
+//! header is one word, the byte count. Compressed with `vtkZLibDataCompressor`, it is
+//! `[blocks, block size, last block size, compressed size of each block…]` followed by the zlib
+//! streams of the blocks; a last block size of 0 means the last block is full. VTK base64-encodes a
+//! compressed array's header and its blocks as separate streams (each with its own padding), so
+//! the decoder below accepts padding in the middle of the text.
+
+use std::io::{Read, Write};
+
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD;
+use flate2::Compression;
+use rayon::prelude::*;
+
+use crate::{Error, Result};
+
+/// Uncompressed block size VTK uses; our writer uses the same so files look like VTK's.
+pub(crate) const BLOCK_SIZE: usize = 1 << 15;
+
+/// The numeric types of VTK's XML formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScalarType {
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Int64,
+    UInt64,
+    Float32,
+    Float64,
+}
+
+impl ScalarType {
+    /// Parses a `type` attribute (`Float64`, `UInt32`, …).
+    pub fn from_name(name: &str) -> Option<ScalarType> {
+        use ScalarType::*;
+        Some(match name {
+            "Int8" | "Char" => Int8,
+            "UInt8" => UInt8,
+            "Int16" => Int16,
+            "UInt16" => UInt16,
+            "Int32" => Int32,
+            "UInt32" => UInt32,
+            "Int64" => Int64,
+            "UInt64" => UInt64,
+            "Float32" => Float32,
+            "Float64" => Float64,
+            _ => return None,
+        })
+    }
+
+    /// The `type` attribute value.
+    pub fn name(self) -> &'static str {
+        use ScalarType::*;
+        match self {
+            Int8 => "Int8",
+            UInt8 => "UInt8",
+            Int16 => "Int16",
+            UInt16 => "UInt16",
+            Int32 => "Int32",
+            UInt32 => "UInt32",
+            Int64 => "Int64",
+            UInt64 => "UInt64",
+            Float32 => "Float32",
+            Float64 => "Float64",
+        }
+    }
+
+    /// Bytes per value.
+    pub fn size(self) -> usize {
+        use ScalarType::*;
+        match self {
+            Int8 | UInt8 => 1,
+            Int16 | UInt16 => 2,
+            Int32 | UInt32 | Float32 => 4,
+            Int64 | UInt64 | Float64 => 8,
+        }
+    }
+
+    fn is_float(self) -> bool {
+        matches!(self, ScalarType::Float32 | ScalarType::Float64)
+    }
+}
+
+/// Byte order of binary data (`byte_order` attribute).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ByteOrder {
+    Little,
+    Big,
+}
+
+/// Width of the size words in front of binary data (`header_type` attribute).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeaderType {
+    /// 32-bit sizes: VTK before 6.3 and Python VTK's default; arrays up to 4 GiB.
+    UInt32,
+    /// 64-bit sizes: ParaView's default.
+    #[default]
+    UInt64,
+}
+
+impl HeaderType {
+    pub(crate) fn size(self) -> usize {
+        match self {
+            HeaderType::UInt32 => 4,
+            HeaderType::UInt64 => 8,
+        }
+    }
+
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            HeaderType::UInt32 => "UInt32",
+            HeaderType::UInt64 => "UInt64",
+        }
+    }
+}
+
+/// File-wide settings that decide how binary data is laid out.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Layout {
+    pub byte_order: ByteOrder,
+    pub header: HeaderType,
+    pub compressed: bool,
+}
+
+/// Where one array's data lives.
+pub(crate) enum Source<'a> {
+    /// Element text holding numbers.
+    Ascii(&'a str),
+    /// Element text holding base64.
+    Base64(&'a str),
+    /// Raw bytes from the array's offset to the end of the file.
+    Raw(&'a [u8]),
+}
+
+/// Decodes `count` values of type `ty` from `source`, converting to f64. `format` and `what`
+/// (e.g. ``DataArray `phi` ``) name the problem in errors.
+pub(crate) fn decode(
+    source: Source<'_>,
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    format: &'static str,
+    what: &str,
+) -> Result<Vec<f64>> {
+    match source {
+        Source::Ascii(text) => decode_ascii(text, ty, count, format, what),
+        Source::Base64(text) => {
+            let bytes =
+                decode_base64(text).map_err(|m| Error::format(format, format!("{what}: {m}")))?;
+            decode_binary(&bytes, ty, count, layout, format, what)
+        }
+        Source::Raw(bytes) => decode_binary(bytes, ty, count, layout, format, what),
+    }
+}
+
+fn decode_ascii(
+    text: &str,
+    ty: ScalarType,
+    count: usize,
+    format: &'static str,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let mut values = Vec::with_capacity(count.min(text.len() / 2 + 1));
+    for (index, token) in text.split_ascii_whitespace().enumerate() {
+        let value = if ty.is_float() {
+            token.parse::<f64>().ok()
+        } else if let Ok(v) = token.parse::<i64>() {
+            Some(v as f64)
+        } else {
+            token.parse::<u64>().ok().map(|v| v as f64)
+        };
+        match value {
+            Some(v) => values.push(v),
+            None => {
+                return Err(Error::format(
+                    format,
+                    format!(
+                        "{what}: value {index} `{token}` is not a {} number",
+                        ty.name()
+                    ),
+                ));
+            }
+        }
+    }
+    if values.len() != count {
+        return Err(count_mismatch(format, what, values.len(), count));
+    }
+    Ok(values)
+}
+
+fn count_mismatch(format: &'static str, what: &str, found: usize, expected: usize) -> Error {
+    Error::format(
+        format,
+        format!("{what} holds {found} values but its dimensions need {expected}"),
+    )
+}
+
+/// Base64 that may be several padded streams back to back, as VTK writes compressed arrays.
+pub(crate) fn decode_base64(text: &str) -> std::result::Result<Vec<u8>, String> {
+    let clean: Vec<u8> = text.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
+    let mut out = Vec::with_capacity(clean.len() / 4 * 3);
+    let mut start = 0;
+    while start < clean.len() {
+        // A stream ends after the first quad that carries padding.
+        let mut end = start;
+        while end < clean.len() {
+            let quad_end = (end + 4).min(clean.len());
+            let padded = clean[end..quad_end].contains(&b'=');
+            end = quad_end;
+            if padded {
+                break;
+            }
+        }
+        STANDARD
+            .decode_vec(&clean[start..end], &mut out)
+            .map_err(|e| format!("invalid base64 data ({e})"))?;
+        start = end;
+    }
+    Ok(out)
+}
+
+fn read_word(bytes: &[u8], at: usize, layout: Layout) -> Option<u64> {
+    let size = layout.header.size();
+    let word = bytes.get(at..at.checked_add(size)?)?;
+    Some(match (layout.header, layout.byte_order) {
+        (HeaderType::UInt32, ByteOrder::Little) => u32::from_le_bytes(word.try_into().ok()?) as u64,
+        (HeaderType::UInt32, ByteOrder::Big) => u32::from_be_bytes(word.try_into().ok()?) as u64,
+        (HeaderType::UInt64, ByteOrder::Little) => u64::from_le_bytes(word.try_into().ok()?),
+        (HeaderType::UInt64, ByteOrder::Big) => u64::from_be_bytes(word.try_into().ok()?),
+    })
+}
+
+fn decode_binary(
+    bytes: &[u8],
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    format: &'static str,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let truncated = |detail: &str| Error::format(format, format!("truncated: {what} {detail}"));
+    let expected = count
+        .checked_mul(ty.size())
+        .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
+    let h = layout.header.size();
+    let to_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
+    if !layout.compressed {
+        let nbytes =
+            to_usize(read_word(bytes, 0, layout).ok_or_else(|| truncated("has no size header"))?);
+        if nbytes != expected {
+            return Err(count_mismatch(format, what, nbytes / ty.size(), count));
+        }
+        let data = bytes.get(h..h.saturating_add(nbytes)).ok_or_else(|| {
+            truncated(&format!(
+                "needs {nbytes} bytes, the file holds {}",
+                bytes.len().saturating_sub(h)
+            ))
+        })?;
+        return Ok(convert(data, ty, layout.byte_order));
+    }
+    let word = |i: usize| read_word(bytes, i * h, layout).map(to_usize);
+    let header_missing = || truncated("has an incomplete compression header");
+    let blocks = word(0).ok_or_else(header_missing)?;
+    let block_size = word(1).ok_or_else(header_missing)?;
+    let last_size = word(2).ok_or_else(header_missing)?;
+    let total = match blocks {
+        0 => 0,
+        n => {
+            let last = if last_size == 0 {
+                block_size
+            } else {
+                last_size
+            };
+            (n - 1)
+                .checked_mul(block_size)
+                .and_then(|t| t.checked_add(last))
+                .unwrap_or(usize::MAX)
+        }
+    };
+    if total != expected {
+        return Err(count_mismatch(format, what, total / ty.size(), count));
+    }
+    if blocks > 0 && (block_size == 0 || last_size > block_size) {
+        return Err(Error::format(
+            format,
+            format!("{what}: inconsistent compression header"),
+        ));
+    }
+    let mut sizes = Vec::with_capacity(blocks.min(bytes.len() / h));
+    for i in 0..blocks {
+        sizes.push(word(3 + i).ok_or_else(header_missing)?);
+    }
+    // Locate every block before allocating, so a forged header cannot make us reserve memory the
+    // file could never fill: zlib inflates at most ~1032:1.
+    let mut at = (3 + blocks) * h;
+    let mut slices = Vec::with_capacity(sizes.len());
+    for (i, &size) in sizes.iter().enumerate() {
+        let block = bytes
+            .get(at..at.saturating_add(size))
+            .ok_or_else(|| truncated(&format!("ends inside compressed block {i}")))?;
+        slices.push(block);
+        at += size;
+    }
+    let compressed_total: usize = sizes.iter().sum();
+    if expected / 1032 > compressed_total + blocks {
+        return Err(Error::format(
+            format,
+            format!("{what}: {compressed_total} compressed bytes cannot inflate to {expected}"),
+        ));
+    }
+    let mut out = vec![0u8; expected];
+    let mut written = 0;
+    for (i, block) in slices.into_iter().enumerate() {
+        let want = if i + 1 == blocks && last_size != 0 {
+            last_size
+        } else {
+            block_size
+        };
+        let target = &mut out[written..written + want];
+        let mut decoder = flate2::read::ZlibDecoder::new(block);
+        let bad = |e: &dyn std::fmt::Display| {
+            Error::format(format, format!("{what}: zlib block {i} is corrupt ({e})"))
+        };
+        decoder.read_exact(target).map_err(|e| bad(&e))?;
+        let mut probe = [0u8; 1];
+        if decoder.read(&mut probe).map_err(|e| bad(&e))? != 0 {
+            return Err(bad(&"it inflates to more than its header says"));
+        }
+        written += want;
+    }
+    Ok(convert(&out, ty, layout.byte_order))
+}
+
+fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
+    macro_rules! each {
+        ($t:ty, $n:expr) => {
+            data.chunks_exact($n)
+                .map(|c| {
+                    let mut b = [0u8; $n];
+                    b.copy_from_slice(c);
+                    (match order {
+                        ByteOrder::Little => <$t>::from_le_bytes(b),
+                        ByteOrder::Big => <$t>::from_be_bytes(b),
+                    }) as f64
+                })
+                .collect()
+        };
+    }
+    match ty {
+        ScalarType::Int8 => data.iter().map(|&b| b as i8 as f64).collect(),
+        ScalarType::UInt8 => data.iter().map(|&b| b as f64).collect(),
+        ScalarType::Int16 => each!(i16, 2),
+        ScalarType::UInt16 => each!(u16, 2),
+        ScalarType::Int32 => each!(i32, 4),
+        ScalarType::UInt32 => each!(u32, 4),
+        ScalarType::Int64 => each!(i64, 8),
+        ScalarType::UInt64 => each!(u64, 8),
+        ScalarType::Float32 => each!(f32, 4),
+        ScalarType::Float64 => each!(f64, 8),
+    }
+}
+
+/// Values to write, in the type they are written as.
+pub(crate) enum Values<'a> {
+    F64(&'a [f64]),
+    F32(Vec<f32>),
+    U32(Vec<u32>),
+    I64(Vec<i64>),
+}
+
+impl Values<'_> {
+    pub fn scalar_type(&self) -> ScalarType {
+        match self {
+            Values::F64(_) => ScalarType::Float64,
+            Values::F32(_) => ScalarType::Float32,
+            Values::U32(_) => ScalarType::UInt32,
+            Values::I64(_) => ScalarType::Int64,
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::F32(v) => v.len(),
+            Values::U32(v) => v.len(),
+            Values::I64(v) => v.len(),
+        }
+    }
+
+    /// Little-endian bytes.
+    fn bytes(&self) -> Vec<u8> {
+        match self {
+            Values::F64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::U32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+
+    /// The `RangeMin`/`RangeMax` VTK puts on arrays so ParaView can colour without a pass.
+    pub fn range(&self) -> Option<(f64, f64)> {
+        let fold = |it: &mut dyn Iterator<Item = f64>| {
+            it.filter(|v| v.is_finite())
+                .fold(None, |acc: Option<(f64, f64)>, v| {
+                    Some(acc.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+                })
+        };
+        match self {
+            Values::F64(v) => fold(&mut v.iter().copied()),
+            Values::F32(v) => fold(&mut v.iter().map(|&x| x as f64)),
+            Values::U32(v) => fold(&mut v.iter().map(|&x| x as f64)),
+            Values::I64(v) => fold(&mut v.iter().map(|&x| x as f64)),
+        }
+    }
+
+    fn ascii(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::with_capacity(self.len() * 8);
+        let mut push = |i: usize, v: &dyn std::fmt::Display| {
+            let sep = if i == 0 {
+                ""
+            } else if i % 6 == 0 {
+                "\n"
+            } else {
+                " "
+            };
+            // Writing to a String cannot fail.
+            let _ = write!(out, "{sep}{v}");
+        };
+        match self {
+            Values::F64(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
+            Values::F32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
+            Values::U32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
+            Values::I64(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
+        }
+        out
+    }
+}
+
+/// The binary form of an array: header plus (maybe compressed) data, as separate byte strings so
+/// inline base64 can encode them as separate streams like VTK does.
+pub(crate) struct Encoded {
+    pub header: Vec<u8>,
+    pub data: Vec<u8>,
+}
+
+fn push_word(out: &mut Vec<u8>, header: HeaderType, value: usize) -> Result<()> {
+    match header {
+        HeaderType::UInt32 => {
+            let v = u32::try_from(value).map_err(|_| {
+                Error::Unsupported("array larger than 4 GiB needs the UInt64 header type".into())
+            })?;
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        HeaderType::UInt64 => out.extend_from_slice(&(value as u64).to_le_bytes()),
+    }
+    Ok(())
+}
+
+/// Header and data of `values` in VTK's binary layout, zlib-compressed in 32 KiB blocks when
+/// `compress` (blocks compress in parallel; the output does not depend on the thread count).
+pub(crate) fn encode_binary(
+    values: &Values<'_>,
+    header: HeaderType,
+    compress: bool,
+) -> Result<Encoded> {
+    let raw = values.bytes();
+    let mut head = Vec::new();
+    if !compress {
+        push_word(&mut head, header, raw.len())?;
+        return Ok(Encoded {
+            header: head,
+            data: raw,
+        });
+    }
+    let blocks: Vec<Vec<u8>> = raw
+        .par_chunks(BLOCK_SIZE)
+        .map(|chunk| {
+            let mut encoder = flate2::write::ZlibEncoder::new(Vec::new(), Compression::default());
+            encoder.write_all(chunk).and_then(|_| encoder.finish())
+        })
+        .collect::<std::io::Result<_>>()
+        .map_err(|e| Error::Unsupported(format!("zlib compression failed: {e}")))?;
+    let last = raw.len() % BLOCK_SIZE;
+    push_word(&mut head, header, blocks.len())?;
+    push_word(&mut head, header, BLOCK_SIZE)?;
+    push_word(&mut head, header, last)?;
+    for block in &blocks {
+        push_word(&mut head, header, block.len())?;
+    }
+    Ok(Encoded {
+        header: head,
+        data: blocks.concat(),
+    })
+}
+
+/// The element text of an inline array: numbers for ascii, base64 otherwise.
+pub(crate) fn inline_text(
+    values: &Values<'_>,
+    binary: Option<(HeaderType, bool)>,
+) -> Result<String> {
+    match binary {
+        None => Ok(values.ascii()),
+        Some((header, compress)) => {
+            let encoded = encode_binary(values, header, compress)?;
+            Ok(if compress {
+                let mut text = STANDARD.encode(&encoded.header);
+                text.push_str(&STANDARD.encode(&encoded.data));
+                text
+            } else {
+                let mut all = encoded.header;
+                all.extend_from_slice(&encoded.data);
+                STANDARD.encode(all)
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layout(header: HeaderType, compressed: bool) -> Layout {
+        Layout {
+            byte_order: ByteOrder::Little,
+            header,
+            compressed,
+        }
+    }
+
+    #[test]
+    fn binary_round_trips_every_header_and_compression() {
+        let values: Vec<f64> = (0..20_000).map(|i| (i as f64 * 0.37).sin()).collect();
+        for header in [HeaderType::UInt32, HeaderType::UInt64] {
+            for compress in [false, true] {
+                let e = encode_binary(&Values::F64(&values), header, compress).unwrap();
+                let mut bytes = e.header;
+                bytes.extend_from_slice(&e.data);
+                let back = decode(
+                    Source::Raw(&bytes),
+                    ScalarType::Float64,
+                    values.len(),
+                    layout(header, compress),
+                    "t",
+                    "a",
+                )
+                .unwrap();
+                assert_eq!(back, values);
+                let text = inline_text(&Values::F64(&values), Some((header, compress))).unwrap();
+                let back = decode(
+                    Source::Base64(&text),
+                    ScalarType::Float64,
+                    values.len(),
+                    layout(header, compress),
+                    "t",
+                    "a",
+                )
+                .unwrap();
+                assert_eq!(back, values);
+            }
+        }
+    }
+
+    #[test]
+    fn empty_arrays_round_trip_compressed() {
+        let e = encode_binary(&Values::F64(&[]), HeaderType::UInt64, true).unwrap();
+        let back = decode(
+            Source::Raw(&e.header),
+            ScalarType::Float64,
+            0,
+            layout(HeaderType::UInt64, true),
+            "t",
+            "a",
+        )
+        .unwrap();
+        assert!(back.is_empty());
+    }
+
+    #[test]
+    fn big_endian_and_integer_types_convert() {
+        let mut bytes = 8u32.to_be_bytes().to_vec();
+        bytes.extend_from_slice(&(-3i32).to_be_bytes());
+        bytes.extend_from_slice(&7i32.to_be_bytes());
+        let big = Layout {
+            byte_order: ByteOrder::Big,
+            header: HeaderType::UInt32,
+            compressed: false,
+        };
+        assert_eq!(
+            decode(Source::Raw(&bytes), ScalarType::Int32, 2, big, "t", "a").unwrap(),
+            [-3.0, 7.0]
+        );
+        assert_eq!(
+            decode(
+                Source::Ascii(" 1 -2\n 3 "),
+                ScalarType::Int16,
+                3,
+                big,
+                "t",
+                "a"
+            )
+            .unwrap(),
+            [1.0, -2.0, 3.0]
+        );
+    }
+
+    #[test]
+    fn bad_data_gives_reasons() {
+        let l = layout(HeaderType::UInt32, false);
+        let err = |s: Source<'_>, ty, n, l| {
+            decode(s, ty, n, l, "t", "DataArray `a`")
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(
+            err(Source::Ascii("1 2"), ScalarType::Float64, 3, l)
+                .contains("holds 2 values but its dimensions need 3")
+        );
+        assert!(
+            err(Source::Ascii("1 x 3"), ScalarType::Float64, 3, l).contains("`x` is not a Float64")
+        );
+        assert!(err(Source::Ascii("1.5"), ScalarType::Int32, 1, l).contains("not a Int32"));
+        assert!(err(Source::Base64("@@@@"), ScalarType::Float64, 1, l).contains("invalid base64"));
+        assert!(err(Source::Raw(&[1, 0]), ScalarType::Float64, 1, l).contains("truncated"));
+        let mut short = 16u32.to_le_bytes().to_vec();
+        short.extend_from_slice(&[0; 8]);
+        assert!(err(Source::Raw(&short), ScalarType::Float64, 2, l).contains("truncated"));
+        let values = [1.0, 2.0];
+        let e = encode_binary(&Values::F64(&values), HeaderType::UInt32, true).unwrap();
+        let mut bytes = e.header.clone();
+        bytes.extend_from_slice(&e.data[..e.data.len() - 3]);
+        let lz = layout(HeaderType::UInt32, true);
+        assert!(err(Source::Raw(&bytes), ScalarType::Float64, 2, lz).contains("truncated"));
+        let mut corrupt = e.header.clone();
+        corrupt.extend(e.data.iter().map(|b| b ^ 0x5a));
+        assert!(err(Source::Raw(&corrupt), ScalarType::Float64, 2, lz).contains("corrupt"));
+        assert!(err(Source::Raw(&bytes), ScalarType::Float64, 3, lz).contains("need 3"));
+    }
+}

@@ -1,0 +1,308 @@
+//! What ImageData and PolyData share: the `<VTKFile>` envelope on reading, and a writer that
+//! collects `DataArray` elements and the appended section.
+
+use std::path::Path;
+
+use super::data::{self, ByteOrder, HeaderType, Layout, ScalarType, Source, Values};
+use super::xml::{self, Document, Element};
+use super::{DataArray, Encoding, VtkWriteOptions};
+use crate::{Error, Result};
+
+/// A parsed VTK XML file with the settings its binary data needs.
+pub(crate) struct VtkFile<'a> {
+    pub bytes: &'a [u8],
+    pub doc: Document,
+    pub layout: Layout,
+    pub format: &'static str,
+    /// End of the base64 appended section (the `<` of `</AppendedData>`).
+    appended_end: usize,
+}
+
+impl<'a> VtkFile<'a> {
+    /// Parses the envelope and checks the file holds `data_type` (`ImageData`, `PolyData`).
+    pub fn parse(bytes: &'a [u8], format: &'static str, data_type: &str) -> Result<Self> {
+        let doc = xml::parse(bytes, format)?;
+        let root = &doc.root;
+        if root.name != "VTKFile" {
+            return Err(Error::format(
+                format,
+                format!("root element is <{}>, not <VTKFile>", root.name),
+            ));
+        }
+        match root.attribute("type") {
+            Some(t) if t == data_type => {}
+            Some(t) => {
+                return Err(Error::format(
+                    format,
+                    format!("file holds {t}, expected {data_type}"),
+                ));
+            }
+            None => return Err(Error::format(format, "<VTKFile> has no `type`")),
+        }
+        let byte_order = match root.attribute("byte_order").unwrap_or("LittleEndian") {
+            "LittleEndian" => ByteOrder::Little,
+            "BigEndian" => ByteOrder::Big,
+            other => {
+                return Err(Error::format(
+                    format,
+                    format!("unknown byte_order `{other}`"),
+                ));
+            }
+        };
+        let header = match root.attribute("header_type").unwrap_or("UInt32") {
+            "UInt32" => HeaderType::UInt32,
+            "UInt64" => HeaderType::UInt64,
+            other => {
+                return Err(Error::format(
+                    format,
+                    format!("unknown header_type `{other}`"),
+                ));
+            }
+        };
+        let compressed = match root.attribute("compressor") {
+            None | Some("") => false,
+            Some("vtkZLibDataCompressor") => true,
+            Some(other) => {
+                return Err(Error::Unsupported(format!(
+                    "{format}: compressor {other}; curvkit reads uncompressed and \
+                     vtkZLibDataCompressor data (re-save with zlib or no compression)"
+                )));
+            }
+        };
+        let appended_end = match &doc.appended {
+            Some(a) => bytes[a.start..]
+                .iter()
+                .position(|&b| b == b'<')
+                .map_or(bytes.len(), |i| a.start + i),
+            None => bytes.len(),
+        };
+        Ok(VtkFile {
+            bytes,
+            layout: Layout {
+                byte_order,
+                header,
+                compressed,
+            },
+            doc,
+            format,
+            appended_end,
+        })
+    }
+
+    /// The one `<data_type>` element under `<VTKFile>`.
+    pub fn dataset(&self, data_type: &str) -> Result<&Element> {
+        self.doc.root.child(data_type).ok_or_else(|| {
+            Error::format(
+                self.format,
+                format!("<VTKFile> has no <{data_type}> element"),
+            )
+        })
+    }
+
+    /// The values of a `<DataArray>`, checked to hold `tuples` tuples. Returns the array with its
+    /// name and component count.
+    pub fn array(&self, element: &Element, tuples: usize) -> Result<DataArray> {
+        let format = self.format;
+        let name = element.attribute("Name").unwrap_or("").to_string();
+        let what = if name.is_empty() {
+            "unnamed DataArray".to_string()
+        } else {
+            format!("DataArray `{name}`")
+        };
+        let ty_name = element.attribute("type").ok_or_else(|| {
+            Error::format_at(
+                format,
+                format!("{what} has no `type`"),
+                element.name.as_str(),
+            )
+        })?;
+        let ty = ScalarType::from_name(ty_name)
+            .ok_or_else(|| Error::format(format, format!("{what} has unknown type `{ty_name}`")))?;
+        let components = match element.attribute("NumberOfComponents") {
+            None => 1,
+            Some(c) => match c.trim().parse::<usize>() {
+                Ok(c) if c >= 1 => c,
+                _ => {
+                    return Err(Error::format(
+                        format,
+                        format!("{what} has an invalid NumberOfComponents `{c}`"),
+                    ));
+                }
+            },
+        };
+        let count = tuples
+            .checked_mul(components)
+            .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
+        let source = match element.attribute("format").unwrap_or("ascii") {
+            "ascii" => Source::Ascii(&element.text),
+            "binary" => Source::Base64(&element.text),
+            "appended" => {
+                let Some(appended) = &self.doc.appended else {
+                    return Err(Error::format(
+                        format,
+                        format!("{what} is appended but the file has no <AppendedData>"),
+                    ));
+                };
+                let offset: usize = element
+                    .attribute("offset")
+                    .and_then(|o| o.trim().parse().ok())
+                    .ok_or_else(|| {
+                        Error::format(format, format!("{what} has no valid `offset`"))
+                    })?;
+                let start = appended
+                    .start
+                    .checked_add(offset)
+                    .filter(|&s| s <= self.bytes.len());
+                let Some(start) = start else {
+                    return Err(Error::format(
+                        format,
+                        format!(
+                            "truncated: {what} starts at offset {offset}, past the end of the file"
+                        ),
+                    ));
+                };
+                match appended.encoding.as_str() {
+                    "raw" => Source::Raw(&self.bytes[start..]),
+                    "base64" => {
+                        let end = self.appended_end.max(start);
+                        let text = std::str::from_utf8(&self.bytes[start..end]).map_err(|_| {
+                            Error::format(format, format!("{what}: base64 data is not text"))
+                        })?;
+                        Source::Base64(text)
+                    }
+                    other => {
+                        return Err(Error::format(
+                            format,
+                            format!("unknown AppendedData encoding `{other}`"),
+                        ));
+                    }
+                }
+            }
+            other => {
+                return Err(Error::format(
+                    format,
+                    format!("{what} has unknown format `{other}`"),
+                ));
+            }
+        };
+        let values = data::decode(source, ty, count, self.layout, format, &what)?;
+        Ok(DataArray {
+            name,
+            components,
+            values,
+        })
+    }
+}
+
+/// Reads a whole file, naming it in the error.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// Builds a VTK XML file: the caller writes the element structure, [`Writer::array`] writes each
+/// `DataArray` inline or into the appended section.
+pub(crate) struct Writer {
+    pub xml: String,
+    appended: Vec<u8>,
+    options: VtkWriteOptions,
+}
+
+impl Writer {
+    /// Starts `<VTKFile type=data_type>`; `comment` goes in an XML comment after the prolog.
+    pub fn new(data_type: &str, options: &VtkWriteOptions, comment: &str) -> Self {
+        let compressor = if options.compress && options.encoding != Encoding::Ascii {
+            " compressor=\"vtkZLibDataCompressor\""
+        } else {
+            ""
+        };
+        let xml = format!(
+            "<?xml version=\"1.0\"?>\n<!-- {} -->\n<VTKFile type=\"{data_type}\" version=\"1.0\" \
+             byte_order=\"LittleEndian\" header_type=\"{}\"{compressor}>\n",
+            comment.replace("--", "- -"),
+            options.header_type.name()
+        );
+        Writer {
+            xml,
+            appended: Vec::new(),
+            options: *options,
+        }
+    }
+
+    /// Float values in the precision the options ask for.
+    pub fn floats<'v>(&self, values: &'v [f64]) -> Values<'v> {
+        if self.options.float32 {
+            Values::F32(values.iter().map(|&v| v as f32).collect())
+        } else {
+            Values::F64(values)
+        }
+    }
+
+    /// Writes one `<DataArray>` (or `<Array>` for field data, via `tag`) at `indent`.
+    pub fn array(
+        &mut self,
+        tag: &str,
+        indent: usize,
+        name: &str,
+        components: usize,
+        values: &Values<'_>,
+        extra_attributes: &str,
+    ) -> Result<()> {
+        let pad = " ".repeat(indent);
+        let mut attrs = format!(
+            "type=\"{}\" Name=\"{}\"",
+            values.scalar_type().name(),
+            super::xml::escape(name)
+        );
+        if components != 1 {
+            attrs.push_str(&format!(" NumberOfComponents=\"{components}\""));
+        }
+        attrs.push_str(extra_attributes);
+        if components == 1 {
+            if let Some((lo, hi)) = values.range() {
+                attrs.push_str(&format!(" RangeMin=\"{lo}\" RangeMax=\"{hi}\""));
+            }
+        }
+        let compress = self.options.compress;
+        let header = self.options.header_type;
+        match self.options.encoding {
+            Encoding::Appended => {
+                let encoded = data::encode_binary(values, header, compress)?;
+                self.xml.push_str(&format!(
+                    "{pad}<{tag} {attrs} format=\"appended\" offset=\"{}\"/>\n",
+                    self.appended.len()
+                ));
+                self.appended.extend_from_slice(&encoded.header);
+                self.appended.extend_from_slice(&encoded.data);
+            }
+            Encoding::Base64 | Encoding::Ascii => {
+                let (format, binary) = if self.options.encoding == Encoding::Ascii {
+                    ("ascii", None)
+                } else {
+                    ("binary", Some((header, compress)))
+                };
+                let text = data::inline_text(values, binary)?;
+                self.xml.push_str(&format!(
+                    "{pad}<{tag} {attrs} format=\"{format}\">\n{pad}  {}\n{pad}</{tag}>\n",
+                    text.replace('\n', &format!("\n{pad}  "))
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes the file and writes it to `path`.
+    pub fn finish(mut self, path: &Path) -> Result<()> {
+        let mut bytes = Vec::new();
+        if self.appended.is_empty() && self.options.encoding != Encoding::Appended {
+            self.xml.push_str("</VTKFile>\n");
+            bytes.extend_from_slice(self.xml.as_bytes());
+        } else {
+            self.xml.push_str("  <AppendedData encoding=\"raw\">\n   _");
+            bytes.reserve(self.xml.len() + self.appended.len() + 32);
+            bytes.extend_from_slice(self.xml.as_bytes());
+            bytes.extend_from_slice(&self.appended);
+            bytes.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
+        }
+        std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    }
+}

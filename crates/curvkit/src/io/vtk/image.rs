@@ -1,0 +1,314 @@
+//! VTK XML ImageData (`.vti`): a uniform grid of points with point data.
+
+use std::path::Path;
+
+use super::file::{VtkFile, Writer, read_bytes};
+use super::{DataArray, VtkWriteOptions};
+use crate::{Error, Result, Vec3};
+
+const FORMAT: &str = "vti";
+
+/// The contents of a `.vti` file, independent of curvkit's grid types.
+///
+/// Point `(i, j, k)` of the extent (`extent[0] ≤ i ≤ extent[1]`, …) sits at
+/// `origin + (i·spacing[0], j·spacing[1], k·spacing[2])`, as in VTK: with a non-zero extent start
+/// the first point is not at `origin`. Point data is stored x fastest:
+/// index = `(i − i0) + nx·((j − j0) + ny·(k − k0))`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageData {
+    /// `[i0, i1, j0, j1, k0, k1]`, inclusive (VTK's `WholeExtent`).
+    pub extent: [i64; 6],
+    /// World position of extent index (0, 0, 0).
+    pub origin: Vec3,
+    /// Point spacing per axis, world units.
+    pub spacing: [f64; 3],
+    /// Point data arrays, one tuple per point.
+    pub point_data: Vec<DataArray>,
+    /// The array VTK marks as active scalars (`<PointData Scalars="…">`), if any.
+    pub active_scalars: Option<String>,
+}
+
+impl ImageData {
+    /// Points per axis.
+    pub fn dims(&self) -> [usize; 3] {
+        let e = self.extent;
+        [0, 1, 2].map(|a| usize::try_from(e[2 * a + 1] - e[2 * a] + 1).unwrap_or(0))
+    }
+
+    /// Number of points.
+    pub fn point_count(&self) -> usize {
+        self.dims().iter().product()
+    }
+
+    /// World position of the first stored point (the extent's lower corner).
+    pub fn first_point(&self) -> Vec3 {
+        let e = self.extent;
+        self.origin
+            + Vec3::new(
+                e[0] as f64 * self.spacing[0],
+                e[2] as f64 * self.spacing[1],
+                e[4] as f64 * self.spacing[2],
+            )
+    }
+
+    /// The spacing when it is the same on every axis that has more than one point, as curvkit's
+    /// grids need.
+    pub fn uniform_spacing(&self) -> Result<f64> {
+        let dims = self.dims();
+        let used: Vec<f64> = (0..3)
+            .filter(|&a| dims[a] > 1)
+            .map(|a| self.spacing[a])
+            .collect();
+        let h = used.first().copied().unwrap_or(self.spacing[0]);
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "spacing {h} is not a positive finite number"
+            )));
+        }
+        if used.iter().any(|&s| (s - h).abs() > 1e-9 * h) {
+            return Err(Error::Unsupported(format!(
+                "spacing {} {} {} is not uniform; curvkit's grids need the same spacing on every \
+                 axis (resample the image first)",
+                self.spacing[0], self.spacing[1], self.spacing[2]
+            )));
+        }
+        Ok(h)
+    }
+
+    /// The scalar array to use as a level set: the one called `name`, else the active scalars,
+    /// else the only single-component array. Fails when it has several components or holds NaN
+    /// (±∞ pass: some tools store the background of a narrow band that way).
+    pub fn scalars(&self, name: Option<&str>) -> Result<&DataArray> {
+        let names = || {
+            self.point_data
+                .iter()
+                .map(|a| format!("`{}`", a.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let array = if let Some(name) = name {
+            self.point_data
+                .iter()
+                .find(|a| a.name == name)
+                .ok_or_else(|| {
+                    Error::InvalidInput(format!(
+                        "no point data array `{name}` (the file has {})",
+                        names()
+                    ))
+                })?
+        } else if let Some(active) = self
+            .active_scalars
+            .as_deref()
+            .and_then(|s| self.point_data.iter().find(|a| a.name == s))
+        {
+            active
+        } else {
+            let scalars: Vec<&DataArray> = self
+                .point_data
+                .iter()
+                .filter(|a| a.components == 1)
+                .collect();
+            match scalars.as_slice() {
+                [only] => *only,
+                [] => {
+                    return Err(Error::Empty(
+                        "the file holds no single-component point data array".into(),
+                    ));
+                }
+                _ => {
+                    return Err(Error::InvalidInput(format!(
+                        "several point data arrays ({}) and none marked active; name one",
+                        names()
+                    )));
+                }
+            }
+        };
+        if array.components != 1 {
+            return Err(Error::InvalidInput(format!(
+                "point data array `{}` has {} components, a level set needs 1",
+                array.name, array.components
+            )));
+        }
+        if let Some(at) = array.values.iter().position(|v| v.is_nan()) {
+            let [nx, ny, _] = self.dims();
+            let (e, nx, ny) = (self.extent, nx.max(1), ny.max(1));
+            return Err(Error::InvalidInput(format!(
+                "point data array `{}` holds NaN at point ({}, {}, {}); a level set needs a \
+                 value everywhere",
+                array.name,
+                e[0] + (at % nx) as i64,
+                e[2] + (at / nx % ny) as i64,
+                e[4] + (at / (nx * ny)) as i64
+            )));
+        }
+        Ok(array)
+    }
+}
+
+/// Reads a `.vti` file.
+pub fn read_image_data(path: &Path) -> Result<ImageData> {
+    parse_image_data(&read_bytes(path)?)
+}
+
+fn numbers<const N: usize>(element: &super::xml::Element, name: &str) -> Result<Option<[f64; N]>> {
+    let Some(text) = element.attribute(name) else {
+        return Ok(None);
+    };
+    let values: Vec<f64> = text
+        .split_ascii_whitespace()
+        .map(|t| t.parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| {
+            Error::format(
+                FORMAT,
+                format!("{name}=\"{text}\" is not a list of numbers"),
+            )
+        })?;
+    let array: [f64; N] = values.try_into().map_err(|_| {
+        Error::format(
+            FORMAT,
+            format!("{name}=\"{text}\" does not hold {N} numbers"),
+        )
+    })?;
+    if array.iter().any(|v| !v.is_finite()) {
+        return Err(Error::format(
+            FORMAT,
+            format!("{name}=\"{text}\" is not finite"),
+        ));
+    }
+    Ok(Some(array))
+}
+
+fn extent(element: &super::xml::Element, name: &str) -> Result<Option<[i64; 6]>> {
+    let Some(text) = element.attribute(name) else {
+        return Ok(None);
+    };
+    let values: Vec<i64> = text
+        .split_ascii_whitespace()
+        .map(|t| t.parse::<i64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::format(FORMAT, format!("{name}=\"{text}\" is not six integers")))?;
+    let e: [i64; 6] = values
+        .try_into()
+        .map_err(|_| Error::format(FORMAT, format!("{name}=\"{text}\" is not six integers")))?;
+    for a in 0..3 {
+        if e[2 * a + 1] < e[2 * a] {
+            return Err(Error::Empty(format!(
+                "{FORMAT}: {name}=\"{text}\" holds no points"
+            )));
+        }
+        if e[2 * a].abs() > 1 << 40 || e[2 * a + 1].abs() > 1 << 40 {
+            return Err(Error::format(
+                FORMAT,
+                format!("{name}=\"{text}\" is out of range"),
+            ));
+        }
+    }
+    Ok(Some(e))
+}
+
+/// Parses the bytes of a `.vti` file.
+pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
+    let file = VtkFile::parse(bytes, FORMAT, "ImageData")?;
+    let image = file.dataset("ImageData")?;
+    let whole = extent(image, "WholeExtent")?
+        .ok_or_else(|| Error::format(FORMAT, "<ImageData> has no WholeExtent"))?;
+    let origin = numbers::<3>(image, "Origin")?.unwrap_or([0.0; 3]);
+    let spacing = numbers::<3>(image, "Spacing")?.unwrap_or([1.0; 3]);
+    if let Some(d) = numbers::<9>(image, "Direction")? {
+        let identity = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        if d.iter().zip(identity).any(|(a, b)| (a - b).abs() > 1e-12) {
+            return Err(Error::Unsupported(format!(
+                "{FORMAT}: Direction=\"{}\" is not the identity; curvkit needs axis-aligned \
+                 images (resample or reset the direction first)",
+                image.attribute("Direction").unwrap_or_default()
+            )));
+        }
+    }
+    let pieces: Vec<_> = image
+        .children
+        .iter()
+        .filter(|c| c.name == "Piece")
+        .collect();
+    let piece = match pieces.as_slice() {
+        [one] => *one,
+        [] => return Err(Error::format(FORMAT, "<ImageData> has no <Piece>")),
+        more => {
+            return Err(Error::Unsupported(format!(
+                "{FORMAT}: {} pieces; curvkit reads single-piece images (merge them in ParaView)",
+                more.len()
+            )));
+        }
+    };
+    if let Some(e) = extent(piece, "Extent")? {
+        if e != whole {
+            return Err(Error::Unsupported(format!(
+                "{FORMAT}: the piece covers {e:?}, not the whole extent {whole:?}"
+            )));
+        }
+    }
+    let mut result = ImageData {
+        extent: whole,
+        origin: Vec3::from(origin),
+        spacing,
+        point_data: Vec::new(),
+        active_scalars: None,
+    };
+    let points = result.point_count();
+    if let Some(point_data) = piece.child("PointData") {
+        result.active_scalars = point_data.attribute("Scalars").map(str::to_string);
+        for element in point_data.children.iter().filter(|c| c.name == "DataArray") {
+            result.point_data.push(file.array(element, points)?);
+        }
+    }
+    Ok(result)
+}
+
+/// Writes `image` as a `.vti` file, the point data in the encoding `options` chooses.
+pub fn write_image_data(path: &Path, image: &ImageData, options: &VtkWriteOptions) -> Result<()> {
+    let points = image.point_count();
+    for array in &image.point_data {
+        if array.components == 0 || array.values.len() != points * array.components {
+            return Err(Error::InvalidInput(format!(
+                "array `{}` has {} values, {points} points × {} components need {}",
+                array.name,
+                array.values.len(),
+                array.components,
+                points * array.components
+            )));
+        }
+    }
+    if image
+        .origin
+        .iter()
+        .chain(&image.spacing)
+        .any(|v| !v.is_finite())
+    {
+        return Err(Error::InvalidInput(
+            "origin and spacing must be finite".into(),
+        ));
+    }
+    let e = image.extent;
+    let extent = format!("{} {} {} {} {} {}", e[0], e[1], e[2], e[3], e[4], e[5]);
+    let mut w = Writer::new("ImageData", options, "written by curvkit");
+    let (o, s) = (image.origin, image.spacing);
+    w.xml.push_str(&format!(
+        "  <ImageData WholeExtent=\"{extent}\" Origin=\"{} {} {}\" Spacing=\"{} {} {}\" \
+         Direction=\"1 0 0 0 1 0 0 0 1\">\n    <Piece Extent=\"{extent}\">\n",
+        o.x, o.y, o.z, s[0], s[1], s[2]
+    ));
+    let active = image
+        .active_scalars
+        .as_deref()
+        .map(|s| format!(" Scalars=\"{}\"", super::xml::escape(s)))
+        .unwrap_or_default();
+    w.xml.push_str(&format!("      <PointData{active}>\n"));
+    for array in &image.point_data {
+        let values = w.floats(&array.values);
+        w.array("DataArray", 8, &array.name, array.components, &values, "")?;
+    }
+    w.xml.push_str(
+        "      </PointData>\n      <CellData>\n      </CellData>\n    </Piece>\n  </ImageData>\n",
+    );
+    w.finish(path)
+}

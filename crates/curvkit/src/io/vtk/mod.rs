@@ -1,0 +1,64 @@
+//! VTK XML: ImageData (`.vti`) read and write, PolyData (`.vtp`) write and read.
+//!
+//! curvkit reads what VTK and ParaView write by default (appended raw or base64 binary,
+//! zlib-compressed or not, UInt32 or UInt64 headers, either byte order) as well as ascii and
+//! inline base64, and writes appended raw zlib-compressed data with UInt64 headers unless told
+//! otherwise ([`VtkWriteOptions`]). The XML part is read by a small parser of our own
+//! (`xml.rs`): VTK files are not XML past the `_` that opens the appended binary section, so a
+//! general XML crate would need the file split first anyway, and no dependency is needed.
+//!
+//! All values are converted to `f64` on reading, whatever their stored type.
+
+mod data;
+mod file;
+mod image;
+mod poly;
+mod xml;
+
+pub use data::{HeaderType, ScalarType};
+pub use image::{ImageData, parse_image_data, read_image_data, write_image_data};
+pub use poly::{PolyData, names, parse_poly_data, read_poly_data, write_poly_data};
+
+/// One named point-data array: `components` values per point, point after point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataArray {
+    pub name: String,
+    pub components: usize,
+    pub values: Vec<f64>,
+}
+
+/// How array data is stored in a written file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// Numbers as text inside each `<DataArray>`: large and slow, but readable.
+    Ascii,
+    /// Base64 inside each `<DataArray>` (`format="binary"`).
+    Base64,
+    /// Raw bytes in one `<AppendedData encoding="raw">` section: ParaView's default, the
+    /// smallest and fastest.
+    #[default]
+    Appended,
+}
+
+/// Settings for the VTK writers. The default is what ParaView writes: appended raw data,
+/// zlib-compressed, UInt64 headers, Float64 values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VtkWriteOptions {
+    pub encoding: Encoding,
+    /// zlib-compress binary data (`vtkZLibDataCompressor`, 32 KiB blocks); ignored for ascii.
+    pub compress: bool,
+    pub header_type: HeaderType,
+    /// Store floating-point arrays as Float32 (half the size, ~7 significant digits).
+    pub float32: bool,
+}
+
+impl Default for VtkWriteOptions {
+    fn default() -> Self {
+        VtkWriteOptions {
+            encoding: Encoding::Appended,
+            compress: true,
+            header_type: HeaderType::UInt64,
+            float32: false,
+        }
+    }
+}

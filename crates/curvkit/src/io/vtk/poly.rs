@@ -1,0 +1,266 @@
+//! VTK XML PolyData (`.vtp`): curvature fields as points (or a triangle mesh) with point data.
+
+use std::path::Path;
+
+use super::data::Values;
+use super::file::{VtkFile, Writer, read_bytes};
+use super::{DataArray, VtkWriteOptions};
+use crate::{CurvatureField, Error, Quality, Result, Vec3};
+
+const FORMAT: &str = "vtp";
+
+/// Point-data names the writer uses, in the order it writes them (ARCHITECTURE.md's names).
+pub mod names {
+    pub const MEAN: &str = "MeanCurvature";
+    pub const GAUSSIAN: &str = "GaussianCurvature";
+    pub const PRINCIPAL_1: &str = "PrincipalCurvature1";
+    pub const PRINCIPAL_2: &str = "PrincipalCurvature2";
+    pub const DIRECTION_1: &str = "PrincipalDirection1";
+    pub const DIRECTION_2: &str = "PrincipalDirection2";
+    pub const NORMALS: &str = "Normals";
+    pub const QUALITY: &str = "Quality";
+    pub const SAMPLE_POSITION: &str = "SamplePosition";
+    /// Prefix of the field-data arrays that give each Quality bit's value (`Quality:boundary` = 1).
+    pub const QUALITY_BIT_PREFIX: &str = "Quality:";
+    /// Field-data array holding the estimator name, as the bytes of the string.
+    pub const METHOD: &str = "CurvatureMethod";
+}
+
+fn flatten(vectors: &[Vec3]) -> Vec<f64> {
+    vectors.iter().flat_map(|v| [v.x, v.y, v.z]).collect()
+}
+
+/// Writes `field` as a `.vtp` file: one point per sample at `field.positions`, every array of the
+/// field as point data (names in [`names`]; every `extra` field under its own name), the Quality
+/// bit values as field data and in a comment, and either one vertex cell per point (so ParaView
+/// shows the points) or, when `triangles` is given, those triangles (indices into the samples).
+pub fn write_poly_data(
+    path: &Path,
+    field: &CurvatureField,
+    triangles: Option<&[[u32; 3]]>,
+    options: &VtkWriteOptions,
+) -> Result<()> {
+    field.validate()?;
+    let n = field.len();
+    if let Some(tris) = triangles {
+        if let Some(bad) = tris.iter().flatten().find(|&&i| i as usize >= n) {
+            return Err(Error::InvalidInput(format!(
+                "triangle index {bad} is out of range for {n} points"
+            )));
+        }
+    }
+    let bits: Vec<String> = Quality::NAMES
+        .iter()
+        .map(|(bit, name)| format!("{}={name}", bit.0))
+        .collect();
+    let comment = format!(
+        "written by curvkit ({}); Quality bit flags: {}; samples with an invalid bit ({}) have \
+         zero curvature values",
+        field.method,
+        bits.join(", "),
+        Quality::INVALID.0
+    );
+    let mut w = Writer::new("PolyData", options, &comment);
+    w.xml.push_str("  <PolyData>\n    <FieldData>\n");
+    for (bit, name) in Quality::NAMES {
+        let value = Values::U32(vec![bit.0]);
+        let array_name = format!("{}{name}", names::QUALITY_BIT_PREFIX);
+        w.array("Array", 6, &array_name, 1, &value, " NumberOfTuples=\"1\"")?;
+    }
+    let method: Vec<u32> = field.method.bytes().map(u32::from).collect();
+    let tuples = format!(" NumberOfTuples=\"{}\"", method.len());
+    w.array("Array", 6, names::METHOD, 1, &Values::U32(method), &tuples)?;
+    let (verts, polys) = match triangles {
+        Some(t) => (0, t.len()),
+        None => (n, 0),
+    };
+    w.xml.push_str(&format!(
+        "    </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{verts}\" \
+         NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{polys}\">\n"
+    ));
+    w.xml.push_str(&format!(
+        "      <PointData Scalars=\"{}\" Normals=\"{}\">\n",
+        names::MEAN,
+        names::NORMALS
+    ));
+    let scalars = [
+        (names::MEAN, &field.mean),
+        (names::GAUSSIAN, &field.gaussian),
+        (names::PRINCIPAL_1, &field.principal_first),
+        (names::PRINCIPAL_2, &field.principal_second),
+    ];
+    for (name, values) in scalars {
+        let values = w.floats(values);
+        w.array("DataArray", 8, name, 1, &values, "")?;
+    }
+    if let Some(d) = &field.directions {
+        for (name, vectors) in [
+            (names::DIRECTION_1, &d.first),
+            (names::DIRECTION_2, &d.second),
+        ] {
+            let flat = flatten(vectors);
+            let values = w.floats(&flat);
+            w.array("DataArray", 8, name, 3, &values, "")?;
+        }
+    }
+    let normals = flatten(&field.normals);
+    let values = w.floats(&normals);
+    w.array("DataArray", 8, names::NORMALS, 3, &values, "")?;
+    let quality = Values::U32(field.quality.iter().map(|q| q.0).collect());
+    w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
+    if let Some(samples) = &field.sample_positions {
+        let flat = flatten(samples);
+        let values = w.floats(&flat);
+        w.array("DataArray", 8, names::SAMPLE_POSITION, 3, &values, "")?;
+    }
+    for extra in &field.extra {
+        let values = w.floats(&extra.values);
+        w.array("DataArray", 8, &extra.name, 1, &values, "")?;
+    }
+    w.xml.push_str("      </PointData>\n      <Points>\n");
+    let positions = flatten(&field.positions);
+    let values = w.floats(&positions);
+    w.array("DataArray", 8, "Points", 3, &values, "")?;
+    w.xml.push_str("      </Points>\n");
+    let (tag, connectivity, offsets): (&str, Vec<i64>, Vec<i64>) = match triangles {
+        None => ("Verts", (0..n as i64).collect(), (1..=n as i64).collect()),
+        Some(t) => (
+            "Polys",
+            t.iter().flatten().map(|&i| i64::from(i)).collect(),
+            (1..=t.len() as i64).map(|c| 3 * c).collect(),
+        ),
+    };
+    w.xml.push_str(&format!("      <{tag}>\n"));
+    w.array(
+        "DataArray",
+        8,
+        "connectivity",
+        1,
+        &Values::I64(connectivity),
+        "",
+    )?;
+    w.array("DataArray", 8, "offsets", 1, &Values::I64(offsets), "")?;
+    w.xml
+        .push_str(&format!("      </{tag}>\n    </Piece>\n  </PolyData>\n"));
+    w.finish(path)
+}
+
+/// The contents of a `.vtp` file as curvkit reads it back: points, point data, vertex and
+/// triangle cells (other cell kinds are rejected).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolyData {
+    pub points: Vec<Vec3>,
+    pub point_data: Vec<DataArray>,
+    /// Number of vertex cells.
+    pub vertex_count: usize,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl PolyData {
+    /// The point data array called `name`.
+    pub fn array(&self, name: &str) -> Option<&DataArray> {
+        self.point_data.iter().find(|a| a.name == name)
+    }
+}
+
+/// Reads a `.vtp` file (single piece; points, point data, vertices and triangles).
+pub fn read_poly_data(path: &Path) -> Result<PolyData> {
+    parse_poly_data(&read_bytes(path)?)
+}
+
+fn count(piece: &super::xml::Element, name: &str) -> Result<usize> {
+    match piece.attribute(name) {
+        None => Ok(0),
+        Some(v) => v
+            .trim()
+            .parse()
+            .map_err(|_| Error::format(FORMAT, format!("{name}=\"{v}\" is not a count"))),
+    }
+}
+
+/// Parses the bytes of a `.vtp` file.
+pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
+    let file = VtkFile::parse(bytes, FORMAT, "PolyData")?;
+    let poly = file.dataset("PolyData")?;
+    let pieces: Vec<_> = poly.children.iter().filter(|c| c.name == "Piece").collect();
+    let [piece] = pieces.as_slice() else {
+        return Err(Error::Unsupported(format!(
+            "{FORMAT}: {} pieces; curvkit reads single-piece files",
+            pieces.len()
+        )));
+    };
+    let n = count(piece, "NumberOfPoints")?;
+    if count(piece, "NumberOfLines")? + count(piece, "NumberOfStrips")? > 0 {
+        return Err(Error::Unsupported(format!(
+            "{FORMAT}: line and strip cells"
+        )));
+    }
+    let points_array = piece
+        .child("Points")
+        .and_then(|p| p.child("DataArray"))
+        .ok_or_else(|| Error::format(FORMAT, "<Piece> has no <Points><DataArray>"))?;
+    let points = file.array(points_array, n)?;
+    if points.components != 3 {
+        return Err(Error::format(FORMAT, "Points must have 3 components"));
+    }
+    let points = points
+        .values
+        .chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect();
+    let mut point_data = Vec::new();
+    if let Some(pd) = piece.child("PointData") {
+        for element in pd.children.iter().filter(|c| c.name == "DataArray") {
+            point_data.push(file.array(element, n)?);
+        }
+    }
+    let cells = |tag: &str, cells: usize| -> Result<(Vec<f64>, Vec<f64>)> {
+        let Some(group) = piece.child(tag) else {
+            return Ok((Vec::new(), Vec::new()));
+        };
+        let find = |name: &str| {
+            group
+                .children
+                .iter()
+                .find(|c| c.attribute("Name") == Some(name))
+                .ok_or_else(|| Error::format(FORMAT, format!("<{tag}> has no `{name}` array")))
+        };
+        let offsets = file.array(find("offsets")?, cells)?.values;
+        let total = offsets.last().copied().unwrap_or(0.0);
+        if !(0.0..=1e15).contains(&total) {
+            return Err(Error::format(
+                FORMAT,
+                format!("<{tag}> offsets are invalid"),
+            ));
+        }
+        let connectivity = file.array(find("connectivity")?, total as usize)?.values;
+        Ok((connectivity, offsets))
+    };
+    let verts = count(piece, "NumberOfVerts")?;
+    cells("Verts", verts)?;
+    let polys = count(piece, "NumberOfPolys")?;
+    let (connectivity, offsets) = cells("Polys", polys)?;
+    let mut triangles = Vec::with_capacity(polys);
+    let mut start = 0.0;
+    for &end in &offsets {
+        if end - start != 3.0 {
+            return Err(Error::Unsupported(format!(
+                "{FORMAT}: a polygon with {} corners; only triangles are read",
+                end - start
+            )));
+        }
+        let s = start as usize;
+        let tri = [0, 1, 2].map(|c| connectivity[s + c]);
+        if tri.iter().any(|&i| !(0.0..n as f64).contains(&i)) {
+            return Err(Error::format(FORMAT, "triangle index out of range"));
+        }
+        triangles.push(tri.map(|i| i as u32));
+        start = end;
+    }
+    Ok(PolyData {
+        points,
+        point_data,
+        vertex_count: verts,
+        triangles,
+    })
+}
