@@ -1,10 +1,22 @@
-//! Analytic surfaces with exact normals and curvatures, the ground truth for every test and
-//! benchmark.
+//! Analytic surfaces and curves with exact normals and curvatures: the ground truth for every
+//! test and benchmark.
 //!
-//! Conventions: the implicit function is negative inside, normals point outward, and on a sphere
-//! of radius R the mean curvature is `+1/R`.
+//! Conventions (NOTES.md): the implicit function is negative inside, normals point outward
+//! (`n = ∇φ/|∇φ|`), and `H = ½ ∇·n`, so a sphere of radius R has `H = +1/R`.
+//!
+//! Every shape gives an implicit function (not necessarily a distance), the exact signed distance
+//! (closed form where one exists, otherwise through a converged closest-point solve), the closest
+//! surface point, and the exact differential geometry at any surface point.
 
-use crate::Vec3;
+mod curves;
+mod ellipsoid_projection;
+mod surfaces;
+
+pub use curves::{Circle, Ellipse};
+pub use surfaces::{Cylinder, Ellipsoid, Plane, Saddle, Sphere, Torus};
+
+use crate::{Error, Result, Vec2, Vec3};
+use nalgebra::Matrix3;
 
 /// Exact differential geometry at a surface point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,7 +33,7 @@ pub struct ExactCurvature {
     pub k2: f64,
     /// Unit principal direction of κ1 (tangent). Arbitrary where κ1 = κ2.
     pub d1: Vec3,
-    /// Unit principal direction of κ2 (tangent). Arbitrary where κ1 = κ2.
+    /// Unit principal direction of κ2 (tangent), `d2 = n × d1`.
     pub d2: Vec3,
 }
 
@@ -29,19 +41,122 @@ pub struct ExactCurvature {
 pub trait Shape3: Send + Sync {
     /// A short name for messages and file metadata (`"sphere"`, `"torus"`, …).
     fn name(&self) -> &'static str;
-    /// An implicit function, negative inside, zero on the surface; not necessarily a distance.
+    /// An implicit function, negative inside, zero on the surface; not necessarily a distance
+    /// (for the sphere it is `|x − c|² − R²`, the classic non-distance level set).
     fn implicit(&self, p: Vec3) -> f64;
     /// The exact signed distance to the surface (negative inside).
     fn signed_distance(&self, p: Vec3) -> f64 {
-        let q = self.closest_point(p);
-        let d = (p - q).norm();
-        if self.implicit(p) < 0.0 { -d } else { d }
+        let distance = (p - self.closest_point(p)).norm();
+        if self.implicit(p) < 0.0 {
+            -distance
+        } else {
+            distance
+        }
     }
-    /// The surface point closest to `p`.
+    /// The surface point closest to `p`. Where the closest point is not unique (the medial axis)
+    /// one of them is returned.
     fn closest_point(&self, p: Vec3) -> Vec3;
-    /// Exact normal and curvatures at the surface point `q` (which must lie on the surface).
+    /// Exact normal and curvatures at the surface point `q`. `q` should lie on the surface (use
+    /// [`Shape3::closest_point`] first); off the surface the result belongs to the level set of
+    /// the implicit function through `q`.
     fn curvature_at(&self, q: Vec3) -> ExactCurvature;
     /// An axis-aligned box `(min, max)` that contains the part of the surface worth sampling.
     /// Unbounded surfaces (plane, cylinder, saddle) return the patch their constructor was given.
     fn bounds(&self) -> (Vec3, Vec3);
 }
+
+/// Exact geometry at a point of a curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactCurve {
+    /// Unit outward normal.
+    pub normal: Vec2,
+    /// Signed curvature, positive on a convex curve with outward normals (circle: `+1/r`).
+    pub curvature: f64,
+}
+
+/// An analytic closed curve in 2D.
+pub trait Shape2: Send + Sync {
+    /// A short name (`"circle"`, `"ellipse"`).
+    fn name(&self) -> &'static str;
+    /// An implicit function, negative inside; not necessarily a distance.
+    fn implicit(&self, p: Vec2) -> f64;
+    /// The exact signed distance to the curve (negative inside).
+    fn signed_distance(&self, p: Vec2) -> f64 {
+        let distance = (p - self.closest_point(p)).norm();
+        if self.implicit(p) < 0.0 {
+            -distance
+        } else {
+            distance
+        }
+    }
+    /// The curve point closest to `p`.
+    fn closest_point(&self, p: Vec2) -> Vec2;
+    /// Exact normal and curvature at the curve point `q`.
+    fn curvature_at(&self, q: Vec2) -> ExactCurve;
+    /// An axis-aligned box `(min, max)` containing the curve.
+    fn bounds(&self) -> (Vec2, Vec2);
+}
+
+/// A unit vector perpendicular to `n`, chosen continuously away from the poles of the axis `n` is
+/// least aligned with, and the third vector of the right-handed frame `(t1, t2, n)`.
+pub fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
+    let helper = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
+        Vec3::x()
+    } else if n.y.abs() <= n.z.abs() {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    let t1 = (helper - n * n.dot(&helper)).normalize();
+    let t2 = n.cross(&t1);
+    (t1, t2)
+}
+
+/// Exact geometry of the level set of φ through a point, from φ's gradient and Hessian there.
+///
+/// The shape operator is the tangential part of `Hess(φ)/|∇φ|` (NOTES.md erratum 2 on eq. 3.21);
+/// its eigenvalues in an orthonormal tangent basis are κ1 ≥ κ2 and its eigenvectors the principal
+/// directions. With `n = ∇φ/|∇φ|` this gives `H = ½∇·n`, so a sphere is positive.
+pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactCurvature {
+    let length = gradient.norm();
+    let normal = gradient / length;
+    let (t1, t2) = tangent_frame(normal);
+    let a = t1.dot(&(hessian * t1)) / length;
+    let b = t1.dot(&(hessian * t2)) / length;
+    let d = t2.dot(&(hessian * t2)) / length;
+    let mean = 0.5 * (a + d);
+    let half_gap = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let angle = 0.5 * (2.0 * b).atan2(a - d);
+    let d1 = t1 * angle.cos() + t2 * angle.sin();
+    ExactCurvature {
+        normal,
+        mean,
+        gaussian: a * d - b * b,
+        k1: mean + half_gap,
+        k2: mean - half_gap,
+        d1,
+        d2: normal.cross(&d1),
+    }
+}
+
+fn require_positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::parameter(
+            name,
+            format!("must be a positive finite number, got {value}"),
+        ))
+    }
+}
+
+fn require_finite_vector(name: &'static str, v: &[f64]) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::parameter(name, format!("must be finite, got {v:?}")))
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,383 @@
+//! The analytic surfaces: sphere, plane, cylinder, torus, ellipsoid and saddle.
+
+use super::{
+    ExactCurvature, Shape3, curvature_from_implicit, ellipsoid_projection, require_finite_vector,
+    require_positive, tangent_frame,
+};
+use crate::{Error, Result, Vec3};
+use nalgebra::Matrix3;
+
+/// A sphere: H = 1/R, K = 1/R² everywhere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sphere {
+    pub center: Vec3,
+    pub radius: f64,
+}
+
+impl Sphere {
+    pub fn new(center: Vec3, radius: f64) -> Result<Self> {
+        require_finite_vector("center", center.as_slice())?;
+        Ok(Sphere {
+            center,
+            radius: require_positive("radius", radius)?,
+        })
+    }
+
+    fn outward(&self, p: Vec3) -> Vec3 {
+        let offset = p - self.center;
+        let length = offset.norm();
+        if length > 0.0 {
+            offset / length
+        } else {
+            Vec3::x()
+        }
+    }
+}
+
+impl Shape3 for Sphere {
+    fn name(&self) -> &'static str {
+        "sphere"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        (p - self.center).norm_squared() - self.radius * self.radius
+    }
+    fn signed_distance(&self, p: Vec3) -> f64 {
+        (p - self.center).norm() - self.radius
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        self.center + self.outward(p) * self.radius
+    }
+    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+        let normal = self.outward(q);
+        let (d1, d2) = tangent_frame(normal);
+        let k = 1.0 / self.radius;
+        ExactCurvature {
+            normal,
+            mean: k,
+            gaussian: k * k,
+            k1: k,
+            k2: k,
+            d1,
+            d2,
+        }
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        let r = Vec3::repeat(self.radius);
+        (self.center - r, self.center + r)
+    }
+}
+
+/// A plane through `point` with unit `normal` (the side the normal points to is outside);
+/// `half_extent` bounds the patch worth sampling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    pub point: Vec3,
+    pub normal: Vec3,
+    pub half_extent: f64,
+}
+
+impl Plane {
+    pub fn new(point: Vec3, normal: Vec3, half_extent: f64) -> Result<Self> {
+        require_finite_vector("point", point.as_slice())?;
+        require_finite_vector("normal", normal.as_slice())?;
+        let length = normal.norm();
+        if length == 0.0 {
+            return Err(Error::parameter("normal", "must not be the zero vector"));
+        }
+        Ok(Plane {
+            point,
+            normal: normal / length,
+            half_extent: require_positive("half_extent", half_extent)?,
+        })
+    }
+}
+
+impl Shape3 for Plane {
+    fn name(&self) -> &'static str {
+        "plane"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        self.normal.dot(&(p - self.point))
+    }
+    fn signed_distance(&self, p: Vec3) -> f64 {
+        self.implicit(p)
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        p - self.normal * self.implicit(p)
+    }
+    fn curvature_at(&self, _q: Vec3) -> ExactCurvature {
+        let (d1, d2) = tangent_frame(self.normal);
+        ExactCurvature {
+            normal: self.normal,
+            mean: 0.0,
+            gaussian: 0.0,
+            k1: 0.0,
+            k2: 0.0,
+            d1,
+            d2,
+        }
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        let h = Vec3::repeat(self.half_extent);
+        (self.point - h, self.point + h)
+    }
+}
+
+/// An infinite circular cylinder around the z axis: κ1 = 1/r around the axis, κ2 = 0 along it,
+/// H = 1/(2r), K = 0. `half_length` bounds the part worth sampling (|z| ≤ half_length).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    pub radius: f64,
+    pub half_length: f64,
+}
+
+impl Cylinder {
+    pub fn new(radius: f64, half_length: f64) -> Result<Self> {
+        Ok(Cylinder {
+            radius: require_positive("radius", radius)?,
+            half_length: require_positive("half_length", half_length)?,
+        })
+    }
+
+    fn radial(p: Vec3) -> Vec3 {
+        let rho = p.x.hypot(p.y);
+        if rho > 0.0 {
+            Vec3::new(p.x / rho, p.y / rho, 0.0)
+        } else {
+            Vec3::x()
+        }
+    }
+}
+
+impl Shape3 for Cylinder {
+    fn name(&self) -> &'static str {
+        "cylinder"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        p.x * p.x + p.y * p.y - self.radius * self.radius
+    }
+    fn signed_distance(&self, p: Vec3) -> f64 {
+        p.x.hypot(p.y) - self.radius
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        let radial = Self::radial(p) * self.radius;
+        Vec3::new(radial.x, radial.y, p.z)
+    }
+    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+        let normal = Self::radial(q);
+        let k = 1.0 / self.radius;
+        ExactCurvature {
+            normal,
+            mean: 0.5 * k,
+            gaussian: 0.0,
+            k1: k,
+            k2: 0.0,
+            d1: Vec3::z().cross(&normal),
+            d2: Vec3::z(),
+        }
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        let h = Vec3::new(self.radius, self.radius, self.half_length);
+        (-h, h)
+    }
+}
+
+/// A ring torus around the z axis, centred at the origin, with tube centre radius `major` and
+/// tube radius `minor` (`major > minor`). κ1 = 1/minor around the tube; κ2 = cos v/(major + minor
+/// cos v) along the parallels, where v is the angle around the tube measured from the outer
+/// equator, so K > 0 on the outer side and K < 0 on the inner side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Torus {
+    pub major: f64,
+    pub minor: f64,
+}
+
+impl Torus {
+    pub fn new(major: f64, minor: f64) -> Result<Self> {
+        let major = require_positive("major", major)?;
+        let minor = require_positive("minor", minor)?;
+        if minor >= major {
+            return Err(Error::parameter(
+                "minor",
+                format!(
+                    "must be smaller than the major radius {major} (a ring torus), got {minor}"
+                ),
+            ));
+        }
+        Ok(Torus { major, minor })
+    }
+
+    /// The point of the tube's centre circle nearest to `p`.
+    fn tube_centre(&self, p: Vec3) -> Vec3 {
+        let rho = p.x.hypot(p.y);
+        let (cos, sin) = if rho > 0.0 {
+            (p.x / rho, p.y / rho)
+        } else {
+            (1.0, 0.0)
+        };
+        Vec3::new(self.major * cos, self.major * sin, 0.0)
+    }
+
+    fn tube_outward(&self, p: Vec3) -> Vec3 {
+        let centre = self.tube_centre(p);
+        let offset = p - centre;
+        let length = offset.norm();
+        if length > 0.0 {
+            offset / length
+        } else {
+            centre / self.major
+        }
+    }
+}
+
+impl Shape3 for Torus {
+    fn name(&self) -> &'static str {
+        "torus"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        let tube = p.x.hypot(p.y) - self.major;
+        tube * tube + p.z * p.z - self.minor * self.minor
+    }
+    fn signed_distance(&self, p: Vec3) -> f64 {
+        (p - self.tube_centre(p)).norm() - self.minor
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        self.tube_centre(p) + self.tube_outward(p) * self.minor
+    }
+    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+        let normal = self.tube_outward(q);
+        let radial = self.tube_centre(q) / self.major;
+        let cos_v = normal.dot(&radial);
+        let k1 = 1.0 / self.minor;
+        let k2 = cos_v / (self.major + self.minor * cos_v);
+        let along_parallel = Vec3::z().cross(&radial);
+        ExactCurvature {
+            normal,
+            mean: 0.5 * (k1 + k2),
+            gaussian: k1 * k2,
+            k1,
+            k2,
+            d1: along_parallel.cross(&normal),
+            d2: along_parallel,
+        }
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        let outer = self.major + self.minor;
+        let h = Vec3::new(outer, outer, self.minor);
+        (-h, h)
+    }
+}
+
+/// An axis-aligned ellipsoid centred at the origin, `Σ (xᵢ/aᵢ)² = 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipsoid {
+    pub semi_axes: Vec3,
+}
+
+impl Ellipsoid {
+    pub fn new(semi_axes: Vec3) -> Result<Self> {
+        for &a in semi_axes.iter() {
+            require_positive("semi_axes", a)?;
+        }
+        Ok(Ellipsoid { semi_axes })
+    }
+}
+
+impl Shape3 for Ellipsoid {
+    fn name(&self) -> &'static str {
+        "ellipsoid"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        p.component_div(&self.semi_axes).norm_squared() - 1.0
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        Vec3::from(ellipsoid_projection::closest_point(
+            self.semi_axes.into(),
+            p.into(),
+        ))
+    }
+    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+        let inverse_squares = self.semi_axes.map(|a| 1.0 / (a * a));
+        let gradient = 2.0 * q.component_mul(&inverse_squares);
+        curvature_from_implicit(gradient, &Matrix3::from_diagonal(&(2.0 * inverse_squares)))
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        (-self.semi_axes, self.semi_axes)
+    }
+}
+
+/// The hyperbolic paraboloid `z = c(x² − y²)/2` with `φ = z − c(x² − y²)/2`, so the side above
+/// (+z) is outside. At the origin κ1 = c (along y), κ2 = −c (along x), H = 0, K = −c².
+/// `half_extent` bounds the patch |x|, |y| ≤ half_extent. No closed-form distance exists; the
+/// closest point comes from a Newton solve, exact for points nearer than the focal distance 1/|c|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saddle {
+    pub c: f64,
+    pub half_extent: f64,
+}
+
+impl Saddle {
+    pub fn new(c: f64, half_extent: f64) -> Result<Self> {
+        if !c.is_finite() || c == 0.0 {
+            return Err(Error::parameter(
+                "c",
+                format!("must be finite and non-zero, got {c}"),
+            ));
+        }
+        Ok(Saddle {
+            c,
+            half_extent: require_positive("half_extent", half_extent)?,
+        })
+    }
+
+    fn height(&self, x: f64, y: f64) -> f64 {
+        0.5 * self.c * (x * x - y * y)
+    }
+}
+
+impl Shape3 for Saddle {
+    fn name(&self) -> &'static str {
+        "saddle"
+    }
+    fn implicit(&self, p: Vec3) -> f64 {
+        p.z - self.height(p.x, p.y)
+    }
+    fn closest_point(&self, p: Vec3) -> Vec3 {
+        // Minimise D(u, v) = |(u, v, h(u, v)) − p|² by damped Newton from (p.x, p.y).
+        let c = self.c;
+        let (mut u, mut v) = (p.x, p.y);
+        for _ in 0..100 {
+            let w = self.height(u, v) - p.z;
+            let (hu, hv) = (c * u, -c * v);
+            let gu = (u - p.x) + w * hu;
+            let gv = (v - p.y) + w * hv;
+            let huu = 1.0 + hu * hu + w * c;
+            let hvv = 1.0 + hv * hv - w * c;
+            let huv = hu * hv;
+            let det = huu * hvv - huv * huv;
+            let (du, dv) = if det > 0.0 && huu > 0.0 {
+                ((hvv * gu - huv * gv) / det, (huu * gv - huv * gu) / det)
+            } else {
+                (0.25 * gu, 0.25 * gv)
+            };
+            u -= du;
+            v -= dv;
+            if du.abs().max(dv.abs()) <= 1e-15 * (1.0 + u.abs().max(v.abs())) {
+                break;
+            }
+        }
+        Vec3::new(u, v, self.height(u, v))
+    }
+    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+        let gradient = Vec3::new(-self.c * q.x, self.c * q.y, 1.0);
+        curvature_from_implicit(
+            gradient,
+            &Matrix3::from_diagonal(&Vec3::new(-self.c, self.c, 0.0)),
+        )
+    }
+    fn bounds(&self) -> (Vec3, Vec3) {
+        let h = self.half_extent;
+        let z = 0.5 * self.c.abs() * h * h;
+        (Vec3::new(-h, -h, -z), Vec3::new(h, h, z))
+    }
+}
