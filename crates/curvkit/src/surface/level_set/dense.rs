@@ -405,7 +405,7 @@ mod tests {
         assert!(DenseGrid3::new([3, 3, 3], o, 0.0, vec![0.0; 27]).is_err());
         assert!(DenseGrid3::new([3, 3, 3], o, f64::NAN, vec![0.0; 27]).is_err());
         let mut v = vec![0.0; 27];
-        v[1 + 3 * (2 + 3 * 1)] = f64::NAN;
+        v[1 + 3 * (2 + 3)] = f64::NAN; // (1, 2, 1)
         let err = DenseGrid3::new([3, 3, 3], o, 1.0, v).unwrap_err();
         assert!(err.to_string().contains("(1, 2, 1)"), "{err}");
         assert!(err.to_string().contains("NaN"), "{err}");
@@ -452,7 +452,7 @@ mod tests {
         assert_eq!(b[2 + 2 * BLOCK], -0.75 + 2.5);
         assert!(b[0].is_nan());
         g.gather(1, &mut b);
-        assert_eq!(b[0 + BLOCK], g.value(7, 0).unwrap());
+        assert_eq!(b[BLOCK], g.value(7, 0).unwrap());
         assert_eq!(b[1 + BLOCK], g.value(8, 0).unwrap());
         assert!(b[2 + BLOCK].is_nan());
     }
