@@ -14,8 +14,10 @@
 //! grid type.
 
 mod dense;
+mod sparse;
 
 pub use dense::{DenseGrid2, DenseGrid3};
+pub use sparse::{BandValue, SparseGrid2, SparseGrid3};
 
 use crate::{Vec2, Vec3};
 

@@ -1,0 +1,880 @@
+//! Block-sparse narrow-band level-set grids, in the spirit of OpenVDB's leaf nodes: the grid
+//! stores only tiles of 8³ (8²) points near the surface, so memory grows with the surface area.
+//!
+//! Each stored point is either *active* (inside the narrow band, holding its value) or
+//! *inactive* (outside the band, holding ±background with the sign of its side). Points outside
+//! every stored tile are outside the band too. Tiles are kept sorted by (z, y, x) tile
+//! coordinate, which fixes the order of every tile loop and so the output order of estimators.
+//! Values are stored as `f32`, like OpenVDB: near the surface |φ| is a few Δx, so the rounding
+//! (≈ 6·10⁻⁸ |φ|) stays far below the truncation error of the stencils, and memory halves.
+
+use rayon::prelude::*;
+
+use super::{
+    BLOCK, Block2, Block3, DenseGrid2, DenseGrid3, LevelSetGrid2, LevelSetGrid3, TILE,
+    check_spacing,
+};
+use crate::{Error, Result, Vec2, Vec3};
+
+/// What a sparse-grid builder knows about one grid point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BandValue {
+    /// Inside the narrow band, with its value (world units).
+    Active(f64),
+    /// Outside the band on the inside (φ < 0) of the surface.
+    Inside,
+    /// Outside the band on the outside (φ > 0) of the surface.
+    Outside,
+}
+
+const NO_TILE: u32 = u32::MAX;
+const T3: usize = TILE * TILE * TILE;
+const T2: usize = TILE * TILE;
+/// Tiles filled per parallel batch while building: bounds the memory spent on candidate tiles
+/// that turn out to hold no band point.
+const BUILD_BATCH: usize = 4096;
+
+fn check_background(background: f64) -> Result<()> {
+    if background.is_finite() && background > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter(
+            "band_half_width",
+            format!("narrow-band half-width must be finite and positive, got {background}"),
+        ))
+    }
+}
+
+fn to_f32(v: f64, index: impl Fn() -> String) -> Result<f32> {
+    let s = v as f32;
+    if s.is_finite() {
+        Ok(s)
+    } else {
+        Err(Error::InvalidInput(format!(
+            "level-set value at grid index {} is {v} (values must be finite and fit in f32)",
+            index()
+        )))
+    }
+}
+
+/// Block position and tile-local start and length covered by neighbour offset `d` ∈ {-1, 0, 1}
+/// on one axis.
+#[inline]
+fn halo_range(d: usize) -> (usize, usize, usize) {
+    match d {
+        0 => (0, TILE - 1, 1),
+        1 => (1, 0, TILE),
+        _ => (BLOCK - 1, 0, 1),
+    }
+}
+
+/// Index range (in grid points) of a tile-coordinate range: `(min, max)` inclusive.
+fn tile_span(lo: i32, hi: i32) -> (i64, i64) {
+    (lo as i64 * TILE as i64, (hi as i64 + 1) * TILE as i64 - 1)
+}
+
+#[derive(Clone)]
+struct Tile3 {
+    values: [f32; T3],
+    /// Bit `x + 8y` of word `z` is set when point (x, y, z) of the tile is active.
+    active: [u64; TILE],
+}
+
+/// A 3D block-sparse narrow-band level-set grid with 8³ tiles.
+///
+/// Grid index `(i, j, k)` (any sign) sits at `origin + (i, j, k)·spacing`; tile `(ti, tj, tk)`
+/// holds indices `8·ti ..= 8·ti + 7` and so on.
+#[derive(Clone)]
+pub struct SparseGrid3 {
+    origin: Vec3,
+    spacing: f64,
+    background: f64,
+    coords: Vec<[i32; 3]>,
+    tiles: Vec<Tile3>,
+    /// For each tile, the tiles at offsets (dx, dy, dz) ∈ {-1, 0, 1}³, index
+    /// `(dx+1) + 3(dy+1) + 9(dz+1)`, or `NO_TILE`.
+    neighbours: Vec<[u32; 27]>,
+}
+
+impl std::fmt::Debug for SparseGrid3 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseGrid3")
+            .field("origin", &self.origin)
+            .field("spacing", &self.spacing)
+            .field("background", &self.background)
+            .field("tiles", &self.tiles.len())
+            .field("active", &self.active_count())
+            .finish()
+    }
+}
+
+fn key3(c: &[i32; 3]) -> [i32; 3] {
+    [c[2], c[1], c[0]]
+}
+
+impl SparseGrid3 {
+    /// Builds a grid from the tiles `candidates` (tile coordinates, any order, duplicates
+    /// allowed), asking `f` about every point of each (grid index → [`BandValue`]), in parallel.
+    /// Tiles without an active point are dropped. `background` is the narrow-band half-width in
+    /// world units: inactive points read as ±background.
+    ///
+    /// Errors: spacing or background not finite and positive, an active value that is not
+    /// finite (the message names its index).
+    pub fn from_fn(
+        origin: Vec3,
+        spacing: f64,
+        background: f64,
+        mut candidates: Vec<[i32; 3]>,
+        f: impl Fn([i64; 3]) -> BandValue + Sync,
+    ) -> Result<Self> {
+        check_spacing(spacing)?;
+        check_background(background)?;
+        if !origin.iter().all(|c| c.is_finite()) {
+            return Err(Error::parameter("origin", "grid origin must be finite"));
+        }
+        candidates.par_sort_unstable_by_key(key3);
+        candidates.dedup();
+        let mut coords = Vec::new();
+        let mut tiles = Vec::new();
+        let bg = background as f32;
+        for batch in candidates.chunks(BUILD_BATCH) {
+            let filled: Vec<Result<Option<Tile3>>> = batch
+                .par_iter()
+                .map(|c| {
+                    let mut tile = Tile3 {
+                        values: [0.0; T3],
+                        active: [0; TILE],
+                    };
+                    let base = c.map(|t| t as i64 * TILE as i64);
+                    for l in 0..T3 {
+                        let (x, y, z) = (l % TILE, (l / TILE) % TILE, l / T2);
+                        let ijk = [base[0] + x as i64, base[1] + y as i64, base[2] + z as i64];
+                        tile.values[l] = match f(ijk) {
+                            BandValue::Active(v) => {
+                                tile.active[z] |= 1 << (x + TILE * y);
+                                to_f32(v, || format!("{ijk:?}"))?
+                            }
+                            BandValue::Inside => -bg,
+                            BandValue::Outside => bg,
+                        };
+                    }
+                    Ok(tile.active.iter().any(|&w| w != 0).then_some(tile))
+                })
+                .collect();
+            for (c, tile) in batch.iter().zip(filled) {
+                if let Some(tile) = tile? {
+                    coords.push(*c);
+                    tiles.push(tile);
+                }
+            }
+        }
+        coords.shrink_to_fit();
+        tiles.shrink_to_fit();
+        let neighbours = coords
+            .par_iter()
+            .map(|c| {
+                let mut nb = [NO_TILE; 27];
+                for (n, slot) in nb.iter_mut().enumerate() {
+                    let d = [
+                        (n % 3) as i32 - 1,
+                        ((n / 3) % 3) as i32 - 1,
+                        (n / 9) as i32 - 1,
+                    ];
+                    let q = [c[0] + d[0], c[1] + d[1], c[2] + d[2]];
+                    if let Ok(at) = coords.binary_search_by_key(&key3(&q), key3) {
+                        *slot = at as u32;
+                    }
+                }
+                nb
+            })
+            .collect();
+        Ok(SparseGrid3 {
+            origin,
+            spacing,
+            background,
+            coords,
+            tiles,
+            neighbours,
+        })
+    }
+
+    /// The narrow band of a dense grid: points with |φ| < `band_half_width` (world units) are
+    /// active. Origin, spacing and indices are the dense grid's.
+    pub fn from_dense(dense: &DenseGrid3, band_half_width: f64) -> Result<Self> {
+        check_background(band_half_width)?;
+        let dims = dense.dims();
+        let t = dims.map(|n| n.div_ceil(TILE) as i32);
+        let mut candidates = Vec::with_capacity((t[0] * t[1] * t[2]) as usize);
+        for tk in 0..t[2] {
+            for tj in 0..t[1] {
+                for ti in 0..t[0] {
+                    candidates.push([ti, tj, tk]);
+                }
+            }
+        }
+        let values = dense.values();
+        Self::from_fn(
+            dense.origin(),
+            dense.spacing(),
+            band_half_width,
+            candidates,
+            |ijk| {
+                // points past the far edge of the dense grid take the side of the nearest point
+                let c = [0, 1, 2].map(|a| (ijk[a] as usize).min(dims[a] - 1));
+                let v = values[c[0] + dims[0] * (c[1] + dims[1] * c[2])];
+                let inside_grid = (0..3).all(|a| (ijk[a] as usize) < dims[a]);
+                if inside_grid && v.abs() < band_half_width {
+                    BandValue::Active(v)
+                } else if v < 0.0 {
+                    BandValue::Inside
+                } else {
+                    BandValue::Outside
+                }
+            },
+        )
+    }
+
+    /// A dense grid over the box of all stored tiles. Points outside the band get ±background:
+    /// stored inactive points keep their side; points outside every tile take the side of the
+    /// nearest known point along x, else along y, else along z (a sign flood fill, valid when
+    /// the band covers every sign change).
+    ///
+    /// Errors: [`Error::Empty`] for a grid without tiles; dimensions that overflow.
+    pub fn to_dense(&self) -> Result<DenseGrid3> {
+        let (lo, hi) = self
+            .index_bounds()
+            .ok_or_else(|| Error::Empty("sparse grid has no tiles to convert".into()))?;
+        let dims = [0, 1, 2].map(|a| (hi[a] - lo[a] + 1) as usize);
+        let len = dims
+            .iter()
+            .try_fold(1usize, |acc, &n| acc.checked_mul(n))
+            .ok_or_else(|| Error::InvalidInput(format!("dense dimensions {dims:?} overflow")))?;
+        let mut values = vec![f64::NAN; len];
+        for (c, tile) in self.coords.iter().zip(&self.tiles) {
+            for l in 0..T3 {
+                let (x, y, z) = (l % TILE, (l / TILE) % TILE, l / T2);
+                let i = (c[0] as i64 * TILE as i64 + x as i64 - lo[0]) as usize;
+                let j = (c[1] as i64 * TILE as i64 + y as i64 - lo[1]) as usize;
+                let k = (c[2] as i64 * TILE as i64 + z as i64 - lo[2]) as usize;
+                let v = tile.values[l] as f64;
+                let active = (tile.active[z] >> (x + TILE * y)) & 1 == 1;
+                values[i + dims[0] * (j + dims[1] * k)] = if active {
+                    v
+                } else {
+                    self.background.copysign(v)
+                };
+            }
+        }
+        sign_fill(&mut values, &dims, self.background);
+        let origin =
+            self.origin + Vec3::new(lo[0] as f64, lo[1] as f64, lo[2] as f64) * self.spacing;
+        DenseGrid3::new(dims, origin, self.spacing, values)
+    }
+
+    /// World position of index (0, 0, 0).
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// Grid spacing Δx in world units.
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Value read outside the band (with the sign of the side): the band half-width in world
+    /// units.
+    pub fn background(&self) -> f64 {
+        self.background
+    }
+
+    /// Number of stored tiles.
+    pub fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
+    /// Number of active (in-band) points.
+    pub fn active_count(&self) -> usize {
+        self.tiles
+            .iter()
+            .map(|t| {
+                t.active
+                    .iter()
+                    .map(|w| w.count_ones() as usize)
+                    .sum::<usize>()
+            })
+            .sum()
+    }
+
+    /// Tile coordinates of every stored tile, sorted by (z, y, x).
+    pub fn tile_coords(&self) -> &[[i32; 3]] {
+        &self.coords
+    }
+
+    /// Inclusive index box `(min, max)` of the stored tiles, `None` when there are none.
+    pub fn index_bounds(&self) -> Option<([i64; 3], [i64; 3])> {
+        let first = self.coords.first()?;
+        let (mut lo, mut hi) = (*first, *first);
+        for c in &self.coords {
+            for a in 0..3 {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        let span = [0, 1, 2].map(|a| tile_span(lo[a], hi[a]));
+        Some((span.map(|s| s.0), span.map(|s| s.1)))
+    }
+
+    /// World-space box `(min, max)` of the stored tiles, `None` when there are none.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.index_bounds()?;
+        Some((self.world(lo), self.world(hi)))
+    }
+
+    /// Value at index `ijk` when it is active (inside the band), else `None`.
+    pub fn probe(&self, ijk: [i64; 3]) -> Option<f64> {
+        let t = ijk.map(|i| i.div_euclid(TILE as i64) as i32);
+        let at = self.coords.binary_search_by_key(&key3(&t), key3).ok()?;
+        let l = ijk.map(|i| i.rem_euclid(TILE as i64) as usize);
+        let tile = &self.tiles[at];
+        ((tile.active[l[2]] >> (l[0] + TILE * l[1])) & 1 == 1)
+            .then(|| tile.values[l[0] + TILE * (l[1] + TILE * l[2])] as f64)
+    }
+
+    /// Heap memory held by the grid, in bytes.
+    pub fn memory_bytes(&self) -> usize {
+        self.coords.capacity() * std::mem::size_of::<[i32; 3]>()
+            + self.tiles.capacity() * std::mem::size_of::<Tile3>()
+            + self.neighbours.capacity() * std::mem::size_of::<[u32; 27]>()
+    }
+}
+
+impl LevelSetGrid3 for SparseGrid3 {
+    fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
+    fn tile_origin(&self, tile: usize) -> [i64; 3] {
+        self.coords
+            .get(tile)
+            .map_or([0; 3], |c| c.map(|t| t as i64 * TILE as i64))
+    }
+
+    fn gather(&self, tile: usize, block: &mut Block3) {
+        let Some(nb) = self.neighbours.get(tile) else {
+            block.fill(f64::NAN);
+            return;
+        };
+        for (n, &src) in nb.iter().enumerate() {
+            let (bx, sx, lx) = halo_range(n % 3);
+            let (by, sy, ly) = halo_range((n / 3) % 3);
+            let (bz, sz, lz) = halo_range(n / 9);
+            let src = (src != NO_TILE).then(|| &self.tiles[src as usize]);
+            for z in 0..lz {
+                for y in 0..ly {
+                    let dst = bx + BLOCK * (by + y + BLOCK * (bz + z));
+                    let row = &mut block[dst..dst + lx];
+                    match src {
+                        None => row.fill(f64::NAN),
+                        Some(t) => {
+                            let bits = t.active[sz + z] >> (TILE * (sy + y) + sx);
+                            let from = sx + TILE * (sy + y + TILE * (sz + z));
+                            for (x, out) in row.iter_mut().enumerate() {
+                                let v = t.values[from + x] as f64;
+                                *out = if (bits >> x) & 1 == 1 { v } else { f64::NAN };
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Fills NaN entries of a dense x-fastest array with ±background, taking the sign of the nearest
+/// known value along x; rows without one along y; planes without one along z.
+fn sign_fill(values: &mut [f64], dims: &[usize], background: f64) {
+    let nx = dims[0];
+    let rows = values.len() / nx;
+    debug_assert_eq!(rows % dims[1], 0);
+    // 1: along x, per row; remember which rows knew nothing
+    let mut row_sign: Vec<Option<bool>> = vec![None; rows];
+    for (r, row) in values.chunks_mut(nx).enumerate() {
+        let Some(first) = row.iter().find(|v| !v.is_nan()) else {
+            continue;
+        };
+        let mut negative = *first < 0.0;
+        row_sign[r] = Some(negative);
+        for v in row.iter_mut() {
+            if v.is_nan() {
+                *v = if negative { -background } else { background };
+            } else {
+                negative = *v < 0.0;
+            }
+        }
+    }
+    // 2 and 3: unknown rows copy the nearest known row in y (within a plane), then unknown
+    // planes copy the nearest known plane in z. Both are "fill lines of a 2D table".
+    let ny = dims[1];
+    let mut plane_sign: Vec<Option<usize>> = row_sign
+        .chunks_mut(ny)
+        .enumerate()
+        .map(|(p, signs)| fill_lines(signs).then_some(p))
+        .collect();
+    fill_lines(&mut plane_sign);
+    for (p, src) in plane_sign.iter().enumerate() {
+        let src_plane = src.unwrap_or(p);
+        for y in 0..ny {
+            let r = p * ny + y;
+            if values[r * nx].is_nan() {
+                let negative = row_sign[src_plane * ny + y]
+                    .or(row_sign[r])
+                    .unwrap_or(false);
+                let fill = if negative { -background } else { background };
+                values[r * nx..(r + 1) * nx].fill(fill);
+            }
+        }
+    }
+}
+
+/// Replaces `None` entries by the nearest `Some` before them (or the first one for leading
+/// entries). Returns false when every entry was `None`.
+fn fill_lines<T: Copy>(lines: &mut [Option<T>]) -> bool {
+    let Some(first) = lines.iter().flatten().next().copied() else {
+        return false;
+    };
+    let mut last = first;
+    for line in lines.iter_mut() {
+        match line {
+            Some(v) => last = *v,
+            None => *line = Some(last),
+        }
+    }
+    true
+}
+
+#[derive(Clone)]
+struct Tile2 {
+    values: [f32; T2],
+    /// Bit `x + 8y` is set when point (x, y) of the tile is active.
+    active: u64,
+}
+
+/// A 2D block-sparse narrow-band level-set grid with 8² tiles; see [`SparseGrid3`].
+#[derive(Clone)]
+pub struct SparseGrid2 {
+    origin: Vec2,
+    spacing: f64,
+    background: f64,
+    coords: Vec<[i32; 2]>,
+    tiles: Vec<Tile2>,
+    /// Tiles at offsets (dx, dy) ∈ {-1, 0, 1}², index `(dx+1) + 3(dy+1)`, or `NO_TILE`.
+    neighbours: Vec<[u32; 9]>,
+}
+
+impl std::fmt::Debug for SparseGrid2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseGrid2")
+            .field("origin", &self.origin)
+            .field("spacing", &self.spacing)
+            .field("background", &self.background)
+            .field("tiles", &self.tiles.len())
+            .field("active", &self.active_count())
+            .finish()
+    }
+}
+
+fn key2(c: &[i32; 2]) -> [i32; 2] {
+    [c[1], c[0]]
+}
+
+impl SparseGrid2 {
+    /// Builds a grid from candidate tiles; see [`SparseGrid3::from_fn`].
+    pub fn from_fn(
+        origin: Vec2,
+        spacing: f64,
+        background: f64,
+        mut candidates: Vec<[i32; 2]>,
+        f: impl Fn([i64; 2]) -> BandValue + Sync,
+    ) -> Result<Self> {
+        check_spacing(spacing)?;
+        check_background(background)?;
+        if !origin.iter().all(|c| c.is_finite()) {
+            return Err(Error::parameter("origin", "grid origin must be finite"));
+        }
+        candidates.par_sort_unstable_by_key(key2);
+        candidates.dedup();
+        let bg = background as f32;
+        let filled: Vec<Result<Option<Tile2>>> = candidates
+            .par_iter()
+            .map(|c| {
+                let mut tile = Tile2 {
+                    values: [0.0; T2],
+                    active: 0,
+                };
+                let base = c.map(|t| t as i64 * TILE as i64);
+                for l in 0..T2 {
+                    let ij = [base[0] + (l % TILE) as i64, base[1] + (l / TILE) as i64];
+                    tile.values[l] = match f(ij) {
+                        BandValue::Active(v) => {
+                            tile.active |= 1 << l;
+                            to_f32(v, || format!("{ij:?}"))?
+                        }
+                        BandValue::Inside => -bg,
+                        BandValue::Outside => bg,
+                    };
+                }
+                Ok((tile.active != 0).then_some(tile))
+            })
+            .collect();
+        let mut coords = Vec::new();
+        let mut tiles = Vec::new();
+        for (c, tile) in candidates.iter().zip(filled) {
+            if let Some(tile) = tile? {
+                coords.push(*c);
+                tiles.push(tile);
+            }
+        }
+        let neighbours = coords
+            .par_iter()
+            .map(|c| {
+                let mut nb = [NO_TILE; 9];
+                for (n, slot) in nb.iter_mut().enumerate() {
+                    let q = [c[0] + (n % 3) as i32 - 1, c[1] + (n / 3) as i32 - 1];
+                    if let Ok(at) = coords.binary_search_by_key(&key2(&q), key2) {
+                        *slot = at as u32;
+                    }
+                }
+                nb
+            })
+            .collect();
+        Ok(SparseGrid2 {
+            origin,
+            spacing,
+            background,
+            coords,
+            tiles,
+            neighbours,
+        })
+    }
+
+    /// The narrow band of a dense grid: points with |φ| < `band_half_width` are active.
+    pub fn from_dense(dense: &DenseGrid2, band_half_width: f64) -> Result<Self> {
+        check_background(band_half_width)?;
+        let dims = dense.dims();
+        let t = dims.map(|n| n.div_ceil(TILE) as i32);
+        let candidates = (0..t[1])
+            .flat_map(|tj| (0..t[0]).map(move |ti| [ti, tj]))
+            .collect();
+        let values = dense.values();
+        Self::from_fn(
+            dense.origin(),
+            dense.spacing(),
+            band_half_width,
+            candidates,
+            |ij| {
+                let c = [0, 1].map(|a| (ij[a] as usize).min(dims[a] - 1));
+                let v = values[c[0] + dims[0] * c[1]];
+                let inside_grid = (0..2).all(|a| (ij[a] as usize) < dims[a]);
+                if inside_grid && v.abs() < band_half_width {
+                    BandValue::Active(v)
+                } else if v < 0.0 {
+                    BandValue::Inside
+                } else {
+                    BandValue::Outside
+                }
+            },
+        )
+    }
+
+    /// A dense grid over the box of all stored tiles; see [`SparseGrid3::to_dense`].
+    pub fn to_dense(&self) -> Result<DenseGrid2> {
+        let (lo, hi) = self
+            .index_bounds()
+            .ok_or_else(|| Error::Empty("sparse grid has no tiles to convert".into()))?;
+        let dims = [0, 1].map(|a| (hi[a] - lo[a] + 1) as usize);
+        let len = dims[0]
+            .checked_mul(dims[1])
+            .ok_or_else(|| Error::InvalidInput(format!("dense dimensions {dims:?} overflow")))?;
+        let mut values = vec![f64::NAN; len];
+        for (c, tile) in self.coords.iter().zip(&self.tiles) {
+            for l in 0..T2 {
+                let i = (c[0] as i64 * TILE as i64 + (l % TILE) as i64 - lo[0]) as usize;
+                let j = (c[1] as i64 * TILE as i64 + (l / TILE) as i64 - lo[1]) as usize;
+                let v = tile.values[l] as f64;
+                values[i + dims[0] * j] = if (tile.active >> l) & 1 == 1 {
+                    v
+                } else {
+                    self.background.copysign(v)
+                };
+            }
+        }
+        // a 2D grid is one plane of the 3D fill
+        sign_fill(&mut values, &[dims[0], dims[1], 1], self.background);
+        let origin = self.origin + Vec2::new(lo[0] as f64, lo[1] as f64) * self.spacing;
+        DenseGrid2::new(dims, origin, self.spacing, values)
+    }
+
+    /// World position of index (0, 0).
+    pub fn origin(&self) -> Vec2 {
+        self.origin
+    }
+
+    /// Grid spacing Δx in world units.
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Value read outside the band (with the sign of the side), the band half-width.
+    pub fn background(&self) -> f64 {
+        self.background
+    }
+
+    /// Number of stored tiles.
+    pub fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
+    /// Number of active (in-band) points.
+    pub fn active_count(&self) -> usize {
+        self.tiles
+            .iter()
+            .map(|t| t.active.count_ones() as usize)
+            .sum()
+    }
+
+    /// Inclusive index box `(min, max)` of the stored tiles, `None` when there are none.
+    pub fn index_bounds(&self) -> Option<([i64; 2], [i64; 2])> {
+        let first = self.coords.first()?;
+        let (mut lo, mut hi) = (*first, *first);
+        for c in &self.coords {
+            for a in 0..2 {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        let span = [0, 1].map(|a| tile_span(lo[a], hi[a]));
+        Some((span.map(|s| s.0), span.map(|s| s.1)))
+    }
+
+    /// Value at index `ij` when it is active, else `None`.
+    pub fn probe(&self, ij: [i64; 2]) -> Option<f64> {
+        let t = ij.map(|i| i.div_euclid(TILE as i64) as i32);
+        let at = self.coords.binary_search_by_key(&key2(&t), key2).ok()?;
+        let l = ij.map(|i| i.rem_euclid(TILE as i64) as usize);
+        let bit = l[0] + TILE * l[1];
+        let tile = &self.tiles[at];
+        ((tile.active >> bit) & 1 == 1).then(|| tile.values[bit] as f64)
+    }
+}
+
+impl LevelSetGrid2 for SparseGrid2 {
+    fn origin(&self) -> Vec2 {
+        self.origin
+    }
+
+    fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
+    fn tile_origin(&self, tile: usize) -> [i64; 2] {
+        self.coords
+            .get(tile)
+            .map_or([0; 2], |c| c.map(|t| t as i64 * TILE as i64))
+    }
+
+    fn gather(&self, tile: usize, block: &mut Block2) {
+        let Some(nb) = self.neighbours.get(tile) else {
+            block.fill(f64::NAN);
+            return;
+        };
+        for (n, &src) in nb.iter().enumerate() {
+            let (bx, sx, lx) = halo_range(n % 3);
+            let (by, sy, ly) = halo_range(n / 3);
+            let src = (src != NO_TILE).then(|| &self.tiles[src as usize]);
+            for y in 0..ly {
+                let dst = bx + BLOCK * (by + y);
+                let row = &mut block[dst..dst + lx];
+                match src {
+                    None => row.fill(f64::NAN),
+                    Some(t) => {
+                        let from = sx + TILE * (sy + y);
+                        for (x, out) in row.iter_mut().enumerate() {
+                            let v = t.values[from + x] as f64;
+                            *out = if (t.active >> (from + x)) & 1 == 1 {
+                                v
+                            } else {
+                                f64::NAN
+                            };
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere_dense(n: usize, h: f64, r: f64) -> DenseGrid3 {
+        let c = (n - 1) as f64 * h / 2.0;
+        DenseGrid3::from_fn([n; 3], Vec3::zeros(), h, |p| {
+            (p - Vec3::repeat(c)).norm() - r
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn sparse3_from_dense_keeps_the_band_and_round_trips() {
+        let dense = sphere_dense(30, 0.1, 0.9);
+        let w = 0.3;
+        let sparse = SparseGrid3::from_dense(&dense, w).unwrap();
+        let in_band = dense.values().iter().filter(|v| v.abs() < w).count();
+        assert_eq!(sparse.active_count(), in_band);
+        assert!(sparse.tile_count() < 4 * 4 * 4);
+        // probe: active points match, others are None
+        for (i, j, k) in [(15, 15, 6), (15, 15, 15), (3, 20, 7), (24, 15, 15)] {
+            let v = dense.value(i, j, k).unwrap();
+            let p = sparse.probe([i as i64, j as i64, k as i64]);
+            if v.abs() < w {
+                assert!((p.unwrap() - v).abs() < 1e-6, "{i} {j} {k}");
+            } else {
+                assert_eq!(p, None);
+            }
+        }
+        let back = sparse.to_dense().unwrap();
+        assert_eq!(back.origin(), dense.origin());
+        for k in 0..30 {
+            for j in 0..30 {
+                for i in 0..30 {
+                    let v = dense.value(i, j, k).unwrap();
+                    let b = back.value(i, j, k).unwrap();
+                    if v.abs() < w {
+                        assert!((b - v).abs() < 1e-6);
+                    } else {
+                        assert_eq!(b, w.copysign(v), "sign at {i} {j} {k}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sparse3_gather_matches_dense_gather_inside_the_band() {
+        let dense = sphere_dense(20, 0.1, 0.6);
+        let w = 0.25;
+        let sparse = SparseGrid3::from_dense(&dense, w).unwrap();
+        let mut bs = [0.0; BLOCK * BLOCK * BLOCK];
+        let mut bd = [0.0; BLOCK * BLOCK * BLOCK];
+        let mut compared = 0;
+        for t in 0..LevelSetGrid3::tile_count(&sparse) {
+            let o = LevelSetGrid3::tile_origin(&sparse, t);
+            let td = (o[0] / 8 + 3 * (o[1] / 8 + 3 * (o[2] / 8))) as usize;
+            assert_eq!(dense.tile_origin(td), o);
+            sparse.gather(t, &mut bs);
+            dense.gather(td, &mut bd);
+            for (s, d) in bs.iter().zip(&bd) {
+                if d.abs() < w {
+                    assert!((s - d).abs() < 1e-6);
+                    compared += 1;
+                } else {
+                    assert!(s.is_nan());
+                }
+            }
+        }
+        assert!(compared > 1000);
+    }
+
+    #[test]
+    fn sparse_grids_reject_bad_parameters_and_nan() {
+        let f = |_: [i64; 3]| BandValue::Active(0.0);
+        assert!(SparseGrid3::from_fn(Vec3::zeros(), 0.0, 1.0, vec![[0; 3]], f).is_err());
+        assert!(SparseGrid3::from_fn(Vec3::zeros(), 1.0, -1.0, vec![[0; 3]], f).is_err());
+        let err = SparseGrid3::from_fn(Vec3::zeros(), 1.0, 1.0, vec![[1, 0, 0]], |ijk| {
+            if ijk == [9, 2, 3] {
+                BandValue::Active(f64::NAN)
+            } else {
+                BandValue::Outside
+            }
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("[9, 2, 3]"), "{err}");
+        let empty =
+            SparseGrid3::from_fn(Vec3::zeros(), 1.0, 1.0, vec![[0; 3]], |_| BandValue::Inside)
+                .unwrap();
+        assert_eq!(empty.tile_count(), 0);
+        assert!(matches!(empty.to_dense(), Err(Error::Empty(_))));
+        let dense = DenseGrid2::new([3, 3], Vec2::zeros(), 1.0, vec![0.0; 9]).unwrap();
+        assert!(SparseGrid2::from_dense(&dense, 0.0).is_err());
+    }
+
+    #[test]
+    fn sparse2_round_trip_and_gather() {
+        let dense =
+            DenseGrid2::from_fn([40, 33], Vec2::new(-2.0, -1.5), 0.1, |p| p.norm() - 1.2).unwrap();
+        let w = 0.35;
+        let sparse = SparseGrid2::from_dense(&dense, w).unwrap();
+        let in_band = dense.values().iter().filter(|v| v.abs() < w).count();
+        assert_eq!(sparse.active_count(), in_band);
+        let back = sparse.to_dense().unwrap();
+        let (lo, _) = sparse.index_bounds().unwrap();
+        let off = (back.origin() - dense.origin()) / 0.1;
+        assert!((off - Vec2::new(lo[0] as f64, lo[1] as f64)).norm() < 1e-9);
+        for j in 0..33 {
+            for i in 0..40 {
+                let v = dense.value(i, j).unwrap();
+                let (bi, bj) = (i as i64 - lo[0], j as i64 - lo[1]);
+                let Some(b) = back.value(bi as usize, bj as usize) else {
+                    assert!(v.abs() >= w);
+                    continue;
+                };
+                if v.abs() < w {
+                    assert!((b - v).abs() < 1e-6);
+                    assert_eq!(sparse.probe([i as i64, j as i64]), Some(b));
+                } else {
+                    assert_eq!(b, w.copysign(v), "sign at {i} {j}");
+                }
+            }
+        }
+        let mut bs = [0.0; BLOCK * BLOCK];
+        let mut bd = [0.0; BLOCK * BLOCK];
+        for t in 0..LevelSetGrid2::tile_count(&sparse) {
+            let o = LevelSetGrid2::tile_origin(&sparse, t);
+            let td = (o[0] / 8 + 5 * (o[1] / 8)) as usize;
+            sparse.gather(t, &mut bs);
+            dense.gather(td, &mut bd);
+            for (s, d) in bs.iter().zip(&bd) {
+                if d.abs() < w {
+                    assert!((s - d).abs() < 1e-6);
+                } else {
+                    assert!(s.is_nan());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sparse3_sign_fill_handles_open_surfaces() {
+        // a plane z = 1.05 in a tall box: whole planes of tiles below and above the band
+        let dense = DenseGrid3::from_fn([8, 8, 40], Vec3::zeros(), 0.1, |p| p.z - 1.05).unwrap();
+        let sparse = SparseGrid3::from_dense(&dense, 0.2).unwrap();
+        assert_eq!(sparse.tile_count(), 1);
+        let back = sparse.to_dense().unwrap();
+        assert!(back.values().iter().all(|v| v.abs() <= 0.2 + 1e-6));
+        let (lo, hi) = sparse.index_bounds().unwrap();
+        assert_eq!((lo, hi), ([0, 0, 8], [7, 7, 15]));
+    }
+}
