@@ -469,3 +469,91 @@ fn reads_poly_data_python_vtk_writes() {
         [0.0, 0.5, 1.0, 1.5]
     );
 }
+
+#[test]
+fn dense_grids_round_trip_through_vti() {
+    use curvkit::surface::level_set::{DenseGrid2, DenseGrid3};
+    let dir = temp_dir("grid");
+    let grid3 = DenseGrid3::from_fn([6, 5, 4], Vec3::new(-1.0, 2.0, 0.5), 0.5, |p| {
+        p.norm() - 2.0
+    })
+    .unwrap();
+    let path = dir.join("g3.vti");
+    vtk::write_image_data(
+        &path,
+        &ImageData::from_dense_grid3(&grid3, "phi"),
+        &VtkWriteOptions::default(),
+    )
+    .unwrap();
+    let image = vtk::read_image_data(&path).unwrap();
+    assert_eq!(image.to_dense_grid3(None).unwrap(), grid3);
+    assert!(
+        image
+            .to_dense_grid2(None)
+            .unwrap_err()
+            .to_string()
+            .contains("not 2D")
+    );
+
+    let grid2 =
+        DenseGrid2::from_fn([7, 3], curvkit::Vec2::new(0.25, -3.0), 0.125, |p| p.x - 1.0).unwrap();
+    let path = dir.join("g2.vti");
+    vtk::write_image_data(
+        &path,
+        &ImageData::from_dense_grid2(&grid2, "phi"),
+        &VtkWriteOptions::default(),
+    )
+    .unwrap();
+    let image = vtk::read_image_data(&path).unwrap();
+    assert_eq!(image.dims(), [7, 3, 1]);
+    assert_eq!(image.to_dense_grid2(Some("phi")).unwrap(), grid2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn python_vti_becomes_a_grid_at_the_extent_start() {
+    let image = vtk::read_image_data(&fixture("default.vti")).unwrap();
+    let grid = image.to_dense_grid3(None).unwrap();
+    assert_eq!(grid.dims(), [5, 4, 3]);
+    assert_eq!(grid.origin(), Vec3::new(0.0, -0.75, 2.0));
+    assert_eq!(grid.values(), fixture_phi().as_slice());
+    let message = vtk::read_image_data(&fixture("nonuniform_spacing.vti"))
+        .unwrap()
+        .to_dense_grid3(None)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("not uniform"), "{message}");
+}
+
+#[test]
+fn npy_arrays_become_grids() {
+    use curvkit::io::npy::{self, AxisOrder};
+    let dir = temp_dir("npy-grid");
+    let path = dir.join("a.npy");
+    // phi[i, j, k] = 100 i + 10 j + k, written in C order.
+    let (nx, ny, nz) = (4usize, 3usize, 5usize);
+    let c_order: Vec<f64> = (0..nx)
+        .flat_map(|i| {
+            (0..ny).flat_map(move |j| (0..nz).map(move |k| (100 * i + 10 * j + k) as f64))
+        })
+        .collect();
+    npy::write_npy(&path, &[nx, ny, nz], &c_order).unwrap();
+    let array = npy::read_npy(&path).unwrap();
+    let grid = array
+        .to_dense_grid3(Vec3::new(1.0, 2.0, 3.0), 0.5, AxisOrder::Xyz)
+        .unwrap();
+    assert_eq!(grid.dims(), [4, 3, 5]);
+    assert_eq!(grid.value(3, 2, 4), Some(324.0));
+    assert_eq!(grid.position(1, 0, 0), Vec3::new(1.5, 2.0, 3.0));
+    assert!(
+        array
+            .to_dense_grid2(curvkit::Vec2::zeros(), 0.5, AxisOrder::Xyz)
+            .is_err()
+    );
+    let message = array
+        .to_dense_grid3(Vec3::zeros(), -1.0, AxisOrder::Xyz)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("spacing"), "{message}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -16,7 +16,8 @@
 
 use std::path::Path;
 
-use crate::{Error, Result};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3};
+use crate::{Error, Result, Vec2, Vec3};
 
 const FORMAT: &str = "npy";
 const MAGIC: &[u8] = b"\x93NUMPY";
@@ -80,6 +81,43 @@ impl NpyArray {
             }
         }
         Ok((dims, out))
+    }
+}
+
+impl NpyArray {
+    /// The 3D level-set grid of a 3D array whose element `[0, 0, 0]` sits at `origin`, with
+    /// spacing `spacing` on every axis (world units).
+    pub fn to_dense_grid3(
+        &self,
+        origin: Vec3,
+        spacing: f64,
+        axes: AxisOrder,
+    ) -> Result<DenseGrid3> {
+        if self.shape.len() != 3 {
+            return Err(Error::InvalidInput(format!(
+                "npy array has shape {:?}; a 3D level set needs 3 axes",
+                self.shape
+            )));
+        }
+        let (dims, values) = self.to_x_fastest(axes)?;
+        DenseGrid3::new([dims[0], dims[1], dims[2]], origin, spacing, values)
+    }
+
+    /// The 2D level-set grid of a 2D array.
+    pub fn to_dense_grid2(
+        &self,
+        origin: Vec2,
+        spacing: f64,
+        axes: AxisOrder,
+    ) -> Result<DenseGrid2> {
+        if self.shape.len() != 2 {
+            return Err(Error::InvalidInput(format!(
+                "npy array has shape {:?}; a 2D level set needs 2 axes",
+                self.shape
+            )));
+        }
+        let (dims, values) = self.to_x_fastest(axes)?;
+        DenseGrid2::new([dims[0], dims[1]], origin, spacing, values)
     }
 }
 

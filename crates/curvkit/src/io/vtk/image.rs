@@ -4,6 +4,7 @@ use std::path::Path;
 
 use super::file::{VtkFile, Writer, read_bytes};
 use super::{DataArray, VtkWriteOptions};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3};
 use crate::{Error, Result, Vec3};
 
 const FORMAT: &str = "vti";
@@ -311,4 +312,73 @@ pub fn write_image_data(path: &Path, image: &ImageData, options: &VtkWriteOption
         "      </PointData>\n      <CellData>\n      </CellData>\n    </Piece>\n  </ImageData>\n",
     );
     w.finish(path)
+}
+
+impl ImageData {
+    /// A one-array image of a 3D grid, the array marked as active scalars.
+    pub fn from_dense_grid3(grid: &DenseGrid3, name: &str) -> ImageData {
+        let [nx, ny, nz] = grid.dims().map(|n| n as i64 - 1);
+        ImageData {
+            extent: [0, nx, 0, ny, 0, nz],
+            origin: grid.origin(),
+            spacing: [grid.spacing(); 3],
+            point_data: vec![DataArray {
+                name: name.to_string(),
+                components: 1,
+                values: grid.values().to_vec(),
+            }],
+            active_scalars: Some(name.to_string()),
+        }
+    }
+
+    /// A one-layer image (z extent `0 0`, origin z = 0) of a 2D grid.
+    pub fn from_dense_grid2(grid: &DenseGrid2, name: &str) -> ImageData {
+        let [nx, ny] = grid.dims().map(|n| n as i64 - 1);
+        let o = grid.origin();
+        ImageData {
+            extent: [0, nx, 0, ny, 0, 0],
+            origin: Vec3::new(o.x, o.y, 0.0),
+            spacing: [grid.spacing(); 3],
+            point_data: vec![DataArray {
+                name: name.to_string(),
+                components: 1,
+                values: grid.values().to_vec(),
+            }],
+            active_scalars: Some(name.to_string()),
+        }
+    }
+
+    /// The 3D level-set grid of array `name` (see [`ImageData::scalars`] for the default). The
+    /// grid's origin is the image's first point, so world positions are kept.
+    ///
+    /// Errors: no suitable array, NaN values, non-uniform spacing, and the grid's own checks
+    /// (at least 3 points per axis, finite values).
+    pub fn to_dense_grid3(&self, name: Option<&str>) -> Result<DenseGrid3> {
+        let array = self.scalars(name)?;
+        let spacing = self.uniform_spacing()?;
+        DenseGrid3::new(
+            self.dims(),
+            self.first_point(),
+            spacing,
+            array.values.clone(),
+        )
+    }
+
+    /// The 2D level-set grid of a one-layer image (z extent of one point).
+    pub fn to_dense_grid2(&self, name: Option<&str>) -> Result<DenseGrid2> {
+        let [nx, ny, nz] = self.dims();
+        if nz != 1 {
+            return Err(Error::InvalidInput(format!(
+                "image of {nx}×{ny}×{nz} points is not 2D (a 2D level set has one z layer)"
+            )));
+        }
+        let array = self.scalars(name)?;
+        let spacing = self.uniform_spacing()?;
+        DenseGrid2::new(
+            [nx, ny],
+            self.first_point().xy(),
+            spacing,
+            array.values.clone(),
+        )
+    }
 }
