@@ -15,6 +15,7 @@
 //! - A sample whose value cannot be trusted is never NaN: its [`Quality`] says why and its
 //!   values are zero.
 
+pub mod convert;
 pub mod curvature;
 pub mod error;
 pub mod field;

@@ -1,0 +1,8 @@
+//! Conversions between representations: level-set grids from analytic shapes.
+
+mod shape_level_set;
+
+pub use shape_level_set::{
+    ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
+    sparse_grid_from_curve, sparse_grid_from_shape,
+};

@@ -1,0 +1,322 @@
+//! Level-set grids sampled from analytic shapes ([`Shape3`], [`Shape2`]).
+//!
+//! Grids are anchored at the world origin (index `i` sits at `i·Δx`), so grids of one shape at
+//! one spacing line up whichever way they were built. The sparse builders go straight to the
+//! band: a tile is a candidate when its centre is within `w + 3.5·√3·Δx` of the surface (the
+//! signed distance is 1-Lipschitz, so no tile farther away can hold a point with |d| < w), and
+//! only candidates are evaluated — work and memory grow with the surface area, not the volume.
+
+use rayon::prelude::*;
+
+use crate::shapes::{Shape2, Shape3};
+use crate::surface::level_set::{
+    BandValue, DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3, TILE,
+};
+use crate::{Error, Result, Vec2, Vec3};
+
+/// Largest number of grid points (dense) or tile slots in the shape's box (sparse) a builder
+/// accepts, so that a typo in the spacing gives an error instead of exhausting memory.
+const MAX_CELLS: u64 = 1 << 32;
+
+/// Which function of the shape the grid holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShapeValues {
+    /// The exact signed distance ([`Shape3::signed_distance`]): |∇φ| = 1.
+    #[default]
+    SignedDistance,
+    /// The shape's implicit function ([`Shape3::implicit`]), not a distance (e.g. |x|² − R² for
+    /// a sphere) — the input on which the Shape Operator is wrong. The narrow band is still
+    /// chosen by distance.
+    Implicit,
+}
+
+/// How to sample a shape into a level-set grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapeGridParams {
+    /// Narrow-band half-width in grid spacings: points with signed distance |d| < w·Δx are in
+    /// the band; sparse grids read ±w·Δx outside it. Dense grids extend w + 1 spacings beyond
+    /// the shape's bounds. Default 3, like OpenVDB; the curvature stencils need at least 2.
+    pub band_half_width: f64,
+    /// Function stored in the grid. Default [`ShapeValues::SignedDistance`].
+    pub values: ShapeValues,
+}
+
+impl Default for ShapeGridParams {
+    fn default() -> Self {
+        ShapeGridParams {
+            band_half_width: 3.0,
+            values: ShapeValues::SignedDistance,
+        }
+    }
+}
+
+impl ShapeGridParams {
+    /// Band half-width in world units, after checking the parameters.
+    fn half_width(&self, spacing: f64) -> Result<f64> {
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Err(Error::parameter(
+                "spacing",
+                format!("grid spacing must be finite and positive, got {spacing}"),
+            ));
+        }
+        if !(self.band_half_width.is_finite() && self.band_half_width > 0.0) {
+            return Err(Error::parameter(
+                "band_half_width",
+                format!(
+                    "must be finite and positive (in grid spacings), got {}",
+                    self.band_half_width
+                ),
+            ));
+        }
+        Ok(self.band_half_width * spacing)
+    }
+}
+
+/// Index range `[lo, hi]` covering `[min − pad, max + pad]` on one axis.
+fn index_range(min: f64, max: f64, pad: f64, spacing: f64) -> Result<(i64, i64)> {
+    let lo = ((min - pad) / spacing).floor();
+    let hi = ((max + pad) / spacing).ceil();
+    if !(lo.is_finite() && hi.is_finite())
+        || lo < i32::MIN as f64 * 4.0
+        || hi > i32::MAX as f64 * 4.0
+    {
+        return Err(Error::parameter(
+            "spacing",
+            format!("shape bounds [{min}, {max}] at spacing {spacing} give indices out of range"),
+        ));
+    }
+    Ok((lo as i64, hi as i64))
+}
+
+fn too_many(what: &str, count: u64) -> Error {
+    Error::parameter(
+        "spacing",
+        format!(
+            "{what} would have {count} cells, more than the limit {MAX_CELLS}; use a coarser spacing"
+        ),
+    )
+}
+
+/// A sparse narrow-band grid of `shape` at `spacing`, built directly in the band.
+///
+/// Errors: invalid spacing or band width; a box of more than 2³² tiles.
+pub fn sparse_grid_from_shape(
+    shape: &dyn Shape3,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<SparseGrid3> {
+    let w = params.half_width(spacing)?;
+    let (min, max) = shape.bounds();
+    let pad = w + spacing;
+    let mut tlo = [0i32; 3];
+    let mut thi = [0i32; 3];
+    let mut slots = 1u64;
+    for a in 0..3 {
+        let (lo, hi) = index_range(min[a], max[a], pad, spacing)?;
+        tlo[a] = lo.div_euclid(TILE as i64) as i32;
+        thi[a] = hi.div_euclid(TILE as i64) as i32;
+        slots = slots.saturating_mul((thi[a] as i64 - tlo[a] as i64 + 1) as u64);
+    }
+    if slots > MAX_CELLS {
+        return Err(too_many("the shape's tile box", slots));
+    }
+    let reach = w + 3.5 * 3f64.sqrt() * spacing;
+    let tile_size = TILE as f64 * spacing;
+    let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
+    let candidates: Vec<[i32; 3]> = (tlo[2]..=thi[2])
+        .into_par_iter()
+        .flat_map_iter(|tk| {
+            (tlo[1]..=thi[1]).flat_map(move |tj| {
+                (tlo[0]..=thi[0]).filter_map(move |ti| {
+                    let c = Vec3::new(centre(ti), centre(tj), centre(tk));
+                    (shape.signed_distance(c).abs() < reach).then_some([ti, tj, tk])
+                })
+            })
+        })
+        .collect();
+    let values = params.values;
+    SparseGrid3::from_fn(Vec3::zeros(), spacing, w, candidates, |ijk| {
+        let p = Vec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * spacing;
+        let d = shape.signed_distance(p);
+        if d.abs() < w {
+            BandValue::Active(match values {
+                ShapeValues::SignedDistance => d,
+                ShapeValues::Implicit => shape.implicit(p),
+            })
+        } else if d < 0.0 {
+            BandValue::Inside
+        } else {
+            BandValue::Outside
+        }
+    })
+}
+
+/// A sparse narrow-band grid of the 2D curve `shape`; see [`sparse_grid_from_shape`].
+pub fn sparse_grid_from_curve(
+    shape: &dyn Shape2,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<SparseGrid2> {
+    let w = params.half_width(spacing)?;
+    let (min, max) = shape.bounds();
+    let pad = w + spacing;
+    let mut tlo = [0i32; 2];
+    let mut thi = [0i32; 2];
+    let mut slots = 1u64;
+    for a in 0..2 {
+        let (lo, hi) = index_range(min[a], max[a], pad, spacing)?;
+        tlo[a] = lo.div_euclid(TILE as i64) as i32;
+        thi[a] = hi.div_euclid(TILE as i64) as i32;
+        slots = slots.saturating_mul((thi[a] as i64 - tlo[a] as i64 + 1) as u64);
+    }
+    if slots > MAX_CELLS {
+        return Err(too_many("the curve's tile box", slots));
+    }
+    let reach = w + 3.5 * 2f64.sqrt() * spacing;
+    let tile_size = TILE as f64 * spacing;
+    let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
+    let candidates: Vec<[i32; 2]> = (tlo[1]..=thi[1])
+        .into_par_iter()
+        .flat_map_iter(|tj| {
+            (tlo[0]..=thi[0]).filter_map(move |ti| {
+                let c = Vec2::new(centre(ti), centre(tj));
+                (shape.signed_distance(c).abs() < reach).then_some([ti, tj])
+            })
+        })
+        .collect();
+    let values = params.values;
+    SparseGrid2::from_fn(Vec2::zeros(), spacing, w, candidates, |ij| {
+        let p = Vec2::new(ij[0] as f64, ij[1] as f64) * spacing;
+        let d = shape.signed_distance(p);
+        if d.abs() < w {
+            BandValue::Active(match values {
+                ShapeValues::SignedDistance => d,
+                ShapeValues::Implicit => shape.implicit(p),
+            })
+        } else if d < 0.0 {
+            BandValue::Inside
+        } else {
+            BandValue::Outside
+        }
+    })
+}
+
+/// A dense grid of `shape` over its bounds plus `band_half_width + 1` spacings, every point
+/// holding the signed distance or implicit function (no band clamp).
+///
+/// Errors: invalid spacing or band width; more than 2³² points.
+pub fn dense_grid_from_shape(
+    shape: &dyn Shape3,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<DenseGrid3> {
+    let w = params.half_width(spacing)?;
+    let (min, max) = shape.bounds();
+    let mut lo = [0i64; 3];
+    let mut dims = [0usize; 3];
+    let mut count = 1u64;
+    for a in 0..3 {
+        let (l, h) = index_range(min[a], max[a], w + spacing, spacing)?;
+        lo[a] = l;
+        dims[a] = (h - l + 1) as usize;
+        count = count.saturating_mul(dims[a] as u64);
+    }
+    if count > MAX_CELLS {
+        return Err(too_many("the dense grid", count));
+    }
+    let origin = Vec3::new(lo[0] as f64, lo[1] as f64, lo[2] as f64) * spacing;
+    let values = params.values;
+    DenseGrid3::from_fn(dims, origin, spacing, |p| match values {
+        ShapeValues::SignedDistance => shape.signed_distance(p),
+        ShapeValues::Implicit => shape.implicit(p),
+    })
+}
+
+/// A dense grid of the 2D curve `shape`; see [`dense_grid_from_shape`].
+pub fn dense_grid_from_curve(
+    shape: &dyn Shape2,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<DenseGrid2> {
+    let w = params.half_width(spacing)?;
+    let (min, max) = shape.bounds();
+    let mut lo = [0i64; 2];
+    let mut dims = [0usize; 2];
+    let mut count = 1u64;
+    for a in 0..2 {
+        let (l, h) = index_range(min[a], max[a], w + spacing, spacing)?;
+        lo[a] = l;
+        dims[a] = (h - l + 1) as usize;
+        count = count.saturating_mul(dims[a] as u64);
+    }
+    if count > MAX_CELLS {
+        return Err(too_many("the dense grid", count));
+    }
+    let origin = Vec2::new(lo[0] as f64, lo[1] as f64) * spacing;
+    let values = params.values;
+    DenseGrid2::from_fn(dims, origin, spacing, |p| match values {
+        ShapeValues::SignedDistance => shape.signed_distance(p),
+        ShapeValues::Implicit => shape.implicit(p),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::{Circle, Sphere};
+
+    #[test]
+    fn sparse_sphere_band_matches_dense_band() {
+        let s = Sphere::new(Vec3::new(0.3, -0.2, 0.1), 1.5).unwrap();
+        // a band edge off the lattice, so that rounding of positions cannot decide membership
+        let p = ShapeGridParams {
+            band_half_width: 2.7,
+            ..Default::default()
+        };
+        let sparse = sparse_grid_from_shape(&s, 0.1, &p).unwrap();
+        let dense = dense_grid_from_shape(&s, 0.1, &p).unwrap();
+        let w = 0.27;
+        let in_band = dense.values().iter().filter(|v| v.abs() < w).count();
+        assert_eq!(sparse.active_count(), in_band);
+        let o = (dense.origin() / 0.1).map(|c| c.round() as i64);
+        let [nx, ny, nz] = dense.dims();
+        for k in (0..nz).step_by(3) {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let v = dense.value(i, j, k).unwrap();
+                    let ijk = [o[0] + i as i64, o[1] + j as i64, o[2] + k as i64];
+                    match sparse.probe(ijk) {
+                        Some(s) => assert!((s - v).abs() < 1e-6),
+                        None => assert!(v.abs() >= w),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn implicit_values_and_bad_parameters() {
+        let s = Sphere::new(Vec3::zeros(), 1.0).unwrap();
+        let p = ShapeGridParams {
+            values: ShapeValues::Implicit,
+            ..Default::default()
+        };
+        let g = sparse_grid_from_shape(&s, 0.1, &p).unwrap();
+        assert_eq!(
+            g.probe([12, 0, 0]).unwrap(),
+            (1.2f64 * 1.2 - 1.0) as f32 as f64
+        );
+        assert!(sparse_grid_from_shape(&s, 0.0, &p).is_err());
+        assert!(sparse_grid_from_shape(&s, 1e-6, &p).is_err());
+        let bad = ShapeGridParams {
+            band_half_width: -1.0,
+            ..Default::default()
+        };
+        assert!(dense_grid_from_shape(&s, 0.1, &bad).is_err());
+        let c = Circle::new(Vec2::new(0.01, 0.02), 1.013).unwrap();
+        let g2 = sparse_grid_from_curve(&c, 0.05, &ShapeGridParams::default()).unwrap();
+        let d2 = dense_grid_from_curve(&c, 0.05, &ShapeGridParams::default()).unwrap();
+        let in_band = d2.values().iter().filter(|v| v.abs() < 3.0 * 0.05).count();
+        assert_eq!(g2.active_count(), in_band);
+    }
+}

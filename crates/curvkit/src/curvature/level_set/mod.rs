@@ -1,0 +1,564 @@
+//! Level-set curvature: General Formula, Shape Operator and Variation of Normal (chapter §3.4),
+//! in 3D and for 2D curves (§3.4.4), on any grid behind [`LevelSetGrid3`] / [`LevelSetGrid2`].
+//!
+//! # Surface points
+//! A grid point `p` is a *surface point* when it has a star neighbour `q` (±x, ±y, ±z; ±x, ±y in
+//! 2D) on the other side of the surface (exactly one of φ_p, φ_q is negative) and
+//! `|φ_p| ≤ |φ_q|`: of the two ends of every grid edge the zero set crosses, the one nearer to
+//! the surface. This gives one layer of points on each side of nothing — every crossing is
+//! covered exactly once (twice on a tie) — and it only compares values, so it works for
+//! level-set functions that are not distances too. Points without a value (outside the grid or
+//! the band) never count as neighbours. [`surface_points_3d`] lists them.
+//!
+//! # Curvature of the zero level set
+//! A surface point sits up to about Δx/2 off φ = 0, and the stencils measure the level set
+//! *through the grid point*, which biases every result by O(Δx/R). The estimators therefore
+//! 1. project the sample onto the zero set, `x₀ = x − φ ∇φ/|∇φ|²` (one Newton step, exact for a
+//!    plane; `positions` holds x₀, `sample_positions` the grid point), and
+//! 2. where φ is a distance function — checked as `| |∇φ| − 1 | ≤ distance_tolerance` — carry
+//!    the principal curvatures of the offset surface at distance d = φ_p back to the surface:
+//!    `κ₀ = κ/(1 − dκ)`. (With outward normals the parallel surface at distance d of a surface
+//!    with curvature κ₀ has κ = κ₀/(1 + dκ₀); on a sphere φ = r − R, κ = 1/(R + d) gives back
+//!    1/R, and on a cavity φ = R − r, κ = −1/(R − d) gives −1/R.) Written for H and K this is
+//!    `H₀ = (H − dK)/Π`, `K₀ = K/Π` with `Π = 1 − 2dH + d²K = (1 − dκ1)(1 − dκ2)`, which needs no
+//!    square root and so no discriminant clamp before the correction. It is applied only where
+//!    `|d|·max|κ| ≤ ½` (far from a focal point); elsewhere, and where φ is not a distance, the
+//!    sample keeps the offset surface's curvature and gets
+//!    [`Quality::NOT_CORRECTED_TO_SURFACE`].
+//!
+//! # Flags
+//! Invalid samples have zero curvatures, never NaN: [`Quality::INCOMPLETE_STENCIL`] when a
+//! stencil point is outside the grid or band (the normal and projection are still given when the
+//! 7-point star is complete), [`Quality::SMALL_GRADIENT`] when `|∇φ| < min_gradient` (normal
+//! zero too). [`Quality::BEYOND_RESOLUTION`] marks |κ1| or |κ2| above 1/Δx, the largest
+//! curvature a grid can represent (§3.4.1), optionally clamped. [`Quality::CLAMPED_DISCRIMINANT`]
+//! as in [`principal_from_mean_gaussian`].
+//!
+//! # Performance
+//! The grid is processed tile by tile: a tile and its one-point halo are gathered into a small
+//! dense block and the stencils run on it without lookups or allocation. A first parallel pass
+//! counts surface points per tile, a second writes each tile's samples into its own slice of the
+//! output arrays, so the output order (tiles in grid order, points x fastest within a tile) does
+//! not depend on the number of threads.
+
+mod stencil;
+
+use rayon::prelude::*;
+
+use crate::curvature::principal_from_mean_gaussian;
+use crate::surface::level_set::{BLOCK, Block2, Block3, LevelSetGrid2, LevelSetGrid3, TILE};
+use crate::{
+    CurvatureField, Error, NoProgress, Progress, Quality, Result, ScalarField, Vec2, Vec3,
+};
+
+use stencil::{Sample, evaluate2, evaluate3, surface_mask2, surface_mask3};
+
+/// Name of the extra per-sample field holding φ at the grid point (world units; the signed
+/// distance to the surface when φ is a distance function).
+pub const LEVEL_SET_VALUE: &str = "LevelSetValue";
+
+/// Which formula gives the mean curvature (chapter §3.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LevelSetMethod {
+    /// General Formula: H by eq. 3.18 (the sign of 3.18, not 3.16: NOTES.md erratum 1) and K by
+    /// eq. 3.22 on the 19-point plane stencil; in 2D κ by eq. 3.28. Valid for any level-set
+    /// function.
+    #[default]
+    General,
+    /// Shape Operator, eq. 3.23: H = tr(Hess φ)/2 on the 7-point star (κ = tr Hess in 2D). Right
+    /// only where |∇φ| = 1 (NOTES.md erratum 8). K by eq. 3.22.
+    ShapeOperator,
+    /// Variation of Normal, eqs. 3.24–3.27: the divergence of the normal from forward/backward
+    /// differences at the half-points; the 1/(2Δx) prefactor carries the ½ of H = ½∇·n
+    /// (NOTES.md erratum 2). In 2D κ = ∇·n, prefactor 1/Δx. K by eq. 3.22.
+    VariationOfNormal,
+}
+
+impl LevelSetMethod {
+    /// The method's name in [`CurvatureField::method`] and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            LevelSetMethod::General => "general",
+            LevelSetMethod::ShapeOperator => "shape-operator",
+            LevelSetMethod::VariationOfNormal => "variation-of-normal",
+        }
+    }
+}
+
+/// Parameters of the level-set curvature estimators.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelSetParams {
+    /// Formula for H. Default [`LevelSetMethod::General`].
+    pub method: LevelSetMethod,
+    /// Samples with `|∇φ|` below this get [`Quality::SMALL_GRADIENT`] and zero values.
+    /// Dimensionless (φ in world units, so a distance function has |∇φ| = 1). Default `1e-6`,
+    /// well above the rounding noise of `f32` storage.
+    pub min_gradient: f64,
+    /// Clamp κ1, κ2 to ±1/Δx where they exceed it (H and K recomputed from the clamped values);
+    /// the sample is flagged [`Quality::BEYOND_RESOLUTION`] either way. Default `false`.
+    pub clamp_to_resolution: bool,
+    /// Correct the curvature of the level set through the grid point to the zero level set
+    /// where φ is a distance function (see the module docs). Default `true`.
+    pub correct_offset: bool,
+    /// φ counts as a distance function at a sample when `| |∇φ| − 1 | ≤ distance_tolerance`.
+    /// Default `0.05`: a central-difference gradient of an exact distance is within 10⁻³ of 1
+    /// where the surface is resolved (|κ|Δx ≤ ½), while any other function is off by far more.
+    pub distance_tolerance: f64,
+    /// Add the extra field [`LEVEL_SET_VALUE`] (φ at each grid point). Default `true`.
+    pub level_set_value: bool,
+}
+
+impl Default for LevelSetParams {
+    fn default() -> Self {
+        LevelSetParams {
+            method: LevelSetMethod::General,
+            min_gradient: 1e-6,
+            clamp_to_resolution: false,
+            correct_offset: true,
+            distance_tolerance: 0.05,
+            level_set_value: true,
+        }
+    }
+}
+
+impl LevelSetParams {
+    fn validate(&self) -> Result<()> {
+        if !(self.min_gradient.is_finite() && self.min_gradient >= 0.0) {
+            return Err(Error::parameter(
+                "min_gradient",
+                format!("must be finite and ≥ 0, got {}", self.min_gradient),
+            ));
+        }
+        if !(self.distance_tolerance.is_finite() && (0.0..1.0).contains(&self.distance_tolerance)) {
+            return Err(Error::parameter(
+                "distance_tolerance",
+                format!("must be in [0, 1), got {}", self.distance_tolerance),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What one sample evaluation needs besides the block.
+#[derive(Clone, Copy)]
+struct Setup {
+    method: LevelSetMethod,
+    h: f64,
+    min_gradient: f64,
+    clamp: bool,
+    correct: bool,
+    tolerance: f64,
+}
+
+impl Setup {
+    fn new(params: &LevelSetParams, h: f64) -> Result<Self> {
+        params.validate()?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "grid spacing must be finite and positive, got {h}"
+            )));
+        }
+        Ok(Setup {
+            method: params.method,
+            h,
+            min_gradient: params.min_gradient,
+            clamp: params.clamp_to_resolution,
+            correct: params.correct_offset,
+            tolerance: params.distance_tolerance,
+        })
+    }
+}
+
+/// The output arrays, split into one chunk per tile.
+struct Chunk<'a> {
+    positions: &'a mut [Vec3],
+    samples: &'a mut [Vec3],
+    normals: &'a mut [Vec3],
+    mean: &'a mut [f64],
+    gaussian: &'a mut [f64],
+    first: &'a mut [f64],
+    second: &'a mut [f64],
+    quality: &'a mut [Quality],
+    value: &'a mut [f64],
+}
+
+impl Chunk<'_> {
+    #[inline]
+    fn put(&mut self, n: usize, sample: Vec3, s: &Sample, phi: f64) {
+        self.samples[n] = sample;
+        self.positions[n] = sample + s.displacement;
+        self.normals[n] = s.normal;
+        self.mean[n] = s.mean;
+        self.gaussian[n] = s.gaussian;
+        self.first[n] = s.k1;
+        self.second[n] = s.k2;
+        self.quality[n] = s.quality;
+        self.value[n] = phi;
+    }
+}
+
+fn split_by<'a, T>(mut rest: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(counts.len());
+    for &n in counts {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(n);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+/// A field of `total` zeroed samples and its per-tile chunks.
+fn allocate(dimension: u8, total: usize, method: String) -> CurvatureField {
+    CurvatureField {
+        dimension,
+        positions: vec![Vec3::zeros(); total],
+        sample_positions: Some(vec![Vec3::zeros(); total]),
+        normals: vec![Vec3::zeros(); total],
+        mean: vec![0.0; total],
+        gaussian: vec![0.0; total],
+        principal_first: vec![0.0; total],
+        principal_second: vec![0.0; total],
+        directions: None,
+        quality: vec![Quality::GOOD; total],
+        extra: vec![ScalarField {
+            name: LEVEL_SET_VALUE.into(),
+            values: vec![0.0; total],
+        }],
+        method,
+    }
+}
+
+fn chunks<'a>(field: &'a mut CurvatureField, counts: &[usize]) -> Vec<Chunk<'a>> {
+    let CurvatureField {
+        positions,
+        sample_positions,
+        normals,
+        mean,
+        gaussian,
+        principal_first,
+        principal_second,
+        quality,
+        extra,
+        ..
+    } = field;
+    let samples = sample_positions.get_or_insert_with(Vec::new);
+    let value = &mut extra[0].values;
+    let mut parts = (
+        split_by(positions, counts).into_iter(),
+        split_by(samples, counts).into_iter(),
+        split_by(normals, counts).into_iter(),
+        split_by(mean, counts).into_iter(),
+        split_by(gaussian, counts).into_iter(),
+        split_by(principal_first, counts).into_iter(),
+        split_by(principal_second, counts).into_iter(),
+        split_by(quality, counts).into_iter(),
+        split_by(value, counts).into_iter(),
+    );
+    let mut out = Vec::with_capacity(counts.len());
+    while let (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f), Some(g), Some(h), Some(i)) = (
+        parts.0.next(),
+        parts.1.next(),
+        parts.2.next(),
+        parts.3.next(),
+        parts.4.next(),
+        parts.5.next(),
+        parts.6.next(),
+        parts.7.next(),
+        parts.8.next(),
+    ) {
+        out.push(Chunk {
+            positions: a,
+            samples: b,
+            normals: c,
+            mean: d,
+            gaussian: e,
+            first: f,
+            second: g,
+            quality: h,
+            value: i,
+        });
+    }
+    out
+}
+
+fn no_surface() -> Error {
+    Error::Empty(
+        "the level set has no surface points: no sign change between neighbouring grid points \
+         inside the grid or band"
+            .into(),
+    )
+}
+
+/// Per-tile surface masks of a 3D grid (bit `x + 8y` of word `z`), in parallel.
+fn masks3<G: LevelSetGrid3 + ?Sized>(grid: &G) -> Vec<[u64; TILE]> {
+    (0..grid.tile_count())
+        .into_par_iter()
+        .map_init(
+            || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+            |block, t| {
+                grid.gather(t, block);
+                surface_mask3(block)
+            },
+        )
+        .collect()
+}
+
+/// Grid indices of the surface points of a 3D grid (see the module docs for the definition), in
+/// the order the estimators report them.
+pub fn surface_points_3d<G: LevelSetGrid3 + ?Sized>(grid: &G) -> Vec<[i64; 3]> {
+    let mut out = Vec::new();
+    for (t, mask) in masks3(grid).iter().enumerate() {
+        let o = grid.tile_origin(t);
+        for (z, &word) in mask.iter().enumerate() {
+            for_each_bit(word, |bit| {
+                out.push([
+                    o[0] + (bit % TILE) as i64,
+                    o[1] + (bit / TILE) as i64,
+                    o[2] + z as i64,
+                ])
+            });
+        }
+    }
+    out
+}
+
+#[inline]
+fn for_each_bit(mut word: u64, mut f: impl FnMut(usize)) {
+    while word != 0 {
+        let bit = word.trailing_zeros() as usize;
+        f(bit);
+        word &= word - 1;
+    }
+}
+
+/// Curvature of the zero level set of a 3D grid at its surface points; see the module docs.
+///
+/// Errors: invalid parameters; [`Error::Empty`] when the grid has no surface point.
+pub fn curvature_3d<G: LevelSetGrid3 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+) -> Result<CurvatureField> {
+    curvature_3d_with_progress(grid, params, &NoProgress)
+}
+
+/// [`curvature_3d`] reporting progress (two stages, counted in tiles).
+pub fn curvature_3d_with_progress<G: LevelSetGrid3 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+    progress: &dyn Progress,
+) -> Result<CurvatureField> {
+    let setup = Setup::new(params, grid.spacing())?;
+    progress.start("finding surface points", grid.tile_count() as u64);
+    let masks = masks3(grid);
+    progress.advance(masks.len() as u64);
+    progress.finish();
+    let counts: Vec<usize> = masks
+        .iter()
+        .map(|m| m.iter().map(|w| w.count_ones() as usize).sum())
+        .collect();
+    let total: usize = counts.iter().sum();
+    if total == 0 {
+        return Err(no_surface());
+    }
+    let mut field = allocate(3, total, format!("level-set/{}", params.method.name()));
+    let work: Vec<(usize, Chunk)> = chunks(&mut field, &counts)
+        .into_iter()
+        .enumerate()
+        .filter(|(t, _)| counts[*t] > 0)
+        .collect();
+    progress.start("level-set curvature", work.len() as u64);
+    let h = grid.spacing();
+    let origin = grid.origin();
+    work.into_par_iter().for_each_init(
+        || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+        |block: &mut Box<Block3>, (t, mut chunk)| {
+            grid.gather(t, block);
+            let o = grid.tile_origin(t);
+            let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
+            let mut n = 0;
+            for (z, &word) in masks[t].iter().enumerate() {
+                for_each_bit(word, |bit| {
+                    let (x, y) = (bit % TILE, bit / TILE);
+                    let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
+                    let s = evaluate3(block, c, &setup);
+                    let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
+                    chunk.put(n, p, &s, block[c]);
+                    n += 1;
+                });
+            }
+            progress.advance(1);
+        },
+    );
+    progress.finish();
+    if !params.level_set_value {
+        field.extra.clear();
+    }
+    field.validate()?;
+    Ok(field)
+}
+
+/// Per-tile surface masks of a 2D grid (bit `x + 8y`), in parallel.
+fn masks2<G: LevelSetGrid2 + ?Sized>(grid: &G) -> Vec<u64> {
+    (0..grid.tile_count())
+        .into_par_iter()
+        .map_init(
+            || Box::new([0.0; BLOCK * BLOCK]),
+            |block, t| {
+                grid.gather(t, block);
+                surface_mask2(block)
+            },
+        )
+        .collect()
+}
+
+/// Grid indices of the surface points of a 2D grid, in the order the estimators report them.
+pub fn surface_points_2d<G: LevelSetGrid2 + ?Sized>(grid: &G) -> Vec<[i64; 2]> {
+    let mut out = Vec::new();
+    for (t, &mask) in masks2(grid).iter().enumerate() {
+        let o = grid.tile_origin(t);
+        for_each_bit(mask, |bit| {
+            out.push([o[0] + (bit % TILE) as i64, o[1] + (bit / TILE) as i64])
+        });
+    }
+    out
+}
+
+/// Curvature of the zero level set of a 2D grid (a curve in the z = 0 plane) at its surface
+/// points. As the field's docs say, `mean` and `principal_first` hold κ (positive on a circle
+/// with outward normals), `gaussian` and `principal_second` are zero.
+///
+/// Errors: invalid parameters; [`Error::Empty`] when the grid has no surface point.
+pub fn curvature_2d<G: LevelSetGrid2 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+) -> Result<CurvatureField> {
+    curvature_2d_with_progress(grid, params, &NoProgress)
+}
+
+/// [`curvature_2d`] reporting progress (two stages, counted in tiles).
+pub fn curvature_2d_with_progress<G: LevelSetGrid2 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+    progress: &dyn Progress,
+) -> Result<CurvatureField> {
+    let setup = Setup::new(params, grid.spacing())?;
+    progress.start("finding surface points", grid.tile_count() as u64);
+    let masks = masks2(grid);
+    progress.advance(masks.len() as u64);
+    progress.finish();
+    let counts: Vec<usize> = masks.iter().map(|m| m.count_ones() as usize).collect();
+    let total: usize = counts.iter().sum();
+    if total == 0 {
+        return Err(no_surface());
+    }
+    let mut field = allocate(2, total, format!("level-set-2d/{}", params.method.name()));
+    let work: Vec<(usize, Chunk)> = chunks(&mut field, &counts)
+        .into_iter()
+        .enumerate()
+        .filter(|(t, _)| counts[*t] > 0)
+        .collect();
+    progress.start("level-set curvature", work.len() as u64);
+    let h = grid.spacing();
+    let origin = grid.origin();
+    work.into_par_iter().for_each_init(
+        || Box::new([0.0; BLOCK * BLOCK]),
+        |block: &mut Box<Block2>, (t, mut chunk)| {
+            grid.gather(t, block);
+            let o = grid.tile_origin(t);
+            let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
+            let mut n = 0;
+            for_each_bit(masks[t], |bit| {
+                let (x, y) = (bit % TILE, bit / TILE);
+                let c = (x + 1) + BLOCK * (y + 1);
+                let s = evaluate2(block, c, &setup);
+                let p = base + Vec2::new(x as f64, y as f64) * h;
+                chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
+                n += 1;
+            });
+            progress.advance(1);
+        },
+    );
+    progress.finish();
+    if !params.level_set_value {
+        field.extra.clear();
+    }
+    field.validate()?;
+    Ok(field)
+}
+
+/// Offset correction and resolution bound shared by 2D and 3D: takes H and K of the level set
+/// through the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero
+/// level set with κ1, κ2 and the flags.
+#[inline]
+fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+    let mut quality = Quality::GOOD;
+    let (mut h, mut k) = (mean, gaussian);
+    if d != 0.0 {
+        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
+        let (k1, k2, _) = principal_from_mean_gaussian(h, k);
+        if setup.correct && distance && d.abs() * k1.abs().max(k2.abs()) <= 0.5 {
+            let pi = 1.0 - 2.0 * d * h + d * d * k;
+            h = (h - d * k) / pi;
+            k /= pi;
+        } else {
+            quality |= Quality::NOT_CORRECTED_TO_SURFACE;
+        }
+    }
+    let (mut k1, mut k2, clamped) = principal_from_mean_gaussian(h, k);
+    if clamped {
+        quality |= Quality::CLAMPED_DISCRIMINANT;
+    }
+    let limit = 1.0 / setup.h;
+    if k1.abs() > limit || k2.abs() > limit {
+        quality |= Quality::BEYOND_RESOLUTION;
+        if setup.clamp {
+            k1 = k1.clamp(-limit, limit);
+            k2 = k2.clamp(-limit, limit);
+            h = 0.5 * (k1 + k2);
+            k = k1 * k2;
+        }
+    }
+    Sample {
+        normal: Vec3::zeros(),
+        displacement: Vec3::zeros(),
+        mean: h,
+        gaussian: k,
+        k1,
+        k2,
+        quality,
+    }
+}
+
+/// 2D version of [`finish`]: κ₀ = κ/(1 − dκ).
+#[inline]
+fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+    let mut quality = Quality::GOOD;
+    let mut kappa = kappa;
+    if d != 0.0 {
+        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
+        if setup.correct && distance && (d * kappa).abs() <= 0.5 {
+            kappa /= 1.0 - d * kappa;
+        } else {
+            quality |= Quality::NOT_CORRECTED_TO_SURFACE;
+        }
+    }
+    let limit = 1.0 / setup.h;
+    if kappa.abs() > limit {
+        quality |= Quality::BEYOND_RESOLUTION;
+        if setup.clamp {
+            kappa = kappa.clamp(-limit, limit);
+        }
+    }
+    Sample {
+        normal: Vec3::zeros(),
+        displacement: Vec3::zeros(),
+        mean: kappa,
+        gaussian: 0.0,
+        k1: kappa,
+        k2: 0.0,
+        quality,
+    }
+}
+
+#[cfg(test)]
+mod tests;
