@@ -1,1 +1,646 @@
 //! Triangle meshes with the connectivity the discrete operators need.
+//!
+//! A [`TriMesh`] holds flat vertex positions and triangle indices, plus connectivity built once in
+//! linear time:
+//!
+//! - **vertex → incident faces** as a compressed (CSR) list, faces in ascending order, so every
+//!   per-vertex gather visits faces in the same order regardless of thread count;
+//! - **edges and their opposite angles** implicitly: an edge `(i, j)` is shared by at most two
+//!   faces of the vertex fan of `i`, and its two opposite angles are the corners of those faces
+//!   that are neither `i` nor `j`. The estimators precompute per-face corner quantities
+//!   (cotangents, angles) and gather them through the vertex → face list, which is what Meyer et
+//!   al. (2003) need and avoids an explicit edge table;
+//! - per-vertex topology flags ([`Quality::BOUNDARY`], [`Quality::NON_MANIFOLD`],
+//!   [`Quality::DEGENERATE`], [`Quality::TOO_FEW_NEIGHBOURS`]) and a [`MeshReport`] counting
+//!   boundary edges, non-manifold edges and vertices, inconsistently oriented edges, isolated
+//!   vertices, duplicate and degenerate faces.
+//!
+//! The per-vertex analysis walks each vertex's link (the ring of opposite edges of its incident
+//! faces): a manifold vertex has a link that is one path (boundary vertex) or one cycle (interior
+//! vertex). Anything else — an edge used by three faces, two fans touching at a vertex ("bow
+//! tie"), two faces that disagree on orientation — marks the vertex non-manifold, and the
+//! estimators report it invalid rather than computing a value that means nothing.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+
+use crate::{Error, Quality, Result, Vec3};
+
+/// Relative area below which a face counts as degenerate (zero area): `2·area ≤ DEGENERATE_RATIO
+/// · (longest edge)²`, i.e. the triangle's smallest angle is below about 1e-12 rad. Such faces
+/// have no well-defined normal or cotangents; their vertices are flagged
+/// [`Quality::DEGENERATE`].
+pub const DEGENERATE_RATIO: f64 = 1e-12;
+
+/// What the connectivity build found. Counts, not errors: a mesh with boundary or non-manifold
+/// parts is still usable, the affected vertices are flagged.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MeshReport {
+    /// Number of vertices.
+    pub vertices: usize,
+    /// Number of triangles.
+    pub faces: usize,
+    /// Number of distinct (undirected) edges.
+    pub edges: usize,
+    /// Edges used by exactly one face.
+    pub boundary_edges: usize,
+    /// Edges used by three or more faces.
+    pub non_manifold_edges: usize,
+    /// Edges used by two faces that traverse it in the same direction (inconsistent orientation).
+    pub inconsistent_edges: usize,
+    /// Vertices whose link is not a single path or cycle (includes the ends of non-manifold and
+    /// inconsistent edges, and bow-tie vertices).
+    pub non_manifold_vertices: usize,
+    /// Vertices used by no face.
+    pub isolated_vertices: usize,
+    /// Faces with the same three vertices as an earlier face (either orientation).
+    pub duplicate_faces: usize,
+    /// Faces with a repeated vertex index or (near) zero area.
+    pub degenerate_faces: usize,
+    /// Vertices on a boundary edge.
+    pub boundary_vertices: usize,
+}
+
+impl MeshReport {
+    /// True when the mesh is a closed, consistently oriented 2-manifold without defects.
+    pub fn is_closed_manifold(&self) -> bool {
+        self.boundary_edges == 0 && self.is_clean()
+    }
+
+    /// True when no defect was found (boundaries allowed).
+    pub fn is_clean(&self) -> bool {
+        self.non_manifold_edges == 0
+            && self.inconsistent_edges == 0
+            && self.non_manifold_vertices == 0
+            && self.isolated_vertices == 0
+            && self.duplicate_faces == 0
+            && self.degenerate_faces == 0
+    }
+}
+
+/// A triangle mesh with vertex → face connectivity and per-vertex topology flags.
+#[derive(Debug, Clone)]
+pub struct TriMesh {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    face_offsets: Vec<u32>,
+    vertex_faces: Vec<u32>,
+    vertex_flags: Vec<Quality>,
+    face_degenerate: Vec<bool>,
+    report: MeshReport,
+}
+
+impl TriMesh {
+    /// Builds a mesh and its connectivity in time linear in the mesh size (plus the squared
+    /// vertex valence, which is bounded for real meshes).
+    ///
+    /// Errors: no vertices or no faces ([`Error::Empty`]), more than `u32::MAX` vertices, a face
+    /// index out of range, or a non-finite coordinate ([`Error::InvalidInput`], naming the face or
+    /// vertex). Repeated indices within a face are not an error: the face counts as degenerate.
+    pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<TriMesh> {
+        if positions.is_empty() {
+            return Err(Error::Empty("mesh has no vertices".into()));
+        }
+        if triangles.is_empty() {
+            return Err(Error::Empty("mesh has no faces".into()));
+        }
+        let n = positions.len();
+        if n > u32::MAX as usize || triangles.len() > u32::MAX as usize {
+            return Err(Error::InvalidInput(format!(
+                "mesh has {n} vertices and {} faces; at most {} of each are supported",
+                triangles.len(),
+                u32::MAX
+            )));
+        }
+        if let Some(i) = positions
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+        {
+            let p = positions[i];
+            return Err(Error::InvalidInput(format!(
+                "vertex {i} has a non-finite coordinate ({}, {}, {})",
+                p.x, p.y, p.z
+            )));
+        }
+        if let Some((f, t)) = triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
+        {
+            return Err(Error::InvalidInput(format!(
+                "face {f} refers to vertex {} but the mesh has {n} vertices (indices 0..{})",
+                t.iter().copied().max().unwrap_or(0),
+                n - 1
+            )));
+        }
+
+        // Vertex → face CSR by counting sort: linear, and faces come out in ascending order.
+        let mut face_offsets = vec![0u32; n + 1];
+        for t in &triangles {
+            for &v in t {
+                face_offsets[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            face_offsets[i + 1] += face_offsets[i];
+        }
+        let mut cursor: Vec<u32> = face_offsets[..n].to_vec();
+        let mut vertex_faces = vec![0u32; triangles.len() * 3];
+        for (f, t) in triangles.iter().enumerate() {
+            for (c, &v) in t.iter().enumerate() {
+                // A face with a repeated index lists itself once per occurrence; skip repeats.
+                if t[..c].contains(&v) {
+                    continue;
+                }
+                let slot = &mut cursor[v as usize];
+                vertex_faces[*slot as usize] = f as u32;
+                *slot += 1;
+            }
+        }
+        // Repeated indices left holes at the end of some vertex lists: compact them.
+        let needs_compaction = triangles
+            .iter()
+            .any(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]);
+        if needs_compaction {
+            let mut write = 0usize;
+            let mut new_offsets = vec![0u32; n + 1];
+            for v in 0..n {
+                let start = face_offsets[v] as usize;
+                let end = cursor[v] as usize;
+                vertex_faces.copy_within(start..end, write);
+                write += end - start;
+                new_offsets[v + 1] = write as u32;
+            }
+            vertex_faces.truncate(write);
+            face_offsets = new_offsets;
+        }
+
+        let face_degenerate: Vec<bool> = triangles
+            .par_iter()
+            .map(|t| face_is_degenerate(&positions, t))
+            .collect();
+
+        let mut mesh = TriMesh {
+            positions,
+            triangles,
+            face_offsets,
+            vertex_faces,
+            vertex_flags: Vec::new(),
+            face_degenerate,
+            report: MeshReport::default(),
+        };
+        mesh.analyse();
+        Ok(mesh)
+    }
+
+    /// Per-vertex link analysis (parallel, deterministic) and the report.
+    fn analyse(&mut self) {
+        let stats: Vec<VertexStats> = (0..self.positions.len())
+            .into_par_iter()
+            .map_init(Vec::new, |scratch, v| self.vertex_stats(v as u32, scratch))
+            .collect();
+        let mut report = MeshReport {
+            vertices: self.positions.len(),
+            faces: self.triangles.len(),
+            degenerate_faces: self.face_degenerate.iter().filter(|&&d| d).count(),
+            ..MeshReport::default()
+        };
+        let mut flags = Vec::with_capacity(stats.len());
+        for s in &stats {
+            report.edges += s.edges as usize;
+            report.boundary_edges += s.boundary_edges as usize;
+            report.non_manifold_edges += s.non_manifold_edges as usize;
+            report.inconsistent_edges += s.inconsistent_edges as usize;
+            report.duplicate_faces += s.duplicate_faces as usize;
+            if s.flags.contains(Quality::NON_MANIFOLD) {
+                report.non_manifold_vertices += 1;
+            }
+            if s.flags.contains(Quality::TOO_FEW_NEIGHBOURS) {
+                report.isolated_vertices += 1;
+            }
+            if s.flags.contains(Quality::BOUNDARY) {
+                report.boundary_vertices += 1;
+            }
+            flags.push(s.flags);
+        }
+        self.vertex_flags = flags;
+        self.report = report;
+    }
+
+    /// Walks the link of vertex `v`. Edge counts are attributed to the lower-index endpoint so
+    /// that summing over vertices counts every edge once.
+    fn vertex_stats(&self, v: u32, link: &mut Vec<LinkEdge>) -> VertexStats {
+        let mut s = VertexStats::default();
+        let faces = self.faces_of(v as usize);
+        if faces.is_empty() {
+            s.flags.insert(Quality::TOO_FEW_NEIGHBOURS);
+            return s;
+        }
+        link.clear();
+        for &f in faces {
+            let t = self.triangles[f as usize];
+            if self.face_degenerate[f as usize] {
+                s.flags.insert(Quality::DEGENERATE);
+            }
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue;
+            }
+            // Rotate so that v comes first: the face (v, a, b) has half-edges v→a, a→b, b→v.
+            let (a, b) = if t[0] == v {
+                (t[1], t[2])
+            } else if t[1] == v {
+                (t[2], t[0])
+            } else {
+                (t[0], t[1])
+            };
+            // Duplicate faces: the same vertex set as an earlier face in this fan, counted at
+            // the face's lowest vertex.
+            if v < a && v < b {
+                let dup = link
+                    .iter()
+                    .any(|e| (e.a == a && e.b == b) || (e.a == b && e.b == a));
+                if dup {
+                    s.duplicate_faces += 1;
+                }
+            }
+            link.push(LinkEdge { a, b });
+        }
+        if link.is_empty() {
+            return s;
+        }
+
+        // Edge (v, w): how often w appears as `a` (half-edge v→w) and as `b` (half-edge w→v).
+        let mut manifold_edges = true;
+        let mut boundary_here = false;
+        for (i, e) in link.iter().enumerate() {
+            for w in [e.a, e.b] {
+                // Count each neighbour once: at its first occurrence in the link.
+                let seen_before = link[..i].iter().any(|x| x.a == w || x.b == w);
+                if seen_before {
+                    continue;
+                }
+                let as_a = link.iter().filter(|x| x.a == w).count();
+                let as_b = link.iter().filter(|x| x.b == w).count();
+                let total = as_a + as_b;
+                let counted_here = v < w;
+                if total == 1 {
+                    boundary_here = true;
+                    if counted_here {
+                        s.boundary_edges += 1;
+                    }
+                } else if total > 2 {
+                    manifold_edges = false;
+                    if counted_here {
+                        s.non_manifold_edges += 1;
+                    }
+                } else if as_a != 1 {
+                    manifold_edges = false;
+                    if counted_here {
+                        s.inconsistent_edges += 1;
+                    }
+                }
+                if counted_here {
+                    s.edges += 1;
+                }
+            }
+        }
+        if boundary_here {
+            s.flags.insert(Quality::BOUNDARY);
+        }
+        if !manifold_edges {
+            s.flags.insert(Quality::NON_MANIFOLD);
+            return s;
+        }
+        // All edges manifold and consistent: the link is a disjoint union of paths and cycles.
+        // Walk one component from a path end (a link edge whose `a` is no other edge's `b`) or
+        // from any edge; the vertex is manifold when the walk covers the whole link.
+        let start = link
+            .iter()
+            .position(|e| !link.iter().any(|x| x.b == e.a))
+            .unwrap_or(0);
+        let mut visited = 1usize;
+        let mut current = start;
+        while visited < link.len() {
+            let tail = link[current].b;
+            match link.iter().position(|x| x.a == tail) {
+                Some(next) if next != start => {
+                    current = next;
+                    visited += 1;
+                }
+                _ => break,
+            }
+        }
+        if visited != link.len() {
+            s.flags.insert(Quality::NON_MANIFOLD);
+        }
+        s
+    }
+
+    /// Vertex positions.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// Triangles as vertex indices, counter-clockwise seen from outside for outward normals.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of triangles.
+    pub fn face_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Faces incident to vertex `v`, ascending. Empty for an out-of-range `v`.
+    pub fn faces_of(&self, v: usize) -> &[u32] {
+        match (self.face_offsets.get(v), self.face_offsets.get(v + 1)) {
+            (Some(&s), Some(&e)) => &self.vertex_faces[s as usize..e as usize],
+            _ => &[],
+        }
+    }
+
+    /// Topology flags of every vertex: [`Quality::BOUNDARY`], [`Quality::NON_MANIFOLD`],
+    /// [`Quality::DEGENERATE`] (incident to a degenerate face), [`Quality::TOO_FEW_NEIGHBOURS`]
+    /// (isolated vertex).
+    pub fn vertex_flags(&self) -> &[Quality] {
+        &self.vertex_flags
+    }
+
+    /// Per face: true when the face has a repeated vertex or (near) zero area
+    /// (see [`DEGENERATE_RATIO`]).
+    pub fn degenerate_faces(&self) -> &[bool] {
+        &self.face_degenerate
+    }
+
+    /// What the connectivity build found.
+    pub fn report(&self) -> &MeshReport {
+        &self.report
+    }
+
+    /// The same mesh with every face's orientation reversed (normals flip).
+    pub fn flipped(&self) -> Result<TriMesh> {
+        let triangles = self.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+        TriMesh::new(self.positions.clone(), triangles)
+    }
+
+    /// Consumes the mesh and returns its positions and triangles.
+    pub fn into_parts(self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        (self.positions, self.triangles)
+    }
+}
+
+/// One edge of a vertex link: the face `(v, a, b)` seen from `v`.
+#[derive(Debug, Clone, Copy)]
+struct LinkEdge {
+    a: u32,
+    b: u32,
+}
+
+#[derive(Debug, Default, Clone, Copy)]
+struct VertexStats {
+    flags: Quality,
+    edges: u32,
+    boundary_edges: u32,
+    non_manifold_edges: u32,
+    inconsistent_edges: u32,
+    duplicate_faces: u32,
+}
+
+fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
+    if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+        return true;
+    }
+    let p0 = positions[t[0] as usize];
+    let p1 = positions[t[1] as usize];
+    let p2 = positions[t[2] as usize];
+    let e0 = p1 - p0;
+    let e1 = p2 - p0;
+    let e2 = p2 - p1;
+    let longest = e0
+        .norm_squared()
+        .max(e1.norm_squared())
+        .max(e2.norm_squared());
+    let twice_area = e0.cross(&e1).norm();
+    longest == 0.0 || twice_area <= DEGENERATE_RATIO * longest
+}
+
+/// Merges vertices closer than `tolerance` (world units) and rewrites the triangles to use the
+/// merged indices. STL stores every triangle with its own three corners, so without welding there
+/// is no connectivity at all.
+///
+/// Uses a hash grid with cells of size `tolerance`: each vertex is compared with the
+/// representatives in its cell and the 26 around it, so the work is linear for any input that is
+/// not pathologically clustered. The first vertex (in input order) of a cluster becomes its
+/// representative, so the result is deterministic. `tolerance == 0` merges only bit-identical
+/// positions. Returns the welded positions and triangles; faces that collapse (two corners
+/// merged) are kept and later reported as degenerate by [`TriMesh::new`].
+pub fn weld_vertices(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    tolerance: f64,
+) -> Result<(Vec<Vec3>, Vec<[u32; 3]>)> {
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        return Err(Error::parameter(
+            "weld_tolerance",
+            format!("must be finite and ≥ 0, got {tolerance}"),
+        ));
+    }
+    if let Some(i) = positions
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+    {
+        return Err(Error::InvalidInput(format!(
+            "vertex {i} has a non-finite coordinate"
+        )));
+    }
+    let mut remap = vec![0u32; positions.len()];
+    let mut welded: Vec<Vec3> = Vec::new();
+    if tolerance == 0.0 {
+        let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len() / 4);
+        for (i, p) in positions.iter().enumerate() {
+            // +0.0 and −0.0 are the same point.
+            let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
+            let id = *seen.entry(key).or_insert_with(|| {
+                welded.push(*p);
+                (welded.len() - 1) as u32
+            });
+            remap[i] = id;
+        }
+    } else {
+        let cell = |p: &Vec3| -> [i64; 3] {
+            [
+                (p.x / tolerance).floor() as i64,
+                (p.y / tolerance).floor() as i64,
+                (p.z / tolerance).floor() as i64,
+            ]
+        };
+        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(positions.len() / 4);
+        let tol2 = tolerance * tolerance;
+        for (i, p) in positions.iter().enumerate() {
+            let c = cell(p);
+            let mut found = None;
+            'search: for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        if let Some(ids) = grid.get(&key) {
+                            for &id in ids {
+                                if (welded[id as usize] - p).norm_squared() <= tol2 {
+                                    found = Some(found.map_or(id, |f: u32| f.min(id)));
+                                }
+                            }
+                        }
+                        if found.is_some() && dx == 1 && dy == 1 && dz == 1 {
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            let id = match found {
+                Some(id) => id,
+                None => {
+                    welded.push(*p);
+                    let id = (welded.len() - 1) as u32;
+                    grid.entry(c).or_default().push(id);
+                    id
+                }
+            };
+            remap[i] = id;
+        }
+    }
+    let mut out = Vec::with_capacity(triangles.len());
+    for (f, t) in triangles.iter().enumerate() {
+        let mut w = [0u32; 3];
+        for (k, &v) in t.iter().enumerate() {
+            w[k] = *remap.get(v as usize).ok_or_else(|| {
+                Error::InvalidInput(format!(
+                    "face {f} refers to vertex {v} but there are {} vertices",
+                    positions.len()
+                ))
+            })?;
+        }
+        out.push(w);
+    }
+    Ok((welded, out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tetrahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p = vec![
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(1.0, -1.0, -1.0),
+            Vec3::new(-1.0, 1.0, -1.0),
+            Vec3::new(-1.0, -1.0, 1.0),
+        ];
+        let t = vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]];
+        (p, t)
+    }
+
+    #[test]
+    fn closed_tetrahedron_is_a_clean_manifold() {
+        let (p, t) = tetrahedron();
+        let m = TriMesh::new(p, t).unwrap();
+        let r = m.report();
+        assert!(r.is_closed_manifold(), "{r:?}");
+        assert_eq!(r.edges, 6);
+        assert!(m.vertex_flags().iter().all(|q| q.is_good()));
+        assert_eq!(m.faces_of(0), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn open_fan_has_boundary_and_isolated_vertex_is_reported() {
+        let (mut p, mut t) = tetrahedron();
+        t.pop();
+        p.push(Vec3::new(5.0, 5.0, 5.0));
+        let m = TriMesh::new(p, t).unwrap();
+        let r = m.report();
+        assert_eq!(r.boundary_edges, 3);
+        assert_eq!(r.boundary_vertices, 3);
+        assert_eq!(r.isolated_vertices, 1);
+        assert!(m.vertex_flags()[0].is_good());
+        assert!(m.vertex_flags()[1].contains(Quality::BOUNDARY));
+        assert!(m.vertex_flags()[4].contains(Quality::TOO_FEW_NEIGHBOURS));
+    }
+
+    #[test]
+    fn non_manifold_edge_duplicate_and_degenerate_faces_are_counted() {
+        let (mut p, mut t) = tetrahedron();
+        // A third face on edge (0, 1), a duplicate of face 0 reversed, and a collapsed face.
+        p.push(Vec3::new(3.0, 0.0, 0.0));
+        t.push([0, 1, 4]);
+        t.push([0, 2, 1]);
+        t.push([2, 2, 3]);
+        let m = TriMesh::new(p, t).unwrap();
+        let r = m.report();
+        assert!(r.non_manifold_edges >= 1, "{r:?}");
+        assert_eq!(r.duplicate_faces, 1, "{r:?}");
+        assert_eq!(r.degenerate_faces, 1, "{r:?}");
+        assert!(m.vertex_flags()[0].contains(Quality::NON_MANIFOLD));
+        assert!(m.vertex_flags()[2].contains(Quality::DEGENERATE));
+    }
+
+    #[test]
+    fn bow_tie_vertex_is_non_manifold() {
+        // Two tetrahedra sharing only vertex 0.
+        let (mut p, mut t) = tetrahedron();
+        for i in 1..4 {
+            p.push(p[0] * 2.0 - p[i]);
+        }
+        for tri in tetrahedron().1 {
+            t.push(tri.map(|v| if v == 0 { 0 } else { v + 3 }));
+        }
+        let m = TriMesh::new(p, t).unwrap();
+        assert!(m.vertex_flags()[0].contains(Quality::NON_MANIFOLD));
+        assert!(m.vertex_flags()[1].is_good());
+    }
+
+    #[test]
+    fn inconsistent_orientation_is_reported() {
+        let (p, mut t) = tetrahedron();
+        t[0] = [0, 2, 1];
+        let m = TriMesh::new(p, t).unwrap();
+        assert_eq!(m.report().inconsistent_edges, 3);
+    }
+
+    #[test]
+    fn bad_input_is_a_clear_error() {
+        let (p, t) = tetrahedron();
+        let e = TriMesh::new(p.clone(), vec![[0, 1, 7]]).unwrap_err();
+        assert!(e.to_string().contains("face 0 refers to vertex 7"), "{e}");
+        let mut q = p.clone();
+        q[2].y = f64::NAN;
+        let e = TriMesh::new(q, t.clone()).unwrap_err();
+        assert!(e.to_string().contains("vertex 2"), "{e}");
+        assert!(matches!(TriMesh::new(vec![], t), Err(Error::Empty(_))));
+        assert!(matches!(TriMesh::new(p, vec![]), Err(Error::Empty(_))));
+    }
+
+    #[test]
+    fn welding_merges_close_duplicates_only() {
+        let p = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0 + 1e-9, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, -0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        let t = vec![[0, 1, 2], [3, 5, 4]];
+        let (w, wt) = weld_vertices(&p, &t, 1e-6).unwrap();
+        assert_eq!(w.len(), 4);
+        assert_eq!(wt, vec![[0, 1, 2], [1, 3, 2]]);
+        let (w0, wt0) = weld_vertices(&p, &t, 0.0).unwrap();
+        assert_eq!(w0.len(), 5);
+        assert_eq!(wt0[1], [3, 4, 2]);
+        assert!(weld_vertices(&p, &t, f64::NAN).is_err());
+    }
+}
