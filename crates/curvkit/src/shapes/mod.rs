@@ -45,3 +45,5 @@ pub trait Shape3: Send + Sync {
     /// Unbounded surfaces (plane, cylinder, saddle) return the patch their constructor was given.
     fn bounds(&self) -> (Vec3, Vec3);
 }
+
+pub mod mesh;
