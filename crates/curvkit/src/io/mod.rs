@@ -2,5 +2,9 @@
 
 pub mod mesh_formats;
 pub mod npy;
+pub mod obj;
+pub mod off;
+pub mod ply;
 pub mod point_formats;
+pub mod stl;
 pub mod vtk;

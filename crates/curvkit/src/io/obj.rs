@@ -1,0 +1,135 @@
+//! Wavefront OBJ read (geometry only).
+//!
+//! A small own reader (the `tobj` crate is fine, but curvkit needs only `v` and `f` and wants
+//! line-numbered errors): `v x y z [w]` vertices, `f` faces whose corners are `i`, `i/t`, `i//n`
+//! or `i/t/n` with 1-based or negative (relative) indices. Polygons are fan-triangulated
+//! (`c0 ck ck+1`) and counted. Texture coordinates, `vn` normals (per corner in OBJ, not per
+//! vertex), groups, materials, lines and points are ignored.
+
+use std::path::Path;
+
+use crate::{Error, Result, Vec3};
+
+const FMT: &str = "OBJ";
+
+/// Vertices, triangles and the number of fan-triangulated polygons of an OBJ file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObjData {
+    pub positions: Vec<Vec3>,
+    pub faces: Vec<[u32; 3]>,
+    pub triangulated_polygons: usize,
+}
+
+/// Reads an OBJ file.
+pub fn read_obj(path: &Path) -> Result<ObjData> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_obj(&text)
+}
+
+/// Parses OBJ text.
+pub fn parse_obj(text: &str) -> Result<ObjData> {
+    let mut data = ObjData::default();
+    let mut corners: Vec<u32> = Vec::new();
+    // Faces may refer to vertices defined later; check indices at the end, remembering a line.
+    let mut max_ref: Option<(usize, usize)> = None;
+    for (n, line) in text.lines().enumerate() {
+        let line_no = n + 1;
+        let at = || format!("line {line_no}");
+        let mut w = line.split_ascii_whitespace();
+        match w.next() {
+            Some("v") => {
+                let mut c = [0.0; 3];
+                for slot in &mut c {
+                    *slot = w
+                        .next()
+                        .and_then(|s| s.parse::<f64>().ok())
+                        .ok_or_else(|| Error::format_at(FMT, "vertex needs three numbers", at()))?;
+                }
+                data.positions.push(Vec3::new(c[0], c[1], c[2]));
+            }
+            Some("f") => {
+                corners.clear();
+                for token in w {
+                    let first = token.split('/').next().unwrap_or("");
+                    let i: i64 = first.parse().map_err(|_| {
+                        Error::format_at(FMT, format!("bad face corner `{token}`"), at())
+                    })?;
+                    let idx = if i > 0 {
+                        i - 1
+                    } else if i < 0 {
+                        data.positions.len() as i64 + i
+                    } else {
+                        -1
+                    };
+                    if idx < 0 || idx > u32::MAX as i64 {
+                        return Err(Error::format_at(
+                            FMT,
+                            format!("face corner index {i} is out of range"),
+                            at(),
+                        ));
+                    }
+                    let idx = idx as usize;
+                    if max_ref.is_none_or(|(m, _)| idx > m) {
+                        max_ref = Some((idx, line_no));
+                    }
+                    corners.push(idx as u32);
+                }
+                if corners.len() < 3 {
+                    return Err(Error::format_at(
+                        FMT,
+                        format!("face has {} corners; at least 3 are needed", corners.len()),
+                        at(),
+                    ));
+                }
+                for j in 1..corners.len() - 1 {
+                    data.faces.push([corners[0], corners[j], corners[j + 1]]);
+                }
+                if corners.len() > 3 {
+                    data.triangulated_polygons += 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some((m, line)) = max_ref {
+        if m >= data.positions.len() {
+            return Err(Error::format_at(
+                FMT,
+                format!(
+                    "face refers to vertex {} but the file has {}",
+                    m + 1,
+                    data.positions.len()
+                ),
+                format!("line {line}"),
+            ));
+        }
+    }
+    Ok(data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_vertices_faces_and_polygons() {
+        let text = "# cube side\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\n\
+g side\nusemtl x\nf 1/1/1 2/2/1 3//1 4\nf -4 -2 -1\n";
+        let d = parse_obj(text).unwrap();
+        assert_eq!(d.positions.len(), 4);
+        assert_eq!(d.faces, vec![[0, 1, 2], [0, 2, 3], [0, 2, 3]]);
+        assert_eq!(d.triangulated_polygons, 1);
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        let e = parse_obj("v 0 0 0\nv 1 0 0\nf 1 2 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vertex 3") && e.contains("line 3"), "{e}");
+        assert!(parse_obj("v 0 0\n").is_err());
+        assert!(parse_obj("v 0 0 0\nf 1 0 1\n").is_err());
+        assert!(parse_obj("v 0 0 0\nv 1 0 0\nf 1 2\n").is_err());
+        assert!(parse_obj("v 0 0 0\nf a b c\n").is_err());
+    }
+}

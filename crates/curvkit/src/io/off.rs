@@ -1,0 +1,207 @@
+//! OFF (Object File Format) read and write, ASCII.
+//!
+//! Read: the `OFF` keyword (also `COFF`, `NOFF`, `CNOFF`: extra per-vertex columns such as
+//! colours or normals are ignored), optionally followed by the counts on the same line, `#`
+//! comments, then `nv` vertex lines and `nf` face lines `n i0 … i(n−1) [colour]`. Polygons are
+//! fan-triangulated (`i0 ik ik+1`); the number of such polygons is returned. Binary OFF is not
+//! supported. Write: `OFF`, the counts, full-precision coordinates and triangles.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::{Error, Result, Vec3};
+
+const FMT: &str = "OFF";
+
+/// Vertices, triangles and the number of fan-triangulated polygons of an OFF file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OffData {
+    pub positions: Vec<Vec3>,
+    pub faces: Vec<[u32; 3]>,
+    pub triangulated_polygons: usize,
+}
+
+/// Reads an OFF file.
+pub fn read_off(path: &Path) -> Result<OffData> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_off(&text)
+}
+
+/// Parses OFF text.
+pub fn parse_off(text: &str) -> Result<OffData> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(n, l)| (n + 1, l.split('#').next().unwrap_or("").trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let (n0, first) = lines
+        .next()
+        .ok_or_else(|| Error::format(FMT, "file is empty"))?;
+    let mut words = first.split_ascii_whitespace();
+    let keyword = words.next().unwrap_or("");
+    let base = keyword
+        .trim_start_matches("ST")
+        .trim_start_matches('C')
+        .trim_start_matches('N');
+    if base != "OFF" {
+        return Err(Error::format_at(
+            FMT,
+            format!("expected the keyword `OFF`, found `{keyword}`"),
+            format!("line {n0}"),
+        ));
+    }
+    if words.clone().next() == Some("BINARY") {
+        return Err(Error::Unsupported("binary OFF".into()));
+    }
+    let mut rest: Vec<&str> = words.collect();
+    let mut counts_line = n0;
+    if rest.is_empty() {
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| Error::format(FMT, "file ends before the vertex and face counts"))?;
+        rest = l.split_ascii_whitespace().collect();
+        counts_line = n;
+    }
+    let count = |i: usize| -> Result<usize> {
+        rest.get(i)
+            .and_then(|w| w.parse::<usize>().ok())
+            .ok_or_else(|| {
+                Error::format_at(FMT, "bad vertex/face counts", format!("line {counts_line}"))
+            })
+    };
+    let (nv, nf) = (count(0)?, count(1)?);
+    let mut data = OffData {
+        positions: Vec::with_capacity(nv.min(text.len() / 6)),
+        faces: Vec::with_capacity(nf.min(text.len() / 8)),
+        triangulated_polygons: 0,
+    };
+    for i in 0..nv {
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| Error::format(FMT, format!("file ends after {i} of {nv} vertices")))?;
+        let mut w = l.split_ascii_whitespace().map(str::parse::<f64>);
+        let mut c = [0.0; 3];
+        for slot in &mut c {
+            *slot = match w.next() {
+                Some(Ok(v)) => v,
+                _ => {
+                    return Err(Error::format_at(
+                        FMT,
+                        "vertex line needs three numbers",
+                        format!("line {n}"),
+                    ));
+                }
+            };
+        }
+        data.positions.push(Vec3::new(c[0], c[1], c[2]));
+    }
+    let mut corners: Vec<u32> = Vec::new();
+    for f in 0..nf {
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| Error::format(FMT, format!("file ends after {f} of {nf} faces")))?;
+        let at = || format!("line {n}");
+        let mut w = l.split_ascii_whitespace();
+        let k = w
+            .next()
+            .and_then(|s| s.parse::<usize>().ok())
+            .ok_or_else(|| {
+                Error::format_at(FMT, "face line must start with its corner count", at())
+            })?;
+        if k < 3 {
+            return Err(Error::format_at(
+                FMT,
+                format!("face {f} has {k} corners; at least 3 are needed"),
+                at(),
+            ));
+        }
+        corners.clear();
+        for _ in 0..k {
+            let v = w
+                .next()
+                .and_then(|s| s.parse::<usize>().ok())
+                .ok_or_else(|| Error::format_at(FMT, "face line has too few indices", at()))?;
+            if v >= nv {
+                return Err(Error::format_at(
+                    FMT,
+                    format!("face {f} refers to vertex {v} but there are {nv}"),
+                    at(),
+                ));
+            }
+            corners.push(v as u32);
+        }
+        for j in 1..k - 1 {
+            data.faces.push([corners[0], corners[j], corners[j + 1]]);
+        }
+        if k > 3 {
+            data.triangulated_polygons += 1;
+        }
+    }
+    Ok(data)
+}
+
+/// Writes positions and triangles as ASCII OFF (shortest round-trip decimal coordinates).
+pub fn write_off(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<()> {
+    std::fs::write(path, encode_off(positions, faces)?).map_err(|e| Error::io(path, e))
+}
+
+/// OFF text for positions and triangles.
+pub fn encode_off(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<String> {
+    if let Some(f) = faces
+        .iter()
+        .position(|t| t.iter().any(|&v| v as usize >= positions.len()))
+    {
+        return Err(Error::InvalidInput(format!(
+            "face {f} refers to a vertex outside 0..{}",
+            positions.len()
+        )));
+    }
+    let mut s = String::with_capacity(32 * (positions.len() + faces.len()) + 32);
+    let _ = writeln!(s, "OFF\n{} {} 0", positions.len(), faces.len());
+    for p in positions {
+        let _ = writeln!(s, "{} {} {}", p.x, p.y, p.z);
+    }
+    for t in faces {
+        let _ = writeln!(s, "3 {} {} {}", t[0], t[1], t[2]);
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_polygons() {
+        let p = vec![
+            Vec3::new(0.1, 0.2, 0.3),
+            Vec3::x(),
+            Vec3::y(),
+            Vec3::new(1.0, 1.0, -1e-17),
+        ];
+        let f = vec![[0, 1, 2], [1, 3, 2]];
+        let back = parse_off(&encode_off(&p, &f).unwrap()).unwrap();
+        assert_eq!(back.positions, p);
+        assert_eq!(back.faces, f);
+        let quad = "# a quad\nCOFF 4 1 0\n0 0 0 255 0 0\n1 0 0 255 0 0\n1 1 0 0 0 0\n0 1 0 0 0 0\n4 0 1 2 3 9 9 9\n";
+        let d = parse_off(quad).unwrap();
+        assert_eq!(d.faces, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(d.triangulated_polygons, 1);
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        assert!(parse_off("").is_err());
+        assert!(parse_off("PLY\n").is_err());
+        let e = parse_off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n").unwrap_err();
+        assert!(e.to_string().contains("vertex 3"), "{e}");
+        assert!(
+            parse_off("OFF\n3 1 0\n0 0 0\n1 0 0\n")
+                .unwrap_err()
+                .to_string()
+                .contains("2 of 3")
+        );
+        assert!(parse_off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n").is_err());
+        assert!(parse_off("OFF\n1 0 0\n0 x 0\n").is_err());
+    }
+}
