@@ -285,7 +285,10 @@ mod tests {
         let q = Quality::BOUNDARY | Quality::CLAMPED_DISCRIMINANT;
         assert!(q.is_valid());
         assert!(!q.is_good());
-        assert_eq!(q.names().collect::<Vec<_>>(), ["boundary", "clamped-discriminant"]);
+        assert_eq!(
+            q.names().collect::<Vec<_>>(),
+            ["boundary", "clamped-discriminant"]
+        );
         assert!(!(q | Quality::SMALL_GRADIENT).is_valid());
         assert_eq!(format!("{:?}", Quality::GOOD), "Quality(good)");
     }

@@ -1,1 +1,0 @@
-//! Point-cloud curvature: neighbourhoods, oriented normals, n-jet fitting.

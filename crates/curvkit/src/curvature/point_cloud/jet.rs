@@ -1,0 +1,392 @@
+//! Least-squares n-jets of the height function and the curvature they give (thesis §3.2;
+//! Cazals & Pouget, "Estimating differential quantities using polynomial fitting of osculating
+//! jets", CAGD 22(2), 2005).
+//!
+//! In the local PCA frame of a point `p` (tangents `t1`, `t2`, normal `n`, origin `p`) the
+//! surface near `p` is a height function `z = f(x, y)`. Its degree-`d` Taylor polynomial
+//!
+//! `J = B00 + B10 x + B01 y + ½(B20 x² + 2 B11 x y + B02 y²) + …`
+//!
+//! is fitted to the neighbourhood in the least-squares sense. The Vandermonde matrix has its
+//! columns scaled by `h^(i+j)` (`h` the neighbourhood radius), i.e. it is built in `x/h`, `y/h`:
+//! this keeps its condition number independent of the world scale. It is solved by Householder
+//! QR, never through the normal equations (which square the condition number).
+//!
+//! The curvature comes from the first and second fundamental forms of the graph at the origin
+//! with the corrected coefficients of NOTES.md item 4 (the printed table of §3.2 is wrong):
+//! `E = 1 + B10²`, `F = B10 B01`, `G = 1 + B01²`, `e = B20/W`, `f = B11/W`, `g = B02/W`,
+//! `W = sqrt(1 + B10² + B01²)`. The Weingarten map `I⁻¹ II` (thesis eq. 3.2) is made symmetric
+//! through the Cholesky factor of `I`, and its eigenpairs give κ1, κ2 and the directions. `e, f,
+//! g` are taken with respect to the graph normal `(−B10, −B01, 1)/W`, which points along the
+//! oriented normal `n`; a surface bending away from its outward normal (a sphere) then has
+//! negative `e`, and curvkit's convention (H = +1/R on a sphere with outward normals) is the
+//! negative of the Weingarten eigenvalues.
+
+use crate::{Quality, Vec3};
+
+/// Number of coefficients of a bivariate polynomial of degree `d`: `(d+1)(d+2)/2`.
+pub const fn surface_terms(degree: usize) -> usize {
+    (degree + 1) * (degree + 2) / 2
+}
+
+/// Largest supported degree.
+pub const MAX_DEGREE: usize = 4;
+const MAX_TERMS: usize = surface_terms(MAX_DEGREE);
+
+/// Curvature of one point from its jet.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JetCurvature {
+    /// Unit normal of the fitted jet at the point, on the side of the oriented input normal.
+    pub normal: Vec3,
+    pub mean: f64,
+    pub gaussian: f64,
+    pub k1: f64,
+    pub k2: f64,
+    /// World-space unit direction of κ1 (zero in 2D).
+    pub d1: Vec3,
+    /// World-space unit direction of κ2 (zero in 2D).
+    pub d2: Vec3,
+    /// Root-mean-square residual of the fit, world units.
+    pub residual: f64,
+    /// Condition estimate `max |rᵢᵢ| / min |rᵢᵢ|` of the scaled Vandermonde matrix's R factor
+    /// (a lower bound of its 2-norm condition number; large values mean a badly spread
+    /// neighbourhood).
+    pub condition: f64,
+    /// The neighbourhood radius `h`.
+    pub radius: f64,
+    pub quality: Quality,
+}
+
+/// Reusable buffers for one worker: the Vandermonde matrix (column-major) and the heights.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    a: Vec<f64>,
+    z: Vec<f64>,
+}
+
+/// Fit settings shared by all points.
+#[derive(Debug, Clone, Copy)]
+pub struct FitSettings {
+    pub degree: usize,
+    pub dimension: u8,
+    /// Condition estimate above which [`Quality::ILL_CONDITIONED`] is set.
+    pub max_condition: f64,
+}
+
+impl FitSettings {
+    /// Unknowns of the fit.
+    pub fn terms(&self) -> usize {
+        if self.dimension == 2 {
+            self.degree + 1
+        } else {
+            surface_terms(self.degree)
+        }
+    }
+}
+
+/// Fits the jet of point `list[0]` over `list` in the frame with unit normal `normal` and
+/// returns its curvature. `normal` must be non-zero.
+pub fn fit_point(
+    points: &[Vec3],
+    list: &[u32],
+    normal: Vec3,
+    settings: &FitSettings,
+    ws: &mut Workspace,
+) -> JetCurvature {
+    let invalid = |q: Quality| JetCurvature {
+        quality: q,
+        ..Default::default()
+    };
+    let m = settings.terms();
+    let rows = list.len();
+    if rows < m {
+        return invalid(Quality::TOO_FEW_NEIGHBOURS);
+    }
+    let p = points[list[0] as usize];
+    let (t1, t2) = if settings.dimension == 2 {
+        (Vec3::new(normal.y, -normal.x, 0.0), Vec3::zeros())
+    } else {
+        super::eigen::tangent_basis(normal)
+    };
+    let h = super::neighbours::radius_of(p, list, points);
+    if h == 0.0 || !h.is_finite() {
+        return invalid(Quality::DEGENERATE);
+    }
+    let inv_h = 1.0 / h;
+    ws.a.clear();
+    ws.a.resize(rows * m, 0.0);
+    ws.z.clear();
+    ws.z.resize(rows, 0.0);
+    for (r, &j) in list.iter().enumerate() {
+        let d = points[j as usize] - p;
+        let u = d.dot(&t1) * inv_h;
+        let v = d.dot(&t2) * inv_h;
+        ws.z[r] = d.dot(&normal);
+        // Monomials u^a v^b by total degree: 1, u, v, u², uv, v², u³, …
+        let mut col = 0;
+        let mut upow = [1.0f64; MAX_DEGREE + 1];
+        let mut vpow = [1.0f64; MAX_DEGREE + 1];
+        for e in 1..=settings.degree {
+            upow[e] = upow[e - 1] * u;
+            vpow[e] = vpow[e - 1] * v;
+        }
+        for total in 0..=settings.degree {
+            if settings.dimension == 2 {
+                ws.a[col * rows + r] = upow[total];
+                col += 1;
+            } else {
+                for b in 0..=total {
+                    ws.a[col * rows + r] = upow[total - b] * vpow[b];
+                    col += 1;
+                }
+            }
+        }
+    }
+    let Some(fit) = least_squares(&mut ws.a, &mut ws.z, rows, m) else {
+        return invalid(Quality::DEGENERATE);
+    };
+    let c = &fit.coefficients;
+    let mut quality = Quality::GOOD;
+    if fit.condition > settings.max_condition {
+        quality.insert(Quality::ILL_CONDITIONED);
+    }
+    let residual = fit.residual;
+    if settings.dimension == 2 {
+        // y = f(x) along the tangent; κ = −f'' / (1 + f'²)^{3/2} (see the module docs for the
+        // sign), the normal of the graph is (−f', 1)/√(1 + f'²) in the (t, n) frame.
+        let f1 = c[1] * inv_h;
+        let f2 = if settings.degree >= 2 {
+            2.0 * c[2] * inv_h * inv_h
+        } else {
+            0.0
+        };
+        let w = (1.0 + f1 * f1).sqrt();
+        let kappa = -f2 / (w * w * w);
+        let nrm = (normal - t1 * f1) / w;
+        return JetCurvature {
+            normal: nrm,
+            mean: kappa,
+            gaussian: 0.0,
+            k1: kappa,
+            k2: 0.0,
+            d1: Vec3::zeros(),
+            d2: Vec3::zeros(),
+            residual,
+            condition: fit.condition,
+            radius: h,
+            quality,
+        };
+    }
+    let b10 = c[1] * inv_h;
+    let b01 = c[2] * inv_h;
+    let w = (1.0 + b10 * b10 + b01 * b01).sqrt();
+    let jet_normal = (normal - t1 * b10 - t2 * b01) / w;
+    if settings.degree < 2 {
+        return JetCurvature {
+            normal: jet_normal,
+            residual,
+            condition: fit.condition,
+            radius: h,
+            quality,
+            ..Default::default()
+        };
+    }
+    let inv_h2 = inv_h * inv_h;
+    let b20 = 2.0 * c[3] * inv_h2;
+    let b11 = c[4] * inv_h2;
+    let b02 = 2.0 * c[5] * inv_h2;
+    // Fundamental forms (NOTES.md item 4).
+    let (ee, ff, gg) = (1.0 + b10 * b10, b10 * b01, 1.0 + b01 * b01);
+    let (e, f, g) = (b20 / w, b11 / w, b02 / w);
+    // I = L Lᵀ; S = L⁻¹ II L⁻ᵀ is symmetric and similar to I⁻¹ II.
+    let l11 = ee.sqrt();
+    let l21 = ff / l11;
+    let l22 = (gg - l21 * l21).sqrt();
+    // L⁻¹ = [[i11, 0], [i21, i22]].
+    let (i11, i21, i22) = (1.0 / l11, -l21 / (l11 * l22), 1.0 / l22);
+    let s00 = i11 * i11 * e;
+    let s01 = i11 * (i21 * e + i22 * f);
+    let s11 = i21 * i21 * e + 2.0 * i21 * i22 * f + i22 * i22 * g;
+    let mean_s = 0.5 * (s00 + s11);
+    let half = 0.5 * (s00 - s11);
+    let disc = (half * half + s01 * s01).sqrt();
+    // Weingarten eigenvalues λ = mean_s ± disc; κ = −λ, so κ1 = −(mean_s − disc).
+    let k1 = disc - mean_s;
+    let k2 = -disc - mean_s;
+    // Eigenvector of the smaller λ (κ1) of S, then back to the parameter plane: w = L⁻ᵀ y.
+    let theta = if disc == 0.0 {
+        0.0
+    } else {
+        0.5 * s01.atan2(half)
+    };
+    let y = (-theta.sin(), theta.cos());
+    let wv = (i11 * y.0 + i21 * y.1, i22 * y.1);
+    let tangent = t1 * wv.0 + t2 * wv.1 + normal * (wv.0 * b10 + wv.1 * b01);
+    let d1 = tangent.normalize();
+    let d2 = jet_normal.cross(&d1);
+    JetCurvature {
+        normal: jet_normal,
+        mean: 0.5 * (k1 + k2),
+        gaussian: k1 * k2,
+        k1,
+        k2,
+        d1,
+        d2,
+        residual,
+        condition: fit.condition,
+        radius: h,
+        quality,
+    }
+}
+
+struct Fit {
+    coefficients: [f64; MAX_TERMS],
+    residual: f64,
+    condition: f64,
+}
+
+/// Householder QR least squares of the column-major `rows × m` matrix `a` against `z`, both
+/// overwritten. `None` when the matrix is rank deficient (a zero or negligible pivot).
+fn least_squares(a: &mut [f64], z: &mut [f64], rows: usize, m: usize) -> Option<Fit> {
+    let mut diag = [0.0f64; MAX_TERMS];
+    for j in 0..m {
+        let (left, right) = a.split_at_mut((j + 1) * rows);
+        let col = &mut left[j * rows + j..(j + 1) * rows];
+        let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            return None;
+        }
+        let alpha = if col[0] > 0.0 { -norm } else { norm };
+        // v = x − α e₁, stored in place of the column; vᵀv = 2(‖x‖² − α x₀).
+        col[0] -= alpha;
+        let vtv = 2.0 * (norm * norm - alpha * (col[0] + alpha));
+        diag[j] = alpha;
+        if vtv == 0.0 {
+            continue;
+        }
+        let scale = 2.0 / vtv;
+        for c in 0..m - j - 1 {
+            let other = &mut right[c * rows + j..(c + 1) * rows];
+            let s = scale
+                * col
+                    .iter()
+                    .zip(other.iter())
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
+            other
+                .iter_mut()
+                .zip(col.iter())
+                .for_each(|(o, v)| *o -= s * v);
+        }
+        let zt = &mut z[j..];
+        let s = scale * col.iter().zip(zt.iter()).map(|(x, y)| x * y).sum::<f64>();
+        zt.iter_mut().zip(col.iter()).for_each(|(o, v)| *o -= s * v);
+    }
+    let largest = diag[..m].iter().fold(0.0f64, |acc, d| acc.max(d.abs()));
+    let smallest = diag[..m]
+        .iter()
+        .fold(f64::INFINITY, |acc, d| acc.min(d.abs()));
+    if smallest <= 1e-12 * largest {
+        return None;
+    }
+    // Back substitution R c = Qᵀ z, R's strict upper part in columns above the diagonal.
+    let mut coefficients = [0.0f64; MAX_TERMS];
+    for j in (0..m).rev() {
+        let mut s = z[j];
+        for c in j + 1..m {
+            s -= a[c * rows + j] * coefficients[c];
+        }
+        coefficients[j] = s / diag[j];
+    }
+    let residual = (z[m..].iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
+    Some(Fit {
+        coefficients,
+        residual,
+        condition: largest / smallest,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(degree: usize) -> FitSettings {
+        FitSettings {
+            degree,
+            dimension: 3,
+            max_condition: 1e6,
+        }
+    }
+
+    /// Points on an exact quadric z = ½(a x² + 2 b x y + c y²) + linear tilt.
+    fn quadric(a: f64, b: f64, c: f64, tilt: (f64, f64)) -> Vec<Vec3> {
+        let mut pts = vec![Vec3::zeros()];
+        for i in -3i32..=3 {
+            for j in -3i32..=3 {
+                if i == 0 && j == 0 {
+                    continue;
+                }
+                let (x, y) = (
+                    0.01 * f64::from(i) + 0.001 * f64::from(j),
+                    0.01 * f64::from(j),
+                );
+                let z = tilt.0 * x + tilt.1 * y + 0.5 * (a * x * x + 2.0 * b * x * y + c * y * y);
+                pts.push(Vec3::new(x, y, z));
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn exact_quadric_in_monge_frame_gives_negated_hessian_eigenvalues() {
+        // z = −(x² + y²)/(2R): a sphere cap seen from outside, H = +1/R.
+        let pts = quadric(-0.5, 0.0, -0.5, (0.0, 0.0));
+        let list: Vec<u32> = (0..pts.len() as u32).collect();
+        let mut ws = Workspace::default();
+        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        assert!(jc.quality.is_good(), "{:?}", jc.quality);
+        assert!((jc.mean - 0.5).abs() < 1e-9, "{jc:?}");
+        assert!((jc.gaussian - 0.25).abs() < 1e-9);
+        assert!(jc.residual < 1e-12);
+        // A saddle with a twist: Hessian [[2, 1], [1, −3]], κ = −eig.
+        let pts = quadric(2.0, 1.0, -3.0, (0.0, 0.0));
+        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        let l = [-0.5 - (6.25f64 + 1.0).sqrt(), -0.5 + (6.25f64 + 1.0).sqrt()];
+        assert!(
+            (jc.k1 + l[0]).abs() < 1e-8 && (jc.k2 + l[1]).abs() < 1e-8,
+            "{jc:?}"
+        );
+        // d1 is the Hessian eigenvector of its smallest eigenvalue.
+        let hess = nalgebra::Matrix2::new(2.0, 1.0, 1.0, -3.0);
+        let v = nalgebra::Vector2::new(jc.d1.x, jc.d1.y);
+        assert!((hess * v - l[0] * v).norm() < 1e-6);
+    }
+
+    #[test]
+    fn tilted_frame_uses_the_fundamental_forms() {
+        // Plane z = 0.3 x + 0.2 y fitted in a frame whose z is not its normal: zero curvature,
+        // and the jet normal is the plane's.
+        let pts = quadric(0.0, 0.0, 0.0, (0.3, 0.2));
+        let list: Vec<u32> = (0..pts.len() as u32).collect();
+        let mut ws = Workspace::default();
+        let jc = fit_point(&pts, &list, Vec3::z(), &settings(3), &mut ws);
+        assert!(jc.mean.abs() < 1e-9 && jc.gaussian.abs() < 1e-9, "{jc:?}");
+        let n = Vec3::new(-0.3, -0.2, 1.0).normalize();
+        assert!((jc.normal - n).norm() < 1e-12);
+    }
+
+    #[test]
+    fn too_few_or_coincident_points_are_flagged() {
+        let pts = vec![Vec3::zeros(); 10];
+        let list: Vec<u32> = (0..10).collect();
+        let mut ws = Workspace::default();
+        let jc = fit_point(&pts, &list[..5], Vec3::z(), &settings(2), &mut ws);
+        assert_eq!(jc.quality, Quality::TOO_FEW_NEIGHBOURS);
+        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        assert_eq!(jc.quality, Quality::DEGENERATE);
+        // Collinear points: rank deficient.
+        let line: Vec<Vec3> = (0..10).map(|i| Vec3::new(f64::from(i), 0.0, 0.0)).collect();
+        let jc = fit_point(&line, &list, Vec3::z(), &settings(2), &mut ws);
+        assert_eq!(jc.quality, Quality::DEGENERATE);
+    }
+}

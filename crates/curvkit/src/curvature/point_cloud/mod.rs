@@ -1,0 +1,378 @@
+//! Point-cloud curvature: neighbourhoods, oriented normals, n-jet fitting (thesis §3.2).
+//!
+//! The pipeline for every point `p`:
+//! 1. its neighbourhood ([`Neighbourhood`]: k nearest, a radius, or k within a radius) from one
+//!    k-d tree ([`NeighbourIndex`]);
+//! 2. a PCA normal ([`pca_normals`]) given a consistent sign ([`Orientation`]; outward on
+//!    closed surfaces by default);
+//! 3. a least-squares jet of degree 2–4 of the height function over the tangent plane
+//!    ([`jet`]), whose fundamental forms give κ1, κ2 with directions, H and K, signed by the
+//!    oriented normal: a sphere of radius R with outward normals has H = +1/R.
+//!
+//! In 2D the same steps fit a polynomial curve and give its curvature κ (stored as H and κ1,
+//! with K = κ2 = 0, the [`CurvatureField`] convention for `dimension = 2`).
+//!
+//! Besides the standard fields the result carries extra point data: `JetResidual` (RMS fit
+//! residual, world units), `JetCondition` (condition estimate of the scaled Vandermonde matrix),
+//! `NeighbourhoodRadius` (world units), `SurfaceVariation` (PCL's unitless "curvature", for
+//! comparison), and every extra field of the input cloud unchanged.
+
+pub mod eigen;
+pub mod jet;
+pub mod neighbours;
+pub mod normals;
+
+use rayon::prelude::*;
+
+pub use neighbours::{NeighbourIndex, Neighbourhood, Neighbours};
+pub use normals::{Orientation, PcaNormals, orient_normals, pca_normals};
+
+use crate::surface::point_cloud::PointCloud;
+use crate::{
+    CurvatureField, Error, PrincipalDirections, Progress, Quality, Result, ScalarField, Vec3,
+};
+
+/// Parameters of [`curvature`] and [`curvature_multi_scale`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointCloudCurvatureParams {
+    /// Neighbourhood of the normal estimate and of the jet fit. Default `Nearest { k: 20 }`.
+    pub neighbourhood: Neighbourhood,
+    /// Jet degree, 2 to 4. Default 2: on clean data d = 3 or 4 converge faster (see the tests),
+    /// but they need more neighbours (10 and 15 unknowns) and amplify noise.
+    pub degree: usize,
+    /// How normals get their sign. Default [`Orientation::MinimumSpanningTree`] (outward on
+    /// closed surfaces).
+    pub orientation: Orientation,
+    /// PCA ambiguity threshold on `λ₀/λ₁` (see [`pca_normals`]). Default 0.5.
+    pub ambiguity_ratio: f64,
+    /// Condition estimate of the scaled fit above which a point is flagged
+    /// [`Quality::ILL_CONDITIONED`]. Default 10⁶: a well spread neighbourhood gives 10–10³.
+    pub max_condition: f64,
+}
+
+impl Default for PointCloudCurvatureParams {
+    fn default() -> Self {
+        PointCloudCurvatureParams {
+            neighbourhood: Neighbourhood::default(),
+            degree: 2,
+            orientation: Orientation::default(),
+            ambiguity_ratio: 0.5,
+            max_condition: 1e6,
+        }
+    }
+}
+
+/// Parameters of [`estimate_normals`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalParams {
+    /// Default `Nearest { k: 20 }`.
+    pub neighbourhood: Neighbourhood,
+    /// Default [`Orientation::MinimumSpanningTree`].
+    pub orientation: Orientation,
+    /// Default 0.5 (see [`pca_normals`]).
+    pub ambiguity_ratio: f64,
+    /// `None` (default): PCA normals. `Some(d)`, d = 1…4: the normal of a degree-d jet fitted
+    /// in the PCA frame, more accurate on curved surfaces (Cazals & Pouget 2005).
+    pub jet_degree: Option<usize>,
+}
+
+impl Default for NormalParams {
+    fn default() -> Self {
+        NormalParams {
+            neighbourhood: Neighbourhood::default(),
+            orientation: Orientation::default(),
+            ambiguity_ratio: 0.5,
+            jet_degree: None,
+        }
+    }
+}
+
+/// Oriented normals of a cloud.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NormalEstimate {
+    /// Unit normals (z = 0 in 2D), zero where the quality is invalid.
+    pub normals: Vec<Vec3>,
+    pub quality: Vec<Quality>,
+    /// Unitless surface variation λ₀/Σλ (see [`PcaNormals`]).
+    pub surface_variation: Vec<f64>,
+}
+
+fn check_ambiguity(ratio: f64) -> Result<()> {
+    if ratio > 0.0 && ratio <= 1.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter(
+            "ambiguity_ratio",
+            format!("must lie in (0, 1], got {ratio}"),
+        ))
+    }
+}
+
+/// `Nearest { k }` with more neighbours than points is bad input, not a per-point flag.
+fn check_size(cloud: &PointCloud, hood: &Neighbourhood) -> Result<()> {
+    hood.validate()?;
+    if let Neighbourhood::Nearest { k } = *hood {
+        if k > cloud.len() {
+            return Err(Error::InvalidInput(format!(
+                "the cloud has {} points, fewer than k = {k} neighbours",
+                cloud.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Oriented normals of every point of `cloud`.
+pub fn estimate_normals(
+    cloud: &PointCloud,
+    params: &NormalParams,
+    progress: &dyn Progress,
+) -> Result<NormalEstimate> {
+    check_size(cloud, &params.neighbourhood)?;
+    check_ambiguity(params.ambiguity_ratio)?;
+    if let Some(d) = params.jet_degree {
+        if !(1..=jet::MAX_DEGREE).contains(&d) {
+            return Err(Error::parameter(
+                "jet_degree",
+                format!("must be 1 to 4, got {d}"),
+            ));
+        }
+    }
+    let index = NeighbourIndex::build(cloud)?;
+    let nb = index.query(&params.neighbourhood, progress)?;
+    let points = cloud.points();
+    let mut pca = pca_normals(
+        &points,
+        cloud.dimension(),
+        &nb,
+        params.ambiguity_ratio,
+        progress,
+    );
+    if let Some(degree) = params.jet_degree {
+        let settings = jet::FitSettings {
+            degree,
+            dimension: cloud.dimension(),
+            max_condition: f64::INFINITY,
+        };
+        let jets = fit_all(
+            &points,
+            &nb,
+            &pca.normals,
+            &pca.quality,
+            &settings,
+            progress,
+        );
+        for (i, jc) in jets.iter().enumerate() {
+            if jc.quality.is_valid() && pca.quality[i].is_valid() {
+                pca.normals[i] = jc.normal;
+            }
+        }
+    }
+    let input = cloud.normals();
+    orient_normals(
+        &points,
+        &mut pca.normals,
+        &mut pca.quality,
+        &nb,
+        params.orientation,
+        input.as_deref(),
+        progress,
+    )?;
+    Ok(NormalEstimate {
+        normals: pca.normals,
+        quality: pca.quality,
+        surface_variation: pca.surface_variation,
+    })
+}
+
+/// Curvature of every point of `cloud` from degree-`params.degree` jets.
+///
+/// Errors: parameters out of range, `Nearest { k }` with `k` larger than the cloud, a `k` below
+/// the `(d+1)(d+2)/2` points a degree-`d` jet needs (`d + 1` in 2D), or orientation from input
+/// normals on a cloud without them. Points whose neighbourhood is too small (radius queries) or
+/// degenerate are flagged and zeroed, never NaN.
+pub fn curvature(
+    cloud: &PointCloud,
+    params: &PointCloudCurvatureParams,
+    progress: &dyn Progress,
+) -> Result<CurvatureField> {
+    let mut fields = curvature_multi_scale(cloud, params, &[params.neighbourhood], progress)?;
+    Ok(fields.remove(0))
+}
+
+/// Curvature at several neighbourhood sizes in one call: one k-d tree, one set of oriented
+/// normals (from `params.neighbourhood`), one jet fit per point and scale. Returns one field per
+/// entry of `scales`, in that order; each field's `method` names its scale.
+pub fn curvature_multi_scale(
+    cloud: &PointCloud,
+    params: &PointCloudCurvatureParams,
+    scales: &[Neighbourhood],
+    progress: &dyn Progress,
+) -> Result<Vec<CurvatureField>> {
+    if !(2..=jet::MAX_DEGREE).contains(&params.degree) {
+        return Err(Error::parameter(
+            "degree",
+            format!(
+                "curvature needs a jet of degree 2 to 4, got {}",
+                params.degree
+            ),
+        ));
+    }
+    check_ambiguity(params.ambiguity_ratio)?;
+    if params.max_condition.is_nan() || params.max_condition <= 1.0 {
+        return Err(Error::parameter("max_condition", "must be above 1"));
+    }
+    if scales.is_empty() {
+        return Err(Error::parameter(
+            "scales",
+            "give at least one neighbourhood",
+        ));
+    }
+    let settings = jet::FitSettings {
+        degree: params.degree,
+        dimension: cloud.dimension(),
+        max_condition: params.max_condition,
+    };
+    let needed = settings.terms();
+    for hood in std::iter::once(&params.neighbourhood).chain(scales) {
+        check_size(cloud, hood)?;
+        if let Neighbourhood::Nearest { k } | Neighbourhood::NearestWithin { k, .. } = *hood {
+            if k < needed {
+                return Err(Error::parameter(
+                    "k",
+                    format!(
+                        "a degree-{} jet needs at least {needed} neighbours, got k = {k}",
+                        params.degree
+                    ),
+                ));
+            }
+        }
+    }
+
+    let points = cloud.points();
+    let index = NeighbourIndex::build(cloud)?;
+    let base = index.query(&params.neighbourhood, progress)?;
+    let mut pca = pca_normals(
+        &points,
+        cloud.dimension(),
+        &base,
+        params.ambiguity_ratio,
+        progress,
+    );
+    let input = cloud.normals();
+    orient_normals(
+        &points,
+        &mut pca.normals,
+        &mut pca.quality,
+        &base,
+        params.orientation,
+        input.as_deref(),
+        progress,
+    )?;
+
+    let mut out = Vec::with_capacity(scales.len());
+    for hood in scales {
+        let owned;
+        let nb = if *hood == params.neighbourhood {
+            &base
+        } else {
+            owned = index.query(hood, progress)?;
+            &owned
+        };
+        let jets = fit_all(&points, nb, &pca.normals, &pca.quality, &settings, progress);
+        let field = assemble(cloud, &points, &pca, &jets, hood, params.degree)?;
+        out.push(field);
+    }
+    Ok(out)
+}
+
+/// Jets of every point, in parallel; points whose normal is unusable are not fitted.
+fn fit_all(
+    points: &[Vec3],
+    nb: &Neighbours,
+    normals: &[Vec3],
+    normal_quality: &[Quality],
+    settings: &jet::FitSettings,
+    progress: &dyn Progress,
+) -> Vec<jet::JetCurvature> {
+    const CHUNK: usize = 2048;
+    let n = points.len();
+    progress.start("jets", n as u64);
+    let mut out = vec![jet::JetCurvature::default(); n];
+    out.par_chunks_mut(CHUNK).enumerate().for_each_init(
+        jet::Workspace::default,
+        |ws, (c, chunk)| {
+            for (j, slot) in chunk.iter_mut().enumerate() {
+                let i = c * CHUNK + j;
+                let nq = normal_quality[i];
+                *slot = if nq.is_valid() {
+                    jet::fit_point(points, nb.of(i), normals[i], settings, ws)
+                } else {
+                    jet::JetCurvature {
+                        quality: nq,
+                        ..Default::default()
+                    }
+                };
+            }
+            progress.advance(chunk.len() as u64);
+        },
+    );
+    progress.finish();
+    out
+}
+
+fn assemble(
+    cloud: &PointCloud,
+    points: &[Vec3],
+    pca: &PcaNormals,
+    jets: &[jet::JetCurvature],
+    hood: &Neighbourhood,
+    degree: usize,
+) -> Result<CurvatureField> {
+    let n = points.len();
+    let dim = cloud.dimension();
+    let method = format!("point-cloud/jet-d{degree}/{}", hood.label());
+    let mut field = CurvatureField::with_capacity(dim, n, method);
+    field.positions = points.to_vec();
+    let mut first = Vec::with_capacity(if dim == 3 { n } else { 0 });
+    let mut second = Vec::with_capacity(if dim == 3 { n } else { 0 });
+    let mut residual = Vec::with_capacity(n);
+    let mut condition = Vec::with_capacity(n);
+    let mut radius = Vec::with_capacity(n);
+    for (i, jc) in jets.iter().enumerate() {
+        let q = jc.quality | pca.quality[i];
+        let ok = q.is_valid();
+        let pick = |v: f64| if ok { v } else { 0.0 };
+        field
+            .normals
+            .push(if ok { jc.normal } else { pca.normals[i] });
+        field.mean.push(pick(jc.mean));
+        field.gaussian.push(pick(jc.gaussian));
+        field.principal_first.push(pick(jc.k1));
+        field.principal_second.push(pick(jc.k2));
+        field.quality.push(q);
+        if dim == 3 {
+            first.push(if ok { jc.d1 } else { Vec3::zeros() });
+            second.push(if ok { jc.d2 } else { Vec3::zeros() });
+        }
+        residual.push(pick(jc.residual));
+        condition.push(pick(jc.condition));
+        radius.push(jc.radius);
+    }
+    if dim == 3 {
+        field.directions = Some(PrincipalDirections { first, second });
+    }
+    let named = |name: &str, values: Vec<f64>| ScalarField {
+        name: name.into(),
+        values,
+    };
+    field.extra.push(named("JetResidual", residual));
+    field.extra.push(named("JetCondition", condition));
+    field.extra.push(named("NeighbourhoodRadius", radius));
+    field
+        .extra
+        .push(named("SurfaceVariation", pca.surface_variation.clone()));
+    field.extra.extend(cloud.fields().iter().cloned());
+    field.validate()?;
+    Ok(field)
+}

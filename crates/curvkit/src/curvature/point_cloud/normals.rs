@@ -1,0 +1,368 @@
+//! Normals of a point cloud: principal component analysis of each neighbourhood, then a
+//! consistent orientation.
+//!
+//! PCA (Hoppe et al., "Surface reconstruction from unorganized points", SIGGRAPH 1992, §3.2;
+//! thesis §2.1.1) takes the eigenvector of the smallest eigenvalue of the neighbourhood's
+//! covariance. Its sign is arbitrary; [`Orientation`] chooses how to make it consistent.
+
+use rayon::prelude::*;
+
+use super::eigen::{sym2_smallest, sym3_eigenvalues, sym3_eigenvector};
+use super::neighbours::Neighbours;
+use crate::{Error, Progress, Quality, Result, Vec3};
+
+/// How PCA normals get a consistent sign.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Orientation {
+    /// Leave the signs as PCA gives them (arbitrary per point).
+    Unoriented,
+    /// Flip each normal to agree with the normal given in the input cloud (scanner normals,
+    /// a mesh's vertex normals). Errors when the cloud has none.
+    AlignWithInput,
+    /// Flip each normal to point toward a viewpoint (the scanner position for a single scan).
+    TowardViewpoint(Vec3),
+    /// Propagate one sign over a minimum spanning tree of the neighbour graph weighted by
+    /// `1 − |nᵢ·nⱼ|`, so that orientation crosses between nearly parallel normals first
+    /// (Hoppe et al. 1992, §3.3). Each connected part is seeded at its point farthest from the
+    /// cloud's centroid, oriented away from the centroid: outward on closed surfaces.
+    /// `graph_k` nearest neighbours of each point (symmetrised) form the graph.
+    MinimumSpanningTree { graph_k: usize },
+}
+
+impl Default for Orientation {
+    /// `MinimumSpanningTree { graph_k: 8 }`: outward normals on closed surfaces without any
+    /// extra input; 8 neighbours keep the graph connected on ordinary scans while keeping the
+    /// propagation cheap.
+    fn default() -> Self {
+        Orientation::MinimumSpanningTree { graph_k: 8 }
+    }
+}
+
+/// Per-point PCA normals with their quality.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PcaNormals {
+    /// Unit normals (z = 0 in 2D); zero where [`Quality::TOO_FEW_NEIGHBOURS`] or
+    /// [`Quality::DEGENERATE`] is set.
+    pub normals: Vec<Vec3>,
+    /// [`Quality::AMBIGUOUS_NORMAL`], [`Quality::TOO_FEW_NEIGHBOURS`] or
+    /// [`Quality::DEGENERATE`] where they apply.
+    pub quality: Vec<Quality>,
+    /// Surface variation `λ₀ / (λ₀ + λ₁ + λ₂)` (Pauly et al. 2002) — what PCL and Open3D call
+    /// "curvature". Unitless, not a curvature; reported so users can compare.
+    pub surface_variation: Vec<f64>,
+}
+
+/// PCA normals of every point over its neighbour list.
+///
+/// A normal is [`Quality::AMBIGUOUS_NORMAL`] when the two smallest covariance eigenvalues are
+/// too close (`λ₀ > ambiguity_ratio · λ₁`: an isotropic blob, or a corner), or when the
+/// neighbourhood is nearly collinear (`λ₁ ≤ 10⁻¹² λ₂`): the plane is not determined.
+/// Fewer than `dimension` points give [`Quality::TOO_FEW_NEIGHBOURS`]; a neighbourhood of
+/// coincident points gives [`Quality::DEGENERATE`].
+pub fn pca_normals(
+    points: &[Vec3],
+    dimension: u8,
+    neighbours: &Neighbours,
+    ambiguity_ratio: f64,
+    progress: &dyn Progress,
+) -> PcaNormals {
+    let n = points.len();
+    progress.start("normals", n as u64);
+    let mut normals = vec![Vec3::zeros(); n];
+    let mut quality = vec![Quality::GOOD; n];
+    let mut variation = vec![0.0; n];
+    normals
+        .par_chunks_mut(CHUNK)
+        .zip(quality.par_chunks_mut(CHUNK))
+        .zip(variation.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(c, ((nrm, q), var))| {
+            for j in 0..nrm.len() {
+                let i = c * CHUNK + j;
+                let (normal, quality, v) =
+                    pca_one(points, neighbours.of(i), dimension, ambiguity_ratio);
+                nrm[j] = normal;
+                q[j] = quality;
+                var[j] = v;
+            }
+            progress.advance(nrm.len() as u64);
+        });
+    progress.finish();
+    PcaNormals {
+        normals,
+        quality,
+        surface_variation: variation,
+    }
+}
+
+const CHUNK: usize = 4096;
+
+/// The PCA normal of one neighbourhood.
+#[inline]
+pub(crate) fn pca_one(
+    points: &[Vec3],
+    list: &[u32],
+    dimension: u8,
+    ambiguity_ratio: f64,
+) -> (Vec3, Quality, f64) {
+    if list.len() < usize::from(dimension) {
+        return (Vec3::zeros(), Quality::TOO_FEW_NEIGHBOURS, 0.0);
+    }
+    // Centre on the first point before accumulating, so that large coordinates (georeferenced
+    // scans) do not cancel catastrophically.
+    let origin = points[list[0] as usize];
+    let mut sum = Vec3::zeros();
+    let mut c = [0.0f64; 6];
+    for &j in list {
+        let d = points[j as usize] - origin;
+        sum += d;
+        c[0] += d.x * d.x;
+        c[1] += d.x * d.y;
+        c[2] += d.x * d.z;
+        c[3] += d.y * d.y;
+        c[4] += d.y * d.z;
+        c[5] += d.z * d.z;
+    }
+    let inv = 1.0 / list.len() as f64;
+    let m = sum * inv;
+    let cov = [
+        c[0] * inv - m.x * m.x,
+        c[1] * inv - m.x * m.y,
+        c[2] * inv - m.x * m.z,
+        c[3] * inv - m.y * m.y,
+        c[4] * inv - m.y * m.z,
+        c[5] * inv - m.z * m.z,
+    ];
+    if dimension == 2 {
+        let (l, v) = sym2_smallest(cov[0], cov[1], cov[3]);
+        let total = l[0].max(0.0) + l[1];
+        if l[1] <= 0.0 {
+            return (Vec3::zeros(), Quality::DEGENERATE, 0.0);
+        }
+        let mut q = Quality::GOOD;
+        if l[0] > ambiguity_ratio * l[1] {
+            q = Quality::AMBIGUOUS_NORMAL;
+        }
+        return (Vec3::new(v.x, v.y, 0.0), q, l[0].max(0.0) / total);
+    }
+    let l = sym3_eigenvalues(cov);
+    if l[2] <= 0.0 {
+        return (Vec3::zeros(), Quality::DEGENERATE, 0.0);
+    }
+    let total = l[0].max(0.0) + l[1].max(0.0) + l[2];
+    let variation = l[0].max(0.0) / total;
+    let mut q = Quality::GOOD;
+    if l[0] > ambiguity_ratio * l[1] || l[1] <= 1e-12 * l[2] {
+        q = Quality::AMBIGUOUS_NORMAL;
+    }
+    let normal = match sym3_eigenvector(cov, l[0]) {
+        Some(v) => v,
+        None => {
+            // A repeated smallest eigenvalue: any direction orthogonal to the largest
+            // eigenvector is as good as another.
+            q = Quality::AMBIGUOUS_NORMAL;
+            match sym3_eigenvector(cov, l[2]) {
+                Some(axis) => super::eigen::tangent_basis(axis).0,
+                None => Vec3::z(),
+            }
+        }
+    };
+    (normal, q, variation)
+}
+
+/// Gives `normals` consistent signs in place (zero normals stay zero). With
+/// [`Orientation::MinimumSpanningTree`] points reached only across a nearly perpendicular edge
+/// (|nᵢ·nⱼ| < cos 80°) get [`Quality::AMBIGUOUS_NORMAL`]: their sign is a guess.
+pub fn orient_normals(
+    points: &[Vec3],
+    normals: &mut [Vec3],
+    quality: &mut [Quality],
+    neighbours: &Neighbours,
+    orientation: Orientation,
+    input_normals: Option<&[Vec3]>,
+    progress: &dyn Progress,
+) -> Result<()> {
+    match orientation {
+        Orientation::Unoriented => Ok(()),
+        Orientation::AlignWithInput => {
+            let given = input_normals.ok_or_else(|| {
+                Error::InvalidInput(
+                    "orientation from input normals needs a cloud that carries normals".into(),
+                )
+            })?;
+            normals.par_iter_mut().zip(given).for_each(|(n, g)| {
+                if n.dot(g) < 0.0 {
+                    *n = -*n;
+                }
+            });
+            Ok(())
+        }
+        Orientation::TowardViewpoint(view) => {
+            if !view.iter().all(|v| v.is_finite()) {
+                return Err(Error::parameter("viewpoint", "must be finite"));
+            }
+            normals.par_iter_mut().zip(points).for_each(|(n, p)| {
+                if n.dot(&(view - p)) < 0.0 {
+                    *n = -*n;
+                }
+            });
+            Ok(())
+        }
+        Orientation::MinimumSpanningTree { graph_k } => {
+            if graph_k < 2 {
+                return Err(Error::parameter(
+                    "graph_k",
+                    "the orientation graph needs at least 2 neighbours per point",
+                ));
+            }
+            progress.start("orientation", points.len() as u64);
+            let graph = Graph::symmetric(&neighbours.truncated(graph_k));
+            propagate(points, normals, quality, &graph, progress);
+            progress.finish();
+            Ok(())
+        }
+    }
+}
+
+/// Undirected adjacency in compressed rows.
+struct Graph {
+    offsets: Vec<usize>,
+    adj: Vec<u32>,
+}
+
+impl Graph {
+    /// The union of the directed k-nearest lists and their reverses, self loops dropped. A row
+    /// may list an edge twice (when both ends list each other); Prim does not mind.
+    fn symmetric(nb: &Neighbours) -> Graph {
+        let n = nb.len();
+        let edges = |i: usize| {
+            nb.of(i)
+                .iter()
+                .map(|&j| j as usize)
+                .filter(move |&j| j != i)
+        };
+        let mut offsets = vec![0usize; n + 1];
+        for i in 0..n {
+            for j in edges(i) {
+                offsets[i + 1] += 1;
+                offsets[j + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets[..n].to_vec();
+        let mut adj = vec![0u32; offsets[n]];
+        for i in 0..n {
+            for j in edges(i) {
+                adj[fill[i]] = j as u32;
+                fill[i] += 1;
+                adj[fill[j]] = i as u32;
+                fill[j] += 1;
+            }
+        }
+        Graph { offsets, adj }
+    }
+
+    fn of(&self, i: usize) -> &[u32] {
+        &self.adj[self.offsets[i]..self.offsets[i + 1]]
+    }
+}
+
+/// Number of priority levels of the bucket queue below.
+const LEVELS: usize = 4096;
+
+/// Prim's algorithm with a bucket queue over the edge weight `1 − |nᵢ·nⱼ|`, flipping each newly
+/// reached normal to agree with the tree neighbour that reached it.
+///
+/// The key is quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone, proportional to the angle for small
+/// angles) into 4096 levels, about 0.03° near parallel normals; the tree is a minimum spanning
+/// tree up to that resolution, which is all orientation needs, and costs O(1) per edge instead
+/// of a heap's O(log E). Ties are popped last-in first-out, so the result is deterministic.
+fn propagate(
+    points: &[Vec3],
+    normals: &mut [Vec3],
+    quality: &mut [Quality],
+    graph: &Graph,
+    progress: &dyn Progress,
+) {
+    let n = points.len();
+    let centroid = points.iter().sum::<Vec3>() / n as f64;
+    // Seeds in order of decreasing distance from the centroid; each connected part starts at
+    // the first of its points in this order.
+    let mut order: Vec<(f64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| ((p - centroid).norm_squared(), i as u32))
+        .collect();
+    order.par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+
+    let key = |a: &Vec3, b: &Vec3| -> usize {
+        let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
+        ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
+    };
+    let mut visited = vec![false; n];
+    let mut best = vec![u16::MAX; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); LEVELS];
+    let mut cursor = LEVELS;
+    let uncertain = (80.0f64).to_radians().cos();
+    let mut done = 0u64;
+    for &(_, seed) in &order {
+        let seed = seed as usize;
+        if visited[seed] {
+            continue;
+        }
+        visited[seed] = true;
+        let away = points[seed] - centroid;
+        if normals[seed].dot(&away) < 0.0 {
+            normals[seed] = -normals[seed];
+        }
+        let mut frontier = seed;
+        loop {
+            // Relax the edges of the newest tree vertex.
+            let nf = normals[frontier];
+            for &w in graph.of(frontier) {
+                let w = w as usize;
+                if visited[w] {
+                    continue;
+                }
+                let k = key(&nf, &normals[w]);
+                if (k as u16) < best[w] {
+                    best[w] = k as u16;
+                    parent[w] = frontier as u32;
+                    buckets[k].push(w as u32);
+                    cursor = cursor.min(k);
+                }
+            }
+            done += 1;
+            if done % 65536 == 0 {
+                progress.advance(65536);
+            }
+            // Pop the lightest unvisited vertex.
+            let mut next = None;
+            while cursor < LEVELS {
+                match buckets[cursor].pop() {
+                    Some(v) if !visited[v as usize] => {
+                        next = Some(v as usize);
+                        break;
+                    }
+                    Some(_) => {}
+                    None => cursor += 1,
+                }
+            }
+            let Some(v) = next else { break };
+            visited[v] = true;
+            let p = normals[parent[v] as usize];
+            let dot = p.dot(&normals[v]);
+            if dot < 0.0 {
+                normals[v] = -normals[v];
+            }
+            if dot.abs() < uncertain && normals[v] != Vec3::zeros() {
+                quality[v].insert(Quality::AMBIGUOUS_NORMAL);
+            }
+            frontier = v;
+        }
+    }
+    progress.advance(done % 65536);
+}
