@@ -1,1 +1,370 @@
-//! Point-cloud text formats: XYZ, CSV, PTS.
+//! Point-cloud text formats: XYZ, CSV and PTS.
+//!
+//! One reader serves all three, because in practice they are the same thing: one point per line,
+//! `x y z [nx ny nz] [extra columns]`, separated by whitespace or commas.
+//!
+//! - Blank lines and lines starting with `#` or `//` are comments.
+//! - An optional header line names the columns (`x,y,z,nx,ny,nz,intensity`; case-insensitive,
+//!   `normal_x`/`normal_y`/`normal_z` also accepted). With a header, `x` and `y` are required,
+//!   `z` is optional (a 2D cloud without it), normals need all their components, and every other
+//!   column becomes an extra field of that name.
+//! - Without a header the column count decides: 2 → a 2D cloud, 3 → `x y z`, 6 → `x y z nx ny
+//!   nz`, otherwise `x y z` (+ normals when there are more than 6) and the rest are extra fields
+//!   `column3`, `column4`, …. PTS files (Leica, `.pts`) start with a point count and carry `x y z
+//!   intensity [r g b]`, never normals; their extras are named `intensity`, `red`, `green`, `blue`.
+//! - Every data line must have the header's (or the first line's) number of columns; a
+//!   malformed line is reported with its 1-based line number.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::Path;
+
+use crate::surface::point_cloud::PointCloud;
+use crate::{Error, Result, Vec3};
+
+/// The text dialect, which only changes how header-less columns are named.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TextFormat {
+    Xyz,
+    Csv,
+    Pts,
+}
+
+impl TextFormat {
+    /// The dialect of a file name's extension (`.xyz`, `.txt`, `.asc`, `.csv`, `.pts`).
+    pub fn from_path(path: &Path) -> Option<TextFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "xyz" | "txt" | "asc" | "xyzn" => Some(TextFormat::Xyz),
+            "csv" => Some(TextFormat::Csv),
+            "pts" => Some(TextFormat::Pts),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            TextFormat::Xyz => "xyz",
+            TextFormat::Csv => "csv",
+            TextFormat::Pts => "pts",
+        }
+    }
+}
+
+/// Reads a point cloud from a text file; the dialect follows the extension (XYZ when unknown).
+pub fn read_points_text(path: impl AsRef<Path>) -> Result<PointCloud> {
+    let path = path.as_ref();
+    let format = TextFormat::from_path(path).unwrap_or(TextFormat::Xyz);
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    parse_points_text(BufReader::new(file), format)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    X,
+    Y,
+    Z,
+    Nx,
+    Ny,
+    Nz,
+    Extra(usize),
+}
+
+fn split(line: &str) -> impl Iterator<Item = &str> {
+    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+}
+
+fn is_comment(line: &str) -> bool {
+    let t = line.trim_start();
+    t.is_empty() || t.starts_with('#') || t.starts_with("//")
+}
+
+/// Parses a point cloud from text (see the module docs for the accepted layout).
+pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<PointCloud> {
+    let fmt = format.name();
+    let mut roles: Option<Vec<Role>> = None;
+    let mut extra_names: Vec<String> = Vec::new();
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut extras: Vec<Vec<f64>> = Vec::new();
+    let mut dimension = 3u8;
+    let mut has_normals = false;
+    let mut first_data = true;
+    let mut values = Vec::with_capacity(16);
+    for (number, line) in reader.lines().enumerate() {
+        let number = number + 1;
+        let line =
+            line.map_err(|e| Error::format_at(fmt, e.to_string(), format!("line {number}")))?;
+        if is_comment(&line) {
+            continue;
+        }
+        let at = || format!("line {number}");
+        values.clear();
+        let mut bad_token = None;
+        for token in split(&line) {
+            match token.parse::<f64>() {
+                Ok(v) => values.push(v),
+                Err(_) => {
+                    bad_token = Some(token.to_string());
+                    break;
+                }
+            }
+        }
+        if first_data {
+            if format == TextFormat::Pts && values.len() == 1 && bad_token.is_none() {
+                // The point count line of a PTS file.
+                continue;
+            }
+            first_data = false;
+            if let Some(_word) = &bad_token {
+                // A header line: column names.
+                let names: Vec<String> = split(&line).map(|t| t.to_ascii_lowercase()).collect();
+                let (r, d, n, ex) =
+                    header_roles(&names).map_err(|m| Error::format_at(fmt, m, at()))?;
+                roles = Some(r);
+                dimension = d;
+                has_normals = n;
+                extra_names = ex;
+                extras = vec![Vec::new(); extra_names.len()];
+                continue;
+            }
+            let (r, d, n, ex) = positional_roles(values.len(), format)
+                .map_err(|m| Error::format_at(fmt, m, at()))?;
+            roles = Some(r);
+            dimension = d;
+            has_normals = n;
+            extra_names = ex;
+            extras = vec![Vec::new(); extra_names.len()];
+        }
+        if let Some(token) = bad_token {
+            return Err(Error::format_at(
+                fmt,
+                format!("`{token}` is not a number"),
+                at(),
+            ));
+        }
+        let Some(roles) = roles.as_ref() else {
+            continue;
+        };
+        if values.len() != roles.len() {
+            return Err(Error::format_at(
+                fmt,
+                format!("expected {} values, found {}", roles.len(), values.len()),
+                at(),
+            ));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(Error::format_at(fmt, format!("non-finite value {v}"), at()));
+        }
+        let mut p = [0.0; 3];
+        let mut nrm = [0.0; 3];
+        for (role, &v) in roles.iter().zip(values.iter()) {
+            match *role {
+                Role::X => p[0] = v,
+                Role::Y => p[1] = v,
+                Role::Z => p[2] = v,
+                Role::Nx => nrm[0] = v,
+                Role::Ny => nrm[1] = v,
+                Role::Nz => nrm[2] = v,
+                Role::Extra(e) => extras[e].push(v),
+            }
+        }
+        let d = usize::from(dimension);
+        positions.extend_from_slice(&p[..d]);
+        if has_normals {
+            if nrm[..d].iter().all(|&c| c == 0.0) {
+                return Err(Error::format_at(fmt, "zero normal", at()));
+            }
+            normals.extend_from_slice(&nrm[..d]);
+        }
+    }
+    if positions.is_empty() {
+        return Err(Error::Empty(format!("{fmt}: the file holds no points")));
+    }
+    let mut cloud = PointCloud::from_flat(dimension, positions)?;
+    if has_normals {
+        cloud = cloud.with_normals_flat(normals)?;
+    }
+    for (name, values) in extra_names.into_iter().zip(extras) {
+        cloud = cloud.with_field(name, values)?;
+    }
+    Ok(cloud)
+}
+
+type Layout = (Vec<Role>, u8, bool, Vec<String>);
+
+fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
+    let mut roles = Vec::with_capacity(names.len());
+    let mut extra = Vec::new();
+    for name in names {
+        let role = match name.as_str() {
+            "x" => Role::X,
+            "y" => Role::Y,
+            "z" => Role::Z,
+            "nx" | "normal_x" => Role::Nx,
+            "ny" | "normal_y" => Role::Ny,
+            "nz" | "normal_z" => Role::Nz,
+            other => {
+                extra.push(other.to_string());
+                Role::Extra(extra.len() - 1)
+            }
+        };
+        if !matches!(role, Role::Extra(_)) && roles.contains(&role) {
+            return Err(format!("header names column `{name}` twice"));
+        }
+        roles.push(role);
+    }
+    let has = |r: Role| roles.contains(&r);
+    if !has(Role::X) || !has(Role::Y) {
+        return Err(format!(
+            "header `{}` has no x and y columns",
+            names.join(" ")
+        ));
+    }
+    let dimension = if has(Role::Z) { 3 } else { 2 };
+    let normal_parts = [Role::Nx, Role::Ny, Role::Nz][..usize::from(dimension)]
+        .iter()
+        .filter(|r| has(**r))
+        .count();
+    if normal_parts != 0 && normal_parts != usize::from(dimension) {
+        return Err("header names only some normal components".into());
+    }
+    if dimension == 2 && has(Role::Nz) {
+        return Err("header has nz but no z".into());
+    }
+    Ok((roles, dimension, normal_parts != 0, extra))
+}
+
+fn positional_roles(columns: usize, format: TextFormat) -> std::result::Result<Layout, String> {
+    match columns {
+        0 | 1 => Err(format!("expected at least 2 coordinates, found {columns}")),
+        2 => Ok((vec![Role::X, Role::Y], 2, false, Vec::new())),
+        _ => {
+            let mut roles = vec![Role::X, Role::Y, Role::Z];
+            let normals = format != TextFormat::Pts && columns >= 6;
+            if normals {
+                roles.extend([Role::Nx, Role::Ny, Role::Nz]);
+            }
+            let mut extra = Vec::new();
+            for c in roles.len()..columns {
+                let name = match (format, c) {
+                    (TextFormat::Pts, 3) => "intensity".to_string(),
+                    (TextFormat::Pts, 4) => "red".to_string(),
+                    (TextFormat::Pts, 5) => "green".to_string(),
+                    (TextFormat::Pts, 6) => "blue".to_string(),
+                    _ => format!("column{c}"),
+                };
+                extra.push(name);
+                roles.push(Role::Extra(extra.len() - 1));
+            }
+            Ok((roles, 3, normals, extra))
+        }
+    }
+}
+
+/// Writes points with optional normals as text: `x y z [nx ny nz]` (`x y [nx ny]` in 2D), one
+/// point per line. CSV (by extension) gets a header line and commas, XYZ a `#` comment header.
+/// Values are written with 17 significant digits, so they read back exactly.
+pub fn write_points_text(
+    path: impl AsRef<Path>,
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    dimension: u8,
+) -> Result<()> {
+    let path = path.as_ref();
+    if let Some(n) = normals {
+        if n.len() != points.len() {
+            return Err(Error::InvalidInput(format!(
+                "{} normals for {} points",
+                n.len(),
+                points.len()
+            )));
+        }
+    }
+    let csv = TextFormat::from_path(path) == Some(TextFormat::Csv);
+    let sep = if csv { "," } else { " " };
+    let d = if dimension == 2 { 2 } else { 3 };
+    let mut names: Vec<&str> = ["x", "y", "z"][..d].to_vec();
+    if normals.is_some() {
+        names.extend(&["nx", "ny", "nz"][..d]);
+    }
+    let file = File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut w = BufWriter::new(file);
+    let io = |e| Error::io(path, e);
+    if csv {
+        writeln!(w, "{}", names.join(sep)).map_err(io)?;
+    } else {
+        writeln!(w, "# {}", names.join(sep)).map_err(io)?;
+    }
+    for (i, p) in points.iter().enumerate() {
+        for c in 0..d {
+            if c > 0 {
+                w.write_all(sep.as_bytes()).map_err(io)?;
+            }
+            write!(w, "{:e}", p[c]).map_err(io)?;
+        }
+        if let Some(n) = normals {
+            for v in n[i].iter().take(d) {
+                write!(w, "{sep}{v:e}").map_err(io)?;
+            }
+        }
+        w.write_all(b"\n").map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str, format: TextFormat) -> Result<PointCloud> {
+        parse_points_text(text.as_bytes(), format)
+    }
+
+    #[test]
+    fn header_less_layouts() {
+        let c = parse("0 0 0\n1,2,3\n", TextFormat::Xyz).unwrap();
+        assert_eq!((c.len(), c.dimension()), (2, 3));
+        assert!(c.normals().is_none());
+        let c = parse("# comment\n0 0 0 0 0 2\n1 1 1 1 0 0\n", TextFormat::Xyz).unwrap();
+        assert_eq!(c.normals().unwrap()[0], Vec3::z());
+        let c = parse("1 2\n3 4\n", TextFormat::Csv).unwrap();
+        assert_eq!(c.dimension(), 2);
+        let c = parse("2\n0 0 0 10 1 2 3\n1 1 1 20 4 5 6\n", TextFormat::Pts).unwrap();
+        assert_eq!(c.field("intensity").unwrap(), [10.0, 20.0]);
+        assert_eq!(c.field("blue").unwrap(), [3.0, 6.0]);
+        let c = parse("0 0 0 7\n1 1 1 8\n", TextFormat::Xyz).unwrap();
+        assert_eq!(c.field("column3").unwrap(), [7.0, 8.0]);
+    }
+
+    #[test]
+    fn header_names_columns() {
+        let c = parse("X,Y,Z,intensity,nx,ny,nz\n0,0,0,5,0,0,1\n", TextFormat::Csv).unwrap();
+        assert_eq!(c.field("intensity").unwrap(), [5.0]);
+        assert_eq!(c.normals().unwrap()[0], Vec3::z());
+        let c = parse("y x\n1 2\n", TextFormat::Csv).unwrap();
+        assert_eq!(c.position(0), Vec3::new(2.0, 1.0, 0.0));
+        assert!(parse("x z\n1 2\n", TextFormat::Csv).is_err());
+        assert!(parse("x y z nx\n1 2 3 4\n", TextFormat::Csv).is_err());
+    }
+
+    #[test]
+    fn malformed_lines_name_their_line() {
+        let err = parse("0 0 0\n1 1 1\n\n2 2\n", TextFormat::Xyz).unwrap_err();
+        assert!(err.to_string().contains("line 4"), "{err}");
+        assert!(
+            err.to_string().contains("expected 3 values, found 2"),
+            "{err}"
+        );
+        let err = parse("0 0 0\n1 abc 1\n", TextFormat::Xyz).unwrap_err();
+        assert!(err.to_string().contains("line 2") && err.to_string().contains("abc"));
+        let err = parse("0 0 0\n1 nan 1\n", TextFormat::Xyz).unwrap_err();
+        assert!(err.to_string().contains("line 2"), "{err}");
+        let err = parse("x y z\n", TextFormat::Csv).unwrap_err();
+        assert!(matches!(err, Error::Empty(_)));
+        let err = parse("\n# nothing\n", TextFormat::Xyz).unwrap_err();
+        assert!(matches!(err, Error::Empty(_)));
+        assert!(parse("5\n", TextFormat::Xyz).is_err());
+    }
+}

@@ -10,6 +10,7 @@
 
 mod curves;
 mod ellipsoid_projection;
+pub mod sample;
 mod surfaces;
 
 pub use curves::{Circle, Ellipse};

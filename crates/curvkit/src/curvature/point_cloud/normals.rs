@@ -24,7 +24,9 @@ pub enum Orientation {
     /// Propagate one sign over a minimum spanning tree of the neighbour graph weighted by
     /// `1 − |nᵢ·nⱼ|`, so that orientation crosses between nearly parallel normals first
     /// (Hoppe et al. 1992, §3.3). Each connected part is seeded at its point farthest from the
-    /// cloud's centroid, oriented away from the centroid: outward on closed surfaces.
+    /// cloud's centroid, oriented away from the centroid: outward on closed surfaces. Open
+    /// patches (whose farthest point has a normal far from that direction) are seeded along
+    /// the cloud's least-spread axis, signed to have a positive largest component.
     /// `graph_k` nearest neighbours of each point (symmetrised) form the graph.
     MinimumSpanningTree { graph_k: usize },
 }
@@ -269,6 +271,41 @@ impl Graph {
     }
 }
 
+/// The direction a seed normal should agree with. On a closed surface the point farthest from
+/// the centroid has its outward normal along `away` (the surface touches the circumscribed
+/// sphere there). When the normal is far from `away` (|cos| < 0.3) the part is an open patch —
+/// a plane or saddle whose farthest points are on its rim — and the seed follows the cloud's
+/// least-spread axis instead, signed so that its largest component is positive (for a patch
+/// that is the side its normals mostly face; `Saddle` and `Plane` with a positive normal come
+/// out on their outside).
+fn seed_direction(away: Vec3, normal: Vec3, axis: Vec3) -> Vec3 {
+    let len = away.norm();
+    if len > 0.0 && normal.dot(&away).abs() >= 0.3 * len {
+        away
+    } else {
+        axis
+    }
+}
+
+/// The eigenvector of the smallest eigenvalue of the whole cloud's covariance, its largest
+/// component made positive.
+fn least_spread_axis(points: &[Vec3], centroid: Vec3) -> Vec3 {
+    let mut c = [0.0f64; 6];
+    for p in points {
+        let d = p - centroid;
+        c[0] += d.x * d.x;
+        c[1] += d.x * d.y;
+        c[2] += d.x * d.z;
+        c[3] += d.y * d.y;
+        c[4] += d.y * d.z;
+        c[5] += d.z * d.z;
+    }
+    let l = super::eigen::sym3_eigenvalues(c);
+    let axis = super::eigen::sym3_eigenvector(c, l[0]).unwrap_or(Vec3::z());
+    let big = axis.iamax();
+    if axis[big] < 0.0 { -axis } else { axis }
+}
+
 /// Number of priority levels of the bucket queue below.
 const LEVELS: usize = 4096;
 
@@ -297,6 +334,7 @@ fn propagate(
         .collect();
     order.par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
 
+    let axis = least_spread_axis(points, centroid);
     let key = |a: &Vec3, b: &Vec3| -> usize {
         let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
         ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
@@ -314,8 +352,12 @@ fn propagate(
             continue;
         }
         visited[seed] = true;
-        let away = points[seed] - centroid;
-        if normals[seed].dot(&away) < 0.0 {
+        if normals[seed].dot(&seed_direction(
+            points[seed] - centroid,
+            normals[seed],
+            axis,
+        )) < 0.0
+        {
             normals[seed] = -normals[seed];
         }
         let mut frontier = seed;
