@@ -100,8 +100,8 @@ fn tiny_grid_evaluates_the_one_complete_stencil_and_flags_the_rest() {
         let f = curvature_3d(&g, &params(method)).unwrap();
         assert_eq!(f.len(), 9);
         let samples = f.sample_positions.as_ref().unwrap();
-        for i in 0..9 {
-            if samples[i] == Vec3::new(1.0, 1.0, 1.0) {
+        for (i, sample) in samples.iter().enumerate() {
+            if *sample == Vec3::new(1.0, 1.0, 1.0) {
                 assert!(f.quality[i].is_valid(), "{:?}", f.quality[i]);
                 assert!(f.mean[i].abs() < 1e-12 && f.gaussian[i].abs() < 1e-12);
                 assert!((f.positions[i] - Vec3::new(1.0, 1.0, 1.02)).norm() < 1e-12);
