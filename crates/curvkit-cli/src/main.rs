@@ -1,13 +1,110 @@
-//! The `curvkit` command.
+//! The `curvkit` command: curvature of level-set grids (and, as they land, meshes and point
+//! clouds) from the command line.
+//!
+//! Layout: one module per subcommand under `commands/`, a shared summary printer (`summary`), a
+//! progress-bar adapter for the library's `Progress` (`progress`), output writers by extension
+//! (`output`) and the one-line failure report (`failure`).
 
-use clap::Parser;
+mod commands;
+mod failure;
+mod output;
+mod progress;
+mod summary;
 
-/// Curvature, classification and refinement regions for point clouds, triangle meshes and
-/// level-set grids.
+use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
+
+use commands::{curvature, shape};
+
+const LONG_ABOUT: &str = "\
+curvkit measures the curvature of discretized surfaces and writes one result type for all of
+them: per surface sample the mean curvature H = (κ1 + κ2)/2, the Gaussian curvature K = κ1 κ2,
+the principal curvatures κ1 ≥ κ2, the outward normal and a Quality flag (0 = good). Normals
+point outward, so a sphere of radius R has H = +1/R and K = 1/R²; a concave pit has H < 0.
+Curvatures are in inverse world units.
+
+Level sets are negative inside the material, positive outside, the surface is φ = 0.
+
+Examples:
+  Make a signed-distance sphere of radius 10 on a grid of spacing 0.25:
+    curvkit shape sphere --radius 10 --spacing 0.25 -o sphere.vti
+  Its curvature, written for ParaView (expect H ≈ 0.1, K ≈ 0.01):
+    curvkit curvature sphere.vti -o sphere.vtp
+  The bundled example with another estimator:
+    curvkit curvature examples/data/torus.vti --method variation-of-normal -o torus.vtp
+  A NumPy array phi[i, j, k] sampled at (x0 + iΔx, y0 + jΔx, z0 + kΔx):
+    curvkit curvature phi.npy --npy-origin -5,-5,-5 --npy-spacing 0.1 -o phi.vtp
+
+Exit status: 0 on success, 2 on bad usage, 1 on bad input or failure (with one line on stderr
+naming the file and the problem).";
+
 #[derive(Parser)]
-#[command(name = "curvkit", version, about)]
-struct Cli {}
+#[command(
+    name = "curvkit",
+    version,
+    about = "Curvature of level-set grids, written for ParaView",
+    long_about = LONG_ABOUT
+)]
+struct Cli {
+    /// Print nothing but errors: no progress bars, no summary.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write an analytic shape as a level-set grid (.vti or .npy), to test estimators against
+    /// exact curvature.
+    #[command(long_about = "\
+Write an analytic shape as a level-set grid: its signed distance (negative inside) sampled on a
+uniform grid that covers the shape plus a margin, clipped to a narrow band, or with --implicit
+its implicit function. Lengths are world units.
+
+Examples:
+  curvkit shape sphere --radius 10 --spacing 0.25 -o sphere.vti
+  curvkit shape torus --major 6 --minor 2 --spacing 0.2 -o torus.vti
+  curvkit shape sphere --radius 10 --spacing 0.25 --implicit -o sphere-implicit.vti
+  curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti")]
+    Shape(shape::ShapeArgs),
+    /// Estimate curvature at the surface samples of a file and write them as VTK PolyData.
+    #[command(long_about = "\
+Estimate curvature at the surface samples of INPUT and write them to a .vtp file with point
+data MeanCurvature, GaussianCurvature, PrincipalCurvature1, PrincipalCurvature2, Normals,
+Quality (bit flags; their names are in the file's field data and header comment), and for level
+sets SamplePosition (the grid point) and LevelSetValue (φ there). Points sit on the surface
+(grid points projected onto φ = 0). Prints a summary: samples, min/mean/max of H and K over the
+valid samples, flagged samples by Quality bit, and time.
+
+Input formats, by extension:
+  .vti  VTK XML ImageData (as VTK/ParaView write it: ascii, base64 or appended raw binary,
+        optionally zlib-compressed); uniform spacing, no rotation. A one-layer image is 2D.
+  .npy  NumPy array, 2D or 3D, float or integer; give --npy-spacing (and --npy-origin).
+
+A level-set sample is a grid point next to a sign change of φ (the nearer end of each crossed
+grid edge). Samples whose stencil leaves the grid are flagged incomplete-stencil, with zero
+values.
+
+Examples:
+  curvkit curvature examples/data/torus.vti -o torus.vtp
+  curvkit curvature sphere.vti --method shape-operator -o sphere.vtp
+  curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp")]
+    Curvature(curvature::CurvatureArgs),
+}
 
 fn main() {
-    Cli::parse();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Shape(args) => shape::run(args, cli.quiet),
+        Command::Curvature(args) => curvature::run(args, cli.quiet),
+    };
+    if let Err(failure) = result {
+        if failure.is_usage() {
+            Cli::command()
+                .error(ErrorKind::ValueValidation, failure.to_string())
+                .exit();
+        }
+        eprintln!("curvkit: {failure}");
+        std::process::exit(1);
+    }
 }

@@ -64,7 +64,7 @@ impl<'a> VtkFile<'a> {
             Some("vtkZLibDataCompressor") => true,
             Some(other) => {
                 return Err(Error::Unsupported(format!(
-                    "{format}: compressor {other}; curvkit reads uncompressed and \
+                    "compressor {other}; curvkit reads uncompressed and \
                      vtkZLibDataCompressor data (re-save with zlib or no compression)"
                 )));
             }

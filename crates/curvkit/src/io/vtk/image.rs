@@ -194,9 +194,10 @@ fn extent(element: &super::xml::Element, name: &str) -> Result<Option<[i64; 6]>>
         .map_err(|_| Error::format(FORMAT, format!("{name}=\"{text}\" is not six integers")))?;
     for a in 0..3 {
         if e[2 * a + 1] < e[2 * a] {
-            return Err(Error::Empty(format!(
-                "{FORMAT}: {name}=\"{text}\" holds no points"
-            )));
+            return Err(Error::format(
+                FORMAT,
+                format!("{name}=\"{text}\" holds no points"),
+            ));
         }
         if e[2 * a].abs() > 1 << 40 || e[2 * a + 1].abs() > 1 << 40 {
             return Err(Error::format(
@@ -220,7 +221,7 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
         let identity = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
         if d.iter().zip(identity).any(|(a, b)| (a - b).abs() > 1e-12) {
             return Err(Error::Unsupported(format!(
-                "{FORMAT}: Direction=\"{}\" is not the identity; curvkit needs axis-aligned \
+                "Direction=\"{}\" is not the identity; curvkit needs axis-aligned \
                  images (resample or reset the direction first)",
                 image.attribute("Direction").unwrap_or_default()
             )));
@@ -236,7 +237,7 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
         [] => return Err(Error::format(FORMAT, "<ImageData> has no <Piece>")),
         more => {
             return Err(Error::Unsupported(format!(
-                "{FORMAT}: {} pieces; curvkit reads single-piece images (merge them in ParaView)",
+                "{} pieces; curvkit reads single-piece images (merge them in ParaView)",
                 more.len()
             )));
         }
@@ -244,7 +245,7 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
     if let Some(e) = extent(piece, "Extent")? {
         if e != whole {
             return Err(Error::Unsupported(format!(
-                "{FORMAT}: the piece covers {e:?}, not the whole extent {whole:?}"
+                "the piece covers {e:?}, not the whole extent {whole:?}"
             )));
         }
     }

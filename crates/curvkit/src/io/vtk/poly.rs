@@ -185,15 +185,13 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
     let pieces: Vec<_> = poly.children.iter().filter(|c| c.name == "Piece").collect();
     let [piece] = pieces.as_slice() else {
         return Err(Error::Unsupported(format!(
-            "{FORMAT}: {} pieces; curvkit reads single-piece files",
+            "{} pieces; curvkit reads single-piece files",
             pieces.len()
         )));
     };
     let n = count(piece, "NumberOfPoints")?;
     if count(piece, "NumberOfLines")? + count(piece, "NumberOfStrips")? > 0 {
-        return Err(Error::Unsupported(format!(
-            "{FORMAT}: line and strip cells"
-        )));
+        return Err(Error::Unsupported("vtp line and strip cells".into()));
     }
     let points_array = piece
         .child("Points")
@@ -245,7 +243,7 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
     for &end in &offsets {
         if end - start != 3.0 {
             return Err(Error::Unsupported(format!(
-                "{FORMAT}: a polygon with {} corners; only triangles are read",
+                "a polygon with {} corners; only triangles are read",
                 end - start
             )));
         }

@@ -1,0 +1,171 @@
+//! The level-set arm of `curvkit curvature`: `.vti` and `.npy` grids, 2D and 3D.
+
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use curvkit::curvature::level_set::{
+    LevelSetMethod, LevelSetParams, curvature_2d_with_progress, curvature_3d_with_progress,
+};
+use curvkit::io::{npy, vtk};
+use curvkit::surface::level_set::{DenseGrid2, DenseGrid3};
+use curvkit::{Progress, Vec3};
+
+use super::{CurvatureArgs, Method, Outcome};
+use crate::commands::parse_vec3;
+use crate::failure::{Failure, ForFile};
+use crate::progress::BarProgress;
+
+/// File formats of level-set grids.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GridFormat {
+    Vti,
+    Npy,
+}
+
+/// Axis order of `.npy` arrays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum NpyAxes {
+    /// `phi[i, j, k]`: axis 0 is x (as from `np.meshgrid(x, y, z, indexing="ij")`).
+    #[default]
+    Xyz,
+    /// `phi[k, j, i]`: the last axis is x (image stacks).
+    Zyx,
+}
+
+/// Level-set options.
+#[derive(Debug, Clone, Args)]
+pub struct LevelSetArgs {
+    /// Level sets: the point-data array of a .vti file holding φ (default: the active scalars,
+    /// else the only scalar array).
+    #[arg(long, value_name = "NAME", help_heading = "Level-set options")]
+    pub array: Option<String>,
+    /// Level sets: world position X,Y,Z of array element [0, 0, 0] of a .npy file.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true,
+          help_heading = "Level-set options")]
+    pub npy_origin: Option<Vec3>,
+    /// Level sets: grid spacing Δx of a .npy file, world units (required for .npy).
+    #[arg(long, value_name = "DX", help_heading = "Level-set options")]
+    pub npy_spacing: Option<f64>,
+    /// Level sets: which .npy array axis is x.
+    #[arg(
+        long,
+        value_enum,
+        default_value_t,
+        value_name = "ORDER",
+        help_heading = "Level-set options"
+    )]
+    pub npy_axes: NpyAxes,
+    /// Level sets: clamp κ1, κ2 to ±1/Δx, the largest curvature the grid can represent (such
+    /// samples are flagged beyond-resolution either way).
+    #[arg(long, help_heading = "Level-set options")]
+    pub clamp_to_resolution: bool,
+    /// Level sets: report the curvature of the level set through each grid point instead of
+    /// correcting it to the zero level set.
+    #[arg(long, help_heading = "Level-set options")]
+    pub no_offset_correction: bool,
+}
+
+enum Grid {
+    D3(DenseGrid3),
+    D2(DenseGrid2),
+}
+
+fn read(args: &CurvatureArgs, format: GridFormat) -> Result<Grid, Failure> {
+    let path = &args.input;
+    let ls = &args.level_set;
+    match format {
+        GridFormat::Vti => {
+            let image = vtk::read_image_data(path).for_file(path)?;
+            if image.dims()[2] == 1 {
+                image
+                    .to_dense_grid2(ls.array.as_deref())
+                    .map(Grid::D2)
+                    .for_file(path)
+            } else {
+                image
+                    .to_dense_grid3(ls.array.as_deref())
+                    .map(Grid::D3)
+                    .for_file(path)
+            }
+        }
+        GridFormat::Npy => {
+            let spacing = ls.npy_spacing.ok_or_else(|| {
+                Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)")
+            })?;
+            let origin = ls.npy_origin.unwrap_or_else(Vec3::zeros);
+            let axes = match ls.npy_axes {
+                NpyAxes::Xyz => npy::AxisOrder::Xyz,
+                NpyAxes::Zyx => npy::AxisOrder::Zyx,
+            };
+            let array = npy::read_npy(path).for_file(path)?;
+            if array.shape.len() == 2 {
+                array
+                    .to_dense_grid2(origin.xy(), spacing, axes)
+                    .map(Grid::D2)
+                    .for_file(path)
+            } else {
+                array
+                    .to_dense_grid3(origin, spacing, axes)
+                    .map(Grid::D3)
+                    .for_file(path)
+            }
+        }
+    }
+}
+
+pub fn run(
+    args: &CurvatureArgs,
+    format: GridFormat,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
+    let method = match args.method {
+        Method::General => LevelSetMethod::General,
+        Method::ShapeOperator => LevelSetMethod::ShapeOperator,
+        Method::VariationOfNormal => LevelSetMethod::VariationOfNormal,
+    };
+    let params = LevelSetParams {
+        method,
+        clamp_to_resolution: args.level_set.clamp_to_resolution,
+        correct_offset: !args.level_set.no_offset_correction,
+        ..LevelSetParams::default()
+    };
+    let start = Instant::now();
+    progress.spinner("reading");
+    let grid = read(args, format)?;
+    progress.finish();
+    let read_time = start.elapsed();
+    let start = Instant::now();
+    let path = &args.input;
+    let (field, input) = match &grid {
+        Grid::D3(g) => {
+            let [nx, ny, nz] = g.dims();
+            let field = curvature_3d_with_progress(g, &params, progress).for_file(path)?;
+            (
+                field,
+                format!(
+                    "{} ({nx}×{ny}×{nz} grid, Δx = {})",
+                    path.display(),
+                    g.spacing()
+                ),
+            )
+        }
+        Grid::D2(g) => {
+            let [nx, ny] = g.dims();
+            let field = curvature_2d_with_progress(g, &params, progress).for_file(path)?;
+            (
+                field,
+                format!(
+                    "{} ({nx}×{ny} 2D grid, Δx = {})",
+                    path.display(),
+                    g.spacing()
+                ),
+            )
+        }
+    };
+    Ok(Outcome {
+        field,
+        triangles: None,
+        input,
+        timings: vec![("read", read_time), ("estimate", start.elapsed())],
+    })
+}

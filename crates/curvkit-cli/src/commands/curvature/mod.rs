@@ -1,0 +1,113 @@
+//! `curvkit curvature`: curvature of a surface file, written as a VTK PolyData file.
+//!
+//! The input's representation follows its extension ([`InputKind::detect`]); each
+//! representation has its own module (an "arm") that reads the file and runs its estimator,
+//! returning an [`Outcome`]. Writing and the summary are shared. To add a representation: add a
+//! variant to [`InputKind`] with its extensions, a module with a `run` returning [`Outcome`], a
+//! match arm in [`run`], and its options as a flattened `Args` struct in [`CurvatureArgs`].
+
+mod level_set;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use clap::{Args, ValueEnum};
+use curvkit::{CurvatureField, Progress};
+
+use crate::failure::Failure;
+use crate::output::{self, VtkArgs};
+use crate::progress::BarProgress;
+use crate::summary::Summary;
+
+#[derive(Debug, Args)]
+pub struct CurvatureArgs {
+    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array).
+    #[arg(value_name = "INPUT")]
+    pub input: PathBuf,
+    /// Output file (.vtp VTK PolyData: one point per surface sample with every curvature field
+    /// as point data).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Curvature estimator.
+    #[arg(long, value_enum, default_value_t, value_name = "METHOD")]
+    pub method: Method,
+    #[command(flatten)]
+    pub level_set: level_set::LevelSetArgs,
+    #[command(flatten)]
+    pub vtk: VtkArgs,
+}
+
+/// The estimators `--method` selects; each applies to the representations its doc names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Method {
+    /// Level sets: General Formula (eqs. 3.18, 3.22), any level-set function.
+    #[default]
+    General,
+    /// Level sets: Shape Operator, H = tr(Hess φ)/2 (eq. 3.23); right only on signed-distance
+    /// level sets.
+    ShapeOperator,
+    /// Level sets: Variation of Normal (eqs. 3.24–3.27), H from the change of the normal between
+    /// half-points.
+    VariationOfNormal,
+}
+
+/// The representations curvkit reads, by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// A level-set grid in the given format.
+    LevelSet(level_set::GridFormat),
+}
+
+/// Every extension [`InputKind::detect`] knows, for messages.
+pub const INPUT_EXTENSIONS: &str = ".vti, .npy";
+
+impl InputKind {
+    pub fn detect(path: &Path) -> Result<InputKind, Failure> {
+        match output::extension(path).as_str() {
+            "vti" => Ok(InputKind::LevelSet(level_set::GridFormat::Vti)),
+            "npy" => Ok(InputKind::LevelSet(level_set::GridFormat::Npy)),
+            other => Err(Failure::file(
+                path,
+                format!("unknown input format `.{other}` (curvkit reads {INPUT_EXTENSIONS})"),
+            )),
+        }
+    }
+}
+
+/// What an arm hands back: the field, triangles when the samples are mesh vertices, a one-line
+/// description of the input for the summary, and its timed stages.
+pub struct Outcome {
+    pub field: CurvatureField,
+    pub triangles: Option<Vec<[u32; 3]>>,
+    pub input: String,
+    pub timings: Vec<(&'static str, Duration)>,
+}
+
+pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
+    let kind = InputKind::detect(&args.input)?;
+    output::field_format(&args.output)?;
+    let progress = BarProgress::new(!quiet);
+    let outcome = match kind {
+        InputKind::LevelSet(format) => level_set::run(args, format, &progress)?,
+    };
+    progress.spinner("writing");
+    let start = Instant::now();
+    output::write_field(
+        &args.output,
+        &outcome.field,
+        outcome.triangles.as_deref(),
+        &args.vtk,
+    )?;
+    progress.finish();
+    let mut summary = Summary::new(
+        &outcome.field,
+        outcome.input,
+        args.output.display().to_string(),
+    );
+    summary.timings = outcome.timings;
+    summary.timings.push(("write", start.elapsed()));
+    if !quiet {
+        print!("{}", summary.render());
+    }
+    Ok(())
+}

@@ -1,0 +1,334 @@
+//! `curvkit shape`: an analytic shape written as a level-set grid (`.vti` or `.npy`).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, Subcommand};
+use curvkit::convert::{
+    ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
+    sparse_grid_from_curve, sparse_grid_from_shape,
+};
+use curvkit::io::{npy, vtk};
+use curvkit::shapes::{
+    Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
+};
+use curvkit::surface::level_set::{DenseGrid2, DenseGrid3};
+use curvkit::{Vec2, Vec3};
+
+use super::{parse_vec2, parse_vec3};
+use crate::failure::{Failure, ForFile};
+use crate::output::{VtkArgs, extension};
+
+/// Name of the level-set array in the files `curvkit shape` writes.
+pub const ARRAY_NAME: &str = "phi";
+
+#[derive(Debug, Args)]
+pub struct ShapeArgs {
+    #[command(subcommand)]
+    pub shape: ShapeKind,
+}
+
+/// Options every shape takes.
+#[derive(Debug, Clone, Args)]
+pub struct GridArgs {
+    /// Grid spacing Δx, world units (the same on every axis).
+    #[arg(long, value_name = "DX", allow_negative_numbers = true)]
+    pub spacing: f64,
+    /// Output file: `.vti` (VTK ImageData, array `phi`) or `.npy` (NumPy, axis 0 = x, C order).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Narrow-band half-width in voxels: points within BAND·Δx of the surface hold the signed
+    /// distance, the others ±BAND·Δx (what a narrow-band level set stores outside its band).
+    /// The curvature stencils need at least 2.
+    #[arg(long, default_value_t = 3, value_name = "VOXELS")]
+    pub band: u32,
+    /// Write the shape's implicit function (e.g. |x|² − R² for a sphere) instead of its signed
+    /// distance, unclipped: a level set that is not a distance function, on which the
+    /// shape-operator method is wrong.
+    #[arg(long)]
+    pub implicit: bool,
+    #[command(flatten)]
+    pub vtk: VtkArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ShapeKind {
+    /// Sphere |x − c| = R: H = 1/R, K = 1/R² everywhere.
+    Sphere {
+        /// Radius R, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        radius: f64,
+        /// Centre X,Y,Z.
+        #[arg(long, default_value = "0,0,0", value_parser = parse_vec3, allow_hyphen_values = true)]
+        center: Vec3,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Plane through a point with a normal, as a square patch: H = K = 0.
+    Plane {
+        /// A point on the plane X,Y,Z.
+        #[arg(long, default_value = "0,0,0", value_parser = parse_vec3, allow_hyphen_values = true)]
+        point: Vec3,
+        /// Outward normal X,Y,Z (normalised; φ > 0 on its side).
+        #[arg(long, default_value = "0,0,1", value_parser = parse_vec3, allow_hyphen_values = true)]
+        normal: Vec3,
+        /// Half the side of the patch (and of the grid box), world units.
+        #[arg(long, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Cylinder of radius R around the z axis, |z| ≤ half-length: H = 1/(2R), K = 0.
+    Cylinder {
+        /// Radius R, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        radius: f64,
+        /// Half the length of the piece in the grid, world units (the surface is infinite: it
+        /// meets the grid's ends, where samples are flagged incomplete-stencil).
+        #[arg(long, allow_negative_numbers = true)]
+        half_length: f64,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Torus around the z axis: tube of radius r whose centre circle has radius R (R > r);
+    /// K < 0 on the inner side.
+    Torus {
+        /// Radius R of the tube's centre circle, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        major: f64,
+        /// Radius r of the tube, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        minor: f64,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Axis-aligned ellipsoid (x/a)² + (y/b)² + (z/c)² = 1.
+    Ellipsoid {
+        /// Semi-axes A,B,C, world units.
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        semi_axes: Vec3,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Saddle z = c(x² − y²)/2 on |x|, |y| ≤ half-extent: at the origin κ1 = c, κ2 = −c, H = 0,
+    /// K = −c².
+    Saddle {
+        /// Curvature c at the origin, inverse world units (non-zero).
+        #[arg(long, allow_hyphen_values = true)]
+        c: f64,
+        /// Half the side of the patch, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Circle |x − c| = R in 2D: κ = 1/R (written as a one-layer 2D image).
+    Circle {
+        /// Radius R, world units.
+        #[arg(long, allow_negative_numbers = true)]
+        radius: f64,
+        /// Centre X,Y.
+        #[arg(long, default_value = "0,0", value_parser = parse_vec2, allow_hyphen_values = true)]
+        center: [f64; 2],
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Axis-aligned ellipse (x/a)² + (y/b)² = 1 in 2D.
+    Ellipse {
+        /// Semi-axes A,B, world units.
+        #[arg(long, value_parser = parse_vec2, allow_hyphen_values = true)]
+        semi_axes: [f64; 2],
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+}
+
+fn check_grid_args(grid: &GridArgs) -> Result<(), Failure> {
+    if !(grid.spacing.is_finite() && grid.spacing > 0.0) {
+        return Err(Failure::usage(format!(
+            "--spacing must be a positive number, got {}",
+            grid.spacing
+        )));
+    }
+    match extension(&grid.output).as_str() {
+        "vti" | "npy" => Ok(()),
+        other => Err(Failure::file(
+            &grid.output,
+            format!("cannot write `.{other}` level sets; use .vti or .npy"),
+        )),
+    }
+}
+
+fn params(grid: &GridArgs) -> ShapeGridParams {
+    ShapeGridParams {
+        band_half_width: f64::from(grid.band),
+        values: if grid.implicit {
+            ShapeValues::Implicit
+        } else {
+            ShapeValues::SignedDistance
+        },
+    }
+}
+
+/// The grid of a surface: the signed distance built as a narrow band (only points near the
+/// surface are evaluated; stored as f32 like OpenVDB) and written dense with ±BAND·Δx outside
+/// the band, or the implicit function in f64 on a box BAND + 1 voxels larger than the shape.
+fn grid3(shape: &dyn Shape3, grid: &GridArgs) -> curvkit::Result<DenseGrid3> {
+    let p = params(grid);
+    if grid.implicit {
+        dense_grid_from_shape(shape, grid.spacing, &p)
+    } else {
+        sparse_grid_from_shape(shape, grid.spacing, &p)?.to_dense()
+    }
+}
+
+fn grid2(shape: &dyn Shape2, grid: &GridArgs) -> curvkit::Result<DenseGrid2> {
+    let p = params(grid);
+    if grid.implicit {
+        dense_grid_from_curve(shape, grid.spacing, &p)
+    } else {
+        sparse_grid_from_curve(shape, grid.spacing, &p)?.to_dense()
+    }
+}
+
+/// Bad parameters are usage errors (exit 2); anything else is a failure (exit 1).
+fn generation_failure(error: curvkit::Error) -> Failure {
+    match error {
+        curvkit::Error::InvalidParameter { .. } => Failure::usage(error),
+        other => Failure::general(other),
+    }
+}
+
+fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
+    let dense = grid3(shape, grid).map_err(generation_failure)?;
+    let dims = dense.dims();
+    let origin = dense.origin();
+    let path = &grid.output;
+    if extension(path) == "npy" {
+        // C order with axis 0 = x: index (i, j, k) at k + nz·(j + ny·i).
+        let [nx, ny, nz] = dims;
+        let v = dense.values();
+        let mut c_order = Vec::with_capacity(v.len());
+        for i in 0..nx {
+            for j in 0..ny {
+                c_order.extend((0..nz).map(|k| v[i + nx * (j + ny * k)]));
+            }
+        }
+        npy::write_npy(path, &[nx, ny, nz], &c_order).for_file(path)?;
+    } else {
+        let image = vtk::ImageData::from_dense_grid3(&dense, ARRAY_NAME);
+        vtk::write_image_data(path, &image, &grid.vtk.options()).for_file(path)?;
+    }
+    Ok(format!(
+        "{}×{}×{} points from ({}, {}, {})",
+        dims[0], dims[1], dims[2], origin.x, origin.y, origin.z
+    ))
+}
+
+fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
+    let dense = grid2(shape, grid).map_err(generation_failure)?;
+    let dims = dense.dims();
+    let origin = dense.origin();
+    let path = &grid.output;
+    if extension(path) == "npy" {
+        let [nx, ny] = dims;
+        let v = dense.values();
+        let c_order: Vec<f64> = (0..nx)
+            .flat_map(|i| (0..ny).map(move |j| v[i + nx * j]))
+            .collect();
+        npy::write_npy(path, &[nx, ny], &c_order).for_file(path)?;
+    } else {
+        let image = vtk::ImageData::from_dense_grid2(&dense, ARRAY_NAME);
+        vtk::write_image_data(path, &image, &grid.vtk.options()).for_file(path)?;
+    }
+    Ok(format!(
+        "{}×{} points from ({}, {})",
+        dims[0], dims[1], origin.x, origin.y
+    ))
+}
+
+pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
+    let start = Instant::now();
+    let bad = |e: curvkit::Error| Failure::usage(e);
+    let (name, grid, described) = match &args.shape {
+        ShapeKind::Sphere {
+            radius,
+            center,
+            grid,
+        } => {
+            check_grid_args(grid)?;
+            let shape = Sphere::new(*center, *radius).map_err(bad)?;
+            ("sphere", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Plane {
+            point,
+            normal,
+            half_extent,
+            grid,
+        } => {
+            check_grid_args(grid)?;
+            let shape = Plane::new(*point, *normal, *half_extent).map_err(bad)?;
+            ("plane", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Cylinder {
+            radius,
+            half_length,
+            grid,
+        } => {
+            check_grid_args(grid)?;
+            let shape = Cylinder::new(*radius, *half_length).map_err(bad)?;
+            ("cylinder", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Torus { major, minor, grid } => {
+            check_grid_args(grid)?;
+            let shape = Torus::new(*major, *minor).map_err(bad)?;
+            ("torus", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Ellipsoid { semi_axes, grid } => {
+            check_grid_args(grid)?;
+            let shape = Ellipsoid::new(*semi_axes).map_err(bad)?;
+            ("ellipsoid", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Saddle {
+            c,
+            half_extent,
+            grid,
+        } => {
+            check_grid_args(grid)?;
+            let shape = Saddle::new(*c, *half_extent).map_err(bad)?;
+            ("saddle", grid, write3(&shape, grid)?)
+        }
+        ShapeKind::Circle {
+            radius,
+            center,
+            grid,
+        } => {
+            check_grid_args(grid)?;
+            let shape = Circle::new(Vec2::from(*center), *radius).map_err(bad)?;
+            ("circle", grid, write2(&shape, grid)?)
+        }
+        ShapeKind::Ellipse { semi_axes, grid } => {
+            check_grid_args(grid)?;
+            let shape = Ellipse::new(Vec2::from(*semi_axes)).map_err(bad)?;
+            ("ellipse", grid, write2(&shape, grid)?)
+        }
+    };
+    if !quiet {
+        let what = if grid.implicit {
+            "implicit function".to_string()
+        } else {
+            format!("signed distance clipped to ±{} voxels", grid.band)
+        };
+        println!(
+            "wrote {}: {name}, {what}, {described}, Δx = {} ({:.3} s)",
+            display(&grid.output),
+            grid.spacing,
+            start.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+fn display(path: &Path) -> String {
+    path.display().to_string()
+}

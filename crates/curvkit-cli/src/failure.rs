@@ -1,0 +1,76 @@
+//! Failures the command reports: one line on stderr naming the file and the problem, exit code 1.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A failed run: the file it concerns (if any) and what went wrong.
+#[derive(Debug)]
+pub struct Failure {
+    file: Option<PathBuf>,
+    message: String,
+    usage: bool,
+}
+
+impl Failure {
+    /// A problem with `file`.
+    pub fn file(file: &Path, error: impl fmt::Display) -> Self {
+        Failure {
+            file: Some(file.to_path_buf()),
+            message: error.to_string(),
+            usage: false,
+        }
+    }
+
+    /// A problem with no file to blame.
+    pub fn general(error: impl fmt::Display) -> Self {
+        Failure {
+            file: None,
+            message: error.to_string(),
+            usage: false,
+        }
+    }
+
+    /// Bad usage that clap cannot see (an option value out of range, a missing option for this
+    /// input): reported like clap's own errors, exit code 2.
+    pub fn usage(error: impl fmt::Display) -> Self {
+        Failure {
+            file: None,
+            message: error.to_string(),
+            usage: true,
+        }
+    }
+
+    /// True for [`Failure::usage`].
+    pub fn is_usage(&self) -> bool {
+        self.usage
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // One line, whatever the message holds.
+        let message = self
+            .message
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        match &self.file {
+            // An I/O error of the library already starts with the path.
+            Some(file) if !message.starts_with(&file.display().to_string()) => {
+                write!(f, "{}: {message}", file.display())
+            }
+            _ => write!(f, "{message}"),
+        }
+    }
+}
+
+/// Attaches a file to library errors: `result.for_file(path)?`.
+pub trait ForFile<T> {
+    fn for_file(self, file: &Path) -> Result<T, Failure>;
+}
+
+impl<T, E: fmt::Display> ForFile<T> for Result<T, E> {
+    fn for_file(self, file: &Path) -> Result<T, Failure> {
+        self.map_err(|e| Failure::file(file, e))
+    }
+}

@@ -1,0 +1,176 @@
+//! The summary every `curvkit curvature` run prints: sample counts, min/mean/max of H and K over
+//! the valid samples, flagged samples by Quality bit, and timings. Shared by every
+//! representation's arm, so all of them report alike.
+
+use std::fmt::Write as _;
+use std::time::Duration;
+
+use curvkit::{CurvatureField, Quality};
+
+/// Minimum, mean and maximum of a set of values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stats {
+    pub min: f64,
+    pub mean: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    /// `None` when there are no values.
+    pub fn of(values: impl Iterator<Item = f64>) -> Option<Stats> {
+        let (mut min, mut max, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+        for v in values {
+            min = min.min(v);
+            max = max.max(v);
+            sum += v;
+            n += 1;
+        }
+        (n > 0).then(|| Stats {
+            min,
+            mean: sum / n as f64,
+            max,
+        })
+    }
+}
+
+/// What a run did, ready to print.
+pub struct Summary<'a> {
+    field: &'a CurvatureField,
+    /// What was read, e.g. `sphere.vti (88×88×88 dense grid, Δx = 0.25)`.
+    pub input: String,
+    /// Where the result went.
+    pub output: String,
+    /// Named stages and how long each took.
+    pub timings: Vec<(&'static str, Duration)>,
+}
+
+impl<'a> Summary<'a> {
+    pub fn new(field: &'a CurvatureField, input: String, output: String) -> Self {
+        Summary {
+            field,
+            input,
+            output,
+            timings: Vec::new(),
+        }
+    }
+
+    /// The summary as text, one fact per line.
+    pub fn render(&self) -> String {
+        let f = self.field;
+        let valid: Vec<usize> = (0..f.len()).filter(|&i| f.quality[i].is_valid()).collect();
+        let mut out = String::new();
+        // Writing to a String cannot fail.
+        let _ = writeln!(out, "input      {}", self.input);
+        let _ = writeln!(out, "method     {}", f.method);
+        let _ = writeln!(
+            out,
+            "samples    {} ({} valid, {} invalid)",
+            f.len(),
+            valid.len(),
+            f.len() - valid.len()
+        );
+        let row = |out: &mut String, label: &str, values: &[f64]| match Stats::of(
+            valid.iter().map(|&i| values[i]),
+        ) {
+            Some(s) => {
+                let _ = writeln!(
+                    out,
+                    "{label:<10} min {:<12.6} mean {:<12.6} max {:.6}",
+                    s.min, s.mean, s.max
+                );
+            }
+            None => {
+                let _ = writeln!(out, "{label:<10} no valid samples");
+            }
+        };
+        if f.dimension == 2 {
+            row(&mut out, "κ", &f.mean);
+        } else {
+            row(&mut out, "H", &f.mean);
+            row(&mut out, "K", &f.gaussian);
+        }
+        let flagged = f.quality.iter().filter(|q| !q.is_good()).count();
+        let _ = writeln!(out, "flagged    {flagged}");
+        for (bit, name) in Quality::NAMES {
+            let count = f.quality.iter().filter(|q| q.contains(bit)).count();
+            if count > 0 {
+                let kind = if Quality::INVALID.contains(bit) {
+                    "invalid"
+                } else {
+                    "warning"
+                };
+                let _ = writeln!(out, "  {name:<26} {count:>9}  ({kind})");
+            }
+        }
+        let total: Duration = self.timings.iter().map(|(_, d)| *d).sum();
+        let parts: Vec<String> = self
+            .timings
+            .iter()
+            .map(|(stage, d)| format!("{stage} {:.3} s", d.as_secs_f64()))
+            .collect();
+        let _ = writeln!(
+            out,
+            "time       {:.3} s ({})",
+            total.as_secs_f64(),
+            parts.join(", ")
+        );
+        let _ = writeln!(out, "output     {}", self.output);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use curvkit::Vec3;
+
+    #[test]
+    fn summary_counts_flags_and_uses_only_valid_samples() {
+        let mut field = CurvatureField::with_capacity(3, 3, "level-set/general");
+        for (h, q) in [
+            (1.0, Quality::GOOD),
+            (3.0, Quality::BOUNDARY),
+            (0.0, Quality::INCOMPLETE_STENCIL),
+        ] {
+            field.positions.push(Vec3::zeros());
+            field.normals.push(Vec3::z());
+            field.mean.push(h);
+            field.gaussian.push(h * h);
+            field.principal_first.push(h);
+            field.principal_second.push(h);
+            field.quality.push(q);
+        }
+        let mut summary = Summary::new(&field, "in.vti".into(), "out.vtp".into());
+        summary
+            .timings
+            .push(("estimate", Duration::from_millis(1500)));
+        let text = summary.render();
+        assert!(text.contains("samples    3 (2 valid, 1 invalid)"), "{text}");
+        assert!(
+            text.contains("H          min 1.000000     mean 2.000000     max 3.000000"),
+            "{text}"
+        );
+        assert!(
+            text.contains("K          min 1.000000     mean 5.000000     max 9.000000"),
+            "{text}"
+        );
+        assert!(text.contains("flagged    2"), "{text}");
+        assert!(
+            text.contains("boundary") && text.contains("(warning)"),
+            "{text}"
+        );
+        assert!(
+            text.contains("incomplete-stencil") && text.contains("(invalid)"),
+            "{text}"
+        );
+        assert!(
+            text.contains("time       1.500 s (estimate 1.500 s)"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn stats_of_nothing_is_none() {
+        assert_eq!(Stats::of(std::iter::empty()), None);
+    }
+}

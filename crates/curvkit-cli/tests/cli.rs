@@ -1,0 +1,400 @@
+//! The `curvkit` binary end to end: shapes written, curvature estimated and read back, exit
+//! codes and one-line errors on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use curvkit::io::vtk::{self, names};
+
+fn curvkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_curvkit"))
+        .args(args)
+        .output()
+        .expect("run curvkit")
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("curvkit-cli-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+fn ok(output: &Output) -> String {
+    assert!(
+        output.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        output.status.code(),
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// Exit code 1 and exactly one stderr line that starts with `prefix` and contains `needle`.
+fn fails(output: &Output, prefix: &str, needle: &str) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "stderr: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "not one line: {stderr:?}");
+    assert!(
+        stderr.starts_with(prefix),
+        "{stderr:?} does not start with {prefix:?}"
+    );
+    assert!(stderr.contains(needle), "{stderr:?} lacks {needle:?}");
+}
+
+/// Valid samples' mean curvature, read back from a written .vtp.
+fn valid_mean_curvature(path: &Path) -> Vec<f64> {
+    let poly = vtk::read_poly_data(path).unwrap();
+    let h = &poly.array(names::MEAN).unwrap().values;
+    let q = &poly.array(names::QUALITY).unwrap().values;
+    let invalid = curvkit::Quality::INVALID.0;
+    h.iter()
+        .zip(q)
+        .filter(|&(_, &q)| (q as u32) & invalid == 0)
+        .map(|(&h, _)| h)
+        .collect()
+}
+
+#[test]
+fn sphere_end_to_end_in_vti_and_npy_gives_h_one_over_r() {
+    let dir = temp_dir("sphere");
+    let vti = dir.join("sphere.vti");
+    let npy = dir.join("sphere.npy");
+    for out in [&vti, &npy] {
+        let stdout = ok(&curvkit(&[
+            "shape",
+            "sphere",
+            "--radius",
+            "5",
+            "--center",
+            "-1,0.5,0",
+            "--spacing",
+            "0.25",
+            "-o",
+            s(out),
+        ]));
+        assert!(stdout.contains("sphere, signed distance"), "{stdout}");
+    }
+    let image = vtk::read_image_data(&vti).unwrap();
+    let grid = image.to_dense_grid3(None).unwrap();
+    assert_eq!(image.active_scalars.as_deref(), Some("phi"));
+    let [nx, ny, nz] = grid.dims();
+    for (i, j, k) in [(nx / 2, ny / 2, nz / 2), (3, ny / 2, nz / 2)] {
+        let p = grid.position(i, j, k);
+        let exact = ((p - curvkit::Vec3::new(-1.0, 0.5, 0.0)).norm() - 5.0).clamp(-0.75, 0.75);
+        assert!(
+            (grid.value(i, j, k).unwrap() - exact).abs() < 1e-6,
+            "({i}, {j}, {k})"
+        );
+    }
+    let out_vti = dir.join("from-vti.vtp");
+    let summary = ok(&curvkit(&["curvature", s(&vti), "-o", s(&out_vti)]));
+    for line in [
+        "samples",
+        "H          min",
+        "K          min",
+        "flagged",
+        "time",
+        "method     level-set/general",
+    ] {
+        assert!(summary.contains(line), "summary lacks {line:?}:\n{summary}");
+    }
+    let h = valid_mean_curvature(&out_vti);
+    assert!(h.len() > 1000);
+    let worst = h.iter().map(|h| (h - 0.2).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.2 * 0.01, "worst |H − 1/R| = {worst}");
+
+    let origin = format!(
+        "{},{},{}",
+        grid.origin().x,
+        grid.origin().y,
+        grid.origin().z
+    );
+    let out_npy = dir.join("from-npy.vtp");
+    ok(&curvkit(&[
+        "curvature",
+        s(&npy),
+        "--npy-origin",
+        &origin,
+        "--npy-spacing",
+        "0.25",
+        "-o",
+        s(&out_npy),
+    ]));
+    let from_npy = vtk::read_poly_data(&out_npy).unwrap();
+    let from_vti = vtk::read_poly_data(&out_vti).unwrap();
+    assert_eq!(from_npy.points, from_vti.points);
+    assert_eq!(from_npy.point_data, from_vti.point_data);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_shape_writes_a_grid_with_a_surface() {
+    let dir = temp_dir("shapes");
+    let shapes: [&[&str]; 8] = [
+        &["sphere", "--radius", "2"],
+        &["plane", "--normal", "0,1,1", "--half-extent", "2"],
+        &["cylinder", "--radius", "1.5", "--half-length", "2"],
+        &["torus", "--major", "2", "--minor", "0.75"],
+        &["ellipsoid", "--semi-axes", "2,1.5,1"],
+        &["saddle", "--c", "-0.5", "--half-extent", "2"],
+        &["circle", "--radius", "2", "--center", "-1,1"],
+        &["ellipse", "--semi-axes", "2,1"],
+    ];
+    for shape in shapes {
+        let out = dir.join(format!("{}.vti", shape[0]));
+        let mut args = vec!["shape"];
+        args.extend_from_slice(shape);
+        args.extend_from_slice(&["--spacing", "0.25", "-o", s(&out)]);
+        ok(&curvkit(&args));
+        let image = vtk::read_image_data(&out).unwrap();
+        let phi = &image.scalars(None).unwrap().values;
+        let (lo, hi) = phi
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+        assert!(
+            lo < 0.0 && hi > 0.0,
+            "{}: no sign change in [{lo}, {hi}]",
+            shape[0]
+        );
+        assert!(
+            lo >= -0.75 - 1e-6 && hi <= 0.75 + 1e-6,
+            "{}: not clipped to the band: [{lo}, {hi}]",
+            shape[0]
+        );
+        let two_d = matches!(shape[0], "circle" | "ellipse");
+        assert_eq!(image.dims()[2] == 1, two_d, "{}", shape[0]);
+        let vtp = dir.join(format!("{}.vtp", shape[0]));
+        ok(&curvkit(&["curvature", s(&out), "-o", s(&vtp), "--quiet"]));
+    }
+    // The implicit function of a sphere is |x|² − R², not clipped.
+    let out = dir.join("implicit.vti");
+    ok(&curvkit(&[
+        "shape",
+        "sphere",
+        "--radius",
+        "2",
+        "--spacing",
+        "0.25",
+        "--implicit",
+        "-o",
+        s(&out),
+    ]));
+    let image = vtk::read_image_data(&out).unwrap();
+    let grid = image.to_dense_grid3(None).unwrap();
+    let p = grid.position(0, 0, 0);
+    assert!((grid.value(0, 0, 0).unwrap() - (p.norm_squared() - 4.0)).abs() < 1e-12);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn circle_curvature_is_one_over_r_in_2d() {
+    let dir = temp_dir("circle");
+    let vti = dir.join("c.vti");
+    let vtp = dir.join("c.vtp");
+    ok(&curvkit(&[
+        "shape",
+        "circle",
+        "--radius",
+        "4",
+        "--spacing",
+        "0.125",
+        "-o",
+        s(&vti),
+    ]));
+    let summary = ok(&curvkit(&["curvature", s(&vti), "-o", s(&vtp)]));
+    assert!(summary.contains("κ          min"), "{summary}");
+    let h = valid_mean_curvature(&vtp);
+    let worst = h.iter().map(|h| (h - 0.25).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.25 * 0.02, "worst |κ − 1/R| = {worst}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bundled_example_runs_with_every_method_and_encoding() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/torus.vti");
+    let dir = temp_dir("example");
+    for (method, encoding) in [
+        ("general", "appended"),
+        ("shape-operator", "base64"),
+        ("variation-of-normal", "ascii"),
+    ] {
+        let out = dir.join(format!("{method}.vtp"));
+        ok(&curvkit(&[
+            "curvature",
+            s(&example),
+            "--method",
+            method,
+            "--encoding",
+            encoding,
+            "-o",
+            s(&out),
+            "-q",
+        ]));
+        let h = valid_mean_curvature(&out);
+        // Torus R = 6, r = 2: H from 0.125 (inner equator) to 0.3125 (outer).
+        let (lo, hi) = h
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, u), &v| (l.min(v), u.max(v)));
+        assert!(
+            (lo - 0.125).abs() < 0.005 && (hi - 0.3125).abs() < 0.005,
+            "{method}: H in [{lo}, {hi}]"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn npy_bytes(values: &[f64], shape: &str) -> Vec<u8> {
+    let header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}\n");
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+#[test]
+fn bad_input_exits_1_with_one_line_naming_the_file() {
+    let dir = temp_dir("bad");
+    let good = dir.join("good.vti");
+    ok(&curvkit(&[
+        "shape",
+        "sphere",
+        "--radius",
+        "2",
+        "--spacing",
+        "0.25",
+        "-o",
+        s(&good),
+    ]));
+    let bytes = std::fs::read(&good).unwrap();
+    let out = dir.join("out.vtp");
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "truncated.vti",
+            bytes[..bytes.len() / 2].to_vec(),
+            "vti: truncated",
+        ),
+        (
+            "malformed.vti",
+            b"<VTKFile type=\"ImageData\"><ImageData></VTKFile>".to_vec(),
+            "vti: malformed XML",
+        ),
+        ("empty.vti", Vec::new(), "vti: no XML element"),
+        ("nan.npy", npy_bytes(&[f64::NAN; 27], "(3, 3, 3)"), "NaN"),
+        (
+            "flat.npy",
+            npy_bytes(&[1.0; 27], "(3, 3, 3)"),
+            "empty input",
+        ),
+        (
+            "short.npy",
+            npy_bytes(&[1.0; 8], "(2, 2, 2)"),
+            "too small for the curvature stencil",
+        ),
+    ];
+    for (name, content, needle) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, content).unwrap();
+        let output = curvkit(&["curvature", s(&path), "--npy-spacing", "1", "-o", s(&out)]);
+        fails(&output, &format!("curvkit: {}: ", path.display()), needle);
+    }
+    fails(
+        &curvkit(&["curvature", "/nonexistent/in.vti", "-o", s(&out)]),
+        "curvkit: /nonexistent/in.vti: ",
+        "No such file",
+    );
+    fails(
+        &curvkit(&["curvature", "in.stl", "-o", s(&out)]),
+        "curvkit: in.stl: ",
+        "unknown input format `.stl`",
+    );
+    fails(
+        &curvkit(&["curvature", s(&good), "-o", "out.csv"]),
+        "curvkit: out.csv: ",
+        "cannot write `.csv`",
+    );
+    fails(
+        &curvkit(&[
+            "curvature",
+            s(&good),
+            "-o",
+            s(&dir.join("no/such/dir/out.vtp")),
+        ]),
+        "curvkit: ",
+        "No such file",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_usage_exits_2_and_help_teaches() {
+    for args in [
+        &["curvature"][..],
+        &["curvature", "a.vti"],
+        &["curvature", "a.vti", "-o", "b.vtp", "--method", "magic"],
+        &["shape", "sphere", "--spacing", "0.25", "-o", "x.vti"],
+        &[
+            "shape",
+            "sphere",
+            "--radius",
+            "-1",
+            "--spacing",
+            "0.25",
+            "-o",
+            "x.vti",
+        ],
+        &[
+            "shape",
+            "sphere",
+            "--radius",
+            "1",
+            "--spacing",
+            "0",
+            "-o",
+            "x.vti",
+        ],
+        &["shape", "cube"],
+        &["frobnicate"],
+    ] {
+        let output = curvkit(args);
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let dir = temp_dir("usage");
+    let npy = dir.join("a.npy");
+    std::fs::write(&npy, npy_bytes(&[1.0; 27], "(3, 3, 3)")).unwrap();
+    let output = curvkit(&["curvature", s(&npy), "-o", "b.vtp"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--npy-spacing"));
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let help = ok(&curvkit(&["--help"]));
+    assert!(
+        help.contains("Examples:") && help.contains("H = +1/R"),
+        "{help}"
+    );
+    let help = ok(&curvkit(&["curvature", "--help"]));
+    for needle in [
+        "--method",
+        "shape-operator",
+        "--npy-origin",
+        "--npy-spacing",
+        "MeanCurvature",
+        "world units",
+    ] {
+        assert!(help.contains(needle), "curvature --help lacks {needle}");
+    }
+    let help = ok(&curvkit(&["shape", "torus", "--help"]));
+    assert!(help.contains("--major") && help.contains("--band") && help.contains("--implicit"));
+}

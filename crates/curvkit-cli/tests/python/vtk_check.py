@@ -1,0 +1,181 @@
+"""Independent reader for curvkit's VTK output, using VTK's own Python package.
+
+Called by tests/python_vtk.rs with one or more commands separated by `+` (VTK's import is slow,
+so one interpreter runs them all):
+  check-vti FILE RADIUS SPACING BAND   sphere level set written by `curvkit shape`
+  check-sphere FILE RADIUS             `curvkit curvature` of that sphere
+  check-torus FILE MAJOR MINOR         `curvkit curvature` of the bundled torus
+  write DIR                            .vti files written with VTK's writers
+Prints one line per check; exits non-zero with a reason on the first failure.
+"""
+import sys
+
+import numpy as np
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkIOXML import (vtkXMLImageDataReader, vtkXMLImageDataWriter,
+                                 vtkXMLPolyDataReader)
+
+# What curvkit promises (ARCHITECTURE.md names, Quality bits of field.rs).
+POINT_ARRAYS = {"MeanCurvature": 1, "GaussianCurvature": 1, "PrincipalCurvature1": 1,
+                "PrincipalCurvature2": 1, "Normals": 3, "Quality": 1, "SamplePosition": 3,
+                "LevelSetValue": 1}
+QUALITY_BITS = ["boundary", "degenerate", "small-gradient", "incomplete-stencil",
+                "beyond-resolution", "clamped-discriminant", "non-manifold",
+                "too-few-neighbours", "ambiguous-normal", "ill-conditioned",
+                "not-corrected-to-surface", "non-finite-input"]
+INVALID = 2 | 4 | 8 | 64 | 128 | 2048
+
+
+def expect(ok, message):
+    if not ok:
+        sys.exit("FAILED: " + message)
+    print("ok:", message)
+
+
+def grid_points(image):
+    """World positions of an image's points, x fastest (VTK's order)."""
+    e, o, h = image.GetExtent(), image.GetOrigin(), image.GetSpacing()
+    axes = [o[a] + h[a] * np.arange(e[2 * a], e[2 * a + 1] + 1) for a in range(3)]
+    z, y, x = np.meshgrid(axes[2], axes[1], axes[0], indexing="ij")
+    return np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+
+
+def read(reader_type, path):
+    reader = reader_type()
+    reader.SetFileName(path)
+    reader.Update()
+    expect(reader.GetErrorCode() == 0, f"VTK reads {path} without error")
+    return reader.GetOutput()
+
+
+def check_vti(path, radius, spacing, band):
+    image = read(vtkXMLImageDataReader, path)
+    dims = image.GetDimensions()
+    expect(all(d > 2 * radius / spacing for d in dims), f"grid {dims} covers the sphere")
+    expect(np.allclose(image.GetSpacing(), spacing), f"spacing {image.GetSpacing()}")
+    scalars = image.GetPointData().GetScalars()
+    expect(scalars is not None and scalars.GetName() == "phi", "active scalars are `phi`")
+    phi = vtk_to_numpy(scalars)
+    points = grid_points(image)
+    expect(np.allclose(points[-1], image.GetPoint(image.GetNumberOfPoints() - 1)), "point order")
+    exact = np.clip(np.linalg.norm(points, axis=1) - radius, -band * spacing, band * spacing)
+    err = np.abs(phi - exact).max()
+    # curvkit builds the band in f32 (as OpenVDB stores it): |φ| ≤ 0.6 rounds by < 4e-8.
+    expect(err < 1e-6, f"phi is the clipped signed distance at every point (max error {err:.2e})")
+
+
+def curvature_output(path):
+    poly = read(vtkXMLPolyDataReader, path)
+    n = poly.GetNumberOfPoints()
+    expect(n > 100, f"{n} points")
+    expect(poly.GetNumberOfVerts() == n, "one vertex cell per point")
+    pd = poly.GetPointData()
+    names = {pd.GetArrayName(i): pd.GetArray(i) for i in range(pd.GetNumberOfArrays())}
+    for name, components in POINT_ARRAYS.items():
+        expect(name in names, f"point data `{name}` present")
+        expect(names[name].GetNumberOfComponents() == components, f"`{name}` has {components} components")
+        expect(names[name].GetNumberOfTuples() == n, f"`{name}` has one tuple per point")
+    expect(pd.GetScalars().GetName() == "MeanCurvature", "active scalars are MeanCurvature")
+    expect(pd.GetNormals().GetName() == "Normals", "active normals are Normals")
+    fd = poly.GetFieldData()
+    bits = {fd.GetArrayName(i): int(vtk_to_numpy(fd.GetArray(i))[0])
+            for i in range(fd.GetNumberOfArrays()) if fd.GetArrayName(i).startswith("Quality:")}
+    expect(bits == {f"Quality:{name}": 1 << i for i, name in enumerate(QUALITY_BITS)},
+           "field data names every Quality bit")
+    method = bytes(vtk_to_numpy(fd.GetArray("CurvatureMethod")).astype(np.uint8)).decode()
+    expect(method.startswith("level-set/"), f"CurvatureMethod is `{method}`")
+    data = {name: vtk_to_numpy(array) for name, array in names.items()}
+    quality = data["Quality"].astype(np.int64)
+    valid = (quality & INVALID) == 0
+    expect(valid.sum() > 0.9 * n, f"{valid.sum()} of {n} samples valid")
+    invalid_values = np.abs(data["MeanCurvature"][~valid]).max(initial=0)
+    expect(invalid_values == 0, "invalid samples have zero curvature")
+    for name in ["MeanCurvature", "GaussianCurvature", "PrincipalCurvature1", "PrincipalCurvature2"]:
+        expect(np.isfinite(data[name]).all(), f"`{name}` has no NaN")
+    expect((data["PrincipalCurvature1"] >= data["PrincipalCurvature2"]).all(), "κ1 ≥ κ2")
+    points = vtk_to_numpy(poly.GetPoints().GetData()).astype(np.float64)
+    return points, data, valid
+
+
+def check_sphere(path, radius):
+    points, data, valid = curvature_output(path)
+    r = np.linalg.norm(points, axis=1)
+    expect(np.abs(r - radius).max() < 0.01 * radius, "points lie on the sphere")
+    h = data["MeanCurvature"][valid]
+    expect(np.abs(h * radius - 1).max() < 0.01, f"H = 1/R within 1% (mean {h.mean():.6f})")
+    k = data["GaussianCurvature"][valid]
+    expect(np.abs(k * radius**2 - 1).max() < 0.02, f"K = 1/R² within 2% (mean {k.mean():.6f})")
+    for name in ["PrincipalCurvature1", "PrincipalCurvature2"]:
+        expect(np.abs(data[name][valid] * radius - 1).max() < 0.02, f"{name} = 1/R within 2%")
+    normals = data["Normals"][valid]
+    outward = points[valid] / r[valid, None]
+    expect((normals * outward).sum(axis=1).min() > 0.999, "normals point outward")
+    samples = data["SamplePosition"][valid]
+    distance = np.linalg.norm(samples, axis=1) - radius
+    expect(np.abs(distance - data["LevelSetValue"][valid]).max() < 1e-3,
+           "LevelSetValue is φ at SamplePosition")
+
+
+def check_torus(path, major, minor):
+    points, data, valid = curvature_output(path)
+    rho = np.hypot(points[:, 0], points[:, 1])
+    tube = np.hypot(rho - major, points[:, 2])
+    expect(np.abs(tube - minor).max() < 0.01 * minor, "points lie on the torus")
+    cos_v = (rho - major) / minor
+    h = 0.5 * (1 / minor + cos_v / (major + minor * cos_v))
+    k = cos_v / (minor * (major + minor * cos_v))
+    err_h = np.abs(data["MeanCurvature"] - h)[valid].max()
+    err_k = np.abs(data["GaussianCurvature"] - k)[valid].max()
+    expect(err_h < 0.01 / minor, f"H matches the torus (max error {err_h:.2e})")
+    expect(err_k < 0.01 / minor**2, f"K matches the torus (max error {err_k:.2e})")
+    expect(data["GaussianCurvature"][valid].min() < -0.9 / (minor * (major - minor)),
+           "K < 0 on the inner side")
+
+
+def write(directory):
+    """A sphere R = 3 centred at (0.3, -0.2, 0.1), extent starting at -32, spacing 0.15."""
+    image = vtkImageData()
+    image.SetExtent(-32, 31, -32, 31, -32, 31)
+    image.SetOrigin(0.0, 0.0, 0.0)
+    image.SetSpacing(0.15, 0.15, 0.15)
+    points = grid_points(image)
+    phi = np.linalg.norm(points - [0.3, -0.2, 0.1], axis=1) - 3.0
+    array = numpy_to_vtk(phi, deep=True)
+    array.SetName("distance")
+    image.GetPointData().SetScalars(array)
+    noise = numpy_to_vtk(np.sin(points[:, 0]).astype(np.float32), deep=True)
+    noise.SetName("other")
+    image.GetPointData().AddArray(noise)
+    settings = {
+        "vtk-default": lambda w: None,
+        "paraview-default": lambda w: (w.SetEncodeAppendedData(False), w.SetHeaderTypeToUInt64()),
+        "inline-binary": lambda w: w.SetDataModeToBinary(),
+        "ascii": lambda w: w.SetDataModeToAscii(),
+    }
+    for name, configure in settings.items():
+        writer = vtkXMLImageDataWriter()
+        writer.SetInputData(image)
+        writer.SetFileName(f"{directory}/{name}.vti")
+        configure(writer)
+        expect(writer.Write() == 1, f"VTK wrote {name}.vti")
+
+
+COMMANDS = {
+    "check-vti": lambda f, r, h, b: check_vti(f, float(r), float(h), float(b)),
+    "check-sphere": lambda f, r: check_sphere(f, float(r)),
+    "check-torus": lambda f, major, minor: check_torus(f, float(major), float(minor)),
+    "write": write,
+}
+
+if __name__ == "__main__":
+    command = []
+    for word in sys.argv[1:] + ["+"]:
+        if word != "+":
+            command.append(word)
+            continue
+        if command:
+            if command[0] not in COMMANDS:
+                sys.exit(f"unknown command {command[0]}")
+            COMMANDS[command[0]](*command[1:])
+        command = []
