@@ -66,7 +66,7 @@ impl curvkit::Progress for BarProgress {
         };
         bar.set_style(
             ProgressStyle::with_template(
-                "{msg:>24} [{bar:40}] {percent:>3}% {elapsed} (eta {eta})",
+                "{msg:>24} [{bar:30}] {percent:>3}% {elapsed:>4}",
             )
             .map(|s| s.progress_chars("=> "))
             .unwrap_or_else(|_| ProgressStyle::default_bar()),

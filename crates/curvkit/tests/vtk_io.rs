@@ -188,10 +188,8 @@ fn replace(bytes: &[u8], from: &str, to: &str) -> Vec<u8> {
 fn malformed_image_data_gives_a_reason_never_a_panic() {
     let raw = bytes_of("appended_raw_zlib_uint64.vti");
     let ascii = bytes_of("ascii.vti");
-    let start = raw
-        .windows(2)
-        .position(|w| w == b"\n   _".get(3..5).unwrap())
-        .unwrap();
+    // Offset of the `_` that opens the appended data.
+    let start = raw.windows(2).position(|w| w == b" _").unwrap();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("empty file", Vec::new(), "no XML element"),
         ("truncated in the XML", raw[..300].to_vec(), "truncated"),
