@@ -65,11 +65,9 @@ impl curvkit::Progress for BarProgress {
             ProgressBar::hidden()
         };
         bar.set_style(
-            ProgressStyle::with_template(
-                "{msg:>24} [{bar:30}] {percent:>3}% {elapsed:>4}",
-            )
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template("{msg:>24} [{bar:30}] {percent:>3}% {elapsed:>4}")
+                .map(|s| s.progress_chars("=> "))
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar.set_message(stage.to_string());
         self.replace(bar);
