@@ -45,7 +45,8 @@ pub enum Encoding {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct VtkWriteOptions {
     pub encoding: Encoding,
-    /// zlib-compress binary data (`vtkZLibDataCompressor`, 32 KiB blocks); ignored for ascii.
+    /// zlib-compress binary data (`vtkZLibDataCompressor`, 32 KiB blocks, zlib level 1);
+    /// ignored for ascii.
     pub compress: bool,
     pub header_type: HeaderType,
     /// Store floating-point arrays as Float32 (half the size, ~7 significant digits).
