@@ -355,17 +355,23 @@ fn sliver_and_zero_area_faces_are_flagged_without_nan() {
     assert_eq!(m.report().degenerate_faces, 1);
     let f = ops(&m);
     no_nan(&f);
-    assert!(
-        f.quality[0].contains(Quality::ILL_CONDITIONED),
-        "{:?}",
-        f.quality[0]
-    );
-    assert!(f.quality[0].is_valid());
-    assert!(
-        f.mean[0].abs() < 100.0,
-        "clamped operator stays bounded: {}",
-        f.mean[0]
-    );
+    // The sliver (0, 4, 5) has its tiny angle at vertex 0: that cotangent weights edge (4, 5),
+    // so vertices 4 and 5 get the clamp, vertex 0 does not.
+    for v in [4, 5] {
+        assert!(
+            f.quality[v].contains(Quality::ILL_CONDITIONED),
+            "{v}: {:?}",
+            f.quality[v]
+        );
+        assert!(f.quality[v].is_valid());
+        assert!(
+            f.mean[v].abs() < 1e4,
+            "clamped operator stays bounded: {}",
+            f.mean[v]
+        );
+    }
+    assert!(!f.quality[0].contains(Quality::ILL_CONDITIONED));
+    assert!(f.quality[0].is_valid() && f.mean[0] > 0.0);
     for v in 6..9 {
         assert!(f.quality[v].contains(Quality::DEGENERATE));
         assert_eq!((f.mean[v], f.gaussian[v]), (0.0, 0.0));

@@ -44,10 +44,15 @@
 //! `2π·χ` over a closed mesh — Gauss–Bonnet).
 //!
 //! ## Evaluation
-//! One parallel pass over faces computes per-corner terms (Laplacian contribution, mixed area,
-//! angle) into a flat buffer; one parallel pass over vertices gathers them through the
-//! vertex → face list in ascending face order. No allocation inside either loop, and the result
-//! is bitwise independent of the number of threads.
+//! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
+//! ascending) and evaluates only its own corner of each face — the corner angle, the two
+//! cotangents opposite its edges, its share of the mixed area — writing straight into the output
+//! arrays. A per-face precomputation pass was measured first and was slower: its buffer (about
+//! 150 bytes per face, 300 MB for a 1M-vertex mesh) costs more memory traffic than the per-corner
+//! arithmetic it saves (the transcendental count, one `atan2` per corner, is the same). No
+//! allocation inside the loop, and the result is bitwise independent of the number of threads.
+//! The tensor estimator does need per-face data (the face's second fundamental form) and keeps a
+//! per-face pass for it.
 
 use std::f64::consts::PI;
 
@@ -128,106 +133,69 @@ impl Default for MeshTensorParams {
     }
 }
 
-/// One face corner's contribution to its vertex.
+/// What one face contributes to one of its corners.
 #[derive(Debug, Clone, Copy, Default)]
-struct Corner {
-    /// `½ (cot_k (x_i − x_j) + cot_j (x_i − x_k))`: this face's part of the cotangent Laplacian.
+struct CornerTerms {
+    /// `½ (cot_k (x_i − x_j) + cot_j (x_i − x_k))`: this face's part of the cotangent Laplacian
+    /// (the chapter's `½ Σ (cot α_ij + cot β_ij)(x_i − x_j)`, split by face).
     laplacian: Vec3,
     /// This face's part of the mixed area (Algorithm 1).
     area: f64,
-    /// Interior angle at the corner.
-    angle: f64,
-}
-
-/// Per-face terms: unit normal, corners, and whether the face is degenerate or was clamped.
-#[derive(Debug, Clone, Copy, Default)]
-struct FaceTerms {
+    /// `(cos θ, sin θ)·|a||b|` of the interior angle θ at the corner: `(a·b, |a × b|)`.
+    angle_vector: (f64, f64),
+    /// Unit face normal.
     normal: Vec3,
-    corners: [Corner; 3],
-    area: f64,
-    degenerate: bool,
+    /// A cotangent was clamped.
     clamped: bool,
 }
 
-fn face_terms(p: [Vec3; 3], degenerate: bool, cot_limit: f64) -> FaceTerms {
-    if degenerate {
-        return FaceTerms {
-            degenerate: true,
-            ..FaceTerms::default()
-        };
-    }
-    let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+/// Corner `i` of the (non-degenerate) triangle `(x_i, x_j, x_k)`.
+#[inline]
+fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> CornerTerms {
+    let a = xj - xi;
+    let b = xk - xi;
+    let c = xk - xj;
+    let n = a.cross(&b);
     let twice_area = n.norm();
-    let mut cot = [0.0; 3];
-    let mut dots = [0.0; 3];
-    let mut angles = [0.0; 3];
-    for i in 0..3 {
-        let a = p[(i + 1) % 3] - p[i];
-        let b = p[(i + 2) % 3] - p[i];
-        dots[i] = a.dot(&b);
-        cot[i] = dots[i] / twice_area;
-        angles[i] = twice_area.atan2(dots[i]);
-    }
-    let mut clamped = false;
-    let clamped_cot = cot.map(|c| {
-        if c.abs() > cot_limit {
-            clamped = true;
-            c.clamp(-cot_limit, cot_limit)
-        } else {
-            c
-        }
-    });
+    let dot_i = a.dot(&b);
+    let dot_j = -a.dot(&c);
+    let dot_k = b.dot(&c);
+    let cot_j = dot_j / twice_area;
+    let cot_k = dot_k / twice_area;
+    let clamped = cot_j.abs() > cot_limit || cot_k.abs() > cot_limit;
+    let (cj, ck) = (
+        cot_j.clamp(-cot_limit, cot_limit),
+        cot_k.clamp(-cot_limit, cot_limit),
+    );
     let area = 0.5 * twice_area;
-    let obtuse = dots.iter().position(|&d| d < 0.0);
-    let mut corners = [Corner::default(); 3];
-    for i in 0..3 {
-        let j = (i + 1) % 3;
-        let k = (i + 2) % 3;
-        let eij = p[i] - p[j];
-        let eik = p[i] - p[k];
-        // cot at corner k is opposite edge ij, cot at corner j is opposite edge ik.
-        let laplacian = 0.5 * (clamped_cot[k] * eij + clamped_cot[j] * eik);
-        let mixed = match obtuse {
-            None => 0.125 * (cot[k] * eij.norm_squared() + cot[j] * eik.norm_squared()),
-            Some(o) if o == i => 0.5 * area,
-            Some(_) => 0.25 * area,
-        };
-        corners[i] = Corner {
-            laplacian,
-            area: mixed,
-            angle: angles[i],
-        };
-    }
-    FaceTerms {
+    let mixed = if dot_i < 0.0 {
+        0.5 * area
+    } else if dot_j < 0.0 || dot_k < 0.0 {
+        0.25 * area
+    } else {
+        // Voronoi share of a non-obtuse triangle (chapter eq. 3.9 restricted to one face); exact
+        // geometry, so the unclamped cotangents (both ≥ 0 here).
+        0.125 * (cot_k * a.norm_squared() + cot_j * b.norm_squared())
+    };
+    CornerTerms {
+        laplacian: -0.5 * (ck * a + cj * b),
+        area: mixed,
+        angle_vector: (dot_i, twice_area),
         normal: n / twice_area,
-        corners,
-        area,
-        degenerate: false,
         clamped,
     }
 }
 
-fn all_face_terms(mesh: &TriMesh, cot_limit: f64, progress: &dyn Progress) -> Vec<FaceTerms> {
-    let positions = mesh.positions();
-    let triangles = mesh.triangles();
-    let degenerate = mesh.degenerate_faces();
-    let mut terms = vec![FaceTerms::default(); triangles.len()];
-    progress.start("mesh: face terms", triangles.len() as u64);
-    terms
-        .par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            for (k, out) in chunk.iter_mut().enumerate() {
-                let f = base + k;
-                let t = triangles[f];
-                let p = t.map(|v| positions[v as usize]);
-                *out = face_terms(p, degenerate[f], cot_limit);
-            }
-            progress.advance(chunk.len() as u64);
-        });
-    progress.finish();
-    terms
+/// The corner of triangle `t` at vertex `v` and the two vertices after it in face order.
+#[inline]
+fn rotate_to(t: [u32; 3], v: u32) -> (usize, [u32; 3]) {
+    if t[0] == v {
+        (0, t)
+    } else if t[1] == v {
+        (1, [t[1], t[2], t[0]])
+    } else {
+        (2, [t[2], t[0], t[1]])
+    }
 }
 
 /// Sums of a vertex's corner terms over its incident faces.
@@ -240,35 +208,36 @@ struct VertexSums {
     flags: Quality,
 }
 
-fn gather(mesh: &TriMesh, terms: &[FaceTerms], v: usize) -> VertexSums {
+fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
     let triangles = mesh.triangles();
+    let positions = mesh.positions();
+    let degenerate = mesh.degenerate_faces();
     let mut s = VertexSums {
         flags: mesh.vertex_flags()[v],
         ..VertexSums::default()
     };
+    let mut angles = AngleSum::default();
     for &f in mesh.faces_of(v) {
-        let t = &terms[f as usize];
-        if t.degenerate {
+        if degenerate[f as usize] {
             s.flags.insert(Quality::DEGENERATE);
             continue;
         }
-        if t.clamped {
+        let (_, [i, j, k]) = rotate_to(triangles[f as usize], v as u32);
+        let c = corner_terms(
+            positions[i as usize],
+            positions[j as usize],
+            positions[k as usize],
+            cot_limit,
+        );
+        if c.clamped {
             s.flags.insert(Quality::ILL_CONDITIONED);
         }
-        let tri = triangles[f as usize];
-        let i = if tri[0] as usize == v {
-            0
-        } else if tri[1] as usize == v {
-            1
-        } else {
-            2
-        };
-        let c = &t.corners[i];
         s.laplacian += c.laplacian;
         s.area += c.area;
-        s.angle += c.angle;
-        s.normal += c.angle * t.normal;
+        angles.add(c.angle_vector);
+        s.normal += approx_angle(c.angle_vector) * c.normal;
     }
+    s.angle = angles.total();
     let len = s.normal.norm();
     if len > 1e-12 * s.angle.max(f64::MIN_POSITIVE) && len.is_finite() {
         s.normal /= len;
@@ -281,6 +250,235 @@ fn gather(mesh: &TriMesh, terms: &[FaceTerms], v: usize) -> VertexSums {
         s.flags.insert(Quality::DEGENERATE);
     }
     s
+}
+
+/// The exact sum of a vertex's corner angles with one `atan2` per vertex instead of one per
+/// corner (the `atan2` calls dominated the run time): the angles are multiplied as complex
+/// numbers `a·b + i|a × b|`, each with argument in (0, π), and the full turns are counted as they
+/// happen. Each product is rescaled to keep it in range; rounding is a few ulps per corner, so
+/// Gauss–Bonnet holds to rounding.
+#[derive(Debug, Clone, Copy)]
+struct AngleSum {
+    re: f64,
+    im: f64,
+    turns: u32,
+}
+
+impl Default for AngleSum {
+    fn default() -> Self {
+        AngleSum {
+            re: 1.0,
+            im: 0.0,
+            turns: 0,
+        }
+    }
+}
+
+impl AngleSum {
+    /// Argument in [0, π) ("upper"): `im > 0`, or on the positive real axis.
+    #[inline]
+    fn upper(re: f64, im: f64) -> bool {
+        im > 0.0 || (im == 0.0 && re > 0.0)
+    }
+
+    /// Adds the angle `atan2(y, x)` with `y > 0`, given as `(x, y)`.
+    #[inline]
+    fn add(&mut self, (x, y): (f64, f64)) {
+        let re = self.re * x - self.im * y;
+        let im = self.re * y + self.im * x;
+        let scale = 1.0 / (re.abs() + im.abs());
+        let (re, im) = (re * scale, im * scale);
+        // Each added angle is below π, so the running argument wraps past 2π exactly when it
+        // moves from the lower half-plane into the upper one.
+        if !Self::upper(self.re, self.im) && Self::upper(re, im) {
+            self.turns += 1;
+        }
+        self.re = re;
+        self.im = im;
+    }
+
+    /// The sum of the added angles.
+    #[inline]
+    fn total(&self) -> f64 {
+        let mut arg = self.im.atan2(self.re);
+        if arg < 0.0 {
+            arg += 2.0 * PI;
+        }
+        2.0 * PI * f64::from(self.turns) + arg
+    }
+}
+
+/// `atan2(y, x)` for `y > 0` to about 2e-8 rad (Abramowitz and Stegun 4.4.49), used only as the
+/// weight of the angle-weighted normal, where that accuracy is far more than enough; the angle
+/// deficit uses the exact [`AngleSum`].
+#[inline]
+fn approx_angle((x, y): (f64, f64)) -> f64 {
+    // Reduce to t = min/max in [0, 1], then fold back into (0, π).
+    let (ax, ay) = (x.abs(), y.abs());
+    let (t, swapped) = if ay > ax {
+        (ax / ay, true)
+    } else {
+        (ay / ax, false)
+    };
+    let t2 = t * t;
+    let p = 1.0
+        + t2 * (-0.333_331_452_8
+            + t2 * (0.199_935_508_5
+                + t2 * (-0.142_088_994_4
+                    + t2 * (0.106_562_639_3
+                        + t2 * (-0.075_289_640_0
+                            + t2 * (0.042_909_613_8
+                                + t2 * (-0.016_165_736_7 + t2 * 0.002_866_225_7)))))));
+    let a = t * p;
+    let a = if swapped { 0.5 * PI - a } else { a };
+    if x < 0.0 { PI - a } else { a }
+}
+
+/// Per-vertex output columns, filled in parallel chunks.
+struct Columns {
+    normals: Vec<Vec3>,
+    mean: Vec<f64>,
+    gaussian: Vec<f64>,
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    quality: Vec<Quality>,
+    area: Vec<f64>,
+    /// Angle deficit (operators) or unused (tensor).
+    deficit: Vec<f64>,
+    d1: Vec<Vec3>,
+    d2: Vec<Vec3>,
+}
+
+/// One vertex's values.
+#[derive(Debug, Clone, Copy, Default)]
+struct VertexResult {
+    normal: Vec3,
+    mean: f64,
+    gaussian: f64,
+    k1: f64,
+    k2: f64,
+    quality: Quality,
+    area: f64,
+    deficit: f64,
+    d1: Vec3,
+    d2: Vec3,
+}
+
+impl Columns {
+    /// Evaluates `per_vertex` for every vertex in parallel chunks, writing straight into the
+    /// columns. `init` makes per-thread scratch state; directions are stored only when
+    /// `directions` is true.
+    fn fill<S, I, F>(
+        n: usize,
+        directions: bool,
+        progress: &dyn Progress,
+        init: I,
+        per_vertex: F,
+    ) -> Columns
+    where
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut S, usize) -> VertexResult + Sync + Send,
+    {
+        let dn = if directions { n } else { 0 };
+        let mut c = Columns {
+            normals: vec![Vec3::zeros(); n],
+            mean: vec![0.0; n],
+            gaussian: vec![0.0; n],
+            k1: vec![0.0; n],
+            k2: vec![0.0; n],
+            quality: vec![Quality::GOOD; n],
+            area: vec![0.0; n],
+            deficit: vec![0.0; n],
+            d1: vec![Vec3::zeros(); dn],
+            d2: vec![Vec3::zeros(); dn],
+        };
+        // Direction columns exist only for the tensor estimator; otherwise each chunk gets
+        // empty slices.
+        let mut dirs: Vec<(&mut [Vec3], &mut [Vec3])> =
+            c.d1.chunks_mut(CHUNK).zip(c.d2.chunks_mut(CHUNK)).collect();
+        if !directions {
+            dirs.resize_with(n.div_ceil(CHUNK), Default::default);
+        }
+        (
+            c.normals.par_chunks_mut(CHUNK),
+            c.mean.par_chunks_mut(CHUNK),
+            c.gaussian.par_chunks_mut(CHUNK),
+            c.k1.par_chunks_mut(CHUNK),
+            c.k2.par_chunks_mut(CHUNK),
+            c.quality.par_chunks_mut(CHUNK),
+            c.area.par_chunks_mut(CHUNK),
+            c.deficit.par_chunks_mut(CHUNK),
+            dirs.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each_init(&init, |state, (chunk, (normals, mean, gaussian, k1, k2, quality, area, deficit, dirs))| {
+                let base = chunk * CHUNK;
+                for k in 0..normals.len() {
+                    let r = per_vertex(state, base + k);
+                    normals[k] = r.normal;
+                    mean[k] = r.mean;
+                    gaussian[k] = r.gaussian;
+                    k1[k] = r.k1;
+                    k2[k] = r.k2;
+                    quality[k] = r.quality;
+                    area[k] = r.area;
+                    deficit[k] = r.deficit;
+                    if directions {
+                        dirs.0[k] = r.d1;
+                        dirs.1[k] = r.d2;
+                    }
+                }
+                progress.advance(normals.len() as u64);
+            });
+        c
+    }
+
+    fn into_field(
+        self,
+        mesh: &TriMesh,
+        directions: bool,
+        integrated: bool,
+        method: &str,
+    ) -> CurvatureField {
+        let mut field = CurvatureField::with_capacity(3, 0, method);
+        field.positions = mesh.positions().to_vec();
+        field.normals = self.normals;
+        field.principal_first = self.k1;
+        field.principal_second = self.k2;
+        field.quality = self.quality;
+        if directions {
+            field.directions = Some(PrincipalDirections {
+                first: self.d1,
+                second: self.d2,
+            });
+        }
+        if integrated {
+            let integrated_mean = self
+                .mean
+                .iter()
+                .zip(&self.area)
+                .map(|(h, a)| h * a)
+                .collect();
+            field.extra.push(ScalarField {
+                name: VERTEX_AREA.into(),
+                values: self.area,
+            });
+            if !directions {
+                field.extra.push(ScalarField {
+                    name: INTEGRATED_MEAN_CURVATURE.into(),
+                    values: integrated_mean,
+                });
+                field.extra.push(ScalarField {
+                    name: INTEGRATED_GAUSSIAN_CURVATURE.into(),
+                    values: self.deficit,
+                });
+            }
+        }
+        field.mean = self.mean;
+        field.gaussian = self.gaussian;
+        field
+    }
 }
 
 /// Mean, Gaussian and principal curvatures at every vertex by the discrete operators of Meyer et
@@ -298,45 +496,19 @@ pub fn operators(
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
     let cot_limit = params.cot_limit()?;
-    let terms = all_face_terms(mesh, cot_limit, progress);
     let n = mesh.vertex_count();
-    let mut out = vec![VertexResult::default(); n];
     progress.start("mesh: curvature", n as u64);
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            for (k, r) in chunk.iter_mut().enumerate() {
-                let s = gather(mesh, &terms, base + k);
-                *r = operator_result(&s);
-            }
-            progress.advance(chunk.len() as u64);
-        });
-    progress.finish();
-    let field = assemble(
-        mesh,
-        &out,
+    let columns = Columns::fill(
+        n,
         false,
-        params.integrated_measures,
-        "mesh/operators",
+        progress,
+        || (),
+        |_, v| operator_result(&gather(mesh, v, cot_limit)),
     );
+    progress.finish();
+    let field = columns.into_field(mesh, false, params.integrated_measures, "mesh/operators");
     field.validate()?;
     Ok(field)
-}
-
-/// Per-vertex result before splitting into the struct of arrays.
-#[derive(Debug, Clone, Copy, Default)]
-struct VertexResult {
-    normal: Vec3,
-    mean: f64,
-    gaussian: f64,
-    k1: f64,
-    k2: f64,
-    area: f64,
-    angle_deficit: f64,
-    quality: Quality,
-    d1: Vec3,
-    d2: Vec3,
 }
 
 fn operator_result(s: &VertexSums) -> VertexResult {
@@ -360,70 +532,28 @@ fn operator_result(s: &VertexSums) -> VertexResult {
         magnitude
     };
     let gaussian = deficit / s.area;
-    let (k1, k2, clamped) = principal_from_mean_gaussian(mean, gaussian);
-    if clamped {
-        q.insert(Quality::CLAMPED_DISCRIMINANT);
-    }
     if !(mean.is_finite() && gaussian.is_finite()) {
         q.insert(Quality::DEGENERATE);
         r.quality = q;
         return r;
     }
+    let (k1, k2, clamped) = principal_from_mean_gaussian(mean, gaussian);
+    if clamped {
+        q.insert(Quality::CLAMPED_DISCRIMINANT);
+    }
     r.mean = mean;
     r.gaussian = gaussian;
     r.k1 = k1;
     r.k2 = k2;
-    r.angle_deficit = deficit;
+    r.deficit = deficit;
     r.quality = q;
     r
-}
-
-fn assemble(
-    mesh: &TriMesh,
-    out: &[VertexResult],
-    with_directions: bool,
-    integrated: bool,
-    method: &str,
-) -> CurvatureField {
-    let n = out.len();
-    let mut field = CurvatureField::with_capacity(3, n, method);
-    field.positions.extend_from_slice(mesh.positions());
-    field.normals.extend(out.iter().map(|r| r.normal));
-    field.mean.extend(out.iter().map(|r| r.mean));
-    field.gaussian.extend(out.iter().map(|r| r.gaussian));
-    field.principal_first.extend(out.iter().map(|r| r.k1));
-    field.principal_second.extend(out.iter().map(|r| r.k2));
-    field.quality.extend(out.iter().map(|r| r.quality));
-    if with_directions {
-        field.directions = Some(PrincipalDirections {
-            first: out.iter().map(|r| r.d1).collect(),
-            second: out.iter().map(|r| r.d2).collect(),
-        });
-    }
-    if integrated {
-        field.extra.push(ScalarField {
-            name: VERTEX_AREA.into(),
-            values: out.iter().map(|r| r.area).collect(),
-        });
-        if !with_directions {
-            field.extra.push(ScalarField {
-                name: INTEGRATED_MEAN_CURVATURE.into(),
-                values: out.iter().map(|r| r.mean * r.area).collect(),
-            });
-            field.extra.push(ScalarField {
-                name: INTEGRATED_GAUSSIAN_CURVATURE.into(),
-                values: out.iter().map(|r| r.angle_deficit).collect(),
-            });
-        }
-    }
-    field
 }
 
 /// A face's second fundamental form in its own frame `(u, v)`, `n = u × v`.
 #[derive(Debug, Clone, Copy, Default)]
 struct FaceTensor {
     u: Vec3,
-    v: Vec3,
     n: Vec3,
     /// `[e, f, g]` of `II = [[e, f], [f, g]]`.
     ii: [f64; 3],
@@ -433,8 +563,8 @@ struct FaceTensor {
 /// Rusinkiewicz (2004), section 3: fit `II` so that `II·(e·u, e·v) = (Δn·u, Δn·v)` for the three
 /// edges `e` and the differences `Δn` of the vertex normals at their ends (least squares, 6
 /// equations, 3 unknowns).
-fn face_tensor(p: [Vec3; 3], normals: [Vec3; 3], face: &FaceTerms) -> FaceTensor {
-    if face.degenerate || normals.iter().any(|n| n.norm_squared() == 0.0) {
+fn face_tensor(p: [Vec3; 3], normals: [Vec3; 3]) -> FaceTensor {
+    if normals.iter().any(|n| n.norm_squared() == 0.0) {
         return FaceTensor::default();
     }
     let e = [p[2] - p[1], p[0] - p[2], p[1] - p[0]];
@@ -443,8 +573,9 @@ fn face_tensor(p: [Vec3; 3], normals: [Vec3; 3], face: &FaceTerms) -> FaceTensor
         normals[0] - normals[2],
         normals[1] - normals[0],
     ];
+    let face_normal = e[2].cross(&(-e[1]));
     let u = e[0].normalize();
-    let n = face.normal;
+    let n = face_normal.normalize();
     let v = n.cross(&u);
     // Normal equations AᵀA x = Aᵀb of the rows (eu, ev, 0)·x = Δn·u and (0, eu, ev)·x = Δn·v.
     let mut m = nalgebra::Matrix3::<f64>::zeros();
@@ -463,7 +594,6 @@ fn face_tensor(p: [Vec3; 3], normals: [Vec3; 3], face: &FaceTerms) -> FaceTensor
             if x.iter().all(|c| c.is_finite()) {
                 FaceTensor {
                     u,
-                    v,
                     n,
                     ii: [x[0], x[1], x[2]],
                     valid: true,
@@ -522,68 +652,61 @@ pub fn curvature_tensor(
             format!("must be in 1..=4, got {}", params.rings),
         ));
     }
-    // Only the mixed areas and normals are needed; the clamp does not matter here.
-    let terms = all_face_terms(mesh, f64::INFINITY, progress);
     let n = mesh.vertex_count();
-    let mut sums = vec![VertexSums::default(); n];
-    sums.par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            for (k, s) in chunk.iter_mut().enumerate() {
-                *s = gather(mesh, &terms, base + k);
-                // Clamping is irrelevant to the tensor estimator; do not report it.
-                s.flags = Quality(s.flags.0 & !Quality::ILL_CONDITIONED.0);
-            }
-        });
     let positions = mesh.positions();
     let triangles = mesh.triangles();
-    let mut tensors = vec![FaceTensor::default(); triangles.len()];
+    let degenerate = mesh.degenerate_faces();
+    // Vertex normals, mixed areas and flags, as in the operators (the cotangent clamp plays no
+    // role in this estimator, so it is not applied or reported).
+    progress.start("mesh: vertex normals", n as u64);
+    let sums: Vec<VertexSums> = (0..n)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .map(|v| gather(mesh, v, f64::INFINITY))
+        .collect();
+    progress.advance(n as u64);
+    progress.finish();
     progress.start("mesh: face tensors", triangles.len() as u64);
-    tensors
-        .par_chunks_mut(CHUNK)
+    let tensors: Vec<FaceTensor> = triangles
+        .par_iter()
         .enumerate()
-        .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            for (k, out) in chunk.iter_mut().enumerate() {
-                let f = base + k;
-                let t = triangles[f];
-                *out = face_tensor(
+        .with_min_len(CHUNK)
+        .map(|(f, t)| {
+            if degenerate[f] {
+                FaceTensor::default()
+            } else {
+                face_tensor(
                     t.map(|v| positions[v as usize]),
                     t.map(|v| sums[v as usize].normal),
-                    &terms[f],
-                );
+                )
             }
-            progress.advance(chunk.len() as u64);
-        });
+        })
+        .collect();
+    progress.advance(triangles.len() as u64);
     progress.finish();
 
-    let mut out = vec![VertexResult::default(); n];
     progress.start("mesh: curvature tensor", n as u64);
     let rings = params.rings;
-    out.par_chunks_mut(CHUNK).enumerate().for_each_init(
+    let columns = Columns::fill(
+        n,
+        true,
+        progress,
         || (Vec::<u32>::new(), Vec::<u32>::new()),
-        |(ring_vertices, ring_faces), (c, chunk)| {
-            let base = c * CHUNK;
-            for (k, r) in chunk.iter_mut().enumerate() {
-                let v = base + k;
-                let faces: &[u32] = if rings == 1 {
-                    mesh.faces_of(v)
-                } else {
-                    k_ring_faces(mesh, v, rings, ring_vertices, ring_faces);
-                    ring_faces
-                };
-                *r = tensor_result(mesh, &terms, &tensors, &sums[v], v, faces);
-            }
-            progress.advance(chunk.len() as u64);
+        |(ring_vertices, ring_faces), v| {
+            let faces: &[u32] = if rings == 1 {
+                mesh.faces_of(v)
+            } else {
+                k_ring_faces(mesh, v, rings, ring_vertices, ring_faces);
+                ring_faces
+            };
+            tensor_result(mesh, &tensors, &sums[v], v, faces)
         },
     );
     progress.finish();
-    let field = assemble(mesh, &out, true, params.integrated_measures, "mesh/tensor");
+    let field = columns.into_field(mesh, true, params.integrated_measures, "mesh/tensor");
     field.validate()?;
     Ok(field)
 }
-
 /// Faces touching a vertex within `rings − 1` edges of `v`, sorted and unique (deterministic).
 fn k_ring_faces(
     mesh: &TriMesh,
@@ -620,7 +743,6 @@ fn k_ring_faces(
 
 fn tensor_result(
     mesh: &TriMesh,
-    terms: &[FaceTerms],
     tensors: &[FaceTensor],
     s: &VertexSums,
     v: usize,
@@ -639,6 +761,7 @@ fn tensor_result(
     let np = s.normal;
     let (up, vp) = tangent_frame(np);
     let triangles = mesh.triangles();
+    let positions = mesh.positions();
     let (mut e, mut f, mut g, mut wsum) = (0.0, 0.0, 0.0, 0.0);
     for &face in faces {
         let t = &tensors[face as usize];
@@ -646,15 +769,25 @@ fn tensor_result(
             continue;
         }
         let tri = triangles[face as usize];
-        let weight = match tri.iter().position(|&x| x as usize == v) {
-            Some(i) => terms[face as usize].corners[i].area,
-            None => terms[face as usize].area / 3.0,
+        let weight = if tri.contains(&(v as u32)) {
+            let (_, [i, j, k]) = rotate_to(tri, v as u32);
+            corner_terms(
+                positions[i as usize],
+                positions[j as usize],
+                positions[k as usize],
+                f64::INFINITY,
+            )
+            .area
+        } else {
+            let [a, b, c] = tri.map(|x| positions[x as usize]);
+            0.5 * (b - a).cross(&(c - a)).norm() / 3.0
         };
         // Rotate the vertex frame into the face plane, then express II_face in it.
         let u2 = rotate_onto(up, np, t.n);
         let v2 = rotate_onto(vp, np, t.n);
-        let a = (u2.dot(&t.u), u2.dot(&t.v));
-        let b = (v2.dot(&t.u), v2.dot(&t.v));
+        let tv = t.n.cross(&t.u);
+        let a = (u2.dot(&t.u), u2.dot(&tv));
+        let b = (v2.dot(&t.u), v2.dot(&tv));
         let [te, tf, tg] = t.ii;
         let form = |x: (f64, f64), y: (f64, f64)| {
             x.0 * (te * y.0 + tf * y.1) + x.1 * (tf * y.0 + tg * y.1)
@@ -690,4 +823,41 @@ fn tensor_result(
     r.d2 = d2;
     r.quality = q;
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angle_sum_is_exact_past_full_turns() {
+        let angles: [f64; 8] = [3.0, 2.5, 0.1, 3.1, 1e-9, 2.9, 1.0, 3.1415];
+        let mut s = AngleSum::default();
+        let mut exact = 0.0;
+        for (i, &a) in angles.iter().enumerate() {
+            let r = 1.0 + i as f64;
+            s.add((r * a.cos(), r * a.sin()));
+            exact += a;
+            assert!(
+                (s.total() - exact).abs() < 1e-14 * exact.max(1.0),
+                "{} vs {exact}",
+                s.total()
+            );
+        }
+        // Exactly π/2 steps land on the axes.
+        let mut q = AngleSum::default();
+        for k in 1..=9 {
+            q.add((0.0, 2.0));
+            assert!((q.total() - k as f64 * PI / 2.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn approximate_angle_is_within_its_bound() {
+        for i in 1..2000 {
+            let a = PI * i as f64 / 2000.0;
+            let got = approx_angle((3.0 * a.cos(), 3.0 * a.sin()));
+            assert!((got - a).abs() < 3e-8, "{a}: {got}");
+        }
+    }
 }
