@@ -831,7 +831,7 @@ mod tests {
 
     #[test]
     fn angle_sum_is_exact_past_full_turns() {
-        let angles: [f64; 8] = [3.0, 2.5, 0.1, 3.1, 1e-9, 2.9, 1.0, 3.1415];
+        let angles: [f64; 8] = [3.0, 2.5, 0.1, 3.1, 1e-9, 2.9, 1.0, PI - 1e-7];
         let mut s = AngleSum::default();
         let mut exact = 0.0;
         for (i, &a) in angles.iter().enumerate() {
