@@ -11,6 +11,7 @@
 mod curves;
 mod ellipsoid_projection;
 pub mod mesh;
+pub mod sample;
 mod surfaces;
 
 pub use curves::{Circle, Ellipse};
