@@ -108,28 +108,39 @@ pub fn fit_point(
     } else {
         super::eigen::tangent_basis(normal)
     };
-    let h = super::neighbours::radius_of(p, list, points);
-    if h == 0.0 || !h.is_finite() {
-        return invalid(Quality::DEGENERATE);
-    }
-    let inv_h = 1.0 / h;
+    // One pass over the neighbours: tangent coordinates (unscaled, in the first two columns of
+    // the matrix buffer, which are overwritten below), heights, and the radius h.
     ws.a.clear();
     ws.a.resize(rows * m, 0.0);
     ws.z.clear();
     ws.z.resize(rows, 0.0);
-    for (r, &j) in list.iter().enumerate() {
-        let d = points[j as usize] - p;
-        let u = d.dot(&t1) * inv_h;
-        let v = d.dot(&t2) * inv_h;
-        ws.z[r] = d.dot(&normal);
+    let mut h2 = 0.0f64;
+    {
+        let (us, vs) = ws.a.split_at_mut(rows);
+        for (r, &j) in list.iter().enumerate() {
+            let d = points[j as usize] - p;
+            h2 = h2.max(d.norm_squared());
+            us[r] = d.dot(&t1);
+            vs[r] = d.dot(&t2);
+            ws.z[r] = d.dot(&normal);
+        }
+    }
+    let h = h2.sqrt();
+    if h == 0.0 || !h.is_finite() {
+        return invalid(Quality::DEGENERATE);
+    }
+    let inv_h = 1.0 / h;
+    for r in 0..rows {
+        let u = ws.a[r] * inv_h;
+        let v = ws.a[rows + r] * inv_h;
         // Monomials u^a v^b by total degree: 1, u, v, u², uv, v², u³, …
-        let mut col = 0;
         let mut upow = [1.0f64; MAX_DEGREE + 1];
         let mut vpow = [1.0f64; MAX_DEGREE + 1];
         for e in 1..=settings.degree {
             upow[e] = upow[e - 1] * u;
             vpow[e] = vpow[e - 1] * v;
         }
+        let mut col = 0;
         for total in 0..=settings.degree {
             if settings.dimension == 2 {
                 ws.a[col * rows + r] = upow[total];
@@ -213,13 +224,18 @@ pub fn fit_point(
     // Weingarten eigenvalues λ = mean_s ± disc; κ = −λ, so κ1 = −(mean_s − disc).
     let k1 = disc - mean_s;
     let k2 = -disc - mean_s;
-    // Eigenvector of the smaller λ (κ1) of S, then back to the parameter plane: w = L⁻ᵀ y.
-    let theta = if disc == 0.0 {
-        0.0
+    // Eigenvector of the smaller λ (κ1) of S, from the better conditioned of the two rows of
+    // S − λI (no trigonometry), then back to the parameter plane: w = L⁻ᵀ y.
+    let lambda = mean_s - disc;
+    let (a, b) = (s01, lambda - s00);
+    let (c, d) = (lambda - s11, s01);
+    let y = if disc == 0.0 {
+        (1.0, 0.0)
+    } else if a * a + b * b >= c * c + d * d {
+        (a, b)
     } else {
-        0.5 * s01.atan2(half)
+        (c, d)
     };
-    let y = (-theta.sin(), theta.cos());
     let wv = (i11 * y.0 + i21 * y.1, i22 * y.1);
     let tangent = t1 * wv.0 + t2 * wv.1 + normal * (wv.0 * b10 + wv.1 * b01);
     let d1 = tangent.normalize();

@@ -154,7 +154,7 @@ pub fn estimate_normals(
             dimension: cloud.dimension(),
             max_condition: f64::INFINITY,
         };
-        let jets = fit_all(
+        let jets = fit_jets(
             &points,
             &nb,
             &pca.normals,
@@ -279,15 +279,18 @@ pub fn curvature_multi_scale(
             owned = index.query(hood, progress)?;
             &owned
         };
-        let jets = fit_all(&points, nb, &pca.normals, &pca.quality, &settings, progress);
+        let jets = fit_jets(&points, nb, &pca.normals, &pca.quality, &settings, progress);
         let field = assemble(cloud, &points, &pca, &jets, hood, params.degree)?;
         out.push(field);
     }
     Ok(out)
 }
 
-/// Jets of every point, in parallel; points whose normal is unusable are not fitted.
-fn fit_all(
+/// Jets of every point over its neighbour list, in parallel, in the frame of its (oriented)
+/// normal; points whose normal quality is invalid are not fitted and keep that quality. The
+/// building block of [`curvature`], public for callers that bring their own neighbourhoods or
+/// normals.
+pub fn fit_jets(
     points: &[Vec3],
     nb: &Neighbours,
     normals: &[Vec3],

@@ -18,7 +18,7 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
 use crate::surface::point_cloud::PointCloud;
-use crate::{Error, Progress, Result, Vec3};
+use crate::{Error, Progress, Result};
 
 /// Which points count as the neighbourhood of a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -289,13 +289,4 @@ fn put_self_first(row: &mut [u32], me: u32) {
             }
         }
     }
-}
-
-/// The radius of a neighbourhood: the largest distance from `p` to any of `points`.
-#[inline]
-pub(crate) fn radius_of(p: Vec3, list: &[u32], points: &[Vec3]) -> f64 {
-    list.iter()
-        .map(|&j| (points[j as usize] - p).norm_squared())
-        .fold(0.0, f64::max)
-        .sqrt()
 }
