@@ -481,3 +481,61 @@ mod invariance {
         }
     }
 }
+
+#[test]
+fn files_round_trip_and_the_bundled_bunny_runs() {
+    use curvkit::io::point_formats::{read_point_cloud, write_point_cloud};
+    let dir = std::env::temp_dir().join(format!("curvkit-pc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = sphere();
+    let pts = uniform(&s, 800);
+    let est = estimate_normals(&cloud(&pts), &NormalParams::default(), &NoProgress).unwrap();
+    let extra = [curvkit::ScalarField {
+        name: "SurfaceVariation".into(),
+        values: est.surface_variation.clone(),
+    }];
+    for name in ["n.xyz", "n.csv", "n.ply"] {
+        let path = dir.join(name);
+        write_point_cloud(&path, &pts, Some(&est.normals), &extra, 3).unwrap();
+        let back = read_point_cloud(&path).unwrap();
+        assert_eq!(back.points(), pts, "{name}");
+        let normals = back.normals().unwrap();
+        for (a, b) in normals.iter().zip(&est.normals) {
+            assert!((a - b).norm() < 1e-12, "{name}");
+        }
+        if name.ends_with("ply") {
+            assert_eq!(
+                back.field("SurfaceVariation").unwrap(),
+                &est.surface_variation[..]
+            );
+        }
+    }
+    // Empty file, malformed line (with its number), missing file.
+    let empty = dir.join("empty.xyz");
+    std::fs::write(&empty, "").unwrap();
+    assert!(matches!(read_point_cloud(&empty), Err(Error::Empty(_))));
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "x,y,z\n0,0,0\n1,2\n").unwrap();
+    let err = read_point_cloud(&bad).unwrap_err().to_string();
+    assert!(err.contains("line 3"), "{err}");
+    assert!(matches!(
+        read_point_cloud(dir.join("missing.xyz")),
+        Err(Error::Io { .. })
+    ));
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let bunny =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.xyz");
+    let c = read_point_cloud(&bunny).unwrap();
+    assert!(c.len() > 1000);
+    let field = curvature(&c, &PointCloudCurvatureParams::default(), &NoProgress).unwrap();
+    field.validate().unwrap();
+    assert!(field.valid_count() as f64 > 0.95 * field.len() as f64);
+    // A closed-ish convex-dominated shape with outward normals: mostly positive mean curvature.
+    let positive = field.mean.iter().filter(|&&h| h > 0.0).count();
+    assert!(
+        positive as f64 > 0.6 * field.len() as f64,
+        "{positive} of {}",
+        field.len()
+    );
+}

@@ -1,4 +1,5 @@
-//! Point-cloud text formats: XYZ, CSV and PTS.
+//! Point-cloud formats: XYZ, CSV and PTS text here, PLY vertices through [`crate::io::ply`].
+//! [`read_point_cloud`] and [`write_point_cloud`] dispatch on the file extension.
 //!
 //! One reader serves all three, because in practice they are the same thing: one point per line,
 //! `x y z [nx ny nz] [extra columns]`, separated by whitespace or commas.
@@ -49,6 +50,63 @@ impl TextFormat {
             TextFormat::Pts => "pts",
         }
     }
+}
+
+/// Reads a point cloud by extension: `.ply` (vertices with optional `nx ny nz` and every other
+/// scalar vertex property as an extra field; faces, if any, are ignored), otherwise text
+/// (`.xyz`, `.txt`, `.asc`, `.csv`, `.pts`, and XYZ for an unknown extension).
+pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
+    let path = path.as_ref();
+    let is_ply = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if !is_ply {
+        return read_points_text(path);
+    }
+    let ply = crate::io::ply::read_ply(path)?;
+    if ply.positions.is_empty() {
+        return Err(Error::Empty(format!(
+            "{}: the PLY file has no vertices",
+            path.display()
+        )));
+    }
+    let mut cloud = PointCloud::from_points(&ply.positions)?;
+    if let Some(n) = &ply.normals {
+        cloud = cloud.with_normals(n)?;
+    }
+    for f in ply.vertex_properties {
+        cloud = cloud.with_field(f.name, f.values)?;
+    }
+    Ok(cloud)
+}
+
+/// Writes points with optional normals and extra fields by extension: `.ply` (binary little
+/// endian, normals as `nx ny nz`, fields as double properties), otherwise text (see
+/// [`write_points_text`]; extra fields are not written to text).
+pub fn write_point_cloud(
+    path: impl AsRef<Path>,
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    fields: &[crate::ScalarField],
+    dimension: u8,
+) -> Result<()> {
+    let path = path.as_ref();
+    let is_ply = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if !is_ply {
+        return write_points_text(path, points, normals, dimension);
+    }
+    let data = crate::io::ply::PlyData {
+        positions: points.to_vec(),
+        normals: normals.map(<[Vec3]>::to_vec),
+        faces: Vec::new(),
+        vertex_properties: fields.to_vec(),
+        triangulated_polygons: 0,
+    };
+    crate::io::ply::write_ply(path, &data, crate::io::ply::PlyFormat::BinaryLittleEndian)
 }
 
 /// Reads a point cloud from a text file; the dialect follows the extension (XYZ when unknown).
