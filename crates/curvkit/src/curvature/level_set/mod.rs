@@ -51,7 +51,7 @@ use crate::{
     CurvatureField, Error, NoProgress, Progress, Quality, Result, ScalarField, Vec2, Vec3,
 };
 
-use stencil::{Sample, evaluate2, evaluate3, surface_mask2, surface_mask3};
+use stencil::{Sample, evaluate2, evaluate3};
 
 /// Name of the extra per-sample field holding φ at the grid point (world units; the signed
 /// distance to the surface when φ is a distance function).
@@ -295,10 +295,7 @@ fn masks3<G: LevelSetGrid3 + ?Sized>(grid: &G) -> Vec<[u64; TILE]> {
         .into_par_iter()
         .map_init(
             || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-            |block, t| {
-                grid.gather(t, block);
-                surface_mask3(block)
-            },
+            |block, t| grid.surface_mask(t, block),
         )
         .collect()
 }
@@ -403,10 +400,7 @@ fn masks2<G: LevelSetGrid2 + ?Sized>(grid: &G) -> Vec<u64> {
         .into_par_iter()
         .map_init(
             || Box::new([0.0; BLOCK * BLOCK]),
-            |block, t| {
-                grid.gather(t, block);
-                surface_mask2(block)
-            },
+            |block, t| grid.surface_mask(t, block),
         )
         .collect()
 }

@@ -3,7 +3,7 @@
 //! eqs. 3.25–3.26.
 
 use super::{LevelSetMethod, Setup, finish, finish2};
-use crate::surface::level_set::{BLOCK, Block2, Block3, TILE};
+use crate::surface::level_set::{BLOCK, Block2, Block3};
 use crate::{Quality, Vec3};
 
 const X: usize = 1;
@@ -34,54 +34,6 @@ impl Sample {
             quality,
         }
     }
-}
-
-/// True when `q` is on the other side of the surface than `v` and `v` is at least as close to
-/// it: the surface-point rule of the module docs. NaN on either side gives false.
-#[inline(always)]
-fn crosses(v: f64, q: f64) -> bool {
-    ((v < 0.0) != (q < 0.0)) & (v.abs() <= q.abs())
-}
-
-/// Surface points of the tile in a 3D block: bit `x + 8y` of word `z`.
-pub(super) fn surface_mask3(b: &Block3) -> [u64; TILE] {
-    let mut mask = [0u64; TILE];
-    for (z, word) in mask.iter_mut().enumerate() {
-        for y in 0..TILE {
-            let row = 1 + Y * (y + 1) + Z * (z + 1);
-            let mut bits = 0u64;
-            for x in 0..TILE {
-                let c = row + x;
-                let v = b[c];
-                let s = crosses(v, b[c + X])
-                    | crosses(v, b[c - X])
-                    | crosses(v, b[c + Y])
-                    | crosses(v, b[c - Y])
-                    | crosses(v, b[c + Z])
-                    | crosses(v, b[c - Z]);
-                bits |= (s as u64) << x;
-            }
-            *word |= bits << (TILE * y);
-        }
-    }
-    mask
-}
-
-/// Surface points of the tile in a 2D block: bit `x + 8y`.
-pub(super) fn surface_mask2(b: &Block2) -> u64 {
-    let mut mask = 0u64;
-    for y in 0..TILE {
-        for x in 0..TILE {
-            let c = (x + 1) + Y * (y + 1);
-            let v = b[c];
-            let s = crosses(v, b[c + X])
-                | crosses(v, b[c - X])
-                | crosses(v, b[c + Y])
-                | crosses(v, b[c - Y]);
-            mask |= (s as u64) << (x + TILE * y);
-        }
-    }
-    mask
 }
 
 /// Curvature at block index `c` of a 3D block.

@@ -46,6 +46,13 @@ pub trait LevelSetGrid3: Sync {
     /// Fills `block` with tile `tile` and a one-point halo; NaN where the grid holds no value
     /// (also for `tile >= tile_count()`).
     fn gather(&self, tile: usize, block: &mut Block3);
+    /// Surface points of tile `tile`: bit `x + 8y` of word `z` is set when local point (x, y, z)
+    /// is a surface point (see [`crate::curvature::level_set`] for the rule). `block` is scratch
+    /// space; the default gathers into it and applies the rule there.
+    fn surface_mask(&self, tile: usize, block: &mut Block3) -> [u64; TILE] {
+        self.gather(tile, block);
+        surface_mask_of_block3(block)
+    }
     /// World position of grid index `ijk`.
     fn world(&self, ijk: [i64; 3]) -> Vec3 {
         let h = self.spacing();
@@ -67,11 +74,67 @@ pub trait LevelSetGrid2: Sync {
     /// Fills `block` with tile `tile` and a one-point halo; NaN where the grid holds no value
     /// (also for `tile >= tile_count()`).
     fn gather(&self, tile: usize, block: &mut Block2);
+    /// Surface points of tile `tile` (bit `x + 8y`); see [`LevelSetGrid3::surface_mask`].
+    fn surface_mask(&self, tile: usize, block: &mut Block2) -> u64 {
+        self.gather(tile, block);
+        surface_mask_of_block2(block)
+    }
     /// World position of grid index `ij`.
     fn world(&self, ij: [i64; 2]) -> Vec2 {
         let h = self.spacing();
         self.origin() + Vec2::new(ij[0] as f64, ij[1] as f64) * h
     }
+}
+
+/// True when `q` is on the other side of the surface than `v` (exactly one is negative) and `v`
+/// is at least as close to it: the surface-point rule. NaN on either side gives false.
+#[inline(always)]
+fn crosses(v: f64, q: f64) -> bool {
+    ((v < 0.0) != (q < 0.0)) & (v.abs() <= q.abs())
+}
+
+/// The surface-point rule on a gathered 3D block: bit `x + 8y` of word `z`.
+pub fn surface_mask_of_block3(b: &Block3) -> [u64; TILE] {
+    const Y: usize = BLOCK;
+    const Z: usize = BLOCK * BLOCK;
+    let mut mask = [0u64; TILE];
+    for (z, word) in mask.iter_mut().enumerate() {
+        for y in 0..TILE {
+            let row = 1 + Y * (y + 1) + Z * (z + 1);
+            let mut bits = 0u64;
+            for x in 0..TILE {
+                let c = row + x;
+                let v = b[c];
+                let s = crosses(v, b[c + 1])
+                    | crosses(v, b[c - 1])
+                    | crosses(v, b[c + Y])
+                    | crosses(v, b[c - Y])
+                    | crosses(v, b[c + Z])
+                    | crosses(v, b[c - Z]);
+                bits |= (s as u64) << x;
+            }
+            *word |= bits << (TILE * y);
+        }
+    }
+    mask
+}
+
+/// The surface-point rule on a gathered 2D block: bit `x + 8y`.
+pub fn surface_mask_of_block2(b: &Block2) -> u64 {
+    const Y: usize = BLOCK;
+    let mut mask = 0u64;
+    for y in 0..TILE {
+        for x in 0..TILE {
+            let c = (x + 1) + Y * (y + 1);
+            let v = b[c];
+            let s = crosses(v, b[c + 1])
+                | crosses(v, b[c - 1])
+                | crosses(v, b[c + Y])
+                | crosses(v, b[c - Y]);
+            mask |= (s as u64) << (x + TILE * y);
+        }
+    }
+    mask
 }
 
 /// Checks a grid spacing: finite and positive.

@@ -2,9 +2,13 @@
 //! stores only tiles of 8³ (8²) points near the surface, so memory grows with the surface area.
 //!
 //! Each stored point is either *active* (inside the narrow band, holding its value) or
-//! *inactive* (outside the band, holding ±background with the sign of its side). Points outside
-//! every stored tile are outside the band too. Tiles are kept sorted by (z, y, x) tile
-//! coordinate, which fixes the order of every tile loop and so the output order of estimators.
+//! *inactive* (outside the band, reading as ±background with the sign of its side). Inactive
+//! points are stored as NaN (their side in a bit mask), so that gathering a block for the
+//! stencils is a plain copy — NaN is exactly what a block holds where there is no value. Points
+//! outside
+//! every stored tile are outside the band too. Tiles are kept in Morton (Z-curve) order of their
+//! tile coordinates, which keeps neighbouring tiles close in memory and fixes the order of every
+//! tile loop, and so the output order of estimators.
 //! Values are stored as `f32`, like OpenVDB: near the surface |φ| is a few Δx, so the rounding
 //! (≈ 6·10⁻⁸ |φ|) stays far below the truncation error of the stencils, and memory halves.
 
@@ -75,9 +79,49 @@ fn tile_span(lo: i32, hi: i32) -> (i64, i64) {
 
 #[derive(Clone)]
 struct Tile3 {
+    /// NaN where the point is inactive.
     values: [f32; T3],
-    /// Bit `x + 8y` of word `z` is set when point (x, y, z) of the tile is active.
+    /// Bit `x + 8y` of word `z` is set when point (x, y, z) is inactive on the inside (φ < 0).
+    inside: [u64; TILE],
+    /// Bit set when the point is active.
     active: [u64; TILE],
+    /// Bit set when the point is active and φ < 0.
+    negative: [u64; TILE],
+}
+
+/// Bits of x = 0 and x = 7 in a row-major 8×8 word, and of y = 0 and y = 7.
+const COL0: u64 = 0x0101_0101_0101_0101;
+const COL7: u64 = COL0 << 7;
+const ROW0: u64 = 0xff;
+const ROW7: u64 = ROW0 << 56;
+
+/// For each point of an 8×8 plane word `own`, the bit of its neighbour in direction `dir`
+/// (0: +x, 1: −x, 2: +y, 3: −y), taking the row or column beyond the edge from `other`.
+#[inline]
+fn shift_plane(own: u64, other: u64, dir: usize) -> u64 {
+    match dir {
+        0 => ((own >> 1) & !COL7) | ((other & COL0) << 7),
+        1 => ((own << 1) & !COL0) | ((other & COL7) >> 7),
+        2 => (own >> 8) | ((other & ROW0) << 56),
+        _ => (own << 8) | ((other & ROW7) >> 56),
+    }
+}
+
+/// Local index of the neighbour of `(x, y)` (bit index in a plane) in direction `dir` ∈ 0..4,
+/// and whether it lies in the neighbouring tile.
+#[inline]
+fn plane_step(bit: usize, dir: usize) -> (usize, bool) {
+    let (x, y) = (bit % TILE, bit / TILE);
+    match dir {
+        0 if x == TILE - 1 => (bit - (TILE - 1), true),
+        0 => (bit + 1, false),
+        1 if x == 0 => (bit + TILE - 1, true),
+        1 => (bit - 1, false),
+        2 if y == TILE - 1 => (bit - TILE * (TILE - 1), true),
+        2 => (bit + TILE, false),
+        _ if y == 0 => (bit + TILE * (TILE - 1), true),
+        _ => (bit - TILE, false),
+    }
 }
 
 /// A 3D block-sparse narrow-band level-set grid with 8³ tiles.
@@ -108,8 +152,58 @@ impl std::fmt::Debug for SparseGrid3 {
     }
 }
 
-fn key3(c: &[i32; 3]) -> [i32; 3] {
-    [c[2], c[1], c[0]]
+/// Tile coordinates lie in `(-COORD_LIMIT, COORD_LIMIT - 1)` (about ±8·10⁶ grid points per
+/// axis), so that they and their neighbours fit the Morton key.
+const COORD_LIMIT: i32 = 1 << 20;
+
+fn check_coords(candidates: &[impl AsRef<[i32]>]) -> Result<()> {
+    match candidates.iter().find(|c| {
+        c.as_ref()
+            .iter()
+            .any(|&t| t <= -COORD_LIMIT || t >= COORD_LIMIT - 1)
+    }) {
+        None => Ok(()),
+        Some(c) => Err(Error::InvalidInput(format!(
+            "tile coordinate {:?} is out of range (|tile| < {COORD_LIMIT})",
+            c.as_ref()
+        ))),
+    }
+}
+
+fn in_range(c: &[i32]) -> bool {
+    c.iter().all(|&t| t > -COORD_LIMIT && t < COORD_LIMIT)
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Spreads the low 32 bits of `v` to every second bit.
+fn spread2(v: u64) -> u64 {
+    let mut x = v & 0xffff_ffff;
+    x = (x | x << 16) & 0x0000_ffff_0000_ffff;
+    x = (x | x << 8) & 0x00ff_00ff_00ff_00ff;
+    x = (x | x << 4) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x | x << 2) & 0x3333_3333_3333_3333;
+    x = (x | x << 1) & 0x5555_5555_5555_5555;
+    x
+}
+
+fn offset(t: i32) -> u64 {
+    (t as i64 + COORD_LIMIT as i64) as u64
+}
+
+/// Morton (Z-curve) key of a tile: sorting by it keeps most of a tile's neighbours close in
+/// memory, which the halo gather needs (it is bound by memory latency, not arithmetic).
+fn key3(c: &[i32; 3]) -> u64 {
+    spread3(offset(c[0])) | spread3(offset(c[1])) << 1 | spread3(offset(c[2])) << 2
 }
 
 impl SparseGrid3 {
@@ -132,31 +226,35 @@ impl SparseGrid3 {
         if !origin.iter().all(|c| c.is_finite()) {
             return Err(Error::parameter("origin", "grid origin must be finite"));
         }
+        check_coords(&candidates)?;
         candidates.par_sort_unstable_by_key(key3);
         candidates.dedup();
         let mut coords = Vec::new();
         let mut tiles = Vec::new();
-        let bg = background as f32;
         for batch in candidates.chunks(BUILD_BATCH) {
             let filled: Vec<Result<Option<Tile3>>> = batch
                 .par_iter()
                 .map(|c| {
                     let mut tile = Tile3 {
-                        values: [0.0; T3],
+                        values: [f32::NAN; T3],
+                        inside: [0; TILE],
                         active: [0; TILE],
+                        negative: [0; TILE],
                     };
                     let base = c.map(|t| t as i64 * TILE as i64);
                     for l in 0..T3 {
                         let (x, y, z) = (l % TILE, (l / TILE) % TILE, l / T2);
                         let ijk = [base[0] + x as i64, base[1] + y as i64, base[2] + z as i64];
-                        tile.values[l] = match f(ijk) {
+                        match f(ijk) {
                             BandValue::Active(v) => {
+                                let v = to_f32(v, || format!("{ijk:?}"))?;
+                                tile.values[l] = v;
                                 tile.active[z] |= 1 << (x + TILE * y);
-                                to_f32(v, || format!("{ijk:?}"))?
+                                tile.negative[z] |= ((v < 0.0) as u64) << (x + TILE * y);
                             }
-                            BandValue::Inside => -bg,
-                            BandValue::Outside => bg,
-                        };
+                            BandValue::Inside => tile.inside[z] |= 1 << (x + TILE * y),
+                            BandValue::Outside => {}
+                        }
                     }
                     Ok(tile.active.iter().any(|&w| w != 0).then_some(tile))
                 })
@@ -257,11 +355,11 @@ impl SparseGrid3 {
                 let j = (c[1] as i64 * TILE as i64 + y as i64 - lo[1]) as usize;
                 let k = (c[2] as i64 * TILE as i64 + z as i64 - lo[2]) as usize;
                 let v = tile.values[l] as f64;
-                let active = (tile.active[z] >> (x + TILE * y)) & 1 == 1;
-                values[i + dims[0] * (j + dims[1] * k)] = if active {
-                    v
-                } else {
-                    self.background.copysign(v)
+                let inside = (tile.inside[z] >> (x + TILE * y)) & 1 == 1;
+                values[i + dims[0] * (j + dims[1] * k)] = match (v.is_nan(), inside) {
+                    (false, _) => v,
+                    (true, true) => -self.background,
+                    (true, false) => self.background,
                 };
             }
         }
@@ -296,16 +394,11 @@ impl SparseGrid3 {
     pub fn active_count(&self) -> usize {
         self.tiles
             .iter()
-            .map(|t| {
-                t.active
-                    .iter()
-                    .map(|w| w.count_ones() as usize)
-                    .sum::<usize>()
-            })
+            .map(|t| t.values.iter().filter(|v| !v.is_nan()).count())
             .sum()
     }
 
-    /// Tile coordinates of every stored tile, sorted by (z, y, x).
+    /// Tile coordinates of every stored tile, in Morton order.
     pub fn tile_coords(&self) -> &[[i32; 3]] {
         &self.coords
     }
@@ -332,12 +425,17 @@ impl SparseGrid3 {
 
     /// Value at index `ijk` when it is active (inside the band), else `None`.
     pub fn probe(&self, ijk: [i64; 3]) -> Option<f64> {
-        let t = ijk.map(|i| i.div_euclid(TILE as i64) as i32);
+        let t = ijk.map(|i| {
+            i.div_euclid(TILE as i64)
+                .clamp(i32::MIN as i64, 0x7fff_ffff) as i32
+        });
+        if !in_range(&t) {
+            return None;
+        }
         let at = self.coords.binary_search_by_key(&key3(&t), key3).ok()?;
         let l = ijk.map(|i| i.rem_euclid(TILE as i64) as usize);
-        let tile = &self.tiles[at];
-        ((tile.active[l[2]] >> (l[0] + TILE * l[1])) & 1 == 1)
-            .then(|| tile.values[l[0] + TILE * (l[1] + TILE * l[2])] as f64)
+        let v = self.tiles[at].values[l[0] + TILE * (l[1] + TILE * l[2])];
+        (!v.is_nan()).then_some(v as f64)
     }
 
     /// Heap memory held by the grid, in bytes.
@@ -351,6 +449,64 @@ impl SparseGrid3 {
 impl LevelSetGrid3 for SparseGrid3 {
     fn origin(&self) -> Vec3 {
         self.origin
+    }
+
+    /// The surface-point rule on the stored sign and activity masks: a whole plane of 64 points
+    /// is tested for a sign change per word operation, and only the few crossing edges compare
+    /// magnitudes. Same result as the rule on a gathered block.
+    fn surface_mask(&self, tile: usize, _block: &mut Block3) -> [u64; TILE] {
+        let mut out = [0u64; TILE];
+        let (Some(own), Some(nb)) = (self.tiles.get(tile), self.neighbours.get(tile)) else {
+            return out;
+        };
+        let get = |n: usize| {
+            let at = nb[n];
+            if at == NO_TILE {
+                None
+            } else {
+                self.tiles.get(at as usize)
+            }
+        };
+        // neighbour slots (dx+1) + 3(dy+1) + 9(dz+1) of +x, −x, +y, −y, +z, −z
+        for (dir, slot) in [14, 12, 16, 10, 22, 4].into_iter().enumerate() {
+            let other = get(slot);
+            for (z, word) in out.iter_mut().enumerate() {
+                let (a, n) = match dir {
+                    0..4 => {
+                        let (oa, on) = other.map_or((0, 0), |o| (o.active[z], o.negative[z]));
+                        (
+                            shift_plane(own.active[z], oa, dir),
+                            shift_plane(own.negative[z], on, dir),
+                        )
+                    }
+                    4 if z + 1 < TILE => (own.active[z + 1], own.negative[z + 1]),
+                    4 => other.map_or((0, 0), |o| (o.active[0], o.negative[0])),
+                    _ if z > 0 => (own.active[z - 1], own.negative[z - 1]),
+                    _ => other.map_or((0, 0), |o| (o.active[TILE - 1], o.negative[TILE - 1])),
+                };
+                let mut crossing = own.active[z] & a & (own.negative[z] ^ n);
+                while crossing != 0 {
+                    let bit = crossing.trailing_zeros() as usize;
+                    crossing &= crossing - 1;
+                    let q = match dir {
+                        0..4 => {
+                            let (b, outside) = plane_step(bit, dir);
+                            let t = if outside { other } else { Some(own) };
+                            t.map(|t| t.values[b + T2 * z])
+                        }
+                        4 if z + 1 < TILE => Some(own.values[bit + T2 * (z + 1)]),
+                        4 => other.map(|t| t.values[bit]),
+                        _ if z > 0 => Some(own.values[bit + T2 * (z - 1)]),
+                        _ => other.map(|t| t.values[bit + T2 * (TILE - 1)]),
+                    };
+                    let v = own.values[bit + T2 * z];
+                    if q.is_some_and(|q| v.abs() <= q.abs()) {
+                        *word |= 1 << bit;
+                    }
+                }
+            }
+        }
+        out
     }
 
     fn spacing(&self) -> f64 {
@@ -372,11 +528,19 @@ impl LevelSetGrid3 for SparseGrid3 {
             block.fill(f64::NAN);
             return;
         };
+        // inactive points are NaN in storage already: every region is a plain converting copy
         for (n, &src) in nb.iter().enumerate() {
-            let (bx, sx, lx) = halo_range(n % 3);
-            let (by, sy, ly) = halo_range((n / 3) % 3);
-            let (bz, sz, lz) = halo_range(n / 9);
-            let src = (src != NO_TILE).then(|| &self.tiles[src as usize]);
+            let (dx, dy, dz) = (n % 3, (n / 3) % 3, n / 9);
+            let (bx, sx, lx) = halo_range(dx);
+            let (by, sy, ly) = halo_range(dy);
+            let (bz, sz, lz) = halo_range(dz);
+            // the plane stencil never reads the 8 corners of the halo
+            let corner = dx != 1 && dy != 1 && dz != 1;
+            let src = if corner || src == NO_TILE {
+                None
+            } else {
+                self.tiles.get(src as usize)
+            };
             for z in 0..lz {
                 for y in 0..ly {
                     let dst = bx + BLOCK * (by + y + BLOCK * (bz + z));
@@ -384,11 +548,9 @@ impl LevelSetGrid3 for SparseGrid3 {
                     match src {
                         None => row.fill(f64::NAN),
                         Some(t) => {
-                            let bits = t.active[sz + z] >> (TILE * (sy + y) + sx);
                             let from = sx + TILE * (sy + y + TILE * (sz + z));
-                            for (x, out) in row.iter_mut().enumerate() {
-                                let v = t.values[from + x] as f64;
-                                *out = if (bits >> x) & 1 == 1 { v } else { f64::NAN };
+                            for (out, v) in row.iter_mut().zip(&t.values[from..from + lx]) {
+                                *out = *v as f64;
                             }
                         }
                     }
@@ -462,9 +624,10 @@ fn fill_lines<T: Copy>(lines: &mut [Option<T>]) -> bool {
 
 #[derive(Clone)]
 struct Tile2 {
+    /// NaN where the point is inactive.
     values: [f32; T2],
-    /// Bit `x + 8y` is set when point (x, y) of the tile is active.
-    active: u64,
+    /// Bit `x + 8y` is set when point (x, y) is inactive on the inside (φ < 0).
+    inside: u64,
 }
 
 /// A 2D block-sparse narrow-band level-set grid with 8² tiles; see [`SparseGrid3`].
@@ -491,8 +654,9 @@ impl std::fmt::Debug for SparseGrid2 {
     }
 }
 
-fn key2(c: &[i32; 2]) -> [i32; 2] {
-    [c[1], c[0]]
+/// Morton key of a 2D tile; see [`key3`].
+fn key2(c: &[i32; 2]) -> u64 {
+    spread2(offset(c[0])) | spread2(offset(c[1])) << 1
 }
 
 impl SparseGrid2 {
@@ -509,29 +673,26 @@ impl SparseGrid2 {
         if !origin.iter().all(|c| c.is_finite()) {
             return Err(Error::parameter("origin", "grid origin must be finite"));
         }
+        check_coords(&candidates)?;
         candidates.par_sort_unstable_by_key(key2);
         candidates.dedup();
-        let bg = background as f32;
         let filled: Vec<Result<Option<Tile2>>> = candidates
             .par_iter()
             .map(|c| {
                 let mut tile = Tile2 {
-                    values: [0.0; T2],
-                    active: 0,
+                    values: [f32::NAN; T2],
+                    inside: 0,
                 };
                 let base = c.map(|t| t as i64 * TILE as i64);
                 for l in 0..T2 {
                     let ij = [base[0] + (l % TILE) as i64, base[1] + (l / TILE) as i64];
-                    tile.values[l] = match f(ij) {
-                        BandValue::Active(v) => {
-                            tile.active |= 1 << l;
-                            to_f32(v, || format!("{ij:?}"))?
-                        }
-                        BandValue::Inside => -bg,
-                        BandValue::Outside => bg,
-                    };
+                    match f(ij) {
+                        BandValue::Active(v) => tile.values[l] = to_f32(v, || format!("{ij:?}"))?,
+                        BandValue::Inside => tile.inside |= 1 << l,
+                        BandValue::Outside => {}
+                    }
                 }
-                Ok((tile.active != 0).then_some(tile))
+                Ok(tile.values.iter().any(|v| !v.is_nan()).then_some(tile))
             })
             .collect();
         let mut coords = Vec::new();
@@ -609,10 +770,11 @@ impl SparseGrid2 {
                 let i = (c[0] as i64 * TILE as i64 + (l % TILE) as i64 - lo[0]) as usize;
                 let j = (c[1] as i64 * TILE as i64 + (l / TILE) as i64 - lo[1]) as usize;
                 let v = tile.values[l] as f64;
-                values[i + dims[0] * j] = if (tile.active >> l) & 1 == 1 {
-                    v
-                } else {
-                    self.background.copysign(v)
+                let inside = (tile.inside >> l) & 1 == 1;
+                values[i + dims[0] * j] = match (v.is_nan(), inside) {
+                    (false, _) => v,
+                    (true, true) => -self.background,
+                    (true, false) => self.background,
                 };
             }
         }
@@ -646,7 +808,7 @@ impl SparseGrid2 {
     pub fn active_count(&self) -> usize {
         self.tiles
             .iter()
-            .map(|t| t.active.count_ones() as usize)
+            .map(|t| t.values.iter().filter(|v| !v.is_nan()).count())
             .sum()
     }
 
@@ -666,12 +828,19 @@ impl SparseGrid2 {
 
     /// Value at index `ij` when it is active, else `None`.
     pub fn probe(&self, ij: [i64; 2]) -> Option<f64> {
-        let t = ij.map(|i| i.div_euclid(TILE as i64) as i32);
+        let t = ij.map(|i| {
+            i.div_euclid(TILE as i64)
+                .clamp(i32::MIN as i64, 0x7fff_ffff) as i32
+        });
+        if !in_range(&t) {
+            return None;
+        }
         let at = self.coords.binary_search_by_key(&key2(&t), key2).ok()?;
         let l = ij.map(|i| i.rem_euclid(TILE as i64) as usize);
         let bit = l[0] + TILE * l[1];
         let tile = &self.tiles[at];
-        ((tile.active >> bit) & 1 == 1).then(|| tile.values[bit] as f64)
+        let v = tile.values[bit];
+        (!v.is_nan()).then_some(v as f64)
     }
 }
 
@@ -702,7 +871,11 @@ impl LevelSetGrid2 for SparseGrid2 {
         for (n, &src) in nb.iter().enumerate() {
             let (bx, sx, lx) = halo_range(n % 3);
             let (by, sy, ly) = halo_range(n / 3);
-            let src = (src != NO_TILE).then(|| &self.tiles[src as usize]);
+            let src = if src == NO_TILE {
+                None
+            } else {
+                self.tiles.get(src as usize)
+            };
             for y in 0..ly {
                 let dst = bx + BLOCK * (by + y);
                 let row = &mut block[dst..dst + lx];
@@ -710,13 +883,8 @@ impl LevelSetGrid2 for SparseGrid2 {
                     None => row.fill(f64::NAN),
                     Some(t) => {
                         let from = sx + TILE * (sy + y);
-                        for (x, out) in row.iter_mut().enumerate() {
-                            let v = t.values[from + x] as f64;
-                            *out = if (t.active >> (from + x)) & 1 == 1 {
-                                v
-                            } else {
-                                f64::NAN
-                            };
+                        for (out, v) in row.iter_mut().zip(&t.values[from..from + lx]) {
+                            *out = *v as f64;
                         }
                     }
                 }
@@ -786,8 +954,19 @@ mod tests {
             assert_eq!(dense.tile_origin(td), o);
             sparse.gather(t, &mut bs);
             dense.gather(td, &mut bd);
-            for (s, d) in bs.iter().zip(&bd) {
-                if d.abs() < w {
+            assert_eq!(
+                sparse.surface_mask(t, &mut bs),
+                dense.surface_mask(td, &mut bd)
+            );
+            sparse.gather(t, &mut bs);
+            dense.gather(td, &mut bd);
+            for (at, (s, d)) in bs.iter().zip(&bd).enumerate() {
+                let edge = |c: usize| c == 0 || c == BLOCK - 1;
+                let (x, y, z) = (at % BLOCK, (at / BLOCK) % BLOCK, at / (BLOCK * BLOCK));
+                if edge(x) && edge(y) && edge(z) {
+                    // corners: the plane stencil never reads them, the sparse gather skips them
+                    assert!(s.is_nan());
+                } else if d.abs() < w {
                     assert!((s - d).abs() < 1e-6);
                     compared += 1;
                 } else {
@@ -854,6 +1033,12 @@ mod tests {
         for t in 0..LevelSetGrid2::tile_count(&sparse) {
             let o = LevelSetGrid2::tile_origin(&sparse, t);
             let td = (o[0] / 8 + 5 * (o[1] / 8)) as usize;
+            sparse.gather(t, &mut bs);
+            dense.gather(td, &mut bd);
+            assert_eq!(
+                sparse.surface_mask(t, &mut bs),
+                dense.surface_mask(td, &mut bd)
+            );
             sparse.gather(t, &mut bs);
             dense.gather(td, &mut bd);
             for (s, d) in bs.iter().zip(&bd) {

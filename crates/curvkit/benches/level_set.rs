@@ -1,0 +1,42 @@
+//! Level-set curvature throughput: every method on a sparse signed-distance sphere R = 50,
+//! Δx = 0.25 (band half-width 3 voxels), in surface points per second. The reference point is
+//! OpenVDB's `CurvatureStencil` at 1.3·10⁷ surface voxels/s on 2 cores (ANCHORS.md).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use curvkit::Vec3;
+use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_3d};
+use curvkit::shapes::Sphere;
+
+fn level_set(c: &mut Criterion) {
+    let sphere = Sphere::new(Vec3::zeros(), 50.0).expect("valid sphere");
+    let grid =
+        sparse_grid_from_shape(&sphere, 0.25, &ShapeGridParams::default()).expect("sphere band");
+    let mut group = c.benchmark_group("level_set_sphere_r50_dx0.25");
+    for method in [
+        LevelSetMethod::General,
+        LevelSetMethod::ShapeOperator,
+        LevelSetMethod::VariationOfNormal,
+    ] {
+        let params = LevelSetParams {
+            method,
+            ..Default::default()
+        };
+        let points = curvature_3d(&grid, &params).expect("curvature").len();
+        group.throughput(Throughput::Elements(points as u64));
+        group.bench_function(method.name(), |b| {
+            b.iter(|| curvature_3d(&grid, &params).expect("curvature"))
+        });
+    }
+    group.finish();
+    let mut build = c.benchmark_group("level_set_build");
+    build.sample_size(10);
+    build.throughput(Throughput::Elements(grid.active_count() as u64));
+    build.bench_function("sparse_sphere_r50_dx0.25", |b| {
+        b.iter(|| sparse_grid_from_shape(&sphere, 0.25, &ShapeGridParams::default()))
+    });
+    build.finish();
+}
+
+criterion_group!(benches, level_set);
+criterion_main!(benches);
