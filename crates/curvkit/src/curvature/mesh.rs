@@ -160,8 +160,10 @@ fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> CornerTerms {
     let dot_i = a.dot(&b);
     let dot_j = -a.dot(&c);
     let dot_k = b.dot(&c);
-    let cot_j = dot_j / twice_area;
-    let cot_k = dot_k / twice_area;
+    // One division per corner: cotangents and the unit normal share the reciprocal.
+    let inv = 1.0 / twice_area;
+    let cot_j = dot_j * inv;
+    let cot_k = dot_k * inv;
     let clamped = cot_j.abs() > cot_limit || cot_k.abs() > cot_limit;
     let (cj, ck) = (
         cot_j.clamp(-cot_limit, cot_limit),
@@ -181,7 +183,7 @@ fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> CornerTerms {
         laplacian: -0.5 * (ck * a + cj * b),
         area: mixed,
         angle_vector: (dot_i, twice_area),
-        normal: n / twice_area,
+        normal: n * inv,
         clamped,
     }
 }
@@ -255,8 +257,8 @@ fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
 /// The exact sum of a vertex's corner angles with one `atan2` per vertex instead of one per
 /// corner (the `atan2` calls dominated the run time): the angles are multiplied as complex
 /// numbers `a·b + i|a × b|`, each with argument in (0, π), and the full turns are counted as they
-/// happen. Each product is rescaled to keep it in range; rounding is a few ulps per corner, so
-/// Gauss–Bonnet holds to rounding.
+/// happen. The product is rescaled when its magnitude nears the ends of the f64 range; rounding is
+/// a few ulps per corner, so Gauss–Bonnet holds to rounding.
 #[derive(Debug, Clone, Copy)]
 struct AngleSum {
     re: f64,
@@ -284,10 +286,15 @@ impl AngleSum {
     /// Adds the angle `atan2(y, x)` with `y > 0`, given as `(x, y)`.
     #[inline]
     fn add(&mut self, (x, y): (f64, f64)) {
-        let re = self.re * x - self.im * y;
-        let im = self.re * y + self.im * x;
-        let scale = 1.0 / (re.abs() + im.abs());
-        let (re, im) = (re * scale, im * scale);
+        let mut re = self.re * x - self.im * y;
+        let mut im = self.re * y + self.im * x;
+        // Only the argument matters; rescale (rarely) before the magnitude leaves f64's range.
+        let size = re.abs() + im.abs();
+        if !(1e-150..=1e150).contains(&size) {
+            let scale = 1.0 / size;
+            re *= scale;
+            im *= scale;
+        }
         // Each added angle is below π, so the running argument wraps past 2π exactly when it
         // moves from the lower half-plane into the upper one.
         if !Self::upper(self.re, self.im) && Self::upper(re, im) {
@@ -308,9 +315,10 @@ impl AngleSum {
     }
 }
 
-/// `atan2(y, x)` for `y > 0` to about 2e-8 rad (Abramowitz and Stegun 4.4.49), used only as the
-/// weight of the angle-weighted normal, where that accuracy is far more than enough; the angle
-/// deficit uses the exact [`AngleSum`].
+/// `atan2(y, x)` for `y > 0` to about 1e-5 rad (Abramowitz and Stegun 4.4.47), used only as the
+/// weight of the angle-weighted normal, where that accuracy is far more than enough (a relative
+/// weight error of 1e-5 tilts a normal by at most 1e-5 of the spread of the face normals); the
+/// angle deficit uses the exact [`AngleSum`].
 #[inline]
 fn approx_angle((x, y): (f64, f64)) -> f64 {
     // Reduce to t = min/max in [0, 1], then fold back into (0, π).
@@ -321,14 +329,8 @@ fn approx_angle((x, y): (f64, f64)) -> f64 {
         (ay / ax, false)
     };
     let t2 = t * t;
-    let p = 1.0
-        + t2 * (-0.333_331_452_8
-            + t2 * (0.199_935_508_5
-                + t2 * (-0.142_088_994_4
-                    + t2 * (0.106_562_639_3
-                        + t2 * (-0.075_289_640_0
-                            + t2 * (0.042_909_613_8
-                                + t2 * (-0.016_165_736_7 + t2 * 0.002_866_225_7)))))));
+    let p = 0.999_866_0
+        + t2 * (-0.330_299_5 + t2 * (0.180_141_0 + t2 * (-0.085_133_0 + t2 * 0.020_835_1)));
     let a = t * p;
     let a = if swapped { 0.5 * PI - a } else { a };
     if x < 0.0 { PI - a } else { a }
@@ -857,7 +859,7 @@ mod tests {
         for i in 1..2000 {
             let a = PI * i as f64 / 2000.0;
             let got = approx_angle((3.0 * a.cos(), 3.0 * a.sin()));
-            assert!((got - a).abs() < 3e-8, "{a}: {got}");
+            assert!((got - a).abs() < 1.2e-5, "{a}: {got}");
         }
     }
 }

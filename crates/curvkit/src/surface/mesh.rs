@@ -22,6 +22,7 @@
 //! estimators report it invalid rather than computing a value that means nothing.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use rayon::prelude::*;
 
@@ -395,6 +396,37 @@ impl TriMesh {
     }
 }
 
+/// A hash map for the welding grid with a fast multiplicative hash (the keys are cell
+/// coordinates or coordinate bits, not attacker-chosen strings, so SipHash's DoS resistance is not
+/// needed and its cost dominated welding).
+type CellMap<K, V> = HashMap<K, V, BuildHasherDefault<CellHasher>>;
+
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        // Mix the high bits down: hashbrown uses the top 7 bits and the low bits.
+        self.0 ^ (self.0 >> 29)
+    }
+}
+
 /// One edge of a vertex link: the face `(v, a, b)` seen from `v`.
 #[derive(Debug, Clone, Copy)]
 struct LinkEdge {
@@ -434,12 +466,13 @@ fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
 /// merged indices. STL stores every triangle with its own three corners, so without welding there
 /// is no connectivity at all.
 ///
-/// Uses a hash grid with cells of size `tolerance`: each vertex is compared with the
-/// representatives in its cell and the 26 around it, so the work is linear for any input that is
-/// not pathologically clustered. The first vertex (in input order) of a cluster becomes its
-/// representative, so the result is deterministic. `tolerance == 0` merges only bit-identical
-/// positions. Returns the welded positions and triangles; faces that collapse (two corners
-/// merged) are kept and later reported as degenerate by [`TriMesh::new`].
+/// Uses a hash grid with cells of size `2·tolerance`: a vertex can be within `tolerance` of only
+/// one neighbouring cell per axis, so it is compared with the representatives of 8 cells, and the
+/// work is linear for any input that is not pathologically clustered. The first vertex (in input
+/// order) of a cluster becomes its representative, so the result is deterministic.
+/// `tolerance == 0` merges only bit-identical positions. Returns the welded positions and
+/// triangles; faces that collapse (two corners merged) are kept and later reported as degenerate
+/// by [`TriMesh::new`].
 pub fn weld_vertices(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
@@ -462,7 +495,8 @@ pub fn weld_vertices(
     let mut remap = vec![0u32; positions.len()];
     let mut welded: Vec<Vec3> = Vec::new();
     if tolerance == 0.0 {
-        let mut seen: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len() / 4);
+        let mut seen: CellMap<[u64; 3], u32> =
+            CellMap::with_capacity_and_hasher(positions.len() / 4, Default::default());
         for (i, p) in positions.iter().enumerate() {
             // +0.0 and −0.0 are the same point.
             let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
@@ -473,33 +507,33 @@ pub fn weld_vertices(
             remap[i] = id;
         }
     } else {
-        let cell = |p: &Vec3| -> [i64; 3] {
-            [
-                (p.x / tolerance).floor() as i64,
-                (p.y / tolerance).floor() as i64,
-                (p.z / tolerance).floor() as i64,
-            ]
-        };
-        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(positions.len() / 4);
+        let cell_size = 2.0 * tolerance;
         let tol2 = tolerance * tolerance;
+        // Cell → latest representative in it; `chain[r]` is the previous one in the same cell.
+        let mut head: CellMap<[i64; 3], u32> =
+            CellMap::with_capacity_and_hasher(positions.len() / 4, Default::default());
+        let mut chain: Vec<u32> = Vec::new();
         for (i, p) in positions.iter().enumerate() {
-            let c = cell(p);
-            let mut found = None;
-            'search: for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        if let Some(ids) = grid.get(&key) {
-                            for &id in ids {
-                                if (welded[id as usize] - p).norm_squared() <= tol2 {
-                                    found = Some(found.map_or(id, |f: u32| f.min(id)));
-                                }
-                            }
-                        }
-                        if found.is_some() && dx == 1 && dy == 1 && dz == 1 {
-                            break 'search;
-                        }
+            let scaled = [p.x / cell_size, p.y / cell_size, p.z / cell_size];
+            let cell = scaled.map(|c| c.floor() as i64);
+            // The neighbouring cell per axis that lies within `tolerance`: below or above.
+            let side = [0, 1, 2].map(|k| {
+                if scaled[k] - (cell[k] as f64) < 0.5 {
+                    -1
+                } else {
+                    1
+                }
+            });
+            let mut found: Option<u32> = None;
+            for corner in 0..8 {
+                let key =
+                    [0, 1, 2].map(|k| cell[k] + if corner >> k & 1 == 1 { side[k] } else { 0 });
+                let mut r = head.get(&key).copied();
+                while let Some(id) = r {
+                    if (welded[id as usize] - p).norm_squared() <= tol2 {
+                        found = Some(found.map_or(id, |f| f.min(id)));
                     }
+                    r = Some(chain[id as usize]).filter(|&c| c != u32::MAX);
                 }
             }
             let id = match found {
@@ -507,7 +541,8 @@ pub fn weld_vertices(
                 None => {
                     welded.push(*p);
                     let id = (welded.len() - 1) as u32;
-                    grid.entry(c).or_default().push(id);
+                    let previous = head.insert(cell, id).unwrap_or(u32::MAX);
+                    chain.push(previous);
                     id
                 }
             };
