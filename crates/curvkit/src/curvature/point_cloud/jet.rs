@@ -404,5 +404,12 @@ mod tests {
         let line: Vec<Vec3> = (0..10).map(|i| Vec3::new(f64::from(i), 0.0, 0.0)).collect();
         let jc = fit_point(&line, &list, Vec3::z(), &settings(2), &mut ws);
         assert_eq!(jc.quality, Quality::DEGENERATE);
+        // A strip 10⁻⁴ wide: solvable but badly conditioned, flagged and still finite.
+        let strip: Vec<Vec3> = (0..10)
+            .map(|i| Vec3::new(f64::from(i), 1e-4 * f64::from(i % 3), 0.0))
+            .collect();
+        let jc = fit_point(&strip, &list, Vec3::z(), &settings(2), &mut ws);
+        assert!(jc.quality.contains(Quality::ILL_CONDITIONED), "{jc:?}");
+        assert!(jc.mean.is_finite() && jc.condition > 1e6);
     }
 }

@@ -12,6 +12,20 @@
 //! In 2D the same steps fit a polynomial curve and give its curvature κ (stored as H and κ1,
 //! with K = κ2 = 0, the [`CurvatureField`] convention for `dimension = 2`).
 //!
+//! ```
+//! use curvkit::curvature::point_cloud::{curvature, PointCloudCurvatureParams};
+//! use curvkit::shapes::{sample, Sphere};
+//! use curvkit::surface::point_cloud::PointCloud;
+//! use curvkit::{NoProgress, Vec3};
+//!
+//! let sphere = Sphere::new(Vec3::zeros(), 2.0)?;
+//! let cloud = PointCloud::from_points(&sample::uniform(&sphere, 3000))?;
+//! let field = curvature(&cloud, &PointCloudCurvatureParams::default(), &NoProgress)?;
+//! let mean_h = field.mean.iter().sum::<f64>() / field.len() as f64;
+//! assert!((mean_h - 0.5).abs() < 0.01); // H = +1/R with outward normals
+//! # Ok::<(), curvkit::Error>(())
+//! ```
+//!
 //! Besides the standard fields the result carries extra point data: `JetResidual` (RMS fit
 //! residual, world units), `JetCondition` (condition estimate of the scaled Vandermonde matrix),
 //! `NeighbourhoodRadius` (world units), `SurfaceVariation` (PCL's unitless "curvature", for
