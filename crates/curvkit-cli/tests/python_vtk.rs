@@ -97,6 +97,18 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
         "-o",
         &p("sphere.vti"),
     ]);
+    curvkit(&[
+        "shape",
+        "sphere",
+        "--radius",
+        "4",
+        "--spacing",
+        "0.2",
+        "--band",
+        "3",
+        "-o",
+        &p("sphere.npy"),
+    ]);
     curvkit(&["curvature", &p("sphere.vti"), "-o", &p("sphere.vtp")]);
     let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/torus.vti");
     let example = example.to_str().unwrap();
@@ -110,32 +122,24 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
         "-o",
         &p("torus-ascii.vtp"),
     ]);
-    // VTK → curvkit: files written with VTK's defaults and ParaView's.
+    // VTK → curvkit: files written with VTK's defaults and ParaView's; numpy → curvkit.
     let dir_name = dir.to_str().unwrap();
-    script(&[
-        "check-vti",
-        &p("sphere.vti"),
-        "4",
-        "0.2",
-        "3",
-        "+",
-        "check-sphere",
-        &p("sphere.vtp"),
-        "4",
-        "+",
-        "check-torus",
-        &p("torus.vtp"),
-        "6",
-        "2",
-        "+",
-        "check-torus",
-        &p("torus-ascii.vtp"),
-        "6",
-        "2",
-        "+",
-        "write",
-        dir_name,
-    ]);
+    let (vti, npy, sphere, torus, torus_ascii) = (
+        p("sphere.vti"),
+        p("sphere.npy"),
+        p("sphere.vtp"),
+        p("torus.vtp"),
+        p("torus-ascii.vtp"),
+    );
+    let commands: [&[&str]; 6] = [
+        &["check-vti", &vti, "4", "0.2", "3"],
+        &["check-npy", &npy, &vti],
+        &["check-sphere", &sphere, "4"],
+        &["check-torus", &torus, "6", "2"],
+        &["check-torus", &torus_ascii, "6", "2"],
+        &["write", dir_name],
+    ];
+    script(&commands.join(&"+"));
     let center = curvkit::Vec3::new(0.3, -0.2, 0.1);
     for name in ["vtk-default", "paraview-default", "inline-binary", "ascii"] {
         let path = dir.join(format!("{name}.vti"));
@@ -164,21 +168,53 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
             "-o",
             out.to_str().unwrap(),
         ]);
-        let poly = vtk::read_poly_data(&out).unwrap();
-        let h = &poly.array(names::MEAN).unwrap().values;
-        let q = &poly.array(names::QUALITY).unwrap().values;
-        let valid: Vec<f64> = h
-            .iter()
-            .zip(q)
-            .filter(|&(_, &q)| (q as u32) & curvkit::Quality::INVALID.0 == 0)
-            .map(|(&h, _)| h)
-            .collect();
-        assert!(valid.len() > 1000, "{name}: {} valid samples", valid.len());
-        let err = valid
-            .iter()
-            .map(|h| (h * 3.0 - 1.0).abs())
-            .fold(0.0, f64::max);
-        assert!(err < 0.01, "{name}: H·R − 1 up to {err}");
+        check_sphere_h(&out, center, name);
+    }
+    for (name, axes) in [
+        ("xyz-f4", "xyz"),
+        ("xyz-fortran-be", "xyz"),
+        ("zyx-f8", "zyx"),
+    ] {
+        let path = dir.join(format!("{name}.npy"));
+        let out = dir.join(format!("{name}.vtp"));
+        curvkit(&[
+            "curvature",
+            path.to_str().unwrap(),
+            "--npy-origin",
+            "-4.8,-4.8,-4.8",
+            "--npy-spacing",
+            "0.15",
+            "--npy-axes",
+            axes,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        check_sphere_h(&out, center, name);
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The valid samples of a curvature file of the sphere R = 3 about `center` have H = 1/3 and
+/// lie on the sphere.
+fn check_sphere_h(out: &Path, center: curvkit::Vec3, name: &str) {
+    let poly = vtk::read_poly_data(out).unwrap();
+    let h = &poly.array(names::MEAN).unwrap().values;
+    let q = &poly.array(names::QUALITY).unwrap().values;
+    let valid: Vec<usize> = (0..h.len())
+        .filter(|&i| (q[i] as u32) & curvkit::Quality::INVALID.0 == 0)
+        .collect();
+    assert!(valid.len() > 1000, "{name}: {} valid samples", valid.len());
+    let err = valid
+        .iter()
+        .map(|&i| (h[i] * 3.0 - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 0.01, "{name}: H·R − 1 up to {err}");
+    let off = valid
+        .iter()
+        .map(|&i| ((poly.points[i] - center).norm() - 3.0).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        off < 0.01,
+        "{name}: samples up to {off} off the sphere (axes mixed up?)"
+    );
 }

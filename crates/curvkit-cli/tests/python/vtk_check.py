@@ -5,7 +5,8 @@ so one interpreter runs them all):
   check-vti FILE RADIUS SPACING BAND   sphere level set written by `curvkit shape`
   check-sphere FILE RADIUS             `curvkit curvature` of that sphere
   check-torus FILE MAJOR MINOR         `curvkit curvature` of the bundled torus
-  write DIR                            .vti files written with VTK's writers
+  check-npy NPY VTI                    `curvkit shape` .npy equals its .vti, phi[i, j, k] at x, y, z
+  write DIR                            .vti files written with VTK's writers and .npy with numpy
 Prints one line per check; exits non-zero with a reason on the first failure.
 """
 import sys
@@ -63,6 +64,16 @@ def check_vti(path, radius, spacing, band):
     err = np.abs(phi - exact).max()
     # curvkit builds the band in f32 (as OpenVDB stores it): |φ| ≤ 0.6 rounds by < 4e-8.
     expect(err < 1e-6, f"phi is the clipped signed distance at every point (max error {err:.2e})")
+
+
+def check_npy(npy_path, vti_path):
+    phi = np.load(npy_path)
+    image = read(vtkXMLImageDataReader, vti_path)
+    nx, ny, nz = image.GetDimensions()
+    expect(phi.shape == (nx, ny, nz), f"npy shape {phi.shape} is (nx, ny, nz)")
+    # VTK stores x fastest: reshape to [k, j, i] and transpose to [i, j, k].
+    vti = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(nz, ny, nx).transpose(2, 1, 0)
+    expect(np.array_equal(phi, vti), "npy phi[i, j, k] equals the .vti value at point (i, j, k)")
 
 
 def curvature_output(path):
@@ -159,12 +170,21 @@ def write(directory):
         writer.SetFileName(f"{directory}/{name}.vti")
         configure(writer)
         expect(writer.Write() == 1, f"VTK wrote {name}.vti")
+    # The same sphere as numpy arrays: phi[i, j, k] at (-4.8, -4.8, -4.8) + (i, j, k)·0.15.
+    axis = -4.8 + 0.15 * np.arange(64)
+    x, y, z = np.meshgrid(axis, axis, axis, indexing="ij")
+    phi = np.sqrt((x - 0.3) ** 2 + (y + 0.2) ** 2 + (z - 0.1) ** 2) - 3.0
+    np.save(f"{directory}/xyz-f4.npy", phi.astype("<f4"))
+    np.save(f"{directory}/xyz-fortran-be.npy", np.asfortranarray(phi.astype(">f8")))
+    np.save(f"{directory}/zyx-f8.npy", np.ascontiguousarray(phi.transpose(2, 1, 0)))
+    print("ok: numpy wrote xyz-f4.npy, xyz-fortran-be.npy, zyx-f8.npy")
 
 
 COMMANDS = {
     "check-vti": lambda f, r, h, b: check_vti(f, float(r), float(h), float(b)),
     "check-sphere": lambda f, r: check_sphere(f, float(r)),
     "check-torus": lambda f, major, minor: check_torus(f, float(major), float(minor)),
+    "check-npy": check_npy,
     "write": write,
 }
 
