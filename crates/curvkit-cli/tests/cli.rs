@@ -398,3 +398,91 @@ fn bad_usage_exits_2_and_help_teaches() {
     let help = ok(&curvkit(&["shape", "torus", "--help"]));
     assert!(help.contains("--major") && help.contains("--band") && help.contains("--implicit"));
 }
+
+#[test]
+fn circle_from_npy_and_array_choice() {
+    let dir = temp_dir("npy2d");
+    let npy = dir.join("c.npy");
+    let vti = dir.join("c.vti");
+    ok(&curvkit(&[
+        "shape",
+        "circle",
+        "--radius",
+        "3",
+        "--spacing",
+        "0.125",
+        "--band",
+        "6",
+        "-o",
+        s(&npy),
+    ]));
+    ok(&curvkit(&[
+        "shape",
+        "circle",
+        "--radius",
+        "3",
+        "--spacing",
+        "0.125",
+        "--band",
+        "6",
+        "-o",
+        s(&vti),
+    ]));
+    let image = vtk::read_image_data(&vti).unwrap();
+    let o = image.first_point();
+    let origin = format!("{},{},0", o.x, o.y);
+    let from_npy = dir.join("npy.vtp");
+    let from_vti = dir.join("vti.vtp");
+    ok(&curvkit(&[
+        "curvature",
+        s(&npy),
+        "--npy-origin",
+        &origin,
+        "--npy-spacing",
+        "0.125",
+        "-o",
+        s(&from_npy),
+        "-q",
+    ]));
+    ok(&curvkit(&["curvature", s(&vti), "-o", s(&from_vti), "-q"]));
+    assert_eq!(
+        vtk::read_poly_data(&from_npy).unwrap(),
+        vtk::read_poly_data(&from_vti).unwrap()
+    );
+
+    // Two arrays, none active: the user must name one.
+    let mut two = image.clone();
+    two.active_scalars = None;
+    let mut shifted = two.point_data[0].clone();
+    shifted.name = "shifted".into();
+    shifted.values.iter_mut().for_each(|v| *v -= 0.25);
+    two.point_data.push(shifted);
+    let path = dir.join("two.vti");
+    vtk::write_image_data(&path, &two, &vtk::VtkWriteOptions::default()).unwrap();
+    let out = dir.join("two.vtp");
+    fails(
+        &curvkit(&["curvature", s(&path), "-o", s(&out)]),
+        &format!("curvkit: {}: ", path.display()),
+        "name one",
+    );
+    fails(
+        &curvkit(&["curvature", s(&path), "--array", "nope", "-o", s(&out)]),
+        "curvkit: ",
+        "no point data array `nope`",
+    );
+    ok(&curvkit(&[
+        "curvature",
+        s(&path),
+        "--array",
+        "shifted",
+        "-o",
+        s(&out),
+        "-q",
+    ]));
+    // φ − 0.25 is a circle of radius 3.25 (inside the ±6-voxel band, so its stencils see a
+    // distance function).
+    let h = valid_mean_curvature(&out);
+    let worst = h.iter().map(|h| (h * 3.25 - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.02, "κ·R − 1 up to {worst}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
