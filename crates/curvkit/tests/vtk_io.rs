@@ -457,6 +457,46 @@ fn poly_data_writer_rejects_bad_fields_and_triangles() {
 }
 
 #[test]
+fn malformed_poly_data_gives_a_reason() {
+    let dir = temp_dir("poly-malformed");
+    let path = dir.join("t.vtp");
+    let field = sample_field(4);
+    let ascii = VtkWriteOptions {
+        encoding: Encoding::Ascii,
+        ..VtkWriteOptions::default()
+    };
+    vtk::write_poly_data(&path, &field, Some(&[[0, 1, 2], [1, 2, 3]]), &ascii).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let polys = text.find("<Polys>").unwrap();
+    let offsets = polys + text[polys..].find("Name=\"offsets\"").unwrap();
+    let values = offsets + text[offsets..].find(">\n").unwrap() + 2;
+    let end = values + text[values..].find('\n').unwrap();
+    let with_offsets = |o: &str| format!("{}          {o}{}", &text[..values], &text[end..]);
+    for (offsets, expected) in [
+        ("2 6", "2 corners"),
+        ("3 7", "need 7"),
+        ("3", "holds 1 values"),
+    ] {
+        let message = vtk::parse_poly_data(with_offsets(offsets).as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains(expected),
+            "{offsets}: {message:?} lacks {expected:?}"
+        );
+    }
+    assert!(vtk::parse_poly_data(with_offsets("3 6").as_bytes()).is_ok());
+    let wrong = text.replacen("type=\"PolyData\"", "type=\"ImageData\"", 1);
+    assert!(
+        vtk::parse_poly_data(wrong.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("expected PolyData")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn reads_poly_data_python_vtk_writes() {
     let poly = vtk::read_poly_data(&fixture("triangles.vtp")).unwrap();
     assert_eq!(poly.points.len(), 4);

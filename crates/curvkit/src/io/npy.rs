@@ -54,6 +54,17 @@ impl NpyArray {
                 self.shape
             )));
         }
+        let count = self
+            .shape
+            .iter()
+            .try_fold(1usize, |acc, &n| acc.checked_mul(n));
+        if count != Some(self.values.len()) {
+            return Err(Error::InvalidInput(format!(
+                "npy array of shape {:?} holds {} values",
+                self.shape,
+                self.values.len()
+            )));
+        }
         // Memory strides of each array axis.
         let mut strides = vec![1usize; d];
         if self.fortran_order {
@@ -462,6 +473,13 @@ mod tests {
             let message = parse_npy(&bytes).unwrap_err().to_string();
             assert!(message.contains(expected), "{message:?} lacks {expected:?}");
         }
+        let ragged = NpyArray {
+            shape: vec![2, 2],
+            fortran_order: false,
+            values: vec![0.0; 3],
+        };
+        let message = ragged.to_x_fastest(AxisOrder::Xyz).unwrap_err().to_string();
+        assert!(message.contains("holds 3 values"), "{message}");
         let one_axis = parse_npy(&npy(1, "<f8", false, "(1,)", &eight)).unwrap();
         assert!(
             one_axis

@@ -248,7 +248,13 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
             )));
         }
         let s = start as usize;
-        let tri = [0, 1, 2].map(|c| connectivity[s + c]);
+        let Some(&[a, b, c]) = connectivity.get(s..s + 3) else {
+            return Err(Error::format(
+                FORMAT,
+                "<Polys> offsets run past the connectivity",
+            ));
+        };
+        let tri = [a, b, c];
         if tri.iter().any(|&i| !(0.0..n as f64).contains(&i)) {
             return Err(Error::format(FORMAT, "triangle index out of range"));
         }
