@@ -595,3 +595,49 @@ fn npy_arrays_become_grids() {
     assert!(message.contains("spacing"), "{message}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+mod corrupted {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn sources() -> Vec<Vec<u8>> {
+        [
+            "appended_raw_zlib_uint64.vti",
+            "default.vti",
+            "ascii.vti",
+            "inline_base64_zlib_uint32.vti",
+            "triangles.vtp",
+        ]
+        .iter()
+        .map(|name| bytes_of(name))
+        .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        /// Flipped, inserted and cut bytes anywhere give an error or a value, never a panic.
+        #[test]
+        fn corrupted_files_never_panic(
+            which in 0usize..5,
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>(), 0u8..3), 1..8),
+            cut in prop::option::weighted(0.25, any::<prop::sample::Index>()),
+        ) {
+            let mut bytes = sources().swap_remove(which);
+            for (at, byte, kind) in edits {
+                let i = at.index(bytes.len());
+                match kind {
+                    0 => bytes[i] = byte,
+                    1 => bytes.insert(i, byte),
+                    _ => { bytes.remove(i); }
+                }
+            }
+            if let Some(cut) = cut {
+                bytes.truncate(cut.index(bytes.len()));
+            }
+            let _ = vtk::parse_image_data(&bytes);
+            let _ = vtk::parse_poly_data(&bytes);
+            let _ = curvkit::io::npy::parse_npy(&bytes);
+        }
+    }
+}
