@@ -207,25 +207,47 @@ fn split_by<'a, T>(mut rest: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> 
     out
 }
 
-/// A field of `total` zeroed samples and its per-tile chunks.
-fn allocate(dimension: u8, total: usize, method: String) -> CurvatureField {
-    CurvatureField {
-        dimension,
-        positions: vec![Vec3::zeros(); total],
-        sample_positions: Some(vec![Vec3::zeros(); total]),
-        normals: vec![Vec3::zeros(); total],
-        mean: vec![0.0; total],
-        gaussian: vec![0.0; total],
-        principal_first: vec![0.0; total],
-        principal_second: vec![0.0; total],
-        directions: None,
-        quality: vec![Quality::GOOD; total],
-        extra: vec![ScalarField {
-            name: LEVEL_SET_VALUE.into(),
-            values: vec![0.0; total],
-        }],
-        method,
+/// Sets `v` to length `n`, reusing its memory when it is large enough (the contents are
+/// overwritten by the estimator) and otherwise filling a new vector in parallel, so that
+/// first-touch page faults of large outputs are spread over the threads.
+fn fit<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
+    if v.capacity() >= n {
+        v.truncate(n);
+        v.resize(n, zero);
+    } else {
+        *v = (0..n).into_par_iter().map(|_| zero).collect();
     }
+}
+
+/// Shapes `field` for `total` samples of an estimator, reusing its allocations.
+fn prepare(field: &mut CurvatureField, dimension: u8, total: usize, method: String) {
+    field.dimension = dimension;
+    field.method = method;
+    field.directions = None;
+    fit(&mut field.positions, total, Vec3::zeros());
+    fit(
+        field.sample_positions.get_or_insert_with(Vec::new),
+        total,
+        Vec3::zeros(),
+    );
+    fit(&mut field.normals, total, Vec3::zeros());
+    fit(&mut field.mean, total, 0.0);
+    fit(&mut field.gaussian, total, 0.0);
+    fit(&mut field.principal_first, total, 0.0);
+    fit(&mut field.principal_second, total, 0.0);
+    fit(&mut field.quality, total, Quality::GOOD);
+    let mut values = field
+        .extra
+        .iter_mut()
+        .find(|e| e.name == LEVEL_SET_VALUE)
+        .map(|e| std::mem::take(&mut e.values))
+        .unwrap_or_default();
+    fit(&mut values, total, 0.0);
+    field.extra.clear();
+    field.extra.push(ScalarField {
+        name: LEVEL_SET_VALUE.into(),
+        values,
+    });
 }
 
 fn chunks<'a>(field: &'a mut CurvatureField, counts: &[usize]) -> Vec<Chunk<'a>> {
@@ -344,6 +366,21 @@ pub fn curvature_3d_with_progress<G: LevelSetGrid3 + ?Sized>(
     params: &LevelSetParams,
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
+    let mut field = CurvatureField::default();
+    curvature_3d_into(grid, params, progress, &mut field)?;
+    Ok(field)
+}
+
+/// [`curvature_3d_with_progress`] writing into `field`, whose allocations are reused: for
+/// repeated evaluations (every time step of a simulation) this saves allocating and
+/// first-touching the output arrays, a large part of the cost on big grids. `field` is
+/// overwritten entirely; on error its contents are unspecified.
+pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+    progress: &dyn Progress,
+    field: &mut CurvatureField,
+) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
     let masks = masks3(grid);
@@ -357,8 +394,13 @@ pub fn curvature_3d_with_progress<G: LevelSetGrid3 + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    let mut field = allocate(3, total, format!("level-set/{}", params.method.name()));
-    let work: Vec<(usize, Chunk)> = chunks(&mut field, &counts)
+    prepare(
+        field,
+        3,
+        total,
+        format!("level-set/{}", params.method.name()),
+    );
+    let work: Vec<(usize, Chunk)> = chunks(field, &counts)
         .into_iter()
         .enumerate()
         .filter(|(t, _)| counts[*t] > 0)
@@ -390,8 +432,7 @@ pub fn curvature_3d_with_progress<G: LevelSetGrid3 + ?Sized>(
     if !params.level_set_value {
         field.extra.clear();
     }
-    field.validate()?;
-    Ok(field)
+    field.validate()
 }
 
 /// Per-tile surface masks of a 2D grid (bit `x + 8y`), in parallel.
@@ -435,6 +476,19 @@ pub fn curvature_2d_with_progress<G: LevelSetGrid2 + ?Sized>(
     params: &LevelSetParams,
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
+    let mut field = CurvatureField::default();
+    curvature_2d_into(grid, params, progress, &mut field)?;
+    Ok(field)
+}
+
+/// [`curvature_2d_with_progress`] writing into `field`, reusing its allocations; see
+/// [`curvature_3d_into`].
+pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
+    grid: &G,
+    params: &LevelSetParams,
+    progress: &dyn Progress,
+    field: &mut CurvatureField,
+) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
     let masks = masks2(grid);
@@ -445,8 +499,13 @@ pub fn curvature_2d_with_progress<G: LevelSetGrid2 + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    let mut field = allocate(2, total, format!("level-set-2d/{}", params.method.name()));
-    let work: Vec<(usize, Chunk)> = chunks(&mut field, &counts)
+    prepare(
+        field,
+        2,
+        total,
+        format!("level-set-2d/{}", params.method.name()),
+    );
+    let work: Vec<(usize, Chunk)> = chunks(field, &counts)
         .into_iter()
         .enumerate()
         .filter(|(t, _)| counts[*t] > 0)
@@ -476,8 +535,7 @@ pub fn curvature_2d_with_progress<G: LevelSetGrid2 + ?Sized>(
     if !params.level_set_value {
         field.extra.clear();
     }
-    field.validate()?;
-    Ok(field)
+    field.validate()
 }
 
 /// Offset correction and resolution bound shared by 2D and 3D: takes H and K of the level set
@@ -489,11 +547,15 @@ fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -
     let (mut h, mut k) = (mean, gaussian);
     if d != 0.0 {
         let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
-        let (k1, k2, _) = principal_from_mean_gaussian(h, k);
-        if setup.correct && distance && d.abs() * k1.abs().max(k2.abs()) <= 0.5 {
-            let pi = 1.0 - 2.0 * d * h + d * d * k;
-            h = (h - d * k) / pi;
-            k /= pi;
+        // |dκ1|, |dκ2| ≤ ½ without the square root: dκ1,2 are the roots of t² − st + p with
+        // s = 2dH, p = d²K; both lie in [−½, ½] iff |s| ≤ 1, p ≤ ¼ and t² − st + p ≥ 0 at ±½
+        // (for complex roots, p ≤ ¼ bounds their modulus)
+        let (s, p) = (2.0 * d * h, d * d * k);
+        let stable = s.abs() <= 1.0 && p <= 0.25 && 0.25 - 0.5 * s.abs() + p >= 0.0;
+        if setup.correct && distance && stable {
+            let inv_pi = 1.0 / (1.0 - s + p);
+            h = (h - d * k) * inv_pi;
+            k *= inv_pi;
         } else {
             quality |= Quality::NOT_CORRECTED_TO_SURFACE;
         }

@@ -53,8 +53,10 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
         return Sample::invalid(Quality::SMALL_GRADIENT, Vec3::zeros(), Vec3::zeros());
     }
     let grad = Vec3::new(gx, gy, gz);
-    let normal = grad / g;
-    let displacement = grad * (-v / g2);
+    let inv_g = 1.0 / g;
+    let inv_g2 = inv_g * inv_g;
+    let normal = grad * inv_g;
+    let displacement = grad * (-v * inv_g2);
     let (xpyp, xpym, xmyp, xmym) = (b[c + X + Y], b[c + X - Y], b[c - X + Y], b[c - X - Y]);
     let (xpzp, xpzm, xmzp, xmzm) = (b[c + X + Z], b[c + X - Z], b[c - X + Z], b[c - X - Z]);
     let (ypzp, ypzm, ymzp, ymzm) = (b[c + Y + Z], b[c + Y - Z], b[c - Y + Z], b[c - Y - Z]);
@@ -77,13 +79,13 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
         + 2.0 * gx * gy * (dxz * dyz - dxy * dzz)
         + 2.0 * gx * gz * (dxy * dyz - dxz * dyy)
         + 2.0 * gy * gz * (dxy * dxz - dyz * dxx))
-        / (g2 * g2);
+        * (inv_g2 * inv_g2);
     let mean = match setup.method {
         // eq. 3.18: H = (|∇φ|² tr Hess − ∇φ Hess ∇φᵀ) / (2|∇φ|³)
         LevelSetMethod::General => {
             (gx * gx * (dyy + dzz) + gy * gy * (dxx + dzz) + gz * gz * (dxx + dyy)
                 - 2.0 * (gx * gy * dxy + gy * gz * dyz + gz * gx * dxz))
-                / (2.0 * g2 * g)
+                * (0.5 * inv_g2 * inv_g)
         }
         // eq. 3.23
         LevelSetMethod::ShapeOperator => 0.5 * (dxx + dyy + dzz),

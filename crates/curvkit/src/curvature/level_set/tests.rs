@@ -172,3 +172,27 @@ fn invalid_parameters_are_rejected() {
     assert!(f.extra.is_empty());
     assert_eq!(f.method, "level-set/general");
 }
+
+#[test]
+fn evaluating_into_a_used_field_gives_the_fresh_result() {
+    let big = sphere(30, 0.1, 1.1, 1.0);
+    let small = sphere(20, 0.1, 0.6, -1.0);
+    let params = LevelSetParams {
+        method: LevelSetMethod::VariationOfNormal,
+        ..Default::default()
+    };
+    let mut field = curvature_3d(&big, &LevelSetParams::default()).unwrap();
+    field.directions = Some(crate::PrincipalDirections::default());
+    curvature_3d_into(&small, &params, &NoProgress, &mut field).unwrap();
+    assert_eq!(field, curvature_3d(&small, &params).unwrap());
+    let no_value = LevelSetParams {
+        level_set_value: false,
+        ..Default::default()
+    };
+    curvature_3d_into(&big, &no_value, &NoProgress, &mut field).unwrap();
+    curvature_3d_into(&big, &LevelSetParams::default(), &NoProgress, &mut field).unwrap();
+    assert_eq!(
+        field,
+        curvature_3d(&big, &LevelSetParams::default()).unwrap()
+    );
+}

@@ -138,6 +138,10 @@ pub struct SparseGrid3 {
     /// For each tile, the tiles at offsets (dx, dy, dz) ∈ {-1, 0, 1}³, index
     /// `(dx+1) + 3(dy+1) + 9(dz+1)`, or `NO_TILE`.
     neighbours: Vec<[u32; 27]>,
+    /// Surface-point mask of each tile (the rule of [`crate::curvature::level_set`]), computed
+    /// once when the grid is built: the grid is immutable, and the estimators then start from
+    /// the surface points without a pass over the band.
+    surface: Vec<[u64; TILE]>,
 }
 
 impl std::fmt::Debug for SparseGrid3 {
@@ -286,14 +290,20 @@ impl SparseGrid3 {
                 nb
             })
             .collect();
-        Ok(SparseGrid3 {
+        let mut grid = SparseGrid3 {
             origin,
             spacing,
             background,
             coords,
             tiles,
             neighbours,
-        })
+            surface: Vec::new(),
+        };
+        grid.surface = (0..grid.tiles.len())
+            .into_par_iter()
+            .map(|t| grid.compute_surface_mask(t))
+            .collect();
+        Ok(grid)
     }
 
     /// The narrow band of a dense grid: points with |φ| < `band_half_width` (world units) are
@@ -438,23 +448,17 @@ impl SparseGrid3 {
         (!v.is_nan()).then_some(v as f64)
     }
 
-    /// Heap memory held by the grid, in bytes.
-    pub fn memory_bytes(&self) -> usize {
-        self.coords.capacity() * std::mem::size_of::<[i32; 3]>()
-            + self.tiles.capacity() * std::mem::size_of::<Tile3>()
-            + self.neighbours.capacity() * std::mem::size_of::<[u32; 27]>()
-    }
-}
-
-impl LevelSetGrid3 for SparseGrid3 {
-    fn origin(&self) -> Vec3 {
-        self.origin
+    /// Surface-point masks of all tiles, in tile order: bit `x + 8y` of word `z` is set when
+    /// local point (x, y, z) of the tile is a surface point.
+    pub fn surface_masks(&self) -> &[[u64; TILE]] {
+        &self.surface
     }
 
-    /// The surface-point rule on the stored sign and activity masks: a whole plane of 64 points
-    /// is tested for a sign change per word operation, and only the few crossing edges compare
-    /// magnitudes. Same result as the rule on a gathered block.
-    fn surface_mask(&self, tile: usize, _block: &mut Block3) -> [u64; TILE] {
+    /// The surface-point rule on tile `tile`, from the stored sign and activity masks: a plane of
+    /// 64 points is tested for sign changes per word operation, and only the few crossing edges
+    /// compare magnitudes. Same result as the rule on a gathered block
+    /// ([`super::surface_mask_of_block3`]).
+    fn compute_surface_mask(&self, tile: usize) -> [u64; TILE] {
         let mut out = [0u64; TILE];
         let (Some(own), Some(nb)) = (self.tiles.get(tile), self.neighbours.get(tile)) else {
             return out;
@@ -509,6 +513,25 @@ impl LevelSetGrid3 for SparseGrid3 {
         out
     }
 
+    /// Heap memory held by the grid, in bytes.
+    pub fn memory_bytes(&self) -> usize {
+        self.coords.capacity() * std::mem::size_of::<[i32; 3]>()
+            + self.tiles.capacity() * std::mem::size_of::<Tile3>()
+            + self.neighbours.capacity() * std::mem::size_of::<[u32; 27]>()
+            + self.surface.capacity() * std::mem::size_of::<[u64; TILE]>()
+    }
+}
+
+impl LevelSetGrid3 for SparseGrid3 {
+    fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// The cached mask (see [`SparseGrid3::surface_masks`]).
+    fn surface_mask(&self, tile: usize, _block: &mut Block3) -> [u64; TILE] {
+        self.surface.get(tile).copied().unwrap_or([0; TILE])
+    }
+
     fn spacing(&self) -> f64 {
         self.spacing
     }
@@ -541,18 +564,45 @@ impl LevelSetGrid3 for SparseGrid3 {
             } else {
                 self.tiles.get(src as usize)
             };
-            for z in 0..lz {
-                for y in 0..ly {
-                    let dst = bx + BLOCK * (by + y + BLOCK * (bz + z));
-                    let row = &mut block[dst..dst + lx];
-                    match src {
-                        None => row.fill(f64::NAN),
-                        Some(t) => {
-                            let from = sx + TILE * (sy + y + TILE * (sz + z));
-                            for (out, v) in row.iter_mut().zip(&t.values[from..from + lx]) {
-                                *out = *v as f64;
-                            }
-                        }
+            let (b, o) = ([bx, by, bz], [sx, sy, sz]);
+            // region sizes are 1 or 8 per axis: constant sizes let the copies unroll
+            match (lx == TILE, ly == TILE, lz == TILE) {
+                (true, true, true) => copy_region::<TILE, TILE, TILE>(block, b, src, o),
+                (true, true, false) => copy_region::<TILE, TILE, 1>(block, b, src, o),
+                (true, false, true) => copy_region::<TILE, 1, TILE>(block, b, src, o),
+                (false, true, true) => copy_region::<1, TILE, TILE>(block, b, src, o),
+                (true, false, false) => copy_region::<TILE, 1, 1>(block, b, src, o),
+                (false, true, false) => copy_region::<1, TILE, 1>(block, b, src, o),
+                (false, false, true) => copy_region::<1, 1, TILE>(block, b, src, o),
+                (false, false, false) => copy_region::<1, 1, 1>(block, b, src, o),
+            }
+        }
+    }
+}
+
+/// Copies the `LX × LY × LZ` region of tile `src` starting at local `s` into the block at `b`
+/// (NaN when there is no tile).
+#[inline(always)]
+fn copy_region<const LX: usize, const LY: usize, const LZ: usize>(
+    block: &mut Block3,
+    b: [usize; 3],
+    src: Option<&Tile3>,
+    s: [usize; 3],
+) {
+    for z in 0..LZ {
+        for y in 0..LY {
+            let dst = b[0] + BLOCK * (b[1] + y + BLOCK * (b[2] + z));
+            let row = &mut block[dst..dst + LX];
+            match src {
+                None => row.fill(f64::NAN),
+                Some(t) => {
+                    let from = s[0] + TILE * (s[1] + y + TILE * (s[2] + z));
+                    let values: &[f32; LX] = match t.values[from..from + LX].try_into() {
+                        Ok(v) => v,
+                        Err(_) => return,
+                    };
+                    for (out, v) in row.iter_mut().zip(values) {
+                        *out = *v as f64;
                     }
                 }
             }
