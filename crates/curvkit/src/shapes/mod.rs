@@ -10,6 +10,8 @@
 
 mod curves;
 mod ellipsoid_projection;
+pub mod mesh;
+pub mod sample;
 mod surfaces;
 
 pub use curves::{Circle, Ellipse};
