@@ -511,3 +511,31 @@ fn tensor_agrees_with_operators_on_torus() {
     // Measured: 2.3e-3.
     assert!(worst < 1e-2, "tensor H/K abs. error on torus {worst:e}");
 }
+
+#[test]
+fn tensor_on_saddle_has_opposite_principal_curvatures_along_the_axes() {
+    let c = 1.0;
+    let m = saddle_patch(c, 0.5, 40).unwrap();
+    let shape = Saddle::new(c, 0.5).unwrap();
+    let f = tensor(&m, 1);
+    no_nan(&f);
+    let d = f.directions.as_ref().unwrap();
+    let (mut kerr, mut derr): (f64, f64) = (0.0, 0.0);
+    for i in 0..f.len() {
+        // Boundary normals are one-sided, so the first interior ring inherits their error; skip
+        // two rings.
+        let p = f.positions[i];
+        if p.x.abs() > 0.45 || p.y.abs() > 0.45 {
+            continue;
+        }
+        let exact = shape.curvature_at(p);
+        assert!(f.gaussian[i] < 0.0);
+        kerr = kerr.max((f.principal_first[i] - exact.k1).abs());
+        kerr = kerr.max((f.principal_second[i] - exact.k2).abs());
+        derr = derr.max(angle_deg(d.first[i], exact.d1));
+    }
+    eprintln!("tensor saddle: κ abs. error {kerr:e}, direction error max {derr}°");
+    // Measured: κ abs. error 5.2e-4, direction error 1e-3° (with the first two rings next to
+    // the boundary included, κ is off by up to 0.18: see `curvature_tensor`'s docs).
+    assert!(kerr < 3e-3 && derr < 0.05, "{kerr} {derr}");
+}

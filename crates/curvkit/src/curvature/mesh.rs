@@ -640,7 +640,9 @@ fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
 /// Normals are the angle-weighted vertex normals, as in [`operators`]. Directions are unit,
 /// tangent, `d1 × d2 = n`, `d1` belonging to κ1. Quality as in [`operators`] (without the
 /// cotangent clamp, which this estimator does not use); boundary vertices get a regular value
-/// (one-sided average) and [`Quality::BOUNDARY`].
+/// (one-sided average) and [`Quality::BOUNDARY`]. Near a boundary the vertex normals are
+/// one-sided, and the vertices one or two rings in inherit that error (on the saddle test patch,
+/// κ errors of up to 0.18 for |κ| ≈ 1 there, against 5e-4 inside).
 ///
 /// `method` of the result is `"mesh/tensor"`.
 pub fn curvature_tensor(
