@@ -5,6 +5,7 @@ use std::path::Path;
 
 use clap::{Args, ValueEnum};
 use curvkit::CurvatureField;
+use curvkit::io::ply;
 use curvkit::io::vtk::{self, Encoding, HeaderType, VtkWriteOptions};
 
 use crate::failure::{Failure, ForFile};
@@ -55,10 +56,12 @@ impl VtkArgs {
 pub enum FieldFormat {
     /// VTK XML PolyData.
     Vtp,
+    /// PLY, binary little endian: curvature fields as vertex properties.
+    Ply,
 }
 
 /// Extensions [`field_format`] knows, for messages.
-pub const FIELD_EXTENSIONS: &str = ".vtp";
+pub const FIELD_EXTENSIONS: &str = ".vtp, .ply";
 
 /// The lower-case extension of `path`, without the dot.
 pub fn extension(path: &Path) -> String {
@@ -72,6 +75,7 @@ pub fn extension(path: &Path) -> String {
 pub fn field_format(path: &Path) -> Result<FieldFormat, Failure> {
     match extension(path).as_str() {
         "vtp" => Ok(FieldFormat::Vtp),
+        "ply" => Ok(FieldFormat::Ply),
         other => Err(Failure::file(
             path,
             format!(
@@ -92,5 +96,11 @@ pub fn write_field(
         FieldFormat::Vtp => {
             vtk::write_poly_data(path, field, triangles, &vtk_args.options()).for_file(path)
         }
+        FieldFormat::Ply => ply::write_ply(
+            path,
+            &ply::PlyData::from_field(field, triangles),
+            ply::PlyFormat::BinaryLittleEndian,
+        )
+        .for_file(path),
     }
 }

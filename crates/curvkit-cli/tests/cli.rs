@@ -311,9 +311,9 @@ fn bad_input_exits_1_with_one_line_naming_the_file() {
         "No such file",
     );
     fails(
-        &curvkit(&["curvature", "in.stl", "-o", s(&out)]),
-        "curvkit: in.stl: ",
-        "unknown input format `.stl`",
+        &curvkit(&["curvature", "in.dae", "-o", s(&out)]),
+        "curvkit: in.dae: ",
+        "unknown input format `.dae`",
     );
     fails(
         &curvkit(&["curvature", s(&good), "-o", "out.csv"]),

@@ -118,10 +118,16 @@ pub fn run(
     format: GridFormat,
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
-    let method = match args.method {
+    let method = match args.method.unwrap_or_default() {
         Method::General => LevelSetMethod::General,
         Method::ShapeOperator => LevelSetMethod::ShapeOperator,
         Method::VariationOfNormal => LevelSetMethod::VariationOfNormal,
+        Method::Operators | Method::Tensor => {
+            return Err(Failure::usage(
+                "--method operators and tensor are for triangle meshes; level sets take \
+                 general (default), shape-operator or variation-of-normal",
+            ));
+        }
     };
     let params = LevelSetParams {
         method,

@@ -7,6 +7,7 @@
 //! match arm in [`run`], and its options as a flattened `Args` struct in [`CurvatureArgs`].
 
 mod level_set;
+mod mesh;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -21,18 +22,22 @@ use crate::summary::Summary;
 
 #[derive(Debug, Args)]
 pub struct CurvatureArgs {
-    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array).
+    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array) or a triangle
+    /// mesh (.ply, .obj, .stl, .off).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output file (.vtp VTK PolyData: one point per surface sample with every curvature field
-    /// as point data).
+    /// as point data, and the triangles for mesh input; or .ply: vertices with the curvature
+    /// fields as vertex properties, and the triangles for mesh input).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
-    /// Curvature estimator.
-    #[arg(long, value_enum, default_value_t, value_name = "METHOD")]
-    pub method: Method,
+    /// Curvature estimator [default: general for level sets, operators for meshes].
+    #[arg(long, value_enum, value_name = "METHOD")]
+    pub method: Option<Method>,
     #[command(flatten)]
     pub level_set: level_set::LevelSetArgs,
+    #[command(flatten)]
+    pub mesh: mesh::MeshArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
 }
@@ -49,6 +54,12 @@ pub enum Method {
     /// Level sets: Variation of Normal (eqs. 3.24–3.27), H from the change of the normal between
     /// half-points.
     VariationOfNormal,
+    /// Meshes: discrete operators (Meyer et al. 2003) — mixed Voronoi area, cotangent
+    /// Laplace–Beltrami H signed by the vertex normal, angle-deficit K; no directions. Fast.
+    Operators,
+    /// Meshes: curvature tensor (Rusinkiewicz 2004) averaged over --rings; κ1, κ2 with principal
+    /// directions (PrincipalDirection1, PrincipalDirection2).
+    Tensor,
 }
 
 /// The representations curvkit reads, by file extension.
@@ -56,16 +67,21 @@ pub enum Method {
 pub enum InputKind {
     /// A level-set grid in the given format.
     LevelSet(level_set::GridFormat),
+    /// A triangle mesh in the given format.
+    Mesh(curvkit::io::mesh_formats::MeshFormat),
 }
 
 /// Every extension [`InputKind::detect`] knows, for messages.
-pub const INPUT_EXTENSIONS: &str = ".vti, .npy";
+pub const INPUT_EXTENSIONS: &str = ".vti, .npy, .ply, .obj, .stl, .off";
 
 impl InputKind {
     pub fn detect(path: &Path) -> Result<InputKind, Failure> {
         match output::extension(path).as_str() {
             "vti" => Ok(InputKind::LevelSet(level_set::GridFormat::Vti)),
             "npy" => Ok(InputKind::LevelSet(level_set::GridFormat::Npy)),
+            "ply" | "obj" | "stl" | "off" => curvkit::io::mesh_formats::MeshFormat::from_path(path)
+                .map(InputKind::Mesh)
+                .ok_or_else(|| Failure::file(path, "not a mesh file extension")),
             other => Err(Failure::file(
                 path,
                 format!("unknown input format `.{other}` (curvkit reads {INPUT_EXTENSIONS})"),
@@ -89,6 +105,7 @@ pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
     let progress = BarProgress::new(!quiet);
     let outcome = match kind {
         InputKind::LevelSet(format) => level_set::run(args, format, &progress)?,
+        InputKind::Mesh(format) => mesh::run(args, format, &progress)?,
     };
     progress.spinner("writing");
     let start = Instant::now();
