@@ -13,7 +13,7 @@ mod summary;
 
 use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
 
-use commands::{curvature, shape};
+use commands::{curvature, normals, shape};
 
 const LONG_ABOUT: &str = "\
 curvkit measures the curvature of discretized surfaces and writes one result type for all of
@@ -80,6 +80,15 @@ Input formats, by extension:
   .vti  VTK XML ImageData (as VTK/ParaView write it: ascii, base64 or appended raw binary,
         optionally zlib-compressed); uniform spacing, no rotation. A one-layer image is 2D.
   .npy  NumPy array, 2D or 3D, float or integer; give --npy-spacing (and --npy-origin).
+  .xyz .txt .asc .csv .pts  point clouds as text: x y z [nx ny nz] [extra columns], comma or
+        whitespace separated, optional header line naming the columns; x y alone is 2D.
+  .ply  with --points: the vertices (and nx ny nz, other properties) as a point cloud.
+
+A point-cloud sample is each point: a degree-2 (--degree up to 4) jet fitted to its k nearest
+neighbours (-k, default 20) or those within --radius, in its PCA frame, gives κ1, κ2 with
+directions, H and K; extra point data JetResidual, JetCondition, NeighbourhoodRadius,
+SurfaceVariation. Normals are oriented by --orient (default: the file's normals, else outward
+over a minimum spanning tree).
 
 A level-set sample is a grid point next to a sign change of φ (the nearer end of each crossed
 grid edge). Samples whose stencil leaves the grid are flagged incomplete-stencil, with zero
@@ -88,8 +97,23 @@ values.
 Examples:
   curvkit curvature examples/data/torus.vti -o torus.vtp
   curvkit curvature sphere.vti --method shape-operator -o sphere.vtp
-  curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp")]
+  curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp
+  curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
+  curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp")]
     Curvature(curvature::CurvatureArgs),
+    /// Estimate oriented normals of a point cloud and write them (.xyz, .csv, .ply, .vtp).
+    #[command(long_about = "\
+Estimate a normal per point of a point cloud: principal component analysis of its k nearest
+neighbours (or those within --radius), optionally refined by a jet fit (--jet-degree), given a
+consistent sign (--orient: the file's normals if it has them, else a minimum spanning tree
+that makes closed surfaces point outward). Points with an ambiguous normal (isotropic or
+collinear neighbourhood, or a sign reached across a sharp edge) are flagged ambiguous-normal.
+
+Examples:
+  curvkit normals examples/data/bunny.xyz -o bunny-normals.xyz
+  curvkit normals scan.pts --viewpoint 0,0,1.5 -o scan-normals.ply
+  curvkit normals cloud.csv -k 30 --jet-degree 2 -o cloud-normals.vtp")]
+    Normals(normals::NormalsArgs),
 }
 
 fn main() {
@@ -97,6 +121,7 @@ fn main() {
     let result = match &cli.command {
         Command::Shape(args) => shape::run(args, cli.quiet),
         Command::Curvature(args) => curvature::run(args, cli.quiet),
+        Command::Normals(args) => normals::run(args, cli.quiet),
     };
     if let Err(failure) = result {
         if failure.is_usage() {

@@ -7,6 +7,7 @@
 //! match arm in [`run`], and its options as a flattened `Args` struct in [`CurvatureArgs`].
 
 mod level_set;
+pub mod point_cloud;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -21,7 +22,8 @@ use crate::summary::Summary;
 
 #[derive(Debug, Args)]
 pub struct CurvatureArgs {
-    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array).
+    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array) or a point cloud
+    /// (.xyz, .txt, .asc, .csv, .pts text; .ply vertices with --points).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output file (.vtp VTK PolyData: one point per surface sample with every curvature field
@@ -33,6 +35,8 @@ pub struct CurvatureArgs {
     pub method: Method,
     #[command(flatten)]
     pub level_set: level_set::LevelSetArgs,
+    #[command(flatten)]
+    pub point_cloud: point_cloud::PointCloudArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
 }
@@ -56,16 +60,20 @@ pub enum Method {
 pub enum InputKind {
     /// A level-set grid in the given format.
     LevelSet(level_set::GridFormat),
+    /// A point cloud (text formats, or PLY vertices with `--points`).
+    PointCloud,
 }
 
 /// Every extension [`InputKind::detect`] knows, for messages.
-pub const INPUT_EXTENSIONS: &str = ".vti, .npy";
+pub const INPUT_EXTENSIONS: &str = ".vti, .npy, .xyz, .txt, .asc, .csv, .pts, .ply (with --points)";
 
 impl InputKind {
-    pub fn detect(path: &Path) -> Result<InputKind, Failure> {
+    pub fn detect(path: &Path, points: bool) -> Result<InputKind, Failure> {
         match output::extension(path).as_str() {
             "vti" => Ok(InputKind::LevelSet(level_set::GridFormat::Vti)),
             "npy" => Ok(InputKind::LevelSet(level_set::GridFormat::Npy)),
+            "ply" if points => Ok(InputKind::PointCloud),
+            ext if point_cloud::EXTENSIONS.contains(&ext) => Ok(InputKind::PointCloud),
             other => Err(Failure::file(
                 path,
                 format!("unknown input format `.{other}` (curvkit reads {INPUT_EXTENSIONS})"),
@@ -84,11 +92,12 @@ pub struct Outcome {
 }
 
 pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
-    let kind = InputKind::detect(&args.input)?;
+    let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
     output::field_format(&args.output)?;
     let progress = BarProgress::new(!quiet);
     let outcome = match kind {
         InputKind::LevelSet(format) => level_set::run(args, format, &progress)?,
+        InputKind::PointCloud => point_cloud::run(args, &progress)?,
     };
     progress.spinner("writing");
     let start = Instant::now();

@@ -1,0 +1,176 @@
+//! The point-cloud arm of `curvkit curvature` (and the reader and options `curvkit normals`
+//! shares): XYZ / CSV / PTS text, and PLY vertices with `--points`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use curvkit::Vec3;
+use curvkit::curvature::point_cloud::{Neighbourhood, Orientation, PointCloudCurvatureParams};
+use curvkit::io::point_formats::read_point_cloud;
+use curvkit::surface::point_cloud::PointCloud;
+
+use super::{CurvatureArgs, Outcome};
+use crate::commands::parse_vec3;
+use crate::failure::{Failure, ForFile};
+use crate::progress::BarProgress;
+
+/// Extensions read as point clouds (`.ply` only with `--points`).
+pub const EXTENSIONS: [&str; 5] = ["xyz", "txt", "asc", "csv", "pts"];
+
+/// How normals get their sign.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Orient {
+    /// The input's normals when the file has them, otherwise `mst`.
+    #[default]
+    Auto,
+    /// Propagate over a minimum spanning tree of the neighbour graph (Hoppe 1992): outward on
+    /// closed surfaces.
+    Mst,
+    /// Toward the point given by --viewpoint (the scanner position).
+    Viewpoint,
+    /// Agree with the normals in the input file.
+    Input,
+    /// Leave PCA's arbitrary signs (the sign of H and κ is then arbitrary too).
+    None,
+}
+
+/// Point-cloud options (shared by `curvkit curvature` and `curvkit normals`).
+#[derive(Debug, Clone, Args)]
+pub struct PointCloudArgs {
+    /// Point clouds: neighbours per point, the point itself included (default 20; with --radius,
+    /// at most this many within the radius).
+    #[arg(
+        short = 'k',
+        long = "neighbours",
+        value_name = "K",
+        help_heading = "Point-cloud options"
+    )]
+    pub k: Option<usize>,
+    /// Point clouds: use every point within this distance (world units) instead of the k
+    /// nearest.
+    #[arg(long, value_name = "R", help_heading = "Point-cloud options")]
+    pub radius: Option<f64>,
+    /// Point clouds: degree of the fitted jet, 2 to 4 (4 is most accurate on clean, dense
+    /// scans; 2 is most robust to noise).
+    #[arg(
+        long,
+        default_value_t = 2,
+        value_name = "D",
+        help_heading = "Point-cloud options"
+    )]
+    pub degree: usize,
+    /// Point clouds: how normals get their sign.
+    #[arg(
+        long,
+        value_enum,
+        default_value_t,
+        value_name = "HOW",
+        help_heading = "Point-cloud options"
+    )]
+    pub orient: Orient,
+    /// Point clouds: viewpoint X,Y,Z for --orient viewpoint (implies it).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true,
+          help_heading = "Point-cloud options")]
+    pub viewpoint: Option<Vec3>,
+    /// Point clouds: read a .ply file's vertices as a point cloud (faces are ignored).
+    #[arg(long, help_heading = "Point-cloud options")]
+    pub points: bool,
+}
+
+impl PointCloudArgs {
+    /// The neighbourhood the options describe.
+    pub fn neighbourhood(&self) -> Result<Neighbourhood, Failure> {
+        let hood = match (self.k, self.radius) {
+            (k, None) => Neighbourhood::Nearest { k: k.unwrap_or(20) },
+            (None, Some(radius)) => Neighbourhood::Radius { radius },
+            (Some(k), Some(radius)) => Neighbourhood::NearestWithin { k, radius },
+        };
+        hood.validate().map_err(Failure::usage)?;
+        Ok(hood)
+    }
+
+    /// The orientation the options describe for `cloud`.
+    pub fn orientation(&self, cloud: &PointCloud, file: &Path) -> Result<Orientation, Failure> {
+        let mst = Orientation::default();
+        Ok(match (self.orient, self.viewpoint) {
+            (Orient::Auto | Orient::Viewpoint, Some(v)) => Orientation::TowardViewpoint(v),
+            (Orient::Viewpoint, None) => {
+                return Err(Failure::usage("--orient viewpoint needs --viewpoint X,Y,Z"));
+            }
+            (_, Some(_)) => {
+                return Err(Failure::usage(
+                    "--viewpoint only goes with --orient viewpoint (or auto)",
+                ));
+            }
+            (Orient::Auto, None) if cloud.normals_flat().is_some() => Orientation::AlignWithInput,
+            (Orient::Auto | Orient::Mst, None) => mst,
+            (Orient::Input, None) => {
+                if cloud.normals_flat().is_none() {
+                    return Err(Failure::file(
+                        file,
+                        "--orient input needs normals in the file (nx ny nz columns)",
+                    ));
+                }
+                Orientation::AlignWithInput
+            }
+            (Orient::None, None) => Orientation::Unoriented,
+        })
+    }
+}
+
+/// Reads a point cloud (text by extension, PLY vertices).
+pub fn read(path: &Path) -> Result<PointCloud, Failure> {
+    read_point_cloud(path).for_file(path)
+}
+
+/// A one-line description of the cloud for summaries.
+pub fn describe(path: &Path, cloud: &PointCloud) -> String {
+    format!(
+        "{} ({} points, {}D{})",
+        path.display(),
+        cloud.len(),
+        cloud.dimension(),
+        if cloud.normals_flat().is_some() {
+            ", with normals"
+        } else {
+            ""
+        }
+    )
+}
+
+pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
+    let pc = &args.point_cloud;
+    let hood = pc.neighbourhood()?;
+    if !(2..=4).contains(&pc.degree) {
+        return Err(Failure::usage(format!(
+            "--degree must be 2, 3 or 4, got {}",
+            pc.degree
+        )));
+    }
+    let path = &args.input;
+    let start = Instant::now();
+    progress.spinner("reading");
+    let cloud = read(path)?;
+    curvkit::Progress::finish(progress);
+    let read_time = start.elapsed();
+    let params = PointCloudCurvatureParams {
+        neighbourhood: hood,
+        degree: pc.degree,
+        orientation: pc.orientation(&cloud, path)?,
+        ..PointCloudCurvatureParams::default()
+    };
+    let start = Instant::now();
+    let field = curvkit::curvature::point_cloud::curvature(&cloud, &params, progress).map_err(
+        |e| match e {
+            curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
+            other => Failure::file(path, other),
+        },
+    )?;
+    Ok(Outcome {
+        field,
+        triangles: None,
+        input: describe(path, &cloud),
+        timings: vec![("read", read_time), ("estimate", start.elapsed())],
+    })
+}

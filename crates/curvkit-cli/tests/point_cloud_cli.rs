@@ -1,0 +1,166 @@
+//! `curvkit curvature` and `curvkit normals` on point clouds, end to end.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use curvkit::io::point_formats::{read_point_cloud, write_point_cloud};
+use curvkit::io::vtk::{self, names};
+use curvkit::shapes::Sphere;
+use curvkit::shapes::sample::uniform;
+use curvkit::{Quality, Vec3};
+
+fn curvkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_curvkit"))
+        .args(args)
+        .output()
+        .expect("run curvkit")
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("curvkit-pc-cli-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+fn ok(output: &Output) -> String {
+    assert!(
+        output.status.success(),
+        "exit {:?}\nstderr:\n{}",
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn bunny() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.xyz")
+}
+
+#[test]
+fn sphere_cloud_gives_h_one_over_r_in_every_neighbourhood_mode() {
+    let dir = temp_dir("sphere");
+    let sphere = Sphere::new(Vec3::new(1.0, 2.0, 3.0), 2.0).unwrap();
+    let pts = uniform(&sphere, 4000);
+    let input = dir.join("sphere.xyz");
+    write_point_cloud(&input, &pts, None, &[], 3).unwrap();
+    for extra in [
+        &["-k", "20"][..],
+        &["--radius", "0.3"],
+        &["-k", "30", "--radius", "0.3", "--degree", "3"],
+        &["--viewpoint", "1,2,3", "--orient", "viewpoint"],
+    ] {
+        let out = dir.join("sphere.vtp");
+        let mut args = vec!["curvature", s(&input), "-o", s(&out)];
+        args.extend_from_slice(extra);
+        let text = ok(&curvkit(&args));
+        assert!(text.contains("method     point-cloud/jet-d"), "{text}");
+        let poly = vtk::read_poly_data(&out).unwrap();
+        assert_eq!(poly.points.len(), pts.len());
+        let h = &poly.array(names::MEAN).unwrap().values;
+        let q = &poly.array(names::QUALITY).unwrap().values;
+        let valid: Vec<f64> = h
+            .iter()
+            .zip(q)
+            .filter(|&(_, &q)| (q as u32) & Quality::INVALID.0 == 0)
+            .map(|(&h, _)| h)
+            .collect();
+        assert_eq!(valid.len(), pts.len(), "{extra:?}");
+        let sign = if extra.contains(&"viewpoint") {
+            -1.0
+        } else {
+            1.0
+        };
+        for v in valid {
+            assert!((sign * v - 0.5).abs() < 0.05, "{extra:?}: H = {v}");
+        }
+        for name in [
+            names::DIRECTION_1,
+            names::NORMALS,
+            "JetResidual",
+            "JetCondition",
+            "NeighbourhoodRadius",
+            "SurfaceVariation",
+        ] {
+            assert!(poly.array(name).is_some(), "{name} missing");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bundled_bunny_runs_and_normals_are_written_in_every_format() {
+    let dir = temp_dir("bunny");
+    let out = dir.join("bunny.vtp");
+    let text = ok(&curvkit(&[
+        "curvature",
+        s(&bunny()),
+        "-k",
+        "20",
+        "--degree",
+        "2",
+        "-o",
+        s(&out),
+    ]));
+    assert!(text.contains("samples    1839"), "{text}");
+    for ext in ["xyz", "csv", "ply", "vtp"] {
+        let out = dir.join(format!("normals.{ext}"));
+        ok(&curvkit(&["normals", s(&bunny()), "-o", s(&out), "-q"]));
+        if ext != "vtp" {
+            let back = read_point_cloud(&out).unwrap();
+            assert_eq!(back.len(), 1839);
+            assert!(back.normals().is_some());
+        } else {
+            let poly = vtk::read_poly_data(&out).unwrap();
+            assert!(poly.array(names::NORMALS).is_some());
+        }
+    }
+    // The written normals drive the orientation of a second run (auto = input normals).
+    let with_normals = dir.join("normals.xyz");
+    let text = ok(&curvkit(&["curvature", s(&with_normals), "-o", s(&out)]));
+    assert!(text.contains("with normals"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_point_cloud_input_and_usage() {
+    let dir = temp_dir("bad");
+    let out = dir.join("out.vtp");
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "x,y,z\n0,0,0\n1,2,x\n").unwrap();
+    let o = curvkit(&["curvature", s(&bad), "-o", s(&out)]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("bad.csv") && stderr.contains("line 3"),
+        "{stderr}"
+    );
+    let few = dir.join("few.xyz");
+    std::fs::write(&few, "0 0 0\n1 0 0\n0 1 0\n").unwrap();
+    let o = curvkit(&["curvature", s(&few), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fewer than k = 20"));
+    for args in [
+        &["curvature", s(&bunny()), "-k", "3", "-o", s(&out)][..],
+        &["curvature", s(&bunny()), "--degree", "5", "-o", s(&out)],
+        &["curvature", s(&bunny()), "--radius", "-1", "-o", s(&out)],
+        &[
+            "curvature",
+            s(&bunny()),
+            "--orient",
+            "viewpoint",
+            "-o",
+            s(&out),
+        ],
+        &["normals", s(&bunny()), "--jet-degree", "7", "-o", s(&out)],
+    ] {
+        assert_eq!(curvkit(args).status.code(), Some(2), "{args:?}");
+    }
+    let o = curvkit(&["curvature", s(&bunny()), "--orient", "input", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
