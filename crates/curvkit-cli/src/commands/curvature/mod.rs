@@ -8,6 +8,7 @@
 
 mod level_set;
 mod mesh;
+pub mod point_cloud;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -22,8 +23,9 @@ use crate::summary::Summary;
 
 #[derive(Debug, Args)]
 pub struct CurvatureArgs {
-    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array) or a triangle
-    /// mesh (.ply, .obj, .stl, .off).
+    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array), a triangle
+    /// mesh (.ply, .obj, .stl, .off) or a point cloud (.xyz, .txt, .asc, .csv, .pts text; .ply
+    /// vertices with --points).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
     /// Output file (.vtp VTK PolyData: one point per surface sample with every curvature field
@@ -38,6 +40,8 @@ pub struct CurvatureArgs {
     pub level_set: level_set::LevelSetArgs,
     #[command(flatten)]
     pub mesh: mesh::MeshArgs,
+    #[command(flatten)]
+    pub point_cloud: point_cloud::PointCloudArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
 }
@@ -69,19 +73,24 @@ pub enum InputKind {
     LevelSet(level_set::GridFormat),
     /// A triangle mesh in the given format.
     Mesh(curvkit::io::mesh_formats::MeshFormat),
+    /// A point cloud (text formats, or PLY vertices with `--points`).
+    PointCloud,
 }
 
 /// Every extension [`InputKind::detect`] knows, for messages.
-pub const INPUT_EXTENSIONS: &str = ".vti, .npy, .ply, .obj, .stl, .off";
+pub const INPUT_EXTENSIONS: &str =
+    ".vti, .npy, .ply, .obj, .stl, .off, .xyz, .txt, .asc, .csv, .pts";
 
 impl InputKind {
-    pub fn detect(path: &Path) -> Result<InputKind, Failure> {
+    pub fn detect(path: &Path, points: bool) -> Result<InputKind, Failure> {
         match output::extension(path).as_str() {
             "vti" => Ok(InputKind::LevelSet(level_set::GridFormat::Vti)),
             "npy" => Ok(InputKind::LevelSet(level_set::GridFormat::Npy)),
+            "ply" if points => Ok(InputKind::PointCloud),
             "ply" | "obj" | "stl" | "off" => curvkit::io::mesh_formats::MeshFormat::from_path(path)
                 .map(InputKind::Mesh)
                 .ok_or_else(|| Failure::file(path, "not a mesh file extension")),
+            ext if point_cloud::EXTENSIONS.contains(&ext) => Ok(InputKind::PointCloud),
             other => Err(Failure::file(
                 path,
                 format!("unknown input format `.{other}` (curvkit reads {INPUT_EXTENSIONS})"),
@@ -100,12 +109,13 @@ pub struct Outcome {
 }
 
 pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
-    let kind = InputKind::detect(&args.input)?;
+    let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
     output::field_format(&args.output)?;
     let progress = BarProgress::new(!quiet);
     let outcome = match kind {
         InputKind::LevelSet(format) => level_set::run(args, format, &progress)?,
         InputKind::Mesh(format) => mesh::run(args, format, &progress)?,
+        InputKind::PointCloud => point_cloud::run(args, &progress)?,
     };
     progress.spinner("writing");
     let start = Instant::now();
