@@ -343,9 +343,17 @@ impl Shape3 for Saddle {
         p.z - self.height(p.x, p.y)
     }
     fn closest_point(&self, p: Vec3) -> Vec3 {
-        // Minimise D(u, v) = |(u, v, h(u, v)) − p|² by damped Newton from (p.x, p.y).
+        // Minimise D(u, v) = ½|(u, v, h(u, v)) − p|² from (p.x, p.y): Newton steps where the
+        // Hessian is positive definite, gradient steps elsewhere, each shortened until D
+        // decreases, so the iteration cannot diverge far from the surface (beyond the focal
+        // distance it finds a local minimum, which may not be the global one).
         let c = self.c;
+        let squared_distance = |u: f64, v: f64| {
+            let w = self.height(u, v) - p.z;
+            0.5 * ((u - p.x) * (u - p.x) + (v - p.y) * (v - p.y) + w * w)
+        };
         let (mut u, mut v) = (p.x, p.y);
+        let mut current = squared_distance(u, v);
         for _ in 0..100 {
             let w = self.height(u, v) - p.z;
             let (hu, hv) = (c * u, -c * v);
@@ -355,11 +363,26 @@ impl Shape3 for Saddle {
             let hvv = 1.0 + hv * hv - w * c;
             let huv = hu * hv;
             let det = huu * hvv - huv * huv;
-            let (du, dv) = if det > 0.0 && huu > 0.0 {
+            let (mut du, mut dv) = if det > 0.0 && huu > 0.0 {
                 ((hvv * gu - huv * gv) / det, (huu * gv - huv * gu) / det)
             } else {
-                (0.25 * gu, 0.25 * gv)
+                let scale = 1.0 / (1.0 + huu.abs() + hvv.abs() + huv.abs());
+                (gu * scale, gv * scale)
             };
+            let mut accepted = false;
+            for _ in 0..60 {
+                let candidate = squared_distance(u - du, v - dv);
+                if candidate <= current {
+                    current = candidate;
+                    accepted = true;
+                    break;
+                }
+                du *= 0.5;
+                dv *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
             u -= du;
             v -= dv;
             if du.abs().max(dv.abs()) <= 1e-15 * (1.0 + u.abs().max(v.abs())) {

@@ -274,3 +274,15 @@ fn constructors_reject_bad_parameters() {
     assert!(Circle::new(Vec2::zeros(), f64::NAN).is_err());
     assert!(Ellipse::new(Vec2::new(1.0, 0.0)).is_err());
 }
+
+#[test]
+fn saddle_distance_stays_finite_far_from_the_surface() {
+    let saddle = Saddle::new(0.5, 2.0).unwrap();
+    for p in points_in(saddle.bounds(), 6.0, 500) {
+        let d = saddle.signed_distance(p);
+        assert!(d.is_finite(), "distance at {p:?} is {d}");
+        // Never farther than the vertical distance to the graph, a point on the surface.
+        assert!(d.abs() <= saddle.implicit(p).abs() + 1e-9, "{p:?}: {d}");
+        assert_eq!(d < 0.0, saddle.implicit(p) < 0.0);
+    }
+}
