@@ -3,10 +3,12 @@
 //! OpenVDB's `CurvatureStencil` at 1.3·10⁷ surface voxels/s on 2 cores (ANCHORS.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use curvkit::Vec3;
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_3d};
+use curvkit::curvature::level_set::{
+    LevelSetMethod, LevelSetParams, curvature_3d, curvature_3d_into,
+};
 use curvkit::shapes::Sphere;
+use curvkit::{CurvatureField, NoProgress, Vec3};
 
 fn level_set(c: &mut Criterion) {
     let sphere = Sphere::new(Vec3::zeros(), 50.0).expect("valid sphere");
@@ -26,6 +28,14 @@ fn level_set(c: &mut Criterion) {
         group.throughput(Throughput::Elements(points as u64));
         group.bench_function(method.name(), |b| {
             b.iter(|| curvature_3d(&grid, &params).expect("curvature"))
+        });
+        // the same into a reused field: no allocation or first-touch page faults of the
+        // 116 bytes of output per point, as in a simulation that re-evaluates every step
+        let mut field = CurvatureField::default();
+        group.bench_function(format!("{}/reused-output", method.name()), |b| {
+            b.iter(|| {
+                curvature_3d_into(&grid, &params, &NoProgress, &mut field).expect("curvature")
+            })
         });
     }
     group.finish();
