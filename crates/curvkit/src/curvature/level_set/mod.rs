@@ -36,10 +36,12 @@
 //!
 //! # Performance
 //! The grid is processed tile by tile: a tile and its one-point halo are gathered into a small
-//! dense block and the stencils run on it without lookups or allocation. A first parallel pass
-//! counts surface points per tile, a second writes each tile's samples into its own slice of the
-//! output arrays, so the output order (tiles in grid order, points x fastest within a tile) does
-//! not depend on the number of threads.
+//! dense block and the stencils run on it without lookups or allocation. The surface masks of all
+//! tiles come first ([`LevelSetGrid3::surface_mask`]: cached at build time by sparse grids,
+//! computed on the fly by dense ones); their counts give every tile its own slice of the output
+//! arrays, which a parallel pass then fills, so the output order (tiles in grid order, points x
+//! fastest within a tile) does not depend on the number of threads. For repeated evaluations,
+//! [`curvature_3d_into`] reuses the output's memory.
 
 mod stencil;
 

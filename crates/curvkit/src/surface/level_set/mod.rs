@@ -44,7 +44,8 @@ pub trait LevelSetGrid3: Sync {
     /// Grid index of the first point (minimum corner) of tile `tile`.
     fn tile_origin(&self, tile: usize) -> [i64; 3];
     /// Fills `block` with tile `tile` and a one-point halo; NaN where the grid holds no value
-    /// (also for `tile >= tile_count()`).
+    /// (also for `tile >= tile_count()`). The 8 halo corners may be NaN too: no stencil reads
+    /// them (the widest, the 19-point plane stencil, stays within the faces and edges).
     fn gather(&self, tile: usize, block: &mut Block3);
     /// Surface points of tile `tile`: bit `x + 8y` of word `z` is set when local point (x, y, z)
     /// is a surface point (see [`crate::curvature::level_set`] for the rule). `block` is scratch
