@@ -454,7 +454,7 @@ fn push_polygon(
     }
     let mut idx = [0u32; 3];
     let check = |c: f64| -> Result<u32> {
-        if c >= 0.0 && (c as usize) < vertices && c.fract() == 0.0 {
+        if c >= 0.0 && (c as usize) < vertices && c <= f64::from(u32::MAX) && c.fract() == 0.0 {
             Ok(c as u32)
         } else {
             Err(Error::format_at(
@@ -598,7 +598,7 @@ fn parse_binary(
             let len = stride
                 .checked_mul(el.count)
                 .ok_or_else(|| truncated(el, 0, pos))?;
-            if bytes.len() < pos + len {
+            if pos.checked_add(len).is_none_or(|end| end > bytes.len()) {
                 let item = (bytes.len() - pos) / stride.max(1);
                 return Err(truncated(el, item, bytes.len()));
             }
@@ -617,7 +617,7 @@ fn parse_binary(
             let len = stride
                 .checked_mul(el.count)
                 .ok_or_else(|| truncated(el, 0, pos))?;
-            if bytes.len() < pos + len {
+            if pos.checked_add(len).is_none_or(|end| end > bytes.len()) {
                 return Err(truncated(
                     el,
                     (bytes.len() - pos) / stride.max(1),
@@ -982,5 +982,14 @@ property float y\nproperty float z\nend_header\nnan 0 0\n";
         let huge = b"ply\nformat ascii 1.0\nelement vertex 999999999999\nproperty float x\n\
 property float y\nproperty float z\nend_header\n0 0 0\n";
         assert!(parse_ply(huge).is_err());
+        let huge_binary =
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 9999999999999999999\n\
+property double x\nproperty double y\nproperty double z\nend_header\n";
+        assert!(parse_ply(huge_binary).is_err());
+        let huge_skip =
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n\
+property float y\nproperty float z\nelement junk 2305843009213693951\nproperty double a\n\
+end_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
+        assert!(parse_ply(huge_skip).is_err());
     }
 }

@@ -58,6 +58,13 @@ pub fn parse_stl(bytes: &[u8], weld: WeldTolerance) -> Result<StlData> {
     if corners.is_empty() {
         return Err(Error::Empty("STL file has no triangles".into()));
     }
+    if corners.len() > u32::MAX as usize {
+        return Err(Error::Unsupported(format!(
+            "STL with {} triangles; at most {} are supported",
+            corners.len() / 3,
+            u32::MAX / 3
+        )));
+    }
     let tolerance = match weld {
         WeldTolerance::Exact => 0.0,
         WeldTolerance::Absolute(t) => t,

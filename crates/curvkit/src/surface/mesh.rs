@@ -107,11 +107,14 @@ impl TriMesh {
             return Err(Error::Empty("mesh has no faces".into()));
         }
         let n = positions.len();
-        if n > u32::MAX as usize || triangles.len() > u32::MAX as usize {
+        // Indices are u32, and the vertex → face list holds three entries per face.
+        if n > u32::MAX as usize || triangles.len() > (u32::MAX / 3) as usize {
             return Err(Error::InvalidInput(format!(
-                "mesh has {n} vertices and {} faces; at most {} of each are supported",
+                "mesh has {n} vertices and {} faces; at most {} vertices and {} faces are \
+                 supported",
                 triangles.len(),
-                u32::MAX
+                u32::MAX,
+                u32::MAX / 3
             )));
         }
         if let Some(i) = positions
