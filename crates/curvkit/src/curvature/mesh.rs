@@ -14,8 +14,8 @@
 //!   on a 1-ring with any valence and at boundaries, and its scale is set by the ring count.
 //!
 //! ## Sign and orientation
-//! Vertex normals are angle-weighted averages of the face normals (Thürmer and Wüthrich), so they
-//! follow the face orientation: counter-clockwise faces seen from outside give outward normals,
+//! Vertex normals are angle-weighted averages of the face normals (Thürmer and Wüthrich; weights
+//! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside give outward normals,
 //! and then a sphere of radius R has `H = +1/R`. The cotangent operator gives the mean-curvature
 //! vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`, magnitude only); its **sign**
 //! comes from its direction against the vertex normal (NOTES.md, item 5). Reversing every face
@@ -45,14 +45,16 @@
 //!
 //! ## Evaluation
 //! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
-//! ascending) and evaluates only its own corner of each face — the corner angle, the two
-//! cotangents opposite its edges, its share of the mixed area — writing straight into the output
-//! arrays. A per-face precomputation pass was measured first and was slower: its buffer (about
-//! 150 bytes per face, 300 MB for a 1M-vertex mesh) costs more memory traffic than the per-corner
-//! arithmetic it saves (the transcendental count, one `atan2` per corner, is the same). No
-//! allocation inside the loop, and the result is bitwise independent of the number of threads.
-//! The tensor estimator does need per-face data (the face's second fundamental form) and keeps a
-//! per-face pass for it.
+//! ascending) and evaluates only its own corner of each face — the two cotangents opposite its
+//! edges, its share of the mixed area, its angle — writing straight into the output arrays. A
+//! per-face precomputation pass was measured first and was about 40% slower at the same number
+//! of `atan2` calls: its buffer (about 150 bytes per face, 300 MB for a 1M-vertex mesh) costs more
+//! memory traffic than the per-corner arithmetic it saves. `atan2` per corner was then two thirds
+//! of the run time, so the angle deficit sums the corner angles exactly with one `atan2` per vertex
+//! (a complex product, see `AngleSum`), and the normal's angle weights use a polynomial accurate
+//! to 1e-5 rad. No allocation inside the loop, and the result is bitwise independent of the
+//! number of threads. The tensor estimator does need per-face data (the face's second fundamental
+//! form) and keeps a per-face pass for it.
 
 use std::f64::consts::PI;
 
