@@ -215,7 +215,8 @@ pub fn curvature(
 }
 
 /// Curvature at several neighbourhood sizes in one call: one k-d tree, one set of oriented
-/// normals (from `params.neighbourhood`), one jet fit per point and scale. Returns one field per
+/// normals (from `params.neighbourhood`), one jet fit per point and scale; all k-nearest
+/// scales share one query (the smaller lists are prefixes of the largest). Returns one field per
 /// entry of `scales`, in that order; each field's `method` names its scale.
 pub fn curvature_multi_scale(
     cloud: &PointCloud,
@@ -284,11 +285,33 @@ pub fn curvature_multi_scale(
         progress,
     )?;
 
+    // k-nearest scales are prefixes of the largest k-nearest list (lists are sorted by
+    // distance), so one query serves all of them.
+    let largest_k = std::iter::once(&params.neighbourhood)
+        .chain(scales)
+        .filter_map(|h| match *h {
+            Neighbourhood::Nearest { k } => Some(k),
+            _ => None,
+        })
+        .max();
+    let widest = match largest_k {
+        Some(k) if scales.iter().any(|h| *h != params.neighbourhood) => {
+            if params.neighbourhood == (Neighbourhood::Nearest { k }) {
+                None
+            } else {
+                Some(index.query(&Neighbourhood::Nearest { k }, progress)?)
+            }
+        }
+        _ => None,
+    };
     let mut out = Vec::with_capacity(scales.len());
     for hood in scales {
         let owned;
         let nb = if *hood == params.neighbourhood {
             &base
+        } else if let Neighbourhood::Nearest { k } = *hood {
+            owned = widest.as_ref().unwrap_or(&base).truncated(k);
+            &owned
         } else {
             owned = index.query(hood, progress)?;
             &owned
