@@ -408,3 +408,74 @@ fn propagate(
     }
     progress.advance(done % 65536);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::sample::SplitMix64;
+
+    fn all(n: usize) -> Vec<u32> {
+        (0..n as u32).collect()
+    }
+
+    #[test]
+    fn pca_finds_plane_normals_and_flags_blobs_and_lines() {
+        let mut rng = SplitMix64(9);
+        let n = Vec3::new(1.0, -2.0, 0.5).normalize();
+        let (t1, t2) = super::super::eigen::tangent_basis(n);
+        let plane: Vec<Vec3> = (0..30)
+            .map(|_| t1 * rng.unit() + t2 * rng.unit() + Vec3::repeat(1e6))
+            .collect();
+        let (normal, q, variation) = pca_one(&plane, &all(30), 3, 0.5);
+        assert!(q.is_good(), "{q:?}");
+        assert!(normal.dot(&n).abs() > 1.0 - 1e-9, "{normal}");
+        assert!(variation < 1e-12);
+        let blob: Vec<Vec3> = (0..200)
+            .map(|_| Vec3::new(rng.gaussian(), rng.gaussian(), rng.gaussian()))
+            .collect();
+        assert_eq!(
+            pca_one(&blob, &all(200), 3, 0.5).1,
+            Quality::AMBIGUOUS_NORMAL
+        );
+        let line: Vec<Vec3> = (0..10).map(|i| Vec3::x() * f64::from(i)).collect();
+        let (normal, q, _) = pca_one(&line, &all(10), 3, 0.5);
+        assert_eq!(q, Quality::AMBIGUOUS_NORMAL);
+        assert!(normal.x.abs() < 1e-12 && (normal.norm() - 1.0).abs() < 1e-12);
+        assert_eq!(
+            pca_one(&line, &all(2), 3, 0.5).1,
+            Quality::TOO_FEW_NEIGHBOURS
+        );
+        let same = vec![Vec3::x(); 5];
+        assert_eq!(pca_one(&same, &all(5), 3, 0.5).1, Quality::DEGENERATE);
+        // 2D: points along a line in the plane have the perpendicular as normal.
+        let curve: Vec<Vec3> = (0..10)
+            .map(|i| Vec3::new(f64::from(i), 2.0 * f64::from(i), 0.0))
+            .collect();
+        let (normal, q, _) = pca_one(&curve, &all(10), 2, 0.5);
+        assert!(q.is_good());
+        assert!((normal.x + 2.0 * normal.y).abs() < 1e-12 && normal.z == 0.0);
+    }
+
+    #[test]
+    fn orientation_errors_on_bad_parameters() {
+        let pts = vec![Vec3::zeros(); 3];
+        let nb = super::super::neighbours::NeighbourIndex::build(
+            &crate::surface::point_cloud::PointCloud::from_points(&pts).unwrap(),
+        )
+        .unwrap()
+        .query(
+            &super::super::Neighbourhood::Nearest { k: 3 },
+            &crate::NoProgress,
+        )
+        .unwrap();
+        let mut normals = vec![Vec3::z(); 3];
+        let mut q = vec![Quality::GOOD; 3];
+        let p = &crate::NoProgress;
+        let mst = Orientation::MinimumSpanningTree { graph_k: 1 };
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, mst, None, p).is_err());
+        let view = Orientation::TowardViewpoint(Vec3::repeat(f64::NAN));
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, view, None, p).is_err());
+        let input = Orientation::AlignWithInput;
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, input, None, p).is_err());
+    }
+}
