@@ -1,7 +1,10 @@
-//! Conversions between representations: level-set grids from analytic shapes.
+//! Conversions between representations: level-set grids from analytic shapes, redistancing of
+//! a level-set band.
 
+mod redistance;
 mod shape_level_set;
 
+pub use redistance::redistance;
 pub use shape_level_set::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
     sparse_grid_from_curve, sparse_grid_from_shape,

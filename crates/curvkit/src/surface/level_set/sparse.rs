@@ -513,6 +513,64 @@ impl SparseGrid3 {
         out
     }
 
+    /// A grid with the same tiles whose active values are recomputed from their neighbourhood:
+    /// `f(block, c)` gets the gathered block of the point's tile and the point's block index and
+    /// returns the new value, or `None` to make the point inactive (it keeps its side). Used by
+    /// redistancing.
+    pub fn map_active(&self, f: impl Fn(&Block3, usize) -> Option<f64> + Sync) -> SparseGrid3 {
+        let tiles: Vec<Tile3> = (0..self.tiles.len())
+            .into_par_iter()
+            .map_init(
+                || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+                |block, t| {
+                    self.gather(t, block);
+                    let old = &self.tiles[t];
+                    let mut tile = Tile3 {
+                        values: [f32::NAN; T3],
+                        inside: old.inside,
+                        active: [0; TILE],
+                        negative: [0; TILE],
+                    };
+                    for l in 0..T3 {
+                        let v = old.values[l];
+                        if v.is_nan() {
+                            continue;
+                        }
+                        let (x, y, z) = (l % TILE, (l / TILE) % TILE, l / T2);
+                        let bit = 1u64 << (x + TILE * y);
+                        let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
+                        match f(block, c).map(|n| n as f32) {
+                            Some(n) if n.is_finite() => {
+                                tile.values[l] = n;
+                                tile.active[z] |= bit;
+                                if n < 0.0 {
+                                    tile.negative[z] |= bit;
+                                }
+                            }
+                            _ if v < 0.0 => tile.inside[z] |= bit,
+                            _ => {}
+                        }
+                    }
+                    tile
+                },
+            )
+            .collect();
+        let mut grid = SparseGrid3 {
+            origin: self.origin,
+            spacing: self.spacing,
+            background: self.background,
+            coords: self.coords.clone(),
+            tiles,
+            neighbours: self.neighbours.clone(),
+            surface: Vec::new(),
+        };
+        grid.surface = (0..grid.tiles.len())
+            .into_par_iter()
+            .map(|t| grid.compute_surface_mask(t))
+            .collect();
+        grid
+    }
+
     /// Heap memory held by the grid, in bytes.
     pub fn memory_bytes(&self) -> usize {
         self.coords.capacity() * std::mem::size_of::<[i32; 3]>()

@@ -1,0 +1,145 @@
+//! Redistancing a narrow band: turning a level-set function that is not a distance into one with
+//! |∇φ| ≈ 1 near the surface, which the Shape Operator needs (chapter §3.4.2, §4.1.2; NOTES.md
+//! erratum 8).
+//!
+//! This is a *local* redistancing, not a global eikonal solve: at every band point p the
+//! distance to the zero set along the normal line is the root nearest zero of the second-order
+//! Taylor model of φ along that line,
+//! `φ(p − t n) ≈ φ − t |∇φ| + ½ t² nᵀ Hess(φ) n = 0`, with n = ∇φ/|∇φ| and central differences
+//! on the 19-point plane stencil. It is exact where φ is quadratic along normal lines (e.g.
+//! |x|² − R²) and has an O(|d|³) error otherwise — small on a band of a few Δx, which is all the
+//! curvature stencils read. Far from the surface, where normal lines cross, a fast-marching or
+//! fast-sweeping solve would be needed instead.
+
+use crate::surface::level_set::{BLOCK, Block3, SparseGrid3};
+use crate::{Error, Result};
+
+const X: usize = 1;
+const Y: usize = BLOCK;
+const Z: usize = BLOCK * BLOCK;
+
+/// The local distance estimate at block index `c`, `None` where the stencil is incomplete or
+/// the gradient vanishes.
+fn distance_at(b: &Block3, c: usize, h: f64) -> Option<f64> {
+    let v = b[c];
+    let (xp, xm, yp, ym, zp, zm) = (b[c + X], b[c - X], b[c + Y], b[c - Y], b[c + Z], b[c - Z]);
+    let i2h = 0.5 / h;
+    let g = [(xp - xm) * i2h, (yp - ym) * i2h, (zp - zm) * i2h];
+    let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    if !(norm.is_finite() && norm > 1e-12) {
+        return None;
+    }
+    let n = g.map(|c| c / norm);
+    let ih2 = 1.0 / (h * h);
+    let i4h2 = 0.25 * ih2;
+    let hxx = (xp - 2.0 * v + xm) * ih2;
+    let hyy = (yp - 2.0 * v + ym) * ih2;
+    let hzz = (zp - 2.0 * v + zm) * ih2;
+    let hxy = (b[c + X + Y] - b[c - X + Y] - b[c + X - Y] + b[c - X - Y]) * i4h2;
+    let hxz = (b[c + X + Z] - b[c - X + Z] - b[c + X - Z] + b[c - X - Z]) * i4h2;
+    let hyz = (b[c + Y + Z] - b[c - Y + Z] - b[c + Y - Z] + b[c - Y - Z]) * i4h2;
+    if !(hxy + hxz + hyz).is_finite() {
+        return None;
+    }
+    let nhn = n[0] * n[0] * hxx
+        + n[1] * n[1] * hyy
+        + n[2] * n[2] * hzz
+        + 2.0 * (n[0] * n[1] * hxy + n[0] * n[2] * hxz + n[1] * n[2] * hyz);
+    // a t² − norm t + v = 0 with a = ½ nᵀHn; the root nearest zero in the cancellation-free
+    // form, falling back to the first-order v/|∇φ| where the parabola misses zero
+    let a = 0.5 * nhn;
+    let disc = norm * norm - 4.0 * a * v;
+    let t = if disc >= 0.0 {
+        2.0 * v / (norm + disc.sqrt())
+    } else {
+        v / norm
+    };
+    t.is_finite().then_some(t)
+}
+
+/// Redistances the active band of `grid` (see the module docs). Points whose 19-point stencil
+/// leaves the band or whose gradient vanishes become inactive, so the band loses about one and a
+/// half layers (build it a layer wider than the curvature stencils need); the sign of every
+/// point is kept.
+///
+/// Errors: [`Error::Empty`] when no point of the band could be redistanced.
+pub fn redistance(grid: &SparseGrid3) -> Result<SparseGrid3> {
+    let h = grid.spacing();
+    let out = grid.map_active(|b, c| distance_at(b, c, h));
+    if out.active_count() == 0 {
+        return Err(Error::Empty(
+            "no band point has a complete stencil to redistance".into(),
+        ));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+    use crate::convert::{ShapeGridParams, ShapeValues, sparse_grid_from_shape};
+    use crate::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_3d};
+    use crate::shapes::{Shape3, Sphere, Torus};
+
+    /// A band one layer wider than the default: redistancing drops the outer layer.
+    fn implicit() -> ShapeGridParams {
+        ShapeGridParams {
+            values: ShapeValues::Implicit,
+            band_half_width: 4.0,
+        }
+    }
+
+    fn shape_operator_errors(shape: &dyn Shape3, grid: &SparseGrid3) -> (f64, usize) {
+        let f = curvature_3d(
+            grid,
+            &LevelSetParams {
+                method: LevelSetMethod::ShapeOperator,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut max: f64 = 0.0;
+        for i in 0..f.len() {
+            if f.quality[i].is_valid() {
+                let exact = shape.curvature_at(shape.closest_point(f.positions[i])).mean;
+                max = max.max((f.mean[i] - exact).abs());
+            }
+        }
+        (max, f.valid_count())
+    }
+
+    #[test]
+    fn shape_operator_becomes_accurate_after_redistancing() {
+        let s = Sphere::new(Vec3::new(0.0123, -0.0311, 0.0217), 1.0).unwrap();
+        let h = 0.05;
+        let raw = sparse_grid_from_shape(&s, h, &implicit()).unwrap();
+        let (before, _) = shape_operator_errors(&s, &raw);
+        let fixed = redistance(&raw).unwrap();
+        assert!(fixed.active_count() < raw.active_count());
+        // the redistanced values are the distances
+        for ijk in [[20, 0, 0], [0, -21, 0], [0, 1, 19]] {
+            if let Some(v) = fixed.probe(ijk) {
+                let p = Vec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * h;
+                assert!((v - s.signed_distance(p)).abs() < 1e-5, "{v}");
+            }
+        }
+        let (after, valid) = shape_operator_errors(&s, &fixed);
+        eprintln!("sphere: before {before}, after {after}, {valid} valid");
+        assert!(valid > 4000);
+        assert!(before > 1.0, "{before}");
+        assert!(after < 2e-3, "{after}");
+
+        // a quartic implicit function: the Taylor model is no longer exact, still close
+        let t = Torus::new(1.0, 0.4).unwrap();
+        let raw = sparse_grid_from_shape(&t, 0.02, &implicit()).unwrap();
+        let (before, _) = shape_operator_errors(&t, &raw);
+        let (after, valid) = shape_operator_errors(&t, &redistance(&raw).unwrap());
+        eprintln!("torus: before {before}, after {after}, {valid} valid");
+        assert!(valid > 10000);
+        assert!(
+            before > 1.0 && after < 0.02,
+            "before {before}, after {after}"
+        );
+    }
+}
