@@ -138,7 +138,7 @@ mod tests {
         eprintln!("torus: before {before}, after {after}, {valid} valid");
         assert!(valid > 10000);
         assert!(
-            before > 1.0 && after < 0.02,
+            before > 0.5 && after < 5e-3,
             "before {before}, after {after}"
         );
     }
