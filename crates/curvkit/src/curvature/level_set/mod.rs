@@ -413,7 +413,7 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
     work.into_par_iter().for_each_init(
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
         |block: &mut Box<Block3>, (t, mut chunk)| {
-            grid.gather(t, block);
+            grid.gather_for(t, &masks[t], block);
             let o = grid.tile_origin(t);
             let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
             let mut n = 0;

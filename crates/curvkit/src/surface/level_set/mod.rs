@@ -47,6 +47,14 @@ pub trait LevelSetGrid3: Sync {
     /// (also for `tile >= tile_count()`). The 8 halo corners may be NaN too: no stencil reads
     /// them (the widest, the 19-point plane stencil, stays within the faces and edges).
     fn gather(&self, tile: usize, block: &mut Block3);
+    /// Like [`gather`](Self::gather), but only the entries that the 19-point plane stencils of
+    /// the points set in `mask` (bits as in [`surface_mask`](Self::surface_mask)) read are
+    /// guaranteed; the others are unspecified. Grids whose full gather is costly skip the rest;
+    /// the default gathers everything.
+    fn gather_for(&self, tile: usize, mask: &[u64; TILE], block: &mut Block3) {
+        let _ = mask;
+        self.gather(tile, block);
+    }
     /// Surface points of tile `tile`: bit `x + 8y` of word `z` is set when local point (x, y, z)
     /// is a surface point (see [`crate::curvature::level_set`] for the rule). `block` is scratch
     /// space; the default gathers into it and applies the rule there.

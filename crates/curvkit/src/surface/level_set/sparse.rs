@@ -605,49 +605,103 @@ impl LevelSetGrid3 for SparseGrid3 {
     }
 
     fn gather(&self, tile: usize, block: &mut Block3) {
+        self.gather_regions(tile, None, block);
+    }
+
+    /// Copies only the neighbour regions that a masked point's stencil reaches (a face or edge
+    /// of the halo only when a masked point lies on that side of the tile) and, of the regions
+    /// spanning the tile in z, only the layers from one below the lowest masked point to one
+    /// above the highest. Neighbour tiles are far apart in memory and their faces are read with
+    /// a stride, so skipping them saves most of the cache misses of a full gather.
+    fn gather_for(&self, tile: usize, mask: &[u64; TILE], block: &mut Block3) {
+        self.gather_regions(tile, Some(mask), block);
+    }
+}
+
+impl SparseGrid3 {
+    /// [`LevelSetGrid3::gather`] (`mask` = `None`) or [`LevelSetGrid3::gather_for`].
+    fn gather_regions(&self, tile: usize, mask: Option<&[u64; TILE]>, block: &mut Block3) {
         let Some(nb) = self.neighbours.get(tile) else {
             block.fill(f64::NAN);
             return;
         };
+        // layers of the z-spanning regions to copy: those the stencils of masked points read
+        let (z0, z1) = match mask {
+            None => (0, TILE),
+            Some(m) => match (
+                m.iter().position(|&w| w != 0),
+                m.iter().rposition(|&w| w != 0),
+            ) {
+                (Some(lo), Some(hi)) => (lo.saturating_sub(1), (hi + 2).min(TILE)),
+                _ => return,
+            },
+        };
         // inactive points are NaN in storage already: every region is a plain converting copy
         for (n, &src) in nb.iter().enumerate() {
             let (dx, dy, dz) = (n % 3, (n / 3) % 3, n / 9);
+            // the plane stencil never reads the 8 corners of the halo: NaN in a full gather
+            let corner = dx != 1 && dy != 1 && dz != 1;
+            if let Some(m) = mask {
+                if corner || !reaches(m, dx, dy, dz) {
+                    continue;
+                }
+            }
             let (bx, sx, lx) = halo_range(dx);
             let (by, sy, ly) = halo_range(dy);
             let (bz, sz, lz) = halo_range(dz);
-            // the plane stencil never reads the 8 corners of the halo
-            let corner = dx != 1 && dy != 1 && dz != 1;
             let src = if corner || src == NO_TILE {
                 None
             } else {
                 self.tiles.get(src as usize)
             };
             let (b, o) = ([bx, by, bz], [sx, sy, sz]);
-            // region sizes are 1 or 8 per axis: constant sizes let the copies unroll
-            match (lx == TILE, ly == TILE, lz == TILE) {
-                (true, true, true) => copy_region::<TILE, TILE, TILE>(block, b, src, o),
-                (true, true, false) => copy_region::<TILE, TILE, 1>(block, b, src, o),
-                (true, false, true) => copy_region::<TILE, 1, TILE>(block, b, src, o),
-                (false, true, true) => copy_region::<1, TILE, TILE>(block, b, src, o),
-                (true, false, false) => copy_region::<TILE, 1, 1>(block, b, src, o),
-                (false, true, false) => copy_region::<1, TILE, 1>(block, b, src, o),
-                (false, false, true) => copy_region::<1, 1, TILE>(block, b, src, o),
-                (false, false, false) => copy_region::<1, 1, 1>(block, b, src, o),
+            let z = if lz == TILE { z0..z1 } else { 0..1 };
+            // region sizes are 1 or 8 along x and y: constant sizes let the copies unroll
+            match (lx == TILE, ly == TILE) {
+                (true, true) => copy_region::<TILE, TILE>(block, b, src, o, z),
+                (true, false) => copy_region::<TILE, 1>(block, b, src, o, z),
+                (false, true) => copy_region::<1, TILE>(block, b, src, o, z),
+                (false, false) => copy_region::<1, 1>(block, b, src, o, z),
             }
         }
     }
 }
 
-/// Copies the `LX × LY × LZ` region of tile `src` starting at local `s` into the block at `b`
-/// (NaN when there is no tile).
+/// Whether a point of `mask` has a stencil point in the halo region at neighbour offset
+/// `(dx, dy, dz)` ∈ {0, 1, 2}³ (1 = this tile): the stencil steps out of the tile along an axis
+/// only from the tile's first (offset 0) or last (offset 2) layer on that axis.
+#[inline]
+fn reaches(mask: &[u64; TILE], dx: usize, dy: usize, dz: usize) -> bool {
+    const FIRST_X: u64 = 0x0101_0101_0101_0101;
+    let sx = match dx {
+        0 => FIRST_X,
+        2 => FIRST_X << (TILE - 1),
+        _ => u64::MAX,
+    };
+    let sy = match dy {
+        0 => 0xFF,
+        2 => 0xFF << (TILE * (TILE - 1)),
+        _ => u64::MAX,
+    };
+    let select = sx & sy;
+    match dz {
+        0 => mask[0] & select != 0,
+        2 => mask[TILE - 1] & select != 0,
+        _ => mask.iter().any(|&w| w & select != 0),
+    }
+}
+
+/// Copies layers `z` of the `LX × LY` region of tile `src` starting at local `s` into the block
+/// at `b` (NaN when there is no tile).
 #[inline(always)]
-fn copy_region<const LX: usize, const LY: usize, const LZ: usize>(
+fn copy_region<const LX: usize, const LY: usize>(
     block: &mut Block3,
     b: [usize; 3],
     src: Option<&Tile3>,
     s: [usize; 3],
+    z: std::ops::Range<usize>,
 ) {
-    for z in 0..LZ {
+    for z in z {
         for y in 0..LY {
             let dst = b[0] + BLOCK * (b[1] + y + BLOCK * (b[2] + z));
             let row = &mut block[dst..dst + LX];
@@ -1083,6 +1137,51 @@ mod tests {
             }
         }
         assert!(compared > 1000);
+    }
+
+    #[test]
+    fn sparse3_gather_for_gives_every_value_the_masked_stencils_read() {
+        let dense = sphere_dense(40, 0.1, 1.2);
+        let sparse = SparseGrid3::from_dense(&dense, 0.35).unwrap();
+        let mut full = [0.0; BLOCK * BLOCK * BLOCK];
+        let mut part = [0.0; BLOCK * BLOCK * BLOCK];
+        // single points on every face, edge and corner of the tile, and the surface points
+        let edge = [0, 3, TILE - 1];
+        let mut checked = 0;
+        for t in 0..LevelSetGrid3::tile_count(&sparse) {
+            let mut masks = vec![sparse.surface_mask(t, &mut full)];
+            for &x in &edge {
+                for &y in &edge {
+                    for &z in &edge {
+                        let mut m = [0; TILE];
+                        m[z] = 1 << (x + TILE * y);
+                        masks.push(m);
+                    }
+                }
+            }
+            sparse.gather(t, &mut full);
+            for mask in &masks {
+                part.fill(12345.0);
+                sparse.gather_for(t, mask, &mut part);
+                for (z, &word) in mask.iter().enumerate() {
+                    for bit in (0..64).filter(|b| word >> b & 1 == 1) {
+                        let (x, y) = (bit % TILE + 1, bit / TILE + 1);
+                        let c = (x + BLOCK * (y + BLOCK * (z + 1))) as isize;
+                        let (sx, sy, sz) = (1, BLOCK as isize, (BLOCK * BLOCK) as isize);
+                        for a in [-1, 0, 1] {
+                            for b in [-1, 0, 1] {
+                                for d in [sx * a + sy * b, sx * a + sz * b, sy * a + sz * b] {
+                                    let i = (c + d) as usize;
+                                    assert_eq!(part[i].to_bits(), full[i].to_bits());
+                                    checked += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000);
     }
 
     #[test]
