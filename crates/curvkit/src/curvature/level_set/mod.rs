@@ -145,7 +145,11 @@ impl LevelSetParams {
 #[derive(Clone, Copy)]
 struct Setup {
     method: LevelSetMethod,
-    h: f64,
+    /// 1/Δx, also the resolution bound on |κ|; with 1/(2Δx) and 1/Δx² computed once here, not
+    /// per sample.
+    ih: f64,
+    i2h: f64,
+    ih2: f64,
     min_gradient: f64,
     clamp: bool,
     correct: bool,
@@ -162,7 +166,9 @@ impl Setup {
         }
         Ok(Setup {
             method: params.method,
-            h,
+            ih: 1.0 / h,
+            i2h: 0.5 / h,
+            ih2: 1.0 / (h * h),
             min_gradient: params.min_gradient,
             clamp: params.clamp_to_resolution,
             correct: params.correct_offset,
@@ -305,6 +311,25 @@ fn chunks<'a>(field: &'a mut CurvatureField, counts: &[usize]) -> Vec<Chunk<'a>>
     out
 }
 
+/// Tiles per parallel work item: a tile holds a few dozen surface points, too little work to
+/// pay for its own task and output slices.
+const GROUP: usize = 64;
+
+/// The output split into one chunk per group of [`GROUP`] consecutive tiles (with at least one
+/// surface point), each with its tile range; tiles fill their group's chunk in order.
+fn grouped<'a>(
+    field: &'a mut CurvatureField,
+    counts: &[usize],
+) -> Vec<(std::ops::Range<usize>, Chunk<'a>)> {
+    let sums: Vec<usize> = counts.chunks(GROUP).map(|c| c.iter().sum()).collect();
+    chunks(field, &sums)
+        .into_iter()
+        .enumerate()
+        .filter(|(g, _)| sums[*g] > 0)
+        .map(|(g, chunk)| (g * GROUP..((g + 1) * GROUP).min(counts.len()), chunk))
+        .collect()
+}
+
 fn no_surface() -> Error {
     Error::Empty(
         "the level set has no surface points: no sign change between neighbouring grid points \
@@ -402,32 +427,34 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
         total,
         format!("level-set/{}", params.method.name()),
     );
-    let work: Vec<(usize, Chunk)> = chunks(field, &counts)
-        .into_iter()
-        .enumerate()
-        .filter(|(t, _)| counts[*t] > 0)
-        .collect();
-    progress.start("level-set curvature", work.len() as u64);
+    let work = grouped(field, &counts);
+    progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
     work.into_par_iter().for_each_init(
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-        |block: &mut Box<Block3>, (t, mut chunk)| {
-            grid.gather_for(t, &masks[t], block);
-            let o = grid.tile_origin(t);
-            let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
+        |block: &mut Box<Block3>, (tiles, mut chunk)| {
             let mut n = 0;
-            for (z, &word) in masks[t].iter().enumerate() {
-                for_each_bit(word, |bit| {
-                    let (x, y) = (bit % TILE, bit / TILE);
-                    let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
-                    let s = evaluate3(block, c, &setup);
-                    let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
-                    chunk.put(n, p, &s, block[c]);
-                    n += 1;
-                });
+            for t in tiles.clone() {
+                let mask = &masks[t];
+                if counts[t] == 0 {
+                    continue;
+                }
+                grid.gather_for(t, mask, block);
+                let o = grid.tile_origin(t);
+                let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
+                for (z, &word) in mask.iter().enumerate() {
+                    for_each_bit(word, |bit| {
+                        let (x, y) = (bit % TILE, bit / TILE);
+                        let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
+                        let s = evaluate3(block, c, &setup);
+                        let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
+                        chunk.put(n, p, &s, block[c]);
+                        n += 1;
+                    });
+                }
             }
-            progress.advance(1);
+            progress.advance(tiles.len() as u64);
         },
     );
     progress.finish();
@@ -507,30 +534,31 @@ pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
         total,
         format!("level-set-2d/{}", params.method.name()),
     );
-    let work: Vec<(usize, Chunk)> = chunks(field, &counts)
-        .into_iter()
-        .enumerate()
-        .filter(|(t, _)| counts[*t] > 0)
-        .collect();
-    progress.start("level-set curvature", work.len() as u64);
+    let work = grouped(field, &counts);
+    progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
     work.into_par_iter().for_each_init(
         || Box::new([0.0; BLOCK * BLOCK]),
-        |block: &mut Box<Block2>, (t, mut chunk)| {
-            grid.gather(t, block);
-            let o = grid.tile_origin(t);
-            let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
+        |block: &mut Box<Block2>, (tiles, mut chunk)| {
             let mut n = 0;
-            for_each_bit(masks[t], |bit| {
-                let (x, y) = (bit % TILE, bit / TILE);
-                let c = (x + 1) + BLOCK * (y + 1);
-                let s = evaluate2(block, c, &setup);
-                let p = base + Vec2::new(x as f64, y as f64) * h;
-                chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
-                n += 1;
-            });
-            progress.advance(1);
+            for t in tiles.clone() {
+                if counts[t] == 0 {
+                    continue;
+                }
+                grid.gather(t, block);
+                let o = grid.tile_origin(t);
+                let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
+                for_each_bit(masks[t], |bit| {
+                    let (x, y) = (bit % TILE, bit / TILE);
+                    let c = (x + 1) + BLOCK * (y + 1);
+                    let s = evaluate2(block, c, &setup);
+                    let p = base + Vec2::new(x as f64, y as f64) * h;
+                    chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
+                    n += 1;
+                });
+            }
+            progress.advance(tiles.len() as u64);
         },
     );
     progress.finish();
@@ -566,7 +594,7 @@ fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -
     if clamped {
         quality |= Quality::CLAMPED_DISCRIMINANT;
     }
-    let limit = 1.0 / setup.h;
+    let limit = setup.ih;
     if k1.abs() > limit || k2.abs() > limit {
         quality |= Quality::BEYOND_RESOLUTION;
         if setup.clamp {
@@ -600,7 +628,7 @@ fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
             quality |= Quality::NOT_CORRECTED_TO_SURFACE;
         }
     }
-    let limit = 1.0 / setup.h;
+    let limit = setup.ih;
     if kappa.abs() > limit {
         quality |= Quality::BEYOND_RESOLUTION;
         if setup.clamp {

@@ -39,13 +39,12 @@ impl Sample {
 /// Curvature at block index `c` of a 3D block.
 #[inline]
 pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
-    let h = setup.h;
     let v = b[c];
     let (xp, xm, yp, ym, zp, zm) = (b[c + X], b[c - X], b[c + Y], b[c - Y], b[c + Z], b[c - Z]);
     if !(xp + xm + yp + ym + zp + zm).is_finite() {
         return Sample::invalid(Quality::INCOMPLETE_STENCIL, Vec3::zeros(), Vec3::zeros());
     }
-    let i2h = 0.5 / h;
+    let i2h = setup.i2h;
     let (gx, gy, gz) = ((xp - xm) * i2h, (yp - ym) * i2h, (zp - zm) * i2h);
     let g2 = gx * gx + gy * gy + gz * gz;
     let g = g2.sqrt();
@@ -64,7 +63,7 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
     if !edges.is_finite() {
         return Sample::invalid(Quality::INCOMPLETE_STENCIL, normal, displacement);
     }
-    let ih2 = 1.0 / (h * h);
+    let ih2 = setup.ih2;
     let dxx = (xp - 2.0 * v + xm) * ih2;
     let dyy = (yp - 2.0 * v + ym) * ih2;
     let dzz = (zp - 2.0 * v + zm) * ih2;
@@ -101,7 +100,7 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
                     None
                 }
             };
-            let ih = 1.0 / h;
+            let ih = setup.ih;
             let fx = flux(
                 (xp - v) * ih,
                 half * (gy + (xpyp - xpym) * i2h),
@@ -153,13 +152,12 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
 /// Curvature at block index `c` of a 2D block.
 #[inline]
 pub(super) fn evaluate2(b: &Block2, c: usize, setup: &Setup) -> Sample {
-    let h = setup.h;
     let v = b[c];
     let (xp, xm, yp, ym) = (b[c + X], b[c - X], b[c + Y], b[c - Y]);
     if !(xp + xm + yp + ym).is_finite() {
         return Sample::invalid(Quality::INCOMPLETE_STENCIL, Vec3::zeros(), Vec3::zeros());
     }
-    let i2h = 0.5 / h;
+    let i2h = setup.i2h;
     let (gx, gy) = ((xp - xm) * i2h, (yp - ym) * i2h);
     let g2 = gx * gx + gy * gy;
     let g = g2.sqrt();
@@ -172,7 +170,7 @@ pub(super) fn evaluate2(b: &Block2, c: usize, setup: &Setup) -> Sample {
     if !(pp + pm + mp + mm).is_finite() {
         return Sample::invalid(Quality::INCOMPLETE_STENCIL, normal, displacement);
     }
-    let ih2 = 1.0 / (h * h);
+    let ih2 = setup.ih2;
     let dxx = (xp - 2.0 * v + xm) * ih2;
     let dyy = (yp - 2.0 * v + ym) * ih2;
     let dxy = (pp - mp - pm + mm) * 0.25 * ih2;
@@ -191,7 +189,7 @@ pub(super) fn evaluate2(b: &Block2, c: usize, setup: &Setup) -> Sample {
                     None
                 }
             };
-            let ih = 1.0 / h;
+            let ih = setup.ih;
             let fx = flux((xp - v) * ih, 0.5 * (gy + (pp - pm) * i2h));
             let bx = flux((v - xm) * ih, 0.5 * (gy + (mp - mm) * i2h));
             let fy = flux((yp - v) * ih, 0.5 * (gx + (pp - mp) * i2h));
