@@ -80,13 +80,16 @@ impl Plane {
     pub fn new(point: Vec3, normal: Vec3, half_extent: f64) -> Result<Self> {
         require_finite_vector("point", point.as_slice())?;
         require_finite_vector("normal", normal.as_slice())?;
-        let length = normal.norm();
-        if length == 0.0 {
+        // Scaled by its largest component first: the norm of (1e200, 1e200, 0) overflows to
+        // inf and that of (1e-320, 0, 0) underflows to 0, yet both are valid directions.
+        let largest = normal.amax();
+        if largest == 0.0 {
             return Err(Error::parameter("normal", "must not be the zero vector"));
         }
+        let scaled = normal / largest;
         Ok(Plane {
             point,
-            normal: normal / length,
+            normal: scaled / scaled.norm(),
             half_extent: require_positive("half_extent", half_extent)?,
         })
     }
@@ -402,5 +405,27 @@ impl Shape3 for Saddle {
         let h = self.half_extent;
         let z = 0.5 * self.c.abs() * h * h;
         (Vec3::new(-h, -h, -z), Vec3::new(h, h, z))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A normal whose squared length overflows or underflows f64 is still a direction.
+    #[test]
+    fn plane_normal_of_extreme_magnitude_is_unit() {
+        for (normal, expected) in [
+            (
+                Vec3::new(1e200, 1e200, 0.0),
+                Vec3::new(1.0, 1.0, 0.0).normalize(),
+            ),
+            (Vec3::new(0.0, -1e-320, 0.0), Vec3::new(0.0, -1.0, 0.0)),
+        ] {
+            let plane = Plane::new(Vec3::zeros(), normal, 1.0).unwrap();
+            let n = plane.curvature_at(Vec3::zeros()).normal;
+            assert!((n - expected).norm() < 1e-15, "{normal:?} gave {n:?}");
+            assert!((plane.signed_distance(expected) - 1.0).abs() < 1e-15);
+        }
     }
 }
