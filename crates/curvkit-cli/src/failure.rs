@@ -21,15 +21,6 @@ impl Failure {
         }
     }
 
-    /// A problem with no file to blame.
-    pub fn general(error: impl fmt::Display) -> Self {
-        Failure {
-            file: None,
-            message: error.to_string(),
-            usage: false,
-        }
-    }
-
     /// Bad usage that clap cannot see (an option value out of range, a missing option for this
     /// input): reported like clap's own errors, exit code 2.
     pub fn usage(error: impl fmt::Display) -> Self {

@@ -11,7 +11,7 @@ mod output;
 mod progress;
 mod summary;
 
-use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
+use clap::{Parser, Subcommand, error::ErrorKind};
 
 use commands::{curvature, normals, shape};
 
@@ -68,7 +68,11 @@ Examples:
   curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti")]
     Shape(shape::ShapeArgs),
     /// Estimate curvature at the surface samples of a file and write them as VTK PolyData.
-    #[command(long_about = "\
+    // Negative numbers are values, so `--radius -1` reports a bad radius rather than an
+    // unknown option `-1`.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = "\
 Estimate curvature at the surface samples of INPUT and write them to a .vtp file with point
 data MeanCurvature, GaussianCurvature, PrincipalCurvature1, PrincipalCurvature2, Normals,
 Quality (bit flags; their names are in the file's field data and header comment), and for level
@@ -99,10 +103,13 @@ Examples:
   curvkit curvature sphere.vti --method shape-operator -o sphere.vtp
   curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp
   curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
-  curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp")]
+  curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp"
+    )]
     Curvature(curvature::CurvatureArgs),
     /// Estimate oriented normals of a point cloud and write them (.xyz, .csv, .ply, .vtp).
-    #[command(long_about = "\
+    #[command(
+        allow_negative_numbers = true,
+        long_about = "\
 Estimate a normal per point of a point cloud: principal component analysis of its k nearest
 neighbours (or those within --radius), optionally refined by a jet fit (--jet-degree), given a
 consistent sign (--orient: the file's normals if it has them, else a minimum spanning tree
@@ -112,12 +119,16 @@ collinear neighbourhood, or a sign reached across a sharp edge) are flagged ambi
 Examples:
   curvkit normals examples/data/bunny.xyz -o bunny-normals.xyz
   curvkit normals scan.pts --viewpoint 0,0,1.5 -o scan-normals.ply
-  curvkit normals cloud.csv -k 30 --jet-degree 2 -o cloud-normals.vtp")]
+  curvkit normals cloud.csv -k 30 --jet-degree 2 -o cloud-normals.vtp"
+    )]
     Normals(normals::NormalsArgs),
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => usage_exit(error),
+    };
     let result = match &cli.command {
         Command::Shape(args) => shape::run(args, cli.quiet),
         Command::Curvature(args) => curvature::run(args, cli.quiet),
@@ -125,11 +136,51 @@ fn main() {
     };
     if let Err(failure) = result {
         if failure.is_usage() {
-            Cli::command()
-                .error(ErrorKind::ValueValidation, failure.to_string())
-                .exit();
+            eprintln!("curvkit: {failure} (see --help)");
+            std::process::exit(2);
         }
         eprintln!("curvkit: {failure}");
         std::process::exit(1);
     }
+}
+
+/// Help and version go to stdout as clap prints them; a usage error becomes the one stderr
+/// line every curvkit failure is (scripts and CI logs grep it), exit code 2.
+fn usage_exit(error: clap::Error) -> ! {
+    if matches!(
+        error.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        error.exit();
+    }
+    eprintln!("curvkit: {}", one_line(&error.render().to_string()));
+    std::process::exit(2);
+}
+
+/// clap's message on one line: its first line without the `error: ` prefix, then what it lists
+/// below (missing arguments, possible values) and its tip, if any; the usage block and the
+/// pointer to --help after them are dropped (the line ends with its own).
+fn one_line(rendered: &str) -> String {
+    let mut lines = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or("bad usage");
+    let mut line = first.strip_prefix("error: ").unwrap_or(first).to_string();
+    let mut listed = 0;
+    for more in lines {
+        if let Some(tip) = more.strip_prefix("tip: ") {
+            line.push_str("; ");
+            line.push_str(tip);
+        } else {
+            line.push_str(if listed == 0 { " " } else { ", " });
+            line.push_str(more);
+            listed += 1;
+        }
+    }
+    line.push_str(" (see --help)");
+    line
 }
