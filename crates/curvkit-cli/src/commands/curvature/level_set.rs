@@ -92,6 +92,11 @@ fn read(args: &CurvatureArgs, format: GridFormat) -> Result<Grid, Failure> {
             let spacing = ls.npy_spacing.ok_or_else(|| {
                 Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)")
             })?;
+            if !(spacing.is_finite() && spacing > 0.0) {
+                return Err(Failure::usage(format!(
+                    "--npy-spacing must be a positive number, got {spacing}"
+                )));
+            }
             let origin = ls.npy_origin.unwrap_or_else(Vec3::zeros);
             let axes = match ls.npy_axes {
                 NpyAxes::Xyz => npy::AxisOrder::Xyz,
