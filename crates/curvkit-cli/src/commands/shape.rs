@@ -40,7 +40,8 @@ pub struct GridArgs {
     /// Narrow-band half-width in voxels: points within BAND·Δx of the surface hold the signed
     /// distance, the others ±BAND·Δx (what a narrow-band level set stores outside its band).
     /// The curvature stencils need at least 2.
-    #[arg(long, default_value_t = 3, value_name = "VOXELS")]
+    #[arg(long, default_value_t = 3, value_name = "VOXELS", allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(2..))]
     pub band: u32,
     /// Write the shape's implicit function (e.g. |x|² − R² for a sphere) instead of its signed
     /// distance, unclipped: a level set that is not a distance function, on which the
@@ -191,16 +192,17 @@ fn grid2(shape: &dyn Shape2, grid: &GridArgs) -> curvkit::Result<DenseGrid2> {
     }
 }
 
-/// Bad parameters are usage errors (exit 2); anything else is a failure (exit 1).
-fn generation_failure(error: curvkit::Error) -> Failure {
+/// Bad parameters are usage errors (exit 2); anything else is a failure (exit 1) of the grid
+/// meant for `output`, named so the one stderr line says which run failed.
+fn generation_failure(output: &Path, error: curvkit::Error) -> Failure {
     match error {
         curvkit::Error::InvalidParameter { .. } => Failure::usage(error),
-        other => Failure::general(other),
+        other => Failure::file(output, other),
     }
 }
 
 fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
-    let dense = grid3(shape, grid).map_err(generation_failure)?;
+    let dense = grid3(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
     let path = &grid.output;
@@ -226,7 +228,7 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
 }
 
 fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
-    let dense = grid2(shape, grid).map_err(generation_failure)?;
+    let dense = grid2(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
     let path = &grid.output;
