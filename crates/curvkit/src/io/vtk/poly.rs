@@ -238,7 +238,9 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
     cells("Verts", verts)?;
     let polys = count(piece, "NumberOfPolys")?;
     let (connectivity, offsets) = cells("Polys", polys)?;
-    let mut triangles = Vec::with_capacity(polys);
+    // Sized by the offsets read, not by NumberOfPolys: a file may declare 10¹² polygons and
+    // hold no <Polys> at all.
+    let mut triangles = Vec::with_capacity(offsets.len());
     let mut start = 0.0;
     for &end in &offsets {
         if end - start != 3.0 {
@@ -255,7 +257,10 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
             ));
         };
         let tri = [a, b, c];
-        if tri.iter().any(|&i| !(0.0..n as f64).contains(&i)) {
+        if tri
+            .iter()
+            .any(|&i| !(0.0..n as f64).contains(&i) || i.fract() != 0.0)
+        {
             return Err(Error::format(FORMAT, "triangle index out of range"));
         }
         triangles.push(tri.map(|i| i as u32));
@@ -267,4 +272,46 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
         vertex_count: verts,
         triangles,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three points, ascii, with `piece` attributes and `polys` (a <Polys> element or nothing).
+    fn vtp(piece: &str, polys: &str) -> String {
+        format!(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\">\n<PolyData>\n\
+             <Piece NumberOfPoints=\"3\" {piece}>\n<Points><DataArray type=\"Float64\" \
+             NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0</DataArray></Points>\n\
+             {polys}</Piece>\n</PolyData>\n</VTKFile>\n"
+        )
+    }
+
+    fn polys(connectivity: &str, offsets: &str) -> String {
+        format!(
+            "<Polys><DataArray type=\"Float64\" Name=\"connectivity\" format=\"ascii\">\
+             {connectivity}</DataArray><DataArray type=\"Float64\" Name=\"offsets\" \
+             format=\"ascii\">{offsets}</DataArray></Polys>\n"
+        )
+    }
+
+    #[test]
+    fn declared_polygon_count_is_not_allocated_up_front() {
+        let text = vtp("NumberOfPolys=\"1000000000000\"", "");
+        let poly = parse_poly_data(text.as_bytes()).unwrap();
+        assert!(poly.triangles.is_empty());
+        let one = vtp("NumberOfPolys=\"1\"", &polys("0 1 2", "3"));
+        assert_eq!(
+            parse_poly_data(one.as_bytes()).unwrap().triangles,
+            [[0, 1, 2]]
+        );
+    }
+
+    #[test]
+    fn fractional_triangle_indices_are_refused() {
+        let text = vtp("NumberOfPolys=\"1\"", &polys("0 1.5 2", "3"));
+        let message = parse_poly_data(text.as_bytes()).unwrap_err().to_string();
+        assert!(message.contains("triangle index"), "{message}");
+    }
 }
