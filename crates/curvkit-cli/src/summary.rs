@@ -18,18 +18,36 @@ pub struct Stats {
 impl Stats {
     /// `None` when there are no values.
     pub fn of(values: impl Iterator<Item = f64>) -> Option<Stats> {
-        let (mut min, mut max, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+        // A running mean: a plain sum of values near f64::MAX would overflow to inf.
+        let (mut min, mut max, mut mean, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
         for v in values {
             min = min.min(v);
             max = max.max(v);
-            sum += v;
             n += 1;
+            mean += (v - mean) / n as f64;
         }
-        (n > 0).then(|| Stats {
-            min,
-            mean: sum / n as f64,
-            max,
-        })
+        (n > 0).then_some(Stats { min, mean, max })
+    }
+}
+
+/// `v` with six decimals where that shows it (1e-4 ≤ |v| < 1e9, or 0), otherwise in scientific
+/// notation: curvatures of a mesh in metres or of a grid with Δx = 1e-300 would print as
+/// `0.000000` or as hundreds of digits.
+pub fn number(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.6e}")
+    }
+}
+
+/// `v` as Rust prints it where that is short (1e-4 ≤ |v| < 1e9, or 0), otherwise in scientific
+/// notation: for spacings and coordinates in one-line descriptions.
+pub fn short(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -75,8 +93,10 @@ impl<'a> Summary<'a> {
             Some(s) => {
                 let _ = writeln!(
                     out,
-                    "{label:<10} min {:<12.6} mean {:<12.6} max {:.6}",
-                    s.min, s.mean, s.max
+                    "{label:<10} min {:<12} mean {:<12} max {}",
+                    number(s.min),
+                    number(s.mean),
+                    number(s.max)
                 );
             }
             None => {
@@ -167,6 +187,18 @@ mod tests {
             text.contains("time       1.500 s (estimate 1.500 s)"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn extreme_values_print_in_scientific_notation() {
+        assert_eq!(number(0.5), "0.500000");
+        assert_eq!(number(0.0), "0.000000");
+        assert_eq!(number(1e-38), "1.000000e-38");
+        assert_eq!(number(-2.5e40), "-2.500000e40");
+        assert_eq!(short(0.25), "0.25");
+        assert_eq!(short(1e-300), "1e-300");
+        let s = Stats::of([f64::MAX, f64::MAX].into_iter()).unwrap();
+        assert_eq!(s.mean, f64::MAX);
     }
 
     #[test]

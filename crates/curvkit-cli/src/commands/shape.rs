@@ -18,6 +18,7 @@ use curvkit::{Vec2, Vec3};
 use super::{parse_vec2, parse_vec3};
 use crate::failure::{Failure, ForFile};
 use crate::output::{VtkArgs, extension};
+use crate::summary::short;
 
 /// Name of the level-set array in the files `curvkit shape` writes.
 pub const ARRAY_NAME: &str = "phi";
@@ -223,7 +224,12 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
     }
     Ok(format!(
         "{}×{}×{} points from ({}, {}, {})",
-        dims[0], dims[1], dims[2], origin.x, origin.y, origin.z
+        dims[0],
+        dims[1],
+        dims[2],
+        short(origin.x),
+        short(origin.y),
+        short(origin.z)
     ))
 }
 
@@ -245,7 +251,10 @@ fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
     }
     Ok(format!(
         "{}×{} points from ({}, {})",
-        dims[0], dims[1], origin.x, origin.y
+        dims[0],
+        dims[1],
+        short(origin.x),
+        short(origin.y)
     ))
 }
 
@@ -324,7 +333,7 @@ pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
         println!(
             "wrote {}: {name}, {what}, {described}, Δx = {} ({:.3} s)",
             display(&grid.output),
-            grid.spacing,
+            short(grid.spacing),
             start.elapsed().as_secs_f64()
         );
     }

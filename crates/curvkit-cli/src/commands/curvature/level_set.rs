@@ -14,6 +14,7 @@ use super::{CurvatureArgs, Method, Outcome};
 use crate::commands::parse_vec3;
 use crate::failure::{Failure, ForFile};
 use crate::progress::BarProgress;
+use crate::summary::short;
 
 /// File formats of level-set grids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,7 +157,7 @@ pub fn run(
                 format!(
                     "{} ({nx}×{ny}×{nz} grid, Δx = {})",
                     path.display(),
-                    g.spacing()
+                    short(g.spacing())
                 ),
             )
         }
@@ -168,7 +169,7 @@ pub fn run(
                 format!(
                     "{} ({nx}×{ny} 2D grid, Δx = {})",
                     path.display(),
-                    g.spacing()
+                    short(g.spacing())
                 ),
             )
         }
