@@ -311,6 +311,17 @@ fn shape_options_out_of_range_are_one_line_usage_errors() {
     fails(&sphere(&["--radius", "1", "--band", "-1"]), 2, &["--band"]);
     fails(&sphere(&["--radius", "1", "--band", "0"]), 2, &["--band"]);
     fails(&sphere(&[]), 2, &["--radius"]);
+    // Dense grids past 2 GiB are refused before anything is allocated (this one is 33 GiB).
+    fails(
+        &sphere(&["--radius", "200", "--spacing", "0.25"]),
+        2,
+        &["--spacing 0.25", "GiB", "coarser"],
+    );
+    fails(
+        &sphere(&["--radius", "1", "--spacing", "1e-6"]),
+        2,
+        &["coarser"],
+    );
     // Not a parameter problem but still one line that names the output.
     fails(
         &sphere(&["--radius", "1e300", "--spacing", "1e299"]),

@@ -202,7 +202,48 @@ fn generation_failure(output: &Path, error: curvkit::Error) -> Failure {
     }
 }
 
+/// The most grid points `curvkit shape` writes: 2²⁸ (645³), 2 GiB of f64 in memory and about as
+/// much on disk — ample for test shapes. The library's own limit (2³² cells) is for sparse grids; this command always
+/// writes the dense grid, and past this size an allocation failure would abort the process
+/// instead of explaining.
+const MAX_WRITTEN_POINTS: f64 = (1u64 << 28) as f64;
+
+/// Refuses a grid over the box `min`–`max` that would exceed [`MAX_WRITTEN_POINTS`], counting
+/// the band margin and tile rounding the generator adds, before anything is allocated.
+fn check_written_size(min: &[f64], max: &[f64], grid: &GridArgs) -> Result<(), Failure> {
+    let margin = 2.0 * (f64::from(grid.band) + 2.0) + 8.0;
+    let per_axis: Vec<f64> = min
+        .iter()
+        .zip(max)
+        .map(|(lo, hi)| ((hi - lo) / grid.spacing).ceil() + margin)
+        .collect();
+    let points: f64 = per_axis.iter().product();
+    if points.is_finite() && points <= MAX_WRITTEN_POINTS {
+        return Ok(());
+    }
+    let sides: Vec<String> = per_axis.iter().map(|n| summary_count(*n)).collect();
+    Err(Failure::usage(format!(
+        "--spacing {} makes a grid of about {} points ({} GiB), more than the {} points \
+         (2 GiB) curvkit shape writes; use a coarser spacing",
+        short(grid.spacing),
+        sides.join("×"),
+        summary_count(points * 8.0 / f64::from(1u32 << 30)),
+        summary_count(MAX_WRITTEN_POINTS)
+    )))
+}
+
+/// A count for a message: whole numbers as such, huge ones in scientific notation.
+fn summary_count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.1e}")
+    }
+}
+
 fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
+    let (min, max) = shape.bounds();
+    check_written_size(min.as_slice(), max.as_slice(), grid)?;
     let dense = grid3(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
@@ -234,6 +275,8 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
 }
 
 fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
+    let (min, max) = shape.bounds();
+    check_written_size(min.as_slice(), max.as_slice(), grid)?;
     let dense = grid2(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
