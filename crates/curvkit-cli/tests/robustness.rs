@@ -322,11 +322,11 @@ fn shape_options_out_of_range_are_one_line_usage_errors() {
         2,
         &["coarser"],
     );
-    // Not a parameter problem but still one line that names the output.
+    // |p| of a point near a sphere of radius 1e300 overflows: refused as a parameter.
     fails(
         &sphere(&["--radius", "1e300", "--spacing", "1e299"]),
-        1,
-        &["out.vti"],
+        2,
+        &["radius", "1e±100"],
     );
 }
 

@@ -141,22 +141,31 @@ pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactC
     }
 }
 
+/// The sizes and coordinates shapes accept: within 10^±100, so that squares, sums of squares
+/// (distances) and curvatures such as 1/R² stay finite and non-zero in f64. A sphere of radius
+/// 1e300 had |p| overflow to inf at every grid point; one of radius 1e-200 had K = inf.
+const MAGNITUDE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
 fn require_positive(name: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
+    if MAGNITUDE.contains(&value) {
         Ok(value)
     } else {
         Err(Error::parameter(
             name,
-            format!("must be a positive finite number, got {value}"),
+            format!("must be a positive finite number within 1e±100, got {value}"),
         ))
     }
 }
 
+/// A position: finite, every coordinate at most 1e100 in magnitude (see [`MAGNITUDE`]).
 fn require_finite_vector(name: &'static str, v: &[f64]) -> Result<()> {
-    if v.iter().all(|x| x.is_finite()) {
+    if v.iter().all(|x| x.abs() <= *MAGNITUDE.end()) {
         Ok(())
     } else {
-        Err(Error::parameter(name, format!("must be finite, got {v:?}")))
+        Err(Error::parameter(
+            name,
+            format!("must be finite, each coordinate within ±1e100, got {v:?}"),
+        ))
     }
 }
 

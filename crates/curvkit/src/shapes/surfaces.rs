@@ -79,7 +79,12 @@ pub struct Plane {
 impl Plane {
     pub fn new(point: Vec3, normal: Vec3, half_extent: f64) -> Result<Self> {
         require_finite_vector("point", point.as_slice())?;
-        require_finite_vector("normal", normal.as_slice())?;
+        if !normal.iter().all(|x| x.is_finite()) {
+            return Err(Error::parameter(
+                "normal",
+                format!("must be finite, got {normal:?}"),
+            ));
+        }
         // Scaled by its largest component first: the norm of (1e200, 1e200, 0) overflows to
         // inf and that of (1e-320, 0, 0) underflows to 0, yet both are valid directions.
         let largest = normal.amax();
@@ -321,10 +326,10 @@ pub struct Saddle {
 
 impl Saddle {
     pub fn new(c: f64, half_extent: f64) -> Result<Self> {
-        if !c.is_finite() || c == 0.0 {
+        if !super::MAGNITUDE.contains(&c.abs()) {
             return Err(Error::parameter(
                 "c",
-                format!("must be finite and non-zero, got {c}"),
+                format!("must be finite and non-zero, |c| within 1e±100, got {c}"),
             ));
         }
         Ok(Saddle {
@@ -413,6 +418,21 @@ mod tests {
     use super::*;
 
     /// A normal whose squared length overflows or underflows f64 is still a direction.
+    /// Sizes whose squares or reciprocal squares leave f64 are refused, not turned into
+    /// infinite distances or curvatures.
+    #[test]
+    fn sizes_beyond_1e100_are_refused() {
+        assert!(Sphere::new(Vec3::zeros(), 1e300).is_err());
+        assert!(Sphere::new(Vec3::zeros(), 1e-200).is_err());
+        assert!(Sphere::new(Vec3::new(1e200, 0.0, 0.0), 1.0).is_err());
+        assert!(Saddle::new(1e200, 1.0).is_err());
+        assert!(Torus::new(1e150, 1.0).is_err());
+        let big = Sphere::new(Vec3::new(1e99, 0.0, 0.0), 1e99).unwrap();
+        let k = big.curvature_at(Vec3::new(2e99, 0.0, 0.0)).gaussian;
+        assert!(k.is_finite() && k > 0.0, "{k}");
+        assert!(big.signed_distance(Vec3::zeros()).is_finite());
+    }
+
     #[test]
     fn plane_normal_of_extreme_magnitude_is_unit() {
         for (normal, expected) in [
