@@ -14,6 +14,7 @@ use super::{CurvatureArgs, Method, Outcome};
 use crate::commands::parse_vec3;
 use crate::failure::{Failure, ForFile};
 use crate::progress::BarProgress;
+use crate::summary::short;
 
 /// File formats of level-set grids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,6 +93,11 @@ fn read(args: &CurvatureArgs, format: GridFormat) -> Result<Grid, Failure> {
             let spacing = ls.npy_spacing.ok_or_else(|| {
                 Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)")
             })?;
+            if !(spacing.is_finite() && spacing > 0.0) {
+                return Err(Failure::usage(format!(
+                    "--npy-spacing must be a positive number, got {spacing}"
+                )));
+            }
             let origin = ls.npy_origin.unwrap_or_else(Vec3::zeros);
             let axes = match ls.npy_axes {
                 NpyAxes::Xyz => npy::AxisOrder::Xyz,
@@ -151,7 +157,7 @@ pub fn run(
                 format!(
                     "{} ({nx}×{ny}×{nz} grid, Δx = {})",
                     path.display(),
-                    g.spacing()
+                    short(g.spacing())
                 ),
             )
         }
@@ -163,7 +169,7 @@ pub fn run(
                 format!(
                     "{} ({nx}×{ny} 2D grid, Δx = {})",
                     path.display(),
-                    g.spacing()
+                    short(g.spacing())
                 ),
             )
         }
