@@ -7,4 +7,5 @@ pub mod off;
 pub mod ply;
 pub mod point_formats;
 pub mod stl;
+mod text;
 pub mod vtk;

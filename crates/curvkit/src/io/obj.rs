@@ -22,7 +22,17 @@ pub struct ObjData {
 
 /// Reads an OBJ file.
 pub fn read_obj(path: &Path) -> Result<ObjData> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_obj_bytes(&bytes)
+}
+
+/// Parses OBJ bytes. Lines are decoded one by one: a non-UTF-8 byte in a comment or in a line
+/// curvkit ignores (a Latin-1 group or material name) is replaced, one in a `v` or `f` line is
+/// an error naming the line.
+pub fn parse_obj_bytes(bytes: &[u8]) -> Result<ObjData> {
+    let text = super::text::decode_lines(bytes, FMT, |l| {
+        matches!(l.split_ascii_whitespace().next(), Some("v" | "f"))
+    })?;
     parse_obj(&text)
 }
 
@@ -131,5 +141,16 @@ g side\nusemtl x\nf 1/1/1 2/2/1 3//1 4\nf -4 -2 -1\n";
         assert!(parse_obj("v 0 0 0\nf 1 0 1\n").is_err());
         assert!(parse_obj("v 0 0 0\nv 1 0 0\nf 1 2\n").is_err());
         assert!(parse_obj("v 0 0 0\nf a b c\n").is_err());
+    }
+
+    #[test]
+    fn latin1_comments_are_read_and_bad_bytes_in_data_name_the_line() {
+        let d =
+            parse_obj_bytes(b"# caf\xe9\ng gr\xfcn\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert_eq!(d.faces.len(), 1);
+        let e = parse_obj_bytes(b"v 0 0 0\nv 1 \xe9 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2") && !e.contains("stream"), "{e}");
     }
 }

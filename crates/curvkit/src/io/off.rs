@@ -23,7 +23,28 @@ pub struct OffData {
 
 /// Reads an OFF file.
 pub fn read_off(path: &Path) -> Result<OffData> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_off_bytes(&bytes)
+}
+
+/// Parses OFF bytes. `OFF BINARY` is refused as unsupported before its binary body is looked
+/// at; other lines are decoded one by one, a non-UTF-8 byte in a `#` comment replaced, one in a
+/// data line an error naming the line.
+pub fn parse_off_bytes(bytes: &[u8]) -> Result<OffData> {
+    let first = bytes
+        .split(|&b| b == b'\n')
+        .map(|l| l.split(|&b| b == b'#').next().unwrap_or(&[]))
+        .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
+        .unwrap_or(&[]);
+    let mut words = first
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|w| !w.is_empty());
+    if words.next().is_some_and(|k| k.ends_with(b"OFF")) && words.next() == Some(b"BINARY") {
+        return Err(Error::Unsupported(
+            "binary OFF; convert it to ASCII OFF".into(),
+        ));
+    }
+    let text = super::text::decode_lines(bytes, FMT, |_| true)?;
     parse_off(&text)
 }
 
@@ -117,14 +138,35 @@ pub fn parse_off(text: &str) -> Result<OffData> {
         }
         corners.clear();
         for _ in 0..k {
-            let v = w
-                .next()
-                .and_then(|s| s.parse::<usize>().ok())
-                .ok_or_else(|| Error::format_at(FMT, "face line has too few indices", at()))?;
+            let token = w.next().ok_or_else(|| {
+                Error::format_at(
+                    FMT,
+                    format!("face {f} declares {k} corners but lists fewer"),
+                    at(),
+                )
+            })?;
+            let v = match token.parse::<i64>() {
+                Ok(v) if v < 0 => {
+                    return Err(Error::format_at(
+                        FMT,
+                        format!("face {f} has negative vertex index {v}"),
+                        at(),
+                    ));
+                }
+                Ok(v) => usize::try_from(v).unwrap_or(usize::MAX),
+                Err(_) if token.bytes().all(|b| b.is_ascii_digit()) => usize::MAX,
+                Err(_) => {
+                    return Err(Error::format_at(
+                        FMT,
+                        format!("face {f} has vertex index `{token}`, not an integer"),
+                        at(),
+                    ));
+                }
+            };
             if v >= nv {
                 return Err(Error::format_at(
                     FMT,
-                    format!("face {f} refers to vertex {v} but there are {nv}"),
+                    format!("face {f} refers to vertex {token}, outside 0..{nv}"),
                     at(),
                 ));
             }
@@ -203,5 +245,35 @@ mod tests {
         );
         assert!(parse_off("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n").is_err());
         assert!(parse_off("OFF\n1 0 0\n0 x 0\n").is_err());
+    }
+
+    #[test]
+    fn negative_and_out_of_range_indices_say_so_with_the_line() {
+        let tri = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n";
+        let e = parse_off(&format!("{tri}3 0 2 -4\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("negative") && e.contains("line 6"), "{e}");
+        let e = parse_off(&format!("{tri}3 0 2 99999999999999999999\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("refers to vertex") && e.contains("line 6"),
+            "{e}"
+        );
+        let e = parse_off(&format!("{tri}3 0 2\n")).unwrap_err().to_string();
+        assert!(e.contains("fewer") && e.contains("line 6"), "{e}");
+    }
+
+    #[test]
+    fn latin1_comments_binary_off_and_bad_data_bytes() {
+        let d = parse_off_bytes(b"OFF # caf\xe9\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
+        assert_eq!(d.faces.len(), 1);
+        let e = parse_off_bytes(b"OFF BINARY\n\x00\x00\x00\x03\xff\xfe").unwrap_err();
+        assert!(matches!(e, Error::Unsupported(_)), "{e}");
+        let e = parse_off_bytes(b"OFF\n3 1 0\n0 0 0\n1 \xe9 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 4"), "{e}");
     }
 }

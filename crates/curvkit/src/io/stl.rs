@@ -137,9 +137,29 @@ fn raw_corners(bytes: &[u8]) -> Result<Vec<Vec3>> {
     // Binary files may start with `solid` too; one that is not text is a damaged binary file.
     let text = std::str::from_utf8(bytes).map_err(|_| size_mismatch())?;
     let mut out = Vec::new();
+    // A file cut short (a failed download, a full disk) still parses up to the cut; only the
+    // closing keywords show that it ended where its writer meant it to.
+    let mut open_facet: Option<usize> = None;
+    let mut ended = false;
     for (n, line) in text.lines().enumerate() {
         let mut w = line.split_ascii_whitespace();
-        if w.next() == Some("vertex") {
+        let key = w.next();
+        match key {
+            Some("facet") => {
+                if let Some(f) = open_facet {
+                    return Err(Error::format_at(
+                        FMT,
+                        format!("facet opened at line {f} has no `endfacet`"),
+                        format!("line {}", n + 1),
+                    ));
+                }
+                open_facet = Some(n + 1);
+            }
+            Some("endfacet") => open_facet = None,
+            Some("endsolid") => ended = true,
+            _ => {}
+        }
+        if key == Some("vertex") {
             let mut c = [0.0; 3];
             for slot in &mut c {
                 *slot = w
@@ -155,6 +175,19 @@ fn raw_corners(bytes: &[u8]) -> Result<Vec<Vec3>> {
             }
             out.push(Vec3::new(c[0], c[1], c[2]));
         }
+    }
+    if let Some(f) = open_facet {
+        return Err(Error::format_at(
+            FMT,
+            "ASCII STL is truncated: facet has no `endfacet`",
+            format!("line {f}"),
+        ));
+    }
+    if !ended {
+        return Err(Error::format(
+            FMT,
+            "ASCII STL is truncated: no `endsolid` at the end",
+        ));
     }
     if out.len() % 3 != 0 {
         return Err(Error::format(
@@ -226,5 +259,28 @@ mod tests {
         assert!(parse_stl(b"hello", WeldTolerance::Exact).is_err());
         assert!(parse_stl(b"solid x\nvertex 0 0 0\nendsolid\n", WeldTolerance::Exact).is_err());
         assert!(parse_stl(b"solid x\nendsolid\n", WeldTolerance::Exact).is_err());
+    }
+
+    #[test]
+    fn ascii_cut_mid_facet_or_without_endsolid_is_truncated() {
+        let mut text = String::from("solid t\n");
+        for t in tetra() {
+            text.push_str("facet normal 0 0 0\nouter loop\n");
+            for p in t {
+                text.push_str(&format!("vertex {} {} {}\n", p.x, p.y, p.z));
+            }
+            text.push_str("endloop\nendfacet\n");
+        }
+        let cut = format!("{text}fac");
+        let e = parse_stl(cut.as_bytes(), WeldTolerance::Exact).unwrap_err();
+        assert!(e.to_string().contains("truncated"), "{e}");
+        let mid = &text[..text.len() - 30];
+        let e = parse_stl(mid.as_bytes(), WeldTolerance::Exact).unwrap_err();
+        assert!(
+            e.to_string().contains("truncated") && e.to_string().contains("line"),
+            "{e}"
+        );
+        text.push_str("endsolid t\n");
+        assert!(parse_stl(text.as_bytes(), WeldTolerance::Exact).is_ok());
     }
 }
