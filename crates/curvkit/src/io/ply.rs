@@ -256,6 +256,8 @@ fn parse_header(bytes: &[u8]) -> Result<Header> {
         .map_err(|_| Error::format(FMT, "header is not valid text"))?;
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
+    let mut seen_properties: std::collections::HashSet<(usize, String)> =
+        std::collections::HashSet::new();
     for (n, line) in text.lines().enumerate().skip(1) {
         let at = || format!("header line {}", n + 1);
         let mut words = line.split_ascii_whitespace();
@@ -293,6 +295,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header> {
                 });
             }
             Some("property") => {
+                let element_index = elements.len();
                 let element = elements
                     .last_mut()
                     .ok_or_else(|| Error::format_at(FMT, "property before any element", at()))?;
@@ -318,6 +321,17 @@ fn parse_header(bytes: &[u8]) -> Result<Header> {
                 let name = words
                     .next()
                     .ok_or_else(|| Error::format_at(FMT, "property without a name", at()))?;
+                // A repeated name would make one column shadow the other silently.
+                if !seen_properties.insert((element_index, name.to_string())) {
+                    return Err(Error::format_at(
+                        FMT,
+                        format!(
+                            "property `{name}` is declared twice in element `{}`",
+                            element.name
+                        ),
+                        at(),
+                    ));
+                }
                 element.properties.push(Property {
                     name: name.to_string(),
                     kind,
@@ -454,7 +468,13 @@ fn push_polygon(
     }
     let mut idx = [0u32; 3];
     let check = |c: f64| -> Result<u32> {
-        if c >= 0.0 && (c as usize) < vertices && c <= f64::from(u32::MAX) && c.fract() == 0.0 {
+        if !c.is_finite() || c.fract() != 0.0 {
+            Err(Error::format_at(
+                FMT,
+                format!("vertex index {c} is not an integer"),
+                format!("face {face}"),
+            ))
+        } else if c >= 0.0 && (c as usize) < vertices && c <= f64::from(u32::MAX) {
             Ok(c as u32)
         } else {
             Err(Error::format_at(
@@ -928,6 +948,19 @@ end_header\n1 2 3 0 0 1\n4 5 6 1 0 0\n";
         assert_eq!(d.positions.len(), 2);
         assert!(d.faces.is_empty());
         assert_eq!(d.normals.unwrap()[1], Vec3::x());
+    }
+
+    #[test]
+    fn fractional_index_and_repeated_property_are_named() {
+        let frac = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n\
+property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n\
+end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n";
+        let e = parse_ply(frac).unwrap_err().to_string();
+        assert!(e.contains("not an integer") && e.contains("face 0"), "{e}");
+        let twice = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
+property float y\nproperty float x\nproperty float z\nend_header\n0 0 0 0\n";
+        let e = parse_ply(twice).unwrap_err().to_string();
+        assert!(e.contains("declared twice") && e.contains("`x`"), "{e}");
     }
 
     #[test]
