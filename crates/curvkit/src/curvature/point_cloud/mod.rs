@@ -2,7 +2,7 @@
 //!
 //! The pipeline for every point `p`:
 //! 1. its neighbourhood ([`Neighbourhood`]: k nearest, a radius, or k within a radius) from one
-//!    k-d tree ([`NeighbourIndex`]);
+//!    index ([`NeighbourIndex`]: a cell grid for k nearest, a k-d tree otherwise);
 //! 2. a PCA normal ([`pca_normals`]) given a consistent sign ([`Orientation`]; outward on
 //!    closed surfaces by default);
 //! 3. a least-squares jet of degree 2–4 of the height function over the tangent plane

@@ -1,18 +1,23 @@
 //! Neighbourhoods of every point of a cloud: k nearest, fixed radius, or k nearest within a
 //! radius cap.
 //!
-//! One k-d tree ([kiddo](https://docs.rs/kiddo) 6, immutable Eytzinger layout, built in
-//! parallel) answers every query; [`NeighbourIndex`] keeps it so that several neighbourhood
-//! sizes (multi-scale curvature, a smaller graph for orientation) reuse one build. Queries run in
-//! parallel over fixed chunks of points and are concatenated in point order, so the result does
-//! not depend on the number of threads.
+//! k-nearest queries of all points run on a uniform cell grid ([`Grid`]: counting sort into
+//! cells, shell-by-shell search, exact); radius queries, and clouds a grid does not fit (all
+//! points in a few cells: identical points, a huge box holding few points), use a k-d tree
+//! ([kiddo](https://docs.rs/kiddo) 6, immutable Eytzinger layout, built in parallel on first
+//! need). [`NeighbourIndex`] keeps both so that several neighbourhood sizes (multi-scale
+//! curvature, a smaller graph for orientation) reuse one build. Queries run in parallel over
+//! fixed chunks of points and rows are gathered back to point order, so the result does not
+//! depend on the number of threads.
 //!
 //! Every neighbourhood contains the point itself (at distance 0) and is sorted by distance, so a
-//! k-nearest list of size `k_max` holds every smaller k-nearest list as a prefix. Per query, the
-//! only allocation is the small result vector kiddo's k-nearest query returns; radius queries
-//! stream into a per-chunk buffer through kiddo's unsorted visitor.
+//! k-nearest list of size `k_max` holds every smaller k-nearest list as a prefix. Grid rows
+//! break distance ties by point index. Grid queries allocate nothing per query; the tree's
+//! k-nearest query returns a small vector, and radius queries stream into a per-chunk buffer
+//! through kiddo's unsorted visitor.
 
 use std::num::NonZeroUsize;
+use std::sync::OnceLock;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
@@ -127,45 +132,77 @@ impl Neighbours {
     }
 }
 
-enum Tree {
-    Plane(ImmutableKdTree<f64, 2>, Vec<[f64; 2]>),
-    Space(ImmutableKdTree<f64, 3>, Vec<[f64; 3]>),
+/// The points of one dimension with their search structures.
+struct Inner<const D: usize> {
+    pts: Vec<[f64; D]>,
+    /// Answers `Nearest` queries where it fits the data.
+    grid: Option<Grid<D>>,
+    /// Built on first use: radius queries, and k-nearest queries where there is no grid.
+    tree: OnceLock<ImmutableKdTree<f64, D>>,
 }
 
-/// A k-d tree over a cloud's points, built once and queried for any [`Neighbourhood`].
+impl<const D: usize> Inner<D> {
+    fn new(pts: Vec<[f64; D]>) -> Self {
+        let grid = Grid::build(&pts);
+        Inner {
+            pts,
+            grid,
+            tree: OnceLock::new(),
+        }
+    }
+
+    fn tree(&self) -> Result<&ImmutableKdTree<f64, D>> {
+        if let Some(tree) = self.tree.get() {
+            return Ok(tree);
+        }
+        let tree = ImmutableKdTree::new_from_slice_parallel(&self.pts)
+            .map_err(|e| Error::InvalidInput(format!("k-d tree construction: {e}")))?;
+        Ok(self.tree.get_or_init(|| tree))
+    }
+
+    fn query(&self, hood: &Neighbourhood, progress: &dyn Progress) -> Result<Neighbours> {
+        if let (Neighbourhood::Nearest { k }, Some(grid)) = (*hood, &self.grid) {
+            return Ok(grid_nearest(grid, k, progress));
+        }
+        Ok(query_all(self.tree()?, &self.pts, hood, progress))
+    }
+}
+
+enum Index {
+    Plane(Inner<2>),
+    Space(Inner<3>),
+}
+
+/// The search structures over a cloud's points, built once and queried for any
+/// [`Neighbourhood`]: a uniform cell grid for k-nearest queries (see [`Grid`]), a k-d tree for
+/// radius queries and for data a grid does not fit.
 pub struct NeighbourIndex {
-    tree: Tree,
+    index: Index,
 }
 
 /// Points per parallel task: large enough to amortise scheduling, small enough to balance.
 const CHUNK: usize = 2048;
 
 impl NeighbourIndex {
-    /// Builds the tree (in parallel for large clouds).
+    /// Builds the cell grid (the k-d tree follows on first need).
     pub fn build(cloud: &PointCloud) -> Result<Self> {
         let flat = cloud.positions_flat();
-        let tree = match cloud.dimension() {
-            2 => {
-                let pts: Vec<[f64; 2]> = flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-                let tree = ImmutableKdTree::new_from_slice_parallel(&pts)
-                    .map_err(|e| Error::InvalidInput(format!("k-d tree construction: {e}")))?;
-                Tree::Plane(tree, pts)
-            }
-            _ => {
-                let pts: Vec<[f64; 3]> = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-                let tree = ImmutableKdTree::new_from_slice_parallel(&pts)
-                    .map_err(|e| Error::InvalidInput(format!("k-d tree construction: {e}")))?;
-                Tree::Space(tree, pts)
-            }
+        let index = match cloud.dimension() {
+            2 => Index::Plane(Inner::new(
+                flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+            )),
+            _ => Index::Space(Inner::new(
+                flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            )),
         };
-        Ok(NeighbourIndex { tree })
+        Ok(NeighbourIndex { index })
     }
 
-    /// Number of points in the tree.
+    /// Number of points in the index.
     pub fn len(&self) -> usize {
-        match &self.tree {
-            Tree::Plane(_, p) => p.len(),
-            Tree::Space(_, p) => p.len(),
+        match &self.index {
+            Index::Plane(i) => i.pts.len(),
+            Index::Space(i) => i.pts.len(),
         }
     }
 
@@ -179,13 +216,52 @@ impl NeighbourIndex {
     pub fn query(&self, hood: &Neighbourhood, progress: &dyn Progress) -> Result<Neighbours> {
         hood.validate()?;
         progress.start("neighbours", self.len() as u64);
-        let result = match &self.tree {
-            Tree::Plane(tree, pts) => query_all(tree, pts, hood, progress),
-            Tree::Space(tree, pts) => query_all(tree, pts, hood, progress),
+        let result = match &self.index {
+            Index::Plane(i) => i.query(hood, progress),
+            Index::Space(i) => i.query(hood, progress),
         };
         progress.finish();
-        Ok(result)
+        result
     }
+}
+
+/// k-nearest lists of every point from the grid. Queries run in cell order (neighbouring
+/// queries read the same cells) in fixed chunks; rows are gathered back to point order.
+fn grid_nearest<const D: usize>(grid: &Grid<D>, k: usize, progress: &dyn Progress) -> Neighbours {
+    let n = grid.pts.len();
+    let k = k.clamp(1, n);
+    let mut by_order = vec![0u32; n * k];
+    by_order
+        .par_chunks_mut(CHUNK * k)
+        .enumerate()
+        .for_each(|(c, out)| {
+            let mut buf = Vec::with_capacity(k + 1);
+            for (j, row) in out.chunks_exact_mut(k).enumerate() {
+                grid.nearest(c * CHUNK + j, row, &mut buf);
+            }
+            progress.advance((out.len() / k) as u64);
+        });
+    gather_rows(&by_order, &grid.ids, k)
+}
+
+/// Rows computed in the query order `order` (row `r` belongs to point `order[r]`), put back in
+/// point order.
+fn gather_rows(by_order: &[u32], order: &[u32], k: usize) -> Neighbours {
+    let n = order.len();
+    let mut rank = vec![0u32; n];
+    for (r, &i) in order.iter().enumerate() {
+        rank[i as usize] = r as u32;
+    }
+    let mut indices = vec![0u32; n * k];
+    indices
+        .par_chunks_mut(k)
+        .zip(rank.par_iter())
+        .for_each(|(row, &r)| {
+            let r = r as usize;
+            row.copy_from_slice(&by_order[r * k..r * k + k]);
+        });
+    let offsets = (0..=n).map(|i| i * k).collect();
+    Neighbours { offsets, indices }
 }
 
 fn query_all<const K: usize>(
@@ -219,20 +295,7 @@ fn query_all<const K: usize>(
                 }
                 progress.advance(ids.len() as u64);
             });
-        let mut rank = vec![0u32; n];
-        for (r, &i) in order.iter().enumerate() {
-            rank[i as usize] = r as u32;
-        }
-        let mut indices = vec![0u32; n * k];
-        indices
-            .par_chunks_mut(k)
-            .zip(rank.par_iter())
-            .for_each(|(row, &r)| {
-                let r = r as usize;
-                row.copy_from_slice(&by_order[r * k..r * k + k]);
-            });
-        let offsets = (0..=n).map(|i| i * k).collect();
-        return Neighbours { offsets, indices };
+        return gather_rows(&by_order, &order, k);
     }
     // Variable length: every chunk fills its own buffer, concatenated in chunk order.
     let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
@@ -344,11 +407,272 @@ fn put_self_first(row: &mut [u32], me: u32) {
     }
 }
 
+/// Target for the point-weighted mean cell occupancy (Σ count² / n): a handful of points per
+/// cell, so that the k = 20 neighbourhood of a surface sample spans about one shell of cells.
+const TARGET_OCCUPANCY: f64 = 6.0;
+/// Above this point-weighted occupancy (clustered or very anisotropic data, all points
+/// identical) the grid would degrade towards brute force, and the k-d tree answers instead.
+const MAX_OCCUPANCY: f64 = 64.0;
+/// The grid holds at most this many cells per point (memory stays linear in the cloud).
+const CELLS_PER_POINT: usize = 8;
+
+/// A uniform cell grid over the bounding box for all-points k-nearest queries.
+///
+/// Why a grid beats the k-d tree here: curvature clouds are surface samples of near-uniform
+/// density and every point is queried. A counting sort puts the points in cell order, so a
+/// query reads a few contiguous runs of memory (the cell and its shells) instead of walking
+/// the tree from the root, and queries in cell order touch the same cache lines. The search is
+/// exact: cells are visited shell by shell and it stops once the k-th distance is below the
+/// distance to the unexplored shell; a run of cells is skipped when its box is farther than the
+/// current k-th distance.
+struct Grid<const D: usize> {
+    lo: [f64; D],
+    h: f64,
+    dims: [usize; D],
+    strides: [usize; D],
+    /// `start[c]..start[c + 1]` are the cell-ordered positions of the points of cell `c`.
+    start: Vec<u32>,
+    /// Points in cell order (by index within a cell) and their original indices.
+    pts: Vec<[f64; D]>,
+    ids: Vec<u32>,
+}
+
+impl<const D: usize> Grid<D> {
+    /// Sizes and fills the grid, or `None` where a grid would not pay off (see
+    /// [`MAX_OCCUPANCY`]).
+    fn build(pts: &[[f64; D]]) -> Option<Self> {
+        let n = pts.len();
+        if n == 0 || n >= u32::MAX as usize {
+            return None;
+        }
+        let mut lo = [f64::INFINITY; D];
+        let mut hi = [f64::NEG_INFINITY; D];
+        for p in pts {
+            for a in 0..D {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let ext: [f64; D] = std::array::from_fn(|a| hi[a] - lo[a]);
+        let scale = ext.iter().fold(0.0f64, |m, &e| m.max(e));
+        let active: Vec<f64> = ext.iter().copied().filter(|&e| e > scale * 1e-9).collect();
+        if active.is_empty() || !scale.is_finite() {
+            return None;
+        }
+        let m = active.len() as f64;
+        let cap = (CELLS_PER_POINT * n + 64).min(u32::MAX as usize / 2) as f64;
+        let cells_of = |h: f64| ext.iter().map(|&e| (e / h).floor() + 1.0).product::<f64>();
+        // First guess: points filling the box; a surface sample then shows a higher occupancy
+        // and the cell shrinks as h^(m-1) would predict.
+        let mut h = (active.iter().product::<f64>() * TARGET_OCCUPANCY / n as f64).powf(1.0 / m);
+        let mut counts = Vec::new();
+        let mut keys = vec![0u32; n];
+        let mut dims = [1usize; D];
+        let mut strides = [1usize; D];
+        for round in 0..5 {
+            while cells_of(h) > cap {
+                h *= 1.05;
+            }
+            for a in 0..D {
+                dims[a] = (ext[a] / h).floor() as usize + 1;
+            }
+            for a in (0..D.saturating_sub(1)).rev() {
+                strides[a] = strides[a + 1] * dims[a + 1];
+            }
+            let total = strides[0] * dims[0];
+            keys.par_iter_mut()
+                .zip(pts.par_iter())
+                .for_each(|(key, p)| {
+                    let mut c = 0usize;
+                    for a in 0..D {
+                        let q = (((p[a] - lo[a]) / h) as usize).min(dims[a] - 1);
+                        c += q * strides[a];
+                    }
+                    *key = c as u32;
+                });
+            counts.clear();
+            counts.resize(total, 0u32);
+            for &key in &keys {
+                counts[key as usize] += 1;
+            }
+            let weighted = counts.iter().map(|&c| f64::from(c).powi(2)).sum::<f64>() / n as f64;
+            let capped = cells_of(h / 1.05) > cap;
+            if weighted <= 1.5 * TARGET_OCCUPANCY || capped || round == 4 {
+                if weighted > MAX_OCCUPANCY {
+                    return None;
+                }
+                break;
+            }
+            h *= (TARGET_OCCUPANCY / weighted).powf(1.0 / (m - 1.0).max(1.0));
+        }
+        // Counting sort, stable: within a cell, points keep index order.
+        let mut start = Vec::with_capacity(counts.len() + 1);
+        let mut acc = 0u32;
+        start.push(0);
+        for &c in &counts {
+            acc += c;
+            start.push(acc);
+        }
+        let mut fill = counts;
+        fill.copy_from_slice(&start[..start.len() - 1]);
+        let mut ids = vec![0u32; n];
+        for (i, &key) in keys.iter().enumerate() {
+            let slot = &mut fill[key as usize];
+            ids[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        let sorted = ids.par_iter().map(|&i| pts[i as usize]).collect();
+        Some(Grid {
+            lo,
+            h,
+            dims,
+            strides,
+            start,
+            pts: sorted,
+            ids,
+        })
+    }
+
+    fn cell_of(&self, p: &[f64; D]) -> [usize; D] {
+        std::array::from_fn(|a| (((p[a] - self.lo[a]) / self.h) as usize).min(self.dims[a] - 1))
+    }
+
+    /// The `k` nearest points of the point at cell-order position `s`, written to `row` (length
+    /// `k`, at most the number of points): the point itself first, then by distance, ties by
+    /// index. `buf` is scratch reused across queries.
+    fn nearest(&self, s: usize, row: &mut [u32], buf: &mut Vec<(f64, u32)>) {
+        let k = row.len();
+        let p = self.pts[s];
+        let me = self.ids[s];
+        let cc = self.cell_of(&p);
+        buf.clear();
+        // The point itself sorts before everything, duplicates included.
+        buf.push((-1.0, me));
+        // Tiny relative slack on the pruning bounds guards against rounding in cell boundaries.
+        let slack = 1.0 - 1e-9;
+        let max_shell = (0..D).map(|a| cc[a].max(self.dims[a] - 1 - cc[a])).max();
+        let max_shell = max_shell.unwrap_or(0);
+        for shell in 0..=max_shell {
+            let lo_c: [usize; D] = std::array::from_fn(|a| cc[a].saturating_sub(shell));
+            let hi_c: [usize; D] = std::array::from_fn(|a| (cc[a] + shell).min(self.dims[a] - 1));
+            // Odometer over the clipped shell box in the first D - 1 axes; along the last axis,
+            // either the whole run (prefix on the shell) or its two end cells.
+            let mut prefix = lo_c;
+            loop {
+                let on_shell = (0..D - 1).any(|a| prefix[a].abs_diff(cc[a]) == shell);
+                let last = D - 1;
+                let runs: [(usize, usize); 2] = if on_shell || shell == 0 {
+                    [(lo_c[last], hi_c[last]), (1, 0)]
+                } else {
+                    let a = (cc[last] >= shell).then(|| cc[last] - shell);
+                    let b = (cc[last] + shell < self.dims[last]).then(|| cc[last] + shell);
+                    match (a, b) {
+                        (Some(a), Some(b)) => [(a, a), (b, b)],
+                        (Some(a), None) => [(a, a), (1, 0)],
+                        (None, Some(b)) => [(b, b), (1, 0)],
+                        (None, None) => [(1, 0), (1, 0)],
+                    }
+                };
+                for (z0, z1) in runs {
+                    if z0 > z1 {
+                        continue;
+                    }
+                    if buf.len() == k {
+                        let mut gap2 = 0.0;
+                        for a in 0..D {
+                            let (c0, c1) = if a == last {
+                                (z0, z1)
+                            } else {
+                                (prefix[a], prefix[a])
+                            };
+                            let b0 = self.lo[a] + c0 as f64 * self.h;
+                            let b1 = self.lo[a] + (c1 + 1) as f64 * self.h;
+                            let g = (b0 - p[a]).max(p[a] - b1).max(0.0) * slack;
+                            gap2 += g * g;
+                        }
+                        if gap2 > buf[k - 1].0 {
+                            continue;
+                        }
+                    }
+                    let base: usize = (0..last).map(|a| prefix[a] * self.strides[a]).sum();
+                    let from = self.start[base + z0] as usize;
+                    let to = self.start[base + z1 + 1] as usize;
+                    for t in from..to {
+                        if t == s {
+                            continue;
+                        }
+                        let q = &self.pts[t];
+                        let mut d2 = 0.0;
+                        for a in 0..D {
+                            let d = q[a] - p[a];
+                            d2 += d * d;
+                        }
+                        insert(buf, k, (d2, self.ids[t]));
+                    }
+                }
+                // Next prefix (odometer over axes 0..D - 1).
+                let mut done = true;
+                let mut a = D - 1;
+                while a > 0 {
+                    a -= 1;
+                    if prefix[a] < hi_c[a] {
+                        prefix[a] += 1;
+                        done = false;
+                        break;
+                    }
+                    prefix[a] = lo_c[a];
+                }
+                if done {
+                    break;
+                }
+            }
+            if buf.len() == k {
+                // Distance from p to the nearest face of the explored box that has cells beyond.
+                let mut bound = f64::INFINITY;
+                for a in 0..D {
+                    if cc[a] > shell {
+                        let face = self.lo[a] + (cc[a] - shell) as f64 * self.h;
+                        bound = bound.min(p[a] - face);
+                    }
+                    if cc[a] + shell + 1 < self.dims[a] {
+                        let face = self.lo[a] + (cc[a] + shell + 1) as f64 * self.h;
+                        bound = bound.min(face - p[a]);
+                    }
+                }
+                let bound = bound.max(0.0) * slack;
+                if buf[k - 1].0 < bound * bound {
+                    break;
+                }
+            }
+        }
+        for (slot, hit) in row.iter_mut().zip(buf.iter()) {
+            *slot = hit.1;
+        }
+    }
+}
+
+/// Inserts `hit` into `buf`, sorted by (squared distance, index) and at most `k` long.
+#[inline]
+fn insert(buf: &mut Vec<(f64, u32)>, k: usize, hit: (f64, u32)) {
+    let less = |a: &(f64, u32), b: &(f64, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
+    if buf.len() == k {
+        if !less(&hit, &buf[k - 1]) {
+            return;
+        }
+        buf.pop();
+    }
+    let mut pos = buf.len();
+    while pos > 0 && less(&hit, &buf[pos - 1]) {
+        pos -= 1;
+    }
+    buf.insert(pos, hit);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::NoProgress;
     use crate::shapes::sample::SplitMix64;
+    use crate::{NoProgress, Vec3};
 
     /// Distances from point `i` to its listed neighbours, and the brute-force sorted distances.
     fn check(cloud: &PointCloud, nb: &Neighbours, hood: Neighbourhood) {
@@ -405,6 +729,74 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Exact rows: the point first, then by (distance, index), as the grid promises.
+    fn check_exact(flat: Vec<f64>, dim: u8, k: usize, expect_grid: bool) {
+        let cloud = PointCloud::from_flat(dim, flat).unwrap();
+        let index = NeighbourIndex::build(&cloud).unwrap();
+        let has_grid = match &index.index {
+            Index::Plane(i) => i.grid.is_some(),
+            Index::Space(i) => i.grid.is_some(),
+        };
+        assert_eq!(has_grid, expect_grid);
+        let nb = index
+            .query(&Neighbourhood::Nearest { k }, &NoProgress)
+            .unwrap();
+        let pts = cloud.points();
+        for i in 0..pts.len() {
+            let mut all: Vec<(f64, u32)> = (0..pts.len())
+                .filter(|&j| j != i)
+                .map(|j| ((pts[j] - pts[i]).norm_squared(), j as u32))
+                .collect();
+            all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut want = vec![i as u32];
+            want.extend(all.iter().take(k.min(pts.len()) - 1).map(|h| h.1));
+            if expect_grid {
+                assert_eq!(nb.of(i), &want[..], "point {i}");
+            } else {
+                assert_eq!(nb.of(i).len(), want.len());
+            }
+        }
+    }
+
+    #[test]
+    fn grid_rows_are_exact_with_index_tie_breaking() {
+        let mut rng = SplitMix64(11);
+        // A lattice: many equal distances.
+        let lattice: Vec<f64> = (0..7 * 6 * 5)
+            .flat_map(|i| [(i % 7) as f64, ((i / 7) % 6) as f64, (i / 42) as f64])
+            .collect();
+        check_exact(lattice, 3, 20, true);
+        // A sphere sample (the surface case the grid is sized for) and a planar cloud.
+        let sphere: Vec<f64> = (0..1500)
+            .flat_map(|_| {
+                let v = Vec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+                let v = v / v.norm();
+                [v.x, v.y, v.z]
+            })
+            .collect();
+        check_exact(sphere, 3, 20, true);
+        let planar: Vec<f64> = (0..400)
+            .flat_map(|_| [rng.unit(), rng.unit(), 0.0])
+            .collect();
+        check_exact(planar, 3, 9, true);
+        let plane2: Vec<f64> = (0..400).map(|_| rng.unit()).collect();
+        check_exact(plane2, 2, 7, true);
+        // Fewer points than k.
+        check_exact(
+            vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0],
+            3,
+            10,
+            true,
+        );
+        // A huge box holding few points: the capped grid would crowd them into one cell, so
+        // the tree answers.
+        let mut far: Vec<f64> = (0..300).map(|_| rng.unit()).collect();
+        far.extend_from_slice(&[1e9, -1e9, 1e9]);
+        check_exact(far, 3, 5, false);
+        // All points identical: no grid, the tree answers.
+        check_exact(vec![1.5; 3 * 40], 3, 5, false);
     }
 
     #[test]
