@@ -235,7 +235,7 @@ fn grid_nearest<const D: usize>(grid: &Grid<D>, k: usize, progress: &dyn Progres
         .par_chunks_mut(CHUNK * k)
         .enumerate()
         .for_each(|(c, out)| {
-            let mut buf = Vec::with_capacity(k + 1);
+            let mut buf = Best::new(k);
             for (j, row) in out.chunks_exact_mut(k).enumerate() {
                 grid.nearest(c * CHUNK + j, row, &mut buf);
             }
@@ -409,12 +409,15 @@ fn put_self_first(row: &mut [u32], me: u32) {
 
 /// Target for the point-weighted mean cell occupancy (Σ count² / n): a handful of points per
 /// cell, so that the k = 20 neighbourhood of a surface sample spans about one shell of cells.
-const TARGET_OCCUPANCY: f64 = 6.0;
+const TARGET_OCCUPANCY: f64 = 4.0;
 /// Above this point-weighted occupancy (clustered or very anisotropic data, all points
 /// identical) the grid would degrade towards brute force, and the k-d tree answers instead.
 const MAX_OCCUPANCY: f64 = 64.0;
-/// The grid holds at most this many cells per point (memory stays linear in the cloud).
-const CELLS_PER_POINT: usize = 8;
+/// The grid holds at most this many cells per point (64 bytes of cell offsets per point, linear
+/// in the cloud). A surface sample occupies few of a dense grid's cells, so the cap binds on
+/// large surface clouds: on a 1M-point sphere 16 (rather than 8) cuts the distance evaluations
+/// per k = 20 query from 76 to 53.
+const CELLS_PER_POINT: usize = 16;
 
 /// A uniform cell grid over the bounding box for all-points k-nearest queries.
 ///
@@ -540,14 +543,12 @@ impl<const D: usize> Grid<D> {
     /// The `k` nearest points of the point at cell-order position `s`, written to `row` (length
     /// `k`, at most the number of points): the point itself first, then by distance, ties by
     /// index. `buf` is scratch reused across queries.
-    fn nearest(&self, s: usize, row: &mut [u32], buf: &mut Vec<(f64, u32)>) {
-        let k = row.len();
+    fn nearest(&self, s: usize, row: &mut [u32], buf: &mut Best) {
         let p = self.pts[s];
         let me = self.ids[s];
         let cc = self.cell_of(&p);
-        buf.clear();
         // The point itself sorts before everything, duplicates included.
-        buf.push((-1.0, me));
+        buf.reset(me);
         // Tiny relative slack on the pruning bounds guards against rounding in cell boundaries.
         let slack = 1.0 - 1e-9;
         let max_shell = (0..D).map(|a| cc[a].max(self.dims[a] - 1 - cc[a])).max();
@@ -573,41 +574,36 @@ impl<const D: usize> Grid<D> {
                         (None, None) => [(1, 0), (1, 0)],
                     }
                 };
+                // Squared gap from p to the prefix's slab, then per cell along the last axis:
+                // a cell farther than the current k-th distance is skipped.
+                let mut prefix_gap2 = 0.0;
+                for a in 0..last {
+                    let b0 = self.lo[a] + prefix[a] as f64 * self.h;
+                    let g = (b0 - p[a]).max(p[a] - b0 - self.h).max(0.0) * slack;
+                    prefix_gap2 += g * g;
+                }
+                let base: usize = (0..last).map(|a| prefix[a] * self.strides[a]).sum();
                 for (z0, z1) in runs {
-                    if z0 > z1 {
-                        continue;
-                    }
-                    if buf.len() == k {
-                        let mut gap2 = 0.0;
-                        for a in 0..D {
-                            let (c0, c1) = if a == last {
-                                (z0, z1)
-                            } else {
-                                (prefix[a], prefix[a])
-                            };
-                            let b0 = self.lo[a] + c0 as f64 * self.h;
-                            let b1 = self.lo[a] + (c1 + 1) as f64 * self.h;
-                            let g = (b0 - p[a]).max(p[a] - b1).max(0.0) * slack;
-                            gap2 += g * g;
-                        }
-                        if gap2 > buf[k - 1].0 {
+                    for z in z0..=z1 {
+                        let b0 = self.lo[last] + z as f64 * self.h;
+                        let g = (b0 - p[last]).max(p[last] - b0 - self.h).max(0.0) * slack;
+                        if prefix_gap2 + g * g > buf.worst {
                             continue;
                         }
-                    }
-                    let base: usize = (0..last).map(|a| prefix[a] * self.strides[a]).sum();
-                    let from = self.start[base + z0] as usize;
-                    let to = self.start[base + z1 + 1] as usize;
-                    for t in from..to {
-                        if t == s {
-                            continue;
+                        let from = self.start[base + z] as usize;
+                        let to = self.start[base + z + 1] as usize;
+                        for t in from..to {
+                            if t == s {
+                                continue;
+                            }
+                            let q = &self.pts[t];
+                            let mut d2 = 0.0;
+                            for a in 0..D {
+                                let d = q[a] - p[a];
+                                d2 += d * d;
+                            }
+                            buf.push(d2, self.ids[t]);
                         }
-                        let q = &self.pts[t];
-                        let mut d2 = 0.0;
-                        for a in 0..D {
-                            let d = q[a] - p[a];
-                            d2 += d * d;
-                        }
-                        insert(buf, k, (d2, self.ids[t]));
                     }
                 }
                 // Next prefix (odometer over axes 0..D - 1).
@@ -626,7 +622,7 @@ impl<const D: usize> Grid<D> {
                     break;
                 }
             }
-            if buf.len() == k {
+            if buf.worst.is_finite() {
                 // Distance from p to the nearest face of the explored box that has cells beyond.
                 let mut bound = f64::INFINITY;
                 for a in 0..D {
@@ -640,32 +636,73 @@ impl<const D: usize> Grid<D> {
                     }
                 }
                 let bound = bound.max(0.0) * slack;
-                if buf[k - 1].0 < bound * bound {
+                if buf.worst < bound * bound {
                     break;
                 }
             }
         }
-        for (slot, hit) in row.iter_mut().zip(buf.iter()) {
+        for (slot, hit) in row.iter_mut().zip(&buf.items[..buf.len]) {
             *slot = hit.1;
         }
     }
 }
 
-/// Inserts `hit` into `buf`, sorted by (squared distance, index) and at most `k` long.
-#[inline]
-fn insert(buf: &mut Vec<(f64, u32)>, k: usize, hit: (f64, u32)) {
-    let less = |a: &(f64, u32), b: &(f64, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
-    if buf.len() == k {
-        if !less(&hit, &buf[k - 1]) {
+/// The best `k` candidates of one query, sorted by (squared distance, index): a fixed buffer
+/// reused across queries, filled by insertion.
+struct Best {
+    items: Vec<(f64, u32)>,
+    len: usize,
+    /// The k-th squared distance once the buffer is full, infinite before.
+    worst: f64,
+}
+
+impl Best {
+    fn new(k: usize) -> Self {
+        Best {
+            items: vec![(0.0, 0); k.max(1)],
+            len: 0,
+            worst: f64::INFINITY,
+        }
+    }
+
+    /// Empties the buffer and puts the query point `me` first (key −1 sorts before any
+    /// distance, so it stays first even among exact duplicates).
+    fn reset(&mut self, me: u32) {
+        self.items[0] = (-1.0, me);
+        self.len = 1;
+        self.worst = if self.items.len() == 1 {
+            -1.0
+        } else {
+            f64::INFINITY
+        };
+    }
+
+    #[inline]
+    fn push(&mut self, d2: f64, id: u32) {
+        if d2 > self.worst {
             return;
         }
-        buf.pop();
+        let k = self.items.len();
+        let less = |a: (f64, u32), b: (f64, u32)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
+        let hit = (d2, id);
+        let mut pos = if self.len == k {
+            if !less(hit, self.items[k - 1]) {
+                return;
+            }
+            k - 1
+        } else {
+            self.len += 1;
+            self.len - 1
+        };
+        while pos > 0 && less(hit, self.items[pos - 1]) {
+            self.items[pos] = self.items[pos - 1];
+            pos -= 1;
+        }
+        self.items[pos] = hit;
+        if self.len == k {
+            self.worst = self.items[k - 1].0;
+        }
     }
-    let mut pos = buf.len();
-    while pos > 0 && less(&hit, &buf[pos - 1]) {
-        pos -= 1;
-    }
-    buf.insert(pos, hit);
 }
 
 #[cfg(test)]
