@@ -18,6 +18,7 @@ use curvkit::{Vec2, Vec3};
 use super::{parse_vec2, parse_vec3};
 use crate::failure::{Failure, ForFile};
 use crate::output::{VtkArgs, extension};
+use crate::summary::short;
 
 /// Name of the level-set array in the files `curvkit shape` writes.
 pub const ARRAY_NAME: &str = "phi";
@@ -40,7 +41,8 @@ pub struct GridArgs {
     /// Narrow-band half-width in voxels: points within BAND·Δx of the surface hold the signed
     /// distance, the others ±BAND·Δx (what a narrow-band level set stores outside its band).
     /// The curvature stencils need at least 2.
-    #[arg(long, default_value_t = 3, value_name = "VOXELS")]
+    #[arg(long, default_value_t = 3, value_name = "VOXELS", allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(2..))]
     pub band: u32,
     /// Write the shape's implicit function (e.g. |x|² − R² for a sphere) instead of its signed
     /// distance, unclipped: a level set that is not a distance function, on which the
@@ -191,16 +193,58 @@ fn grid2(shape: &dyn Shape2, grid: &GridArgs) -> curvkit::Result<DenseGrid2> {
     }
 }
 
-/// Bad parameters are usage errors (exit 2); anything else is a failure (exit 1).
-fn generation_failure(error: curvkit::Error) -> Failure {
+/// Bad parameters are usage errors (exit 2); anything else is a failure (exit 1) of the grid
+/// meant for `output`, named so the one stderr line says which run failed.
+fn generation_failure(output: &Path, error: curvkit::Error) -> Failure {
     match error {
         curvkit::Error::InvalidParameter { .. } => Failure::usage(error),
-        other => Failure::general(other),
+        other => Failure::file(output, other),
+    }
+}
+
+/// The most grid points `curvkit shape` writes: 2²⁸ (645³), 2 GiB of f64 in memory and about as
+/// much on disk — ample for test shapes. The library's own limit (2³² cells) is for sparse grids; this command always
+/// writes the dense grid, and past this size an allocation failure would abort the process
+/// instead of explaining.
+const MAX_WRITTEN_POINTS: f64 = (1u64 << 28) as f64;
+
+/// Refuses a grid over the box `min`–`max` that would exceed [`MAX_WRITTEN_POINTS`], counting
+/// the band margin and tile rounding the generator adds, before anything is allocated.
+fn check_written_size(min: &[f64], max: &[f64], grid: &GridArgs) -> Result<(), Failure> {
+    let margin = 2.0 * (f64::from(grid.band) + 2.0) + 8.0;
+    let per_axis: Vec<f64> = min
+        .iter()
+        .zip(max)
+        .map(|(lo, hi)| ((hi - lo) / grid.spacing).ceil() + margin)
+        .collect();
+    let points: f64 = per_axis.iter().product();
+    if points.is_finite() && points <= MAX_WRITTEN_POINTS {
+        return Ok(());
+    }
+    let sides: Vec<String> = per_axis.iter().map(|n| summary_count(*n)).collect();
+    Err(Failure::usage(format!(
+        "--spacing {} makes a grid of about {} points ({} GiB), more than the {} points \
+         (2 GiB) curvkit shape writes; use a coarser spacing",
+        short(grid.spacing),
+        sides.join("×"),
+        summary_count(points * 8.0 / f64::from(1u32 << 30)),
+        summary_count(MAX_WRITTEN_POINTS)
+    )))
+}
+
+/// A count for a message: whole numbers as such, huge ones in scientific notation.
+fn summary_count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.1e}")
     }
 }
 
 fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
-    let dense = grid3(shape, grid).map_err(generation_failure)?;
+    let (min, max) = shape.bounds();
+    check_written_size(min.as_slice(), max.as_slice(), grid)?;
+    let dense = grid3(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
     let path = &grid.output;
@@ -221,12 +265,19 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
     }
     Ok(format!(
         "{}×{}×{} points from ({}, {}, {})",
-        dims[0], dims[1], dims[2], origin.x, origin.y, origin.z
+        dims[0],
+        dims[1],
+        dims[2],
+        short(origin.x),
+        short(origin.y),
+        short(origin.z)
     ))
 }
 
 fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
-    let dense = grid2(shape, grid).map_err(generation_failure)?;
+    let (min, max) = shape.bounds();
+    check_written_size(min.as_slice(), max.as_slice(), grid)?;
+    let dense = grid2(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
     let path = &grid.output;
@@ -243,7 +294,10 @@ fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
     }
     Ok(format!(
         "{}×{} points from ({}, {})",
-        dims[0], dims[1], origin.x, origin.y
+        dims[0],
+        dims[1],
+        short(origin.x),
+        short(origin.y)
     ))
 }
 
@@ -322,7 +376,7 @@ pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
         println!(
             "wrote {}: {name}, {what}, {described}, Δx = {} ({:.3} s)",
             display(&grid.output),
-            grid.spacing,
+            short(grid.spacing),
             start.elapsed().as_secs_f64()
         );
     }
