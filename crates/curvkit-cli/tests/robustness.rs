@@ -475,3 +475,42 @@ fn clap_usage_errors_are_one_line() {
         &["magic", "general"],
     );
 }
+
+#[test]
+fn normals_output_with_flagged_points_reads_back_into_curvature() {
+    let dir = temp_dir("normals-back");
+    let mut text = String::new();
+    let n = 300;
+    for i in 0..n {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+        let r = (1.0 - z * z).sqrt();
+        let t = i as f64 * 2.399963;
+        text.push_str(&format!("{} {} {}\n", r * t.cos(), r * t.sin(), z));
+    }
+    // Two far outliers with no neighbours in the radius: their normals are flagged, written 0.
+    text.push_str("50 50 50\n-50 60 70\n");
+    let input = write(&dir, "cloud.xyz", text);
+    for ext in ["xyz", "ply"] {
+        let normals = dir.join(format!("normals.{ext}"));
+        let out = curvkit(&[
+            "normals",
+            s(&input),
+            "--radius",
+            "0.5",
+            "-o",
+            s(&normals),
+            "-q",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let vtp = dir.join(format!("curv-{ext}.vtp"));
+        let mut args = vec!["curvature", s(&normals), "-o", s(&vtp), "-q"];
+        if ext == "ply" {
+            args.push("--points");
+        }
+        ok_and_finite(&curvkit(&args), &vtp);
+    }
+}

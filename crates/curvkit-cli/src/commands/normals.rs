@@ -77,6 +77,10 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
         field.extra.push(variation);
         curvkit::io::vtk::write_poly_data(out, &field, None, &args.vtk.options()).for_file(out)?;
     } else {
+        // Flagged points keep the estimator's `0 0 0` normal: it marks "unknown" rather than
+        // inventing a direction, and the point-cloud readers treat any zero normal as a file
+        // without normals (see `curvkit::io::point_formats`), so `curvkit curvature` on this
+        // output recomputes them all instead of failing.
         write_point_cloud(
             out,
             &points,

@@ -13,6 +13,13 @@
 //!   nz`, otherwise `x y z` (+ normals when there are more than 6) and the rest are extra fields
 //!   `column3`, `column4`, …. PTS files (Leica, `.pts`) start with a point count and carry `x y z
 //!   intensity [r g b]`, never normals; their extras are named `intensity`, `red`, `green`, `blue`.
+//! - A leading UTF-8 byte-order mark (as Excel writes into CSV) is ignored.
+//! - At most [`MAX_EXTRA_COLUMNS`] columns beyond coordinates and normals; each becomes a field.
+//! - A normal of `0 0 0` means "unknown" (`curvkit normals` writes it for points it flagged).
+//!   If any point has one, the whole normals column is dropped and the cloud is read without
+//!   normals, so estimators recompute (and, where they cannot, flag) every normal: a
+//!   [`PointCloud`] holds normals for all points or none, and half-given normals would mix two
+//!   orientations. The same holds for `nx ny nz` in PLY.
 //! - Every data line must have the header's (or the first line's) number of columns; a
 //!   malformed line is reported with its 1-based line number.
 
@@ -72,7 +79,8 @@ pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
         )));
     }
     let mut cloud = PointCloud::from_points(&ply.positions)?;
-    if let Some(n) = &ply.normals {
+    // An all-zero normal is "unknown" (see the module docs): drop the normals entirely.
+    if let Some(n) = ply.normals.as_ref().filter(|n| !n.contains(&Vec3::zeros())) {
         cloud = cloud.with_normals(n)?;
     }
     for f in ply.vertex_properties {
@@ -117,6 +125,15 @@ pub fn read_points_text(path: impl AsRef<Path>) -> Result<PointCloud> {
     parse_points_text(BufReader::new(file), format)
 }
 
+/// Most extra (non-coordinate, non-normal) columns a text point cloud may have. Each becomes a
+/// per-point field; a line of thousands of numbers is a matrix or a mis-split file, not a
+/// cloud, and would otherwise be read as that many fields.
+pub const MAX_EXTRA_COLUMNS: usize = 1024;
+
+fn too_many_extra(n: usize) -> String {
+    format!("{n} extra columns; at most {MAX_EXTRA_COLUMNS} are supported (is this a point cloud?)")
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Role {
     X,
@@ -148,12 +165,16 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
     let mut extras: Vec<Vec<f64>> = Vec::new();
     let mut dimension = 3u8;
     let mut has_normals = false;
+    let mut zero_normal = false;
     let mut first_data = true;
     let mut values = Vec::with_capacity(16);
     for (number, line) in reader.lines().enumerate() {
         let number = number + 1;
-        let line =
+        let mut line =
             line.map_err(|e| Error::format_at(fmt, e.to_string(), format!("line {number}")))?;
+        if number == 1 && line.starts_with('\u{feff}') {
+            line.drain(..'\u{feff}'.len_utf8());
+        }
         if is_comment(&line) {
             continue;
         }
@@ -231,9 +252,7 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
         let d = usize::from(dimension);
         positions.extend_from_slice(&p[..d]);
         if has_normals {
-            if nrm[..d].iter().all(|&c| c == 0.0) {
-                return Err(Error::format_at(fmt, "zero normal", at()));
-            }
+            zero_normal |= nrm[..d].iter().all(|&c| c == 0.0);
             normals.extend_from_slice(&nrm[..d]);
         }
     }
@@ -241,7 +260,7 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
         return Err(Error::Empty(format!("{fmt}: the file holds no points")));
     }
     let mut cloud = PointCloud::from_flat(dimension, positions)?;
-    if has_normals {
+    if has_normals && !zero_normal {
         cloud = cloud.with_normals_flat(normals)?;
     }
     for (name, values) in extra_names.into_iter().zip(extras) {
@@ -255,7 +274,11 @@ type Layout = (Vec<Role>, u8, bool, Vec<String>);
 fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
     let mut roles = Vec::with_capacity(names.len());
     let mut extra = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for name in names {
+        if !seen.insert(name.as_str()) {
+            return Err(format!("header names column `{name}` twice"));
+        }
         let role = match name.as_str() {
             "x" => Role::X,
             "y" => Role::Y,
@@ -272,6 +295,9 @@ fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
             return Err(format!("header names column `{name}` twice"));
         }
         roles.push(role);
+    }
+    if extra.len() > MAX_EXTRA_COLUMNS {
+        return Err(too_many_extra(extra.len()));
     }
     let has = |r: Role| roles.contains(&r);
     if !has(Role::X) || !has(Role::Y) {
@@ -303,6 +329,9 @@ fn positional_roles(columns: usize, format: TextFormat) -> std::result::Result<L
             let normals = format != TextFormat::Pts && columns >= 6;
             if normals {
                 roles.extend([Role::Nx, Role::Ny, Role::Nz]);
+            }
+            if columns - roles.len() > MAX_EXTRA_COLUMNS {
+                return Err(too_many_extra(columns - roles.len()));
             }
             let mut extra = Vec::new();
             for c in roles.len()..columns {
@@ -424,5 +453,43 @@ mod tests {
         let err = parse("\n# nothing\n", TextFormat::Xyz).unwrap_err();
         assert!(matches!(err, Error::Empty(_)));
         assert!(parse("5\n", TextFormat::Xyz).is_err());
+    }
+
+    #[test]
+    fn excel_bom_is_ignored() {
+        let c = parse("\u{feff}x,y,z\n0,0,0\n1,2,3\n", TextFormat::Csv).unwrap();
+        assert_eq!(c.position(1), Vec3::new(1.0, 2.0, 3.0));
+        let c = parse("\u{feff}1,2,3\n", TextFormat::Csv).unwrap();
+        assert_eq!(c.position(0), Vec3::new(1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn extra_columns_are_capped_and_checked_in_linear_time() {
+        let wide = vec!["1"; 6 + MAX_EXTRA_COLUMNS + 1].join(" ");
+        let e = parse(&wide, TextFormat::Xyz).unwrap_err().to_string();
+        assert!(e.contains("extra columns") && e.contains("line 1"), "{e}");
+        let ok = vec!["1"; 6 + MAX_EXTRA_COLUMNS].join(" ");
+        assert_eq!(
+            parse(&ok, TextFormat::Xyz).unwrap().fields().len(),
+            MAX_EXTRA_COLUMNS
+        );
+        let start = std::time::Instant::now();
+        let huge = vec!["1"; 100_000].join(" ");
+        assert!(parse(&huge, TextFormat::Xyz).is_err());
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+        let names: Vec<String> = (0..MAX_EXTRA_COLUMNS + 1)
+            .map(|i| format!("c{i}"))
+            .collect();
+        let e = parse(&format!("x y z {}\n", names.join(" ")), TextFormat::Csv).unwrap_err();
+        assert!(e.to_string().contains("extra columns"), "{e}");
+        let e = parse("x y z a b a\n0 0 0 1 2 3\n", TextFormat::Csv).unwrap_err();
+        assert!(e.to_string().contains("`a` twice"), "{e}");
+    }
+
+    #[test]
+    fn a_zero_normal_drops_the_normals_column() {
+        let c = parse("0 0 0 0 0 1\n1 0 0 0 0 0\n", TextFormat::Xyz).unwrap();
+        assert_eq!(c.len(), 2);
+        assert!(c.normals().is_none());
     }
 }
