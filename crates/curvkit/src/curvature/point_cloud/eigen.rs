@@ -30,7 +30,9 @@ pub fn sym3_eigenvalues(a: [f64; 6]) -> [f64; 3] {
     let largest = m + 2.0 * p * phi.cos();
     let smallest = m + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
     let middle = 3.0 * m - largest - smallest;
-    [smallest, middle.clamp(smallest, largest), largest]
+    // `max`/`min` rather than `clamp`: a non-finite input must give non-finite eigenvalues for
+    // the caller to flag, never a panic.
+    [smallest, middle.max(smallest).min(largest), largest]
 }
 
 /// A unit eigenvector of the symmetric 3×3 matrix `a` for the eigenvalue `lambda`, or `None`

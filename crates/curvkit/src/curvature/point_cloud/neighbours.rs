@@ -467,7 +467,13 @@ impl<const D: usize> Grid<D> {
         let cells_of = |h: f64| ext.iter().map(|&e| (e / h).floor() + 1.0).product::<f64>();
         // First guess: points filling the box; a surface sample then shows a higher occupancy
         // and the cell shrinks as h^(m-1) would predict.
-        let mut h = (active.iter().product::<f64>() * TARGET_OCCUPANCY / n as f64).powf(1.0 / m);
+        // The box volume relative to its longest side, so that tiny or huge coordinates (1e-300,
+        // 1e300) neither underflow to h = 0 (the growth loop below would never end) nor overflow.
+        let relative_volume = active.iter().map(|&e| e / scale).product::<f64>();
+        let mut h = scale * (relative_volume * TARGET_OCCUPANCY / n as f64).powf(1.0 / m);
+        if !(h.is_finite() && h > 0.0) {
+            return None;
+        }
         let mut counts = Vec::new();
         let mut keys = vec![0u32; n];
         let mut dims = [1usize; D];
@@ -834,6 +840,24 @@ mod tests {
         check_exact(far, 3, 5, false);
         // All points identical: no grid, the tree answers.
         check_exact(vec![1.5; 3 * 40], 3, 5, false);
+        // Tiny units: the grid is still sized and exact (its volume once underflowed to a zero
+        // cell size and the sizing loop never ended).
+        let tiny: Vec<f64> = (0..600).map(|_| rng.unit() * 1e-150).collect();
+        check_exact(tiny, 3, 8, true);
+    }
+
+    #[test]
+    fn queries_terminate_at_extreme_coordinate_scales() {
+        let mut rng = SplitMix64(5);
+        for scale in [1e-300, 1e300] {
+            let flat: Vec<f64> = (0..300).map(|_| rng.unit() * scale).collect();
+            let cloud = PointCloud::from_flat(3, flat).unwrap();
+            let index = NeighbourIndex::build(&cloud).unwrap();
+            let nb = index
+                .query(&Neighbourhood::Nearest { k: 6 }, &NoProgress)
+                .unwrap();
+            assert_eq!(nb.of(0).len(), 6, "scale {scale}");
+        }
     }
 
     #[test]

@@ -111,12 +111,22 @@ pub(crate) fn pca_one(
         return (Vec3::zeros(), Quality::TOO_FEW_NEIGHBOURS, 0.0);
     }
     // Centre on the first point before accumulating, so that large coordinates (georeferenced
-    // scans) do not cancel catastrophically.
+    // scans) do not cancel catastrophically, and divide by the neighbourhood's extent, so that
+    // the covariance neither overflows nor underflows whatever the cloud's units: the
+    // eigenvectors and eigenvalue ratios, all that is used here, do not depend on that scale.
     let origin = points[list[0] as usize];
+    let extent = list
+        .iter()
+        .map(|&j| (points[j as usize] - origin).amax())
+        .fold(0.0f64, f64::max);
+    if !(extent.is_finite() && extent > 0.0) {
+        return (Vec3::zeros(), Quality::DEGENERATE, 0.0);
+    }
+    let inv_extent = 1.0 / extent;
     let mut sum = Vec3::zeros();
     let mut c = [0.0f64; 6];
     for &j in list {
-        let d = points[j as usize] - origin;
+        let d = (points[j as usize] - origin) * inv_extent;
         sum += d;
         c[0] += d.x * d.x;
         c[1] += d.x * d.y;
@@ -148,7 +158,7 @@ pub(crate) fn pca_one(
         return (Vec3::new(v.x, v.y, 0.0), q, l[0].max(0.0) / total);
     }
     let l = sym3_eigenvalues(cov);
-    if l[2] <= 0.0 {
+    if !(l[2] > 0.0 && l.iter().all(|v| v.is_finite())) {
         return (Vec3::zeros(), Quality::DEGENERATE, 0.0);
     }
     let total = l[0].max(0.0) + l[1].max(0.0) + l[2];
@@ -454,6 +464,41 @@ mod tests {
         let (normal, q, _) = pca_one(&curve, &all(10), 2, 0.5);
         assert!(q.is_good());
         assert!((normal.x + 2.0 * normal.y).abs() < 1e-12 && normal.z == 0.0);
+    }
+
+    #[test]
+    fn pca_normals_do_not_depend_on_the_units_of_the_cloud() {
+        // A tilted, slightly curved patch in metres, and the same patch in units 1e±150 and
+        // 1e300 times larger: the covariance must neither underflow (everything "degenerate")
+        // nor overflow (NaN eigenvalues, which once panicked in a clamp).
+        let mut rng = SplitMix64(17);
+        let n = Vec3::new(0.3, -0.2, 1.0).normalize();
+        let (t1, t2) = super::super::eigen::tangent_basis(n);
+        let patch: Vec<Vec3> = (0..40)
+            .map(|_| {
+                let (u, v) = (rng.unit(), rng.unit());
+                t1 * u + t2 * v + n * (0.1 * (u * u + v * v))
+            })
+            .collect();
+        let (reference, q, variation) = pca_one(&patch, &all(40), 3, 0.5);
+        assert!(q.is_good());
+        for scale in [1e-150, 1e150, 1e300] {
+            let scaled: Vec<Vec3> = patch.iter().map(|p| p * scale).collect();
+            let (normal, q_scaled, v_scaled) = pca_one(&scaled, &all(40), 3, 0.5);
+            assert_eq!(q_scaled, q, "scale {scale}");
+            assert!(
+                normal.dot(&reference).abs() > 1.0 - 1e-9,
+                "scale {scale}: {normal}"
+            );
+            assert!((v_scaled - variation).abs() < 1e-9 * variation.max(1e-12));
+        }
+        let with_nan = vec![
+            Vec3::new(f64::NAN, 0.0, 0.0),
+            Vec3::x(),
+            Vec3::y(),
+            Vec3::z(),
+        ];
+        assert_eq!(pca_one(&with_nan, &all(4), 3, 0.5).1, Quality::DEGENERATE);
     }
 
     #[test]
