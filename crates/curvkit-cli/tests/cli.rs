@@ -1,38 +1,13 @@
 //! The `curvkit` binary end to end: shapes written, curvature estimated and read back, exit
 //! codes and one-line errors on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
 use curvkit::io::vtk::{self, names};
 
-fn curvkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvkit"))
-        .args(args)
-        .output()
-        .expect("run curvkit")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("curvkit-cli-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(output: &Output) -> String {
-    assert!(
-        output.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
+mod common;
+use common::{curvkit, ok, s, temp_dir};
 
 /// Exit code 1 and exactly one stderr line that starts with `prefix` and contains `needle`.
 fn fails(output: &Output, prefix: &str, needle: &str) {

@@ -1,43 +1,18 @@
 //! `curvkit curvature` on triangle meshes: the bundled bunny through both estimators, a sphere
 //! written by the library and read back, .ply output, usage errors and bad files.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
 use curvkit::Vec3;
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
 use curvkit::io::vtk::{self, names};
 use curvkit::shapes::mesh::icosphere;
 
-fn curvkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvkit"))
-        .args(args)
-        .output()
-        .expect("run curvkit")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("curvkit-cli-mesh-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(output: &Output) -> String {
-    assert!(
-        output.status.success(),
-        "exit {:?}\nstderr:\n{}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
+mod common;
+use common::{curvkit, example, ok, s, temp_dir};
 
 fn bunny() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.ply")
+    example("bunny.ply")
 }
 
 #[test]

@@ -1,7 +1,6 @@
 //! `curvkit curvature` and `curvkit normals` on point clouds, end to end.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
 use curvkit::io::point_formats::{read_point_cloud, write_point_cloud};
 use curvkit::io::vtk::{self, names};
@@ -9,35 +8,11 @@ use curvkit::shapes::Sphere;
 use curvkit::shapes::sample::uniform;
 use curvkit::{Quality, Vec3};
 
-fn curvkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvkit"))
-        .args(args)
-        .output()
-        .expect("run curvkit")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("curvkit-pc-cli-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(output: &Output) -> String {
-    assert!(
-        output.status.success(),
-        "exit {:?}\nstderr:\n{}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
+mod common;
+use common::{curvkit, example, ok, s, temp_dir};
 
 fn bunny() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.xyz")
+    example("bunny.xyz")
 }
 
 #[test]

@@ -4,26 +4,12 @@
 //! samples instead.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use curvkit::io::vtk;
 
-fn curvkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvkit"))
-        .args(args)
-        .output()
-        .expect("run curvkit")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("curvkit-robust-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+mod common;
+use common::{curvkit, s, temp_dir};
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let path = dir.join(name);

@@ -1,0 +1,51 @@
+//! Helpers shared by the CLI integration tests: run the built binary, a scratch folder per test
+//! binary and tag, and the success check that shows what the command printed.
+
+// Each test binary compiles this module and uses only some of it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs the `curvkit` binary built for these tests.
+pub fn curvkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_curvkit"))
+        .args(args)
+        .output()
+        .expect("run curvkit")
+}
+
+/// A fresh scratch folder, distinct per test binary, tag and process.
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "curvkit-{}-{tag}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A path as a command-line argument.
+pub fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Asserts the command succeeded (showing its output otherwise) and returns its stdout.
+pub fn ok(output: &Output) -> String {
+    assert!(
+        output.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        output.status.code(),
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// A file of the bundled examples in `examples/data/`.
+pub fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/data")
+        .join(name)
+}
