@@ -88,6 +88,30 @@ fn index_range(min: f64, max: f64, pad: f64, spacing: f64) -> Result<(i64, i64)>
     Ok((lo as i64, hi as i64))
 }
 
+/// The inclusive tile index box covering `[min − pad, max + pad]` on each of the `D` axes,
+/// refused when it holds more than [`MAX_CELLS`] tiles (`what` names it in the error).
+fn tile_box<const D: usize>(
+    min: &[f64],
+    max: &[f64],
+    pad: f64,
+    spacing: f64,
+    what: &str,
+) -> Result<([i32; D], [i32; D])> {
+    let mut tlo = [0i32; D];
+    let mut thi = [0i32; D];
+    let mut slots = 1u64;
+    for a in 0..D {
+        let (lo, hi) = index_range(min[a], max[a], pad, spacing)?;
+        tlo[a] = lo.div_euclid(TILE as i64) as i32;
+        thi[a] = hi.div_euclid(TILE as i64) as i32;
+        slots = slots.saturating_mul((thi[a] as i64 - tlo[a] as i64 + 1) as u64);
+    }
+    if slots > MAX_CELLS {
+        return Err(too_many(what, slots));
+    }
+    Ok((tlo, thi))
+}
+
 fn too_many(what: &str, count: u64) -> Error {
     Error::parameter(
         "spacing",
@@ -108,18 +132,13 @@ pub fn sparse_grid_from_shape(
     let w = params.half_width(spacing)?;
     let (min, max) = shape.bounds();
     let pad = w + spacing;
-    let mut tlo = [0i32; 3];
-    let mut thi = [0i32; 3];
-    let mut slots = 1u64;
-    for a in 0..3 {
-        let (lo, hi) = index_range(min[a], max[a], pad, spacing)?;
-        tlo[a] = lo.div_euclid(TILE as i64) as i32;
-        thi[a] = hi.div_euclid(TILE as i64) as i32;
-        slots = slots.saturating_mul((thi[a] as i64 - tlo[a] as i64 + 1) as u64);
-    }
-    if slots > MAX_CELLS {
-        return Err(too_many("the shape's tile box", slots));
-    }
+    let (tlo, thi) = tile_box::<3>(
+        min.as_slice(),
+        max.as_slice(),
+        pad,
+        spacing,
+        "the shape's tile box",
+    )?;
     let reach = w + 3.5 * 3f64.sqrt() * spacing;
     let tile_size = TILE as f64 * spacing;
     let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
@@ -160,18 +179,13 @@ pub fn sparse_grid_from_curve(
     let w = params.half_width(spacing)?;
     let (min, max) = shape.bounds();
     let pad = w + spacing;
-    let mut tlo = [0i32; 2];
-    let mut thi = [0i32; 2];
-    let mut slots = 1u64;
-    for a in 0..2 {
-        let (lo, hi) = index_range(min[a], max[a], pad, spacing)?;
-        tlo[a] = lo.div_euclid(TILE as i64) as i32;
-        thi[a] = hi.div_euclid(TILE as i64) as i32;
-        slots = slots.saturating_mul((thi[a] as i64 - tlo[a] as i64 + 1) as u64);
-    }
-    if slots > MAX_CELLS {
-        return Err(too_many("the curve's tile box", slots));
-    }
+    let (tlo, thi) = tile_box::<2>(
+        min.as_slice(),
+        max.as_slice(),
+        pad,
+        spacing,
+        "the curve's tile box",
+    )?;
     let reach = w + 3.5 * 2f64.sqrt() * spacing;
     let tile_size = TILE as f64 * spacing;
     let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
