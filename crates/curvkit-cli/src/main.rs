@@ -1,5 +1,5 @@
-//! The `curvkit` command: curvature of level-set grids (and, as they land, meshes and point
-//! clouds) from the command line.
+//! The `curvkit` command: curvature of level-set grids, triangle meshes and point clouds from
+//! the command line.
 //!
 //! Layout: one module per subcommand under `commands/`, a shared summary printer (`summary`), a
 //! progress-bar adapter for the library's `Progress` (`progress`), output writers by extension
@@ -11,7 +11,8 @@ mod output;
 mod progress;
 mod summary;
 
-use clap::{Parser, Subcommand, error::ErrorKind};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand, error::ErrorKind};
 
 use commands::{curvature, normals, shape};
 
@@ -41,7 +42,7 @@ naming the file and the problem).";
 #[command(
     name = "curvkit",
     version,
-    about = "Curvature of level-set grids, written for ParaView",
+    about = "Curvature of level-set grids, triangle meshes and point clouds, written for ParaView",
     long_about = LONG_ABOUT
 )]
 struct Cli {
@@ -84,6 +85,8 @@ Input formats, by extension:
   .vti  VTK XML ImageData (as VTK/ParaView write it: ascii, base64 or appended raw binary,
         optionally zlib-compressed); uniform spacing, no rotation. A one-layer image is 2D.
   .npy  NumPy array, 2D or 3D, float or integer; give --npy-spacing (and --npy-origin).
+  .ply .obj .stl .off  triangle meshes (ASCII or binary; polygons are fan-triangulated, STL
+        corners are welded by --weld-tolerance).
   .xyz .txt .asc .csv .pts  point clouds as text: x y z [nx ny nz] [extra columns], comma or
         whitespace separated, optional header line naming the columns; x y alone is 2D.
   .ply  with --points: the vertices (and nx ny nz, other properties) as a point cloud.
@@ -94,6 +97,10 @@ directions, H and K; extra point data JetResidual, JetCondition, NeighbourhoodRa
 SurfaceVariation. Normals are oriented by --orient (default: the file's normals, else outward
 over a minimum spanning tree).
 
+A mesh sample is each vertex: by default the discrete operators (mixed Voronoi area, cotangent
+Laplace-Beltrami H, angle-deficit K), or with --method tensor a curvature tensor with
+principal directions; the triangles are written too.
+
 A level-set sample is a grid point next to a sign change of φ (the nearer end of each crossed
 grid edge). Samples whose stencil leaves the grid are flagged incomplete-stencil, with zero
 values.
@@ -102,6 +109,7 @@ Examples:
   curvkit curvature examples/data/torus.vti -o torus.vtp
   curvkit curvature sphere.vti --method shape-operator -o sphere.vtp
   curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp
+  curvkit curvature examples/data/bunny.ply -o bunny-mesh.vtp
   curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
   curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp"
     )]
@@ -125,10 +133,13 @@ Examples:
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(error) => usage_exit(error),
-    };
+    let matches = Cli::command()
+        .try_get_matches()
+        .unwrap_or_else(|error| usage_exit(error));
+    let mut cli = Cli::from_arg_matches(&matches).unwrap_or_else(|error| usage_exit(error));
+    if let (Command::Curvature(args), Some((_, sub))) = (&mut cli.command, matches.subcommand()) {
+        args.given = given_on_command_line(sub);
+    }
     let result = match &cli.command {
         Command::Shape(args) => shape::run(args, cli.quiet),
         Command::Curvature(args) => curvature::run(args, cli.quiet),
@@ -142,6 +153,21 @@ fn main() {
         eprintln!("curvkit: {failure}");
         std::process::exit(1);
     }
+}
+
+/// The ids of the options the user typed (not those left at their defaults), so that a command
+/// can refuse options that do not apply to its input instead of ignoring them.
+fn given_on_command_line(matches: &ArgMatches) -> Vec<String> {
+    matches
+        .ids()
+        .filter(|id| {
+            matches!(
+                matches.try_get_raw(id.as_str()),
+                Ok(Some(_)) if matches.value_source(id.as_str()) == Some(ValueSource::CommandLine)
+            )
+        })
+        .map(|id| id.to_string())
+        .collect()
 }
 
 /// Help and version go to stdout as clap prints them; a usage error becomes the one stderr

@@ -308,6 +308,78 @@ fn bad_input_exits_1_with_one_line_naming_the_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Options of another representation are refused, not ignored; the same option on its own
+/// representation's input passes this check (and fails later only on the missing file).
+#[test]
+fn options_of_another_representation_are_refused() {
+    for (args, option, input) in [
+        (
+            &["curvature", "a.vti", "-o", "b.vtp", "-k", "30"][..],
+            "--neighbours",
+            "a level-set grid",
+        ),
+        (
+            &["curvature", "a.npy", "-o", "b.vtp", "--rings", "2"],
+            "--rings",
+            "a level-set grid",
+        ),
+        (
+            &["curvature", "a.xyz", "-o", "b.vtp", "--min-angle", "2"],
+            "--min-angle",
+            "a point cloud",
+        ),
+        (
+            &["curvature", "a.ply", "-o", "b.vtp", "--degree", "3"],
+            "--degree",
+            "a triangle mesh",
+        ),
+        (
+            &["curvature", "a.stl", "-o", "b.vtp", "--clamp-to-resolution"],
+            "--clamp-to-resolution",
+            "a triangle mesh",
+        ),
+        (
+            &[
+                "curvature",
+                "a.ply",
+                "--points",
+                "-o",
+                "b.vtp",
+                "--integrated",
+            ],
+            "--integrated",
+            "a point cloud",
+        ),
+    ] {
+        let output = curvkit(args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(option) && stderr.contains(input),
+            "{args:?}: {stderr}"
+        );
+    }
+    for args in [
+        &["curvature", "missing.xyz", "-o", "b.vtp", "-k", "30"][..],
+        &["curvature", "missing.ply", "-o", "b.vtp", "--rings", "2"],
+        &[
+            "curvature",
+            "missing.vti",
+            "-o",
+            "b.vtp",
+            "--clamp-to-resolution",
+        ],
+    ] {
+        let output = curvkit(args);
+        assert_eq!(
+            output.status.code(),
+            Some(1),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+}
+
 #[test]
 fn bad_usage_exits_2_and_help_teaches() {
     for args in [

@@ -13,7 +13,7 @@ pub mod point_cloud;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use clap::{Args, ValueEnum};
+use clap::{Args, Command, ValueEnum};
 use curvkit::{CurvatureField, Progress};
 
 use crate::failure::Failure;
@@ -44,6 +44,10 @@ pub struct CurvatureArgs {
     pub point_cloud: point_cloud::PointCloudArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
+    /// Ids of the options typed on the command line (filled in by `main` from clap's matches),
+    /// to refuse those of another representation rather than ignore them.
+    #[arg(skip)]
+    pub given: Vec<String>,
 }
 
 /// The estimators `--method` selects; each applies to the representations its doc names.
@@ -108,8 +112,55 @@ pub struct Outcome {
     pub timings: Vec<(&'static str, Duration)>,
 }
 
+impl InputKind {
+    /// What the input is, for messages.
+    fn description(self) -> &'static str {
+        match self {
+            InputKind::LevelSet(_) => "a level-set grid",
+            InputKind::Mesh(_) => "a triangle mesh",
+            InputKind::PointCloud => "a point cloud",
+        }
+    }
+}
+
+/// An option of one representation given for an input of another is a usage error: silently
+/// ignoring `-k 30` on a level set would let the user believe it took effect.
+fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Failure> {
+    let groups = [
+        (
+            "level-set",
+            level_set::LevelSetArgs::augment_args(Command::new("level-set")),
+        ),
+        ("mesh", mesh::MeshArgs::augment_args(Command::new("mesh"))),
+        (
+            "point-cloud",
+            point_cloud::PointCloudArgs::augment_args(Command::new("points")),
+        ),
+    ];
+    let own = match kind {
+        InputKind::LevelSet(_) => "level-set",
+        InputKind::Mesh(_) => "mesh",
+        InputKind::PointCloud => "point-cloud",
+    };
+    for (group, options) in groups.iter().filter(|(group, _)| *group != own) {
+        if let Some(option) = options
+            .get_arguments()
+            .find(|option| args.given.iter().any(|id| id == option.get_id().as_str()))
+        {
+            return Err(Failure::usage(format!(
+                "--{} is a {group} option, but {} is {}",
+                option.get_long().unwrap_or(option.get_id().as_str()),
+                args.input.display(),
+                kind.description()
+            )));
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
     let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
+    check_options_apply(args, kind)?;
     output::field_format(&args.output)?;
     let progress = BarProgress::new(!quiet);
     let outcome = match kind {
