@@ -90,7 +90,19 @@ fn bundled_bunny_runs_and_normals_are_written_in_every_format() {
             assert!(back.normals().is_some());
         } else {
             let poly = vtk::read_poly_data(&out).unwrap();
-            assert!(poly.array(names::NORMALS).is_some());
+            assert_eq!(poly.points.len(), 1839);
+            for name in [names::NORMALS, names::QUALITY, "SurfaceVariation"] {
+                assert!(poly.array(name).is_some(), "{name} missing");
+            }
+            // normals only: no curvature arrays that would read as a flat surface
+            for name in [
+                names::MEAN,
+                names::GAUSSIAN,
+                names::PRINCIPAL_1,
+                names::PRINCIPAL_2,
+            ] {
+                assert!(poly.array(name).is_none(), "{name} written");
+            }
         }
     }
     // The written normals drive the orientation of a second run (auto = input normals).

@@ -64,7 +64,7 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
     };
     progress.spinner("writing");
     if ext == "vtp" {
-        // A field with the normals and their quality; the curvature arrays are zero.
+        // The field's curvature columns stay zero and are not written.
         let n = points.len();
         let mut field = CurvatureField::with_capacity(cloud.dimension(), n, "point-cloud/normals");
         field.positions = points;
@@ -75,7 +75,8 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
         field.principal_second = vec![0.0; n];
         field.quality = est.quality.clone();
         field.extra.push(variation);
-        curvkit::io::vtk::write_poly_data(out, &field, None, &args.vtk.options()).for_file(out)?;
+        curvkit::io::vtk::write_normals_poly_data(out, &field, &args.vtk.options())
+            .for_file(out)?;
     } else {
         // Flagged points keep the estimator's `0 0 0` normal: it marks "unknown" rather than
         // inventing a direction, and the point-cloud readers treat any zero normal as a file

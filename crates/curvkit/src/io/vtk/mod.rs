@@ -17,7 +17,9 @@ mod xml;
 
 pub use data::{HeaderType, ScalarType};
 pub use image::{ImageData, parse_image_data, read_image_data, write_image_data};
-pub use poly::{PolyData, names, parse_poly_data, read_poly_data, write_poly_data};
+pub use poly::{
+    PolyData, names, parse_poly_data, read_poly_data, write_normals_poly_data, write_poly_data,
+};
 
 /// One named point-data array: `components` values per point, point after point.
 #[derive(Debug, Clone, PartialEq)]

@@ -40,6 +40,35 @@ pub fn write_poly_data(
     triangles: Option<&[[u32; 3]]>,
     options: &VtkWriteOptions,
 ) -> Result<()> {
+    write_points(path, field, triangles, options, Arrays::WithCurvature)
+}
+
+/// Writes `field` like [`write_poly_data`] but without the curvature arrays (MeanCurvature,
+/// GaussianCurvature, principal curvatures and directions): for fields that hold only normals,
+/// such as `curvkit normals`, whose curvature columns carry no values and would read as a flat
+/// surface in ParaView.
+pub fn write_normals_poly_data(
+    path: &Path,
+    field: &CurvatureField,
+    options: &VtkWriteOptions,
+) -> Result<()> {
+    write_points(path, field, None, options, Arrays::NormalsOnly)
+}
+
+/// Which point-data arrays [`write_points`] writes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Arrays {
+    WithCurvature,
+    NormalsOnly,
+}
+
+fn write_points(
+    path: &Path,
+    field: &CurvatureField,
+    triangles: Option<&[[u32; 3]]>,
+    options: &VtkWriteOptions,
+    arrays: Arrays,
+) -> Result<()> {
     field.validate()?;
     let n = field.len();
     if let Some(tris) = triangles {
@@ -53,13 +82,22 @@ pub fn write_poly_data(
         .iter()
         .map(|(bit, name)| format!("{}={name}", bit.0))
         .collect();
-    let comment = format!(
-        "written by curvkit ({}); Quality bit flags: {}; samples with an invalid bit ({}) have \
-         zero curvature values",
-        field.method,
-        bits.join(", "),
-        Quality::INVALID.0
-    );
+    let comment = match arrays {
+        Arrays::WithCurvature => format!(
+            "written by curvkit ({}); Quality bit flags: {}; samples with an invalid bit ({}) \
+             have zero curvature values",
+            field.method,
+            bits.join(", "),
+            Quality::INVALID.0
+        ),
+        Arrays::NormalsOnly => format!(
+            "written by curvkit ({}), normals only; Quality bit flags: {}; samples with an \
+             invalid bit ({}) have a zero normal",
+            field.method,
+            bits.join(", "),
+            Quality::INVALID.0
+        ),
+    };
     let mut w = Writer::new("PolyData", options, &comment);
     w.xml.push_str("  <PolyData>\n    <FieldData>\n");
     for (bit, name) in Quality::NAMES {
@@ -78,30 +116,18 @@ pub fn write_poly_data(
         "    </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{verts}\" \
          NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{polys}\">\n"
     ));
-    w.xml.push_str(&format!(
-        "      <PointData Scalars=\"{}\" Normals=\"{}\">\n",
-        names::MEAN,
-        names::NORMALS
-    ));
-    let scalars = [
-        (names::MEAN, &field.mean),
-        (names::GAUSSIAN, &field.gaussian),
-        (names::PRINCIPAL_1, &field.principal_first),
-        (names::PRINCIPAL_2, &field.principal_second),
-    ];
-    for (name, values) in scalars {
-        let values = w.floats(values);
-        w.array("DataArray", 8, name, 1, &values, "")?;
-    }
-    if let Some(d) = &field.directions {
-        for (name, vectors) in [
-            (names::DIRECTION_1, &d.first),
-            (names::DIRECTION_2, &d.second),
-        ] {
-            let flat = flatten(vectors);
-            let values = w.floats(&flat);
-            w.array("DataArray", 8, name, 3, &values, "")?;
-        }
+    if arrays == Arrays::WithCurvature {
+        w.xml.push_str(&format!(
+            "      <PointData Scalars=\"{}\" Normals=\"{}\">\n",
+            names::MEAN,
+            names::NORMALS
+        ));
+        write_curvature_arrays(&mut w, field)?;
+    } else {
+        w.xml.push_str(&format!(
+            "      <PointData Normals=\"{}\">\n",
+            names::NORMALS
+        ));
     }
     let normals = flatten(&field.normals);
     let values = w.floats(&normals);
@@ -143,6 +169,31 @@ pub fn write_poly_data(
     w.xml
         .push_str(&format!("      </{tag}>\n    </Piece>\n  </PolyData>\n"));
     w.finish(path)
+}
+
+/// H, K, κ1, κ2 and, when the field has them, the principal directions.
+fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> {
+    let scalars = [
+        (names::MEAN, &field.mean),
+        (names::GAUSSIAN, &field.gaussian),
+        (names::PRINCIPAL_1, &field.principal_first),
+        (names::PRINCIPAL_2, &field.principal_second),
+    ];
+    for (name, values) in scalars {
+        let values = w.floats(values);
+        w.array("DataArray", 8, name, 1, &values, "")?;
+    }
+    if let Some(d) = &field.directions {
+        for (name, vectors) in [
+            (names::DIRECTION_1, &d.first),
+            (names::DIRECTION_2, &d.second),
+        ] {
+            let flat = flatten(vectors);
+            let values = w.floats(&flat);
+            w.array("DataArray", 8, name, 3, &values, "")?;
+        }
+    }
+    Ok(())
 }
 
 /// The contents of a `.vtp` file as curvkit reads it back: points, point data, vertex and
