@@ -205,6 +205,16 @@ impl Chunk<'_> {
     }
 }
 
+impl Chunk<'_> {
+    /// Whether a curvature column of the chunk holds NaN (which [`CurvatureField::validate`]
+    /// rejects).
+    fn has_nan(&self) -> bool {
+        [&*self.mean, &*self.gaussian, &*self.first, &*self.second]
+            .iter()
+            .any(|c| c.iter().fold(false, |nan, v| nan | v.is_nan()))
+    }
+}
+
 fn split_by<'a, T>(mut rest: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(counts.len());
     for &n in counts {
@@ -431,37 +441,55 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
-    work.into_par_iter().for_each_init(
-        || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-        |block: &mut Box<Block3>, (tiles, mut chunk)| {
-            let mut n = 0;
-            for t in tiles.clone() {
-                let mask = &masks[t];
-                if counts[t] == 0 {
-                    continue;
+    let nan = work
+        .into_par_iter()
+        .map_init(
+            || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+            |block: &mut Box<Block3>, (tiles, mut chunk)| {
+                let mut n = 0;
+                for t in tiles.clone() {
+                    let mask = &masks[t];
+                    if counts[t] == 0 {
+                        continue;
+                    }
+                    grid.gather_for(t, mask, block);
+                    let o = grid.tile_origin(t);
+                    let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
+                    for (z, &word) in mask.iter().enumerate() {
+                        for_each_bit(word, |bit| {
+                            let (x, y) = (bit % TILE, bit / TILE);
+                            let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
+                            let s = evaluate3(block, c, &setup);
+                            let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
+                            chunk.put(n, p, &s, block[c]);
+                            n += 1;
+                        });
+                    }
                 }
-                grid.gather_for(t, mask, block);
-                let o = grid.tile_origin(t);
-                let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
-                for (z, &word) in mask.iter().enumerate() {
-                    for_each_bit(word, |bit| {
-                        let (x, y) = (bit % TILE, bit / TILE);
-                        let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
-                        let s = evaluate3(block, c, &setup);
-                        let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
-                        chunk.put(n, p, &s, block[c]);
-                        n += 1;
-                    });
-                }
-            }
-            progress.advance(tiles.len() as u64);
-        },
-    );
+                progress.advance(tiles.len() as u64);
+                chunk.has_nan()
+            },
+        )
+        .reduce(|| false, |a, b| a | b);
     progress.finish();
+    finish_field(field, params, nan)
+}
+
+/// Drops the level-set values unless asked for and checks the result. The arrays all have the
+/// same length by construction, and the NaN check of [`CurvatureField::validate`] is done per
+/// chunk inside the parallel pass ([`Chunk::has_nan`]), where the data is still in cache: a
+/// serial scan afterwards cost about 5% of the estimator's time.
+fn finish_field(field: &mut CurvatureField, params: &LevelSetParams, nan: bool) -> Result<()> {
     if !params.level_set_value {
         field.extra.clear();
     }
-    field.validate()
+    if nan {
+        return Err(Error::InvalidInput(
+            "curvature field holds NaN; invalid samples must be flagged and zeroed".into(),
+        ));
+    }
+    debug_assert!(field.validate().is_ok());
+    Ok(())
 }
 
 /// Per-tile surface masks of a 2D grid (bit `x + 8y`), in parallel.
@@ -538,34 +566,35 @@ pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
-    work.into_par_iter().for_each_init(
-        || Box::new([0.0; BLOCK * BLOCK]),
-        |block: &mut Box<Block2>, (tiles, mut chunk)| {
-            let mut n = 0;
-            for t in tiles.clone() {
-                if counts[t] == 0 {
-                    continue;
+    let nan = work
+        .into_par_iter()
+        .map_init(
+            || Box::new([0.0; BLOCK * BLOCK]),
+            |block: &mut Box<Block2>, (tiles, mut chunk)| {
+                let mut n = 0;
+                for t in tiles.clone() {
+                    if counts[t] == 0 {
+                        continue;
+                    }
+                    grid.gather(t, block);
+                    let o = grid.tile_origin(t);
+                    let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
+                    for_each_bit(masks[t], |bit| {
+                        let (x, y) = (bit % TILE, bit / TILE);
+                        let c = (x + 1) + BLOCK * (y + 1);
+                        let s = evaluate2(block, c, &setup);
+                        let p = base + Vec2::new(x as f64, y as f64) * h;
+                        chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
+                        n += 1;
+                    });
                 }
-                grid.gather(t, block);
-                let o = grid.tile_origin(t);
-                let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
-                for_each_bit(masks[t], |bit| {
-                    let (x, y) = (bit % TILE, bit / TILE);
-                    let c = (x + 1) + BLOCK * (y + 1);
-                    let s = evaluate2(block, c, &setup);
-                    let p = base + Vec2::new(x as f64, y as f64) * h;
-                    chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
-                    n += 1;
-                });
-            }
-            progress.advance(tiles.len() as u64);
-        },
-    );
+                progress.advance(tiles.len() as u64);
+                chunk.has_nan()
+            },
+        )
+        .reduce(|| false, |a, b| a | b);
     progress.finish();
-    if !params.level_set_value {
-        field.extra.clear();
-    }
-    field.validate()
+    finish_field(field, params, nan)
 }
 
 /// Offset correction and resolution bound shared by 2D and 3D: takes H and K of the level set
