@@ -237,6 +237,18 @@ fn fit<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
     }
 }
 
+/// [`fit`] for `f64` columns: a new vector comes zeroed from the allocator, for large sizes as
+/// fresh pages that the OS zeroes on first touch, so no fill pass writes it before the
+/// estimator's own parallel pass does.
+fn fit_zeroed(v: &mut Vec<f64>, n: usize) {
+    if v.capacity() >= n {
+        v.truncate(n);
+        v.resize(n, 0.0);
+    } else {
+        *v = vec![0.0; n];
+    }
+}
+
 /// Shapes `field` for `total` samples of an estimator, reusing its allocations.
 fn prepare(field: &mut CurvatureField, dimension: u8, total: usize, method: String) {
     field.dimension = dimension;
@@ -249,10 +261,10 @@ fn prepare(field: &mut CurvatureField, dimension: u8, total: usize, method: Stri
         Vec3::zeros(),
     );
     fit(&mut field.normals, total, Vec3::zeros());
-    fit(&mut field.mean, total, 0.0);
-    fit(&mut field.gaussian, total, 0.0);
-    fit(&mut field.principal_first, total, 0.0);
-    fit(&mut field.principal_second, total, 0.0);
+    fit_zeroed(&mut field.mean, total);
+    fit_zeroed(&mut field.gaussian, total);
+    fit_zeroed(&mut field.principal_first, total);
+    fit_zeroed(&mut field.principal_second, total);
     fit(&mut field.quality, total, Quality::GOOD);
     let mut values = field
         .extra
@@ -260,7 +272,7 @@ fn prepare(field: &mut CurvatureField, dimension: u8, total: usize, method: Stri
         .find(|e| e.name == LEVEL_SET_VALUE)
         .map(|e| std::mem::take(&mut e.values))
         .unwrap_or_default();
-    fit(&mut values, total, 0.0);
+    fit_zeroed(&mut values, total);
     field.extra.clear();
     field.extra.push(ScalarField {
         name: LEVEL_SET_VALUE.into(),
