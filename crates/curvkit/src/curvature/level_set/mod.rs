@@ -432,7 +432,14 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
 ) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
-    let masks = masks3(grid);
+    let computed;
+    let masks = match grid.cached_surface_masks() {
+        Some(masks) => masks,
+        None => {
+            computed = masks3(grid);
+            &computed
+        }
+    };
     progress.advance(masks.len() as u64);
     progress.finish();
     let counts: Vec<usize> = masks

@@ -62,6 +62,12 @@ pub trait LevelSetGrid3: Sync {
         self.gather(tile, block);
         surface_mask_of_block3(block)
     }
+    /// The surface masks of all tiles, in tile order, when the grid keeps them (as
+    /// [`surface_mask`](Self::surface_mask) would return them); estimators then read them in
+    /// place instead of collecting a copy. The default keeps none.
+    fn cached_surface_masks(&self) -> Option<&[[u64; TILE]]> {
+        None
+    }
     /// World position of grid index `ijk`.
     fn world(&self, ijk: [i64; 3]) -> Vec3 {
         let h = self.spacing();

@@ -593,6 +593,10 @@ impl LevelSetGrid3 for SparseGrid3 {
         self.surface.get(tile).copied().unwrap_or([0; TILE])
     }
 
+    fn cached_surface_masks(&self) -> Option<&[[u64; TILE]]> {
+        Some(&self.surface)
+    }
+
     fn spacing(&self) -> f64 {
         self.spacing
     }
