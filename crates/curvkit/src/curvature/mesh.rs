@@ -151,8 +151,10 @@ struct CornerTerms {
     clamped: bool,
 }
 
-/// Corner `i` of the (non-degenerate) triangle `(x_i, x_j, x_k)`.
-#[inline]
+/// Corner `i` of the (non-degenerate) triangle `(x_i, x_j, x_k)`. Always inlined: called out
+/// of line (it has two callers), its 80-byte result went through the stack and the reload after
+/// the call was the hottest instruction of the operators.
+#[inline(always)]
 fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> CornerTerms {
     let a = xj - xi;
     let b = xk - xi;
@@ -279,10 +281,12 @@ impl Default for AngleSum {
 }
 
 impl AngleSum {
-    /// Argument in [0, π) ("upper"): `im > 0`, or on the positive real axis.
+    /// Argument in [0, π) ("upper"): `im > 0`, or on the positive real axis. Non-short-circuit
+    /// `|`/`&`, so that it compiles to flag arithmetic: near a half or full turn the sign of
+    /// `im` is a coin flip and a branch on it mispredicts.
     #[inline]
     fn upper(re: f64, im: f64) -> bool {
-        im > 0.0 || (im == 0.0 && re > 0.0)
+        (im > 0.0) | ((im == 0.0) & (re > 0.0))
     }
 
     /// Adds the angle `atan2(y, x)` with `y > 0`, given as `(x, y)`.
@@ -299,9 +303,7 @@ impl AngleSum {
         }
         // Each added angle is below π, so the running argument wraps past 2π exactly when it
         // moves from the lower half-plane into the upper one.
-        if !Self::upper(self.re, self.im) && Self::upper(re, im) {
-            self.turns += 1;
-        }
+        self.turns += u32::from(!Self::upper(self.re, self.im) & Self::upper(re, im));
         self.re = re;
         self.im = im;
     }
@@ -371,10 +373,16 @@ struct VertexResult {
 impl Columns {
     /// Evaluates `per_vertex` for every vertex in parallel chunks, writing straight into the
     /// columns. `init` makes per-thread scratch state; directions are stored only when
-    /// `directions` is true.
+    /// `directions` is true, area and deficit only when `integrated` is true.
+    ///
+    /// The output is about 100 bytes per vertex of fresh memory, and the page faults of its
+    /// first touch were a seventh of the operators' profile: the `f64` columns are
+    /// zero-allocated (the zero pages are faulted in by the parallel writers), the others are
+    /// initialised in parallel, and columns that are not asked for are not allocated at all.
     fn fill<S, I, F>(
         n: usize,
         directions: bool,
+        integrated: bool,
         progress: &dyn Progress,
         init: I,
         per_vertex: F,
@@ -383,26 +391,33 @@ impl Columns {
         I: Fn() -> S + Sync + Send,
         F: Fn(&mut S, usize) -> VertexResult + Sync + Send,
     {
+        let vectors =
+            |len: usize| -> Vec<Vec3> { (0..len).into_par_iter().map(|_| Vec3::zeros()).collect() };
         let dn = if directions { n } else { 0 };
+        let en = if integrated { n } else { 0 };
         let mut c = Columns {
-            normals: vec![Vec3::zeros(); n],
+            normals: vectors(n),
             mean: vec![0.0; n],
             gaussian: vec![0.0; n],
             k1: vec![0.0; n],
             k2: vec![0.0; n],
-            quality: vec![Quality::GOOD; n],
-            area: vec![0.0; n],
-            deficit: vec![0.0; n],
-            d1: vec![Vec3::zeros(); dn],
-            d2: vec![Vec3::zeros(); dn],
+            quality: (0..n).into_par_iter().map(|_| Quality::GOOD).collect(),
+            area: vec![0.0; en],
+            deficit: vec![0.0; en],
+            d1: vectors(dn),
+            d2: vectors(dn),
         };
-        // Direction columns exist only for the tensor estimator; otherwise each chunk gets
-        // empty slices.
+        // Optional columns exist only when asked for; otherwise each chunk gets empty slices.
+        let chunks = n.div_ceil(CHUNK);
         let mut dirs: Vec<(&mut [Vec3], &mut [Vec3])> =
             c.d1.chunks_mut(CHUNK).zip(c.d2.chunks_mut(CHUNK)).collect();
-        if !directions {
-            dirs.resize_with(n.div_ceil(CHUNK), Default::default);
-        }
+        dirs.resize_with(chunks, Default::default);
+        let mut extras: Vec<(&mut [f64], &mut [f64])> = c
+            .area
+            .chunks_mut(CHUNK)
+            .zip(c.deficit.chunks_mut(CHUNK))
+            .collect();
+        extras.resize_with(chunks, Default::default);
         (
             c.normals.par_chunks_mut(CHUNK),
             c.mean.par_chunks_mut(CHUNK),
@@ -410,31 +425,35 @@ impl Columns {
             c.k1.par_chunks_mut(CHUNK),
             c.k2.par_chunks_mut(CHUNK),
             c.quality.par_chunks_mut(CHUNK),
-            c.area.par_chunks_mut(CHUNK),
-            c.deficit.par_chunks_mut(CHUNK),
+            extras.par_iter_mut(),
             dirs.par_iter_mut(),
         )
             .into_par_iter()
             .enumerate()
-            .for_each_init(&init, |state, (chunk, (normals, mean, gaussian, k1, k2, quality, area, deficit, dirs))| {
-                let base = chunk * CHUNK;
-                for k in 0..normals.len() {
-                    let r = per_vertex(state, base + k);
-                    normals[k] = r.normal;
-                    mean[k] = r.mean;
-                    gaussian[k] = r.gaussian;
-                    k1[k] = r.k1;
-                    k2[k] = r.k2;
-                    quality[k] = r.quality;
-                    area[k] = r.area;
-                    deficit[k] = r.deficit;
-                    if directions {
-                        dirs.0[k] = r.d1;
-                        dirs.1[k] = r.d2;
+            .for_each_init(
+                &init,
+                |state, (chunk, (normals, mean, gaussian, k1, k2, quality, extras, dirs))| {
+                    let base = chunk * CHUNK;
+                    for k in 0..normals.len() {
+                        let r = per_vertex(state, base + k);
+                        normals[k] = r.normal;
+                        mean[k] = r.mean;
+                        gaussian[k] = r.gaussian;
+                        k1[k] = r.k1;
+                        k2[k] = r.k2;
+                        quality[k] = r.quality;
+                        if integrated {
+                            extras.0[k] = r.area;
+                            extras.1[k] = r.deficit;
+                        }
+                        if directions {
+                            dirs.0[k] = r.d1;
+                            dirs.1[k] = r.d2;
+                        }
                     }
-                }
-                progress.advance(normals.len() as u64);
-            });
+                    progress.advance(normals.len() as u64);
+                },
+            );
         c
     }
 
@@ -446,7 +465,8 @@ impl Columns {
         method: &str,
     ) -> CurvatureField {
         let mut field = CurvatureField::with_capacity(3, 0, method);
-        field.positions = mesh.positions().to_vec();
+        // A parallel copy: 24 bytes per vertex of fresh memory, faulted in by both threads.
+        field.positions = mesh.positions().par_iter().copied().collect();
         field.normals = self.normals;
         field.principal_first = self.k1;
         field.principal_second = self.k2;
@@ -505,6 +525,7 @@ pub fn operators(
     let columns = Columns::fill(
         n,
         false,
+        params.integrated_measures,
         progress,
         || (),
         |_, v| operator_result(&gather(mesh, v, cot_limit)),
@@ -696,6 +717,7 @@ pub fn curvature_tensor(
     let columns = Columns::fill(
         n,
         true,
+        params.integrated_measures,
         progress,
         || (Vec::<u32>::new(), Vec::<u32>::new()),
         |(ring_vertices, ring_faces), v| {
