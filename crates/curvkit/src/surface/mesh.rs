@@ -7,9 +7,9 @@
 //!   per-vertex gather visits faces in the same order regardless of thread count;
 //! - **edges and their opposite angles** implicitly: an edge `(i, j)` is shared by at most two
 //!   faces of the vertex fan of `i`, and its two opposite angles are the corners of those faces
-//!   that are neither `i` nor `j`. The estimators precompute per-face corner quantities
-//!   (cotangents, angles) and gather them through the vertex → face list, which is what Meyer et
-//!   al. (2003) need and avoids an explicit edge table;
+//!   that are neither `i` nor `j`. The estimators evaluate each vertex's corners (cotangents,
+//!   angles) through the vertex → face list, which is what Meyer et al. (2003) need and avoids an
+//!   explicit edge table;
 //! - per-vertex topology flags ([`Quality::BOUNDARY`], [`Quality::NON_MANIFOLD`],
 //!   [`Quality::DEGENERATE`], [`Quality::TOO_FEW_NEIGHBOURS`]) and a [`MeshReport`] counting
 //!   boundary edges, non-manifold edges and vertices, inconsistently oriented edges, isolated
@@ -117,67 +117,66 @@ impl TriMesh {
                 u32::MAX / 3
             )));
         }
-        if let Some(i) = positions
-            .iter()
-            .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+        // The checks run in parallel over chunks (a plain loop per chunk, which vectorises; an
+        // item-wise parallel search was an eighth of the build); only when one fails is the
+        // first offender searched for, in input order.
+        const CHUNK: usize = 1 << 14;
+        let finite = |p: &Vec3| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+        if !positions
+            .par_chunks(CHUNK)
+            .all(|c| c.iter().fold(true, |ok, p| ok & finite(p)))
         {
+            let i = positions.iter().position(|p| !finite(p)).unwrap_or(0);
             let p = positions[i];
             return Err(Error::InvalidInput(format!(
                 "vertex {i} has a non-finite coordinate ({}, {}, {})",
                 p.x, p.y, p.z
             )));
         }
-        if let Some((f, t)) = triangles
-            .iter()
-            .enumerate()
-            .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
-        {
+        let largest = triangles
+            .par_chunks(CHUNK)
+            .map(|c| c.iter().flatten().copied().max().unwrap_or(0))
+            .max()
+            .unwrap_or(0);
+        if largest as usize >= n {
+            let f = triangles
+                .iter()
+                .position(|t| t.iter().any(|&v| v as usize >= n))
+                .unwrap_or(0);
             return Err(Error::InvalidInput(format!(
                 "face {f} refers to vertex {} but the mesh has {n} vertices (indices 0..{})",
-                t.iter().copied().max().unwrap_or(0),
+                triangles[f].iter().copied().max().unwrap_or(0),
                 n - 1
             )));
         }
 
-        // Vertex → face CSR by counting sort: linear, and faces come out in ascending order.
+        // Vertex → face CSR by counting sort: linear, and faces come out in ascending order. A
+        // face with a repeated index lists itself once per distinct vertex.
         let mut face_offsets = vec![0u32; n + 1];
         for t in &triangles {
-            for &v in t {
-                face_offsets[v as usize + 1] += 1;
+            for (c, &v) in t.iter().enumerate() {
+                if !t[..c].contains(&v) {
+                    face_offsets[v as usize + 1] += 1;
+                }
             }
         }
         for i in 0..n {
             face_offsets[i + 1] += face_offsets[i];
         }
-        let mut cursor: Vec<u32> = face_offsets[..n].to_vec();
-        let mut vertex_faces = vec![0u32; triangles.len() * 3];
+        // Scatter with `face_offsets[v + 1]` as the cursor of vertex v after shifting the
+        // offsets down by one: no cursor array, and each cursor ends at its list's end, which is
+        // the offset it had before the shift.
+        let mut vertex_faces = vec![0u32; face_offsets[n] as usize];
+        face_offsets.copy_within(0..n, 1);
         for (f, t) in triangles.iter().enumerate() {
             for (c, &v) in t.iter().enumerate() {
-                // A face with a repeated index lists itself once per occurrence; skip repeats.
                 if t[..c].contains(&v) {
                     continue;
                 }
-                let slot = &mut cursor[v as usize];
+                let slot = &mut face_offsets[v as usize + 1];
                 vertex_faces[*slot as usize] = f as u32;
                 *slot += 1;
             }
-        }
-        // Repeated indices left holes at the end of some vertex lists: compact them.
-        let needs_compaction = triangles
-            .iter()
-            .any(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]);
-        if needs_compaction {
-            let mut write = 0usize;
-            let mut new_offsets = vec![0u32; n + 1];
-            for v in 0..n {
-                let start = face_offsets[v] as usize;
-                let end = cursor[v] as usize;
-                vertex_faces.copy_within(start..end, write);
-                write += end - start;
-                new_offsets[v + 1] = write as u32;
-            }
-            vertex_faces.truncate(write);
-            face_offsets = new_offsets;
         }
 
         let face_degenerate: Vec<bool> = triangles
@@ -198,43 +197,85 @@ impl TriMesh {
         Ok(mesh)
     }
 
-    /// Per-vertex link analysis (parallel, deterministic) and the report.
+    /// Per-vertex link analysis and the report, in parallel chunks that write the flags and
+    /// return their counts (integer sums, so deterministic regardless of thread count).
     fn analyse(&mut self) {
-        let stats: Vec<VertexStats> = (0..self.positions.len())
-            .into_par_iter()
-            .map_init(Vec::new, |scratch, v| self.vertex_stats(v as u32, scratch))
-            .collect();
-        let mut report = MeshReport {
+        const CHUNK: usize = 8192;
+        let mut flags = vec![Quality::GOOD; self.positions.len()];
+        let counts = flags
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(link, neighbours), (chunk, flags)| {
+                    let mut counts = VertexStats::default();
+                    let mut vertices = [0usize; 3];
+                    for (k, q) in flags.iter_mut().enumerate() {
+                        let v = (chunk * CHUNK + k) as u32;
+                        let s = self.vertex_stats(v, link, neighbours);
+                        counts.edges += s.edges;
+                        counts.boundary_edges += s.boundary_edges;
+                        counts.non_manifold_edges += s.non_manifold_edges;
+                        counts.inconsistent_edges += s.inconsistent_edges;
+                        counts.duplicate_faces += s.duplicate_faces;
+                        for (count, flag) in vertices.iter_mut().zip([
+                            Quality::NON_MANIFOLD,
+                            Quality::TOO_FEW_NEIGHBOURS,
+                            Quality::BOUNDARY,
+                        ]) {
+                            *count += usize::from(s.flags.contains(flag));
+                        }
+                        *q = s.flags;
+                    }
+                    (counts, vertices)
+                },
+            )
+            .reduce(
+                || (VertexStats::default(), [0usize; 3]),
+                |(a, va), (b, vb)| {
+                    (
+                        VertexStats {
+                            flags: Quality::GOOD,
+                            edges: a.edges + b.edges,
+                            boundary_edges: a.boundary_edges + b.boundary_edges,
+                            non_manifold_edges: a.non_manifold_edges + b.non_manifold_edges,
+                            inconsistent_edges: a.inconsistent_edges + b.inconsistent_edges,
+                            duplicate_faces: a.duplicate_faces + b.duplicate_faces,
+                        },
+                        [va[0] + vb[0], va[1] + vb[1], va[2] + vb[2]],
+                    )
+                },
+            );
+        let (s, [non_manifold, isolated, boundary]) = counts;
+        self.report = MeshReport {
             vertices: self.positions.len(),
             faces: self.triangles.len(),
-            degenerate_faces: self.face_degenerate.iter().filter(|&&d| d).count(),
-            ..MeshReport::default()
+            edges: s.edges,
+            boundary_edges: s.boundary_edges,
+            non_manifold_edges: s.non_manifold_edges,
+            inconsistent_edges: s.inconsistent_edges,
+            non_manifold_vertices: non_manifold,
+            isolated_vertices: isolated,
+            duplicate_faces: s.duplicate_faces,
+            degenerate_faces: self.face_degenerate.par_iter().filter(|&&d| d).count(),
+            boundary_vertices: boundary,
         };
-        let mut flags = Vec::with_capacity(stats.len());
-        for s in &stats {
-            report.edges += s.edges as usize;
-            report.boundary_edges += s.boundary_edges as usize;
-            report.non_manifold_edges += s.non_manifold_edges as usize;
-            report.inconsistent_edges += s.inconsistent_edges as usize;
-            report.duplicate_faces += s.duplicate_faces as usize;
-            if s.flags.contains(Quality::NON_MANIFOLD) {
-                report.non_manifold_vertices += 1;
-            }
-            if s.flags.contains(Quality::TOO_FEW_NEIGHBOURS) {
-                report.isolated_vertices += 1;
-            }
-            if s.flags.contains(Quality::BOUNDARY) {
-                report.boundary_vertices += 1;
-            }
-            flags.push(s.flags);
-        }
         self.vertex_flags = flags;
-        self.report = report;
     }
 
     /// Walks the link of vertex `v`. Edge counts are attributed to the lower-index endpoint so
     /// that summing over vertices counts every edge once.
-    fn vertex_stats(&self, v: u32, link: &mut Vec<LinkEdge>) -> VertexStats {
+    ///
+    /// The link's vertices (the neighbours of `v`) go into a small table with their half-edge
+    /// counts, so that every count and every step of the walk is one table entry instead of a
+    /// scan of the link (the scans made this quadratic in the valence and were most of the
+    /// connectivity build).
+    fn vertex_stats(
+        &self,
+        v: u32,
+        link: &mut Vec<LinkEdge>,
+        neighbours: &mut Vec<Neighbour>,
+    ) -> VertexStats {
         let mut s = VertexStats::default();
         let faces = self.faces_of(v as usize);
         if faces.is_empty() {
@@ -242,6 +283,7 @@ impl TriMesh {
             return s;
         }
         link.clear();
+        neighbours.clear();
         for &f in faces {
             let t = self.triangles[f as usize];
             if self.face_degenerate[f as usize] {
@@ -268,45 +310,45 @@ impl TriMesh {
                     s.duplicate_faces += 1;
                 }
             }
-            link.push(LinkEdge { a, b });
+            let edge = link.len() as u32;
+            let ia = Neighbour::find_or_insert(neighbours, a);
+            let na = &mut neighbours[ia as usize];
+            na.outgoing += 1;
+            if na.outgoing == 1 {
+                na.first_out = edge;
+            }
+            let ib = Neighbour::find_or_insert(neighbours, b);
+            neighbours[ib as usize].incoming += 1;
+            link.push(LinkEdge { a, b, ia, ib });
         }
         if link.is_empty() {
             return s;
         }
 
-        // Edge (v, w): how often w appears as `a` (half-edge v→w) and as `b` (half-edge w→v).
+        // Edge (v, w): `outgoing` counts half-edges v→w (w as `a`), `incoming` w→v (w as `b`).
         let mut manifold_edges = true;
         let mut boundary_here = false;
-        for (i, e) in link.iter().enumerate() {
-            for w in [e.a, e.b] {
-                // Count each neighbour once: at its first occurrence in the link.
-                let seen_before = link[..i].iter().any(|x| x.a == w || x.b == w);
-                if seen_before {
-                    continue;
-                }
-                let as_a = link.iter().filter(|x| x.a == w).count();
-                let as_b = link.iter().filter(|x| x.b == w).count();
-                let total = as_a + as_b;
-                let counted_here = v < w;
-                if total == 1 {
-                    boundary_here = true;
-                    if counted_here {
-                        s.boundary_edges += 1;
-                    }
-                } else if total > 2 {
-                    manifold_edges = false;
-                    if counted_here {
-                        s.non_manifold_edges += 1;
-                    }
-                } else if as_a != 1 {
-                    manifold_edges = false;
-                    if counted_here {
-                        s.inconsistent_edges += 1;
-                    }
-                }
+        for x in neighbours.iter() {
+            let total = x.outgoing + x.incoming;
+            let counted_here = v < x.w;
+            if total == 1 {
+                boundary_here = true;
                 if counted_here {
-                    s.edges += 1;
+                    s.boundary_edges += 1;
                 }
+            } else if total > 2 {
+                manifold_edges = false;
+                if counted_here {
+                    s.non_manifold_edges += 1;
+                }
+            } else if x.outgoing != 1 {
+                manifold_edges = false;
+                if counted_here {
+                    s.inconsistent_edges += 1;
+                }
+            }
+            if counted_here {
+                s.edges += 1;
             }
         }
         if boundary_here {
@@ -321,19 +363,17 @@ impl TriMesh {
         // from any edge; the vertex is manifold when the walk covers the whole link.
         let start = link
             .iter()
-            .position(|e| !link.iter().any(|x| x.b == e.a))
+            .position(|e| neighbours[e.ia as usize].incoming == 0)
             .unwrap_or(0);
         let mut visited = 1usize;
         let mut current = start;
         while visited < link.len() {
-            let tail = link[current].b;
-            match link.iter().position(|x| x.a == tail) {
-                Some(next) if next != start => {
-                    current = next;
-                    visited += 1;
-                }
-                _ => break,
+            let tail = &neighbours[link[current].ib as usize];
+            if tail.outgoing == 0 || tail.first_out as usize == start {
+                break;
             }
+            current = tail.first_out as usize;
+            visited += 1;
         }
         if visited != link.len() {
             s.flags.insert(Quality::NON_MANIFOLD);
@@ -430,21 +470,54 @@ impl Hasher for CellHasher {
     }
 }
 
-/// One edge of a vertex link: the face `(v, a, b)` seen from `v`.
+/// One edge of a vertex link: the face `(v, a, b)` seen from `v`, with the positions of `a` and
+/// `b` in the neighbour table.
 #[derive(Debug, Clone, Copy)]
 struct LinkEdge {
     a: u32,
     b: u32,
+    ia: u32,
+    ib: u32,
+}
+
+/// One neighbour `w` of a vertex `v`: how many of `v`'s faces hold the half-edge v→w
+/// (`outgoing`) and w→v (`incoming`), and the first link edge starting at `w` (`first_out`).
+#[derive(Debug, Clone, Copy)]
+struct Neighbour {
+    w: u32,
+    outgoing: u32,
+    incoming: u32,
+    first_out: u32,
+}
+
+impl Neighbour {
+    /// Index of `w` in the table, appending it when new. A linear scan: a vertex has a handful of
+    /// neighbours, for which this beats any map.
+    #[inline]
+    fn find_or_insert(table: &mut Vec<Neighbour>, w: u32) -> u32 {
+        match table.iter().position(|x| x.w == w) {
+            Some(i) => i as u32,
+            None => {
+                table.push(Neighbour {
+                    w,
+                    outgoing: 0,
+                    incoming: 0,
+                    first_out: 0,
+                });
+                (table.len() - 1) as u32
+            }
+        }
+    }
 }
 
 #[derive(Debug, Default, Clone, Copy)]
 struct VertexStats {
     flags: Quality,
-    edges: u32,
-    boundary_edges: u32,
-    non_manifold_edges: u32,
-    inconsistent_edges: u32,
-    duplicate_faces: u32,
+    edges: usize,
+    boundary_edges: usize,
+    non_manifold_edges: usize,
+    inconsistent_edges: usize,
+    duplicate_faces: usize,
 }
 
 fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
