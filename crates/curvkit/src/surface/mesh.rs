@@ -268,8 +268,8 @@ impl TriMesh {
     ///
     /// The link's vertices (the neighbours of `v`) go into a small table with their half-edge
     /// counts, so that every count and every step of the walk is one table entry instead of a
-    /// scan of the link (the scans made this quadratic in the valence and were most of the
-    /// connectivity build).
+    /// scan of the link (the scans made this quadratic in the valence and were the largest part
+    /// of the connectivity build).
     fn vertex_stats(
         &self,
         v: u32,
