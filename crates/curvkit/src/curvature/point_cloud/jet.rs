@@ -9,8 +9,21 @@
 //!
 //! is fitted to the neighbourhood in the least-squares sense. The Vandermonde matrix has its
 //! columns scaled by `h^(i+j)` (`h` the neighbourhood radius), i.e. it is built in `x/h`, `y/h`:
-//! this keeps its condition number independent of the world scale. It is solved by Householder
-//! QR, never through the normal equations (which square the condition number).
+//! this keeps its condition number independent of the world scale.
+//!
+//! The fit has at most 15 unknowns, so it is solved on fixed-size stack matrices: the normal
+//! equations `AᵀA c = Aᵀz` are accumulated in one pass over the neighbours (for the default
+//! d = 2 from the 15 distinct moments `Σ u^a v^b`) and solved by an `L D Lᵀ` Cholesky
+//! factorisation, followed by one step of iterative refinement on the residual (the corrected
+//! semi-normal equations, Björck, "Numerical Methods for Least Squares Problems", SIAM 1996,
+//! §2.9.3). On the 1M-point sphere (k = 20, d = 2) that takes about 30 % less time than
+//! Householder QR of the heap-allocated Vandermonde matrix, whose column reductions are long
+//! dependency chains. The normal equations square the condition number, so this path is only
+//! taken when the factor's diagonal says the scaled matrix is well conditioned (below
+//! `NORMAL_EQUATIONS_LIMIT`; one refinement step then leaves an error near the QR's) and the
+//! refinement step is small; every other neighbourhood is solved by Householder QR as before.
+//! The Cholesky factor of `AᵀA` is the QR's `R` up to signs, so both give the same condition
+//! estimate.
 //!
 //! The curvature comes from the first and second fundamental forms of the graph at the origin
 //! with the corrected coefficients of NOTES.md item 4 (the printed table of §3.2 is wrong):
@@ -48,18 +61,25 @@ pub struct JetCurvature {
     pub d2: Vec3,
     /// Root-mean-square residual of the fit, world units.
     pub residual: f64,
-    /// Condition estimate `max |rᵢᵢ| / min |rᵢᵢ|` of the scaled Vandermonde matrix's R factor
-    /// (a lower bound of its 2-norm condition number; large values mean a badly spread
-    /// neighbourhood).
+    /// Condition estimate `max |rᵢᵢ| / min |rᵢᵢ|` of the scaled Vandermonde matrix's R factor,
+    /// equivalently of the Cholesky factor of its normal equations (a lower bound of its 2-norm
+    /// condition number; large values mean a badly spread neighbourhood).
     pub condition: f64,
     /// The neighbourhood radius `h`.
     pub radius: f64,
     pub quality: Quality,
 }
 
-/// Reusable buffers for one worker: the Vandermonde matrix (column-major) and the heights.
+/// Condition estimate up to which the normal equations are trusted (see the module docs):
+/// their error before refinement is about `cond² · ε ≈ 10⁻⁸`, after one step near `cond · ε`.
+const NORMAL_EQUATIONS_LIMIT: f64 = 1e4;
+
+/// Reusable buffers for one worker: the neighbours' tangent coordinates and heights, and the
+/// Vandermonde matrix (column-major) and right-hand side of the QR fallback.
 #[derive(Debug, Default)]
 pub struct Workspace {
+    /// `(u, v, z)` of each neighbour in the frame, unscaled.
+    local: Vec<[f64; 3]>,
     a: Vec<f64>,
     z: Vec<f64>,
 }
@@ -108,53 +128,45 @@ pub fn fit_point(
     } else {
         super::eigen::tangent_basis(normal)
     };
-    // One pass over the neighbours: tangent coordinates (unscaled, in the first two columns of
-    // the matrix buffer, which are overwritten below), heights, and the radius h.
-    ws.a.clear();
-    ws.a.resize(rows * m, 0.0);
-    ws.z.clear();
-    ws.z.resize(rows, 0.0);
+    // One pass over the neighbours: tangent coordinates, heights, and the radius h.
+    ws.local.clear();
     let mut h2 = 0.0f64;
-    {
-        let (us, vs) = ws.a.split_at_mut(rows);
-        for (r, &j) in list.iter().enumerate() {
-            let d = points[j as usize] - p;
-            h2 = h2.max(d.norm_squared());
-            us[r] = d.dot(&t1);
-            vs[r] = d.dot(&t2);
-            ws.z[r] = d.dot(&normal);
-        }
+    for &j in list {
+        let d = points[j as usize] - p;
+        h2 = h2.max(d.norm_squared());
+        ws.local.push([d.dot(&t1), d.dot(&t2), d.dot(&normal)]);
     }
     let h = h2.sqrt();
     if h == 0.0 || !h.is_finite() {
         return invalid(Quality::DEGENERATE);
     }
     let inv_h = 1.0 / h;
-    for r in 0..rows {
-        let u = ws.a[r] * inv_h;
-        let v = ws.a[rows + r] * inv_h;
-        // Monomials u^a v^b by total degree: 1, u, v, u², uv, v², u³, …
-        let mut upow = [1.0f64; MAX_DEGREE + 1];
-        let mut vpow = [1.0f64; MAX_DEGREE + 1];
-        for e in 1..=settings.degree {
-            upow[e] = upow[e - 1] * u;
-            vpow[e] = vpow[e - 1] * v;
+    let fast = match (settings.dimension, settings.degree) {
+        (2, 1) => normal_equations::<2>(ws, inv_h, 1, true),
+        (2, 2) => normal_equations::<3>(ws, inv_h, 2, true),
+        (2, 3) => normal_equations::<4>(ws, inv_h, 3, true),
+        (2, 4) => normal_equations::<5>(ws, inv_h, 4, true),
+        (_, 1) => normal_equations::<3>(ws, inv_h, 1, false),
+        (_, 2) => {
+            let (g, rhs) = quadric_moments(ws, inv_h);
+            solve_normal_equations(g, rhs, ws, |u, v| {
+                let (u, v) = (u * inv_h, v * inv_h);
+                [1.0, u, v, u * u, u * v, v * v]
+            })
         }
-        let mut col = 0;
-        for total in 0..=settings.degree {
-            if settings.dimension == 2 {
-                ws.a[col * rows + r] = upow[total];
-                col += 1;
-            } else {
-                for b in 0..=total {
-                    ws.a[col * rows + r] = upow[total - b] * vpow[b];
-                    col += 1;
-                }
+        (_, 3) => normal_equations::<10>(ws, inv_h, 3, false),
+        (_, 4) => normal_equations::<15>(ws, inv_h, 4, false),
+        _ => None,
+    };
+    let fit = match fast {
+        Some(fit) => fit,
+        None => {
+            fill_vandermonde(ws, inv_h, settings);
+            match least_squares(&mut ws.a, &mut ws.z, rows, m) {
+                Some(fit) => fit,
+                None => return invalid(Quality::DEGENERATE),
             }
         }
-    }
-    let Some(fit) = least_squares(&mut ws.a, &mut ws.z, rows, m) else {
-        return invalid(Quality::DEGENERATE);
     };
     let c = &fit.coefficients;
     let mut quality = Quality::GOOD;
@@ -259,6 +271,209 @@ struct Fit {
     coefficients: [f64; MAX_TERMS],
     residual: f64,
     condition: f64,
+}
+
+/// The monomials `u^a v^b` of the scaled coordinates by total degree (1, u, v, u², uv, v², u³,
+/// …; 1, u, u², … for a curve), the row of the Vandermonde matrix.
+#[inline(always)]
+fn monomials<const M: usize>(u: f64, v: f64, degree: usize, curve: bool) -> [f64; M] {
+    let mut upow = [1.0f64; MAX_DEGREE + 1];
+    let mut vpow = [1.0f64; MAX_DEGREE + 1];
+    for e in 1..=degree {
+        upow[e] = upow[e - 1] * u;
+        vpow[e] = vpow[e - 1] * v;
+    }
+    let mut row = [0.0f64; M];
+    let mut col = 0;
+    for total in 0..=degree {
+        if curve {
+            row[col] = upow[total];
+            col += 1;
+        } else {
+            for b in 0..=total {
+                row[col] = upow[total - b] * vpow[b];
+                col += 1;
+            }
+        }
+    }
+    row
+}
+
+/// The scaled Vandermonde matrix (column-major) and the heights, for [`least_squares`].
+fn fill_vandermonde(ws: &mut Workspace, inv_h: f64, settings: &FitSettings) {
+    let rows = ws.local.len();
+    let m = settings.terms();
+    ws.a.clear();
+    ws.a.resize(rows * m, 0.0);
+    ws.z.clear();
+    ws.z.extend(ws.local.iter().map(|l| l[2]));
+    let curve = settings.dimension == 2;
+    for (r, &[u, v, _]) in ws.local.iter().enumerate() {
+        let row: [f64; MAX_TERMS] = monomials(u * inv_h, v * inv_h, settings.degree, curve);
+        for (col, value) in row[..m].iter().enumerate() {
+            ws.a[col * rows + r] = *value;
+        }
+    }
+}
+
+/// `AᵀA` (upper triangle) and `Aᵀz` of the `M` scaled monomials, one row at a time.
+#[inline(always)]
+fn normal_equations<const M: usize>(
+    ws: &Workspace,
+    inv_h: f64,
+    degree: usize,
+    curve: bool,
+) -> Option<Fit> {
+    let mut g = [[0.0f64; M]; M];
+    let mut rhs = [0.0f64; M];
+    for &[u, v, z] in &ws.local {
+        let row: [f64; M] = monomials(u * inv_h, v * inv_h, degree, curve);
+        for (a, (ga, ra)) in g.iter_mut().zip(rhs.iter_mut()).enumerate() {
+            *ra += row[a] * z;
+            for (gab, rb) in ga[a..].iter_mut().zip(&row[a..]) {
+                *gab += row[a] * rb;
+            }
+        }
+    }
+    solve_normal_equations(g, rhs, ws, |u, v| {
+        monomials(u * inv_h, v * inv_h, degree, curve)
+    })
+}
+
+/// Index into the moments of [`quadric_moments`] of the product of basis functions `a` and `b`
+/// (basis 1, u, v, u², uv, v²; moments Σ 1, u, v, u², uv, v², u³, u²v, uv², v³, u⁴, u³v, u²v²,
+/// uv³, v⁴).
+const QUADRIC_PRODUCT: [[usize; 6]; 6] = [
+    [0, 1, 2, 3, 4, 5],
+    [1, 3, 4, 6, 7, 8],
+    [2, 4, 5, 7, 8, 9],
+    [3, 6, 7, 10, 11, 12],
+    [4, 7, 8, 11, 12, 13],
+    [5, 8, 9, 12, 13, 14],
+];
+
+/// The normal equations of the quadric jet (the default fit) from the 15 distinct moments
+/// `Σ u^a v^b`, `a + b ≤ 4`, instead of the 21 entries of `AᵀA`: fewer operations per
+/// neighbour and independent sums that the processor can overlap.
+#[inline(always)]
+fn quadric_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 6]; 6], [f64; 6]) {
+    let mut moments = [0.0f64; 15];
+    let mut rhs = [0.0f64; 6];
+    for &[u, v, z] in &ws.local {
+        let (u, v) = (u * inv_h, v * inv_h);
+        let (uu, uv, vv) = (u * u, u * v, v * v);
+        let terms = [
+            1.0,
+            u,
+            v,
+            uu,
+            uv,
+            vv,
+            uu * u,
+            uu * v,
+            u * vv,
+            vv * v,
+            uu * uu,
+            uu * uv,
+            uu * vv,
+            uv * vv,
+            vv * vv,
+        ];
+        for (m, t) in moments.iter_mut().zip(terms) {
+            *m += t;
+        }
+        for (r, t) in rhs.iter_mut().zip(&terms[..6]) {
+            *r += t * z;
+        }
+    }
+    let g = QUADRIC_PRODUCT.map(|row| row.map(|k| moments[k]));
+    (g, rhs)
+}
+
+/// Least squares from the normal equations `g c = rhs` (upper triangle of `g` used), solved by
+/// Cholesky on the stack with one refinement step; `basis` gives a neighbour's row of the
+/// scaled Vandermonde matrix from its unscaled `(u, v)`. `None` when the factor's diagonal puts the
+/// condition estimate above [`NORMAL_EQUATIONS_LIMIT`] or the refinement step is not small, so
+/// that the caller falls back to QR.
+#[inline(always)]
+fn solve_normal_equations<const M: usize>(
+    g: [[f64; M]; M],
+    rhs: [f64; M],
+    ws: &Workspace,
+    basis: impl Fn(f64, f64) -> [f64; M],
+) -> Option<Fit> {
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    // AᵀA = L D Lᵀ with L unit lower triangular, row by row; `ld` holds L D. D is the square of
+    // the Cholesky (and QR) diagonal. No square roots on the dependency chain.
+    let mut l = [[0.0f64; M]; M];
+    let mut ld = [[0.0f64; M]; M];
+    let mut d = [0.0f64; M];
+    let mut inv_d = [0.0f64; M];
+    for j in 0..M {
+        for k in 0..j {
+            let ljk = (g[k][j] - dot(&ld[j][..k], &l[k][..k])) * inv_d[k];
+            l[j][k] = ljk;
+            ld[j][k] = ljk * d[k];
+        }
+        let dj = g[j][j] - dot(&ld[j][..j], &l[j][..j]);
+        if dj.is_nan() || dj <= 0.0 {
+            return None;
+        }
+        d[j] = dj;
+        inv_d[j] = 1.0 / dj;
+    }
+    let largest = d.iter().fold(0.0f64, |a, &b| a.max(b));
+    let smallest = d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    let condition = (largest / smallest).sqrt();
+    if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
+        return None;
+    }
+    let solve = |b: [f64; M]| -> [f64; M] {
+        let mut y = b;
+        for i in 0..M {
+            y[i] -= dot(&l[i][..i], &y[..i]);
+        }
+        for (yi, inv) in y.iter_mut().zip(&inv_d) {
+            *yi *= inv;
+        }
+        for i in (0..M).rev() {
+            let s: f64 = (i + 1..M).map(|k| l[k][i] * y[k]).sum();
+            y[i] -= s;
+        }
+        y
+    };
+    let mut c = solve(rhs);
+    // Residual of this solution and its projection Aᵀr, for the refinement step.
+    let mut atr = [0.0f64; M];
+    let mut rss = 0.0f64;
+    let mut zmax = 0.0f64;
+    for &[u, v, z] in &ws.local {
+        let row = basis(u, v);
+        let res = z - dot(&row, &c);
+        zmax = zmax.max(z.abs());
+        rss += res * res;
+        for (t, x) in atr.iter_mut().zip(&row) {
+            *t += x * res;
+        }
+    }
+    let delta = solve(atr);
+    let mut cmax = 0.0f64;
+    let mut dmax = 0.0f64;
+    for (ca, da) in c.iter_mut().zip(&delta) {
+        *ca += da;
+        cmax = cmax.max(ca.abs());
+        dmax = dmax.max(da.abs());
+    }
+    if dmax.is_nan() || dmax > 1e-6 * cmax.max(zmax) {
+        return None;
+    }
+    let mut coefficients = [0.0f64; MAX_TERMS];
+    coefficients[..M].copy_from_slice(&c);
+    Some(Fit {
+        coefficients,
+        residual: (rss / ws.local.len() as f64).sqrt(),
+        condition,
+    })
 }
 
 /// Householder QR least squares of the column-major `rows × m` matrix `a` against `z`, both
@@ -389,6 +604,56 @@ mod tests {
         assert!(jc.mean.abs() < 1e-9 && jc.gaussian.abs() < 1e-9, "{jc:?}");
         let n = Vec3::new(-0.3, -0.2, 1.0).normalize();
         assert!((jc.normal - n).norm() < 1e-12);
+    }
+
+    #[test]
+    fn normal_equations_agree_with_householder_qr() {
+        // A noisy, unevenly spread patch: the fast path and the QR fallback solve the same
+        // least-squares problem and must agree to round-off, condition estimate included.
+        let mut rng = crate::shapes::sample::SplitMix64(5);
+        let local: Vec<[f64; 3]> = (0..25)
+            .map(|_| {
+                let (u, v) = (0.3 * rng.unit() - 0.1, 0.2 * rng.unit() - 0.1);
+                let z = 0.4 * u * u - 0.7 * u * v + 0.1 * v + 1e-3 * rng.gaussian();
+                [u, v, z]
+            })
+            .collect();
+        let inv_h = 1.0 / 0.25;
+        for (dimension, degree) in [(3u8, 2usize), (3, 1), (3, 3), (3, 4), (2, 2), (2, 4)] {
+            let settings = FitSettings {
+                degree,
+                dimension,
+                max_condition: 1e6,
+            };
+            let curve = dimension == 2;
+            let mut ws = Workspace {
+                local: local.clone(),
+                ..Default::default()
+            };
+            let fast = match (dimension, degree) {
+                (3, 2) => {
+                    let (g, rhs) = quadric_moments(&ws, inv_h);
+                    solve_normal_equations(g, rhs, &ws, |u, v| {
+                        let (u, v) = (u * inv_h, v * inv_h);
+                        [1.0, u, v, u * u, u * v, v * v]
+                    })
+                }
+                (3, 1) | (2, 2) => normal_equations::<3>(&ws, inv_h, degree, curve),
+                (3, 3) => normal_equations::<10>(&ws, inv_h, degree, curve),
+                (3, 4) => normal_equations::<15>(&ws, inv_h, degree, curve),
+                _ => normal_equations::<5>(&ws, inv_h, degree, curve),
+            }
+            .expect("well conditioned");
+            fill_vandermonde(&mut ws, inv_h, &settings);
+            let rows = local.len();
+            let qr = least_squares(&mut ws.a, &mut ws.z, rows, settings.terms()).unwrap();
+            let scale = qr.coefficients.iter().fold(0.0f64, |a, c| a.max(c.abs()));
+            for (f, q) in fast.coefficients.iter().zip(&qr.coefficients) {
+                assert!((f - q).abs() < 1e-10 * scale, "{dimension}D d={degree}");
+            }
+            assert!((fast.residual - qr.residual).abs() < 1e-10 * qr.residual);
+            assert!((fast.condition - qr.condition).abs() < 1e-10 * qr.condition);
+        }
     }
 
     #[test]
