@@ -228,7 +228,7 @@ pub fn orient_normals(
                 ));
             }
             progress.start("orientation", points.len() as u64);
-            let graph = Graph::symmetric(neighbours, graph_k, normals);
+            let graph = Graph::symmetric(&neighbours.truncated(graph_k));
             propagate(points, normals, quality, &graph, progress);
             progress.finish();
             Ok(())
@@ -236,119 +236,49 @@ pub fn orient_normals(
     }
 }
 
-/// One edge of the orientation graph: the other end and the quantised weight
-/// (see [`edge_key`]).
-#[derive(Debug, Clone, Copy, Default)]
-struct Edge {
-    to: u32,
-    key: u16,
-}
-
-/// Undirected adjacency in compressed rows, with every edge's key computed once, in parallel,
-/// so that the sequential Prim loop reads only indices and keys.
+/// Undirected adjacency in compressed rows.
 struct Graph {
     offsets: Vec<usize>,
-    edges: Vec<Edge>,
+    adj: Vec<u32>,
 }
 
-/// Vertices per parallel task while filling rows.
-const ROW_BLOCK: usize = 4096;
-
 impl Graph {
-    /// The union of the first `graph_k` entries of each neighbour list and their reverses, self
-    /// loops dropped. Row `v` lists the points `i < v` whose lists hold `v` (ascending), then
-    /// `v`'s own list, then the points `i > v` whose lists hold `v` (ascending): the order of
-    /// one sequential pass over the lists. The rows and their keys are then written in
-    /// parallel. A row may list an edge twice (when both ends list each other); Prim does not
-    /// mind.
-    fn symmetric(nb: &Neighbours, graph_k: usize, normals: &[Vec3]) -> Graph {
+    /// The union of the directed k-nearest lists and their reverses, self loops dropped. A row
+    /// may list an edge twice (when both ends list each other); Prim does not mind.
+    fn symmetric(nb: &Neighbours) -> Graph {
         let n = nb.len();
-        let out = |i: usize| {
-            let list = nb.of(i);
-            list[..list.len().min(graph_k)]
+        let edges = |i: usize| {
+            nb.of(i)
                 .iter()
                 .map(|&j| j as usize)
                 .filter(move |&j| j != i)
         };
-        // Reverse lists, filled in ascending source order (so already sorted): a sequential
-        // counting sort, which on two cores costs less than atomic counters and a sort per row.
-        let mut in_offsets = vec![0usize; n + 1];
+        let mut offsets = vec![0usize; n + 1];
         for i in 0..n {
-            for j in out(i) {
-                in_offsets[j + 1] += 1;
+            for j in edges(i) {
+                offsets[i + 1] += 1;
+                offsets[j + 1] += 1;
             }
         }
-        for v in 0..n {
-            in_offsets[v + 1] += in_offsets[v];
-        }
-        let mut fill = in_offsets[..n].to_vec();
-        let mut sources = vec![0u32; in_offsets[n]];
         for i in 0..n {
-            for j in out(i) {
-                sources[fill[j]] = i as u32;
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets[..n].to_vec();
+        let mut adj = vec![0u32; offsets[n]];
+        for i in 0..n {
+            for j in edges(i) {
+                adj[fill[i]] = j as u32;
+                fill[i] += 1;
+                adj[fill[j]] = i as u32;
                 fill[j] += 1;
             }
         }
-        drop(fill);
-        let mut offsets: Vec<usize> = (0..n)
-            .into_par_iter()
-            .map(|v| in_offsets[v + 1] - in_offsets[v] + out(v).count())
-            .collect();
-        offsets.push(0);
-        let mut total = 0;
-        for o in &mut offsets {
-            let d = *o;
-            *o = total;
-            total += d;
-        }
-        let mut edges = vec![Edge::default(); total];
-        let mut blocks = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
-        let mut rest = edges.as_mut_slice();
-        for start in (0..n).step_by(ROW_BLOCK) {
-            let end = (start + ROW_BLOCK).min(n);
-            let (head, tail) = rest.split_at_mut(offsets[end] - offsets[start]);
-            blocks.push((start, end, head));
-            rest = tail;
-        }
-        blocks.into_par_iter().for_each(|(start, end, slice)| {
-            let mut w = 0;
-            for v in start..end {
-                let reverse = &sources[in_offsets[v]..in_offsets[v + 1]];
-                let below = reverse.partition_point(|&i| (i as usize) < v);
-                let nv = normals[v];
-                let row = reverse[..below]
-                    .iter()
-                    .map(|&i| i as usize)
-                    .chain(out(v))
-                    .chain(reverse[below..].iter().map(|&i| i as usize));
-                for to in row {
-                    slice[w] = Edge {
-                        to: to as u32,
-                        key: edge_key(&nv, &normals[to]),
-                    };
-                    w += 1;
-                }
-            }
-        });
-        Graph { offsets, edges }
+        Graph { offsets, adj }
     }
 
-    fn of(&self, i: usize) -> &[Edge] {
-        &self.edges[self.offsets[i]..self.offsets[i + 1]]
+    fn of(&self, i: usize) -> &[u32] {
+        &self.adj[self.offsets[i]..self.offsets[i + 1]]
     }
-}
-
-/// Number of priority levels of the bucket queue of [`propagate`].
-const LEVELS: usize = 4096;
-
-/// The weight `1 − |nᵢ·nⱼ|` of an edge quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone,
-/// proportional to the angle for small angles) into [`LEVELS`] levels, about 0.03° near
-/// parallel normals. It does not depend on the normals' signs, so it is computed before any
-/// is flipped.
-#[inline]
-fn edge_key(a: &Vec3, b: &Vec3) -> u16 {
-    let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
-    ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1) as u16
 }
 
 /// The direction a seed normal should agree with. On a closed surface the point farthest from
@@ -386,14 +316,16 @@ fn least_spread_axis(points: &[Vec3], centroid: Vec3) -> Vec3 {
     if axis[big] < 0.0 { -axis } else { axis }
 }
 
-/// Prim's algorithm with a bucket queue over the edge keys ([`edge_key`]), flipping each newly
+/// Number of priority levels of the bucket queue below.
+const LEVELS: usize = 4096;
+
+/// Prim's algorithm with a bucket queue over the edge weight `1 − |nᵢ·nⱼ|`, flipping each newly
 /// reached normal to agree with the tree neighbour that reached it.
 ///
-/// The tree is a minimum spanning tree up to the keys' resolution, which is all orientation
-/// needs, and costs O(1) per edge instead of a heap's O(log E). Ties are popped last-in
-/// first-out, so the result is deterministic. Each vertex's state is one `u16`: `0` once in the
-/// tree, otherwise one more than the lightest key reaching it (`u16::MAX`: not reached), so a
-/// queue entry is current exactly when its level matches.
+/// The key is quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone, proportional to the angle for small
+/// angles) into 4096 levels, about 0.03° near parallel normals; the tree is a minimum spanning
+/// tree up to that resolution, which is all orientation needs, and costs O(1) per edge instead
+/// of a heap's O(log E). Ties are popped last-in first-out, so the result is deterministic.
 fn propagate(
     points: &[Vec3],
     normals: &mut [Vec3],
@@ -402,96 +334,86 @@ fn propagate(
     progress: &dyn Progress,
 ) {
     let n = points.len();
-    if n == 0 {
-        return;
-    }
     let centroid = points.iter().sum::<Vec3>() / n as f64;
-    let distance = |i: usize| (points[i] - centroid).norm_squared();
-    // Each connected part is seeded at its point farthest from the centroid (ties: the lowest
-    // index). The first seed is the farthest point of all; only a cloud of several parts needs
-    // the rest of the points sorted, and only those left unreached by the first part.
-    let first = (0..n)
-        .into_par_iter()
-        .map(|i| (distance(i), i))
-        .reduce_with(|a, b| match a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)) {
-            std::cmp::Ordering::Less => b,
-            _ => a,
-        })
-        .map_or(0, |(_, i)| i);
+    // Seeds in order of decreasing distance from the centroid; each connected part starts at
+    // the first of its points in this order.
+    let mut order: Vec<(f64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| ((p - centroid).norm_squared(), i as u32))
+        .collect();
+    order.par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
 
     let axis = least_spread_axis(points, centroid);
-    const UNREACHED: u16 = u16::MAX;
-    let mut state = vec![UNREACHED; n];
-    // Queue entries carry the tree vertex that reached them: the entry that is current for a
-    // vertex is the last one pushed for it, so its parent is the one Prim's tree needs.
-    let mut buckets: Vec<Vec<(u32, u32)>> = vec![Vec::new(); LEVELS];
+    let key = |a: &Vec3, b: &Vec3| -> usize {
+        let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
+        ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
+    };
+    let mut visited = vec![false; n];
+    let mut best = vec![u16::MAX; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); LEVELS];
     let mut cursor = LEVELS;
     let uncertain = (80.0f64).to_radians().cos();
     let mut done = 0u64;
-    let mut grow =
-        |seed: usize, state: &mut [u16], normals: &mut [Vec3], quality: &mut [Quality]| {
-            state[seed] = 0;
-            if normals[seed].dot(&seed_direction(
-                points[seed] - centroid,
-                normals[seed],
-                axis,
-            )) < 0.0
-            {
-                normals[seed] = -normals[seed];
+    for &(_, seed) in &order {
+        let seed = seed as usize;
+        if visited[seed] {
+            continue;
+        }
+        visited[seed] = true;
+        if normals[seed].dot(&seed_direction(
+            points[seed] - centroid,
+            normals[seed],
+            axis,
+        )) < 0.0
+        {
+            normals[seed] = -normals[seed];
+        }
+        let mut frontier = seed;
+        loop {
+            // Relax the edges of the newest tree vertex.
+            let nf = normals[frontier];
+            for &w in graph.of(frontier) {
+                let w = w as usize;
+                if visited[w] {
+                    continue;
+                }
+                let k = key(&nf, &normals[w]);
+                if (k as u16) < best[w] {
+                    best[w] = k as u16;
+                    parent[w] = frontier as u32;
+                    buckets[k].push(w as u32);
+                    cursor = cursor.min(k);
+                }
             }
-            let mut frontier = seed;
-            loop {
-                // Relax the edges of the newest tree vertex.
-                for e in graph.of(frontier) {
-                    let w = e.to as usize;
-                    let level = e.key + 1;
-                    if level < state[w] {
-                        state[w] = level;
-                        buckets[usize::from(e.key)].push((e.to, frontier as u32));
-                        cursor = cursor.min(usize::from(e.key));
+            done += 1;
+            if done % 65536 == 0 {
+                progress.advance(65536);
+            }
+            // Pop the lightest unvisited vertex.
+            let mut next = None;
+            while cursor < LEVELS {
+                match buckets[cursor].pop() {
+                    Some(v) if !visited[v as usize] => {
+                        next = Some(v as usize);
+                        break;
                     }
+                    Some(_) => {}
+                    None => cursor += 1,
                 }
-                done += 1;
-                if done % 65536 == 0 {
-                    progress.advance(65536);
-                }
-                // Pop the lightest vertex not yet in the tree.
-                let mut next = None;
-                while cursor < LEVELS {
-                    match buckets[cursor].pop() {
-                        Some((v, from)) if usize::from(state[v as usize]) == cursor + 1 => {
-                            next = Some((v as usize, from as usize));
-                            break;
-                        }
-                        Some(_) => {}
-                        None => cursor += 1,
-                    }
-                }
-                let Some((v, from)) = next else { break };
-                state[v] = 0;
-                let p = normals[from];
-                let dot = p.dot(&normals[v]);
-                if dot < 0.0 {
-                    normals[v] = -normals[v];
-                }
-                if dot.abs() < uncertain && normals[v] != Vec3::zeros() {
-                    quality[v].insert(Quality::AMBIGUOUS_NORMAL);
-                }
-                frontier = v;
             }
-        };
-    grow(first, &mut state, normals, quality);
-    if state.par_iter().any(|&s| s != 0) {
-        let mut order: Vec<(f64, u32)> = (0..n)
-            .into_par_iter()
-            .filter(|&i| state[i] != 0)
-            .map(|i| (distance(i), i as u32))
-            .collect();
-        order.par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        for &(_, seed) in &order {
-            if state[seed as usize] != 0 {
-                grow(seed as usize, &mut state, normals, quality);
+            let Some(v) = next else { break };
+            visited[v] = true;
+            let p = normals[parent[v] as usize];
+            let dot = p.dot(&normals[v]);
+            if dot < 0.0 {
+                normals[v] = -normals[v];
             }
+            if dot.abs() < uncertain && normals[v] != Vec3::zeros() {
+                quality[v].insert(Quality::AMBIGUOUS_NORMAL);
+            }
+            frontier = v;
         }
     }
     progress.advance(done % 65536);
