@@ -300,6 +300,39 @@ fn normals_are_oriented_outward_on_torus_and_sphere() {
     assert!(estimate_normals(&cloud(&pts), &align, &NoProgress).is_err());
 }
 
+/// A few far outliers are the points farthest from the centroid, so the orientation starts at
+/// one of them, whose normal fits no surface: the sign of the whole surface must not follow it.
+#[test]
+fn far_outliers_do_not_flip_a_closed_surface() {
+    let s = sphere();
+    let outlier_sets: [&[Vec3]; 3] = [
+        &[Vec3::new(10.0, 0.0, 0.0), Vec3::new(-9.0, 3.0, 0.0)],
+        &[Vec3::new(0.3, -0.2, 8.0)],
+        &[
+            Vec3::new(6.0, 6.0, 6.0),
+            Vec3::new(-5.0, 7.0, -2.0),
+            Vec3::new(4.0, -8.0, 1.0),
+            Vec3::new(-7.0, -7.0, 5.0),
+            Vec3::new(0.0, 9.0, -9.0),
+        ],
+    ];
+    for outliers in outlier_sets {
+        let surface = uniform(&s, 3000);
+        let mut pts = surface.clone();
+        pts.extend_from_slice(outliers);
+        let est = estimate_normals(&cloud(&pts), &NormalParams::default(), &NoProgress).unwrap();
+        let outward = surface
+            .iter()
+            .zip(&est.normals)
+            .filter(|(p, n)| n.dot(&(*p - s.center)) > 0.0)
+            .count();
+        assert_eq!(outward, surface.len(), "{} outliers", outliers.len());
+        let field = run(&pts, &params(20, 2));
+        let mean_h = field.mean[..surface.len()].iter().sum::<f64>() / surface.len() as f64;
+        assert!((mean_h - 1.0).abs() < 0.05, "mean H {mean_h}");
+    }
+}
+
 #[test]
 fn multi_scale_shares_one_tree_and_matches_single_scale() {
     let e = Ellipsoid::new(Vec3::new(1.0, 0.7, 0.5)).unwrap();

@@ -23,10 +23,15 @@ pub enum Orientation {
     TowardViewpoint(Vec3),
     /// Propagate one sign over a minimum spanning tree of the neighbour graph weighted by
     /// `1 − |nᵢ·nⱼ|`, so that orientation crosses between nearly parallel normals first
-    /// (Hoppe et al. 1992, §3.3). Each connected part is seeded at its point farthest from the
-    /// cloud's centroid, oriented away from the centroid: outward on closed surfaces. Open
-    /// patches (whose farthest point has a normal far from that direction) are seeded along
-    /// the cloud's least-spread axis, signed to have a positive largest component.
+    /// (Hoppe et al. 1992, §3.3). Each connected part then gets the sign that makes the flux
+    /// Σ nᵢ·(pᵢ − c) about its own centroid c positive — outward on a closed surface, by the
+    /// divergence theorem (the flux is 3 × the enclosed volume), and the convex side of a
+    /// curved patch — whenever that flux is decisive (at least a fifth of Σ |nᵢ·(pᵢ − c)|).
+    /// A vote over all points is what keeps a few far outliers, whose normals fit no surface,
+    /// from deciding the sign of the whole part. Flat and saddle-like patches (flux ≈ 0) keep
+    /// the sign of their seed: the point farthest from the cloud's centroid oriented away from
+    /// it, or, when its normal is far from that direction, along the cloud's least-spread axis,
+    /// signed to have a positive largest component.
     /// `graph_k` nearest neighbours of each point (symmetrised) form the graph.
     MinimumSpanningTree { graph_k: usize },
 }
@@ -349,6 +354,7 @@ fn propagate(
         let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
         ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
     };
+    let mut members: Vec<u32> = Vec::new();
     let mut visited = vec![false; n];
     let mut best = vec![u16::MAX; n];
     let mut parent = vec![u32::MAX; n];
@@ -370,6 +376,8 @@ fn propagate(
         {
             normals[seed] = -normals[seed];
         }
+        members.clear();
+        members.push(seed as u32);
         let mut frontier = seed;
         loop {
             // Relax the edges of the newest tree vertex.
@@ -414,9 +422,35 @@ fn propagate(
                 quality[v].insert(Quality::AMBIGUOUS_NORMAL);
             }
             frontier = v;
+            members.push(v as u32);
         }
+        orient_by_flux(points, normals, &members);
     }
     progress.advance(done % 65536);
+}
+
+/// Flips the normals of one connected part (`members`) when their flux Σ nᵢ·(pᵢ − c) about the
+/// part's centroid c is decisively negative (see [`Orientation::MinimumSpanningTree`]). The
+/// flux must reach a fifth of Σ |nᵢ·(pᵢ − c)|, and that sum a thousandth of Σ |pᵢ − c|, so
+/// that planes and saddles, whose flux is round-off or cancels, keep their seed's sign.
+fn orient_by_flux(points: &[Vec3], normals: &mut [Vec3], members: &[u32]) {
+    if members.len() < 2 {
+        return;
+    }
+    let centroid = members.iter().map(|&i| points[i as usize]).sum::<Vec3>() / members.len() as f64;
+    let (mut flux, mut absolute, mut spread) = (0.0, 0.0, 0.0);
+    for &i in members {
+        let offset = points[i as usize] - centroid;
+        let along = normals[i as usize].dot(&offset);
+        flux += along;
+        absolute += along.abs();
+        spread += offset.norm();
+    }
+    if flux < -0.2 * absolute && absolute > 1e-3 * spread {
+        for &i in members {
+            normals[i as usize] = -normals[i as usize];
+        }
+    }
 }
 
 #[cfg(test)]
