@@ -1,14 +1,16 @@
 //! Neighbourhoods of every point of a cloud: k nearest, fixed radius, or k nearest within a
 //! radius cap.
 //!
-//! k-nearest queries of all points run on a uniform cell grid ([`Grid`]: counting sort into
-//! cells, shell-by-shell search, exact); radius queries, and clouds a grid does not fit (all
-//! points in a few cells: identical points, a huge box holding few points), use a k-d tree
+//! k-nearest queries of all points run on a sparse uniform cell grid ([`Grid`]: points sorted
+//! into occupied cells of about k/3 points, every cell's points queried together against the
+//! block of cells around it, wider shells where that block does not settle a query; exact);
+//! radius queries, and clouds a grid does not fit (all points in a few cells: identical points,
+//! a huge box holding few points), use a k-d tree
 //! ([kiddo](https://docs.rs/kiddo) 6, immutable Eytzinger layout, built in parallel on first
 //! need). [`NeighbourIndex`] keeps both so that several neighbourhood sizes (multi-scale
 //! curvature, a smaller graph for orientation) reuse one build. Queries run in parallel over
-//! fixed chunks of points and rows are gathered back to point order, so the result does not
-//! depend on the number of threads.
+//! fixed chunks of cells (grid) or points (tree) and rows are gathered back to point order, so
+//! the result does not depend on the number of threads.
 //!
 //! Every neighbourhood contains the point itself (at distance 0) and is sorted by distance, so a
 //! k-nearest list of size `k_max` holds every smaller k-nearest list as a prefix. Grid rows
@@ -17,7 +19,9 @@
 //! through kiddo's unsorted visitor.
 
 use std::num::NonZeroUsize;
+use std::ops::Range;
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
@@ -142,8 +146,8 @@ struct Inner<const D: usize> {
 }
 
 impl<const D: usize> Inner<D> {
-    fn new(pts: Vec<[f64; D]>) -> Self {
-        let grid = Grid::build(&pts);
+    fn new(pts: Vec<[f64; D]>, k: usize) -> Self {
+        let grid = Grid::build(&pts, k);
         Inner {
             pts,
             grid,
@@ -162,7 +166,7 @@ impl<const D: usize> Inner<D> {
 
     fn query(&self, hood: &Neighbourhood, progress: &dyn Progress) -> Result<Neighbours> {
         if let (Neighbourhood::Nearest { k }, Some(grid)) = (*hood, &self.grid) {
-            return Ok(grid_nearest(grid, k, progress));
+            return Ok(grid.nearest_all(k, progress));
         }
         Ok(query_all(self.tree()?, &self.pts, hood, progress))
     }
@@ -184,15 +188,24 @@ pub struct NeighbourIndex {
 const CHUNK: usize = 2048;
 
 impl NeighbourIndex {
-    /// Builds the cell grid (the k-d tree follows on first need).
+    /// Builds the cell grid sized for the default neighbourhood, k = 20 (the k-d tree follows
+    /// on first need).
     pub fn build(cloud: &PointCloud) -> Result<Self> {
+        Self::build_for(cloud, DEFAULT_SIZING_K)
+    }
+
+    /// Builds the cell grid sized for k-nearest queries of about `k` points: any `k` gives
+    /// exact lists, the one it was sized for the fastest.
+    pub fn build_for(cloud: &PointCloud, k: usize) -> Result<Self> {
         let flat = cloud.positions_flat();
         let index = match cloud.dimension() {
             2 => Index::Plane(Inner::new(
                 flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+                k,
             )),
             _ => Index::Space(Inner::new(
                 flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                k,
             )),
         };
         Ok(NeighbourIndex { index })
@@ -223,25 +236,6 @@ impl NeighbourIndex {
         progress.finish();
         result
     }
-}
-
-/// k-nearest lists of every point from the grid. Queries run in cell order (neighbouring
-/// queries read the same cells) in fixed chunks; rows are gathered back to point order.
-fn grid_nearest<const D: usize>(grid: &Grid<D>, k: usize, progress: &dyn Progress) -> Neighbours {
-    let n = grid.pts.len();
-    let k = k.clamp(1, n);
-    let mut by_order = vec![0u32; n * k];
-    by_order
-        .par_chunks_mut(CHUNK * k)
-        .enumerate()
-        .for_each(|(c, out)| {
-            let mut buf = Best::new(k);
-            for (j, row) in out.chunks_exact_mut(k).enumerate() {
-                grid.nearest(c * CHUNK + j, row, &mut buf);
-            }
-            progress.advance((out.len() / k) as u64);
-        });
-    gather_rows(&by_order, &grid.ids, k)
 }
 
 /// Rows computed in the query order `order` (row `r` belongs to point `order[r]`), put back in
@@ -407,55 +401,111 @@ fn put_self_first(row: &mut [u32], me: u32) {
     }
 }
 
-/// Target for the point-weighted mean cell occupancy (Σ count² / n): a handful of points per
-/// cell, so that the k = 20 neighbourhood of a surface sample spans about one shell of cells.
-const TARGET_OCCUPANCY: f64 = 4.0;
-/// Above this point-weighted occupancy (clustered or very anisotropic data, all points
-/// identical) the grid would degrade towards brute force, and the k-d tree answers instead.
-const MAX_OCCUPANCY: f64 = 64.0;
-/// The grid holds at most this many cells per point (64 bytes of cell offsets per point, linear
-/// in the cloud). A surface sample occupies few of a dense grid's cells, so the cap binds on
-/// large surface clouds: on a 1M-point sphere 16 (rather than 8) cuts the distance evaluations
-/// per k = 20 query from 76 to 53.
-const CELLS_PER_POINT: usize = 16;
+/// Mean number of points per occupied cell the grid is sized for, per neighbour asked for.
+///
+/// Why k / 3: a ball of radius `h` (one cell) around a point holds about 4–5 times a cell's
+/// occupancy whatever the sample's dimension (a surface crosses a cube in a mean area of
+/// 2h²/3 — Cauchy–Crofton: volume over mean width — while the ball's disc has πh²; a volume
+/// sample gives 4π/3), so `k / 3` points per cell put the k-th neighbour inside one cell's
+/// distance for almost every point, and the block of 3^D cells around a cell answers its
+/// queries without a second shell.
+const OCCUPANCY_PER_NEIGHBOUR: f64 = 1.0 / 3.0;
+/// Above this many times the target, the point-weighted occupancy (Σ count² / n: clustered or
+/// very anisotropic data, all points identical) makes the grid degrade towards brute force (a
+/// query scans about 9 cells' worth of points on a surface), and the k-d tree answers instead.
+const MAX_OVER_TARGET: f64 = 8.0;
+/// At most this many dense cells per point while sizing the grid (a bitmap of occupied cells,
+/// 8 bytes per point); it bounds the cell size from below on clouds whose box is mostly empty.
+const DENSE_CELLS_PER_POINT: usize = 64;
+/// The neighbour count the grid of [`NeighbourIndex::build`] is sized for (the default
+/// [`Neighbourhood`]); other counts stay exact, only slower.
+const DEFAULT_SIZING_K: usize = 20;
 
-/// A uniform cell grid over the bounding box for all-points k-nearest queries.
+/// A sparse uniform cell grid over the bounding box for all-points k-nearest queries.
 ///
 /// Why a grid beats the k-d tree here: curvature clouds are surface samples of near-uniform
-/// density and every point is queried. A counting sort puts the points in cell order, so a
-/// query reads a few contiguous runs of memory (the cell and its shells) instead of walking
-/// the tree from the root, and queries in cell order touch the same cache lines. The search is
-/// exact: cells are visited shell by shell and it stops once the k-th distance is below the
-/// distance to the unexplored shell; a run of cells is skipped when its box is farther than the
-/// current k-th distance.
+/// density and every point is queried. Points are sorted into cells (only occupied cells are
+/// stored: a surface fills few of its box's cells), cells into columns along the axis with the
+/// most cells, so the cells of one column with consecutive run coordinates are consecutive in
+/// memory. All points of a cell share one candidate set, the 3^D block of cells around it,
+/// copied once into a small buffer: each query then scans a short contiguous array instead of
+/// walking a tree from the root. The search is exact: a query whose k-th distance exceeds its
+/// distance to the block's outer faces goes on shell by shell (see [`Grid::widen`]).
+///
+/// Coordinates are stored with the axes permuted to key order (`axes[D - 1]`, the run axis,
+/// last); distances do not depend on the order.
 struct Grid<const D: usize> {
     lo: [f64; D],
     h: f64,
+    /// Cells per axis, in key order.
     dims: [usize; D],
-    strides: [usize; D],
-    /// `start[c]..start[c + 1]` are the cell-ordered positions of the points of cell `c`.
-    start: Vec<u32>,
-    /// Points in cell order (by index within a cell) and their original indices.
-    pts: Vec<[f64; D]>,
+    /// Column strides over the first `D - 1` key axes (the last entry is unused).
+    col_strides: [usize; D],
+    /// `col_start[c]..col_start[c + 1]` are the occupied cells of column `c`.
+    col_start: Vec<u32>,
+    /// Run-axis coordinate of every occupied cell (ascending within a column).
+    cell_z: Vec<u32>,
+    /// `cell_start[j]..cell_start[j + 1]` are the cell-ordered positions of the points of cell `j`.
+    cell_start: Vec<u32>,
+    /// Coordinates in cell order, one array per key axis, and the original point indices.
+    coords: [Vec<f64>; D],
     ids: Vec<u32>,
+    /// Absolute rounding allowance on the distance from a point to a cell face.
+    tol: f64,
+}
+
+/// Occupied cells of the dense grid of cell size `h`, counted with a bitmap.
+fn occupied_cells<const D: usize>(
+    pts: &[[f64; D]],
+    lo: &[f64; D],
+    h: f64,
+    dims: &[usize; D],
+    bits: &mut Vec<AtomicU64>,
+) -> usize {
+    let total: usize = dims.iter().product();
+    bits.clear();
+    bits.resize_with(total.div_ceil(64), || AtomicU64::new(0));
+    pts.par_iter().for_each(|p| {
+        let mut c = 0usize;
+        for a in 0..D {
+            c = c * dims[a] + (((p[a] - lo[a]) / h) as usize).min(dims[a] - 1);
+        }
+        bits[c / 64].fetch_or(1 << (c % 64), Ordering::Relaxed);
+    });
+    bits.par_iter()
+        .map(|w| w.load(Ordering::Relaxed).count_ones() as usize)
+        .sum()
 }
 
 impl<const D: usize> Grid<D> {
-    /// Sizes and fills the grid, or `None` where a grid would not pay off (see
-    /// [`MAX_OCCUPANCY`]).
-    fn build(pts: &[[f64; D]]) -> Option<Self> {
+    /// Sizes and fills the grid for queries of about `k` neighbours, or `None` where a grid
+    /// would not pay off (see [`MAX_OVER_TARGET`]).
+    fn build(pts: &[[f64; D]], k: usize) -> Option<Self> {
         let n = pts.len();
         if n == 0 || n >= u32::MAX as usize {
             return None;
         }
-        let mut lo = [f64::INFINITY; D];
-        let mut hi = [f64::NEG_INFINITY; D];
-        for p in pts {
-            for a in 0..D {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = pts
+            .par_iter()
+            .fold(
+                || ([f64::INFINITY; D], [f64::NEG_INFINITY; D]),
+                |(mut lo, mut hi), p| {
+                    for a in 0..D {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
+                    (lo, hi)
+                },
+            )
+            .reduce(
+                || ([f64::INFINITY; D], [f64::NEG_INFINITY; D]),
+                |(l1, h1), (l2, h2)| {
+                    (
+                        std::array::from_fn(|a| l1[a].min(l2[a])),
+                        std::array::from_fn(|a| h1[a].max(h2[a])),
+                    )
+                },
+            );
         let ext: [f64; D] = std::array::from_fn(|a| hi[a] - lo[a]);
         let scale = ext.iter().fold(0.0f64, |m, &e| m.max(e));
         let active: Vec<f64> = ext.iter().copied().filter(|&e| e > scale * 1e-9).collect();
@@ -463,194 +513,478 @@ impl<const D: usize> Grid<D> {
             return None;
         }
         let m = active.len() as f64;
-        let cap = (CELLS_PER_POINT * n + 64).min(u32::MAX as usize / 2) as f64;
+        let target = (k as f64 * OCCUPANCY_PER_NEIGHBOUR).max(1.0);
+        let cap = (DENSE_CELLS_PER_POINT * n + 4096) as f64;
+        let dims_of =
+            |h: f64| -> [usize; D] { std::array::from_fn(|a| (ext[a] / h).floor() as usize + 1) };
         let cells_of = |h: f64| ext.iter().map(|&e| (e / h).floor() + 1.0).product::<f64>();
-        // First guess: points filling the box; a surface sample then shows a higher occupancy
-        // and the cell shrinks as h^(m-1) would predict.
-        // The box volume relative to its longest side, so that tiny or huge coordinates (1e-300,
-        // 1e300) neither underflow to h = 0 (the growth loop below would never end) nor overflow.
+        // First guess: points filling the box. The box volume is taken relative to its longest
+        // side, so that tiny or huge coordinates (1e-300, 1e300) neither underflow to h = 0 nor
+        // overflow.
         let relative_volume = active.iter().map(|&e| e / scale).product::<f64>();
-        let mut h = scale * (relative_volume * TARGET_OCCUPANCY / n as f64).powf(1.0 / m);
+        let mut h = scale * (relative_volume * target / n as f64).powf(1.0 / m);
         if !(h.is_finite() && h > 0.0) {
             return None;
         }
-        let mut counts = Vec::new();
-        let mut keys = vec![0u32; n];
-        let mut dims = [1usize; D];
-        let mut strides = [1usize; D];
-        for round in 0..5 {
+        // Secant search in log-log space for the occupancy `target`, starting from the slope of
+        // a sample of dimension m - 1 (a surface in 3D, a curve in 2D).
+        let mut slope = (m - 1.0).max(1.0);
+        let mut last: Option<(f64, f64)> = None;
+        let mut bits = Vec::new();
+        for _ in 0..8 {
+            let mut capped = false;
+            while cells_of(h) > cap {
+                h *= 1.05;
+                capped = true;
+            }
+            let occupancy = n as f64 / occupied_cells(pts, &lo, h, &dims_of(h), &mut bits) as f64;
+            if (occupancy / target - 1.0).abs() < 0.25 || (capped && occupancy < target) {
+                break;
+            }
+            if let Some((h0, o0)) = last {
+                let s = (occupancy / o0).ln() / (h / h0).ln();
+                if s.is_finite() {
+                    slope = s.clamp(0.5, m);
+                }
+            }
+            last = Some((h, occupancy));
+            h *= (target / occupancy).powf(1.0 / slope);
+        }
+        drop(bits);
+        // Clustered data: the mean occupancy hides crowded cells, whose queries pay for every
+        // point in them. Shrink the cells until the point-weighted occupancy (Σ count² / n, what
+        // a query pays) is near its value for evenly spread points (Poisson: mean + 1).
+        for attempt in 0..3 {
             while cells_of(h) > cap {
                 h *= 1.05;
             }
-            for a in 0..D {
-                dims[a] = (ext[a] / h).floor() as usize + 1;
+            let (grid, weighted) = Self::fill(pts, &lo, &ext, h);
+            let crowded = weighted / (target + 1.0);
+            let shrunk = h * crowded.powf(-1.0 / slope);
+            if crowded <= 1.5 || attempt == 2 || cells_of(shrunk) > cap {
+                return (weighted <= MAX_OVER_TARGET * target).then_some(grid);
             }
-            for a in (0..D.saturating_sub(1)).rev() {
-                strides[a] = strides[a + 1] * dims[a + 1];
-            }
-            let total = strides[0] * dims[0];
-            keys.par_iter_mut()
-                .zip(pts.par_iter())
-                .for_each(|(key, p)| {
-                    let mut c = 0usize;
-                    for a in 0..D {
-                        let q = (((p[a] - lo[a]) / h) as usize).min(dims[a] - 1);
-                        c += q * strides[a];
-                    }
-                    *key = c as u32;
-                });
-            counts.clear();
-            counts.resize(total, 0u32);
-            for &key in &keys {
-                counts[key as usize] += 1;
-            }
-            let weighted = counts.iter().map(|&c| f64::from(c).powi(2)).sum::<f64>() / n as f64;
-            let capped = cells_of(h / 1.05) > cap;
-            if weighted <= 1.5 * TARGET_OCCUPANCY || capped || round == 4 {
-                if weighted > MAX_OCCUPANCY {
-                    return None;
+            h = shrunk;
+        }
+        None
+    }
+
+    /// The grid of cell size `h` over the box from `lo` with extents `ext`, and its
+    /// point-weighted occupancy.
+    fn fill(pts: &[[f64; D]], lo: &[f64; D], ext: &[f64; D], h: f64) -> (Self, f64) {
+        let n = pts.len();
+        // Key axes: the axis with the most cells runs along the columns, so that the column
+        // table stays small (a flat cloud has a single layer of cells along its normal).
+        let raw_dims: [usize; D] = std::array::from_fn(|a| (ext[a] / h).floor() as usize + 1);
+        let mut axes: [usize; D] = std::array::from_fn(|a| a);
+        axes.sort_by_key(|&a| raw_dims[a]);
+        let dims: [usize; D] = std::array::from_fn(|j| raw_dims[axes[j]]);
+        let lo: [f64; D] = std::array::from_fn(|j| lo[axes[j]]);
+        let mut col_strides = [0usize; D];
+        let mut columns = 1usize;
+        for j in (0..D - 1).rev() {
+            col_strides[j] = columns;
+            columns *= dims[j];
+        }
+        let run = dims[D - 1] as u64;
+        let mut keyed: Vec<(u64, u32)> = pts
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut key = 0u64;
+                for j in 0..D {
+                    let c = (((p[axes[j]] - lo[j]) / h) as usize).min(dims[j] - 1);
+                    key = key * dims[j] as u64 + c as u64;
                 }
-                break;
+                (key, i as u32)
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        let mut col_start = vec![0u32; columns + 1];
+        let mut cell_z = Vec::new();
+        let mut cell_start = Vec::new();
+        let mut weighted = 0.0f64;
+        let mut prev = u64::MAX;
+        for (s, &(key, _)) in keyed.iter().enumerate() {
+            if key != prev {
+                if let Some(&from) = cell_start.last() {
+                    weighted += f64::from(s as u32 - from).powi(2);
+                }
+                prev = key;
+                col_start[(key / run) as usize + 1] += 1;
+                cell_z.push((key % run) as u32);
+                cell_start.push(s as u32);
             }
-            h *= (TARGET_OCCUPANCY / weighted).powf(1.0 / (m - 1.0).max(1.0));
         }
-        // Counting sort, stable: within a cell, points keep index order.
-        let mut start = Vec::with_capacity(counts.len() + 1);
-        let mut acc = 0u32;
-        start.push(0);
-        for &c in &counts {
-            acc += c;
-            start.push(acc);
+        weighted += f64::from(n as u32 - cell_start.last().copied().unwrap_or(0)).powi(2);
+        cell_start.push(n as u32);
+        for c in 0..columns {
+            col_start[c + 1] += col_start[c];
         }
-        let mut fill = counts;
-        fill.copy_from_slice(&start[..start.len() - 1]);
-        let mut ids = vec![0u32; n];
-        for (i, &key) in keys.iter().enumerate() {
-            let slot = &mut fill[key as usize];
-            ids[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        let sorted = ids.par_iter().map(|&i| pts[i as usize]).collect();
-        Some(Grid {
+        let ids: Vec<u32> = keyed.par_iter().map(|&(_, i)| i).collect();
+        drop(keyed);
+        let coords: [Vec<f64>; D] = std::array::from_fn(|j| {
+            let a = axes[j];
+            ids.par_iter().map(|&i| pts[i as usize][a]).collect()
+        });
+        let magnitude = (0..D).fold(h, |m, j| {
+            m.max(lo[j].abs()).max((lo[j] + ext[axes[j]]).abs())
+        });
+        let grid = Grid {
             lo,
             h,
             dims,
-            strides,
-            start,
-            pts: sorted,
+            col_strides,
+            col_start,
+            cell_z,
+            cell_start,
+            coords,
             ids,
-        })
+            tol: magnitude * 1e-12,
+        };
+        (grid, weighted / n as f64)
+    }
+}
+
+/// Per-task scratch of the grid queries: one cell's candidates (struct of arrays) and their
+/// squared distances to the current query.
+struct Scratch<const D: usize> {
+    cand: [Vec<f64>; D],
+    cand_id: Vec<u32>,
+    d2: Vec<f64>,
+    /// Positions (in the candidate arrays) of the candidates within the query's threshold.
+    pass: Vec<u32>,
+    best: Best,
+}
+
+impl<const D: usize> Scratch<D> {
+    fn new(k: usize) -> Self {
+        Scratch {
+            cand: std::array::from_fn(|_| Vec::with_capacity(256)),
+            cand_id: Vec::with_capacity(256),
+            d2: Vec::with_capacity(256),
+            pass: Vec::with_capacity(256),
+            best: Best::new(k),
+        }
+    }
+}
+
+impl<const D: usize> Grid<D> {
+    /// Cell coordinates (key order) of the cell with run coordinate `z` in column `col`.
+    fn cell_coords(&self, col: usize, z: u32) -> [usize; D] {
+        let mut c = [0usize; D];
+        let mut rest = col;
+        for (cj, &stride) in c.iter_mut().zip(&self.col_strides[..D - 1]) {
+            *cj = rest / stride;
+            rest %= stride;
+        }
+        c[D - 1] = z as usize;
+        c
     }
 
-    fn cell_of(&self, p: &[f64; D]) -> [usize; D] {
-        std::array::from_fn(|a| (((p[a] - self.lo[a]) / self.h) as usize).min(self.dims[a] - 1))
+    /// The occupied cells of column `col` whose run coordinate lies in `z0..=z1`.
+    #[inline]
+    fn cells_in(&self, col: usize, z0: usize, z1: usize) -> Range<usize> {
+        let from = self.col_start[col] as usize;
+        let zs = &self.cell_z[from..self.col_start[col + 1] as usize];
+        let a = zs.partition_point(|&z| (z as usize) < z0);
+        let b = a + zs[a..].partition_point(|&z| z as usize <= z1);
+        from + a..from + b
     }
 
-    /// The `k` nearest points of the point at cell-order position `s`, written to `row` (length
-    /// `k`, at most the number of points): the point itself first, then by distance, ties by
-    /// index. `buf` is scratch reused across queries.
-    fn nearest(&self, s: usize, row: &mut [u32], buf: &mut Best) {
-        let p = self.pts[s];
-        let me = self.ids[s];
-        let cc = self.cell_of(&p);
-        // The point itself sorts before everything, duplicates included.
-        buf.reset(me);
-        // Tiny relative slack on the pruning bounds guards against rounding in cell boundaries.
-        let slack = 1.0 - 1e-9;
-        let max_shell = (0..D).map(|a| cc[a].max(self.dims[a] - 1 - cc[a])).max();
-        let max_shell = max_shell.unwrap_or(0);
-        for shell in 0..=max_shell {
-            let lo_c: [usize; D] = std::array::from_fn(|a| cc[a].saturating_sub(shell));
-            let hi_c: [usize; D] = std::array::from_fn(|a| (cc[a] + shell).min(self.dims[a] - 1));
-            // Odometer over the clipped shell box in the first D - 1 axes; along the last axis,
-            // either the whole run (prefix on the shell) or its two end cells.
+    /// Distance from `p` (in cell `c`) to the nearest outer face of the box of cells within
+    /// Chebyshev distance `shell` of `c` that has occupied space beyond it, less the rounding
+    /// allowance; infinite when the box covers the grid.
+    #[inline]
+    fn margin(&self, c: &[usize; D], shell: usize, p: &[f64; D]) -> f64 {
+        let mut bound = f64::INFINITY;
+        for a in 0..D {
+            if c[a] > shell {
+                bound = bound.min(p[a] - (self.lo[a] + (c[a] - shell) as f64 * self.h));
+            }
+            if c[a] + shell + 1 < self.dims[a] {
+                bound = bound.min(self.lo[a] + (c[a] + shell + 1) as f64 * self.h - p[a]);
+            }
+        }
+        bound * (1.0 - 1e-9) - self.tol
+    }
+
+    /// True when no point beyond the box of `shell` can beat the current k-th distance (ties
+    /// included: they would win on a smaller index).
+    #[inline]
+    fn settled(&self, c: &[usize; D], shell: usize, p: &[f64; D], worst: f64) -> bool {
+        let m = self.margin(c, shell, p);
+        m >= 0.0 && worst < m * m
+    }
+
+    /// k-nearest lists of every point, in point order.
+    fn nearest_all(&self, k: usize, progress: &dyn Progress) -> Neighbours {
+        let n = self.ids.len();
+        let k = k.clamp(1, n);
+        let cells = self.cell_z.len();
+        // Tasks of whole cells, about CHUNK points each, each writing its own rows.
+        let mut bounds = vec![0usize];
+        let mut next = CHUNK;
+        for j in 0..cells {
+            let end = self.cell_start[j + 1] as usize;
+            if end >= next || j + 1 == cells {
+                bounds.push(j + 1);
+                next = end + CHUNK;
+            }
+        }
+        let mut by_order = vec![0u32; n * k];
+        let mut tasks = Vec::with_capacity(bounds.len());
+        let mut rest = by_order.as_mut_slice();
+        for w in bounds.windows(2) {
+            let len = (self.cell_start[w[1]] - self.cell_start[w[0]]) as usize * k;
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            tasks.push((w[0]..w[1], head));
+            rest = tail;
+        }
+        tasks.into_par_iter().for_each_init(
+            || Scratch::new(k),
+            |scratch, (range, out)| {
+                let points = out.len() / k;
+                self.nearest_cells(range, k, out, scratch);
+                progress.advance(points as u64);
+            },
+        );
+        gather_rows(&by_order, &self.ids, k)
+    }
+
+    /// Rows of the points of cells `range`, in cell order, into `out`.
+    fn nearest_cells(
+        &self,
+        range: Range<usize>,
+        k: usize,
+        out: &mut [u32],
+        scratch: &mut Scratch<D>,
+    ) {
+        let base = self.cell_start[range.start] as usize;
+        let mut guess = f64::INFINITY;
+        let mut col = self
+            .col_start
+            .partition_point(|&s| s as usize <= range.start)
+            - 1;
+        for j in range {
+            while self.col_start[col + 1] as usize <= j {
+                col += 1;
+            }
+            let c = self.cell_coords(col, self.cell_z[j]);
+            let own = self.cell_start[j] as usize..self.cell_start[j + 1] as usize;
+            self.gather_block(col, j, &c, scratch);
+            let Scratch {
+                cand,
+                cand_id,
+                d2,
+                pass,
+                best,
+            } = scratch;
+            let nc = cand_id.len();
+            d2.resize(nc, 0.0);
+            for s in own.clone() {
+                let p: [f64; D] = std::array::from_fn(|a| self.coords[a][s]);
+                let me = s - own.start;
+                for (d, &x) in d2.iter_mut().zip(&cand[0]) {
+                    let t = x - p[0];
+                    *d = t * t;
+                }
+                for a in 1..D {
+                    for (d, &x) in d2.iter_mut().zip(&cand[a]) {
+                        let t = x - p[a];
+                        *d += t * t;
+                    }
+                }
+                // The point itself sorts before everything, duplicates included.
+                // The point itself is put first by `reset`.
+                d2[me] = f64::INFINITY;
+                let t = threshold(d2, k - 1, guess);
+                best.reset(self.ids[s]);
+                if t.is_finite() {
+                    // Branch-free compaction: a data-dependent branch here mispredicts often.
+                    pass.resize(nc, 0);
+                    let mut m = 0;
+                    for (i, &d) in d2.iter().enumerate() {
+                        pass[m] = i as u32;
+                        m += usize::from(d <= t);
+                    }
+                    for &i in &pass[..m] {
+                        best.push(d2[i as usize], cand_id[i as usize]);
+                    }
+                } else {
+                    for (i, (&d, &id)) in d2.iter().zip(cand_id.iter()).enumerate() {
+                        if i != me {
+                            best.push(d, id);
+                        }
+                    }
+                }
+                if best.len == k {
+                    guess = best.worst;
+                }
+                if !self.settled(&c, 1, &p, best.worst) {
+                    self.widen(&c, &p, best);
+                }
+                let row = &mut out[(s - base) * k..(s - base + 1) * k];
+                for (slot, hit) in row.iter_mut().zip(&best.items[..best.len]) {
+                    *slot = hit.1;
+                }
+            }
+        }
+    }
+
+    /// Copies the points of the 3^D block of cells around cell `j` (column `col`, coordinates
+    /// `c`) into the scratch, those of cell `j` first.
+    fn gather_block(&self, col: usize, j: usize, c: &[usize; D], scratch: &mut Scratch<D>) {
+        for v in &mut scratch.cand {
+            v.clear();
+        }
+        scratch.cand_id.clear();
+        let mut take = |cells: Range<usize>| {
+            if cells.is_empty() {
+                return;
+            }
+            let from = self.cell_start[cells.start] as usize;
+            let to = self.cell_start[cells.end] as usize;
+            for (v, src) in scratch.cand.iter_mut().zip(&self.coords) {
+                v.extend_from_slice(&src[from..to]);
+            }
+            scratch.cand_id.extend_from_slice(&self.ids[from..to]);
+        };
+        take(j..j + 1);
+        let z = c[D - 1];
+        let (z0, z1) = (z.saturating_sub(1), (z + 1).min(self.dims[D - 1] - 1));
+        let lo_c: [usize; D] = std::array::from_fn(|a| c[a].saturating_sub(1));
+        let hi_c: [usize; D] = std::array::from_fn(|a| (c[a] + 1).min(self.dims[a] - 1));
+        let mut prefix = lo_c;
+        loop {
+            let other: usize = (0..D - 1).map(|a| prefix[a] * self.col_strides[a]).sum();
+            let cells = self.cells_in(other, z0, z1);
+            if other == col {
+                take(cells.start..j);
+                take(j + 1..cells.end);
+            } else {
+                take(cells);
+            }
+            if !odometer(&mut prefix, &lo_c, &hi_c) {
+                break;
+            }
+        }
+    }
+
+    /// Continues the search of the point `p` of cell `c` shell by shell from shell 2, `best`
+    /// holding the k best of the 3^D block, until no unexplored cell can hold a better point.
+    fn widen(&self, c: &[usize; D], p: &[f64; D], best: &mut Best) {
+        let max_shell = (0..D)
+            .map(|a| c[a].max(self.dims[a] - 1 - c[a]))
+            .max()
+            .unwrap_or(0);
+        let last = D - 1;
+        let z = c[last];
+        for shell in 2..=max_shell {
+            let lo_c: [usize; D] = std::array::from_fn(|a| c[a].saturating_sub(shell));
+            let hi_c: [usize; D] = std::array::from_fn(|a| (c[a] + shell).min(self.dims[a] - 1));
             let mut prefix = lo_c;
             loop {
-                let on_shell = (0..D - 1).any(|a| prefix[a].abs_diff(cc[a]) == shell);
-                let last = D - 1;
-                let runs: [(usize, usize); 2] = if on_shell || shell == 0 {
-                    [(lo_c[last], hi_c[last]), (1, 0)]
-                } else {
-                    let a = (cc[last] >= shell).then(|| cc[last] - shell);
-                    let b = (cc[last] + shell < self.dims[last]).then(|| cc[last] + shell);
-                    match (a, b) {
-                        (Some(a), Some(b)) => [(a, a), (b, b)],
-                        (Some(a), None) => [(a, a), (1, 0)],
-                        (None, Some(b)) => [(b, b), (1, 0)],
-                        (None, None) => [(1, 0), (1, 0)],
-                    }
-                };
-                // Squared gap from p to the prefix's slab, then per cell along the last axis:
-                // a cell farther than the current k-th distance is skipped.
-                let mut prefix_gap2 = 0.0;
+                let on_shell = (0..last).any(|a| prefix[a].abs_diff(c[a]) == shell);
+                let mut gap2 = 0.0;
                 for a in 0..last {
-                    let b0 = self.lo[a] + prefix[a] as f64 * self.h;
-                    let g = (b0 - p[a]).max(p[a] - b0 - self.h).max(0.0) * slack;
-                    prefix_gap2 += g * g;
+                    gap2 += self.gap(a, prefix[a], p[a]).powi(2);
                 }
-                let base: usize = (0..last).map(|a| prefix[a] * self.strides[a]).sum();
-                for (z0, z1) in runs {
-                    for z in z0..=z1 {
-                        let b0 = self.lo[last] + z as f64 * self.h;
-                        let g = (b0 - p[last]).max(p[last] - b0 - self.h).max(0.0) * slack;
-                        if prefix_gap2 + g * g > buf.worst {
+                if gap2 <= best.worst {
+                    let col: usize = (0..last).map(|a| prefix[a] * self.col_strides[a]).sum();
+                    let runs = if on_shell {
+                        [(lo_c[last], hi_c[last]), (1, 0)]
+                    } else {
+                        [
+                            if z >= shell {
+                                (z - shell, z - shell)
+                            } else {
+                                (1, 0)
+                            },
+                            if z + shell < self.dims[last] {
+                                (z + shell, z + shell)
+                            } else {
+                                (1, 0)
+                            },
+                        ]
+                    };
+                    for (z0, z1) in runs {
+                        if z0 > z1 {
                             continue;
                         }
-                        let from = self.start[base + z] as usize;
-                        let to = self.start[base + z + 1] as usize;
-                        for t in from..to {
-                            if t == s {
+                        for cell in self.cells_in(col, z0, z1) {
+                            let g = self.gap(last, self.cell_z[cell] as usize, p[last]);
+                            if gap2 + g * g > best.worst {
                                 continue;
                             }
-                            let q = &self.pts[t];
-                            let mut d2 = 0.0;
-                            for a in 0..D {
-                                let d = q[a] - p[a];
-                                d2 += d * d;
+                            let from = self.cell_start[cell] as usize;
+                            let to = self.cell_start[cell + 1] as usize;
+                            for t in from..to {
+                                let d2: f64 = self
+                                    .coords
+                                    .iter()
+                                    .zip(p)
+                                    .map(|(x, pa)| (x[t] - pa).powi(2))
+                                    .sum();
+                                best.push(d2, self.ids[t]);
                             }
-                            buf.push(d2, self.ids[t]);
                         }
                     }
                 }
-                // Next prefix (odometer over axes 0..D - 1).
-                let mut done = true;
-                let mut a = D - 1;
-                while a > 0 {
-                    a -= 1;
-                    if prefix[a] < hi_c[a] {
-                        prefix[a] += 1;
-                        done = false;
-                        break;
-                    }
-                    prefix[a] = lo_c[a];
-                }
-                if done {
+                if !odometer(&mut prefix, &lo_c, &hi_c) {
                     break;
                 }
             }
-            if buf.worst.is_finite() {
-                // Distance from p to the nearest face of the explored box that has cells beyond.
-                let mut bound = f64::INFINITY;
-                for a in 0..D {
-                    if cc[a] > shell {
-                        let face = self.lo[a] + (cc[a] - shell) as f64 * self.h;
-                        bound = bound.min(p[a] - face);
-                    }
-                    if cc[a] + shell + 1 < self.dims[a] {
-                        let face = self.lo[a] + (cc[a] + shell + 1) as f64 * self.h;
-                        bound = bound.min(face - p[a]);
-                    }
-                }
-                let bound = bound.max(0.0) * slack;
-                if buf.worst < bound * bound {
-                    break;
-                }
+            if self.settled(c, shell, p, best.worst) {
+                break;
             }
-        }
-        for (slot, hit) in row.iter_mut().zip(&buf.items[..buf.len]) {
-            *slot = hit.1;
         }
     }
+
+    /// Distance along key axis `a` from coordinate `x` to the slab of cell coordinate `cell`
+    /// (zero inside), shrunk by the rounding allowance.
+    #[inline]
+    fn gap(&self, a: usize, cell: usize, x: f64) -> f64 {
+        let b0 = self.lo[a] + cell as f64 * self.h;
+        ((b0 - x).max(x - b0 - self.h) * (1.0 - 1e-9) - self.tol).max(0.0)
+    }
+}
+
+/// A squared distance `t` with at least `k` of `d2` at or below it (infinite when no guess
+/// gets there), close to the k-th smallest so that few candidates pass: the previous query's k-th
+/// distance `guess`, rescaled by count (on a surface the count grows like the squared radius)
+/// until enough pass. Only the candidates within `t` go through the sorted insertion, which is
+/// what a query spends its time on.
+#[inline]
+fn threshold(d2: &[f64], k: usize, guess: f64) -> f64 {
+    let mut t = guess;
+    for _ in 0..3 {
+        if !t.is_finite() {
+            break;
+        }
+        let count = d2.iter().filter(|&&d| d <= t).count();
+        if count >= k {
+            return t;
+        }
+        t *= 1.25 * k as f64 / count.max(1) as f64;
+    }
+    f64::INFINITY
+}
+
+/// Steps `prefix` through the box `lo..=hi` over the first `D - 1` axes (the last is the run
+/// axis); false once every prefix has been visited.
+#[inline]
+fn odometer<const D: usize>(prefix: &mut [usize; D], lo: &[usize; D], hi: &[usize; D]) -> bool {
+    let mut a = D - 1;
+    while a > 0 {
+        a -= 1;
+        if prefix[a] < hi[a] {
+            prefix[a] += 1;
+            return true;
+        }
+        prefix[a] = lo[a];
+    }
+    false
 }
 
 /// The best `k` candidates of one query, sorted by (squared distance, index): a fixed buffer
@@ -776,8 +1110,14 @@ mod tests {
 
     /// Exact rows: the point first, then by (distance, index), as the grid promises.
     fn check_exact(flat: Vec<f64>, dim: u8, k: usize, expect_grid: bool) {
+        check_exact_sized(flat, dim, k, DEFAULT_SIZING_K, expect_grid);
+    }
+
+    /// [`check_exact`] on a grid sized for `sizing_k` neighbours: a small one sends most
+    /// queries past their cell's block, a large one makes blocks hold many candidates.
+    fn check_exact_sized(flat: Vec<f64>, dim: u8, k: usize, sizing_k: usize, expect_grid: bool) {
         let cloud = PointCloud::from_flat(dim, flat).unwrap();
-        let index = NeighbourIndex::build(&cloud).unwrap();
+        let index = NeighbourIndex::build_for(&cloud, sizing_k).unwrap();
         let has_grid = match &index.index {
             Index::Plane(i) => i.grid.is_some(),
             Index::Space(i) => i.grid.is_some(),
@@ -844,6 +1184,53 @@ mod tests {
         // cell size and the sizing loop never ended).
         let tiny: Vec<f64> = (0..600).map(|_| rng.unit() * 1e-150).collect();
         check_exact(tiny, 3, 8, true);
+    }
+
+    #[test]
+    fn grid_rows_are_exact_on_clustered_anisotropic_and_duplicated_clouds() {
+        let mut rng = SplitMix64(23);
+        // Two blobs of very different density in a sparse background, queried on grids sized
+        // for fewer, as many and more neighbours than asked for.
+        let mut clustered = Vec::new();
+        for _ in 0..1500 {
+            clustered.extend([rng.unit(), rng.unit(), rng.unit()].map(|v| 0.3 + 0.2 * v));
+        }
+        for _ in 0..400 {
+            clustered.extend([rng.unit(), rng.unit(), rng.unit()].map(|v| 0.6 + 0.3 * v));
+        }
+        for _ in 0..300 {
+            clustered.extend([rng.unit(), rng.unit(), rng.unit()]);
+        }
+        for sizing in [2, 20, 60] {
+            check_exact_sized(clustered.clone(), 3, 20, sizing, true);
+        }
+        // A thin needle: one axis 10⁴ times longer than the others.
+        let needle: Vec<f64> = (0..800)
+            .flat_map(|_| [100.0 * rng.unit(), 0.01 * rng.unit(), 0.01 * rng.unit()])
+            .collect();
+        check_exact_sized(needle, 3, 10, 10, true);
+        // A lattice with every point three times: ties at zero and at every lattice distance.
+        let tripled: Vec<f64> = (0..6 * 6 * 6)
+            .flat_map(|i| {
+                let p = [(i % 6) as f64, ((i / 6) % 6) as f64, (i / 36) as f64];
+                [p, p, p].into_iter().flatten()
+            })
+            .collect();
+        check_exact_sized(tripled.clone(), 3, 8, 8, true);
+        check_exact_sized(tripled, 3, 30, 3, true);
+        // A sphere sample with far outliers, whose searches run across many empty shells.
+        let mut outliers: Vec<f64> = (0..2000)
+            .flat_map(|_| {
+                let v = Vec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+                let v = v / v.norm();
+                [v.x, v.y, v.z]
+            })
+            .collect();
+        outliers.extend_from_slice(&[3.0, 3.0, 3.0, -3.0, 0.0, 2.5, 0.0, -2.9, -2.9]);
+        check_exact_sized(outliers, 3, 12, 12, true);
+        // 2D, on a grid sized for far fewer neighbours than asked for.
+        let plane: Vec<f64> = (0..1000).map(|_| rng.unit()).collect();
+        check_exact_sized(plane, 2, 15, 2, true);
     }
 
     #[test]
