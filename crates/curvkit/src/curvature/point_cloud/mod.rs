@@ -265,7 +265,10 @@ pub fn curvature_multi_scale(
     }
 
     let points = cloud.points();
-    let index = NeighbourIndex::build(cloud)?;
+    let index = match params.neighbourhood {
+        Neighbourhood::Nearest { k } => NeighbourIndex::build_for(cloud, k)?,
+        _ => NeighbourIndex::build(cloud)?,
+    };
     let base = index.query(&params.neighbourhood, progress)?;
     let mut pca = pca_normals(
         &points,
@@ -305,7 +308,9 @@ pub fn curvature_multi_scale(
         _ => None,
     };
     let mut out = Vec::with_capacity(scales.len());
-    for hood in scales {
+    let mut points = Some(points);
+    let mut variation = Some(std::mem::take(&mut pca.surface_variation));
+    for (s, hood) in scales.iter().enumerate() {
         let owned;
         let nb = if *hood == params.neighbourhood {
             &base
@@ -316,8 +321,26 @@ pub fn curvature_multi_scale(
             owned = index.query(hood, progress)?;
             &owned
         };
-        let jets = fit_jets(&points, nb, &pca.normals, &pca.quality, &settings, progress);
-        let field = assemble(cloud, &points, &pca, &jets, hood, params.degree)?;
+        // The last field takes the points and the surface variation instead of copies.
+        let last = s + 1 == scales.len();
+        let pts = points.as_deref().unwrap_or_default();
+        let mut field = fit_into_field(cloud, pts, nb, &pca, &settings, hood, progress);
+        if last {
+            field.positions = points.take().unwrap_or_default();
+        } else {
+            field.positions = pts.to_vec();
+        }
+        let sv = if last {
+            variation.take().unwrap_or_default()
+        } else {
+            variation.clone().unwrap_or_default()
+        };
+        field.extra.push(ScalarField {
+            name: "SurfaceVariation".into(),
+            values: sv,
+        });
+        field.extra.extend(cloud.fields().iter().cloned());
+        field.validate()?;
         out.push(field);
     }
     Ok(out)
@@ -361,44 +384,119 @@ pub fn fit_jets(
     out
 }
 
-fn assemble(
+/// One chunk of the output columns of [`fit_into_field`].
+struct Rows<'a> {
+    normal: &'a mut [Vec3],
+    mean: &'a mut [f64],
+    gaussian: &'a mut [f64],
+    k1: &'a mut [f64],
+    k2: &'a mut [f64],
+    d1: &'a mut [Vec3],
+    d2: &'a mut [Vec3],
+    quality: &'a mut [Quality],
+    residual: &'a mut [f64],
+    condition: &'a mut [f64],
+    radius: &'a mut [f64],
+}
+
+/// The jets of every point (as [`fit_jets`]) written straight into the columns of a
+/// [`CurvatureField`], in parallel chunks: no per-point intermediate (136 bytes a point) and no
+/// serial assembly pass. Positions, the surface variation and the input's fields are left to
+/// the caller, which can move rather than copy them.
+fn fit_into_field(
     cloud: &PointCloud,
     points: &[Vec3],
+    nb: &Neighbours,
     pca: &PcaNormals,
-    jets: &[jet::JetCurvature],
+    settings: &jet::FitSettings,
     hood: &Neighbourhood,
-    degree: usize,
-) -> Result<CurvatureField> {
+    progress: &dyn Progress,
+) -> CurvatureField {
+    const CHUNK: usize = 2048;
     let n = points.len();
     let dim = cloud.dimension();
-    let method = format!("point-cloud/jet-d{degree}/{}", hood.label());
-    let mut field = CurvatureField::with_capacity(dim, n, method);
-    field.positions = points.to_vec();
-    let mut first = Vec::with_capacity(if dim == 3 { n } else { 0 });
-    let mut second = Vec::with_capacity(if dim == 3 { n } else { 0 });
-    let mut residual = Vec::with_capacity(n);
-    let mut condition = Vec::with_capacity(n);
-    let mut radius = Vec::with_capacity(n);
-    for (i, jc) in jets.iter().enumerate() {
-        let q = jc.quality | pca.quality[i];
-        let ok = q.is_valid();
-        let pick = |v: f64| if ok { v } else { 0.0 };
-        field
+    progress.start("jets", n as u64);
+    let method = format!("point-cloud/jet-d{}/{}", settings.degree, hood.label());
+    let mut field = CurvatureField::with_capacity(dim, 0, method);
+    let zeros = || vec![0.0; n];
+    let vectors = |len: usize| vec![Vec3::zeros(); len];
+    field.normals = vectors(n);
+    field.mean = zeros();
+    field.gaussian = zeros();
+    field.principal_first = zeros();
+    field.principal_second = zeros();
+    field.quality = vec![Quality::GOOD; n];
+    let directions = if dim == 3 { n } else { 0 };
+    let (mut first, mut second) = (vectors(directions), vectors(directions));
+    let (mut residual, mut condition, mut radius) = (zeros(), zeros(), zeros());
+    let mut tasks = Vec::with_capacity(n.div_ceil(CHUNK));
+    {
+        let mut d1 = first.chunks_mut(CHUNK);
+        let mut d2 = second.chunks_mut(CHUNK);
+        let columns = field
             .normals
-            .push(if ok { jc.normal } else { pca.normals[i] });
-        field.mean.push(pick(jc.mean));
-        field.gaussian.push(pick(jc.gaussian));
-        field.principal_first.push(pick(jc.k1));
-        field.principal_second.push(pick(jc.k2));
-        field.quality.push(q);
-        if dim == 3 {
-            first.push(if ok { jc.d1 } else { Vec3::zeros() });
-            second.push(if ok { jc.d2 } else { Vec3::zeros() });
+            .chunks_mut(CHUNK)
+            .zip(field.mean.chunks_mut(CHUNK))
+            .zip(field.gaussian.chunks_mut(CHUNK))
+            .zip(field.principal_first.chunks_mut(CHUNK))
+            .zip(field.principal_second.chunks_mut(CHUNK))
+            .zip(field.quality.chunks_mut(CHUNK))
+            .zip(residual.chunks_mut(CHUNK))
+            .zip(condition.chunks_mut(CHUNK))
+            .zip(radius.chunks_mut(CHUNK));
+        for (c, ((((((((normal, mean), gaussian), k1), k2), quality), res), cond), rad)) in
+            columns.enumerate()
+        {
+            let rows = Rows {
+                normal,
+                mean,
+                gaussian,
+                k1,
+                k2,
+                d1: d1.next().unwrap_or_default(),
+                d2: d2.next().unwrap_or_default(),
+                quality,
+                residual: res,
+                condition: cond,
+                radius: rad,
+            };
+            tasks.push((c * CHUNK, rows));
         }
-        residual.push(pick(jc.residual));
-        condition.push(pick(jc.condition));
-        radius.push(jc.radius);
     }
+    tasks
+        .into_par_iter()
+        .for_each_init(jet::Workspace::default, |ws, (start, rows)| {
+            for j in 0..rows.mean.len() {
+                let i = start + j;
+                let nq = pca.quality[i];
+                let jc = if nq.is_valid() {
+                    jet::fit_point(points, nb.of(i), pca.normals[i], settings, ws)
+                } else {
+                    jet::JetCurvature {
+                        quality: nq,
+                        ..Default::default()
+                    }
+                };
+                let q = jc.quality | nq;
+                let ok = q.is_valid();
+                let pick = |v: f64| if ok { v } else { 0.0 };
+                rows.normal[j] = if ok { jc.normal } else { pca.normals[i] };
+                rows.mean[j] = pick(jc.mean);
+                rows.gaussian[j] = pick(jc.gaussian);
+                rows.k1[j] = pick(jc.k1);
+                rows.k2[j] = pick(jc.k2);
+                if let (Some(d1), Some(d2)) = (rows.d1.get_mut(j), rows.d2.get_mut(j)) {
+                    *d1 = if ok { jc.d1 } else { Vec3::zeros() };
+                    *d2 = if ok { jc.d2 } else { Vec3::zeros() };
+                }
+                rows.quality[j] = q;
+                rows.residual[j] = pick(jc.residual);
+                rows.condition[j] = pick(jc.condition);
+                rows.radius[j] = jc.radius;
+            }
+            progress.advance(rows.mean.len() as u64);
+        });
+    progress.finish();
     if dim == 3 {
         field.directions = Some(PrincipalDirections { first, second });
     }
@@ -410,9 +508,4 @@ fn assemble(
     field.extra.push(named("JetCondition", condition));
     field.extra.push(named("NeighbourhoodRadius", radius));
     field
-        .extra
-        .push(named("SurfaceVariation", pca.surface_variation.clone()));
-    field.extra.extend(cloud.fields().iter().cloned());
-    field.validate()?;
-    Ok(field)
 }
