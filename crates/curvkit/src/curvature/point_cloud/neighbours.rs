@@ -652,8 +652,8 @@ struct Scratch<const D: usize> {
     cand: [Vec<f64>; D],
     cand_id: Vec<u32>,
     d2: Vec<f64>,
-    /// Positions (in the candidate arrays) of the candidates within the query's threshold.
-    pass: Vec<u32>,
+    /// Sort keys ([`sort_key`]) of the candidates within the query's threshold.
+    pass: Vec<u128>,
     best: Best,
 }
 
@@ -804,13 +804,13 @@ impl<const D: usize> Grid<D> {
                     // Branch-free compaction: a data-dependent branch here mispredicts often.
                     pass.resize(nc, 0);
                     let mut m = 0;
-                    for (i, &d) in d2.iter().enumerate() {
-                        pass[m] = i as u32;
+                    for (&d, &id) in d2.iter().zip(cand_id.iter()) {
+                        pass[m] = sort_key(d, id);
                         m += usize::from(d <= t);
                     }
-                    for &i in &pass[..m] {
-                        best.push(d2[i as usize], cand_id[i as usize]);
-                    }
+                    let pass = &mut pass[..m];
+                    pass.sort_unstable();
+                    best.fill_sorted(pass);
                 } else {
                     for (i, (&d, &id)) in d2.iter().zip(cand_id.iter()).enumerate() {
                         if i != me {
@@ -950,6 +950,16 @@ impl<const D: usize> Grid<D> {
     }
 }
 
+/// One integer ordering candidates like [`Best`] does, by squared distance, then index: the
+/// bits of a non-negative float order like its value. Sorting a few dozen of these with the
+/// standard library's small-slice sort beats inserting them one by one into the sorted buffer
+/// (whose shifting loop mispredicts at every insertion): the query loop spent most of its time
+/// there.
+#[inline]
+fn sort_key(d2: f64, id: u32) -> u128 {
+    (u128::from(d2.to_bits()) << 32) | u128::from(id)
+}
+
 /// A squared distance `t` with at least `k` of `d2` at or below it (infinite when no guess
 /// gets there), close to the k-th smallest so that few candidates pass: the previous query's k-th
 /// distance `guess`, rescaled by count (on a surface the count grows like the squared radius)
@@ -1002,6 +1012,19 @@ impl Best {
             items: vec![(0.0, 0); k.max(1)],
             len: 0,
             worst: f64::INFINITY,
+        }
+    }
+
+    /// After [`Best::reset`]: the candidates whose [`sort_key`]s are `sorted`, ascending.
+    fn fill_sorted(&mut self, sorted: &[u128]) {
+        let k = self.items.len();
+        let take = sorted.len().min(k - 1);
+        for (slot, &key) in self.items[1..=take].iter_mut().zip(sorted) {
+            *slot = (f64::from_bits((key >> 32) as u64), key as u32);
+        }
+        self.len = 1 + take;
+        if self.len == k {
+            self.worst = self.items[k - 1].0;
         }
     }
 
