@@ -331,6 +331,21 @@ fn far_outliers_do_not_flip_a_closed_surface() {
         let mean_h = field.mean[..surface.len()].iter().sum::<f64>() / surface.len() as f64;
         assert!((mean_h - 1.0).abs() < 0.05, "mean H {mean_h}");
     }
+    // Two separate spheres (two parts of the graph), each with an outlier beyond it: each part
+    // gets its own sign.
+    let far = Sphere::new(Vec3::new(6.0, 0.0, 0.0), 1.5).unwrap();
+    let (near_pts, far_pts) = (uniform(&s, 2500), uniform(&far, 4000));
+    let mut pts = near_pts.clone();
+    pts.extend_from_slice(&far_pts);
+    pts.push(Vec3::new(-6.0, 0.0, 0.0));
+    pts.push(Vec3::new(6.0, 0.0, 9.0));
+    let est = estimate_normals(&cloud(&pts), &NormalParams::default(), &NoProgress).unwrap();
+    for (shape, range) in [(&s, 0..2500), (&far, 2500..6500)] {
+        let inward = range
+            .filter(|&i| est.normals[i].dot(&(pts[i] - shape.center)) <= 0.0)
+            .count();
+        assert_eq!(inward, 0, "sphere at {}", shape.center);
+    }
 }
 
 #[test]

@@ -354,8 +354,11 @@ fn propagate(
         let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
         ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
     };
-    let mut members: Vec<u32> = Vec::new();
     let mut visited = vec![false; n];
+    // The connected part of each visited point, kept only once a second part starts: most
+    // clouds are one part, and the hot loop then touches no label array.
+    let mut part: Option<Vec<u32>> = None;
+    let mut parts = 0u32;
     let mut best = vec![u16::MAX; n];
     let mut parent = vec![u32::MAX; n];
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); LEVELS];
@@ -368,6 +371,17 @@ fn propagate(
             continue;
         }
         visited[seed] = true;
+        if parts == 1 {
+            part = Some(
+                visited
+                    .iter()
+                    .map(|&v| if v { 0 } else { u32::MAX })
+                    .collect(),
+            );
+        }
+        if let Some(part) = part.as_mut() {
+            part[seed] = parts;
+        }
         if normals[seed].dot(&seed_direction(
             points[seed] - centroid,
             normals[seed],
@@ -376,8 +390,6 @@ fn propagate(
         {
             normals[seed] = -normals[seed];
         }
-        members.clear();
-        members.push(seed as u32);
         let mut frontier = seed;
         loop {
             // Relax the edges of the newest tree vertex.
@@ -413,6 +425,9 @@ fn propagate(
             }
             let Some(v) = next else { break };
             visited[v] = true;
+            if let Some(part) = part.as_mut() {
+                part[v] = parts;
+            }
             let p = normals[parent[v] as usize];
             let dot = p.dot(&normals[v]);
             if dot < 0.0 {
@@ -422,33 +437,52 @@ fn propagate(
                 quality[v].insert(Quality::AMBIGUOUS_NORMAL);
             }
             frontier = v;
-            members.push(v as u32);
         }
-        orient_by_flux(points, normals, &members);
+        parts += 1;
     }
+    orient_parts_by_flux(points, normals, part.as_deref(), parts as usize);
     progress.advance(done % 65536);
 }
 
-/// Flips the normals of one connected part (`members`) when their flux Σ nᵢ·(pᵢ − c) about the
-/// part's centroid c is decisively negative (see [`Orientation::MinimumSpanningTree`]). The
-/// flux must reach a fifth of Σ |nᵢ·(pᵢ − c)|, and that sum a thousandth of Σ |pᵢ − c|, so
-/// that planes and saddles, whose flux is round-off or cancels, keep their seed's sign.
-fn orient_by_flux(points: &[Vec3], normals: &mut [Vec3], members: &[u32]) {
-    if members.len() < 2 {
-        return;
+/// Flips the normals of each connected part (`part[i]`, `parts` of them; `None` when there is
+/// one) whose flux
+/// Σ nᵢ·(pᵢ − c) about the part's centroid c is decisively negative (see
+/// [`Orientation::MinimumSpanningTree`]). The flux must reach a fifth of Σ |nᵢ·(pᵢ − c)|, and
+/// that sum a thousandth of Σ |pᵢ − c|, so that planes and saddles, whose flux is round-off or
+/// cancels, keep their seed's sign. The sums run in point order, not tree order, so that they
+/// stream through memory (in tree order they cost a fifth of the orientation).
+fn orient_parts_by_flux(points: &[Vec3], normals: &mut [Vec3], part: Option<&[u32]>, parts: usize) {
+    let part_of = |i: usize| part.map_or(0, |p| p[i] as usize);
+    let mut centroid = vec![(Vec3::zeros(), 0usize); parts];
+    for (i, p) in points.iter().enumerate() {
+        let (sum, count) = &mut centroid[part_of(i)];
+        *sum += p;
+        *count += 1;
     }
-    let centroid = members.iter().map(|&i| points[i as usize]).sum::<Vec3>() / members.len() as f64;
-    let (mut flux, mut absolute, mut spread) = (0.0, 0.0, 0.0);
-    for &i in members {
-        let offset = points[i as usize] - centroid;
-        let along = normals[i as usize].dot(&offset);
-        flux += along;
-        absolute += along.abs();
-        spread += offset.norm();
+    let centroid: Vec<Vec3> = centroid
+        .into_iter()
+        .map(|(sum, count)| sum / count as f64)
+        .collect();
+    // (flux, Σ |flux term|, Σ |pᵢ − c|) per part
+    let mut sums = vec![[0.0f64; 3]; parts];
+    for (i, (p, n)) in points.iter().zip(normals.iter()).enumerate() {
+        let c = part_of(i);
+        let offset = p - centroid[c];
+        let along = n.dot(&offset);
+        let s = &mut sums[c];
+        s[0] += along;
+        s[1] += along.abs();
+        s[2] += offset.norm();
     }
-    if flux < -0.2 * absolute && absolute > 1e-3 * spread {
-        for &i in members {
-            normals[i as usize] = -normals[i as usize];
+    let flip: Vec<bool> = sums
+        .iter()
+        .map(|&[flux, absolute, spread]| flux < -0.2 * absolute && absolute > 1e-3 * spread)
+        .collect();
+    if flip.iter().any(|&f| f) {
+        for (i, n) in normals.iter_mut().enumerate() {
+            if flip[part_of(i)] {
+                *n = -*n;
+            }
         }
     }
 }
