@@ -77,10 +77,10 @@ fn tile_span(lo: i32, hi: i32) -> (i64, i64) {
     (lo as i64 * TILE as i64, (hi as i64 + 1) * TILE as i64 - 1)
 }
 
-/// Aligned to cache lines (its size is a multiple of 64 bytes, so this costs no padding): a row
-/// of 8 values then lies within one line and two rows share it, which the prefetch counts on.
+/// Not aligned to cache lines on purpose: `#[repr(align(64))]` measured 20–50% slower on the
+/// R = 50 sphere (build 116 → 156 ms, General Formula 24 → 29 ms), as aligned vectors grow by
+/// copying instead of in place.
 #[derive(Clone)]
-#[repr(align(64))]
 struct Tile3 {
     /// NaN where the point is inactive.
     values: [f32; T3],
@@ -686,11 +686,12 @@ impl SparseGrid3 {
             let (b, o) = ([bx, by, bz], [sx, sy, sz]);
             let z = if lz == TILE { z0..z1 } else { 0..1 };
             let Some(block) = block.as_deref_mut() else {
-                // one prefetch per cache line (two rows); the tile itself follows the one just
-                // gathered in memory, which the hardware prefetcher already streams
+                // one prefetch per row of 8 values (32 bytes: at most two cache lines, the
+                // second the next row's first); the tile itself follows the one just gathered in
+                // memory, which the hardware prefetcher already streams
                 if let (Some(t), false) = (src, n == 13) {
                     for z in z {
-                        for y in (0..ly).step_by(2) {
+                        for y in 0..ly {
                             prefetch(&t.values[sx + TILE * (sy + y + TILE * (sz + z))]);
                         }
                     }
