@@ -141,24 +141,7 @@ pub fn fit_point(
         return invalid(Quality::DEGENERATE);
     }
     let inv_h = 1.0 / h;
-    let fast = match (settings.dimension, settings.degree) {
-        (2, 1) => normal_equations::<2>(ws, inv_h, 1, true),
-        (2, 2) => normal_equations::<3>(ws, inv_h, 2, true),
-        (2, 3) => normal_equations::<4>(ws, inv_h, 3, true),
-        (2, 4) => normal_equations::<5>(ws, inv_h, 4, true),
-        (_, 1) => normal_equations::<3>(ws, inv_h, 1, false),
-        (_, 2) => {
-            let (g, rhs) = quadric_moments(ws, inv_h);
-            solve_normal_equations(g, rhs, ws, |u, v| {
-                let (u, v) = (u * inv_h, v * inv_h);
-                [1.0, u, v, u * u, u * v, v * v]
-            })
-        }
-        (_, 3) => normal_equations::<10>(ws, inv_h, 3, false),
-        (_, 4) => normal_equations::<15>(ws, inv_h, 4, false),
-        _ => None,
-    };
-    let fit = match fast {
+    let fit = match fit_by_normal_equations(ws, inv_h, settings) {
         Some(fit) => fit,
         None => {
             fill_vandermonde(ws, inv_h, settings);
@@ -297,6 +280,28 @@ fn monomials<const M: usize>(u: f64, v: f64, degree: usize, curve: bool) -> [f64
         }
     }
     row
+}
+
+/// The fast path of the fit: the normal equations of `settings`' basis, sized at compile time
+/// (the quadric jet through its moments). `None` sends the caller to [`least_squares`].
+fn fit_by_normal_equations(ws: &Workspace, inv_h: f64, settings: &FitSettings) -> Option<Fit> {
+    match (settings.dimension, settings.degree) {
+        (2, 1) => normal_equations::<2>(ws, inv_h, 1, true),
+        (2, 2) => normal_equations::<3>(ws, inv_h, 2, true),
+        (2, 3) => normal_equations::<4>(ws, inv_h, 3, true),
+        (2, 4) => normal_equations::<5>(ws, inv_h, 4, true),
+        (_, 1) => normal_equations::<3>(ws, inv_h, 1, false),
+        (_, 2) => {
+            let (g, rhs) = quadric_moments(ws, inv_h);
+            solve_normal_equations(g, rhs, ws, |u, v| {
+                let (u, v) = (u * inv_h, v * inv_h);
+                [1.0, u, v, u * u, u * v, v * v]
+            })
+        }
+        (_, 3) => normal_equations::<10>(ws, inv_h, 3, false),
+        (_, 4) => normal_equations::<15>(ws, inv_h, 4, false),
+        _ => None,
+    }
 }
 
 /// The scaled Vandermonde matrix (column-major) and the heights, for [`least_squares`].
@@ -625,25 +630,11 @@ mod tests {
                 dimension,
                 max_condition: 1e6,
             };
-            let curve = dimension == 2;
             let mut ws = Workspace {
                 local: local.clone(),
                 ..Default::default()
             };
-            let fast = match (dimension, degree) {
-                (3, 2) => {
-                    let (g, rhs) = quadric_moments(&ws, inv_h);
-                    solve_normal_equations(g, rhs, &ws, |u, v| {
-                        let (u, v) = (u * inv_h, v * inv_h);
-                        [1.0, u, v, u * u, u * v, v * v]
-                    })
-                }
-                (3, 1) | (2, 2) => normal_equations::<3>(&ws, inv_h, degree, curve),
-                (3, 3) => normal_equations::<10>(&ws, inv_h, degree, curve),
-                (3, 4) => normal_equations::<15>(&ws, inv_h, degree, curve),
-                _ => normal_equations::<5>(&ws, inv_h, degree, curve),
-            }
-            .expect("well conditioned");
+            let fast = fit_by_normal_equations(&ws, inv_h, &settings).expect("well conditioned");
             fill_vandermonde(&mut ws, inv_h, &settings);
             let rows = local.len();
             let qr = least_squares(&mut ws.a, &mut ws.z, rows, settings.terms()).unwrap();
