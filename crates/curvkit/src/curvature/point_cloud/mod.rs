@@ -264,7 +264,7 @@ pub fn curvature_multi_scale(
         }
     }
 
-    let points = cloud.points();
+    let mut points = cloud.points();
     let index = match params.neighbourhood {
         Neighbourhood::Nearest { k } => NeighbourIndex::build_for(cloud, k)?,
         _ => NeighbourIndex::build(cloud)?,
@@ -308,8 +308,7 @@ pub fn curvature_multi_scale(
         _ => None,
     };
     let mut out = Vec::with_capacity(scales.len());
-    let mut points = Some(points);
-    let mut variation = Some(std::mem::take(&mut pca.surface_variation));
+    let mut variation = std::mem::take(&mut pca.surface_variation);
     for (s, hood) in scales.iter().enumerate() {
         let owned;
         let nb = if *hood == params.neighbourhood {
@@ -321,23 +320,17 @@ pub fn curvature_multi_scale(
             owned = index.query(hood, progress)?;
             &owned
         };
+        let mut field = fit_into_field(cloud, &points, nb, &pca, &settings, hood, progress);
         // The last field takes the points and the surface variation instead of copies.
-        let last = s + 1 == scales.len();
-        let pts = points.as_deref().unwrap_or_default();
-        let mut field = fit_into_field(cloud, pts, nb, &pca, &settings, hood, progress);
-        if last {
-            field.positions = points.take().unwrap_or_default();
+        let (positions, values) = if s + 1 == scales.len() {
+            (std::mem::take(&mut points), std::mem::take(&mut variation))
         } else {
-            field.positions = pts.to_vec();
-        }
-        let sv = if last {
-            variation.take().unwrap_or_default()
-        } else {
-            variation.clone().unwrap_or_default()
+            (points.clone(), variation.clone())
         };
+        field.positions = positions;
         field.extra.push(ScalarField {
             name: "SurfaceVariation".into(),
-            values: sv,
+            values,
         });
         field.extra.extend(cloud.fields().iter().cloned());
         field.validate()?;
@@ -367,21 +360,34 @@ pub fn fit_jets(
         |ws, (c, chunk)| {
             for (j, slot) in chunk.iter_mut().enumerate() {
                 let i = c * CHUNK + j;
-                let nq = normal_quality[i];
-                *slot = if nq.is_valid() {
-                    jet::fit_point(points, nb.of(i), normals[i], settings, ws)
-                } else {
-                    jet::JetCurvature {
-                        quality: nq,
-                        ..Default::default()
-                    }
-                };
+                *slot = fit_or_skip(points, nb, normals, normal_quality, i, settings, ws);
             }
             progress.advance(chunk.len() as u64);
         },
     );
     progress.finish();
     out
+}
+
+/// The jet of point `i`, or, when its normal's quality is invalid, no fit and that quality.
+#[inline]
+fn fit_or_skip(
+    points: &[Vec3],
+    nb: &Neighbours,
+    normals: &[Vec3],
+    normal_quality: &[Quality],
+    i: usize,
+    settings: &jet::FitSettings,
+    ws: &mut jet::Workspace,
+) -> jet::JetCurvature {
+    if normal_quality[i].is_valid() {
+        jet::fit_point(points, nb.of(i), normals[i], settings, ws)
+    } else {
+        jet::JetCurvature {
+            quality: normal_quality[i],
+            ..Default::default()
+        }
+    }
 }
 
 /// One chunk of the output columns of [`fit_into_field`].
@@ -468,16 +474,8 @@ fn fit_into_field(
         .for_each_init(jet::Workspace::default, |ws, (start, rows)| {
             for j in 0..rows.mean.len() {
                 let i = start + j;
-                let nq = pca.quality[i];
-                let jc = if nq.is_valid() {
-                    jet::fit_point(points, nb.of(i), pca.normals[i], settings, ws)
-                } else {
-                    jet::JetCurvature {
-                        quality: nq,
-                        ..Default::default()
-                    }
-                };
-                let q = jc.quality | nq;
+                let jc = fit_or_skip(points, nb, &pca.normals, &pca.quality, i, settings, ws);
+                let q = jc.quality | pca.quality[i];
                 let ok = q.is_valid();
                 let pick = |v: f64| if ok { v } else { 0.0 };
                 rows.normal[j] = if ok { jc.normal } else { pca.normals[i] };
