@@ -54,9 +54,10 @@
 //! (a complex product, see `AngleSum`), and the normal's angle weights use a polynomial accurate
 //! to 1e-5 rad. Evaluating each face only once without a buffer (per block of consecutive
 //! vertices, adding each corner's terms to its vertex) was measured as well and took about 5%
-//! more CPU time: the per-vertex sums then go through memory instead of registers. No allocation inside the loop, and the result is bitwise independent of
-//! the number of threads. The tensor estimator does need per-face data (the face's second fundamental
-//! form) and keeps a per-face pass for it.
+//! more CPU time: the per-vertex sums then go through memory instead of registers. No
+//! allocation inside the loop, and the result is bitwise independent of the number of threads.
+//! The tensor estimator does need per-face data (the face's second fundamental form) and keeps a
+//! per-face pass for it.
 
 use std::f64::consts::PI;
 

@@ -213,11 +213,7 @@ impl TriMesh {
                     for (k, q) in flags.iter_mut().enumerate() {
                         let v = (chunk * CHUNK + k) as u32;
                         let s = self.vertex_stats(v, link, neighbours);
-                        counts.edges += s.edges;
-                        counts.boundary_edges += s.boundary_edges;
-                        counts.non_manifold_edges += s.non_manifold_edges;
-                        counts.inconsistent_edges += s.inconsistent_edges;
-                        counts.duplicate_faces += s.duplicate_faces;
+                        counts.add_counts(&s);
                         for (count, flag) in vertices.iter_mut().zip([
                             Quality::NON_MANIFOLD,
                             Quality::TOO_FEW_NEIGHBOURS,
@@ -232,18 +228,9 @@ impl TriMesh {
             )
             .reduce(
                 || (VertexStats::default(), [0usize; 3]),
-                |(a, va), (b, vb)| {
-                    (
-                        VertexStats {
-                            flags: Quality::GOOD,
-                            edges: a.edges + b.edges,
-                            boundary_edges: a.boundary_edges + b.boundary_edges,
-                            non_manifold_edges: a.non_manifold_edges + b.non_manifold_edges,
-                            inconsistent_edges: a.inconsistent_edges + b.inconsistent_edges,
-                            duplicate_faces: a.duplicate_faces + b.duplicate_faces,
-                        },
-                        [va[0] + vb[0], va[1] + vb[1], va[2] + vb[2]],
-                    )
+                |(mut a, va), (b, vb)| {
+                    a.add_counts(&b);
+                    (a, [va[0] + vb[0], va[1] + vb[1], va[2] + vb[2]])
                 },
             );
         let (s, [non_manifold, isolated, boundary]) = counts;
@@ -518,6 +505,17 @@ struct VertexStats {
     non_manifold_edges: usize,
     inconsistent_edges: usize,
     duplicate_faces: usize,
+}
+
+impl VertexStats {
+    /// Adds `other`'s edge and face counts (not its flags) to these.
+    fn add_counts(&mut self, other: &VertexStats) {
+        self.edges += other.edges;
+        self.boundary_edges += other.boundary_edges;
+        self.non_manifold_edges += other.non_manifold_edges;
+        self.inconsistent_edges += other.inconsistent_edges;
+        self.duplicate_faces += other.duplicate_faces;
+    }
 }
 
 fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {

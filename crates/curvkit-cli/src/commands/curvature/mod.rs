@@ -112,17 +112,6 @@ pub struct Outcome {
     pub timings: Vec<(&'static str, Duration)>,
 }
 
-impl InputKind {
-    /// What the input is, for messages.
-    fn description(self) -> &'static str {
-        match self {
-            InputKind::LevelSet(_) => "a level-set grid",
-            InputKind::Mesh(_) => "a triangle mesh",
-            InputKind::PointCloud => "a point cloud",
-        }
-    }
-}
-
 /// An option of one representation given for an input of another is a usage error: silently
 /// ignoring `-k 30` on a level set would let the user believe it took effect.
 fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Failure> {
@@ -137,10 +126,10 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
             point_cloud::PointCloudArgs::augment_args(Command::new("points")),
         ),
     ];
-    let own = match kind {
-        InputKind::LevelSet(_) => "level-set",
-        InputKind::Mesh(_) => "mesh",
-        InputKind::PointCloud => "point-cloud",
+    let (own, input) = match kind {
+        InputKind::LevelSet(_) => ("level-set", "a level-set grid"),
+        InputKind::Mesh(_) => ("mesh", "a triangle mesh"),
+        InputKind::PointCloud => ("point-cloud", "a point cloud"),
     };
     for (group, options) in groups.iter().filter(|(group, _)| *group != own) {
         if let Some(option) = options
@@ -148,10 +137,9 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
             .find(|option| args.given.iter().any(|id| id == option.get_id().as_str()))
         {
             return Err(Failure::usage(format!(
-                "--{} is a {group} option, but {} is {}",
+                "--{} is a {group} option, but {} is {input}",
                 option.get_long().unwrap_or(option.get_id().as_str()),
                 args.input.display(),
-                kind.description()
             )));
         }
     }

@@ -203,9 +203,7 @@ impl Chunk<'_> {
         self.quality[n] = s.quality;
         self.value[n] = phi;
     }
-}
 
-impl Chunk<'_> {
     /// Whether a curvature column of the chunk holds NaN (which [`CurvatureField::validate`]
     /// rejects).
     fn has_nan(&self) -> bool {

@@ -445,8 +445,7 @@ fn propagate(
 }
 
 /// Flips the normals of each connected part (`part[i]`, `parts` of them; `None` when there is
-/// one) whose flux
-/// Σ nᵢ·(pᵢ − c) about the part's centroid c is decisively negative (see
+/// one) whose flux Σ nᵢ·(pᵢ − c) about the part's centroid c is decisively negative (see
 /// [`Orientation::MinimumSpanningTree`]). The flux must reach a fifth of Σ |nᵢ·(pᵢ − c)|, and
 /// that sum a thousandth of Σ |pᵢ − c|, so that planes and saddles, whose flux is round-off or
 /// cancels, keep their seed's sign. The sums run in point order, not tree order, so that they

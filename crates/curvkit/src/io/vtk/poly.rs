@@ -82,22 +82,17 @@ fn write_points(
         .iter()
         .map(|(bit, name)| format!("{}={name}", bit.0))
         .collect();
-    let comment = match arrays {
-        Arrays::WithCurvature => format!(
-            "written by curvkit ({}); Quality bit flags: {}; samples with an invalid bit ({}) \
-             have zero curvature values",
-            field.method,
-            bits.join(", "),
-            Quality::INVALID.0
-        ),
-        Arrays::NormalsOnly => format!(
-            "written by curvkit ({}), normals only; Quality bit flags: {}; samples with an \
-             invalid bit ({}) have a zero normal",
-            field.method,
-            bits.join(", "),
-            Quality::INVALID.0
-        ),
+    let (contents, invalid) = match arrays {
+        Arrays::WithCurvature => ("", "zero curvature values"),
+        Arrays::NormalsOnly => (", normals only", "a zero normal"),
     };
+    let comment = format!(
+        "written by curvkit ({}){contents}; Quality bit flags: {}; samples with an invalid bit \
+         ({}) have {invalid}",
+        field.method,
+        bits.join(", "),
+        Quality::INVALID.0
+    );
     let mut w = Writer::new("PolyData", options, &comment);
     w.xml.push_str("  <PolyData>\n    <FieldData>\n");
     for (bit, name) in Quality::NAMES {
