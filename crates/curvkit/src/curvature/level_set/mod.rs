@@ -240,8 +240,7 @@ fn fit<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
 /// estimator's own parallel pass does.
 fn fit_zeroed(v: &mut Vec<f64>, n: usize) {
     if v.capacity() >= n {
-        v.truncate(n);
-        v.resize(n, 0.0);
+        fit(v, n, 0.0);
     } else {
         *v = vec![0.0; n];
     }
