@@ -653,7 +653,7 @@ struct Scratch<const D: usize> {
     cand_id: Vec<u32>,
     d2: Vec<f64>,
     /// Sort keys ([`sort_key`]) of the candidates within the query's threshold.
-    pass: Vec<u128>,
+    pass: Vec<u64>,
     best: Best,
 }
 
@@ -800,17 +800,22 @@ impl<const D: usize> Grid<D> {
                 d2[me] = f64::INFINITY;
                 let t = threshold(d2, k - 1, guess);
                 best.reset(self.ids[s]);
-                if t.is_finite() {
+                if t.is_finite() && nc <= 1 << POSITION_BITS {
                     // Branch-free compaction: a data-dependent branch here mispredicts often.
                     pass.resize(nc, 0);
                     let mut m = 0;
-                    for (&d, &id) in d2.iter().zip(cand_id.iter()) {
-                        pass[m] = sort_key(d, id);
+                    for (position, &d) in d2.iter().enumerate() {
+                        pass[m] = sort_key(d, position);
                         m += usize::from(d <= t);
                     }
                     let pass = &mut pass[..m];
                     pass.sort_unstable();
-                    best.fill_sorted(pass);
+                    let exact = |key: u64| {
+                        let position = key as usize & POSITION_MASK;
+                        (d2[position], cand_id[position])
+                    };
+                    restore_exact_order(pass, exact);
+                    best.fill_sorted(pass.iter().map(|&key| exact(key)));
                 } else {
                     for (i, (&d, &id)) in d2.iter().zip(cand_id.iter()).enumerate() {
                         if i != me {
@@ -950,14 +955,37 @@ impl<const D: usize> Grid<D> {
     }
 }
 
-/// One integer ordering candidates like [`Best`] does, by squared distance, then index: the
-/// bits of a non-negative float order like its value. Sorting a few dozen of these with the
-/// standard library's small-slice sort beats inserting them one by one into the sorted buffer
-/// (whose shifting loop mispredicts at every insertion): the query loop spent most of its time
-/// there.
+/// Bits of a [`sort_key`] that hold the candidate's position in the query's block.
+const POSITION_BITS: u32 = 16;
+const POSITION_MASK: usize = (1 << POSITION_BITS) - 1;
+
+/// One integer that orders candidates by squared distance, the bits of a non-negative float
+/// ordering like its value: the distance with its lowest [`POSITION_BITS`] mantissa bits
+/// replaced by the candidate's `position` (below 2^16) in the block. Sorting a few dozen of these
+/// with the standard library's small-slice sort beats inserting them one by one into the sorted
+/// buffer (whose shifting loop mispredicts at every insertion), and 64-bit keys sort about twice
+/// as fast as 128-bit (distance, index) keys. Distances equal to 2⁻³⁶ relative may come out of
+/// order; [`restore_exact_order`] puts them back.
 #[inline]
-fn sort_key(d2: f64, id: u32) -> u128 {
-    (u128::from(d2.to_bits()) << 32) | u128::from(id)
+fn sort_key(d2: f64, position: usize) -> u64 {
+    (d2.to_bits() & !(POSITION_MASK as u64)) | position as u64
+}
+
+/// Sorts keys already sorted by their distance bits ([`sort_key`]) by the exact (squared
+/// distance, index) of each, `exact(key)`: only runs of equal distance bits can be out of order,
+/// so one insertion pass does it in linear time.
+#[inline]
+fn restore_exact_order(keys: &mut [u64], exact: impl Fn(u64) -> (f64, u32)) {
+    let same_bits = |a: u64, b: u64| (a ^ b) >> POSITION_BITS == 0;
+    for a in 1..keys.len() {
+        let key = keys[a];
+        let mut b = a;
+        while b > 0 && same_bits(keys[b - 1], key) && exact(key) < exact(keys[b - 1]) {
+            keys[b] = keys[b - 1];
+            b -= 1;
+        }
+        keys[b] = key;
+    }
 }
 
 /// A squared distance `t` with at least `k` of `d2` at or below it (infinite when no guess
@@ -1015,12 +1043,14 @@ impl Best {
         }
     }
 
-    /// After [`Best::reset`]: the candidates whose [`sort_key`]s are `sorted`, ascending.
-    fn fill_sorted(&mut self, sorted: &[u128]) {
+    /// After [`Best::reset`]: the first candidates of `sorted`, (squared distance, index)
+    /// ascending.
+    fn fill_sorted(&mut self, sorted: impl Iterator<Item = (f64, u32)>) {
         let k = self.items.len();
-        let take = sorted.len().min(k - 1);
-        for (slot, &key) in self.items[1..=take].iter_mut().zip(sorted) {
-            *slot = (f64::from_bits((key >> 32) as u64), key as u32);
+        let mut take = 0;
+        for (slot, hit) in self.items[1..].iter_mut().zip(sorted) {
+            *slot = hit;
+            take += 1;
         }
         self.len = 1 + take;
         if self.len == k {
@@ -1073,6 +1103,29 @@ mod tests {
     use super::*;
     use crate::shapes::sample::SplitMix64;
     use crate::{NoProgress, Vec3};
+
+    #[test]
+    fn keys_equal_in_their_distance_bits_are_put_in_exact_order() {
+        // Distances one ulp apart, and equal distances, share their sort-key bits; the
+        // position in the block (the low bits) then orders them wrongly.
+        let d = 0.75f64;
+        let up = f64::from_bits(d.to_bits() + 1);
+        let d2 = [up, d, 2.0, d, up];
+        let ids = [4u32, 9, 1, 3, 2];
+        let mut keys: Vec<u64> = d2
+            .iter()
+            .enumerate()
+            .map(|(p, &x)| sort_key(x, p))
+            .collect();
+        keys.sort_unstable();
+        let exact = |key: u64| {
+            let p = key as usize & POSITION_MASK;
+            (d2[p], ids[p])
+        };
+        restore_exact_order(&mut keys, exact);
+        let got: Vec<u32> = keys.iter().map(|&k| exact(k).1).collect();
+        assert_eq!(got, [3, 9, 2, 4, 1]);
+    }
 
     /// Distances from point `i` to its listed neighbours, and the brute-force sorted distances.
     fn check(cloud: &PointCloud, nb: &Neighbours, hood: Neighbourhood) {
