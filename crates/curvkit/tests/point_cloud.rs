@@ -1,9 +1,10 @@
 //! Point-cloud curvature against the analytic shapes: accuracy, convergence, noise, orientation,
 //! invariance and bad input.
 
+use curvkit::curvature::point_cloud::jet::FitSettings;
 use curvkit::curvature::point_cloud::{
-    Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
-    curvature_multi_scale, estimate_normals,
+    NeighbourIndex, Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
+    curvature_multi_scale, estimate_normals, fit_jets, pca_normals,
 };
 use curvkit::shapes::sample::{
     Parametric, add_noise, irregular, irregular_2d, uniform, uniform_2d,
@@ -194,6 +195,80 @@ fn principal_directions_follow_the_cylinder_axis() {
     assert!(
         worst < 2e-3,
         "direction of κ2 off the axis by 1 − |cos| = {worst}"
+    );
+}
+
+#[test]
+fn jets_fitted_before_orientation_match_jets_fitted_in_oriented_frames() {
+    // The pipeline fits each jet in the frame of the unoriented PCA normal and re-signs it once
+    // orientation is done; that must equal a fit in the oriented frame: normal, H, κ1 ≥ κ2 and
+    // their directions (d2 = n × d1), with about half of the PCA normals flipped.
+    let e = Ellipsoid::new(Vec3::new(1.0, 0.7, 0.5)).unwrap();
+    let points = irregular(&e, 4000, 3);
+    let c = cloud(&points);
+    let hood = Neighbourhood::Nearest { k: 20 };
+    let field = curvature(&c, &params(20, 2), &NoProgress).unwrap();
+    let oriented = estimate_normals(
+        &c,
+        &NormalParams {
+            neighbourhood: hood,
+            ..Default::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    let nb = NeighbourIndex::build(&c)
+        .unwrap()
+        .query(&hood, &NoProgress)
+        .unwrap();
+    let raw = pca_normals(&points, 3, &nb, 0.5, &NoProgress);
+    let settings = FitSettings {
+        degree: 2,
+        dimension: 3,
+        max_condition: 1e6,
+    };
+    let jets = fit_jets(
+        &points,
+        &nb,
+        &oriented.normals,
+        &oriented.quality,
+        &settings,
+        &NoProgress,
+    );
+    let dirs = field.directions.as_ref().unwrap();
+    let mut flipped = 0;
+    for (i, jet) in jets.iter().enumerate() {
+        assert_eq!(field.quality[i], jet.quality | oriented.quality[i], "{i}");
+        if raw.normals[i].dot(&oriented.normals[i]) < 0.0 {
+            flipped += 1;
+        }
+        if !field.quality[i].is_valid() {
+            continue;
+        }
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+        assert!(
+            (field.normals[i] - jet.normal).norm() < 1e-9,
+            "{i}: normal {} vs {}",
+            field.normals[i],
+            jet.normal
+        );
+        for (got, want) in [
+            (field.mean[i], jet.mean),
+            (field.gaussian[i], jet.gaussian),
+            (field.principal_first[i], jet.k1),
+            (field.principal_second[i], jet.k2),
+        ] {
+            assert!(close(got, want), "{i}: {got} vs {want}");
+        }
+        assert!((dirs.second[i] - field.normals[i].cross(&dirs.first[i])).norm() < 1e-9);
+        if jet.k1 - jet.k2 > 0.05 {
+            assert!(dirs.first[i].dot(&jet.d1).abs() > 1.0 - 1e-6, "{i}");
+        }
+    }
+    assert!(
+        flipped > points.len() / 4 && flipped < 3 * points.len() / 4,
+        "{flipped} of {} PCA normals flipped",
+        points.len()
     );
 }
 

@@ -76,6 +76,16 @@ impl Default for PointCloudCurvatureParams {
     }
 }
 
+impl PointCloudCurvatureParams {
+    fn fit_settings(&self, dimension: u8) -> jet::FitSettings {
+        jet::FitSettings {
+            degree: self.degree,
+            dimension,
+            max_condition: self.max_condition,
+        }
+    }
+}
+
 /// Parameters of [`estimate_normals`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalParams {
@@ -243,12 +253,7 @@ pub fn curvature_multi_scale(
             "give at least one neighbourhood",
         ));
     }
-    let settings = jet::FitSettings {
-        degree: params.degree,
-        dimension: cloud.dimension(),
-        max_condition: params.max_condition,
-    };
-    let needed = settings.terms();
+    let needed = params.fit_settings(cloud.dimension()).terms();
     for hood in std::iter::once(&params.neighbourhood).chain(scales) {
         check_size(cloud, hood)?;
         if let Neighbourhood::Nearest { k } | Neighbourhood::NearestWithin { k, .. } = *hood {
@@ -278,16 +283,75 @@ pub fn curvature_multi_scale(
         progress,
     );
     let input = cloud.normals();
-    orient_normals(
-        &points,
-        &mut pca.normals,
-        &mut pca.quality,
-        &base,
-        params.orientation,
-        input.as_deref(),
-        progress,
-    )?;
+    params.orientation.check(input.is_some())?;
+    // A jet does not depend on the sign of its frame's normal (flipping it flips the heights,
+    // so H, κ1, κ2 and the normal change sign and K does not), so the jets are fitted in the
+    // frames of the unoriented PCA normals while the orientation — sequential for a spanning
+    // tree — runs beside them, and each field is re-signed afterwards. The orientation reports
+    // no progress: one bar at a time, and the fits take longer.
+    let mut oriented = pca.normals.clone();
+    let mut oriented_quality = pca.quality.clone();
+    let (orientation, fitted) = rayon::join(
+        || {
+            orient_normals(
+                &points,
+                &mut oriented,
+                &mut oriented_quality,
+                &base,
+                params.orientation,
+                input.as_deref(),
+                &crate::NoProgress,
+            )
+        },
+        || {
+            fit_scales(
+                cloud, &points, &index, &base, &pca, params, scales, progress,
+            )
+        },
+    );
+    orientation?;
+    let mut fields = fitted?;
+    let flipped: Vec<bool> = pca
+        .normals
+        .par_iter()
+        .zip(&oriented)
+        .map(|(raw, oriented)| raw.dot(oriented) < 0.0)
+        .collect();
+    let mut variation = std::mem::take(&mut pca.surface_variation);
+    let count = fields.len();
+    for (s, field) in fields.iter_mut().enumerate() {
+        reorient(field, &flipped, &oriented_quality);
+        // The last field takes the points and the surface variation instead of copies.
+        let (positions, values) = if s + 1 == count {
+            (std::mem::take(&mut points), std::mem::take(&mut variation))
+        } else {
+            (points.clone(), variation.clone())
+        };
+        field.positions = positions;
+        field.extra.push(ScalarField {
+            name: "SurfaceVariation".into(),
+            values,
+        });
+        field.extra.extend(cloud.fields().iter().cloned());
+        field.validate()?;
+    }
+    Ok(fields)
+}
 
+/// The fields of every scale of [`curvature_multi_scale`], in the frames of the (unoriented)
+/// `pca` normals, without positions, surface variation or the input's fields.
+#[allow(clippy::too_many_arguments)]
+fn fit_scales(
+    cloud: &PointCloud,
+    points: &[Vec3],
+    index: &NeighbourIndex,
+    base: &Neighbours,
+    pca: &PcaNormals,
+    params: &PointCloudCurvatureParams,
+    scales: &[Neighbourhood],
+    progress: &dyn Progress,
+) -> Result<Vec<CurvatureField>> {
+    let settings = params.fit_settings(cloud.dimension());
     // k-nearest scales are prefixes of the largest k-nearest list (lists are sorted by
     // distance), so one query serves all of them.
     let largest_k = std::iter::once(&params.neighbourhood)
@@ -308,35 +372,73 @@ pub fn curvature_multi_scale(
         _ => None,
     };
     let mut out = Vec::with_capacity(scales.len());
-    let mut variation = std::mem::take(&mut pca.surface_variation);
-    for (s, hood) in scales.iter().enumerate() {
+    for hood in scales {
         let owned;
         let nb = if *hood == params.neighbourhood {
-            &base
+            base
         } else if let Neighbourhood::Nearest { k } = *hood {
-            owned = widest.as_ref().unwrap_or(&base).truncated(k);
+            owned = widest.as_ref().unwrap_or(base).truncated(k);
             &owned
         } else {
             owned = index.query(hood, progress)?;
             &owned
         };
-        let mut field = fit_into_field(cloud, &points, nb, &pca, &settings, hood, progress);
-        // The last field takes the points and the surface variation instead of copies.
-        let (positions, values) = if s + 1 == scales.len() {
-            (std::mem::take(&mut points), std::mem::take(&mut variation))
-        } else {
-            (points.clone(), variation.clone())
-        };
-        field.positions = positions;
-        field.extra.push(ScalarField {
-            name: "SurfaceVariation".into(),
-            values,
-        });
-        field.extra.extend(cloud.fields().iter().cloned());
-        field.validate()?;
-        out.push(field);
+        out.push(fit_into_field(
+            cloud, points, nb, pca, &settings, hood, progress,
+        ));
     }
     Ok(out)
+}
+
+/// Re-signs a field fitted in the frames of the unoriented PCA normals where orientation
+/// `flipped` the normal: its normal, H and principal curvatures change sign and K does not; in
+/// 3D κ1 and κ2 also trade places with their directions (the larger of −κ1 and −κ2 is −κ2),
+/// which keeps `d2 = n × d1`. Only valid samples carry values to re-sign. The orientation's
+/// flags (`quality`, the PCA flags and what orientation added) join the field's.
+fn reorient(field: &mut CurvatureField, flipped: &[bool], quality: &[Quality]) {
+    field
+        .quality
+        .par_iter_mut()
+        .zip(quality)
+        .for_each(|(q, &oriented)| *q |= oriented);
+    let flips = |q: &Quality, &f: &bool| f && q.is_valid();
+    field
+        .normals
+        .par_iter_mut()
+        .zip(flipped)
+        .for_each(|(n, &f)| {
+            if f {
+                *n = -*n;
+            }
+        });
+    let surface = field.dimension == 3;
+    field
+        .mean
+        .par_iter_mut()
+        .zip(field.principal_first.par_iter_mut())
+        .zip(field.principal_second.par_iter_mut())
+        .zip(field.quality.par_iter().zip(flipped))
+        .for_each(|(((h, k1), k2), (q, f))| {
+            if flips(q, f) {
+                *h = -*h;
+                if surface {
+                    (*k1, *k2) = (-*k2, -*k1);
+                } else {
+                    *k1 = -*k1;
+                }
+            }
+        });
+    if let Some(d) = field.directions.as_mut() {
+        d.first
+            .par_iter_mut()
+            .zip(d.second.par_iter_mut())
+            .zip(field.quality.par_iter().zip(flipped))
+            .for_each(|((d1, d2), (q, f))| {
+                if flips(q, f) {
+                    std::mem::swap(d1, d2);
+                }
+            });
+    }
 }
 
 /// Jets of every point over its neighbour list, in parallel, in the frame of its (oriented)

@@ -36,6 +36,28 @@ pub enum Orientation {
     MinimumSpanningTree { graph_k: usize },
 }
 
+impl Orientation {
+    /// Errors when this orientation cannot run: no input normals to align with
+    /// (`has_input_normals` false), a non-finite viewpoint, or a spanning-tree graph of fewer
+    /// than 2 neighbours. [`orient_normals`] checks it first; callers that do other work before
+    /// orienting check it up front.
+    pub fn check(&self, has_input_normals: bool) -> Result<()> {
+        match *self {
+            Orientation::AlignWithInput if !has_input_normals => Err(Error::InvalidInput(
+                "orientation from input normals needs a cloud that carries normals".into(),
+            )),
+            Orientation::TowardViewpoint(view) if !view.iter().all(|v| v.is_finite()) => {
+                Err(Error::parameter("viewpoint", "must be finite"))
+            }
+            Orientation::MinimumSpanningTree { graph_k } if graph_k < 2 => Err(Error::parameter(
+                "graph_k",
+                "the orientation graph needs at least 2 neighbours per point",
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 impl Default for Orientation {
     /// `MinimumSpanningTree { graph_k: 8 }`: outward normals on closed surfaces without any
     /// extra input; 8 neighbours keep the graph connected on ordinary scans while keeping the
@@ -199,25 +221,20 @@ pub fn orient_normals(
     input_normals: Option<&[Vec3]>,
     progress: &dyn Progress,
 ) -> Result<()> {
+    orientation.check(input_normals.is_some())?;
     match orientation {
         Orientation::Unoriented => Ok(()),
         Orientation::AlignWithInput => {
-            let given = input_normals.ok_or_else(|| {
-                Error::InvalidInput(
-                    "orientation from input normals needs a cloud that carries normals".into(),
-                )
-            })?;
-            normals.par_iter_mut().zip(given).for_each(|(n, g)| {
-                if n.dot(g) < 0.0 {
-                    *n = -*n;
-                }
-            });
+            if let Some(given) = input_normals {
+                normals.par_iter_mut().zip(given).for_each(|(n, g)| {
+                    if n.dot(g) < 0.0 {
+                        *n = -*n;
+                    }
+                });
+            }
             Ok(())
         }
         Orientation::TowardViewpoint(view) => {
-            if !view.iter().all(|v| v.is_finite()) {
-                return Err(Error::parameter("viewpoint", "must be finite"));
-            }
             normals.par_iter_mut().zip(points).for_each(|(n, p)| {
                 if n.dot(&(view - p)) < 0.0 {
                     *n = -*n;
@@ -226,14 +243,8 @@ pub fn orient_normals(
             Ok(())
         }
         Orientation::MinimumSpanningTree { graph_k } => {
-            if graph_k < 2 {
-                return Err(Error::parameter(
-                    "graph_k",
-                    "the orientation graph needs at least 2 neighbours per point",
-                ));
-            }
             progress.start("orientation", points.len() as u64);
-            let graph = Graph::symmetric(&neighbours.truncated(graph_k));
+            let graph = Graph::symmetric(neighbours, graph_k);
             propagate(points, normals, quality, &graph, progress);
             progress.finish();
             Ok(())
@@ -241,48 +252,65 @@ pub fn orient_normals(
     }
 }
 
-/// Undirected adjacency in compressed rows.
-struct Graph {
-    offsets: Vec<usize>,
-    adj: Vec<u32>,
+/// The orientation graph: the union of the first `k` entries of every neighbour list and their
+/// reverses, each undirected edge listed once at each end. The forward edges are read from the
+/// neighbour lists in place; only the reverse of a one-way edge (j among the first `k` of i, i
+/// not among the first `k` of j) is stored, in compressed rows. On a surface most edges run
+/// both ways, so this holds a fraction of what a full symmetric copy would.
+struct Graph<'a> {
+    lists: &'a Neighbours,
+    k: usize,
+    back_offsets: Vec<usize>,
+    back: Vec<u32>,
 }
 
-impl Graph {
-    /// The union of the directed k-nearest lists and their reverses, self loops dropped. A row
-    /// may list an edge twice (when both ends list each other); Prim does not mind.
-    fn symmetric(nb: &Neighbours) -> Graph {
-        let n = nb.len();
-        let edges = |i: usize| {
-            nb.of(i)
-                .iter()
-                .map(|&j| j as usize)
-                .filter(move |&j| j != i)
-        };
-        let mut offsets = vec![0usize; n + 1];
-        for i in 0..n {
-            for j in edges(i) {
-                offsets[i + 1] += 1;
-                offsets[j + 1] += 1;
-            }
+impl<'a> Graph<'a> {
+    fn symmetric(lists: &'a Neighbours, k: usize) -> Self {
+        let n = lists.len();
+        let forward = |i: usize| &lists.of(i)[..lists.of(i).len().min(k)];
+        // One-way edges (i, j), found in parallel, in order of i.
+        let one_way: Vec<Vec<(u32, u32)>> = (0..n)
+            .into_par_iter()
+            .chunks(CHUNK)
+            .map(|rows| {
+                let mut found = Vec::new();
+                for i in rows {
+                    let me = i as u32;
+                    for &j in forward(i) {
+                        if j != me && !forward(j as usize).contains(&me) {
+                            found.push((j, me));
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        let mut back_offsets = vec![0usize; n + 1];
+        for &(j, _) in one_way.iter().flatten() {
+            back_offsets[j as usize + 1] += 1;
         }
         for i in 0..n {
-            offsets[i + 1] += offsets[i];
+            back_offsets[i + 1] += back_offsets[i];
         }
-        let mut fill = offsets[..n].to_vec();
-        let mut adj = vec![0u32; offsets[n]];
-        for i in 0..n {
-            for j in edges(i) {
-                adj[fill[i]] = j as u32;
-                fill[i] += 1;
-                adj[fill[j]] = i as u32;
-                fill[j] += 1;
-            }
+        let mut fill = back_offsets[..n].to_vec();
+        let mut back = vec![0u32; back_offsets[n]];
+        for &(j, i) in one_way.iter().flatten() {
+            back[fill[j as usize]] = i;
+            fill[j as usize] += 1;
         }
-        Graph { offsets, adj }
+        Graph {
+            lists,
+            k,
+            back_offsets,
+            back,
+        }
     }
 
-    fn of(&self, i: usize) -> &[u32] {
-        &self.adj[self.offsets[i]..self.offsets[i + 1]]
+    /// The neighbours of `i` in the graph; may include `i` itself.
+    fn of(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
+        let list = self.lists.of(i);
+        let back = &self.back[self.back_offsets[i]..self.back_offsets[i + 1]];
+        list[..list.len().min(self.k)].iter().chain(back).copied()
     }
 }
 
@@ -321,16 +349,19 @@ fn least_spread_axis(points: &[Vec3], centroid: Vec3) -> Vec3 {
     if axis[big] < 0.0 { -axis } else { axis }
 }
 
-/// Number of priority levels of the bucket queue below.
+/// Number of priority levels of the bucket queue of [`Prim`].
 const LEVELS: usize = 4096;
 
-/// Prim's algorithm with a bucket queue over the edge weight `1 − |nᵢ·nⱼ|`, flipping each newly
-/// reached normal to agree with the tree neighbour that reached it.
-///
-/// The key is quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone, proportional to the angle for small
-/// angles) into 4096 levels, about 0.03° near parallel normals; the tree is a minimum spanning
-/// tree up to that resolution, which is all orientation needs, and costs O(1) per edge instead
-/// of a heap's O(log E). Ties are popped last-in first-out, so the result is deterministic.
+/// [`Prim::state`] of a point already in the tree.
+const IN_TREE: u16 = 0;
+
+/// [`Prim::state`] of a point no tree edge has reached yet.
+const UNREACHED: u16 = u16::MAX;
+
+/// Orients `normals` over a minimum spanning tree of `graph` (see
+/// [`Orientation::MinimumSpanningTree`]), one tree per connected part, each seeded at its point
+/// farthest from the cloud's centroid (the smallest index among equally far ones), then gives each
+/// part the sign of its flux.
 fn propagate(
     points: &[Vec3],
     normals: &mut [Vec3],
@@ -340,96 +371,134 @@ fn propagate(
 ) {
     let n = points.len();
     let centroid = points.iter().sum::<Vec3>() / n as f64;
-    // Seeds in order of decreasing distance from the centroid; each connected part starts at
-    // the first of its points in this order.
-    let mut order: Vec<(f64, u32)> = points
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| ((p - centroid).norm_squared(), i as u32))
-        .collect();
-    order.par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-
     let axis = least_spread_axis(points, centroid);
-    let key = |a: &Vec3, b: &Vec3| -> usize {
-        let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
-        ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
-    };
-    let mut visited = vec![false; n];
-    // The connected part of each visited point, kept only once a second part starts: most
-    // clouds are one part, and the hot loop then touches no label array.
-    let mut part: Option<Vec<u32>> = None;
-    let mut parts = 0u32;
-    let mut best = vec![u16::MAX; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); LEVELS];
-    let mut cursor = LEVELS;
-    let uncertain = (80.0f64).to_radians().cos();
-    let mut done = 0u64;
-    for &(_, seed) in &order {
-        let seed = seed as usize;
-        if visited[seed] {
-            continue;
-        }
-        visited[seed] = true;
-        if parts == 1 {
-            part = Some(
-                visited
-                    .iter()
-                    .map(|&v| if v { 0 } else { u32::MAX })
-                    .collect(),
-            );
-        }
-        if let Some(part) = part.as_mut() {
-            part[seed] = parts;
-        }
-        if normals[seed].dot(&seed_direction(
-            points[seed] - centroid,
-            normals[seed],
-            axis,
-        )) < 0.0
-        {
+    let distance = |i: usize| (points[i] - centroid).norm_squared();
+    // Farther first, then lower index.
+    let seed_order = |a: &(f64, u32), b: &(f64, u32)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
+    let mut prim = Prim::new(n);
+    let mut grow = |prim: &mut Prim, seed: usize, normals: &mut [Vec3]| {
+        let toward = seed_direction(points[seed] - centroid, normals[seed], axis);
+        if normals[seed].dot(&toward) < 0.0 {
             normals[seed] = -normals[seed];
         }
+        prim.grow(seed, normals, quality, graph, progress);
+    };
+    // Most clouds are one connected part: its seed is the farthest point overall, found without
+    // sorting every point; only the points it leaves out are sorted into seeds.
+    let farthest = (0..n)
+        .into_par_iter()
+        .map(|i| (distance(i), i as u32))
+        .min_by(seed_order);
+    if let Some((_, first)) = farthest {
+        grow(&mut prim, first as usize, normals);
+    }
+    if prim.reached < n {
+        let mut rest: Vec<(f64, u32)> = (0..n)
+            .filter(|&i| prim.state[i] != IN_TREE)
+            .map(|i| (distance(i), i as u32))
+            .collect();
+        rest.sort_unstable_by(seed_order);
+        for (_, seed) in rest {
+            if prim.state[seed as usize] != IN_TREE {
+                grow(&mut prim, seed as usize, normals);
+            }
+        }
+    }
+    orient_parts_by_flux(points, normals, prim.part.as_deref(), prim.parts);
+    progress.advance(prim.reached as u64 % PROGRESS_STEP);
+}
+
+/// Points between two progress reports of the orientation.
+const PROGRESS_STEP: u64 = 65536;
+
+/// Prim's algorithm with a bucket queue over the edge weight `1 − |nᵢ·nⱼ|`, flipping each newly
+/// reached normal to agree with the tree neighbour that reached it.
+///
+/// The key is quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone, proportional to the angle for small
+/// angles) into 4096 levels, about 0.03° near parallel normals; the tree is a minimum spanning
+/// tree up to that resolution, which is all orientation needs, and costs O(1) per edge instead
+/// of a heap's O(log E). Ties are popped last-in first-out, so the result is deterministic.
+struct Prim {
+    /// Per point: [`IN_TREE`], 1 + the key of its lightest edge to the tree so far, or
+    /// [`UNREACHED`]. One array, so that the hot loop reads one value per edge.
+    state: Vec<u16>,
+    /// Per key level, the (point, tree neighbour) pairs pushed at that key. A pair is pushed
+    /// only when it beats the point's key, so a point's first pair popped is its lightest.
+    buckets: Vec<Vec<(u32, u32)>>,
+    /// No bucket below this level holds a pair.
+    cursor: usize,
+    /// The connected part of each point in a tree, kept only once a second part starts: most
+    /// clouds are one part, and the hot loop then touches no label array.
+    part: Option<Vec<u32>>,
+    parts: usize,
+    reached: usize,
+}
+
+impl Prim {
+    fn new(n: usize) -> Self {
+        Prim {
+            state: vec![UNREACHED; n],
+            buckets: vec![Vec::new(); LEVELS],
+            cursor: LEVELS,
+            part: None,
+            parts: 0,
+            reached: 0,
+        }
+    }
+
+    /// Marks point `i` as in the tree of the current part.
+    fn take(&mut self, i: usize) {
+        self.state[i] = IN_TREE;
+        self.reached += 1;
+        if let Some(part) = self.part.as_mut() {
+            part[i] = self.parts as u32;
+        }
+    }
+
+    /// Grows the tree of a new part from `seed` (already oriented) until the part is spanned.
+    fn grow(
+        &mut self,
+        seed: usize,
+        normals: &mut [Vec3],
+        quality: &mut [Quality],
+        graph: &Graph,
+        progress: &dyn Progress,
+    ) {
+        if self.parts == 1 {
+            let labels = self
+                .state
+                .iter()
+                .map(|&s| if s == IN_TREE { 0 } else { u32::MAX });
+            self.part = Some(labels.collect());
+        }
+        self.take(seed);
+        let key = |a: &Vec3, b: &Vec3| -> usize {
+            let w = (1.0 - a.dot(b).abs()).max(0.0).sqrt();
+            ((w * (LEVELS - 1) as f64) as usize).min(LEVELS - 1)
+        };
+        let uncertain = (80.0f64).to_radians().cos();
         let mut frontier = seed;
         loop {
             // Relax the edges of the newest tree vertex.
             let nf = normals[frontier];
-            for &w in graph.of(frontier) {
-                let w = w as usize;
-                if visited[w] {
+            for w in graph.of(frontier) {
+                let state = self.state[w as usize];
+                if state == IN_TREE {
                     continue;
                 }
-                let k = key(&nf, &normals[w]);
-                if (k as u16) < best[w] {
-                    best[w] = k as u16;
-                    parent[w] = frontier as u32;
-                    buckets[k].push(w as u32);
-                    cursor = cursor.min(k);
+                let k = key(&nf, &normals[w as usize]);
+                if ((k + 1) as u16) < state {
+                    self.state[w as usize] = (k + 1) as u16;
+                    self.buckets[k].push((w, frontier as u32));
+                    self.cursor = self.cursor.min(k);
                 }
             }
-            done += 1;
-            if done % 65536 == 0 {
-                progress.advance(65536);
+            if self.reached as u64 % PROGRESS_STEP == 0 {
+                progress.advance(PROGRESS_STEP);
             }
-            // Pop the lightest unvisited vertex.
-            let mut next = None;
-            while cursor < LEVELS {
-                match buckets[cursor].pop() {
-                    Some(v) if !visited[v as usize] => {
-                        next = Some(v as usize);
-                        break;
-                    }
-                    Some(_) => {}
-                    None => cursor += 1,
-                }
-            }
-            let Some(v) = next else { break };
-            visited[v] = true;
-            if let Some(part) = part.as_mut() {
-                part[v] = parts;
-            }
-            let p = normals[parent[v] as usize];
-            let dot = p.dot(&normals[v]);
+            let Some((v, from)) = self.pop() else { break };
+            self.take(v);
+            let dot = normals[from].dot(&normals[v]);
             if dot < 0.0 {
                 normals[v] = -normals[v];
             }
@@ -438,10 +507,22 @@ fn propagate(
             }
             frontier = v;
         }
-        parts += 1;
+        self.parts += 1;
     }
-    orient_parts_by_flux(points, normals, part.as_deref(), parts as usize);
-    progress.advance(done % 65536);
+
+    /// The lightest pair whose point is not in the tree yet, if any.
+    fn pop(&mut self) -> Option<(usize, usize)> {
+        while self.cursor < LEVELS {
+            match self.buckets[self.cursor].pop() {
+                Some((v, from)) if self.state[v as usize] != IN_TREE => {
+                    return Some((v as usize, from as usize));
+                }
+                Some(_) => {}
+                None => self.cursor += 1,
+            }
+        }
+        None
+    }
 }
 
 /// Flips the normals of each connected part (`part[i]`, `parts` of them; `None` when there is
