@@ -238,22 +238,46 @@ impl NeighbourIndex {
     }
 }
 
-/// Rows computed in the query order `order` (row `r` belongs to point `order[r]`), put back in
-/// point order.
-fn gather_rows(by_order: &[u32], order: &[u32], k: usize) -> Neighbours {
-    let n = order.len();
-    let mut rank = vec![0u32; n];
-    for (r, &i) in order.iter().enumerate() {
-        rank[i as usize] = r as u32;
+/// The point-ordered `k`-wide rows of a k-nearest query, written by parallel tasks: each
+/// row goes straight to its place instead of through a copy in query order (80 MB for 1M
+/// points and k = 20) and a permutation pass.
+struct RowWriter<'a> {
+    start: *mut u32,
+    rows: usize,
+    k: usize,
+    _buffer: std::marker::PhantomData<&'a mut [u32]>,
+}
+
+// SAFETY: while the writer lives it holds the buffer's only (mutable) borrow, `write` is the only
+// access, and callers write each row from one task only (the grid's cells, and the tree query's
+// chunks of a permutation, partition the points), so tasks never touch the same element.
+unsafe impl Sync for RowWriter<'_> {}
+
+impl<'a> RowWriter<'a> {
+    fn new(buffer: &'a mut [u32], k: usize) -> Self {
+        RowWriter {
+            start: buffer.as_mut_ptr(),
+            rows: buffer.len() / k.max(1),
+            k,
+            _buffer: std::marker::PhantomData,
+        }
     }
-    let mut indices = vec![0u32; n * k];
-    indices
-        .par_chunks_mut(k)
-        .zip(rank.par_iter())
-        .for_each(|(row, &r)| {
-            let r = r as usize;
-            row.copy_from_slice(&by_order[r * k..r * k + k]);
-        });
+
+    /// Row `point` from `values` (at most `k` of them; the rest of the row keeps its zeros).
+    /// Each row must be written by one task only.
+    #[inline]
+    fn write(&self, point: usize, values: impl Iterator<Item = u32>) {
+        assert!(point < self.rows, "row {point} of {}", self.rows);
+        for (slot, value) in values.take(self.k).enumerate() {
+            // SAFETY: `point < rows` and `slot < k` keep the element inside the borrowed
+            // buffer; no other task writes this row (see the `Sync` impl).
+            unsafe { self.start.add(point * self.k + slot).write(value) };
+        }
+    }
+}
+
+/// Neighbour lists of `n` rows of `k` each.
+fn fixed_rows(indices: Vec<u32>, n: usize, k: usize) -> Neighbours {
     let offsets = (0..=n).map(|i| i * k).collect();
     Neighbours { offsets, indices }
 }
@@ -268,28 +292,29 @@ fn query_all<const K: usize>(
     if let Neighbourhood::Nearest { k } = *hood {
         // Fixed length. Queries run in Morton (Z-curve) order, so consecutive queries walk the
         // same tree branches and leaves; on a shuffled cloud this is 1.7× faster than file
-        // order. Rows are written in that order and gathered back to point order after.
+        // order. Each row goes straight to its point's place.
         let k = k.min(n);
         let kk = NonZeroUsize::new(k).unwrap_or(NonZeroUsize::MIN);
         let order = morton_order(pts);
-        let mut by_order = vec![0u32; n * k];
-        by_order
-            .par_chunks_mut(CHUNK * k)
-            .zip(order.par_chunks(CHUNK))
-            .for_each(|(out, ids)| {
-                for (row, &i) in out.chunks_exact_mut(k).zip(ids) {
+        let mut indices = vec![0u32; n * k];
+        let rows = RowWriter::new(&mut indices, k);
+        order.par_chunks(CHUNK).for_each_init(
+            || Vec::with_capacity(k),
+            |row, ids| {
+                for &i in ids {
                     let found = tree
                         .query(&pts[i as usize])
                         .nearest_n::<SquaredEuclidean<f64>>(kk)
                         .execute();
-                    for (slot, hit) in row.iter_mut().zip(&found) {
-                        *slot = hit.item;
-                    }
+                    row.clear();
+                    row.extend(found.iter().map(|hit| hit.item));
                     put_self_first(row, i);
+                    rows.write(i as usize, row.iter().copied());
                 }
                 progress.advance(ids.len() as u64);
-            });
-        return gather_rows(&by_order, &order, k);
+            },
+        );
+        return fixed_rows(indices, n, k);
     }
     // Variable length: every chunk fills its own buffer, concatenated in chunk order.
     let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
@@ -732,35 +757,26 @@ impl<const D: usize> Grid<D> {
                 next = end + CHUNK;
             }
         }
-        let mut by_order = vec![0u32; n * k];
-        let mut tasks = Vec::with_capacity(bounds.len());
-        let mut rest = by_order.as_mut_slice();
-        for w in bounds.windows(2) {
-            let len = (self.cell_start[w[1]] - self.cell_start[w[0]]) as usize * k;
-            let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
-            tasks.push((w[0]..w[1], head));
-            rest = tail;
-        }
-        tasks.into_par_iter().for_each_init(
+        let mut indices = vec![0u32; n * k];
+        let rows = RowWriter::new(&mut indices, k);
+        bounds.par_windows(2).for_each_init(
             || Scratch::new(k),
-            |scratch, (range, out)| {
-                let points = out.len() / k;
-                self.nearest_cells(range, k, out, scratch);
-                progress.advance(points as u64);
+            |scratch, w| {
+                self.nearest_cells(w[0]..w[1], k, &rows, scratch);
+                progress.advance(u64::from(self.cell_start[w[1]] - self.cell_start[w[0]]));
             },
         );
-        gather_rows(&by_order, &self.ids, k)
+        fixed_rows(indices, n, k)
     }
 
-    /// Rows of the points of cells `range`, in cell order, into `out`.
+    /// The rows of the points of cells `range`, through `rows`.
     fn nearest_cells(
         &self,
         range: Range<usize>,
         k: usize,
-        out: &mut [u32],
+        rows: &RowWriter,
         scratch: &mut Scratch<D>,
     ) {
-        let base = self.cell_start[range.start] as usize;
         let mut guess = f64::INFINITY;
         let mut col = self
             .col_start
@@ -829,10 +845,10 @@ impl<const D: usize> Grid<D> {
                 if !self.settled(&c, 1, &p, best.worst) {
                     self.widen(&c, &p, best);
                 }
-                let row = &mut out[(s - base) * k..(s - base + 1) * k];
-                for (slot, hit) in row.iter_mut().zip(&best.items[..best.len]) {
-                    *slot = hit.1;
-                }
+                rows.write(
+                    self.ids[s] as usize,
+                    best.items[..best.len].iter().map(|hit| hit.1),
+                );
             }
         }
     }
