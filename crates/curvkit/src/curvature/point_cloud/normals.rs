@@ -277,7 +277,12 @@ impl<'a> Graph<'a> {
                 for i in rows {
                     let me = i as u32;
                     for &j in forward(i) {
-                        if j != me && !forward(j as usize).contains(&me) {
+                        // A fold rather than `contains`: where `me` sits in the list is
+                        // random, so an early exit mispredicts.
+                        let listed = forward(j as usize)
+                            .iter()
+                            .fold(false, |a, &x| a | (x == me));
+                        if j != me && !listed {
                             found.push((j, me));
                         }
                     }
@@ -482,12 +487,11 @@ impl Prim {
             // Relax the edges of the newest tree vertex.
             let nf = normals[frontier];
             for w in graph.of(frontier) {
-                let state = self.state[w as usize];
-                if state == IN_TREE {
-                    continue;
-                }
+                // No early exit for points in the tree ([`IN_TREE`] is below every key + 1):
+                // that branch is as unpredictable as the comparison, and costs more than the
+                // key.
                 let k = key(&nf, &normals[w as usize]);
-                if ((k + 1) as u16) < state {
+                if ((k + 1) as u16) < self.state[w as usize] {
                     self.state[w as usize] = (k + 1) as u16;
                     self.buckets[k].push((w, frontier as u32));
                     self.cursor = self.cursor.min(k);
