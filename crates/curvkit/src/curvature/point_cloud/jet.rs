@@ -408,24 +408,30 @@ fn solve_normal_equations<const M: usize>(
     basis: impl Fn(f64, f64) -> [f64; M],
 ) -> Option<Fit> {
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    // AᵀA = L D Lᵀ with L unit lower triangular, row by row; `ld` holds L D. D is the square of
-    // the Cholesky (and QR) diagonal. No square roots on the dependency chain.
+    // AᵀA = L D Lᵀ with L unit lower triangular (`l[j][k]`, k < j), D the square of the
+    // Cholesky (and QR) diagonal, no square roots. Right-looking: once pivot k is known, the
+    // updates of the trailing upper triangle `a` are independent of each other, so the
+    // dependency chain is one division and a multiply–subtract per pivot, not a dot product
+    // per entry as row by row.
+    let mut a = g;
     let mut l = [[0.0f64; M]; M];
-    let mut ld = [[0.0f64; M]; M];
     let mut d = [0.0f64; M];
     let mut inv_d = [0.0f64; M];
-    for j in 0..M {
-        for k in 0..j {
-            let ljk = (g[k][j] - dot(&ld[j][..k], &l[k][..k])) * inv_d[k];
-            l[j][k] = ljk;
-            ld[j][k] = ljk * d[k];
-        }
-        let dj = g[j][j] - dot(&ld[j][..j], &l[j][..j]);
-        if dj.is_nan() || dj <= 0.0 {
+    for k in 0..M {
+        let dk = a[k][k];
+        if dk.is_nan() || dk <= 0.0 {
             return None;
         }
-        d[j] = dj;
-        inv_d[j] = 1.0 / dj;
+        d[k] = dk;
+        inv_d[k] = 1.0 / dk;
+        for j in k + 1..M {
+            l[j][k] = a[k][j] * inv_d[k];
+        }
+        for i in k + 1..M {
+            for j in i..M {
+                a[i][j] -= l[i][k] * a[k][j];
+            }
+        }
     }
     let largest = d.iter().fold(0.0f64, |a, &b| a.max(b));
     let smallest = d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
