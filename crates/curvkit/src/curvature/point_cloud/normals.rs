@@ -355,7 +355,7 @@ fn least_spread_axis(points: &[Vec3], centroid: Vec3) -> Vec3 {
 }
 
 /// Number of priority levels of the bucket queue of [`Prim`].
-const LEVELS: usize = 4096;
+const LEVELS: usize = 256;
 
 /// [`Prim::state`] of a point already in the tree.
 const IN_TREE: u16 = 0;
@@ -420,9 +420,13 @@ const PROGRESS_STEP: u64 = 65536;
 /// reached normal to agree with the tree neighbour that reached it.
 ///
 /// The key is quantised as `sqrt(1 − |nᵢ·nⱼ|)` (monotone, proportional to the angle for small
-/// angles) into 4096 levels, about 0.03° near parallel normals; the tree is a minimum spanning
-/// tree up to that resolution, which is all orientation needs, and costs O(1) per edge instead
-/// of a heap's O(log E). Ties are popped last-in first-out, so the result is deterministic.
+/// angles) into 256 levels, steps of 0.3° of angle near parallel normals to 0.45° at 90°; the tree
+/// is a minimum spanning tree up to that resolution, which is all orientation needs (it decides
+/// which edges cross a crease or a thin gap last, where the angles are tens of degrees), and costs
+/// O(1) per edge instead of a heap's O(log E). Finer levels only order the near-parallel edges of
+/// smooth regions among themselves, where any order orients alike; they cost more queue updates
+/// (4096 levels made the orientation a fifth slower). Ties are popped last-in first-out, so the
+/// result is deterministic.
 struct Prim {
     /// Per point: [`IN_TREE`], 1 + the key of its lightest edge to the tree so far, or
     /// [`UNREACHED`]. One array, so that the hot loop reads one value per edge.
