@@ -88,18 +88,47 @@ impl Neighbourhood {
     }
 }
 
-/// Neighbour lists of every point, compressed-row: the neighbours of point `i` are
-/// `indices[offsets[i]..offsets[i + 1]]`, nearest first, the point itself first of all.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// Neighbour lists of every point, nearest first, the point itself first of all: rows of one
+/// length `k` (k-nearest queries) or compressed rows (radius queries), where the neighbours of
+/// point `i` are `indices[offsets[i]..offsets[i + 1]]`. Fixed rows need no offsets, which spares
+/// every pass over the lists a second array to read, and a random walk over the points (the
+/// orientation's spanning tree) a dependent cache miss per point.
+#[derive(Debug, Clone)]
 pub struct Neighbours {
-    offsets: Vec<usize>,
+    rows: Rows,
     indices: Vec<u32>,
 }
 
+#[derive(Debug, Clone)]
+enum Rows {
+    Fixed { len: usize, k: usize },
+    Compressed(Vec<usize>),
+}
+
 impl Neighbours {
+    /// `n` rows of `k` each, back to back.
+    fn fixed(indices: Vec<u32>, n: usize, k: usize) -> Self {
+        debug_assert_eq!(indices.len(), n * k);
+        Neighbours {
+            rows: Rows::Fixed { len: n, k },
+            indices,
+        }
+    }
+
+    /// Rows of any length; `offsets` holds one more entry than there are rows.
+    fn compressed(offsets: Vec<usize>, indices: Vec<u32>) -> Self {
+        Neighbours {
+            rows: Rows::Compressed(offsets),
+            indices,
+        }
+    }
+
     /// Number of points that have a list.
     pub fn len(&self) -> usize {
-        self.offsets.len() - 1
+        match &self.rows {
+            Rows::Fixed { len, .. } => *len,
+            Rows::Compressed(offsets) => offsets.len() - 1,
+        }
     }
 
     /// True when there are no lists.
@@ -110,31 +139,60 @@ impl Neighbours {
     /// The neighbours of point `i`, nearest first. Panics when `i` is out of range.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+        match &self.rows {
+            Rows::Fixed { len, k } => {
+                assert!(i < *len, "point {i} of {len}");
+                &self.indices[i * k..(i + 1) * k]
+            }
+            Rows::Compressed(offsets) => &self.indices[offsets[i]..offsets[i + 1]],
+        }
     }
 
     /// The longest list.
     pub fn max_len(&self) -> usize {
-        self.offsets
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .max()
-            .unwrap_or(0)
+        match &self.rows {
+            Rows::Fixed { len, k } => {
+                if *len == 0 {
+                    0
+                } else {
+                    *k
+                }
+            }
+            Rows::Compressed(offsets) => offsets.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0),
+        }
     }
 
     /// The same lists cut to at most `k` entries each (a k-nearest list of a smaller k).
     pub fn truncated(&self, k: usize) -> Neighbours {
-        let mut offsets = Vec::with_capacity(self.offsets.len());
-        let mut indices = Vec::with_capacity(self.len() * k.min(self.max_len()));
+        let n = self.len();
+        if let Rows::Fixed { k: width, .. } = self.rows {
+            let keep = k.min(width);
+            let mut indices = Vec::with_capacity(n * keep);
+            for i in 0..n {
+                indices.extend_from_slice(&self.of(i)[..keep]);
+            }
+            return Neighbours::fixed(indices, n, keep);
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut indices = Vec::with_capacity(n * k.min(self.max_len()));
         offsets.push(0);
-        for i in 0..self.len() {
+        for i in 0..n {
             let list = self.of(i);
             indices.extend_from_slice(&list[..list.len().min(k)]);
             offsets.push(indices.len());
         }
-        Neighbours { offsets, indices }
+        Neighbours::compressed(offsets, indices)
     }
 }
+
+/// Equal when every point has the same list, however the rows are stored.
+impl PartialEq for Neighbours {
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && (0..self.len()).all(|i| self.of(i) == other.of(i))
+    }
+}
+
+impl Eq for Neighbours {}
 
 /// The points of one dimension with their search structures.
 struct Inner<const D: usize> {
@@ -276,12 +334,6 @@ impl<'a> RowWriter<'a> {
     }
 }
 
-/// Neighbour lists of `n` rows of `k` each.
-fn fixed_rows(indices: Vec<u32>, n: usize, k: usize) -> Neighbours {
-    let offsets = (0..=n).map(|i| i * k).collect();
-    Neighbours { offsets, indices }
-}
-
 fn query_all<const K: usize>(
     tree: &ImmutableKdTree<f64, K>,
     pts: &[[f64; K]],
@@ -314,7 +366,7 @@ fn query_all<const K: usize>(
                 progress.advance(ids.len() as u64);
             },
         );
-        return fixed_rows(indices, n, k);
+        return Neighbours::fixed(indices, n, k);
     }
     // Variable length: every chunk fills its own buffer, concatenated in chunk order.
     let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
@@ -364,7 +416,7 @@ fn query_all<const K: usize>(
         }
         indices.extend_from_slice(&idx);
     }
-    Neighbours { offsets, indices }
+    Neighbours::compressed(offsets, indices)
 }
 
 /// Point indices sorted along a Z-order (Morton) curve over the bounding box, ties by index.
@@ -766,7 +818,7 @@ impl<const D: usize> Grid<D> {
                 progress.advance(u64::from(self.cell_start[w[1]] - self.cell_start[w[0]]));
             },
         );
-        fixed_rows(indices, n, k)
+        Neighbours::fixed(indices, n, k)
     }
 
     /// The rows of the points of cells `range`, through `rows`.
