@@ -428,6 +428,9 @@ fn solve_normal_equations<const M: usize>(
             l[j][k] = a[k][j] * inv_d[k];
         }
         for i in k + 1..M {
+            // Indexed rather than zipped rows (which needs a split borrow of `a`): the zipped
+            // form measured 9% slower over the whole fit.
+            #[allow(clippy::needless_range_loop)]
             for j in i..M {
                 a[i][j] -= l[i][k] * a[k][j];
             }
