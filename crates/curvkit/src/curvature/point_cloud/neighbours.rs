@@ -664,25 +664,21 @@ impl<const D: usize> Grid<D> {
             columns *= dims[j];
         }
         let run = dims[D - 1] as u64;
-        let mut keyed: Vec<(u64, u32)> = pts
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mut key = 0u64;
-                for j in 0..D {
-                    let c = (((p[axes[j]] - lo[j]) / h) as usize).min(dims[j] - 1);
-                    key = key * dims[j] as u64 + c as u64;
-                }
-                (key, i as u32)
-            })
-            .collect();
-        keyed.par_sort_unstable();
+        let cell_key = |p: &[f64; D]| {
+            let mut key = 0u64;
+            for j in 0..D {
+                let c = (((p[axes[j]] - lo[j]) / h) as usize).min(dims[j] - 1);
+                key = key * dims[j] as u64 + c as u64;
+            }
+            key
+        };
+        let (keys, ids) = sort_by_cell(pts, columns as u64 * run, cell_key);
         let mut col_start = vec![0u32; columns + 1];
         let mut cell_z = Vec::new();
         let mut cell_start = Vec::new();
         let mut weighted = 0.0f64;
         let mut prev = u64::MAX;
-        for (s, &(key, _)) in keyed.iter().enumerate() {
+        for (s, &key) in keys.iter().enumerate() {
             if key != prev {
                 if let Some(&from) = cell_start.last() {
                     weighted += f64::from(s as u32 - from).powi(2);
@@ -698,8 +694,7 @@ impl<const D: usize> Grid<D> {
         for c in 0..columns {
             col_start[c + 1] += col_start[c];
         }
-        let ids: Vec<u32> = keyed.par_iter().map(|&(_, i)| i).collect();
-        drop(keyed);
+        drop(keys);
         let coords: [Vec<f64>; D] = std::array::from_fn(|j| {
             let a = axes[j];
             ids.par_iter().map(|&i| pts[i as usize][a]).collect()
@@ -721,6 +716,37 @@ impl<const D: usize> Grid<D> {
         };
         (grid, weighted / n as f64)
     }
+}
+
+/// The cell keys (below `cells`) of `pts` in ascending order, with the point index of each,
+/// ties by index. Where key and index fit in 64 bits together (clouds below about 2²⁹ points)
+/// they are sorted as one packed integer, half the bytes of a (key, index) pair to move.
+fn sort_by_cell<const D: usize>(
+    pts: &[[f64; D]],
+    cells: u64,
+    cell_key: impl Fn(&[f64; D]) -> u64 + Sync,
+) -> (Vec<u64>, Vec<u32>) {
+    let bits = |max: u64| u64::BITS - max.leading_zeros();
+    let index_bits = bits(pts.len().saturating_sub(1) as u64);
+    if bits(cells.saturating_sub(1)) + index_bits <= u64::BITS {
+        let mut packed: Vec<u64> = pts
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (cell_key(p) << index_bits) | i as u64)
+            .collect();
+        packed.par_sort_unstable();
+        let mask = (1u64 << index_bits) - 1;
+        let ids = packed.par_iter().map(|&v| (v & mask) as u32).collect();
+        let keys = packed.par_iter().map(|&v| v >> index_bits).collect();
+        return (keys, ids);
+    }
+    let mut keyed: Vec<(u64, u32)> = pts
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| (cell_key(p), i as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().unzip()
 }
 
 /// Per-task scratch of the grid queries: one cell's candidates (struct of arrays) and their
