@@ -3,6 +3,8 @@
 //! Struct of arrays, one entry per sample. Classification, regions and writers work on this type
 //! alone and never know which representation the curvature came from.
 
+use rayon::prelude::*;
+
 use crate::{Error, Result, Vec3};
 
 /// Per-sample quality: `0` is good, every other bit says what is wrong or notable.
@@ -267,7 +269,7 @@ impl CurvatureField {
             &self.principal_first,
             &self.principal_second,
         ];
-        if scalars.iter().any(|s| s.iter().any(|v| v.is_nan())) {
+        if scalars.iter().any(|s| s.par_iter().any(|v| v.is_nan())) {
             return Err(Error::InvalidInput(
                 "curvature field holds NaN; invalid samples must be flagged and zeroed".into(),
             ));

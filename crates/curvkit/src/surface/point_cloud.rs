@@ -11,6 +11,8 @@
 
 use std::collections::HashMap;
 
+use rayon::prelude::*;
+
 use crate::{Error, Result, ScalarField, Vec3};
 
 /// A set of points without connectivity, in 2D (curves, `dimension = 2`) or 3D (surfaces).
@@ -157,9 +159,14 @@ impl PointCloud {
         Vec3::new(p[0], p[1], if d == 3 { p[2] } else { 0.0 })
     }
 
-    /// All points as 3D vectors (`z = 0` in 2D).
+    /// All points as 3D vectors (`z = 0` in 2D), converted in parallel (a large cloud's copy
+    /// is a measurable part of its curvature pipeline).
     pub fn points(&self) -> Vec<Vec3> {
-        (0..self.len()).map(|i| self.position(i)).collect()
+        let d = self.dim();
+        self.positions
+            .par_chunks_exact(d)
+            .map(|p| Vec3::new(p[0], p[1], if d == 3 { p[2] } else { 0.0 }))
+            .collect()
     }
 
     /// The unit normals given with the cloud, if any, flat.

@@ -258,11 +258,13 @@ impl NeighbourIndex {
         let flat = cloud.positions_flat();
         let index = match cloud.dimension() {
             2 => Index::Plane(Inner::new(
-                flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+                flat.par_chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
                 k,
             )),
             _ => Index::Space(Inner::new(
-                flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                flat.par_chunks_exact(3)
+                    .map(|c| [c[0], c[1], c[2]])
+                    .collect(),
                 k,
             )),
         };
