@@ -396,7 +396,7 @@ fn quadric_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 6]; 6], [f64; 6]) {
 }
 
 /// Least squares from the normal equations `g c = rhs` (upper triangle of `g` used), solved by
-/// Cholesky on the stack with one refinement step; `basis` gives a neighbour's row of the
+/// LDLᵀ (square-root-free Cholesky) on the stack with one refinement step; `basis` gives a neighbour's row of the
 /// scaled Vandermonde matrix from its unscaled `(u, v)`. `None` when the factor's diagonal puts the
 /// condition estimate above [`NORMAL_EQUATIONS_LIMIT`] or the refinement step is not small, so
 /// that the caller falls back to QR.

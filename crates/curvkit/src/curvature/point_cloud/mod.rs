@@ -228,6 +228,8 @@ pub fn curvature(
 /// normals (from `params.neighbourhood`), one jet fit per point and scale; all k-nearest
 /// scales share one query (the smaller lists are prefixes of the largest). Returns one field per
 /// entry of `scales`, in that order; each field's `method` names its scale.
+///
+/// The orientation runs alongside the jet fits and reports no progress stage of its own.
 pub fn curvature_multi_scale(
     cloud: &PointCloud,
     params: &PointCloudCurvatureParams,
@@ -244,6 +246,7 @@ pub fn curvature_multi_scale(
         ));
     }
     check_ambiguity(params.ambiguity_ratio)?;
+    params.orientation.check(cloud.normals_flat().is_some())?;
     if params.max_condition.is_nan() || params.max_condition <= 1.0 {
         return Err(Error::parameter("max_condition", "must be above 1"));
     }
@@ -283,7 +286,6 @@ pub fn curvature_multi_scale(
         progress,
     );
     let input = cloud.normals();
-    params.orientation.check(input.is_some())?;
     // A jet does not depend on the sign of its frame's normal (flipping it flips the heights,
     // so H, κ1, κ2 and the normal change sign and K does not), so the jets are fitted in the
     // frames of the unoriented PCA normals while the orientation — sequential for a spanning

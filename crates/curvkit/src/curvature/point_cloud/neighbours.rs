@@ -308,9 +308,9 @@ struct RowWriter<'a> {
     _buffer: std::marker::PhantomData<&'a mut [u32]>,
 }
 
-// SAFETY: while the writer lives it holds the buffer's only (mutable) borrow, `write` is the only
-// access, and callers write each row from one task only (the grid's cells, and the tree query's
-// chunks of a permutation, partition the points), so tasks never touch the same element.
+// SAFETY: while the writer lives it holds the buffer's only (mutable) borrow and `write` is the
+// only access; `write`'s contract (each row from one task only) keeps tasks off each other's
+// elements.
 unsafe impl Sync for RowWriter<'_> {}
 
 impl<'a> RowWriter<'a> {
@@ -324,15 +324,21 @@ impl<'a> RowWriter<'a> {
     }
 
     /// Row `point` from `values` (at most `k` of them; the rest of the row keeps its zeros).
-    /// Each row must be written by one task only.
+    ///
+    /// # Safety
+    /// No other task may write row `point` while this writer lives: callers write the rows of
+    /// a partition of the points (the grid's cells; the tree query's chunks of a permutation).
     #[inline]
-    fn write(&self, point: usize, values: impl Iterator<Item = u32>) {
+    unsafe fn write(&self, point: usize, values: impl Iterator<Item = u32>) {
         assert!(point < self.rows, "row {point} of {}", self.rows);
+        let mut written = 0;
         for (slot, value) in values.take(self.k).enumerate() {
             // SAFETY: `point < rows` and `slot < k` keep the element inside the borrowed
-            // buffer; no other task writes this row (see the `Sync` impl).
+            // buffer; the caller guarantees that no other task writes this row.
             unsafe { self.start.add(point * self.k + slot).write(value) };
+            written += 1;
         }
+        debug_assert_eq!(written, self.k, "row {point} is short");
     }
 }
 
@@ -363,7 +369,9 @@ fn query_all<const K: usize>(
                     row.clear();
                     row.extend(found.iter().map(|hit| hit.item));
                     put_self_first(row, i);
-                    rows.write(i as usize, row.iter().copied());
+                    // SAFETY: `order` is a permutation and the chunks are disjoint, so row `i`
+                    // has this one writer.
+                    unsafe { rows.write(i as usize, row.iter().copied()) };
                 }
                 progress.advance(ids.len() as u64);
             },
@@ -891,8 +899,8 @@ impl<const D: usize> Grid<D> {
                         *d += t * t;
                     }
                 }
-                // The point itself sorts before everything, duplicates included.
-                // The point itself is put first by `reset`.
+                // The point itself is put first by `reset`, before any duplicate of it, so it
+                // takes no part in the selection.
                 d2[me] = f64::INFINITY;
                 let t = threshold(d2, k - 1, guess);
                 best.reset(self.ids[s]);
@@ -925,10 +933,14 @@ impl<const D: usize> Grid<D> {
                 if !self.settled(&c, 1, &p, best.worst) {
                     self.widen(&c, &p, best);
                 }
-                rows.write(
-                    self.ids[s] as usize,
-                    best.items[..best.len].iter().map(|hit| hit.1),
-                );
+                // SAFETY: every point lies in exactly one cell (`ids` is a permutation) and the
+                // tasks' cell ranges are disjoint, so row `ids[s]` has this one writer.
+                unsafe {
+                    rows.write(
+                        self.ids[s] as usize,
+                        best.items[..best.len].iter().map(|hit| hit.1),
+                    );
+                }
             }
         }
     }
@@ -1060,8 +1072,8 @@ const POSITION_MASK: usize = (1 << POSITION_BITS) - 1;
 /// replaced by the candidate's `position` (below 2^16) in the block. Sorting a few dozen of these
 /// with the standard library's small-slice sort beats inserting them one by one into the sorted
 /// buffer (whose shifting loop mispredicts at every insertion), and 64-bit keys sort about twice
-/// as fast as 128-bit (distance, index) keys. Distances equal to 2⁻³⁶ relative may come out of
-/// order; [`restore_exact_order`] puts them back.
+/// as fast as 128-bit (distance, index) keys. Distances within 2⁻³⁶ relative of each other may
+/// come out of order; [`restore_exact_order`] puts them back.
 #[inline]
 fn sort_key(d2: f64, position: usize) -> u64 {
     (d2.to_bits() & !(POSITION_MASK as u64)) | position as u64
@@ -1069,18 +1081,24 @@ fn sort_key(d2: f64, position: usize) -> u64 {
 
 /// Sorts keys already sorted by their distance bits ([`sort_key`]) by the exact (squared
 /// distance, index) of each, `exact(key)`: only runs of equal distance bits can be out of order,
-/// so one insertion pass does it in linear time.
+/// and they are short (one key) but where points coincide or lie on a lattice, so each run of
+/// two or more is sorted on its own.
 #[inline]
 fn restore_exact_order(keys: &mut [u64], exact: impl Fn(u64) -> (f64, u32)) {
     let same_bits = |a: u64, b: u64| (a ^ b) >> POSITION_BITS == 0;
-    for a in 1..keys.len() {
-        let key = keys[a];
-        let mut b = a;
-        while b > 0 && same_bits(keys[b - 1], key) && exact(key) < exact(keys[b - 1]) {
-            keys[b] = keys[b - 1];
-            b -= 1;
+    let mut start = 0;
+    while start < keys.len() {
+        let mut end = start + 1;
+        while end < keys.len() && same_bits(keys[start], keys[end]) {
+            end += 1;
         }
-        keys[b] = key;
+        if end - start > 1 {
+            keys[start..end].sort_unstable_by(|&a, &b| {
+                let ((da, ia), (db, ib)) = (exact(a), exact(b));
+                da.total_cmp(&db).then(ia.cmp(&ib))
+            });
+        }
+        start = end;
     }
 }
 
@@ -1199,6 +1217,27 @@ mod tests {
     use super::*;
     use crate::shapes::sample::SplitMix64;
     use crate::{NoProgress, Vec3};
+
+    #[test]
+    fn cell_sort_packs_keys_or_falls_back_to_pairs_alike() {
+        let mut rng = SplitMix64(5);
+        let pts: Vec<[f64; 3]> = (0..500)
+            .map(|_| [rng.unit(), rng.unit(), rng.unit()])
+            .collect();
+        let key = |p: &[f64; 3]| (p[0] * 7.0) as u64 * 100 + (p[1] * 7.0) as u64;
+        // 49 cells pack with the index; 2⁶⁴ cells leave no bits for it.
+        let packed = sort_by_cell(&pts, 700, key);
+        let pairs = sort_by_cell(&pts, u64::MAX, key);
+        assert_eq!(packed, pairs);
+        let mut want: Vec<(u64, u32)> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (key(p), i as u32))
+            .collect();
+        want.sort();
+        let (keys, ids): (Vec<u64>, Vec<u32>) = want.into_iter().unzip();
+        assert_eq!(packed, (keys, ids));
+    }
 
     #[test]
     fn keys_equal_in_their_distance_bits_are_put_in_exact_order() {
