@@ -447,25 +447,20 @@ fn morton_order<const K: usize>(pts: &[[f64; K]]) -> Vec<u32> {
             scale[a] = cells / (hi[a] - lo[a]);
         }
     }
-    let mut keyed: Vec<(u64, u32)> = pts
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let mut code = 0u64;
-            let mut q = [0u64; K];
-            for a in 0..K {
-                q[a] = (((p[a] - lo[a]) * scale[a]) as u64).min(cells as u64);
+    let code = |p: &[f64; K]| {
+        let mut code = 0u64;
+        let mut q = [0u64; K];
+        for a in 0..K {
+            q[a] = (((p[a] - lo[a]) * scale[a]) as u64).min(cells as u64);
+        }
+        for b in (0..bits).rev() {
+            for qa in &q {
+                code = (code << 1) | ((qa >> b) & 1);
             }
-            for b in (0..bits).rev() {
-                for qa in &q {
-                    code = (code << 1) | ((qa >> b) & 1);
-                }
-            }
-            (code, i as u32)
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+        }
+        code
+    };
+    sort_by_key(pts, 1 << (bits * K as u32), code).1
 }
 
 /// Among exact duplicates the tree may return a copy before the point itself; estimators expect
@@ -682,7 +677,7 @@ impl<const D: usize> Grid<D> {
             }
             key
         };
-        let (keys, ids) = sort_by_cell(pts, columns as u64 * run, cell_key);
+        let (keys, ids) = sort_by_key(pts, columns as u64 * run, cell_key);
         let mut col_start = vec![0u32; columns + 1];
         let mut cell_z = Vec::new();
         let mut cell_start = Vec::new();
@@ -728,21 +723,22 @@ impl<const D: usize> Grid<D> {
     }
 }
 
-/// The cell keys (below `cells`) of `pts` in ascending order, with the point index of each,
-/// ties by index. Where key and index fit in 64 bits together (clouds below about 2²⁹ points)
-/// they are sorted as one packed integer, half the bytes of a (key, index) pair to move.
-fn sort_by_cell<const D: usize>(
+/// The keys (below `bound`) of `pts` in ascending order, with the point index of each, ties by
+/// index: grid cells, and the Morton order of tree queries. Where key and index fit in 64 bits
+/// together (grid cells of clouds below about 2²⁹ points) they are sorted as one packed integer,
+/// half the bytes of a (key, index) pair to move.
+fn sort_by_key<const D: usize>(
     pts: &[[f64; D]],
-    cells: u64,
-    cell_key: impl Fn(&[f64; D]) -> u64 + Sync,
+    bound: u64,
+    key: impl Fn(&[f64; D]) -> u64 + Sync,
 ) -> (Vec<u64>, Vec<u32>) {
     let bits = |max: u64| u64::BITS - max.leading_zeros();
     let index_bits = bits(pts.len().saturating_sub(1) as u64);
-    if bits(cells.saturating_sub(1)) + index_bits <= u64::BITS {
+    if bits(bound.saturating_sub(1)) + index_bits <= u64::BITS {
         let mut packed: Vec<u64> = pts
             .par_iter()
             .enumerate()
-            .map(|(i, p)| (cell_key(p) << index_bits) | i as u64)
+            .map(|(i, p)| (key(p) << index_bits) | i as u64)
             .collect();
         packed.par_sort_unstable();
         let mask = (1u64 << index_bits) - 1;
@@ -753,7 +749,7 @@ fn sort_by_cell<const D: usize>(
     let mut keyed: Vec<(u64, u32)> = pts
         .par_iter()
         .enumerate()
-        .map(|(i, p)| (cell_key(p), i as u32))
+        .map(|(i, p)| (key(p), i as u32))
         .collect();
     keyed.par_sort_unstable();
     keyed.into_par_iter().unzip()
@@ -1219,15 +1215,15 @@ mod tests {
     use crate::{NoProgress, Vec3};
 
     #[test]
-    fn cell_sort_packs_keys_or_falls_back_to_pairs_alike() {
+    fn key_sort_packs_keys_or_falls_back_to_pairs_alike() {
         let mut rng = SplitMix64(5);
         let pts: Vec<[f64; 3]> = (0..500)
             .map(|_| [rng.unit(), rng.unit(), rng.unit()])
             .collect();
         let key = |p: &[f64; 3]| (p[0] * 7.0) as u64 * 100 + (p[1] * 7.0) as u64;
         // 49 cells pack with the index; 2⁶⁴ cells leave no bits for it.
-        let packed = sort_by_cell(&pts, 700, key);
-        let pairs = sort_by_cell(&pts, u64::MAX, key);
+        let packed = sort_by_key(&pts, 700, key);
+        let pairs = sort_by_key(&pts, u64::MAX, key);
         assert_eq!(packed, pairs);
         let mut want: Vec<(u64, u32)> = pts
             .iter()
