@@ -148,6 +148,13 @@ impl Neighbours {
         }
     }
 
+    /// The first (nearest) `k` neighbours of point `i`, or all of them where there are fewer.
+    #[inline]
+    pub fn nearest(&self, i: usize, k: usize) -> &[u32] {
+        let list = self.of(i);
+        &list[..list.len().min(k)]
+    }
+
     /// The longest list.
     pub fn max_len(&self) -> usize {
         match &self.rows {
@@ -177,8 +184,7 @@ impl Neighbours {
         let mut indices = Vec::with_capacity(n * k.min(self.max_len()));
         offsets.push(0);
         for i in 0..n {
-            let list = self.of(i);
-            indices.extend_from_slice(&list[..list.len().min(k)]);
+            indices.extend_from_slice(self.nearest(i, k));
             offsets.push(indices.len());
         }
         Neighbours::compressed(offsets, indices)

@@ -267,7 +267,7 @@ struct Graph<'a> {
 impl<'a> Graph<'a> {
     fn symmetric(lists: &'a Neighbours, k: usize) -> Self {
         let n = lists.len();
-        let forward = |i: usize| &lists.of(i)[..lists.of(i).len().min(k)];
+        let forward = |i: usize| lists.nearest(i, k);
         // One-way edges (i, j), found in parallel, in order of i.
         let one_way: Vec<Vec<(u32, u32)>> = (0..n)
             .into_par_iter()
@@ -313,9 +313,8 @@ impl<'a> Graph<'a> {
 
     /// The neighbours of `i` in the graph; may include `i` itself.
     fn of(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
-        let list = self.lists.of(i);
         let back = &self.back[self.back_offsets[i]..self.back_offsets[i + 1]];
-        list[..list.len().min(self.k)].iter().chain(back).copied()
+        self.lists.nearest(i, self.k).iter().chain(back).copied()
     }
 }
 
