@@ -1,6 +1,6 @@
 //! Level-set curvature throughput: every method on a sparse signed-distance sphere R = 50,
 //! Δx = 0.25 (band half-width 3 voxels), in surface points per second. The reference point is
-//! OpenVDB's `CurvatureStencil` at 1.3·10⁷ surface voxels/s on 2 cores (ANCHORS.md).
+//! OpenVDB's `CurvatureStencil` at 1.3·10⁷ surface voxels/s on 2 cores (docs/performance.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};

@@ -17,7 +17,7 @@ from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkIOXML import (vtkXMLImageDataReader, vtkXMLImageDataWriter,
                                  vtkXMLPolyDataReader)
 
-# What curvkit promises (ARCHITECTURE.md names, Quality bits of field.rs).
+# What curvkit promises (README.md's output names, Quality bits of field.rs).
 POINT_ARRAYS = {"MeanCurvature": 1, "GaussianCurvature": 1, "PrincipalCurvature1": 1,
                 "PrincipalCurvature2": 1, "Normals": 3, "Quality": 1, "SamplePosition": 3,
                 "LevelSetValue": 1}

@@ -1,6 +1,6 @@
 //! Redistancing a narrow band: turning a level-set function that is not a distance into one with
-//! |∇φ| ≈ 1 near the surface, which the Shape Operator needs (chapter §3.4.2, §4.1.2; NOTES.md
-//! erratum 8).
+//! |∇φ| ≈ 1 near the surface, which the Shape Operator needs (chapter §3.4.2, §4.1.2;
+//! docs/methods.md erratum 8).
 //!
 //! This is a *local* redistancing, not a global eikonal solve: at every band point p the
 //! distance to the zero set along the normal line is the root nearest zero of the second-order

@@ -3,7 +3,7 @@
 //! Two estimators, both producing a [`CurvatureField`] with one sample per vertex:
 //!
 //! - [`operators`] — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
-//!   Barr (2003), as in section 3.3 of the method reference: the mixed Voronoi area
+//!   Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
 //!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
 //!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
 //! - [`curvature_tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
@@ -18,7 +18,7 @@
 //! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside give outward normals,
 //! and then a sphere of radius R has `H = +1/R`. The cotangent operator gives the mean-curvature
 //! vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`, magnitude only); its **sign**
-//! comes from its direction against the vertex normal (NOTES.md, item 5). Reversing every face
+//! comes from its direction against the vertex normal (docs/methods.md erratum 5). Reversing every face
 //! flips the normals, the sign of H and swaps κ1 ↔ −κ2; K does not change.
 //!
 //! ## Robust cotangents
@@ -32,7 +32,7 @@
 //! non-negative and weighted by the squared opposite edge) and is not clamped.
 //!
 //! ## Boundaries
-//! A boundary vertex's angle deficit is `π − Σθ` (NOTES.md, item 6); its cotangent sum includes
+//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum includes
 //! the boundary's geodesic curvature and is not the surface's mean curvature. Boundary vertices
 //! are flagged [`Quality::BOUNDARY`] so classification does not raise features there.
 //!

@@ -7,7 +7,7 @@ pub mod point_cloud;
 
 /// Principal curvatures from mean and Gaussian curvature: `κ1,2 = H ± sqrt(max(H² − K, 0))`.
 ///
-/// Discrete H and K often give `H² − K` slightly below zero (NOTES.md, item 7); the clamp keeps
+/// Discrete H and K often give `H² − K` slightly below zero (docs/methods.md erratum 7); the clamp keeps
 /// κ1, κ2 real. Returns `(κ1, κ2, clamped)` with `κ1 ≥ κ2`; `clamped` is true when the
 /// discriminant was negative, so callers can set
 /// [`Quality::CLAMPED_DISCRIMINANT`](crate::Quality::CLAMPED_DISCRIMINANT).

@@ -1,7 +1,7 @@
 //! Analytic surfaces and curves with exact normals and curvatures: the ground truth for every
 //! test and benchmark.
 //!
-//! Conventions (NOTES.md): the implicit function is negative inside, normals point outward
+//! Conventions (docs/methods.md): the implicit function is negative inside, normals point outward
 //! (`n = ∇φ/|∇φ|`), and `H = ½ ∇·n`, so a sphere of radius R has `H = +1/R`.
 //!
 //! Every shape gives an implicit function (not necessarily a distance), the exact signed distance
@@ -116,7 +116,7 @@ pub fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
 
 /// Exact geometry of the level set of φ through a point, from φ's gradient and Hessian there.
 ///
-/// The shape operator is the tangential part of `Hess(φ)/|∇φ|` (NOTES.md erratum 2 on eq. 3.21);
+/// The shape operator is the tangential part of `Hess(φ)/|∇φ|` (eq. 3.21; docs/methods.md erratum 2);
 /// its eigenvalues in an orthonormal tangent basis are κ1 ≥ κ2 and its eigenvectors the principal
 /// directions. With `n = ∇φ/|∇φ|` this gives `H = ½∇·n`, so a sphere is positive.
 pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactCurvature {

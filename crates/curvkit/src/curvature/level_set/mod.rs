@@ -62,17 +62,17 @@ pub const LEVEL_SET_VALUE: &str = "LevelSetValue";
 /// Which formula gives the mean curvature (chapter §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LevelSetMethod {
-    /// General Formula: H by eq. 3.18 (the sign of 3.18, not 3.16: NOTES.md erratum 1) and K by
+    /// General Formula: H by eq. 3.18 (3.18's sign, not 3.16's: docs/methods.md erratum 1) and K by
     /// eq. 3.22 on the 19-point plane stencil; in 2D κ by eq. 3.28. Valid for any level-set
     /// function.
     #[default]
     General,
     /// Shape Operator, eq. 3.23: H = tr(Hess φ)/2 on the 7-point star (κ = tr Hess in 2D). Right
-    /// only where |∇φ| = 1 (NOTES.md erratum 8). K by eq. 3.22.
+    /// only where |∇φ| = 1 (docs/methods.md erratum 8). K by eq. 3.22.
     ShapeOperator,
     /// Variation of Normal, eqs. 3.24–3.27: the divergence of the normal from forward/backward
     /// differences at the half-points; the 1/(2Δx) prefactor carries the ½ of H = ½∇·n
-    /// (NOTES.md erratum 2). In 2D κ = ∇·n, prefactor 1/Δx. K by eq. 3.22.
+    /// (docs/methods.md erratum 2). In 2D κ = ∇·n, prefactor 1/Δx. K by eq. 3.22.
     VariationOfNormal,
 }
 

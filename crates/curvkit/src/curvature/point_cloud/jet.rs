@@ -26,7 +26,7 @@
 //! estimate.
 //!
 //! The curvature comes from the first and second fundamental forms of the graph at the origin
-//! with the corrected coefficients of NOTES.md item 4 (the printed table of §3.2 is wrong):
+//! with the corrected coefficients of docs/methods.md erratum 4 (the printed table of §3.2 is wrong):
 //! `E = 1 + B10²`, `F = B10 B01`, `G = 1 + B01²`, `e = B20/W`, `f = B11/W`, `g = B02/W`,
 //! `W = sqrt(1 + B10² + B01²)`. The Weingarten map `I⁻¹ II` (thesis eq. 3.2) is made symmetric
 //! through the Cholesky factor of `I`, and its eigenpairs give κ1, κ2 and the directions. `e, f,
@@ -201,7 +201,7 @@ pub fn fit_point(
     let b20 = 2.0 * c[3] * inv_h2;
     let b11 = c[4] * inv_h2;
     let b02 = 2.0 * c[5] * inv_h2;
-    // Fundamental forms (NOTES.md item 4).
+    // Fundamental forms (docs/methods.md erratum 4).
     let (ee, ff, gg) = (1.0 + b10 * b10, b10 * b01, 1.0 + b01 * b01);
     let (e, f, g) = (b20 / w, b11 / w, b02 / w);
     // I = L Lᵀ; S = L⁻¹ II L⁻ᵀ is symmetric and similar to I⁻¹ II.

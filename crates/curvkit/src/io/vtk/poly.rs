@@ -9,7 +9,7 @@ use crate::{CurvatureField, Error, Quality, Result, Vec3};
 
 const FORMAT: &str = "vtp";
 
-/// Point-data names the writer uses, in the order it writes them (ARCHITECTURE.md's names).
+/// Point-data names the writer uses, in the order it writes them (README.md's output names).
 pub mod names {
     pub const MEAN: &str = "MeanCurvature";
     pub const GAUSSIAN: &str = "GaussianCurvature";

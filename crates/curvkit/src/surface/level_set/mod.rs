@@ -1,7 +1,7 @@
 //! Level-set grids, 2D and 3D: a dense grid for small inputs and array import, and a block-sparse
 //! narrow-band grid whose memory grows with the surface area, not the volume.
 //!
-//! Conventions (NOTES.md): values are in world units, negative inside the material and positive
+//! Conventions (docs/methods.md): values are in world units, negative inside the material and positive
 //! outside; the surface is φ = 0. Spacing Δx is the same on every axis and grid index `(i, j, k)`
 //! sits at world position `origin + (i, j, k)·Δx`.
 //!
