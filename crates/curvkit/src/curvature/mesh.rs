@@ -47,14 +47,14 @@
 //! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
 //! ascending) and evaluates only its own corner of each face — the two cotangents opposite its
 //! edges, its share of the mixed area, its angle — writing straight into the output arrays. A
-//! per-face precomputation pass was measured first and was about 40% slower at the same number
+//! per-face precomputation pass is slower at the same number
 //! of `atan2` calls: its buffer (about 150 bytes per face, 300 MB for a 1M-vertex mesh) costs more
-//! memory traffic than the per-corner arithmetic it saves. `atan2` per corner was then two thirds
+//! memory traffic than the per-corner arithmetic it saves. `atan2` per corner would be most
 //! of the run time, so the angle deficit sums the corner angles exactly with one `atan2` per vertex
 //! (a complex product, see `AngleSum`), and the normal's angle weights use a polynomial accurate
 //! to 1e-5 rad. Evaluating each face only once without a buffer (per block of consecutive
-//! vertices, adding each corner's terms to its vertex) was measured as well and took about 5%
-//! more CPU time: the per-vertex sums then go through memory instead of registers. No
+//! vertices, adding each corner's terms to its vertex) takes more CPU time: the per-vertex
+//! sums then go through memory instead of registers. No
 //! allocation inside the loop, and the result is bitwise independent of the number of threads.
 //! The tensor estimator does need per-face data (the face's second fundamental form) and keeps a
 //! per-face pass for it.
@@ -379,7 +379,7 @@ impl Columns {
     /// `directions` is true, area and deficit only when `integrated` is true.
     ///
     /// The output is about 100 bytes per vertex of fresh memory, and the page faults of its
-    /// first touch were a seventh of the operators' profile: the `f64` columns are
+    /// first touch are a large part of the operators' time: the `f64` columns are
     /// zero-allocated (the zero pages are faulted in by the parallel writers), the others are
     /// initialised in parallel, and columns that are not asked for are not allocated at all.
     fn fill<S, I, F>(

@@ -428,7 +428,7 @@ impl TriMesh {
 
 /// A hash map for the welding grid with a fast multiplicative hash (the keys are cell
 /// coordinates or coordinate bits, not attacker-chosen strings, so SipHash's DoS resistance is not
-/// needed and its cost dominated welding).
+/// needed and its cost would dominate welding).
 type CellMap<K, V> = HashMap<K, V, BuildHasherDefault<CellHasher>>;
 
 #[derive(Default)]

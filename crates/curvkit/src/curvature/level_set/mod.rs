@@ -494,7 +494,7 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
 /// Drops the level-set values unless asked for and checks the result. The arrays all have the
 /// same length by construction, and the NaN check of [`CurvatureField::validate`] is done per
 /// chunk inside the parallel pass ([`Chunk::has_nan`]), where the data is still in cache: a
-/// serial scan afterwards cost about 5% of the estimator's time.
+/// serial scan afterwards would read every array from memory again.
 fn finish_field(field: &mut CurvatureField, params: &LevelSetParams, nan: bool) -> Result<()> {
     if !params.level_set_value {
         field.extra.clear();

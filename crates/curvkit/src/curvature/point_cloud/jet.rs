@@ -16,7 +16,7 @@
 //! d = 2 from the 15 distinct moments `Σ u^a v^b`) and solved by an `L D Lᵀ` Cholesky
 //! factorisation, followed by one step of iterative refinement on the residual (the corrected
 //! semi-normal equations, Björck, "Numerical Methods for Least Squares Problems", SIAM 1996,
-//! §2.9.3). On the 1M-point sphere (k = 20, d = 2) that takes about 30 % less time than
+//! §2.9.3). That takes clearly less time than
 //! Householder QR of the heap-allocated Vandermonde matrix, whose column reductions are long
 //! dependency chains. The normal equations square the condition number, so this path is only
 //! taken when the factor's diagonal says the scaled matrix is well conditioned (below
@@ -429,7 +429,7 @@ fn solve_normal_equations<const M: usize>(
         }
         for i in k + 1..M {
             // Indexed rather than zipped rows (which needs a split borrow of `a`): the zipped
-            // form measured 9% slower over the whole fit.
+            // form is slower over the whole fit.
             #[allow(clippy::needless_range_loop)]
             for j in i..M {
                 a[i][j] -= l[i][k] * a[k][j];

@@ -357,8 +357,8 @@ fn query_all<const K: usize>(
     let n = pts.len();
     if let Neighbourhood::Nearest { k } = *hood {
         // Fixed length. Queries run in Morton (Z-curve) order, so consecutive queries walk the
-        // same tree branches and leaves; on a shuffled cloud this is 1.7× faster than file
-        // order. Each row goes straight to its point's place.
+        // same tree branches and leaves (on a shuffled cloud, much faster than file order).
+        // Each row goes straight to its point's place.
         let k = k.min(n);
         let kk = NonZeroUsize::new(k).unwrap_or(NonZeroUsize::MIN);
         let order = morton_order(pts);

@@ -423,8 +423,8 @@ const PROGRESS_STEP: u64 = 65536;
 /// is a minimum spanning tree up to that resolution, which is all orientation needs (it decides
 /// which edges cross a crease or a thin gap last, where the angles are tens of degrees), and costs
 /// O(1) per edge instead of a heap's O(log E). Finer levels only order the near-parallel edges of
-/// smooth regions among themselves, where any order orients alike; they cost more queue updates
-/// (4096 levels made the orientation a fifth slower). Ties are popped last-in first-out, so the
+/// smooth regions among themselves, where any order orients alike; they cost more queue updates.
+/// Ties are popped last-in first-out, so the
 /// result is deterministic.
 struct Prim {
     /// Per point: [`IN_TREE`], 1 + the key of its lightest edge to the tree so far, or
@@ -537,7 +537,7 @@ impl Prim {
 /// [`Orientation::MinimumSpanningTree`]). The flux must reach a fifth of Σ |nᵢ·(pᵢ − c)|, and
 /// that sum a thousandth of Σ |pᵢ − c|, so that planes and saddles, whose flux is round-off or
 /// cancels, keep their seed's sign. The sums run in point order, not tree order, so that they
-/// stream through memory (in tree order they cost a fifth of the orientation).
+/// stream through memory (tree order jumps around it).
 fn orient_parts_by_flux(points: &[Vec3], normals: &mut [Vec3], part: Option<&[u32]>, parts: usize) {
     let part_of = |i: usize| part.map_or(0, |p| p[i] as usize);
     let mut centroid = vec![(Vec3::zeros(), 0usize); parts];

@@ -469,9 +469,8 @@ fn push_word(out: &mut Vec<u8>, header: HeaderType, value: usize) -> Result<()> 
 /// Header and data of `values` in VTK's binary layout, zlib-compressed in 32 KiB blocks when
 /// `compress` (blocks compress in parallel; the output does not depend on the thread count).
 ///
-/// zlib level 1: on curvature output it is 3.6× faster than the default level 6 for files 7%
-/// larger (measured on a 13.8 MB `.vtp`: 0.13 s / 4.42 MB against 0.47 s / 4.13 MB), and
-/// writing was the slowest stage of `curvkit curvature`.
+/// zlib level 1: on curvature output it is several times faster than the default level 6 for
+/// files a few percent larger, and writing is the slowest stage of `curvkit curvature`.
 pub(crate) fn encode_binary(
     values: &Values<'_>,
     header: HeaderType,

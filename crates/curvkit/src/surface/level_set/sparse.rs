@@ -77,9 +77,8 @@ fn tile_span(lo: i32, hi: i32) -> (i64, i64) {
     (lo as i64 * TILE as i64, (hi as i64 + 1) * TILE as i64 - 1)
 }
 
-/// Not aligned to cache lines on purpose: `#[repr(align(64))]` measured 20–50% slower on the
-/// R = 50 sphere (build 116 → 156 ms, General Formula 24 → 29 ms), as aligned vectors grow by
-/// copying instead of in place.
+/// Not aligned to cache lines on purpose: with `#[repr(align(64))]` the tile vectors grow by
+/// copying instead of in place, which slows both the grid build and the estimators.
 #[derive(Clone)]
 struct Tile3 {
     /// NaN where the point is inactive.
@@ -623,8 +622,7 @@ impl LevelSetGrid3 for SparseGrid3 {
     ///
     /// Estimators gather tiles in storage order, so this also prefetches what the gather of the
     /// next tile with surface points will read: its neighbour tiles are mostly not in cache, and
-    /// their misses would otherwise stall that gather one region after the other (≈ 5–10% of
-    /// the General Formula's time on the R = 50 sphere benchmark).
+    /// their misses would otherwise stall that gather one region after the other.
     fn gather_for(&self, tile: usize, mask: &[u64; TILE], block: &mut Block3) {
         let next = tile + 1;
         let ahead = self.surface.get(next..).and_then(|rest| {
