@@ -3,7 +3,7 @@
 //! Two estimators, both producing a [`CurvatureField`] with one sample per vertex:
 //!
 //! - [`operators`] — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
-//!   Barr (2003), as in section 3.3 of the method reference: the mixed Voronoi area
+//!   Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
 //!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
 //!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
 //! - [`curvature_tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
@@ -18,7 +18,7 @@
 //! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside give outward normals,
 //! and then a sphere of radius R has `H = +1/R`. The cotangent operator gives the mean-curvature
 //! vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`, magnitude only); its **sign**
-//! comes from its direction against the vertex normal (NOTES.md, item 5). Reversing every face
+//! comes from its direction against the vertex normal (docs/methods.md erratum 5). Reversing every face
 //! flips the normals, the sign of H and swaps κ1 ↔ −κ2; K does not change.
 //!
 //! ## Robust cotangents
@@ -32,7 +32,7 @@
 //! non-negative and weighted by the squared opposite edge) and is not clamped.
 //!
 //! ## Boundaries
-//! A boundary vertex's angle deficit is `π − Σθ` (NOTES.md, item 6); its cotangent sum includes
+//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum includes
 //! the boundary's geodesic curvature and is not the surface's mean curvature. Boundary vertices
 //! are flagged [`Quality::BOUNDARY`] so classification does not raise features there.
 //!
@@ -47,14 +47,14 @@
 //! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
 //! ascending) and evaluates only its own corner of each face — the two cotangents opposite its
 //! edges, its share of the mixed area, its angle — writing straight into the output arrays. A
-//! per-face precomputation pass was measured first and was about 40% slower at the same number
+//! per-face precomputation pass is slower at the same number
 //! of `atan2` calls: its buffer (about 150 bytes per face, 300 MB for a 1M-vertex mesh) costs more
-//! memory traffic than the per-corner arithmetic it saves. `atan2` per corner was then two thirds
+//! memory traffic than the per-corner arithmetic it saves. `atan2` per corner would be most
 //! of the run time, so the angle deficit sums the corner angles exactly with one `atan2` per vertex
 //! (a complex product, see `AngleSum`), and the normal's angle weights use a polynomial accurate
 //! to 1e-5 rad. Evaluating each face only once without a buffer (per block of consecutive
-//! vertices, adding each corner's terms to its vertex) was measured as well and took about 5%
-//! more CPU time: the per-vertex sums then go through memory instead of registers. No
+//! vertices, adding each corner's terms to its vertex) takes more CPU time: the per-vertex
+//! sums then go through memory instead of registers. No
 //! allocation inside the loop, and the result is bitwise independent of the number of threads.
 //! The tensor estimator does need per-face data (the face's second fundamental form) and keeps a
 //! per-face pass for it.
@@ -379,7 +379,7 @@ impl Columns {
     /// `directions` is true, area and deficit only when `integrated` is true.
     ///
     /// The output is about 100 bytes per vertex of fresh memory, and the page faults of its
-    /// first touch were a seventh of the operators' profile: the `f64` columns are
+    /// first touch are a large part of the operators' time: the `f64` columns are
     /// zero-allocated (the zero pages are faulted in by the parallel writers), the others are
     /// initialised in parallel, and columns that are not asked for are not allocated at all.
     fn fill<S, I, F>(

@@ -16,7 +16,7 @@
 //! d = 2 from the 15 distinct moments `Σ u^a v^b`) and solved by an `L D Lᵀ` Cholesky
 //! factorisation, followed by one step of iterative refinement on the residual (the corrected
 //! semi-normal equations, Björck, "Numerical Methods for Least Squares Problems", SIAM 1996,
-//! §2.9.3). On the 1M-point sphere (k = 20, d = 2) that takes about 30 % less time than
+//! §2.9.3). That takes clearly less time than
 //! Householder QR of the heap-allocated Vandermonde matrix, whose column reductions are long
 //! dependency chains. The normal equations square the condition number, so this path is only
 //! taken when the factor's diagonal says the scaled matrix is well conditioned (below
@@ -26,7 +26,7 @@
 //! estimate.
 //!
 //! The curvature comes from the first and second fundamental forms of the graph at the origin
-//! with the corrected coefficients of NOTES.md item 4 (the printed table of §3.2 is wrong):
+//! with the corrected coefficients of docs/methods.md erratum 4 (the printed table of §3.2 is wrong):
 //! `E = 1 + B10²`, `F = B10 B01`, `G = 1 + B01²`, `e = B20/W`, `f = B11/W`, `g = B02/W`,
 //! `W = sqrt(1 + B10² + B01²)`. The Weingarten map `I⁻¹ II` (thesis eq. 3.2) is made symmetric
 //! through the Cholesky factor of `I`, and its eigenpairs give κ1, κ2 and the directions. `e, f,
@@ -201,7 +201,7 @@ pub fn fit_point(
     let b20 = 2.0 * c[3] * inv_h2;
     let b11 = c[4] * inv_h2;
     let b02 = 2.0 * c[5] * inv_h2;
-    // Fundamental forms (NOTES.md item 4).
+    // Fundamental forms (docs/methods.md erratum 4).
     let (ee, ff, gg) = (1.0 + b10 * b10, b10 * b01, 1.0 + b01 * b01);
     let (e, f, g) = (b20 / w, b11 / w, b02 / w);
     // I = L Lᵀ; S = L⁻¹ II L⁻ᵀ is symmetric and similar to I⁻¹ II.
@@ -429,7 +429,7 @@ fn solve_normal_equations<const M: usize>(
         }
         for i in k + 1..M {
             // Indexed rather than zipped rows (which needs a split borrow of `a`): the zipped
-            // form measured 9% slower over the whole fit.
+            // form is slower over the whole fit.
             #[allow(clippy::needless_range_loop)]
             for j in i..M {
                 a[i][j] -= l[i][k] * a[k][j];
