@@ -26,7 +26,7 @@ fn valid_mean_curvature(path: &Path) -> Vec<f64> {
     let poly = vtk::read_poly_data(path).unwrap();
     let h = &poly.array(names::MEAN).unwrap().values;
     let q = &poly.array(names::QUALITY).unwrap().values;
-    let invalid = curvkit::Quality::INVALID.0;
+    let invalid = curvkit::Quality::INVALID.bits();
     h.iter()
         .zip(q)
         .filter(|&(_, &q)| (q as u32) & invalid == 0)

@@ -40,7 +40,7 @@ fn sphere_cloud_gives_h_one_over_r_in_every_neighbourhood_mode() {
         let valid: Vec<f64> = h
             .iter()
             .zip(q)
-            .filter(|&(_, &q)| (q as u32) & Quality::INVALID.0 == 0)
+            .filter(|&(_, &q)| (q as u32) & Quality::INVALID.bits() == 0)
             .map(|(&h, _)| h)
             .collect();
         assert_eq!(valid.len(), pts.len(), "{extra:?}");

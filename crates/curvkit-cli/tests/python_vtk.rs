@@ -201,7 +201,7 @@ fn check_sphere_h(out: &Path, center: curvkit::Vec3, name: &str) {
     let h = &poly.array(names::MEAN).unwrap().values;
     let q = &poly.array(names::QUALITY).unwrap().values;
     let valid: Vec<usize> = (0..h.len())
-        .filter(|&i| (q[i] as u32) & curvkit::Quality::INVALID.0 == 0)
+        .filter(|&i| (q[i] as u32) & curvkit::Quality::INVALID.bits() == 0)
         .collect();
     assert!(valid.len() > 1000, "{name}: {} valid samples", valid.len());
     let err = valid

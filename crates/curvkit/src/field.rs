@@ -5,61 +5,71 @@
 
 use rayon::prelude::*;
 
+use crate::adjacency::SampleAdjacency;
 use crate::{Error, Result, Vec3};
 
-/// Per-sample quality: `0` is good, every other bit says what is wrong or notable.
-///
-/// Bits in [`Quality::INVALID`] mean the sample's curvature values are meaningless and have been
-/// set to zero (never NaN). The other bits are warnings: the values are computed but the reader
-/// should know something (a clamp was applied, the sample is on a mesh boundary, …).
-///
-/// The numeric values are part of the file formats (`Quality` point data) and never change.
-#[derive(Clone, Copy, Default, PartialEq, Eq, Hash)]
-pub struct Quality(pub u32);
+bitflags::bitflags! {
+    /// Per-sample quality: empty is good, every bit says what is wrong or notable.
+    ///
+    /// Bits in [`Quality::INVALID`] mean the sample's curvature values are meaningless and have
+    /// been set to zero (never NaN). The other bits are warnings: the values are computed but the
+    /// reader should know something (a clamp was applied, the sample is on a mesh boundary, …).
+    ///
+    /// The numeric values ([`Quality::bits`]) are part of the file formats (`Quality` point
+    /// data) and never change; new bits take the next free position.
+    #[derive(Clone, Copy, Default, PartialEq, Eq, Hash)]
+    pub struct Quality: u32 {
+        /// Sample on an open boundary of the surface (mesh boundary vertex). Values use the
+        /// boundary rule and must not raise features.
+        const BOUNDARY = 1 << 0;
+        /// Degenerate neighbourhood: zero-area faces, coincident points, a zero-length edge.
+        const DEGENERATE = 1 << 1;
+        /// `|∇φ|` too small to define a normal (level sets).
+        const SMALL_GRADIENT = 1 << 2;
+        /// The finite-difference stencil reaches outside the grid or the narrow band.
+        const INCOMPLETE_STENCIL = 1 << 3;
+        /// A curvature exceeded the largest value the discretization can represent (`1/Δx` on
+        /// a grid); see the estimator's parameters for whether it was clamped.
+        const BEYOND_RESOLUTION = 1 << 4;
+        /// `H² − K` was negative and clamped to zero to get real principal curvatures.
+        const CLAMPED_DISCRIMINANT = 1 << 5;
+        /// Non-manifold edge or vertex in the neighbourhood.
+        const NON_MANIFOLD = 1 << 6;
+        /// Fewer neighbours than the fit or operator needs.
+        const TOO_FEW_NEIGHBOURS = 1 << 7;
+        /// The normal is ambiguous (flat or isotropic covariance) or its orientation is
+        /// uncertain.
+        const AMBIGUOUS_NORMAL = 1 << 8;
+        /// The least-squares fit is ill-conditioned.
+        const ILL_CONDITIONED = 1 << 9;
+        /// A level-set value was off the zero set and the offset correction to the zero level
+        /// set was not applied (φ is not a distance function there, or the correction would be
+        /// unstable).
+        const NOT_CORRECTED_TO_SURFACE = 1 << 10;
+        /// The input held a non-finite value (NaN or ±∞) in this sample's neighbourhood.
+        const NON_FINITE_INPUT = 1 << 11;
+        /// The computation gave a non-finite value from finite input (overflow or a division by
+        /// zero at extreme coordinate scales); the values were zeroed by the field writer
+        /// ([`Rows::put`]).
+        const NON_FINITE_RESULT = 1 << 12;
+    }
+}
 
 impl Quality {
     /// Nothing to report.
-    pub const GOOD: Quality = Quality(0);
-    /// Sample on an open boundary of the surface (mesh boundary vertex). Values use the boundary
-    /// rule and must not raise features.
-    pub const BOUNDARY: Quality = Quality(1 << 0);
-    /// Degenerate neighbourhood: zero-area faces, coincident points, a zero-length edge.
-    pub const DEGENERATE: Quality = Quality(1 << 1);
-    /// `|∇φ|` too small to define a normal (level sets).
-    pub const SMALL_GRADIENT: Quality = Quality(1 << 2);
-    /// The finite-difference stencil reaches outside the grid or the narrow band.
-    pub const INCOMPLETE_STENCIL: Quality = Quality(1 << 3);
-    /// A curvature exceeded the largest value the discretization can represent (`1/Δx` on a
-    /// grid); see the estimator's parameters for whether it was clamped.
-    pub const BEYOND_RESOLUTION: Quality = Quality(1 << 4);
-    /// `H² − K` was negative and clamped to zero to get real principal curvatures.
-    pub const CLAMPED_DISCRIMINANT: Quality = Quality(1 << 5);
-    /// Non-manifold edge or vertex in the neighbourhood.
-    pub const NON_MANIFOLD: Quality = Quality(1 << 6);
-    /// Fewer neighbours than the fit or operator needs.
-    pub const TOO_FEW_NEIGHBOURS: Quality = Quality(1 << 7);
-    /// The normal is ambiguous (flat or isotropic covariance) or its orientation is uncertain.
-    pub const AMBIGUOUS_NORMAL: Quality = Quality(1 << 8);
-    /// The least-squares fit is ill-conditioned.
-    pub const ILL_CONDITIONED: Quality = Quality(1 << 9);
-    /// A level-set value was off the zero set and the offset correction to the zero level set
-    /// was not applied (φ is not a distance function there, or the correction would be unstable).
-    pub const NOT_CORRECTED_TO_SURFACE: Quality = Quality(1 << 10);
-    /// The input held a non-finite value (NaN or ±∞) in this sample's neighbourhood.
-    pub const NON_FINITE_INPUT: Quality = Quality(1 << 11);
+    pub const GOOD: Quality = Quality::empty();
 
     /// Bits that make the sample's curvature values meaningless.
-    pub const INVALID: Quality = Quality(
-        Self::DEGENERATE.0
-            | Self::SMALL_GRADIENT.0
-            | Self::INCOMPLETE_STENCIL.0
-            | Self::NON_MANIFOLD.0
-            | Self::TOO_FEW_NEIGHBOURS.0
-            | Self::NON_FINITE_INPUT.0,
-    );
+    pub const INVALID: Quality = Quality::DEGENERATE
+        .union(Quality::SMALL_GRADIENT)
+        .union(Quality::INCOMPLETE_STENCIL)
+        .union(Quality::NON_MANIFOLD)
+        .union(Quality::TOO_FEW_NEIGHBOURS)
+        .union(Quality::NON_FINITE_INPUT)
+        .union(Quality::NON_FINITE_RESULT);
 
-    /// Every bit with its name, for documentation, summaries and file metadata.
-    pub const NAMES: [(Quality, &'static str); 12] = [
+    /// Every bit with its name as files and summaries spell it, in bit order.
+    pub const NAMES: [(Quality, &'static str); 13] = [
         (Self::BOUNDARY, "boundary"),
         (Self::DEGENERATE, "degenerate"),
         (Self::SMALL_GRADIENT, "small-gradient"),
@@ -72,26 +82,17 @@ impl Quality {
         (Self::ILL_CONDITIONED, "ill-conditioned"),
         (Self::NOT_CORRECTED_TO_SURFACE, "not-corrected-to-surface"),
         (Self::NON_FINITE_INPUT, "non-finite-input"),
+        (Self::NON_FINITE_RESULT, "non-finite-result"),
     ];
 
     /// True when no bit is set.
     pub fn is_good(self) -> bool {
-        self.0 == 0
+        self.is_empty()
     }
 
     /// True when the sample's values can be used (no bit of [`Quality::INVALID`] is set).
     pub fn is_valid(self) -> bool {
-        self.0 & Self::INVALID.0 == 0
-    }
-
-    /// True when every bit of `other` is set in `self`.
-    pub fn contains(self, other: Quality) -> bool {
-        self.0 & other.0 == other.0
-    }
-
-    /// Sets the bits of `other`.
-    pub fn insert(&mut self, other: Quality) {
-        self.0 |= other.0;
+        !self.intersects(Self::INVALID)
     }
 
     /// The names of the set bits, in bit order.
@@ -100,19 +101,6 @@ impl Quality {
             .into_iter()
             .filter(move |(bit, _)| self.contains(*bit))
             .map(|(_, name)| name)
-    }
-}
-
-impl std::ops::BitOr for Quality {
-    type Output = Quality;
-    fn bitor(self, rhs: Quality) -> Quality {
-        Quality(self.0 | rhs.0)
-    }
-}
-
-impl std::ops::BitOrAssign for Quality {
-    fn bitor_assign(&mut self, rhs: Quality) {
-        self.0 |= rhs.0;
     }
 }
 
@@ -174,6 +162,9 @@ pub struct CurvatureField {
     pub extra: Vec<ScalarField>,
     /// Which estimator made this field, for summaries and file metadata (e.g. `"level-set/general"`).
     pub method: String,
+    /// How the samples connect (grid indices, triangles or neighbour lists), as the estimator
+    /// knew it; [`SampleAdjacency::None`] when unknown.
+    pub adjacency: SampleAdjacency,
 }
 
 impl CurvatureField {
@@ -192,6 +183,7 @@ impl CurvatureField {
             quality: Vec::with_capacity(capacity),
             extra: Vec::new(),
             method: method.into(),
+            adjacency: SampleAdjacency::None,
         }
     }
 
@@ -218,8 +210,125 @@ impl CurvatureField {
             .map(|f| f.values.as_slice())
     }
 
-    /// Checks that every array has one entry per sample and that no value is NaN, so writers and
-    /// classifiers can rely on the shape. Estimators call it before returning.
+    /// A field shaped by `layout` for `len` samples, every value zero, ready for
+    /// [`CurvatureField::par_fill`].
+    pub fn with_layout(layout: &FieldLayout, len: usize) -> Self {
+        let mut field = CurvatureField::default();
+        field.reset(layout, len);
+        field
+    }
+
+    /// Shapes the field for `len` samples as `layout` says, reusing its allocations: for
+    /// estimators run again and again (every time step of a simulation), reuse saves allocating
+    /// and first-touching the output, a large part of the cost on big grids. The values are
+    /// unspecified until [`CurvatureField::par_fill`] writes them; the adjacency is reset to
+    /// [`SampleAdjacency::None`].
+    pub fn reset(&mut self, layout: &FieldLayout, len: usize) {
+        self.dimension = layout.dimension;
+        self.method.clone_from(&layout.method);
+        fit(&mut self.positions, len, Vec3::zeros());
+        if layout.sample_positions {
+            fit(
+                self.sample_positions.get_or_insert_with(Vec::new),
+                len,
+                Vec3::zeros(),
+            );
+        } else {
+            self.sample_positions = None;
+        }
+        fit(&mut self.normals, len, Vec3::zeros());
+        fit_zeroed(&mut self.mean, len);
+        fit_zeroed(&mut self.gaussian, len);
+        fit_zeroed(&mut self.principal_first, len);
+        fit_zeroed(&mut self.principal_second, len);
+        fit(&mut self.quality, len, Quality::GOOD);
+        if layout.directions {
+            let directions = self.directions.get_or_insert_with(Default::default);
+            fit(&mut directions.first, len, Vec3::zeros());
+            fit(&mut directions.second, len, Vec3::zeros());
+        } else {
+            self.directions = None;
+        }
+        let mut previous = std::mem::take(&mut self.extra);
+        self.extra = layout
+            .extras
+            .iter()
+            .map(|&name| {
+                let mut values = previous
+                    .iter_mut()
+                    .find(|e| e.name == name)
+                    .map(|e| std::mem::take(&mut e.values))
+                    .unwrap_or_default();
+                fit_zeroed(&mut values, len);
+                ScalarField {
+                    name: name.into(),
+                    values,
+                }
+            })
+            .collect();
+        self.adjacency = SampleAdjacency::None;
+    }
+
+    /// Writes every row of the field in parallel: the rows are split into work items as `parts`
+    /// says, and `fill(state, item, rows)` writes item `item`'s rows, with `state` made by `init`
+    /// once per worker (scratch buffers). The one mechanism every estimator writes its output
+    /// with; each row lands in its place whatever the number of threads, so the output is
+    /// deterministic. Shape the field first ([`CurvatureField::reset`]).
+    pub fn par_fill<S, I, F>(&mut self, parts: Parts<'_>, init: I, fill: F)
+    where
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut S, usize, &mut Rows<'_>) + Sync + Send,
+    {
+        let len = self.len();
+        let mut all = self.rows();
+        let items: Vec<(usize, Rows<'_>)> = match parts {
+            Parts::Chunks(size) => {
+                let size = size.max(1);
+                (0..len.div_ceil(size))
+                    .map(|item| (item, all.split_front(size)))
+                    .collect()
+            }
+            Parts::Sizes(sizes) => {
+                debug_assert_eq!(sizes.iter().sum::<usize>(), len);
+                sizes
+                    .iter()
+                    .enumerate()
+                    .map(|(item, &size)| (item, all.split_front(size)))
+                    .filter(|(_, rows)| !rows.is_empty())
+                    .collect()
+            }
+        };
+        debug_assert!(all.is_empty(), "work items must cover every row");
+        items
+            .into_par_iter()
+            .for_each_init(init, |state, (item, mut rows)| fill(state, item, &mut rows));
+    }
+
+    /// All rows as one item.
+    fn rows(&mut self) -> Rows<'_> {
+        let (first_directions, second_directions) = match &mut self.directions {
+            Some(d) => (&mut d.first[..], &mut d.second[..]),
+            None => (&mut [][..], &mut [][..]),
+        };
+        Rows {
+            start: 0,
+            positions: &mut self.positions,
+            sample_positions: self.sample_positions.as_deref_mut().unwrap_or_default(),
+            normals: &mut self.normals,
+            mean: &mut self.mean,
+            gaussian: &mut self.gaussian,
+            first: &mut self.principal_first,
+            second: &mut self.principal_second,
+            first_directions,
+            second_directions,
+            quality: &mut self.quality,
+            extras: self.extra.iter_mut().map(|e| &mut e.values[..]).collect(),
+        }
+    }
+
+    /// Checks that every array has one entry per sample and that no curvature is NaN or infinite,
+    /// so writers and classifiers can rely on the shape. Fields filled through [`Rows::put`]
+    /// meet the second condition by construction.
     pub fn validate(&self) -> Result<()> {
         let n = self.len();
         let lengths = [
@@ -269,12 +378,220 @@ impl CurvatureField {
             &self.principal_first,
             &self.principal_second,
         ];
-        if scalars.iter().any(|s| s.par_iter().any(|v| v.is_nan())) {
+        if scalars.iter().any(|s| s.par_iter().any(|v| !v.is_finite())) {
             return Err(Error::InvalidInput(
-                "curvature field holds NaN; invalid samples must be flagged and zeroed".into(),
+                "curvature field holds a non-finite value; invalid samples must be flagged and \
+                 zeroed"
+                    .into(),
             ));
         }
         Ok(())
+    }
+}
+
+/// Everything an estimator reports for one sample, the row that [`Rows::put`] writes into a
+/// [`CurvatureField`]. The analytic shapes report their exact values in the same type.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Where the values apply, on the surface.
+    pub position: Vec3,
+    /// Unit outward normal.
+    pub normal: Vec3,
+    /// Mean curvature H = (κ1 + κ2)/2, per unit length.
+    pub mean: f64,
+    /// Gaussian curvature K = κ1 κ2, per unit area.
+    pub gaussian: f64,
+    /// κ1, the larger principal curvature.
+    pub k1: f64,
+    /// κ2, the smaller principal curvature.
+    pub k2: f64,
+    /// Unit principal direction of κ1, tangent; zero where the estimator gives none.
+    pub d1: Vec3,
+    /// Unit principal direction of κ2, tangent; zero where the estimator gives none.
+    pub d2: Vec3,
+    /// What is wrong or notable about the sample.
+    pub quality: Quality,
+}
+
+impl Sample {
+    /// An invalid sample at `position`: every value zero, `quality` says why.
+    pub fn invalid(position: Vec3, quality: Quality) -> Sample {
+        Sample {
+            position,
+            quality,
+            ..Sample::default()
+        }
+    }
+
+    /// True when every value a writer stores is finite.
+    #[inline]
+    fn is_finite(&self) -> bool {
+        let scalars = self.mean.is_finite()
+            & self.gaussian.is_finite()
+            & self.k1.is_finite()
+            & self.k2.is_finite();
+        let vectors = [self.normal, self.d1, self.d2]
+            .iter()
+            .all(|v| v.x.is_finite() & v.y.is_finite() & v.z.is_finite());
+        scalars & vectors
+    }
+}
+
+/// Which columns a field holds besides the ones every field has, so that an estimator can shape
+/// its output once and [`CurvatureField::par_fill`] can write it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FieldLayout {
+    /// 2 for curves, 3 for surfaces.
+    pub dimension: u8,
+    /// The estimator's name, [`CurvatureField::method`].
+    pub method: String,
+    /// Whether the field has [`CurvatureField::sample_positions`].
+    pub sample_positions: bool,
+    /// Whether the field has [`CurvatureField::directions`].
+    pub directions: bool,
+    /// Names of the extra columns, in the order [`Rows::put_extra`] numbers them.
+    pub extras: Vec<&'static str>,
+}
+
+/// How [`CurvatureField::par_fill`] splits the rows into parallel work items.
+#[derive(Debug, Clone, Copy)]
+pub enum Parts<'a> {
+    /// Items of this many consecutive rows (the last one shorter): for estimators with one row
+    /// per input element (mesh vertices, cloud points).
+    Chunks(usize),
+    /// Item `i` has `sizes[i]` rows, in order: for estimators whose work items yield a varying
+    /// number of samples (the surface points of a group of grid tiles). Items of size 0 are
+    /// skipped.
+    Sizes(&'a [usize]),
+}
+
+/// One work item's rows of a field, handed out by [`CurvatureField::par_fill`]. Row `n` of the
+/// item is row [`Rows::start`] `+ n` of the field.
+pub struct Rows<'a> {
+    start: usize,
+    positions: &'a mut [Vec3],
+    sample_positions: &'a mut [Vec3],
+    normals: &'a mut [Vec3],
+    mean: &'a mut [f64],
+    gaussian: &'a mut [f64],
+    first: &'a mut [f64],
+    second: &'a mut [f64],
+    first_directions: &'a mut [Vec3],
+    second_directions: &'a mut [Vec3],
+    quality: &'a mut [Quality],
+    extras: Vec<&'a mut [f64]>,
+}
+
+/// The first `n` entries of `rest` (all of it when shorter: optional columns are empty), leaving
+/// the others in `rest`.
+fn split_front<'a, T>(rest: &mut &'a mut [T], n: usize) -> &'a mut [T] {
+    let at = n.min(rest.len());
+    let (head, tail) = std::mem::take(rest).split_at_mut(at);
+    *rest = tail;
+    head
+}
+
+impl<'a> Rows<'a> {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.quality.len()
+    }
+
+    /// True when the item has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.quality.is_empty()
+    }
+
+    /// Index in the field of the item's first row.
+    pub fn start(&self) -> usize {
+        self.start
+    }
+
+    /// Writes `sample` as row `n`. The field's one policy on non-finite values lives here: a
+    /// sample with a NaN or infinite curvature, normal or direction is stored as invalid, its
+    /// values zero and [`Quality::NON_FINITE_RESULT`] set, so no estimator can leak NaN into a
+    /// file. Principal directions are stored only in fields that have them.
+    #[inline]
+    pub fn put(&mut self, n: usize, sample: &Sample) {
+        let stored = if sample.is_finite() {
+            *sample
+        } else {
+            Sample::invalid(sample.position, sample.quality | Quality::NON_FINITE_RESULT)
+        };
+        self.positions[n] = stored.position;
+        self.normals[n] = stored.normal;
+        self.mean[n] = stored.mean;
+        self.gaussian[n] = stored.gaussian;
+        self.first[n] = stored.k1;
+        self.second[n] = stored.k2;
+        self.quality[n] = stored.quality;
+        if !self.first_directions.is_empty() {
+            self.first_directions[n] = stored.d1;
+            self.second_directions[n] = stored.d2;
+        }
+    }
+
+    /// Writes where row `n` was sampled, in fields that have sample positions.
+    #[inline]
+    pub fn put_sample_position(&mut self, n: usize, position: Vec3) {
+        if !self.sample_positions.is_empty() {
+            self.sample_positions[n] = position;
+        }
+    }
+
+    /// Writes `value` into extra column `column` (numbered as in [`FieldLayout::extras`]) of
+    /// row `n`. Call it after [`Rows::put`]: a non-finite value is stored as zero and marks the
+    /// row [`Quality::NON_FINITE_RESULT`].
+    #[inline]
+    pub fn put_extra(&mut self, column: usize, n: usize, value: f64) {
+        if value.is_finite() {
+            self.extras[column][n] = value;
+        } else {
+            self.extras[column][n] = 0.0;
+            self.quality[n] |= Quality::NON_FINITE_RESULT;
+        }
+    }
+
+    /// Splits off the first `n` rows as an item of their own.
+    fn split_front(&mut self, n: usize) -> Rows<'a> {
+        let start = self.start;
+        self.start += n;
+        Rows {
+            start,
+            positions: split_front(&mut self.positions, n),
+            sample_positions: split_front(&mut self.sample_positions, n),
+            normals: split_front(&mut self.normals, n),
+            mean: split_front(&mut self.mean, n),
+            gaussian: split_front(&mut self.gaussian, n),
+            first: split_front(&mut self.first, n),
+            second: split_front(&mut self.second, n),
+            first_directions: split_front(&mut self.first_directions, n),
+            second_directions: split_front(&mut self.second_directions, n),
+            quality: split_front(&mut self.quality, n),
+            extras: self.extras.iter_mut().map(|e| split_front(e, n)).collect(),
+        }
+    }
+}
+
+/// Sets `v` to length `n`. Memory that is large enough is reused (the estimator overwrites the
+/// contents); otherwise a new vector is filled in parallel, so that the first-touch page faults of
+/// large outputs are spread over the threads.
+fn fit<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
+    if v.capacity() >= n {
+        v.truncate(n);
+        v.resize(n, zero);
+    } else {
+        *v = (0..n).into_par_iter().map(|_| zero).collect();
+    }
+}
+
+/// [`fit`] for `f64` columns: a new vector comes zeroed from the allocator (for large sizes as
+/// fresh pages the OS zeroes on first touch), so no pass writes it before the estimator does.
+fn fit_zeroed(v: &mut Vec<f64>, n: usize) {
+    if v.capacity() >= n {
+        fit(v, n, 0.0);
+    } else {
+        *v = vec![0.0; n];
     }
 }
 
@@ -299,11 +616,12 @@ mod tests {
     fn quality_bit_names_are_unique_and_cover_all_bits() {
         let mut all = 0u32;
         for (bit, _) in Quality::NAMES {
-            assert_eq!(bit.0.count_ones(), 1);
-            assert_eq!(all & bit.0, 0);
-            all |= bit.0;
+            assert_eq!(bit.bits().count_ones(), 1);
+            assert_eq!(all & bit.bits(), 0);
+            all |= bit.bits();
         }
-        assert_eq!(all & Quality::INVALID.0, Quality::INVALID.0);
+        assert_eq!(all & Quality::INVALID.bits(), Quality::INVALID.bits());
+        assert_eq!(all, Quality::all().bits());
     }
 
     #[test]

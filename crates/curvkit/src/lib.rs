@@ -15,6 +15,7 @@
 //! - A sample whose value cannot be trusted is never NaN: its [`Quality`] says why and its
 //!   values are zero.
 
+pub mod adjacency;
 pub mod convert;
 pub mod curvature;
 pub mod error;
@@ -24,8 +25,11 @@ pub mod progress;
 pub mod shapes;
 pub mod surface;
 
+pub use adjacency::{SampleAdjacency, SampleGraph};
 pub use error::{Error, Result};
-pub use field::{CurvatureField, PrincipalDirections, Quality, ScalarField};
+pub use field::{
+    CurvatureField, FieldLayout, Parts, PrincipalDirections, Quality, Rows, Sample, ScalarField,
+};
 pub use progress::{NoProgress, Progress};
 
 /// A point or vector in 3D world coordinates.

@@ -106,7 +106,7 @@ fn digest(field: &CurvatureField) -> String {
 }
 
 fn quality_bits(q: curvkit::Quality) -> u32 {
-    q.0
+    q.bits()
 }
 
 fn data(name: &str) -> PathBuf {

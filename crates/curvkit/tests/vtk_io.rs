@@ -384,7 +384,7 @@ fn poly_data_carries_every_field_in_every_encoding() {
                 assert_eq!(scalar(names::GAUSSIAN), &field.gaussian);
                 assert_eq!(scalar(names::PRINCIPAL_1), &field.principal_first);
                 assert_eq!(scalar(names::PRINCIPAL_2), &field.principal_second);
-                let q: Vec<f64> = field.quality.iter().map(|q| f64::from(q.0)).collect();
+                let q: Vec<f64> = field.quality.iter().map(|q| f64::from(q.bits())).collect();
                 assert_eq!(scalar(names::QUALITY), &q);
                 assert_eq!(scalar("VertexArea"), &field.extra[0].values);
                 assert_eq!(vec3s(back.array(names::NORMALS).unwrap()), field.normals);

@@ -91,7 +91,7 @@ impl PlyData {
             },
             ScalarField {
                 name: "Quality".into(),
-                values: field.quality.iter().map(|q| f64::from(q.0)).collect(),
+                values: field.quality.iter().map(|q| f64::from(q.bits())).collect(),
             },
         ];
         if let Some(d) = &field.directions {

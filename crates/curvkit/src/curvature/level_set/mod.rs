@@ -50,10 +50,11 @@ use rayon::prelude::*;
 use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::level_set::{BLOCK, Block2, Block3, LevelSetGrid2, LevelSetGrid3, TILE};
 use crate::{
-    CurvatureField, Error, NoProgress, Progress, Quality, Result, ScalarField, Vec2, Vec3,
+    CurvatureField, Error, FieldLayout, NoProgress, Parts, Progress, Quality, Result, Rows, Sample,
+    Vec2, Vec3,
 };
 
-use stencil::{Sample, evaluate2, evaluate3};
+use stencil::{evaluate2, evaluate3};
 
 /// Name of the extra per-sample field holding φ at the grid point (world units; the signed
 /// distance to the surface when φ is a distance function).
@@ -177,176 +178,66 @@ impl Setup {
     }
 }
 
-/// The output arrays, split into one chunk per tile.
-struct Chunk<'a> {
-    positions: &'a mut [Vec3],
-    samples: &'a mut [Vec3],
-    normals: &'a mut [Vec3],
-    mean: &'a mut [f64],
-    gaussian: &'a mut [f64],
-    first: &'a mut [f64],
-    second: &'a mut [f64],
-    quality: &'a mut [Quality],
-    value: &'a mut [f64],
+/// The field's columns for `params`: sample positions (the grid points) and, when asked for, the
+/// level-set value.
+fn layout(dimension: u8, params: &LevelSetParams) -> FieldLayout {
+    let prefix = if dimension == 2 {
+        "level-set-2d"
+    } else {
+        "level-set"
+    };
+    FieldLayout {
+        dimension,
+        method: format!("{prefix}/{}", params.method.name()),
+        sample_positions: true,
+        directions: false,
+        extras: if params.level_set_value {
+            vec![LEVEL_SET_VALUE]
+        } else {
+            Vec::new()
+        },
+    }
 }
 
-impl Chunk<'_> {
+impl stencil::Sample {
+    /// The field's sample for the grid point `grid_point`.
     #[inline]
-    fn put(&mut self, n: usize, sample: Vec3, s: &Sample, phi: f64) {
-        self.samples[n] = sample;
-        self.positions[n] = sample + s.displacement;
-        self.normals[n] = s.normal;
-        self.mean[n] = s.mean;
-        self.gaussian[n] = s.gaussian;
-        self.first[n] = s.k1;
-        self.second[n] = s.k2;
-        self.quality[n] = s.quality;
-        self.value[n] = phi;
-    }
-
-    /// Whether a curvature column of the chunk holds NaN (which [`CurvatureField::validate`]
-    /// rejects).
-    fn has_nan(&self) -> bool {
-        [&*self.mean, &*self.gaussian, &*self.first, &*self.second]
-            .iter()
-            .any(|c| c.iter().fold(false, |nan, v| nan | v.is_nan()))
+    fn at(&self, grid_point: Vec3) -> Sample {
+        Sample {
+            position: grid_point + self.displacement,
+            normal: self.normal,
+            mean: self.mean,
+            gaussian: self.gaussian,
+            k1: self.k1,
+            k2: self.k2,
+            quality: self.quality,
+            ..Sample::default()
+        }
     }
 }
 
-fn split_by<'a, T>(mut rest: &'a mut [T], counts: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(counts.len());
-    for &n in counts {
-        let (head, tail) = std::mem::take(&mut rest).split_at_mut(n);
-        out.push(head);
-        rest = tail;
+/// Writes the evaluated sample `s` of grid point `grid_point` (where φ is `phi`) as row `n`.
+#[inline]
+fn put(rows: &mut Rows<'_>, n: usize, grid_point: Vec3, s: &stencil::Sample, value: Option<f64>) {
+    rows.put(n, &s.at(grid_point));
+    rows.put_sample_position(n, grid_point);
+    if let Some(phi) = value {
+        rows.put_extra(0, n, phi);
     }
-    out
-}
-
-/// Sets `v` to length `n`, reusing its memory when it is large enough (the contents are
-/// overwritten by the estimator) and otherwise filling a new vector in parallel, so that
-/// first-touch page faults of large outputs are spread over the threads.
-fn fit<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
-    if v.capacity() >= n {
-        v.truncate(n);
-        v.resize(n, zero);
-    } else {
-        *v = (0..n).into_par_iter().map(|_| zero).collect();
-    }
-}
-
-/// [`fit`] for `f64` columns: a new vector comes zeroed from the allocator, for large sizes as
-/// fresh pages that the OS zeroes on first touch, so no fill pass writes it before the
-/// estimator's own parallel pass does.
-fn fit_zeroed(v: &mut Vec<f64>, n: usize) {
-    if v.capacity() >= n {
-        fit(v, n, 0.0);
-    } else {
-        *v = vec![0.0; n];
-    }
-}
-
-/// Shapes `field` for `total` samples of an estimator, reusing its allocations.
-fn prepare(field: &mut CurvatureField, dimension: u8, total: usize, method: String) {
-    field.dimension = dimension;
-    field.method = method;
-    field.directions = None;
-    fit(&mut field.positions, total, Vec3::zeros());
-    fit(
-        field.sample_positions.get_or_insert_with(Vec::new),
-        total,
-        Vec3::zeros(),
-    );
-    fit(&mut field.normals, total, Vec3::zeros());
-    fit_zeroed(&mut field.mean, total);
-    fit_zeroed(&mut field.gaussian, total);
-    fit_zeroed(&mut field.principal_first, total);
-    fit_zeroed(&mut field.principal_second, total);
-    fit(&mut field.quality, total, Quality::GOOD);
-    let mut values = field
-        .extra
-        .iter_mut()
-        .find(|e| e.name == LEVEL_SET_VALUE)
-        .map(|e| std::mem::take(&mut e.values))
-        .unwrap_or_default();
-    fit_zeroed(&mut values, total);
-    field.extra.clear();
-    field.extra.push(ScalarField {
-        name: LEVEL_SET_VALUE.into(),
-        values,
-    });
-}
-
-fn chunks<'a>(field: &'a mut CurvatureField, counts: &[usize]) -> Vec<Chunk<'a>> {
-    let CurvatureField {
-        positions,
-        sample_positions,
-        normals,
-        mean,
-        gaussian,
-        principal_first,
-        principal_second,
-        quality,
-        extra,
-        ..
-    } = field;
-    let samples = sample_positions.get_or_insert_with(Vec::new);
-    let value = &mut extra[0].values;
-    let mut parts = (
-        split_by(positions, counts).into_iter(),
-        split_by(samples, counts).into_iter(),
-        split_by(normals, counts).into_iter(),
-        split_by(mean, counts).into_iter(),
-        split_by(gaussian, counts).into_iter(),
-        split_by(principal_first, counts).into_iter(),
-        split_by(principal_second, counts).into_iter(),
-        split_by(quality, counts).into_iter(),
-        split_by(value, counts).into_iter(),
-    );
-    let mut out = Vec::with_capacity(counts.len());
-    while let (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f), Some(g), Some(h), Some(i)) = (
-        parts.0.next(),
-        parts.1.next(),
-        parts.2.next(),
-        parts.3.next(),
-        parts.4.next(),
-        parts.5.next(),
-        parts.6.next(),
-        parts.7.next(),
-        parts.8.next(),
-    ) {
-        out.push(Chunk {
-            positions: a,
-            samples: b,
-            normals: c,
-            mean: d,
-            gaussian: e,
-            first: f,
-            second: g,
-            quality: h,
-            value: i,
-        });
-    }
-    out
 }
 
 /// Tiles per parallel work item: a tile holds a few dozen surface points, too little work to
 /// pay for its own task and output slices.
 const GROUP: usize = 64;
 
-/// The output split into one chunk per group of [`GROUP`] consecutive tiles (with at least one
-/// surface point), each with its tile range; tiles fill their group's chunk in order.
-fn grouped<'a>(
-    field: &'a mut CurvatureField,
-    counts: &[usize],
-) -> Vec<(std::ops::Range<usize>, Chunk<'a>)> {
-    let sums: Vec<usize> = counts.chunks(GROUP).map(|c| c.iter().sum()).collect();
-    chunks(field, &sums)
-        .into_iter()
-        .enumerate()
-        .filter(|(g, _)| sums[*g] > 0)
-        .map(|(g, chunk)| (g * GROUP..((g + 1) * GROUP).min(counts.len()), chunk))
-        .collect()
+/// Surface points per group of [`GROUP`] consecutive tiles: the work items of the fill.
+fn group_sizes(counts: &[usize]) -> Vec<usize> {
+    counts.chunks(GROUP).map(|c| c.iter().sum()).collect()
+}
+
+/// The tiles of group `g`.
+fn group_tiles(g: usize, tiles: usize) -> std::ops::Range<usize> {
+    g * GROUP..((g + 1) * GROUP).min(tiles)
 }
 
 fn no_surface() -> Error {
@@ -447,63 +338,40 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    prepare(
-        field,
-        3,
-        total,
-        format!("level-set/{}", params.method.name()),
-    );
-    let work = grouped(field, &counts);
+    field.reset(&layout(3, params), total);
+    let with_value = params.level_set_value;
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
-    let nan = work
-        .into_par_iter()
-        .map_init(
-            || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-            |block: &mut Box<Block3>, (tiles, mut chunk)| {
-                let mut n = 0;
-                for t in tiles.clone() {
-                    let mask = &masks[t];
-                    if counts[t] == 0 {
-                        continue;
-                    }
-                    grid.gather_for(t, mask, block);
-                    let o = grid.tile_origin(t);
-                    let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
-                    for (z, &word) in mask.iter().enumerate() {
-                        for_each_bit(word, |bit| {
-                            let (x, y) = (bit % TILE, bit / TILE);
-                            let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
-                            let s = evaluate3(block, c, &setup);
-                            let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
-                            chunk.put(n, p, &s, block[c]);
-                            n += 1;
-                        });
-                    }
+    field.par_fill(
+        Parts::Sizes(&group_sizes(&counts)),
+        || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+        |block: &mut Box<Block3>, g, rows| {
+            let tiles = group_tiles(g, counts.len());
+            let mut n = 0;
+            for t in tiles.clone() {
+                let mask = &masks[t];
+                if counts[t] == 0 {
+                    continue;
                 }
-                progress.advance(tiles.len() as u64);
-                chunk.has_nan()
-            },
-        )
-        .reduce(|| false, |a, b| a | b);
+                grid.gather_for(t, mask, block);
+                let o = grid.tile_origin(t);
+                let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
+                for (z, &word) in mask.iter().enumerate() {
+                    for_each_bit(word, |bit| {
+                        let (x, y) = (bit % TILE, bit / TILE);
+                        let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
+                        let s = evaluate3(block, c, &setup);
+                        let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
+                        put(rows, n, p, &s, with_value.then_some(block[c]));
+                        n += 1;
+                    });
+                }
+            }
+            progress.advance(tiles.len() as u64);
+        },
+    );
     progress.finish();
-    finish_field(field, params, nan)
-}
-
-/// Drops the level-set values unless asked for and checks the result. The arrays all have the
-/// same length by construction, and the NaN check of [`CurvatureField::validate`] is done per
-/// chunk inside the parallel pass ([`Chunk::has_nan`]), where the data is still in cache: a
-/// serial scan afterwards would read every array from memory again.
-fn finish_field(field: &mut CurvatureField, params: &LevelSetParams, nan: bool) -> Result<()> {
-    if !params.level_set_value {
-        field.extra.clear();
-    }
-    if nan {
-        return Err(Error::InvalidInput(
-            "curvature field holds NaN; invalid samples must be flagged and zeroed".into(),
-        ));
-    }
     debug_assert!(field.validate().is_ok());
     Ok(())
 }
@@ -572,52 +440,52 @@ pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    prepare(
-        field,
-        2,
-        total,
-        format!("level-set-2d/{}", params.method.name()),
-    );
-    let work = grouped(field, &counts);
+    field.reset(&layout(2, params), total);
+    let with_value = params.level_set_value;
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
-    let nan = work
-        .into_par_iter()
-        .map_init(
-            || Box::new([0.0; BLOCK * BLOCK]),
-            |block: &mut Box<Block2>, (tiles, mut chunk)| {
-                let mut n = 0;
-                for t in tiles.clone() {
-                    if counts[t] == 0 {
-                        continue;
-                    }
-                    grid.gather(t, block);
-                    let o = grid.tile_origin(t);
-                    let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
-                    for_each_bit(masks[t], |bit| {
-                        let (x, y) = (bit % TILE, bit / TILE);
-                        let c = (x + 1) + BLOCK * (y + 1);
-                        let s = evaluate2(block, c, &setup);
-                        let p = base + Vec2::new(x as f64, y as f64) * h;
-                        chunk.put(n, Vec3::new(p.x, p.y, 0.0), &s, block[c]);
-                        n += 1;
-                    });
+    field.par_fill(
+        Parts::Sizes(&group_sizes(&counts)),
+        || Box::new([0.0; BLOCK * BLOCK]),
+        |block: &mut Box<Block2>, g, rows| {
+            let tiles = group_tiles(g, counts.len());
+            let mut n = 0;
+            for t in tiles.clone() {
+                if counts[t] == 0 {
+                    continue;
                 }
-                progress.advance(tiles.len() as u64);
-                chunk.has_nan()
-            },
-        )
-        .reduce(|| false, |a, b| a | b);
+                grid.gather(t, block);
+                let o = grid.tile_origin(t);
+                let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
+                for_each_bit(masks[t], |bit| {
+                    let (x, y) = (bit % TILE, bit / TILE);
+                    let c = (x + 1) + BLOCK * (y + 1);
+                    let s = evaluate2(block, c, &setup);
+                    let p = base + Vec2::new(x as f64, y as f64) * h;
+                    put(
+                        rows,
+                        n,
+                        Vec3::new(p.x, p.y, 0.0),
+                        &s,
+                        with_value.then_some(block[c]),
+                    );
+                    n += 1;
+                });
+            }
+            progress.advance(tiles.len() as u64);
+        },
+    );
     progress.finish();
-    finish_field(field, params, nan)
+    debug_assert!(field.validate().is_ok());
+    Ok(())
 }
 
 /// Offset correction and resolution bound shared by 2D and 3D: takes H and K of the level set
 /// through the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero
 /// level set with κ1, κ2 and the flags.
 #[inline]
-fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> stencil::Sample {
     let mut quality = Quality::GOOD;
     let (mut h, mut k) = (mean, gaussian);
     if d != 0.0 {
@@ -649,7 +517,7 @@ fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -
             k = k1 * k2;
         }
     }
-    Sample {
+    stencil::Sample {
         normal: Vec3::zeros(),
         displacement: Vec3::zeros(),
         mean: h,
@@ -662,7 +530,7 @@ fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -
 
 /// 2D version of [`finish`]: κ₀ = κ/(1 − dκ).
 #[inline]
-fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> stencil::Sample {
     let mut quality = Quality::GOOD;
     let mut kappa = kappa;
     if d != 0.0 {
@@ -680,7 +548,7 @@ fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
             kappa = kappa.clamp(-limit, limit);
         }
     }
-    Sample {
+    stencil::Sample {
         normal: Vec3::zeros(),
         displacement: Vec3::zeros(),
         mean: kappa,

@@ -80,7 +80,7 @@ fn write_points(
     }
     let bits: Vec<String> = Quality::NAMES
         .iter()
-        .map(|(bit, name)| format!("{}={name}", bit.0))
+        .map(|(bit, name)| format!("{}={name}", bit.bits()))
         .collect();
     let (contents, invalid) = match arrays {
         Arrays::WithCurvature => ("", "zero curvature values"),
@@ -91,12 +91,12 @@ fn write_points(
          ({}) have {invalid}",
         field.method,
         bits.join(", "),
-        Quality::INVALID.0
+        Quality::INVALID.bits()
     );
     let mut w = Writer::new("PolyData", options, &comment);
     w.xml.push_str("  <PolyData>\n    <FieldData>\n");
     for (bit, name) in Quality::NAMES {
-        let value = Values::U32(vec![bit.0]);
+        let value = Values::U32(vec![bit.bits()]);
         let array_name = format!("{}{name}", names::QUALITY_BIT_PREFIX);
         w.array("Array", 6, &array_name, 1, &value, " NumberOfTuples=\"1\"")?;
     }
@@ -127,7 +127,7 @@ fn write_points(
     let normals = flatten(&field.normals);
     let values = w.floats(&normals);
     w.array("DataArray", 8, names::NORMALS, 3, &values, "")?;
-    let quality = Values::U32(field.quality.iter().map(|q| q.0).collect());
+    let quality = Values::U32(field.quality.iter().map(|q| q.bits()).collect());
     w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
     if let Some(samples) = &field.sample_positions {
         let flat = flatten(samples);

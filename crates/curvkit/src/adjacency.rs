@@ -1,0 +1,138 @@
+//! How the samples of a [`CurvatureField`](crate::CurvatureField) connect: what region growing,
+//! smoothing and the normal-angle detector need, handed over by the estimator that already knew
+//! it, so that nothing downstream recomputes a neighbourhood.
+//!
+//! Each representation keeps its own natural form ([`SampleAdjacency`]): the integer grid index
+//! of every level-set sample, the triangles of a mesh, the neighbour lists of a point cloud.
+//! [`SampleAdjacency::graph`] turns any of them into one symmetric [`SampleGraph`].
+
+use rayon::prelude::*;
+
+use crate::curvature::point_cloud::Neighbours;
+
+/// How the samples of a field connect, in the form the estimator had.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum SampleAdjacency {
+    /// Unknown: the field was assembled by hand or read from a file without connectivity.
+    #[default]
+    None,
+    /// Level sets: the integer grid index `(i, j, k)` of every sample (`k = 0` in 2D), at
+    /// `origin + (i, j, k)·Δx`. Samples are neighbours when their indices differ by at most one
+    /// in every axis.
+    Grid(Vec<[i64; 3]>),
+    /// Meshes: the triangles, over sample indices (the samples are the mesh's vertices).
+    /// Samples are neighbours when they share an edge.
+    Triangles(Vec<[u32; 3]>),
+    /// Point clouds: each sample's neighbour list, itself first, nearest first, as the
+    /// estimator queried it. Samples are neighbours when either lists the other.
+    Neighbours(Neighbours),
+}
+
+impl SampleAdjacency {
+    /// The symmetric neighbour graph over `len` samples (without self-loops), or `None` when the
+    /// adjacency is unknown. Entries that name a sample at or beyond `len` are ignored.
+    pub fn graph(&self, len: usize) -> Option<SampleGraph> {
+        let edges = match self {
+            SampleAdjacency::None => return None,
+            SampleAdjacency::Grid(indices) => grid_edges(&indices[..indices.len().min(len)]),
+            SampleAdjacency::Triangles(triangles) => triangle_edges(triangles),
+            SampleAdjacency::Neighbours(lists) => list_edges(lists),
+        };
+        Some(SampleGraph::from_directed_edges(len, edges))
+    }
+}
+
+/// A symmetric graph over the samples of a field in compressed rows: the neighbours of sample
+/// `i` are [`SampleGraph::of`]`(i)`, sorted, without `i` itself.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SampleGraph {
+    offsets: Vec<usize>,
+    targets: Vec<u32>,
+}
+
+impl SampleGraph {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// True when the graph has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The neighbours of sample `i`, in increasing order. Panics when `i` is out of range.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.targets[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Number of edges, each counted once.
+    pub fn edge_count(&self) -> usize {
+        self.targets.len() / 2
+    }
+
+    /// Builds the rows from directed edges `(from, to)`: both directions are added, duplicates,
+    /// self-loops and ends at or beyond `len` dropped.
+    fn from_directed_edges(len: usize, mut edges: Vec<(u32, u32)>) -> SampleGraph {
+        let mirrored: Vec<(u32, u32)> = edges.par_iter().map(|&(a, b)| (b, a)).collect();
+        edges.extend(mirrored);
+        edges.retain(|&(a, b)| a != b && (a as usize) < len && (b as usize) < len);
+        edges.par_sort_unstable();
+        edges.dedup();
+        let mut offsets = vec![0usize; len + 1];
+        for &(a, _) in &edges {
+            offsets[a as usize + 1] += 1;
+        }
+        for i in 0..len {
+            offsets[i + 1] += offsets[i];
+        }
+        let targets = edges.into_par_iter().map(|(_, b)| b).collect();
+        SampleGraph { offsets, targets }
+    }
+}
+
+fn triangle_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    triangles
+        .par_iter()
+        .flat_map_iter(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .collect()
+}
+
+fn list_edges(lists: &Neighbours) -> Vec<(u32, u32)> {
+    (0..lists.len())
+        .into_par_iter()
+        .flat_map_iter(|i| lists.of(i).iter().map(move |&j| (i as u32, j)))
+        .collect()
+}
+
+/// Edges between samples whose grid indices differ by at most one in every axis, found by binary
+/// search in the indices sorted once. Only the 13 "forward" offsets of the 26 are searched; the
+/// graph adds the other direction.
+fn grid_edges(indices: &[[i64; 3]]) -> Vec<(u32, u32)> {
+    let mut sorted: Vec<([i64; 3], u32)> = indices
+        .par_iter()
+        .enumerate()
+        .map(|(i, &ijk)| (ijk, i as u32))
+        .collect();
+    sorted.par_sort_unstable();
+    let forward: Vec<[i64; 3]> = (-1..=1)
+        .flat_map(|dz| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dx| [dx, dy, dz])))
+        .filter(|&d| d > [0, 0, 0])
+        .collect();
+    let find = |key: [i64; 3]| {
+        sorted
+            .binary_search_by(|(ijk, _)| ijk.cmp(&key))
+            .ok()
+            .map(|at| sorted[at].1)
+    };
+    indices
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, &[x, y, z])| {
+            forward.iter().filter_map(move |&[dx, dy, dz]| {
+                let key = [x.checked_add(dx)?, y.checked_add(dy)?, z.checked_add(dz)?];
+                find(key).map(|j| (i as u32, j))
+            })
+        })
+        .collect()
+}
