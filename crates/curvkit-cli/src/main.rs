@@ -3,10 +3,12 @@
 //!
 //! Layout: one module per subcommand under `commands/`, a shared summary printer (`summary`), a
 //! progress-bar adapter for the library's `Progress` (`progress`), output writers by extension
-//! (`output`) and the one-line failure report (`failure`).
+//! (`output`), help texts and messages from the library's format table (`formats`) and the
+//! one-line failure report (`failure`).
 
 mod commands;
 mod failure;
+mod formats;
 mod output;
 mod progress;
 mod summary;
@@ -38,42 +40,8 @@ Examples:
 Exit status: 0 on success, 2 on bad usage, 1 on bad input or failure (with one line on stderr
 naming the file and the problem).";
 
-#[derive(Parser)]
-#[command(
-    name = "curvkit",
-    version,
-    about = "Curvature of level-set grids, triangle meshes and point clouds, written for ParaView",
-    long_about = LONG_ABOUT
-)]
-struct Cli {
-    /// Print nothing but errors: no progress bars, no summary.
-    #[arg(short, long, global = true)]
-    quiet: bool,
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Write an analytic shape as a level-set grid (.vti or .npy), to test estimators against
-    /// exact curvature.
-    #[command(long_about = "\
-Write an analytic shape as a level-set grid: its signed distance (negative inside) sampled on a
-uniform grid that covers the shape plus a margin, clipped to a narrow band, or with --implicit
-its implicit function. Lengths are world units.
-
-Examples:
-  curvkit shape sphere --radius 10 --spacing 0.25 -o sphere.vti
-  curvkit shape torus --major 6 --minor 2 --spacing 0.2 -o torus.vti
-  curvkit shape sphere --radius 10 --spacing 0.25 --implicit -o sphere-implicit.vti
-  curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti")]
-    Shape(shape::ShapeArgs),
-    /// Estimate curvature at the surface samples of a file and write them as VTK PolyData.
-    // Negative numbers are values, so `--radius -1` reports a bad radius rather than an
-    // unknown option `-1`.
-    #[command(
-        allow_negative_numbers = true,
-        long_about = "\
+/// `curvkit curvature --help` before its list of input formats.
+const CURVATURE_ABOUT_HEAD: &str = "\
 Estimate curvature at the surface samples of INPUT and write them to a .vtp file with point
 data MeanCurvature, GaussianCurvature, PrincipalCurvature1, PrincipalCurvature2, Normals,
 Quality (bit flags; their names are in the file's field data and header comment), and for level
@@ -81,16 +49,10 @@ sets SamplePosition (the grid point) and LevelSetValue (φ there). Points sit on
 (grid points projected onto φ = 0). Prints a summary: samples, min/mean/max of H and K over the
 valid samples, flagged samples by Quality bit, and time.
 
-Input formats, by extension:
-  .vti  VTK XML ImageData (as VTK/ParaView write it: ascii, base64 or appended raw binary,
-        optionally zlib-compressed); uniform spacing, no rotation. A one-layer image is 2D.
-  .npy  NumPy array, 2D or 3D, float or integer; give --npy-spacing (and --npy-origin).
-  .ply .obj .stl .off  triangle meshes (ASCII or binary; polygons are fan-triangulated, STL
-        corners are welded by --weld-tolerance).
-  .xyz .txt .asc .csv .pts  point clouds as text: x y z [nx ny nz] [extra columns], comma or
-        whitespace separated, optional header line naming the columns; x y alone is 2D.
-  .ply  with --points: the vertices (and nx ny nz, other properties) as a point cloud.
+";
 
+/// `curvkit curvature --help` after its list of input formats.
+const CURVATURE_ABOUT_TAIL: &str = "\
 A point-cloud sample is each point: a degree-2 (--degree up to 4) jet fitted to its k nearest
 neighbours (-k, default 20) or those within --radius, in its PCA frame, gives κ1, κ2 with
 directions, H and K; extra point data JetResidual, JetCondition, NeighbourhoodRadius,
@@ -111,11 +73,57 @@ Examples:
   curvkit curvature phi.npy --npy-origin 0,0,0 --npy-spacing 0.5 -o phi.vtp
   curvkit curvature examples/data/bunny.ply -o bunny-mesh.vtp
   curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
-  curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp"
+  curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp";
+
+/// The long help of `curvkit curvature`, its input formats listed from the library's table.
+fn curvature_long_about() -> String {
+    format!(
+        "{CURVATURE_ABOUT_HEAD}{}\n{CURVATURE_ABOUT_TAIL}",
+        formats::input_formats_block()
+    )
+}
+
+#[derive(Parser)]
+#[command(
+    name = "curvkit",
+    version,
+    about = "Curvature of level-set grids, triangle meshes and point clouds, written for ParaView",
+    long_about = LONG_ABOUT
+)]
+struct Cli {
+    /// Print nothing but errors: no progress bars, no summary.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write an analytic shape as a level-set grid (formats listed from the library's table).
+    #[command(about = formats::shape_about(), long_about = "\
+Write an analytic shape as a level-set grid: its signed distance (negative inside) sampled on a
+uniform grid that covers the shape plus a margin, clipped to a narrow band, or with --implicit
+its implicit function. Lengths are world units.
+
+Examples:
+  curvkit shape sphere --radius 10 --spacing 0.25 -o sphere.vti
+  curvkit shape torus --major 6 --minor 2 --spacing 0.2 -o torus.vti
+  curvkit shape sphere --radius 10 --spacing 0.25 --implicit -o sphere-implicit.vti
+  curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti")]
+    Shape(shape::ShapeArgs),
+    /// Estimate curvature at the surface samples of a file and write them as VTK PolyData.
+    // Negative numbers are values, so `--radius -1` reports a bad radius rather than an
+    // unknown option `-1`.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = curvature_long_about()
     )]
     Curvature(curvature::CurvatureArgs),
-    /// Estimate oriented normals of a point cloud and write them (.xyz, .csv, .ply, .vtp).
+    /// Estimate oriented normals of a point cloud and write them (formats listed from the
+    /// library's table).
     #[command(
+        about = formats::normals_about(),
         allow_negative_numbers = true,
         long_about = "\
 Estimate a normal per point of a point cloud: principal component analysis of its k nearest

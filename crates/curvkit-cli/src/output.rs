@@ -1,14 +1,15 @@
-//! Writing results: the output format follows the file extension, the VTK options come from
-//! the command line.
+//! Writing results: the output format follows the file extension (through the library's format
+//! table), the VTK options come from the command line.
 
 use std::path::Path;
 
 use clap::{Args, ValueEnum};
 use curvkit::CurvatureField;
-use curvkit::io::ply;
-use curvkit::io::vtk::{self, Encoding, HeaderType, VtkWriteOptions};
+use curvkit::io::formats::FieldWriter;
+use curvkit::io::vtk::{Encoding, HeaderType, VtkWriteOptions};
 
 use crate::failure::{Failure, ForFile};
+use crate::formats;
 
 /// How VTK files store their arrays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
@@ -51,38 +52,22 @@ impl VtkArgs {
     }
 }
 
-/// Formats a curvature field can be written in, by extension.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FieldFormat {
-    /// VTK XML PolyData.
-    Vtp,
-    /// PLY, binary little endian: curvature fields as vertex properties.
-    Ply,
-}
-
-/// Extensions [`field_format`] knows, for messages.
-pub const FIELD_EXTENSIONS: &str = ".vtp, .ply";
-
-/// The lower-case extension of `path`, without the dot.
-pub fn extension(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
-}
-
-/// The format to write a curvature field to `path` in; checked before any work is done.
-pub fn field_format(path: &Path) -> Result<FieldFormat, Failure> {
-    match extension(path).as_str() {
-        "vtp" => Ok(FieldFormat::Vtp),
-        "ply" => Ok(FieldFormat::Ply),
-        other => Err(Failure::file(
-            path,
-            format!(
-                "cannot write `.{other}` files; curvkit writes curvature to {FIELD_EXTENSIONS}"
-            ),
-        )),
-    }
+/// The writer of a curvature field to `path`, by its extension; checked before any work is
+/// done, so that a typo in `-o` does not cost the whole estimate.
+pub fn field_writer(path: &Path) -> Result<FieldWriter, Failure> {
+    curvkit::io::format_for(path)
+        .ok()
+        .and_then(|f| f.writers.field)
+        .ok_or_else(|| {
+            Failure::file(
+                path,
+                format!(
+                    "cannot write `.{}` files; curvkit writes curvature to {}",
+                    curvkit::io::extension(path),
+                    formats::list(formats::field_writable)
+                ),
+            )
+        })
 }
 
 /// Writes `field` to `path` (triangles for meshes, `None` for point samples).
@@ -92,15 +77,5 @@ pub fn write_field(
     triangles: Option<&[[u32; 3]]>,
     vtk_args: &VtkArgs,
 ) -> Result<(), Failure> {
-    match field_format(path)? {
-        FieldFormat::Vtp => {
-            vtk::write_poly_data(path, field, triangles, &vtk_args.options()).for_file(path)
-        }
-        FieldFormat::Ply => ply::write_ply(
-            path,
-            &ply::PlyData::from_field(field, triangles),
-            ply::PlyFormat::BinaryLittleEndian,
-        )
-        .for_file(path),
-    }
+    field_writer(path)?(path, field, triangles, &vtk_args.options()).for_file(path)
 }

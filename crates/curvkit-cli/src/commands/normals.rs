@@ -4,23 +4,23 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
+use curvkit::ScalarField;
 use curvkit::curvature::point_cloud::{NormalParams, estimate_normals};
-use curvkit::io::point_formats::write_point_cloud;
-use curvkit::{CurvatureField, ScalarField};
+use curvkit::io::point_formats::OrientedPoints;
 
 use crate::commands::curvature::point_cloud::{self, PointCloudArgs};
 use crate::failure::{Failure, ForFile};
-use crate::output::{self, VtkArgs};
+use crate::formats;
+use crate::output::VtkArgs;
 use crate::progress::BarProgress;
 
 #[derive(Debug, Args)]
 pub struct NormalsArgs {
-    /// Input point cloud (.xyz, .txt, .asc, .csv, .pts; .ply vertices with --points).
-    #[arg(value_name = "INPUT")]
+    /// Input point cloud (its help lists the point formats of the library's table).
+    #[arg(value_name = "INPUT", help = formats::normals_input_help())]
     pub input: PathBuf,
-    /// Output: .xyz / .csv (x y z nx ny nz), .ply (binary, with SurfaceVariation), .vtp (point
-    /// data Normals, Quality, SurfaceVariation).
-    #[arg(short, long, value_name = "FILE")]
+    /// Output file (its help lists the point formats the library's table writes).
+    #[arg(short, long, value_name = "FILE", help = formats::normals_output_help())]
     pub output: PathBuf,
     /// Fit a jet of this degree (1 to 4) in the PCA frame and take its normal: more accurate
     /// on curved surfaces than plain PCA.
@@ -34,13 +34,19 @@ pub struct NormalsArgs {
 
 pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
     let out = &args.output;
-    let ext = output::extension(out);
-    if !["xyz", "txt", "csv", "ply", "vtp"].contains(&ext.as_str()) {
-        return Err(Failure::file(
-            out,
-            format!("cannot write `.{ext}` normals; curvkit writes .xyz, .txt, .csv, .ply, .vtp"),
-        ));
-    }
+    let write = curvkit::io::format_for(out)
+        .ok()
+        .and_then(|f| f.writers.points)
+        .ok_or_else(|| {
+            Failure::file(
+                out,
+                format!(
+                    "cannot write `.{}` normals; curvkit writes {}",
+                    curvkit::io::extension(out),
+                    formats::list(formats::points_writable)
+                ),
+            )
+        })?;
     let hood = args.point_cloud.neighbourhood()?;
     let progress = BarProgress::new(!quiet);
     let start = Instant::now();
@@ -63,34 +69,18 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
         values: est.surface_variation.clone(),
     };
     progress.spinner("writing");
-    if ext == "vtp" {
-        // The field's curvature columns stay zero and are not written.
-        let n = points.len();
-        let mut field = CurvatureField::with_capacity(cloud.dimension(), n, "point-cloud/normals");
-        field.positions = points;
-        field.normals = est.normals.clone();
-        field.mean = vec![0.0; n];
-        field.gaussian = vec![0.0; n];
-        field.principal_first = vec![0.0; n];
-        field.principal_second = vec![0.0; n];
-        field.quality = est.quality.clone();
-        field.extra.push(variation);
-        curvkit::io::vtk::write_normals_poly_data(out, &field, &args.vtk.options())
-            .for_file(out)?;
-    } else {
-        // Flagged points keep the estimator's `0 0 0` normal: it marks "unknown" rather than
-        // inventing a direction, and the point-cloud readers treat any zero normal as a file
-        // without normals (see `curvkit::io::point_formats`), so `curvkit curvature` on this
-        // output recomputes them all instead of failing.
-        write_point_cloud(
-            out,
-            &points,
-            Some(&est.normals),
-            std::slice::from_ref(&variation),
-            cloud.dimension(),
-        )
-        .for_file(out)?;
-    }
+    // Flagged points keep the estimator's `0 0 0` normal: it marks "unknown" rather than
+    // inventing a direction, and the point-cloud readers treat any zero normal as a file without
+    // normals (see `curvkit::io::point_formats`), so `curvkit curvature` on this output
+    // recomputes them all instead of failing.
+    let oriented = OrientedPoints {
+        points: &points,
+        normals: Some(&est.normals),
+        quality: Some(&est.quality),
+        fields: std::slice::from_ref(&variation),
+        dimension: cloud.dimension(),
+    };
+    write(out, &oriented, &args.vtk.options()).for_file(out)?;
     curvkit::Progress::finish(&progress);
     if !quiet {
         let flagged = est.quality.iter().filter(|q| !q.is_good()).count();

@@ -8,7 +8,7 @@ use curvkit::convert::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
     sparse_grid_from_curve, sparse_grid_from_shape,
 };
-use curvkit::io::{npy, vtk};
+use curvkit::io::{LevelSetGrid, LevelSetWriteOptions, write_level_set};
 use curvkit::shapes::{
     Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
 };
@@ -17,7 +17,8 @@ use curvkit::{Vec2, Vec3};
 
 use super::{parse_vec2, parse_vec3};
 use crate::failure::{Failure, ForFile};
-use crate::output::{VtkArgs, extension};
+use crate::formats;
+use crate::output::VtkArgs;
 use crate::summary::short;
 
 /// Name of the level-set array in the files `curvkit shape` writes.
@@ -35,8 +36,8 @@ pub struct GridArgs {
     /// Grid spacing Δx, world units (the same on every axis).
     #[arg(long, value_name = "DX", allow_negative_numbers = true)]
     pub spacing: f64,
-    /// Output file: `.vti` (VTK ImageData, array `phi`) or `.npy` (NumPy, axis 0 = x, C order).
-    #[arg(short, long, value_name = "FILE")]
+    /// Output file (its help lists the level-set formats the library's table writes).
+    #[arg(short, long, value_name = "FILE", help = formats::shape_output_help(ARRAY_NAME))]
     pub output: PathBuf,
     /// Narrow-band half-width in voxels: points within BAND·Δx of the surface hold the signed
     /// distance, the others ±BAND·Δx (what a narrow-band level set stores outside its band).
@@ -152,13 +153,29 @@ fn check_grid_args(grid: &GridArgs) -> Result<(), Failure> {
             grid.spacing
         )));
     }
-    match extension(&grid.output).as_str() {
-        "vti" | "npy" => Ok(()),
-        other => Err(Failure::file(
-            &grid.output,
-            format!("cannot write `.{other}` level sets; use .vti or .npy"),
-        )),
+    let writable =
+        curvkit::io::format_for(&grid.output).is_ok_and(|f| f.writers.level_set.is_some());
+    if writable {
+        return Ok(());
     }
+    Err(Failure::file(
+        &grid.output,
+        format!(
+            "cannot write `.{}` level sets; use {}",
+            curvkit::io::extension(&grid.output),
+            formats::list(formats::level_set_writable)
+        ),
+    ))
+}
+
+/// Writes `dense` to the grid's output, in the format its extension names (checked by
+/// [`check_grid_args`]).
+fn write_grid(dense: LevelSetGrid, grid: &GridArgs) -> Result<(), Failure> {
+    let options = LevelSetWriteOptions {
+        array: ARRAY_NAME.into(),
+        vtk: grid.vtk.options(),
+    };
+    write_level_set(&grid.output, &dense, &options).for_file(&grid.output)
 }
 
 fn params(grid: &GridArgs) -> ShapeGridParams {
@@ -247,22 +264,7 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
     let dense = grid3(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
-    let path = &grid.output;
-    if extension(path) == "npy" {
-        // C order with axis 0 = x: index (i, j, k) at k + nz·(j + ny·i).
-        let [nx, ny, nz] = dims;
-        let v = dense.values();
-        let mut c_order = Vec::with_capacity(v.len());
-        for i in 0..nx {
-            for j in 0..ny {
-                c_order.extend((0..nz).map(|k| v[i + nx * (j + ny * k)]));
-            }
-        }
-        npy::write_npy(path, &[nx, ny, nz], &c_order).for_file(path)?;
-    } else {
-        let image = vtk::ImageData::from_dense_grid3(&dense, ARRAY_NAME);
-        vtk::write_image_data(path, &image, &grid.vtk.options()).for_file(path)?;
-    }
+    write_grid(LevelSetGrid::D3(dense), grid)?;
     Ok(format!(
         "{}×{}×{} points from ({}, {}, {})",
         dims[0],
@@ -280,18 +282,7 @@ fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
     let dense = grid2(shape, grid).map_err(|e| generation_failure(&grid.output, e))?;
     let dims = dense.dims();
     let origin = dense.origin();
-    let path = &grid.output;
-    if extension(path) == "npy" {
-        let [nx, ny] = dims;
-        let v = dense.values();
-        let c_order: Vec<f64> = (0..nx)
-            .flat_map(|i| (0..ny).map(move |j| v[i + nx * j]))
-            .collect();
-        npy::write_npy(path, &[nx, ny], &c_order).for_file(path)?;
-    } else {
-        let image = vtk::ImageData::from_dense_grid2(&dense, ARRAY_NAME);
-        vtk::write_image_data(path, &image, &grid.vtk.options()).for_file(path)?;
-    }
+    write_grid(LevelSetGrid::D2(dense), grid)?;
     Ok(format!(
         "{}×{} points from ({}, {})",
         dims[0],

@@ -1,4 +1,5 @@
-//! Mesh formats by file extension: PLY, OBJ, STL, OFF, read into one [`MeshData`].
+//! Mesh formats: PLY, OBJ, STL, OFF, read into one [`MeshData`]; [`read_mesh`] dispatches on
+//! the file extension.
 //!
 //! The format modules ([`ply`](super::ply), [`obj`](super::obj), [`stl`](super::stl),
 //! [`off`](super::off)) document what each reader keeps. Polygons are fan-triangulated by every
@@ -7,8 +8,9 @@
 use std::path::Path;
 
 use crate::surface::mesh::TriMesh;
-use crate::{Error, Result, ScalarField, Vec3};
+use crate::{Result, ScalarField, Vec3};
 
+use super::formats::{format_for, not_a};
 use super::stl::WeldTolerance;
 
 /// Vertices, triangles and what else a mesh file carried.
@@ -34,76 +36,56 @@ impl MeshData {
     }
 }
 
-/// Mesh file formats curvkit reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MeshFormat {
-    Ply,
-    Obj,
-    Stl,
-    Off,
-}
-
-impl MeshFormat {
-    /// The format for a path's extension (case-insensitive), if it is a mesh format.
-    pub fn from_path(path: &Path) -> Option<MeshFormat> {
-        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-        Some(match ext.as_str() {
-            "ply" => MeshFormat::Ply,
-            "obj" => MeshFormat::Obj,
-            "stl" => MeshFormat::Stl,
-            "off" => MeshFormat::Off,
-            _ => return None,
-        })
+/// Reads a mesh file, choosing the reader by extension through
+/// [`FORMATS`](super::formats::FORMATS) (`.ply`, `.obj`, `.stl`, `.off`). STL corners are welded
+/// with `weld` (see [`WeldTolerance`]; ignored for the other formats).
+pub fn read_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
+    match format_for(path)?.reader.and_then(|r| r.mesh()) {
+        Some(read) => read(path, weld),
+        None => Err(not_a(path, "mesh", |f| {
+            f.reader.and_then(|r| r.mesh()).is_some()
+        })),
     }
 }
 
-/// Reads a mesh file, choosing the reader by extension (`.ply`, `.obj`, `.stl`, `.off`). STL
-/// corners are welded with `weld` (see [`WeldTolerance`]; ignored for the other formats).
-pub fn read_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
-    let format = MeshFormat::from_path(path).ok_or_else(|| {
-        Error::Unsupported(format!(
-            "{}: not a mesh file extension (expected .ply, .obj, .stl or .off)",
-            path.display()
-        ))
-    })?;
-    Ok(match format {
-        MeshFormat::Ply => {
-            let d = super::ply::read_ply(path)?;
-            MeshData {
-                positions: d.positions,
-                faces: d.faces,
-                normals: d.normals,
-                vertex_properties: d.vertex_properties,
-                triangulated_polygons: d.triangulated_polygons,
-                stl_corners: 0,
-            }
-        }
-        MeshFormat::Obj => {
-            let d = super::obj::read_obj(path)?;
-            MeshData {
-                positions: d.positions,
-                faces: d.faces,
-                triangulated_polygons: d.triangulated_polygons,
-                ..MeshData::default()
-            }
-        }
-        MeshFormat::Off => {
-            let d = super::off::read_off(path)?;
-            MeshData {
-                positions: d.positions,
-                faces: d.faces,
-                triangulated_polygons: d.triangulated_polygons,
-                ..MeshData::default()
-            }
-        }
-        MeshFormat::Stl => {
-            let d = super::stl::read_stl(path, weld)?;
-            MeshData {
-                positions: d.positions,
-                faces: d.faces,
-                stl_corners: d.corners,
-                ..MeshData::default()
-            }
-        }
+pub(super) fn read_ply_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
+    let d = super::ply::read_ply(path)?;
+    Ok(MeshData {
+        positions: d.positions,
+        faces: d.faces,
+        normals: d.normals,
+        vertex_properties: d.vertex_properties,
+        triangulated_polygons: d.triangulated_polygons,
+        stl_corners: 0,
+    })
+}
+
+pub(super) fn read_obj_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
+    let d = super::obj::read_obj(path)?;
+    Ok(MeshData {
+        positions: d.positions,
+        faces: d.faces,
+        triangulated_polygons: d.triangulated_polygons,
+        ..MeshData::default()
+    })
+}
+
+pub(super) fn read_off_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
+    let d = super::off::read_off(path)?;
+    Ok(MeshData {
+        positions: d.positions,
+        faces: d.faces,
+        triangulated_polygons: d.triangulated_polygons,
+        ..MeshData::default()
+    })
+}
+
+pub(super) fn read_stl_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
+    let d = super::stl::read_stl(path, weld)?;
+    Ok(MeshData {
+        positions: d.positions,
+        faces: d.faces,
+        stl_corners: d.corners,
+        ..MeshData::default()
     })
 }

@@ -1,5 +1,10 @@
 //! File formats. Nothing outside this module knows about files.
+//!
+//! Which extension means which format, and what each format reads and writes, is the one table
+//! [`FORMATS`]; look a path up with [`format_for`].
 
+pub mod formats;
+pub mod level_set_formats;
 pub mod mesh_formats;
 pub mod npy;
 pub mod obj;
@@ -9,3 +14,11 @@ pub mod point_formats;
 pub mod stl;
 mod text;
 pub mod vtk;
+
+pub use formats::{
+    FORMATS, Format, Reader, Representation, UnknownFormat, Writers, extension, extension_list,
+    extensions, format_for,
+};
+pub use level_set_formats::{
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_level_set, write_level_set,
+};

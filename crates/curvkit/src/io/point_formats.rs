@@ -1,5 +1,6 @@
 //! Point-cloud formats: XYZ, CSV and PTS text here, PLY vertices through [`crate::io::ply`].
-//! [`read_point_cloud`] and [`write_point_cloud`] dispatch on the file extension.
+//! [`read_point_cloud`] and [`write_point_cloud`] dispatch on the file extension through
+//! [`FORMATS`](super::formats::FORMATS).
 //!
 //! One reader serves all three, because in practice they are the same thing: one point per line,
 //! `x y z [nx ny nz] [extra columns]`, separated by whitespace or commas.
@@ -27,8 +28,10 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
+use super::formats::format_for;
+use super::vtk::VtkWriteOptions;
 use crate::surface::point_cloud::PointCloud;
-use crate::{Error, Result, Vec3};
+use crate::{CurvatureField, Error, Quality, Result, ScalarField, Vec3};
 
 /// The text dialect, which only changes how header-less columns are named.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,17 +42,6 @@ pub enum TextFormat {
 }
 
 impl TextFormat {
-    /// The dialect of a file name's extension (`.xyz`, `.txt`, `.asc`, `.csv`, `.pts`).
-    pub fn from_path(path: &Path) -> Option<TextFormat> {
-        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
-        match ext.as_str() {
-            "xyz" | "txt" | "asc" | "xyzn" => Some(TextFormat::Xyz),
-            "csv" => Some(TextFormat::Csv),
-            "pts" => Some(TextFormat::Pts),
-            _ => None,
-        }
-    }
-
     fn name(self) -> &'static str {
         match self {
             TextFormat::Xyz => "xyz",
@@ -59,18 +51,21 @@ impl TextFormat {
     }
 }
 
-/// Reads a point cloud by extension: `.ply` (vertices with optional `nx ny nz` and every other
-/// scalar vertex property as an extra field; faces, if any, are ignored), otherwise text
-/// (`.xyz`, `.txt`, `.asc`, `.csv`, `.pts`, and XYZ for an unknown extension).
+/// Reads a point cloud, choosing the reader by extension through
+/// [`FORMATS`](super::formats::FORMATS): `.ply` (vertices with optional `nx ny nz` and every
+/// other scalar vertex property as an extra field; faces, if any, are ignored), the text
+/// dialects (`.xyz`, `.csv`, `.pts` and their aliases), and XYZ text for any other extension, so
+/// that a cloud under an unusual name still reads.
 pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
     let path = path.as_ref();
-    let is_ply = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
-    if !is_ply {
-        return read_points_text(path);
+    let reader = format_for(path).ok().and_then(|f| f.reader);
+    match reader.and_then(|r| r.points()) {
+        Some(read) => read(path),
+        None => read_points_text(path, TextFormat::Xyz),
     }
+}
+
+pub(super) fn read_ply_points(path: &Path) -> Result<PointCloud> {
     let ply = crate::io::ply::read_ply(path)?;
     if ply.positions.is_empty() {
         return Err(Error::Empty(format!(
@@ -89,38 +84,136 @@ pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
     Ok(cloud)
 }
 
-/// Writes points with optional normals and extra fields by extension: `.ply` (binary little
-/// endian, normals as `nx ny nz`, fields as double properties), otherwise text (see
-/// [`write_points_text`]; extra fields are not written to text).
+pub(super) fn read_xyz_points(path: &Path) -> Result<PointCloud> {
+    read_points_text(path, TextFormat::Xyz)
+}
+
+pub(super) fn read_csv_points(path: &Path) -> Result<PointCloud> {
+    read_points_text(path, TextFormat::Csv)
+}
+
+pub(super) fn read_pts_points(path: &Path) -> Result<PointCloud> {
+    read_points_text(path, TextFormat::Pts)
+}
+
+/// Points with their normals and no curvature, as a point-cloud writer of
+/// [`FORMATS`](super::formats::FORMATS) takes them.
+#[derive(Debug, Clone, Copy)]
+pub struct OrientedPoints<'a> {
+    pub points: &'a [Vec3],
+    /// One per point; `0 0 0` marks a point whose normal is unknown (see the module docs).
+    pub normals: Option<&'a [Vec3]>,
+    /// One per point, written where the format has room for it (`.vtp`).
+    pub quality: Option<&'a [Quality]>,
+    /// Per-point fields, written where the format has room for them (`.ply`, `.vtp`).
+    pub fields: &'a [ScalarField],
+    /// 2 or 3; text formats write only the first two coordinates of a 2D cloud.
+    pub dimension: u8,
+}
+
+/// Writes points with optional normals and extra fields, choosing the writer by extension
+/// through [`FORMATS`](super::formats::FORMATS): `.ply` (binary little endian, normals as
+/// `nx ny nz`, fields as double properties), `.vtp` (normals required), `.xyz`/`.csv` text (see
+/// [`write_points_text`]; extra fields are not written to text), and XYZ text for any other
+/// extension, as [`read_point_cloud`] reads it.
 pub fn write_point_cloud(
     path: impl AsRef<Path>,
     points: &[Vec3],
     normals: Option<&[Vec3]>,
-    fields: &[crate::ScalarField],
+    fields: &[ScalarField],
     dimension: u8,
 ) -> Result<()> {
     let path = path.as_ref();
-    let is_ply = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
-    if !is_ply {
-        return write_points_text(path, points, normals, dimension);
+    let cloud = OrientedPoints {
+        points,
+        normals,
+        quality: None,
+        fields,
+        dimension,
+    };
+    match format_for(path).ok().and_then(|f| f.writers.points) {
+        Some(write) => write(path, &cloud, &VtkWriteOptions::default()),
+        None => write_points_text(path, TextFormat::Xyz, points, normals, dimension),
     }
+}
+
+pub(super) fn write_ply_points(
+    path: &Path,
+    cloud: &OrientedPoints<'_>,
+    _: &VtkWriteOptions,
+) -> Result<()> {
     let data = crate::io::ply::PlyData {
-        positions: points.to_vec(),
-        normals: normals.map(<[Vec3]>::to_vec),
+        positions: cloud.points.to_vec(),
+        normals: cloud.normals.map(<[Vec3]>::to_vec),
         faces: Vec::new(),
-        vertex_properties: fields.to_vec(),
+        vertex_properties: cloud.fields.to_vec(),
         triangulated_polygons: 0,
     };
     crate::io::ply::write_ply(path, &data, crate::io::ply::PlyFormat::BinaryLittleEndian)
 }
 
-/// Reads a point cloud from a text file; the dialect follows the extension (XYZ when unknown).
-pub fn read_points_text(path: impl AsRef<Path>) -> Result<PointCloud> {
+pub(super) fn write_xyz_points(
+    path: &Path,
+    cloud: &OrientedPoints<'_>,
+    _: &VtkWriteOptions,
+) -> Result<()> {
+    write_points_text(
+        path,
+        TextFormat::Xyz,
+        cloud.points,
+        cloud.normals,
+        cloud.dimension,
+    )
+}
+
+pub(super) fn write_csv_points(
+    path: &Path,
+    cloud: &OrientedPoints<'_>,
+    _: &VtkWriteOptions,
+) -> Result<()> {
+    write_points_text(
+        path,
+        TextFormat::Csv,
+        cloud.points,
+        cloud.normals,
+        cloud.dimension,
+    )
+}
+
+/// A `.vtp` of normals, Quality and the fields, without curvature arrays (see
+/// [`write_normals_poly_data`](super::vtk::write_normals_poly_data)). Normals are required:
+/// the file exists to show them. Quality defaults to good for every point.
+pub(super) fn write_vtp_points(
+    path: &Path,
+    cloud: &OrientedPoints<'_>,
+    options: &VtkWriteOptions,
+) -> Result<()> {
+    let normals = cloud.normals.ok_or_else(|| {
+        Error::InvalidInput(format!(
+            "{}: a .vtp point cloud is written to show its normals, and none were given",
+            path.display()
+        ))
+    })?;
+    let n = cloud.points.len();
+    // The curvature columns stay zero; the normals-only writer leaves them out.
+    let mut field = CurvatureField::with_capacity(cloud.dimension, n, "point-cloud/normals");
+    field.positions = cloud.points.to_vec();
+    field.normals = normals.to_vec();
+    field.mean = vec![0.0; n];
+    field.gaussian = vec![0.0; n];
+    field.principal_first = vec![0.0; n];
+    field.principal_second = vec![0.0; n];
+    field.quality = match cloud.quality {
+        Some(q) => q.to_vec(),
+        None => vec![Quality::default(); n],
+    };
+    field.extra = cloud.fields.to_vec();
+    crate::io::vtk::write_normals_poly_data(path, &field, options)
+}
+
+/// Reads a point cloud from a text file in the given dialect, whatever its extension.
+pub fn read_points_text(path: impl AsRef<Path>, format: TextFormat) -> Result<PointCloud> {
     let path = path.as_ref();
-    let format = TextFormat::from_path(path).unwrap_or(TextFormat::Xyz);
     let file = File::open(path).map_err(|e| Error::io(path, e))?;
     parse_points_text(BufReader::new(file), format)
 }
@@ -351,10 +444,12 @@ fn positional_roles(columns: usize, format: TextFormat) -> std::result::Result<L
 }
 
 /// Writes points with optional normals as text: `x y z [nx ny nz]` (`x y [nx ny]` in 2D), one
-/// point per line. CSV (by extension) gets a header line and commas, XYZ a `#` comment header.
-/// Values are written with 17 significant digits, so they read back exactly.
+/// point per line, in the given dialect whatever the extension: CSV gets a header line and
+/// commas, XYZ (and PTS) a `#` comment header. Values are written with 17 significant digits, so
+/// they read back exactly.
 pub fn write_points_text(
     path: impl AsRef<Path>,
+    format: TextFormat,
     points: &[Vec3],
     normals: Option<&[Vec3]>,
     dimension: u8,
@@ -369,7 +464,7 @@ pub fn write_points_text(
             )));
         }
     }
-    let csv = TextFormat::from_path(path) == Some(TextFormat::Csv);
+    let csv = format == TextFormat::Csv;
     let sep = if csv { "," } else { " " };
     let d = if dimension == 2 { 2 } else { 3 };
     let mut names: Vec<&str> = ["x", "y", "z"][..d].to_vec();

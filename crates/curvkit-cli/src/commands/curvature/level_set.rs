@@ -6,8 +6,8 @@ use clap::{Args, ValueEnum};
 use curvkit::curvature::level_set::{
     LevelSetMethod, LevelSetParams, curvature_2d_with_progress, curvature_3d_with_progress,
 };
-use curvkit::io::{npy, vtk};
-use curvkit::surface::level_set::{DenseGrid2, DenseGrid3};
+use curvkit::io::npy::AxisOrder;
+use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
 use curvkit::{Progress, Vec3};
 
 use super::{CurvatureArgs, Method, Outcome};
@@ -15,13 +15,6 @@ use crate::commands::parse_vec3;
 use crate::failure::{Failure, ForFile};
 use crate::progress::BarProgress;
 use crate::summary::short;
-
-/// File formats of level-set grids.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GridFormat {
-    Vti,
-    Npy,
-}
 
 /// Axis order of `.npy` arrays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
@@ -66,64 +59,42 @@ pub struct LevelSetArgs {
     pub no_offset_correction: bool,
 }
 
-enum Grid {
-    D3(DenseGrid3),
-    D2(DenseGrid2),
-}
-
-fn read(args: &CurvatureArgs, format: GridFormat) -> Result<Grid, Failure> {
+/// Reads the grid through the library. A bad `--npy-spacing` is bad usage (exit 2), reported
+/// in the option's terms; everything else is a problem with the file.
+fn read(args: &CurvatureArgs) -> Result<LevelSetGrid, Failure> {
     let path = &args.input;
     let ls = &args.level_set;
-    match format {
-        GridFormat::Vti => {
-            let image = vtk::read_image_data(path).for_file(path)?;
-            if image.dims()[2] == 1 {
-                image
-                    .to_dense_grid2(ls.array.as_deref())
-                    .map(Grid::D2)
-                    .for_file(path)
-            } else {
-                image
-                    .to_dense_grid3(ls.array.as_deref())
-                    .map(Grid::D3)
-                    .for_file(path)
-            }
-        }
-        GridFormat::Npy => {
-            let spacing = ls.npy_spacing.ok_or_else(|| {
-                Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)")
-            })?;
-            if !(spacing.is_finite() && spacing > 0.0) {
-                return Err(Failure::usage(format!(
-                    "--npy-spacing must be a positive number, got {spacing}"
-                )));
-            }
-            let origin = ls.npy_origin.unwrap_or_else(Vec3::zeros);
-            let axes = match ls.npy_axes {
-                NpyAxes::Xyz => npy::AxisOrder::Xyz,
-                NpyAxes::Zyx => npy::AxisOrder::Zyx,
-            };
-            let array = npy::read_npy(path).for_file(path)?;
-            if array.shape.len() == 2 {
-                array
-                    .to_dense_grid2(origin.xy(), spacing, axes)
-                    .map(Grid::D2)
-                    .for_file(path)
-            } else {
-                array
-                    .to_dense_grid3(origin, spacing, axes)
-                    .map(Grid::D3)
-                    .for_file(path)
-            }
-        }
-    }
+    let options = LevelSetReadOptions {
+        array: ls.array.clone(),
+        npy_origin: ls.npy_origin.unwrap_or_else(Vec3::zeros),
+        npy_spacing: ls.npy_spacing,
+        npy_axes: match ls.npy_axes {
+            NpyAxes::Xyz => AxisOrder::Xyz,
+            NpyAxes::Zyx => AxisOrder::Zyx,
+        },
+    };
+    read_level_set(path, &options).map_err(|e| match (e, ls.npy_spacing) {
+        (
+            curvkit::Error::InvalidParameter {
+                name: "npy_spacing",
+                ..
+            },
+            None,
+        ) => Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)"),
+        (
+            curvkit::Error::InvalidParameter {
+                name: "npy_spacing",
+                ..
+            },
+            Some(spacing),
+        ) => Failure::usage(format!(
+            "--npy-spacing must be a positive number, got {spacing}"
+        )),
+        (other, _) => Failure::file(path, other),
+    })
 }
 
-pub fn run(
-    args: &CurvatureArgs,
-    format: GridFormat,
-    progress: &BarProgress,
-) -> Result<Outcome, Failure> {
+pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
     let method = match args.method.unwrap_or_default() {
         Method::General => LevelSetMethod::General,
         Method::ShapeOperator => LevelSetMethod::ShapeOperator,
@@ -143,13 +114,13 @@ pub fn run(
     };
     let start = Instant::now();
     progress.spinner("reading");
-    let grid = read(args, format)?;
+    let grid = read(args)?;
     progress.finish();
     let read_time = start.elapsed();
     let start = Instant::now();
     let path = &args.input;
     let (field, input) = match &grid {
-        Grid::D3(g) => {
+        LevelSetGrid::D3(g) => {
             let [nx, ny, nz] = g.dims();
             let field = curvature_3d_with_progress(g, &params, progress).for_file(path)?;
             (
@@ -161,7 +132,7 @@ pub fn run(
                 ),
             )
         }
-        Grid::D2(g) => {
+        LevelSetGrid::D2(g) => {
             let [nx, ny] = g.dims();
             let field = curvature_2d_with_progress(g, &params, progress).for_file(path)?;
             (

@@ -7,7 +7,8 @@ use std::time::Instant;
 use clap::Args;
 use curvkit::Progress;
 use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
-use curvkit::io::mesh_formats::{MeshFormat, read_mesh};
+use curvkit::io::Format;
+use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::stl::WeldTolerance;
 use curvkit::surface::mesh::TriMesh;
 
@@ -60,7 +61,7 @@ enum Estimator {
 
 pub fn run(
     args: &CurvatureArgs,
-    format: MeshFormat,
+    format: &Format,
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
     let estimator = match args.method {
@@ -122,15 +123,10 @@ pub fn run(
     };
     let estimate_time = start.elapsed();
     let r = mesh.report();
-    let format_name = match format {
-        MeshFormat::Ply => "PLY",
-        MeshFormat::Obj => "OBJ",
-        MeshFormat::Stl => "STL",
-        MeshFormat::Off => "OFF",
-    };
     let mut input = format!(
-        "{} ({format_name} mesh: {} vertices, {} triangles",
+        "{} ({} mesh: {} vertices, {} triangles",
         path.display(),
+        format.name,
         r.vertices,
         r.faces
     );

@@ -1,10 +1,11 @@
 //! `curvkit curvature`: curvature of a surface file, written as a VTK PolyData file.
 //!
-//! The input's representation follows its extension ([`InputKind::detect`]); each
-//! representation has its own module (an "arm") that reads the file and runs its estimator,
-//! returning an [`Outcome`]. Writing and the summary are shared. To add a representation: add a
-//! variant to [`InputKind`] with its extensions, a module with a `run` returning [`Outcome`], a
-//! match arm in [`run`], and its options as a flattened `Args` struct in [`CurvatureArgs`].
+//! The input's representation follows its extension in the library's format table
+//! ([`InputKind::detect`]); each representation has its own module (an "arm") that reads the
+//! file and runs its estimator, returning an [`Outcome`]. Writing and the summary are shared. To
+//! add a representation: add a variant to [`InputKind`] for its [`Representation`], a module
+//! with a `run` returning [`Outcome`], a match arm in [`run`], and its options as a flattened
+//! `Args` struct in [`CurvatureArgs`].
 
 mod level_set;
 mod mesh;
@@ -14,24 +15,22 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use clap::{Args, Command, ValueEnum};
+use curvkit::io::{Format, Representation};
 use curvkit::{CurvatureField, Progress};
 
 use crate::failure::Failure;
+use crate::formats;
 use crate::output::{self, VtkArgs};
 use crate::progress::BarProgress;
 use crate::summary::Summary;
 
 #[derive(Debug, Args)]
 pub struct CurvatureArgs {
-    /// Input surface: a level-set grid (.vti VTK ImageData, .npy NumPy array), a triangle
-    /// mesh (.ply, .obj, .stl, .off) or a point cloud (.xyz, .txt, .asc, .csv, .pts text; .ply
-    /// vertices with --points).
-    #[arg(value_name = "INPUT")]
+    /// Input surface (its help lists the readable formats of the library's table).
+    #[arg(value_name = "INPUT", help = formats::curvature_input_help())]
     pub input: PathBuf,
-    /// Output file (.vtp VTK PolyData: one point per surface sample with every curvature field
-    /// as point data, and the triangles for mesh input; or .ply: vertices with the curvature
-    /// fields as vertex properties, and the triangles for mesh input).
-    #[arg(short, long, value_name = "FILE")]
+    /// Output file (its help lists the curvature formats of the library's table).
+    #[arg(short, long, value_name = "FILE", help = formats::curvature_output_help())]
     pub output: PathBuf,
     /// Curvature estimator [default: general for level sets, operators for meshes].
     #[arg(long, value_enum, value_name = "METHOD")]
@@ -71,33 +70,46 @@ pub enum Method {
 }
 
 /// The representations curvkit reads, by file extension.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy)]
 pub enum InputKind {
-    /// A level-set grid in the given format.
-    LevelSet(level_set::GridFormat),
+    /// A level-set grid.
+    LevelSet,
     /// A triangle mesh in the given format.
-    Mesh(curvkit::io::mesh_formats::MeshFormat),
+    Mesh(&'static Format),
     /// A point cloud (text formats, or PLY vertices with `--points`).
     PointCloud,
 }
 
-/// Every extension [`InputKind::detect`] knows, for messages.
-pub const INPUT_EXTENSIONS: &str =
-    ".vti, .npy, .ply, .obj, .stl, .off, .xyz, .txt, .asc, .csv, .pts";
-
 impl InputKind {
+    /// The representation of `path` as the library's format table says, PLY's chosen by
+    /// `--points`.
     pub fn detect(path: &Path, points: bool) -> Result<InputKind, Failure> {
-        match output::extension(path).as_str() {
-            "vti" => Ok(InputKind::LevelSet(level_set::GridFormat::Vti)),
-            "npy" => Ok(InputKind::LevelSet(level_set::GridFormat::Npy)),
-            "ply" if points => Ok(InputKind::PointCloud),
-            "ply" | "obj" | "stl" | "off" => curvkit::io::mesh_formats::MeshFormat::from_path(path)
-                .map(InputKind::Mesh)
-                .ok_or_else(|| Failure::file(path, "not a mesh file extension")),
-            ext if point_cloud::EXTENSIONS.contains(&ext) => Ok(InputKind::PointCloud),
-            other => Err(Failure::file(
+        let readable = || formats::list(formats::readable);
+        let format = curvkit::io::format_for(path).map_err(|unknown| {
+            Failure::file(
                 path,
-                format!("unknown input format `.{other}` (curvkit reads {INPUT_EXTENSIONS})"),
+                format!(
+                    "unknown input format `.{}` (curvkit reads {})",
+                    unknown.extension,
+                    readable()
+                ),
+            )
+        })?;
+        match format.representation() {
+            Some(Representation::LevelSet) => Ok(InputKind::LevelSet),
+            Some(Representation::MeshOrPoints) if points => Ok(InputKind::PointCloud),
+            Some(Representation::TriangleMesh | Representation::MeshOrPoints) => {
+                Ok(InputKind::Mesh(format))
+            }
+            Some(Representation::PointCloud) => Ok(InputKind::PointCloud),
+            None => Err(Failure::file(
+                path,
+                format!(
+                    "cannot read `.{}` ({}) files, curvkit only writes them (curvkit reads {})",
+                    curvkit::io::extension(path),
+                    format.name,
+                    readable()
+                ),
             )),
         }
     }
@@ -127,7 +139,7 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
         ),
     ];
     let (own, input) = match kind {
-        InputKind::LevelSet(_) => ("level-set", "a level-set grid"),
+        InputKind::LevelSet => ("level-set", "a level-set grid"),
         InputKind::Mesh(_) => ("mesh", "a triangle mesh"),
         InputKind::PointCloud => ("point-cloud", "a point cloud"),
     };
@@ -149,10 +161,10 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
 pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
     let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
     check_options_apply(args, kind)?;
-    output::field_format(&args.output)?;
+    output::field_writer(&args.output)?;
     let progress = BarProgress::new(!quiet);
     let outcome = match kind {
-        InputKind::LevelSet(format) => level_set::run(args, format, &progress)?,
+        InputKind::LevelSet => level_set::run(args, &progress)?,
         InputKind::Mesh(format) => mesh::run(args, format, &progress)?,
         InputKind::PointCloud => point_cloud::run(args, &progress)?,
     };

@@ -15,9 +15,6 @@ use crate::commands::parse_vec3;
 use crate::failure::{Failure, ForFile};
 use crate::progress::BarProgress;
 
-/// Extensions read as point clouds (`.ply` only with `--points`).
-pub const EXTENSIONS: [&str; 5] = ["xyz", "txt", "asc", "csv", "pts"];
-
 /// How normals get their sign.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum Orient {

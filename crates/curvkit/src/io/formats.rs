@@ -1,0 +1,400 @@
+//! The one table of file formats: which extensions curvkit knows, what each yields when read and
+//! what it can be written with, and the functions that do it.
+//!
+//! Every dispatch on a file name goes through [`format_for`] and [`FORMATS`] — the library's
+//! [`read_mesh`](super::mesh_formats::read_mesh),
+//! [`read_point_cloud`](super::point_formats::read_point_cloud),
+//! [`read_level_set`](super::level_set_formats::read_level_set) and writers as much as the
+//! command line's detection, help texts and messages — so that an extension added here is
+//! accepted, listed and described everywhere at once, and no two lists can disagree.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use super::level_set_formats::{
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_npy_grid, read_vti_grid,
+    write_npy_grid, write_vti_grid,
+};
+use super::mesh_formats::{MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh};
+use super::point_formats::{
+    OrientedPoints, read_csv_points, read_ply_points, read_pts_points, read_xyz_points,
+    write_csv_points, write_ply_points, write_vtp_points, write_xyz_points,
+};
+use super::stl::WeldTolerance;
+use super::vtk::{VtkWriteOptions, write_poly_data};
+use crate::surface::point_cloud::PointCloud;
+use crate::{CurvatureField, Error, Result};
+
+/// Reads a point cloud.
+pub type PointCloudReader = fn(&Path) -> Result<PointCloud>;
+/// Reads a triangle mesh; STL corners are welded with the tolerance, the others ignore it.
+pub type MeshReader = fn(&Path, WeldTolerance) -> Result<MeshData>;
+/// Reads a level-set grid, 2D or 3D as the file says.
+pub type LevelSetReader = fn(&Path, &LevelSetReadOptions) -> Result<LevelSetGrid>;
+/// Writes a curvature field: one point per sample, and the triangles when the samples are mesh
+/// vertices. The VTK options apply to VTK files only.
+pub type FieldWriter =
+    fn(&Path, &CurvatureField, Option<&[[u32; 3]]>, &VtkWriteOptions) -> Result<()>;
+/// Writes a point cloud with normals and no curvature. The VTK options apply to VTK files only.
+pub type PointsWriter = fn(&Path, &OrientedPoints<'_>, &VtkWriteOptions) -> Result<()>;
+/// Writes a level-set grid.
+pub type LevelSetWriter = fn(&Path, &LevelSetGrid, &LevelSetWriteOptions) -> Result<()>;
+
+/// What a file of a format holds once read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Representation {
+    /// Points, optionally with normals and per-point fields.
+    PointCloud,
+    /// Vertices and triangles.
+    TriangleMesh,
+    /// Either, at the caller's choice: a PLY file holds vertices and, optionally, faces, and only
+    /// the caller knows whether the faces mean a surface or the vertices are scan points.
+    MeshOrPoints,
+    /// Values on a uniform grid, 2D or 3D as the file says.
+    LevelSet,
+}
+
+/// How a format is read; the variant is the representation it yields.
+#[derive(Debug, Clone, Copy)]
+pub enum Reader {
+    PointCloud(PointCloudReader),
+    Mesh(MeshReader),
+    /// Both readers of a file that may be taken as a mesh or as points.
+    MeshOrPoints {
+        mesh: MeshReader,
+        points: PointCloudReader,
+    },
+    LevelSet(LevelSetReader),
+}
+
+impl Reader {
+    /// The representation this reader yields.
+    pub fn representation(&self) -> Representation {
+        match self {
+            Reader::PointCloud(_) => Representation::PointCloud,
+            Reader::Mesh(_) => Representation::TriangleMesh,
+            Reader::MeshOrPoints { .. } => Representation::MeshOrPoints,
+            Reader::LevelSet(_) => Representation::LevelSet,
+        }
+    }
+
+    /// The mesh reader, if the format can be read as a mesh.
+    pub fn mesh(&self) -> Option<MeshReader> {
+        match *self {
+            Reader::Mesh(read) | Reader::MeshOrPoints { mesh: read, .. } => Some(read),
+            _ => None,
+        }
+    }
+
+    /// The point-cloud reader, if the format can be read as points.
+    pub fn points(&self) -> Option<PointCloudReader> {
+        match *self {
+            Reader::PointCloud(read) | Reader::MeshOrPoints { points: read, .. } => Some(read),
+            _ => None,
+        }
+    }
+
+    /// The level-set reader, if the format holds a grid.
+    pub fn level_set(&self) -> Option<LevelSetReader> {
+        match *self {
+            Reader::LevelSet(read) => Some(read),
+            _ => None,
+        }
+    }
+}
+
+/// What a format can be written with: each kind of output it takes, by its writer.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Writers {
+    /// Curvature fields (every curvature array, and triangles for meshes).
+    pub field: Option<FieldWriter>,
+    /// Point clouds with normals only (what `curvkit normals` writes).
+    pub points: Option<PointsWriter>,
+    /// Level-set grids.
+    pub level_set: Option<LevelSetWriter>,
+}
+
+/// One file format: its extensions, what reading yields and what it can be written with.
+#[derive(Debug, Clone, Copy)]
+pub struct Format {
+    /// Short name, as in "PLY mesh".
+    pub name: &'static str,
+    /// Lower-case extensions without the dot; the first is the usual one.
+    pub extensions: &'static [&'static str],
+    /// What of the format is read (and written), for help texts: a phrase, no final stop.
+    pub description: &'static str,
+    /// How the format is read, or `None` for output-only formats.
+    pub reader: Option<Reader>,
+    /// What the format can be written with.
+    pub writers: Writers,
+}
+
+impl Format {
+    /// The representation the format yields when read, `None` for output-only formats.
+    pub fn representation(&self) -> Option<Representation> {
+        self.reader.as_ref().map(Reader::representation)
+    }
+}
+
+/// Every format curvkit reads or writes, in the order help texts list them.
+pub static FORMATS: &[Format] = &[
+    Format {
+        name: "VTK ImageData",
+        extensions: &["vti"],
+        description: "VTK XML ImageData as VTK and ParaView write it (ascii, base64 or appended \
+                      raw binary, optionally zlib-compressed); uniform spacing, no rotation; a \
+                      one-layer image is 2D",
+        reader: Some(Reader::LevelSet(read_vti_grid)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: Some(write_vti_grid),
+        },
+    },
+    Format {
+        name: "NumPy",
+        extensions: &["npy"],
+        description: "NumPy array, 2D or 3D, float or integer; it holds values only, so its \
+                      origin, spacing and axis order are given when reading",
+        reader: Some(Reader::LevelSet(read_npy_grid)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: Some(write_npy_grid),
+        },
+    },
+    Format {
+        name: "PLY",
+        extensions: &["ply"],
+        description: "PLY, ASCII or binary: faces (polygons fan-triangulated) or, as points, \
+                      the vertices with nx ny nz and their other properties",
+        reader: Some(Reader::MeshOrPoints {
+            mesh: read_ply_mesh,
+            points: read_ply_points,
+        }),
+        writers: Writers {
+            field: Some(write_ply_field),
+            points: Some(write_ply_points),
+            level_set: None,
+        },
+    },
+    Format {
+        name: "OBJ",
+        extensions: &["obj"],
+        description: "Wavefront OBJ vertices and faces (polygons fan-triangulated)",
+        reader: Some(Reader::Mesh(read_obj_mesh)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: None,
+        },
+    },
+    Format {
+        name: "STL",
+        extensions: &["stl"],
+        description: "STL, ASCII or binary; corners are welded into shared vertices",
+        reader: Some(Reader::Mesh(read_stl_mesh)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: None,
+        },
+    },
+    Format {
+        name: "OFF",
+        extensions: &["off"],
+        description: "Object File Format, ASCII (polygons fan-triangulated)",
+        reader: Some(Reader::Mesh(read_off_mesh)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: None,
+        },
+    },
+    Format {
+        name: "XYZ",
+        extensions: &["xyz", "txt", "asc", "xyzn"],
+        description: "XYZ text, one point per line: x y z [nx ny nz] [extra columns], comma or \
+                      whitespace separated, optional header line naming the columns; x y alone \
+                      is 2D",
+        reader: Some(Reader::PointCloud(read_xyz_points)),
+        writers: Writers {
+            field: None,
+            points: Some(write_xyz_points),
+            level_set: None,
+        },
+    },
+    Format {
+        name: "CSV",
+        extensions: &["csv"],
+        description: "comma-separated XYZ text, written with a header line",
+        reader: Some(Reader::PointCloud(read_csv_points)),
+        writers: Writers {
+            field: None,
+            points: Some(write_csv_points),
+            level_set: None,
+        },
+    },
+    Format {
+        name: "PTS",
+        extensions: &["pts"],
+        description: "Leica PTS text: a point count, then x y z intensity [r g b]",
+        reader: Some(Reader::PointCloud(read_pts_points)),
+        writers: Writers {
+            field: None,
+            points: None,
+            level_set: None,
+        },
+    },
+    Format {
+        name: "VTK PolyData",
+        extensions: &["vtp"],
+        description: "VTK XML PolyData for ParaView: one point per sample with every field as \
+                      point data, and the triangles of meshes",
+        reader: None,
+        writers: Writers {
+            field: Some(write_poly_data),
+            points: Some(write_vtp_points),
+            level_set: None,
+        },
+    },
+];
+
+fn write_ply_field(
+    path: &Path,
+    field: &CurvatureField,
+    triangles: Option<&[[u32; 3]]>,
+    _: &VtkWriteOptions,
+) -> Result<()> {
+    super::ply::write_ply(
+        path,
+        &super::ply::PlyData::from_field(field, triangles),
+        super::ply::PlyFormat::BinaryLittleEndian,
+    )
+}
+
+/// The lower-case extension of `path` without the dot, empty when it has none (or one that is
+/// not UTF-8, which no format uses): the one normalisation every lookup shares.
+pub fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// The format of `path` by its extension, case-insensitively.
+pub fn format_for(path: &Path) -> Result<&'static Format, UnknownFormat> {
+    let ext = extension(path);
+    FORMATS
+        .iter()
+        .find(|f| f.extensions.contains(&ext.as_str()))
+        .ok_or_else(|| UnknownFormat {
+            path: path.to_path_buf(),
+            extension: ext,
+        })
+}
+
+/// The extensions of the formats `keep` selects, in table order, for messages and help texts.
+pub fn extensions(keep: impl Fn(&Format) -> bool) -> Vec<&'static str> {
+    FORMATS
+        .iter()
+        .filter(|f| keep(f))
+        .flat_map(|f| f.extensions.iter().copied())
+        .collect()
+}
+
+/// Extensions as a message lists them: `.a, .b, .c`.
+pub fn extension_list(extensions: &[&str]) -> String {
+    extensions
+        .iter()
+        .map(|e| format!(".{e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A path whose extension is in no entry of [`FORMATS`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnknownFormat {
+    pub path: PathBuf,
+    /// The path's extension, lower-case, empty when it has none.
+    pub extension: String,
+}
+
+impl UnknownFormat {
+    /// Every extension of the table, which is what the path could have had.
+    pub fn supported(&self) -> Vec<&'static str> {
+        extensions(|_| true)
+    }
+}
+
+impl fmt::Display for UnknownFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: unknown file format `.{}` (curvkit knows {})",
+            self.path.display(),
+            self.extension,
+            extension_list(&self.supported())
+        )
+    }
+}
+
+impl std::error::Error for UnknownFormat {}
+
+impl From<UnknownFormat> for Error {
+    fn from(unknown: UnknownFormat) -> Error {
+        Error::Unsupported(unknown.to_string())
+    }
+}
+
+/// The error of a known format that `what` (a "mesh", "point cloud writer"...) does not apply
+/// to, naming the extensions that would have done.
+pub(super) fn not_a(path: &Path, what: &str, keep: impl Fn(&Format) -> bool) -> Error {
+    Error::Unsupported(format!(
+        "{}: not a {what} file extension (expected {})",
+        path.display(),
+        extension_list(&extensions(keep))
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extensions_are_lower_case_and_in_one_entry_each() {
+        let all = extensions(|_| true);
+        for (i, ext) in all.iter().enumerate() {
+            assert_eq!(*ext, ext.to_ascii_lowercase());
+            assert!(!all[i + 1..].contains(ext), "`.{ext}` in two entries");
+        }
+    }
+
+    #[test]
+    fn every_extension_finds_its_entry_in_any_case() {
+        for format in FORMATS {
+            assert!(format.reader.is_some() || format.writers.field.is_some());
+            for ext in format.extensions {
+                for name in [
+                    format!("a.{ext}"),
+                    format!("a.{}", ext.to_ascii_uppercase()),
+                ] {
+                    let found = format_for(Path::new(&name)).map(|f| f.name);
+                    assert_eq!(found, Ok(format.name), "{name}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_unknown_extension_lists_every_extension() {
+        let e = format_for(Path::new("in.dae")).unwrap_err();
+        assert_eq!(e.extension, "dae");
+        let message = e.to_string();
+        for ext in extensions(|_| true) {
+            assert!(message.contains(&format!(".{ext}")), "{message}");
+        }
+        assert!(matches!(Error::from(e), Error::Unsupported(_)));
+        assert_eq!(format_for(Path::new("noext")).unwrap_err().extension, "");
+    }
+}

@@ -1,0 +1,157 @@
+//! Level-set grid formats: VTK ImageData (`.vti`) and NumPy (`.npy`), read into and written
+//! from one [`LevelSetGrid`], 2D or 3D as the file says.
+//!
+//! A `.vti` file carries its geometry; a `.npy` array holds values only, so its origin, spacing
+//! and axis order come from [`LevelSetReadOptions`]. [`read_level_set`] and
+//! [`write_level_set`] dispatch on the extension through [`FORMATS`](super::formats::FORMATS).
+
+use std::path::Path;
+
+use super::formats::{format_for, not_a};
+use super::npy::{self, AxisOrder};
+use super::vtk::{self, VtkWriteOptions};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3};
+use crate::{Error, Result, Vec3};
+
+/// A level-set grid read from a file: the dimension is the file's, not the caller's choice.
+#[derive(Debug, Clone)]
+pub enum LevelSetGrid {
+    D2(DenseGrid2),
+    D3(DenseGrid3),
+}
+
+/// How to read a level-set file; each option applies to the formats its name says.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LevelSetReadOptions {
+    /// `.vti`: the point-data array holding φ (`None`: the active scalars, else the only scalar
+    /// array).
+    pub array: Option<String>,
+    /// `.npy`: world position of element `[0, 0, 0]` (only x and y for a 2D array).
+    pub npy_origin: Vec3,
+    /// `.npy`: grid spacing, world units, the same on every axis. Required, since the file has
+    /// no geometry; a missing or non-positive spacing is an [`Error::InvalidParameter`] named
+    /// `npy_spacing`.
+    pub npy_spacing: Option<f64>,
+    /// `.npy`: which array axis is x.
+    pub npy_axes: AxisOrder,
+}
+
+/// How to write a level-set file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelSetWriteOptions {
+    /// `.vti`: the name of the point-data array holding φ (`.npy` arrays have no name).
+    pub array: String,
+    /// `.vti`: how the array is stored.
+    pub vtk: VtkWriteOptions,
+}
+
+impl Default for LevelSetWriteOptions {
+    fn default() -> Self {
+        LevelSetWriteOptions {
+            array: "phi".into(),
+            vtk: VtkWriteOptions::default(),
+        }
+    }
+}
+
+/// Reads a level-set grid, choosing the reader by extension (`.vti`, `.npy`).
+pub fn read_level_set(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    match format_for(path)?.reader.and_then(|r| r.level_set()) {
+        Some(read) => read(path, options),
+        None => Err(not_a(path, "level-set", |f| {
+            f.reader.and_then(|r| r.level_set()).is_some()
+        })),
+    }
+}
+
+/// Writes a level-set grid, choosing the writer by extension (`.vti`, `.npy`).
+pub fn write_level_set(
+    path: &Path,
+    grid: &LevelSetGrid,
+    options: &LevelSetWriteOptions,
+) -> Result<()> {
+    match format_for(path)?.writers.level_set {
+        Some(write) => write(path, grid, options),
+        None => Err(not_a(path, "level-set", |f| f.writers.level_set.is_some())),
+    }
+}
+
+pub(super) fn read_vti_grid(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    let image = vtk::read_image_data(path)?;
+    let array = options.array.as_deref();
+    if image.dims()[2] == 1 {
+        image.to_dense_grid2(array).map(LevelSetGrid::D2)
+    } else {
+        image.to_dense_grid3(array).map(LevelSetGrid::D3)
+    }
+}
+
+/// Checks the options before the file is opened, so that a forgotten spacing is reported as
+/// such rather than after reading a large array.
+pub(super) fn read_npy_grid(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    let spacing = options.npy_spacing.ok_or_else(|| {
+        Error::parameter(
+            "npy_spacing",
+            "a .npy array holds values only: give its grid spacing (and usually its origin)",
+        )
+    })?;
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(Error::parameter(
+            "npy_spacing",
+            format!("must be a positive number, got {spacing}"),
+        ));
+    }
+    let array = npy::read_npy(path)?;
+    let (origin, axes) = (options.npy_origin, options.npy_axes);
+    if array.shape.len() == 2 {
+        array
+            .to_dense_grid2(origin.xy(), spacing, axes)
+            .map(LevelSetGrid::D2)
+    } else {
+        array
+            .to_dense_grid3(origin, spacing, axes)
+            .map(LevelSetGrid::D3)
+    }
+}
+
+pub(super) fn write_vti_grid(
+    path: &Path,
+    grid: &LevelSetGrid,
+    options: &LevelSetWriteOptions,
+) -> Result<()> {
+    let image = match grid {
+        LevelSetGrid::D2(g) => vtk::ImageData::from_dense_grid2(g, &options.array),
+        LevelSetGrid::D3(g) => vtk::ImageData::from_dense_grid3(g, &options.array),
+    };
+    vtk::write_image_data(path, &image, &options.vtk)
+}
+
+/// Writes C order with axis 0 = x (index `(i, j, k)` at `k + nz·(j + ny·i)`), the layout
+/// [`AxisOrder::Xyz`] reads back, from the grid's x-fastest values.
+pub(super) fn write_npy_grid(
+    path: &Path,
+    grid: &LevelSetGrid,
+    _: &LevelSetWriteOptions,
+) -> Result<()> {
+    match grid {
+        LevelSetGrid::D3(g) => {
+            let [nx, ny, nz] = g.dims();
+            let v = g.values();
+            let mut c_order = Vec::with_capacity(v.len());
+            for i in 0..nx {
+                for j in 0..ny {
+                    c_order.extend((0..nz).map(|k| v[i + nx * (j + ny * k)]));
+                }
+            }
+            npy::write_npy(path, &[nx, ny, nz], &c_order)
+        }
+        LevelSetGrid::D2(g) => {
+            let [nx, ny] = g.dims();
+            let v = g.values();
+            let c_order: Vec<f64> = (0..nx)
+                .flat_map(|i| (0..ny).map(move |j| v[i + nx * j]))
+                .collect();
+            npy::write_npy(path, &[nx, ny], &c_order)
+        }
+    }
+}
