@@ -533,3 +533,47 @@ fn circle_from_npy_and_array_choice() {
     assert!(worst < 0.02, "κ·R − 1 up to {worst}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn formats_follow_the_library_table_in_help_messages_and_any_case() {
+    let readable = curvkit::io::extensions(|f| f.reader.is_some());
+    let dir = temp_dir("formats");
+    let out = dir.join("out.vtp");
+    let unknown = curvkit(&["curvature", "in.dae", "-o", s(&out)]);
+    fails(&unknown, "curvkit: in.dae: ", "unknown input format `.dae`");
+    let stderr = String::from_utf8_lossy(&unknown.stderr);
+    let help = ok(&curvkit(&["curvature", "--help"]));
+    for ext in &readable {
+        assert!(stderr.contains(&format!(".{ext}")), "{stderr} lacks .{ext}");
+        assert!(help.contains(&format!(".{ext}")), "help lacks .{ext}");
+    }
+    // An output-only format is refused as input, by name.
+    fails(
+        &curvkit(&["curvature", "in.vtp", "-o", s(&out)]),
+        "curvkit: in.vtp: ",
+        "cannot read `.vtp` (VTK PolyData)",
+    );
+
+    // Upper-case extensions, for level sets, point clouds and every output kind.
+    let npy = dir.join("SPHERE.NPY");
+    let args = ["shape", "sphere", "--radius", "3", "--spacing", "0.5"];
+    ok(&curvkit(&[&args[..], &["-q", "-o", s(&npy)]].concat()));
+    let upper_out = dir.join("OUT.VTP");
+    ok(&curvkit(&[
+        "curvature",
+        s(&npy),
+        "--npy-spacing",
+        "0.5",
+        "-q",
+        "-o",
+        s(&upper_out),
+    ]));
+    assert!(!vtk::read_poly_data(&upper_out).unwrap().points.is_empty());
+    // `.xyzn`, read by the library's point reader, is a point-cloud input like `.xyz`.
+    let xyzn = dir.join("BUNNY.XYZN");
+    std::fs::copy(common::example("bunny.xyz"), &xyzn).unwrap();
+    let normals = dir.join("NORMALS.CSV");
+    ok(&curvkit(&["normals", s(&xyzn), "-q", "-o", s(&normals)]));
+    ok(&curvkit(&["curvature", s(&normals), "-q", "-o", s(&out)]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
