@@ -304,7 +304,6 @@ fn mesh_cases(out: &mut BTreeMap<String, String>) {
             let params = MeshTensorParams {
                 rings,
                 integrated_measures: rings == 2,
-                ..MeshTensorParams::default()
             };
             out.insert(
                 format!("mesh/{name}/tensor-rings-{rings}"),
