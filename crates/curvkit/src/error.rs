@@ -9,7 +9,9 @@ pub enum Error {
     /// Reading or writing a file failed at the operating-system level.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file that could not be read or written.
         path: PathBuf,
+        /// What the operating system reported.
         #[source]
         source: std::io::Error,
     },
@@ -17,8 +19,11 @@ pub enum Error {
     /// element name when one is known.
     #[error("{format}: {message}{}", location.as_ref().map(|l| format!(" (at {l})")).unwrap_or_default())]
     Format {
+        /// The format's short name (`"ply"`, `"vti"`, …).
         format: &'static str,
+        /// What is wrong.
         message: String,
+        /// Where, when known: a line number, byte offset or element name.
         location: Option<String>,
     },
     /// Input that is well-formed but cannot be used: too few samples, wrong dimensions,
@@ -27,7 +32,12 @@ pub enum Error {
     InvalidInput(String),
     /// A parameter outside its documented range.
     #[error("invalid parameter `{name}`: {message}")]
-    InvalidParameter { name: &'static str, message: String },
+    InvalidParameter {
+        /// The parameter's name as the estimator's parameter struct spells it.
+        name: &'static str,
+        /// The accepted range and the value given.
+        message: String,
+    },
     /// The input holds nothing to work on (no points, no faces, no surface in the band).
     #[error("empty input: {0}")]
     Empty(String),

@@ -117,7 +117,9 @@ impl std::fmt::Debug for Quality {
 /// Unit principal directions, tangent to the surface: `first[i]` belongs to κ1, `second[i]` to κ2.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PrincipalDirections {
+    /// Direction of κ1 at every sample.
     pub first: Vec<Vec3>,
+    /// Direction of κ2 at every sample, `first × second = normal`.
     pub second: Vec<Vec3>,
 }
 
@@ -126,7 +128,9 @@ pub struct PrincipalDirections {
 /// data under `name`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarField {
+    /// The point-data name writers use (`"VertexArea"`, `"JetResidual"`, …).
     pub name: String,
+    /// One value per sample.
     pub values: Vec<f64>,
 }
 

@@ -57,13 +57,18 @@ pub enum Representation {
 /// How a format is read; the variant is the representation it yields.
 #[derive(Debug, Clone, Copy)]
 pub enum Reader {
+    /// A point cloud (text columns, PLY vertices).
     PointCloud(PointCloudReader),
+    /// A triangle mesh, polygons fan-triangulated.
     Mesh(MeshReader),
     /// Both readers of a file that may be taken as a mesh or as points.
     MeshOrPoints {
+        /// The file's faces over its vertices.
         mesh: MeshReader,
+        /// The file's vertices alone.
         points: PointCloudReader,
     },
+    /// A level-set grid, 2D or 3D as the file says.
     LevelSet(LevelSetReader),
 }
 
@@ -315,6 +320,7 @@ pub fn extension_list(extensions: &[&str]) -> String {
 /// A path whose extension is in no entry of [`FORMATS`].
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct UnknownFormat {
+    /// The path as given.
     pub path: PathBuf,
     /// The path's extension, lower-case, empty when it has none.
     pub extension: String,

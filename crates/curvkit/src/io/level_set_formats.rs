@@ -16,7 +16,9 @@ use crate::{Error, Result, Vec3};
 /// A level-set grid read from a file: the dimension is the file's, not the caller's choice.
 #[derive(Debug, Clone)]
 pub enum LevelSetGrid {
+    /// A one-layer image or a 2D array: a curve in the z = 0 plane.
     D2(DenseGrid2),
+    /// A volume.
     D3(DenseGrid3),
 }
 

@@ -16,7 +16,9 @@ use super::stl::WeldTolerance;
 /// Vertices, triangles and what else a mesh file carried.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeshData {
+    /// Vertex positions, world units.
     pub positions: Vec<Vec3>,
+    /// Triangles over vertex indices, counter-clockwise seen from outside as the file has them.
     pub faces: Vec<[u32; 3]>,
     /// Vertex normals stored in the file (PLY only).
     pub normals: Option<Vec<Vec3>>,

@@ -16,8 +16,11 @@ const FMT: &str = "OFF";
 /// Vertices, triangles and the number of fan-triangulated polygons of an OFF file.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct OffData {
+    /// Vertex positions, world units.
     pub positions: Vec<Vec3>,
+    /// Triangles over vertex indices, counter-clockwise seen from outside as the file has them.
     pub faces: Vec<[u32; 3]>,
+    /// Polygons with more than three corners that were fan-triangulated.
     pub triangulated_polygons: usize,
 }
 

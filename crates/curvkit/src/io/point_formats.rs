@@ -36,8 +36,11 @@ use crate::{CurvatureField, Error, Quality, Result, ScalarField, Vec3};
 /// The text dialect, which only changes how header-less columns are named.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TextFormat {
+    /// `.xyz`, `.xyzn`, `.asc`, `.txt`: white-space separated columns.
     Xyz,
+    /// `.csv`: comma-separated columns.
     Csv,
+    /// `.pts`: a point count on the first line, then columns (Leica's export).
     Pts,
 }
 
@@ -100,6 +103,7 @@ pub(super) fn read_pts_points(path: &Path) -> Result<PointCloud> {
 /// [`FORMATS`](super::formats::FORMATS) takes them.
 #[derive(Debug, Clone, Copy)]
 pub struct OrientedPoints<'a> {
+    /// Positions, world units.
     pub points: &'a [Vec3],
     /// One per point; `0 0 0` marks a point whose normal is unknown (see the module docs).
     pub normals: Option<&'a [Vec3]>,

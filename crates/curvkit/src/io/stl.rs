@@ -20,7 +20,9 @@ const FMT: &str = "STL";
 /// Welded vertices and triangles of an STL file.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StlData {
+    /// Vertex positions, world units.
     pub positions: Vec<Vec3>,
+    /// Triangles over vertex indices, counter-clockwise seen from outside as the file has them.
     pub faces: Vec<[u32; 3]>,
     /// Corners in the file (three per triangle) before welding.
     pub corners: usize,

@@ -27,6 +27,10 @@ pub(crate) const BLOCK_SIZE: usize = 1 << 15;
 
 /// The numeric types of VTK's XML formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(
+    missing_docs,
+    reason = "VTK's own type names, one per Rust primitive of that name"
+)]
 pub enum ScalarType {
     Int8,
     UInt8,

@@ -24,8 +24,11 @@ pub use poly::{
 /// One named point-data array: `components` values per point, point after point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DataArray {
+    /// The array's `Name` attribute.
     pub name: String,
+    /// Values per point (1 for scalars, 3 for vectors).
     pub components: usize,
+    /// `components × points` values, point after point.
     pub values: Vec<f64>,
 }
 
@@ -46,10 +49,12 @@ pub enum Encoding {
 /// zlib-compressed, UInt64 headers, Float64 values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct VtkWriteOptions {
+    /// Where and how the array data is stored.
     pub encoding: Encoding,
     /// zlib-compress binary data (`vtkZLibDataCompressor`, 32 KiB blocks, zlib level 1);
     /// ignored for ascii.
     pub compress: bool,
+    /// Width of the block-size headers of binary data.
     pub header_type: HeaderType,
     /// Store floating-point arrays as Float32 (half the size, ~7 significant digits).
     pub float32: bool,
