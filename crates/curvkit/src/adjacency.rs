@@ -136,3 +136,60 @@ fn grid_edges(indices: &[[i64; 3]]) -> Vec<(u32, u32)> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangles_give_their_edges_once_in_both_directions() {
+        // two triangles sharing the edge 1–2, and a vertex 4 that no triangle uses
+        let adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [2, 1, 3]]);
+        let graph = adjacency.graph(5).unwrap();
+        assert_eq!(graph.len(), 5);
+        assert_eq!(graph.of(0), [1, 2]);
+        assert_eq!(graph.of(1), [0, 2, 3]);
+        assert_eq!(graph.of(2), [0, 1, 3]);
+        assert_eq!(graph.of(3), [1, 2]);
+        assert!(graph.of(4).is_empty());
+        assert_eq!(graph.edge_count(), 5);
+    }
+
+    #[test]
+    fn grid_neighbours_are_the_samples_within_one_index_in_every_axis() {
+        // a 3 × 3 patch of a plane z = 0 plus one sample two layers up
+        let mut indices: Vec<[i64; 3]> = (0..9).map(|i| [i % 3, i / 3, 0]).collect();
+        indices.push([1, 1, 2]);
+        let graph = SampleAdjacency::Grid(indices.clone())
+            .graph(indices.len())
+            .unwrap();
+        assert_eq!(graph.of(4).len(), 8, "the centre touches the whole ring");
+        assert_eq!(graph.of(0), [1, 3, 4]);
+        assert!(graph.of(9).is_empty(), "two layers apart is not adjacent");
+        for i in 0..graph.len() {
+            for &j in graph.of(i) {
+                assert!(graph.of(j as usize).contains(&(i as u32)));
+                let (a, b) = (indices[i], indices[j as usize]);
+                assert!((0..3).all(|axis| (a[axis] - b[axis]).abs() <= 1));
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_grid_indices_do_not_overflow() {
+        let indices = vec![[i64::MAX, i64::MAX, 0], [i64::MAX - 1, i64::MAX, 0]];
+        let graph = SampleAdjacency::Grid(indices).graph(2).unwrap();
+        assert_eq!(graph.of(0), [1]);
+        assert_eq!(graph.of(1), [0]);
+    }
+
+    #[test]
+    fn unknown_adjacency_has_no_graph_and_out_of_range_entries_are_ignored() {
+        assert!(SampleAdjacency::None.graph(3).is_none());
+        let graph = SampleAdjacency::Triangles(vec![[0, 1, 7]])
+            .graph(2)
+            .unwrap();
+        assert_eq!(graph.of(0), [1]);
+        assert_eq!(graph.edge_count(), 1);
+    }
+}

@@ -643,4 +643,137 @@ mod tests {
         field.mean[0] = f64::NAN;
         assert!(field.validate().is_err());
     }
+
+    fn layout(directions: bool, extras: Vec<&'static str>) -> FieldLayout {
+        FieldLayout {
+            dimension: 3,
+            method: "test".into(),
+            sample_positions: true,
+            directions,
+            extras,
+        }
+    }
+
+    fn sample(i: usize) -> Sample {
+        let x = i as f64;
+        Sample {
+            position: Vec3::new(x, 0.0, 0.0),
+            normal: Vec3::z(),
+            mean: x,
+            gaussian: x * x,
+            k1: x,
+            k2: x,
+            d1: Vec3::x(),
+            d2: Vec3::y(),
+            quality: Quality::GOOD,
+        }
+    }
+
+    #[test]
+    fn par_fill_puts_every_row_in_its_place_with_chunks_and_sizes() {
+        let mut field = CurvatureField::with_layout(&layout(true, vec!["Extra"]), 1000);
+        field.par_fill(
+            Parts::Chunks(7),
+            || (),
+            |_, item, rows| {
+                assert_eq!(rows.start(), item * 7);
+                for n in 0..rows.len() {
+                    let i = rows.start() + n;
+                    rows.put(n, &sample(i));
+                    rows.put_sample_position(n, Vec3::new(0.0, i as f64, 0.0));
+                    rows.put_extra(0, n, -(i as f64));
+                }
+            },
+        );
+        assert!(field.validate().is_ok());
+        for i in 0..1000 {
+            assert_eq!(field.mean[i], i as f64);
+            assert_eq!(field.positions[i].x, i as f64);
+            assert_eq!(field.sample_positions.as_ref().unwrap()[i].y, i as f64);
+            assert_eq!(field.extra("Extra").unwrap()[i], -(i as f64));
+            assert_eq!(field.directions.as_ref().unwrap().second[i], Vec3::y());
+        }
+        // items of given sizes, empty ones skipped; rows follow item order
+        let sizes = [3, 0, 5, 2];
+        let mut field = CurvatureField::with_layout(&layout(false, vec![]), 10);
+        field.par_fill(
+            Parts::Sizes(&sizes),
+            || (),
+            |_, item, rows| {
+                assert_ne!(item, 1);
+                assert_eq!(rows.len(), sizes[item]);
+                for n in 0..rows.len() {
+                    rows.put(n, &sample(100 * item + n));
+                }
+            },
+        );
+        assert_eq!(
+            field.mean,
+            [
+                0.0, 1.0, 2.0, 200.0, 201.0, 202.0, 203.0, 204.0, 300.0, 301.0
+            ]
+        );
+        assert!(field.directions.is_none());
+    }
+
+    #[test]
+    fn non_finite_values_are_stored_as_flagged_zeros() {
+        let mut field = CurvatureField::with_layout(&layout(true, vec!["Extra"]), 3);
+        field.par_fill(
+            Parts::Chunks(8),
+            || (),
+            |_, _, rows| {
+                let mut nan = sample(1);
+                nan.gaussian = f64::NAN;
+                rows.put(0, &nan);
+                let mut infinite = sample(2);
+                infinite.d2 = Vec3::new(f64::INFINITY, 0.0, 0.0);
+                infinite.quality = Quality::BOUNDARY;
+                rows.put(1, &infinite);
+                rows.put(2, &sample(3));
+                rows.put_extra(0, 2, f64::NEG_INFINITY);
+            },
+        );
+        assert!(field.validate().is_ok());
+        for i in 0..3 {
+            assert!(field.quality[i].contains(Quality::NON_FINITE_RESULT));
+            assert!(!field.quality[i].is_valid());
+        }
+        assert_eq!(
+            field.quality[1],
+            Quality::BOUNDARY | Quality::NON_FINITE_RESULT
+        );
+        assert_eq!(
+            (field.mean[0], field.gaussian[0], field.normals[0]),
+            (0.0, 0.0, Vec3::zeros())
+        );
+        assert_eq!(field.positions[1].x, 2.0, "the position is kept");
+        assert_eq!(field.extra("Extra").unwrap()[2], 0.0);
+        assert_eq!(
+            field.mean[2], 3.0,
+            "a bad extra value does not erase the curvature"
+        );
+    }
+
+    #[test]
+    fn reset_reuses_memory_and_keeps_only_the_layout_columns() {
+        let mut field = CurvatureField::with_layout(&layout(true, vec!["A", "B"]), 100);
+        let mean = field.mean.as_ptr();
+        let b = field.extra("B").unwrap().as_ptr();
+        field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2]]);
+        field.reset(&layout(false, vec!["B"]), 50);
+        assert_eq!(field.len(), 50);
+        assert_eq!(field.mean.as_ptr(), mean);
+        assert_eq!(field.extra("B").unwrap().as_ptr(), b);
+        assert!(field.extra("A").is_none() && field.directions.is_none());
+        assert_eq!(field.adjacency, SampleAdjacency::None);
+        assert!(field.validate().is_ok());
+    }
+
+    #[test]
+    fn validate_rejects_infinite_curvature() {
+        let mut field = CurvatureField::with_layout(&layout(false, vec![]), 2);
+        field.principal_second[1] = f64::INFINITY;
+        assert!(field.validate().is_err());
+    }
 }
