@@ -3,11 +3,12 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::curvature::point_cloud::{
-    NeighbourIndex, Neighbourhood, Orientation, PointCloudCurvatureParams, curvature, fit_jets,
-    jet::FitSettings, orient_normals, pca_normals,
+    Orientation, PointCloudCurvatureParams, estimate, fit_jets, jet::FitSettings, orient_normals,
+    pca_normals,
 };
 use curvkit::shapes::Sphere;
 use curvkit::shapes::sample::uniform;
+use curvkit::spatial::{NeighbourIndex, Neighbourhood};
 use curvkit::surface::point_cloud::PointCloud;
 use curvkit::{NoProgress, Vec3};
 
@@ -79,7 +80,7 @@ fn bench(c: &mut Criterion) {
             ..Default::default()
         };
         g.bench_function(name, |b| {
-            b.iter(|| curvature(&cloud, &params, &NoProgress).unwrap())
+            b.iter(|| estimate(&cloud, &params, &NoProgress).unwrap())
         });
     }
     g.finish();

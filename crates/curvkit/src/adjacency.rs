@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::curvature::point_cloud::Neighbours;
+use crate::spatial::Neighbours;
 
 /// How the samples of a field connect, in the form the estimator had.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -23,6 +23,7 @@ pub mod field;
 pub mod io;
 pub mod progress;
 pub mod shapes;
+pub mod spatial;
 pub mod surface;
 
 pub use adjacency::{SampleAdjacency, SampleGraph};

@@ -19,8 +19,8 @@ use curvkit::convert::{
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_2d, curvature_3d};
 use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
 use curvkit::curvature::point_cloud::{
-    Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
-    curvature_multi_scale, estimate_normals,
+    NormalParams, Orientation, PointCloudCurvatureParams, estimate, estimate_multi_scale,
+    estimate_normals,
 };
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::point_formats::read_point_cloud;
@@ -30,6 +30,7 @@ use curvkit::shapes::sample::{add_noise, irregular, irregular_2d, uniform};
 use curvkit::shapes::{
     Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus, mesh,
 };
+use curvkit::spatial::Neighbourhood;
 use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
 use curvkit::{CurvatureField, NoProgress, Vec2, Vec3};
@@ -360,7 +361,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     for (name, cloud) in &clouds {
         for degree in [2, 3, 4] {
             let k = if degree == 4 { 30 } else { 20 };
-            let field = curvature(
+            let field = estimate(
                 cloud,
                 &cloud_params(Neighbourhood::Nearest { k }, degree),
                 &NoProgress,
@@ -381,7 +382,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
         ),
     ];
     for (name, neighbourhood) in neighbourhoods {
-        let field = curvature(torus_cloud, &cloud_params(neighbourhood, 2), &NoProgress).unwrap();
+        let field = estimate(torus_cloud, &cloud_params(neighbourhood, 2), &NoProgress).unwrap();
         out.insert(format!("points/torus/{name}"), digest(&field));
     }
     let viewpoint = PointCloudCurvatureParams {
@@ -390,7 +391,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     };
     out.insert(
         "points/torus/viewpoint".into(),
-        digest(&curvature(torus_cloud, &viewpoint, &NoProgress).unwrap()),
+        digest(&estimate(torus_cloud, &viewpoint, &NoProgress).unwrap()),
     );
     let points = uniform(&sphere, 2000);
     let exact_normals: Vec<Vec3> = points
@@ -407,7 +408,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     };
     out.insert(
         "points/sphere/align-with-input".into(),
-        digest(&curvature(&with_normals, &aligned, &NoProgress).unwrap()),
+        digest(&estimate(&with_normals, &aligned, &NoProgress).unwrap()),
     );
     let scales = [
         Neighbourhood::Nearest { k: 12 },
@@ -415,14 +416,14 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
         Neighbourhood::Nearest { k: 40 },
     ];
     let fields =
-        curvature_multi_scale(torus_cloud, &cloud_params(k20, 2), &scales, &NoProgress).unwrap();
+        estimate_multi_scale(torus_cloud, &cloud_params(k20, 2), &scales, &NoProgress).unwrap();
     for (scale, field) in fields.iter().enumerate() {
         out.insert(format!("points/torus/multi-scale-{scale}"), digest(field));
     }
     let circle = Circle::new(Vec2::new(0.0, 0.1), 1.0).unwrap();
     let circle_cloud = PointCloud::from_points_2d(&irregular_2d(&circle, 500, 9)).unwrap();
     for degree in [2, 3] {
-        let field = curvature(
+        let field = estimate(
             &circle_cloud,
             &cloud_params(Neighbourhood::Nearest { k: 10 }, degree),
             &NoProgress,

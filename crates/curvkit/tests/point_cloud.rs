@@ -3,8 +3,8 @@
 
 use curvkit::curvature::point_cloud::jet::FitSettings;
 use curvkit::curvature::point_cloud::{
-    NeighbourIndex, Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
-    curvature_multi_scale, estimate_normals, fit_jets, pca_normals,
+    NormalParams, Orientation, PointCloudCurvatureParams, estimate, estimate_multi_scale,
+    estimate_normals, fit_jets, pca_normals,
 };
 use curvkit::shapes::sample::{
     Parametric, add_noise, irregular, irregular_2d, uniform, uniform_2d,
@@ -12,8 +12,9 @@ use curvkit::shapes::sample::{
 use curvkit::shapes::{
     Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
 };
+use curvkit::spatial::{NeighbourIndex, Neighbourhood};
 use curvkit::surface::point_cloud::PointCloud;
-use curvkit::{CurvatureField, Error, NoProgress, Quality, Vec2, Vec3};
+use curvkit::{CurvatureField, Error, NoProgress, Quality, SampleAdjacency, Vec2, Vec3};
 
 /// Error statistics of a field against the exact curvature of `shape`, over valid points that
 /// `keep` accepts (to leave out the rim of open patches).
@@ -81,7 +82,7 @@ fn params(k: usize, degree: usize) -> PointCloudCurvatureParams {
 }
 
 fn run(points: &[Vec3], p: &PointCloudCurvatureParams) -> CurvatureField {
-    curvature(&cloud(points), p, &NoProgress).unwrap()
+    estimate(&cloud(points), p, &NoProgress).unwrap()
 }
 
 fn sphere() -> Sphere {
@@ -207,7 +208,7 @@ fn jets_fitted_before_orientation_match_jets_fitted_in_oriented_frames() {
     let points = irregular(&e, 4000, 3);
     let c = cloud(&points);
     let hood = Neighbourhood::Nearest { k: 20 };
-    let field = curvature(&c, &params(20, 2), &NoProgress).unwrap();
+    let field = estimate(&c, &params(20, 2), &NoProgress).unwrap();
     let oriented = estimate_normals(
         &c,
         &NormalParams {
@@ -435,7 +436,7 @@ fn multi_scale_shares_one_tree_and_matches_single_scale() {
         Neighbourhood::Radius { radius: 0.15 },
         Neighbourhood::NearestWithin { k: 40, radius: 0.1 },
     ];
-    let fields = curvature_multi_scale(&cloud(&pts), &base, &scales, &NoProgress).unwrap();
+    let fields = estimate_multi_scale(&cloud(&pts), &base, &scales, &NoProgress).unwrap();
     assert_eq!(fields.len(), scales.len());
     assert_eq!(fields[1], run(&pts, &base));
     let mean_radius = |f: &CurvatureField| {
@@ -465,6 +466,44 @@ fn multi_scale_shares_one_tree_and_matches_single_scale() {
 }
 
 #[test]
+fn adjacency_holds_the_neighbour_lists_of_the_fit() {
+    let pts = uniform(&sphere(), 2000);
+    let k = 20;
+    let field = run(&pts, &params(k, 2));
+    let graph = field.adjacency.graph(field.len()).unwrap();
+    assert_eq!(graph.len(), pts.len());
+    for i in 0..pts.len() {
+        for &j in graph.of(i) {
+            assert!(
+                graph.of(j as usize).binary_search(&(i as u32)).is_ok(),
+                "{i} – {j}"
+            );
+        }
+        let mut others: Vec<(f64, u32)> = (0..pts.len())
+            .filter(|&j| j != i)
+            .map(|j| ((pts[j] - pts[i]).norm_squared(), j as u32))
+            .collect();
+        others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(_, j) in &others[..k - 1] {
+            assert!(graph.of(i).binary_search(&j).is_ok(), "{j} is near {i}");
+        }
+    }
+    // Several scales: each field carries the lists of its own scale.
+    let scales = [8, 20, 40].map(|k| Neighbourhood::Nearest { k });
+    let fields = estimate_multi_scale(&cloud(&pts), &params(k, 2), &scales, &NoProgress).unwrap();
+    for (field, hood) in fields.iter().zip(&scales) {
+        let SampleAdjacency::Neighbours(lists) = &field.adjacency else {
+            panic!("{}: no neighbour lists", field.method);
+        };
+        let Neighbourhood::Nearest { k } = *hood else {
+            unreachable!()
+        };
+        assert_eq!(lists.len(), pts.len());
+        assert!((0..pts.len()).all(|i| lists.of(i).len() == k && lists.of(i)[0] == i as u32));
+    }
+}
+
+#[test]
 fn curves_in_2d_give_signed_curvature() {
     let circle = Circle::new(Vec2::new(1.0, 2.0), 0.5).unwrap();
     let ellipse = Ellipse::new(Vec2::new(1.0, 0.4)).unwrap();
@@ -475,7 +514,7 @@ fn curves_in_2d_give_signed_curvature() {
     ];
     for (shape, pts, bound) in shapes {
         let c = PointCloud::from_points_2d(&pts).unwrap();
-        let field = curvature(&c, &params(10, 2), &NoProgress).unwrap();
+        let field = estimate(&c, &params(10, 2), &NoProgress).unwrap();
         assert_eq!(field.dimension, 2);
         let mut worst = 0.0f64;
         for (i, p) in pts.iter().enumerate() {
@@ -499,13 +538,20 @@ fn curves_in_2d_give_signed_curvature() {
 fn output_does_not_depend_on_thread_count() {
     let t = Torus::new(1.0, 0.4).unwrap();
     let pts = irregular(&t, 6000, 8);
-    let p = params(20, 3);
-    let many = run(&pts, &p);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let one = pool.install(|| run(&pts, &p));
+    // The spanning-tree orientation (the default) runs beside the jet fits: both must give the
+    // same field on one thread as on several, whatever the machine's core count.
+    let p = PointCloudCurvatureParams {
+        orientation: Orientation::MinimumSpanningTree { graph_k: 8 },
+        ..params(20, 3)
+    };
+    let pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let one = pool(1).install(|| run(&pts, &p));
+    let many = pool(3).install(|| run(&pts, &p));
     assert_eq!(one, many);
 }
 
@@ -514,18 +560,18 @@ fn bad_input_gives_clear_errors() {
     let s = sphere();
     let pts = uniform(&s, 500);
     // Fewer points than k.
-    let err = curvature(&cloud(&pts[..10]), &params(20, 2), &NoProgress).unwrap_err();
+    let err = estimate(&cloud(&pts[..10]), &params(20, 2), &NoProgress).unwrap_err();
     assert!(err.to_string().contains("fewer than k = 20"), "{err}");
     // k below what the jet needs, degree out of range.
-    assert!(curvature(&cloud(&pts), &params(5, 2), &NoProgress).is_err());
-    assert!(curvature(&cloud(&pts), &params(20, 1), &NoProgress).is_err());
-    assert!(curvature(&cloud(&pts), &params(40, 5), &NoProgress).is_err());
+    assert!(estimate(&cloud(&pts), &params(5, 2), &NoProgress).is_err());
+    assert!(estimate(&cloud(&pts), &params(20, 1), &NoProgress).is_err());
+    assert!(estimate(&cloud(&pts), &params(40, 5), &NoProgress).is_err());
     let radius = PointCloudCurvatureParams {
         neighbourhood: Neighbourhood::Radius { radius: -1.0 },
         ..Default::default()
     };
     assert!(matches!(
-        curvature(&cloud(&pts), &radius, &NoProgress),
+        estimate(&cloud(&pts), &radius, &NoProgress),
         Err(Error::InvalidParameter { .. })
     ));
     // NaN and empty.
@@ -559,7 +605,7 @@ fn duplicate_points_are_harmless() {
         orientation: Orientation::Unoriented,
         ..Default::default()
     };
-    let field = curvature(&cloud(&pts), &sparse, &NoProgress).unwrap();
+    let field = estimate(&cloud(&pts), &sparse, &NoProgress).unwrap();
     assert!(
         field
             .quality
@@ -651,7 +697,7 @@ fn files_round_trip_and_the_bundled_bunny_runs() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.xyz");
     let c = read_point_cloud(&bunny).unwrap();
     assert!(c.len() > 1000);
-    let field = curvature(&c, &PointCloudCurvatureParams::default(), &NoProgress).unwrap();
+    let field = estimate(&c, &PointCloudCurvatureParams::default(), &NoProgress).unwrap();
     field.validate().unwrap();
     assert!(field.valid_count() as f64 > 0.95 * field.len() as f64);
     // A closed-ish convex-dominated shape with outward normals: mostly positive mean curvature.

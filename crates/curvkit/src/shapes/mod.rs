@@ -17,27 +17,8 @@ mod surfaces;
 pub use curves::{Circle, Ellipse};
 pub use surfaces::{Cylinder, Ellipsoid, Plane, Saddle, Sphere, Torus};
 
-use crate::{Error, Result, Vec2, Vec3};
+use crate::{Error, Quality, Result, Sample, Vec2, Vec3};
 use nalgebra::Matrix3;
-
-/// Exact differential geometry at a surface point.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ExactCurvature {
-    /// Unit outward normal.
-    pub normal: Vec3,
-    /// Mean curvature (κ1 + κ2)/2.
-    pub mean: f64,
-    /// Gaussian curvature κ1 κ2.
-    pub gaussian: f64,
-    /// Larger principal curvature.
-    pub k1: f64,
-    /// Smaller principal curvature.
-    pub k2: f64,
-    /// Unit principal direction of κ1 (tangent). Arbitrary where κ1 = κ2.
-    pub d1: Vec3,
-    /// Unit principal direction of κ2 (tangent), `d2 = n × d1`.
-    pub d2: Vec3,
-}
 
 /// An analytic surface in 3D.
 pub trait Shape3: Send + Sync {
@@ -58,10 +39,12 @@ pub trait Shape3: Send + Sync {
     /// The surface point closest to `p`. Where the closest point is not unique (the medial axis)
     /// one of them is returned.
     fn closest_point(&self, p: Vec3) -> Vec3;
-    /// Exact normal and curvatures at the surface point `q`. `q` should lie on the surface (use
-    /// [`Shape3::closest_point`] first); off the surface the result belongs to the level set of
-    /// the implicit function through `q`.
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature;
+    /// Exact normal and curvatures at the surface point `q`, as the [`Sample`] an estimator
+    /// would report there: position `q`, quality [`Quality::GOOD`], `d2 = n × d1` (`d1`
+    /// arbitrary where κ1 = κ2). `q` should lie on the surface (use [`Shape3::closest_point`]
+    /// first); off the surface the result belongs to the level set of the implicit function
+    /// through `q`.
+    fn curvature_at(&self, q: Vec3) -> Sample;
     /// An axis-aligned box `(min, max)` that contains the part of the surface worth sampling.
     /// Unbounded surfaces (plane, cylinder, saddle) return the patch their constructor was given.
     fn bounds(&self) -> (Vec3, Vec3);
@@ -114,12 +97,12 @@ pub fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
     (t1, t2)
 }
 
-/// Exact geometry of the level set of φ through a point, from φ's gradient and Hessian there.
+/// Exact geometry of the level set of φ through `position`, from φ's gradient and Hessian there.
 ///
 /// The shape operator is the tangential part of `Hess(φ)/|∇φ|` (eq. 3.21; docs/methods.md erratum 2);
 /// its eigenvalues in an orthonormal tangent basis are κ1 ≥ κ2 and its eigenvectors the principal
 /// directions. With `n = ∇φ/|∇φ|` this gives `H = ½∇·n`, so a sphere is positive.
-pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactCurvature {
+pub fn curvature_from_implicit(position: Vec3, gradient: Vec3, hessian: &Matrix3<f64>) -> Sample {
     let length = gradient.norm();
     let normal = gradient / length;
     let (t1, t2) = tangent_frame(normal);
@@ -130,7 +113,8 @@ pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactC
     let half_gap = (0.25 * (a - d) * (a - d) + b * b).sqrt();
     let angle = 0.5 * (2.0 * b).atan2(a - d);
     let d1 = t1 * angle.cos() + t2 * angle.sin();
-    ExactCurvature {
+    Sample {
+        position,
         normal,
         mean,
         gaussian: a * d - b * b,
@@ -138,6 +122,7 @@ pub fn curvature_from_implicit(gradient: Vec3, hessian: &Matrix3<f64>) -> ExactC
         k2: mean - half_gap,
         d1,
         d2: normal.cross(&d1),
+        quality: Quality::GOOD,
     }
 }
 

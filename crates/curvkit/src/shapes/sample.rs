@@ -258,7 +258,7 @@ pub fn add_noise(points: &mut [Vec3], sigma: f64, seed: u64) {
 
 /// SplitMix64 (Steele, Lea & Flood, OOPSLA 2014): tiny, fast and fully reproducible.
 #[derive(Debug, Clone)]
-pub struct SplitMix64(pub u64);
+pub(crate) struct SplitMix64(pub u64);
 
 impl SplitMix64 {
     /// The next 64 random bits.

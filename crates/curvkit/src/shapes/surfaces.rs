@@ -1,10 +1,10 @@
 //! The analytic surfaces: sphere, plane, cylinder, torus, ellipsoid and saddle.
 
 use super::{
-    ExactCurvature, Shape3, curvature_from_implicit, ellipsoid_projection, require_finite_vector,
-    require_positive, tangent_frame,
+    Shape3, curvature_from_implicit, ellipsoid_projection, require_finite_vector, require_positive,
+    tangent_frame,
 };
-use crate::{Error, Result, Vec3};
+use crate::{Error, Quality, Result, Sample, Vec3};
 use nalgebra::Matrix3;
 
 /// A sphere: H = 1/R, K = 1/R² everywhere.
@@ -47,11 +47,12 @@ impl Shape3 for Sphere {
     fn closest_point(&self, p: Vec3) -> Vec3 {
         self.center + self.outward(p) * self.radius
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let normal = self.outward(q);
         let (d1, d2) = tangent_frame(normal);
         let k = 1.0 / self.radius;
-        ExactCurvature {
+        Sample {
+            position: q,
             normal,
             mean: k,
             gaussian: k * k,
@@ -59,6 +60,7 @@ impl Shape3 for Sphere {
             k2: k,
             d1,
             d2,
+            quality: Quality::GOOD,
         }
     }
     fn bounds(&self) -> (Vec3, Vec3) {
@@ -113,9 +115,10 @@ impl Shape3 for Plane {
     fn closest_point(&self, p: Vec3) -> Vec3 {
         p - self.normal * self.implicit(p)
     }
-    fn curvature_at(&self, _q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let (d1, d2) = tangent_frame(self.normal);
-        ExactCurvature {
+        Sample {
+            position: q,
             normal: self.normal,
             mean: 0.0,
             gaussian: 0.0,
@@ -123,6 +126,7 @@ impl Shape3 for Plane {
             k2: 0.0,
             d1,
             d2,
+            quality: Quality::GOOD,
         }
     }
     fn bounds(&self) -> (Vec3, Vec3) {
@@ -171,10 +175,11 @@ impl Shape3 for Cylinder {
         let radial = Self::radial(p) * self.radius;
         Vec3::new(radial.x, radial.y, p.z)
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let normal = Self::radial(q);
         let k = 1.0 / self.radius;
-        ExactCurvature {
+        Sample {
+            position: q,
             normal,
             mean: 0.5 * k,
             gaussian: 0.0,
@@ -182,6 +187,7 @@ impl Shape3 for Cylinder {
             k2: 0.0,
             d1: Vec3::z().cross(&normal),
             d2: Vec3::z(),
+            quality: Quality::GOOD,
         }
     }
     fn bounds(&self) -> (Vec3, Vec3) {
@@ -252,14 +258,15 @@ impl Shape3 for Torus {
     fn closest_point(&self, p: Vec3) -> Vec3 {
         self.tube_centre(p) + self.tube_outward(p) * self.minor
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let normal = self.tube_outward(q);
         let radial = self.tube_centre(q) / self.major;
         let cos_v = normal.dot(&radial);
         let k1 = 1.0 / self.minor;
         let k2 = cos_v / (self.major + self.minor * cos_v);
         let along_parallel = Vec3::z().cross(&radial);
-        ExactCurvature {
+        Sample {
+            position: q,
             normal,
             mean: 0.5 * (k1 + k2),
             gaussian: k1 * k2,
@@ -267,6 +274,7 @@ impl Shape3 for Torus {
             k2,
             d1: along_parallel.cross(&normal),
             d2: along_parallel,
+            quality: Quality::GOOD,
         }
     }
     fn bounds(&self) -> (Vec3, Vec3) {
@@ -304,10 +312,14 @@ impl Shape3 for Ellipsoid {
             p.into(),
         ))
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let inverse_squares = self.semi_axes.map(|a| 1.0 / (a * a));
         let gradient = 2.0 * q.component_mul(&inverse_squares);
-        curvature_from_implicit(gradient, &Matrix3::from_diagonal(&(2.0 * inverse_squares)))
+        curvature_from_implicit(
+            q,
+            gradient,
+            &Matrix3::from_diagonal(&(2.0 * inverse_squares)),
+        )
     }
     fn bounds(&self) -> (Vec3, Vec3) {
         (-self.semi_axes, self.semi_axes)
@@ -399,9 +411,10 @@ impl Shape3 for Saddle {
         }
         Vec3::new(u, v, self.height(u, v))
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let gradient = Vec3::new(-self.c * q.x, self.c * q.y, 1.0);
         curvature_from_implicit(
+            q,
             gradient,
             &Matrix3::from_diagonal(&Vec3::new(-self.c, self.c, 0.0)),
         )

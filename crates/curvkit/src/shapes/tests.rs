@@ -105,7 +105,7 @@ fn exact_curvatures_match_derivatives_of_the_implicit_function() {
             let q = shape.closest_point(p);
             let exact = shape.curvature_at(q);
             let (gradient, hessian) = numeric_derivatives(&|x| shape.implicit(x), q, 1e-4);
-            let numeric = curvature_from_implicit(gradient, &hessian);
+            let numeric = curvature_from_implicit(q, gradient, &hessian);
             let scale = 1.0 + exact.k1.abs().max(exact.k2.abs());
             for (a, b) in [
                 (exact.mean, numeric.mean),

@@ -2,8 +2,8 @@
 //! and a cavity (inverted shape) wrapper.
 #![allow(dead_code)]
 
-use curvkit::shapes::{ExactCurvature, ExactCurve, Shape2, Shape3};
-use curvkit::{CurvatureField, Vec2, Vec3};
+use curvkit::shapes::{ExactCurve, Shape2, Shape3};
+use curvkit::{CurvatureField, Sample, Vec2, Vec3};
 
 /// Largest and mean absolute errors of the valid samples of a field against a shape.
 #[derive(Debug, Default, Clone, Copy)]
@@ -40,7 +40,7 @@ pub fn compare3(field: &CurvatureField, shape: &dyn Shape3, keep: impl Fn(Vec3) 
             continue;
         }
         let q = shape.closest_point(p);
-        let x: ExactCurvature = shape.curvature_at(q);
+        let x: Sample = shape.curvature_at(q);
         let dh = (field.mean[i] - x.mean).abs();
         e.samples += 1;
         sum_h += dh;
@@ -99,9 +99,9 @@ impl<S: Shape3> Shape3 for Cavity<S> {
     fn closest_point(&self, p: Vec3) -> Vec3 {
         self.0.closest_point(p)
     }
-    fn curvature_at(&self, q: Vec3) -> ExactCurvature {
+    fn curvature_at(&self, q: Vec3) -> Sample {
         let c = self.0.curvature_at(q);
-        ExactCurvature {
+        Sample {
             normal: -c.normal,
             mean: -c.mean,
             gaussian: c.gaussian,
@@ -109,6 +109,7 @@ impl<S: Shape3> Shape3 for Cavity<S> {
             k2: -c.k1,
             d1: c.d2,
             d2: c.d1,
+            ..c
         }
     }
     fn bounds(&self) -> (Vec3, Vec3) {

@@ -6,8 +6,9 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use curvkit::Vec3;
-use curvkit::curvature::point_cloud::{Neighbourhood, Orientation, PointCloudCurvatureParams};
+use curvkit::curvature::point_cloud::{Orientation, PointCloudCurvatureParams};
 use curvkit::io::point_formats::read_point_cloud;
+use curvkit::spatial::Neighbourhood;
 use curvkit::surface::point_cloud::PointCloud;
 
 use super::{CurvatureArgs, Outcome};
@@ -158,7 +159,7 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
         ..PointCloudCurvatureParams::default()
     };
     let start = Instant::now();
-    let field = curvkit::curvature::point_cloud::curvature(&cloud, &params, progress).map_err(
+    let field = curvkit::curvature::point_cloud::estimate(&cloud, &params, progress).map_err(
         |e| match e {
             curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
             other => Failure::file(path, other),

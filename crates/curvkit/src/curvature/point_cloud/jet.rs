@@ -35,7 +35,7 @@
 //! negative `e`, and curvkit's convention (H = +1/R on a sphere with outward normals) is the
 //! negative of the Weingarten eigenvalues.
 
-use crate::{Quality, Vec3};
+use crate::{Quality, Sample, Vec3};
 
 /// Number of coefficients of a bivariate polynomial of degree `d`: `(d+1)(d+2)/2`.
 pub const fn surface_terms(degree: usize) -> usize {
@@ -46,19 +46,11 @@ pub const fn surface_terms(degree: usize) -> usize {
 pub const MAX_DEGREE: usize = 4;
 const MAX_TERMS: usize = surface_terms(MAX_DEGREE);
 
-/// Curvature of one point from its jet.
+/// What a fit says about itself, beside the curvature it gives (a [`Sample`]): the
+/// `JetResidual`, `JetCondition` and `NeighbourhoodRadius` columns of the field. Zero where the
+/// point could not be fitted.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct JetCurvature {
-    /// Unit normal of the fitted jet at the point, on the side of the oriented input normal.
-    pub normal: Vec3,
-    pub mean: f64,
-    pub gaussian: f64,
-    pub k1: f64,
-    pub k2: f64,
-    /// World-space unit direction of κ1 (zero in 2D).
-    pub d1: Vec3,
-    /// World-space unit direction of κ2 (zero in 2D).
-    pub d2: Vec3,
+pub struct JetDiagnostics {
     /// Root-mean-square residual of the fit, world units.
     pub residual: f64,
     /// Condition estimate `max |rᵢᵢ| / min |rᵢᵢ|` of the scaled Vandermonde matrix's R factor,
@@ -67,7 +59,6 @@ pub struct JetCurvature {
     pub condition: f64,
     /// The neighbourhood radius `h`.
     pub radius: f64,
-    pub quality: Quality,
 }
 
 /// Condition estimate up to which the normal equations are trusted (see the module docs):
@@ -105,24 +96,23 @@ impl FitSettings {
 }
 
 /// Fits the jet of point `list[0]` over `list` in the frame with unit normal `normal` and
-/// returns its curvature. `normal` must be non-zero.
+/// returns its curvature at that point (the sample's normal is the jet's, on the side of
+/// `normal`; its directions are zero in 2D) with the fit's diagnostics. `normal` must be
+/// non-zero.
 pub fn fit_point(
     points: &[Vec3],
     list: &[u32],
     normal: Vec3,
     settings: &FitSettings,
     ws: &mut Workspace,
-) -> JetCurvature {
-    let invalid = |q: Quality| JetCurvature {
-        quality: q,
-        ..Default::default()
-    };
+) -> (Sample, JetDiagnostics) {
+    let p = list.first().map_or(Vec3::zeros(), |&i| points[i as usize]);
+    let invalid = |q: Quality| (Sample::invalid(p, q), JetDiagnostics::default());
     let m = settings.terms();
     let rows = list.len();
     if rows < m {
         return invalid(Quality::TOO_FEW_NEIGHBOURS);
     }
-    let p = points[list[0] as usize];
     let (t1, t2) = if settings.dimension == 2 {
         (Vec3::new(normal.y, -normal.x, 0.0), Vec3::zeros())
     } else {
@@ -156,7 +146,11 @@ pub fn fit_point(
     if fit.condition > settings.max_condition {
         quality.insert(Quality::ILL_CONDITIONED);
     }
-    let residual = fit.residual;
+    let diagnostics = JetDiagnostics {
+        residual: fit.residual,
+        condition: fit.condition,
+        radius: h,
+    };
     if settings.dimension == 2 {
         // y = f(x) along the tangent; κ = −f'' / (1 + f'²)^{3/2} (see the module docs for the
         // sign), the normal of the graph is (−f', 1)/√(1 + f'²) in the (t, n) frame.
@@ -169,7 +163,8 @@ pub fn fit_point(
         let w = (1.0 + f1 * f1).sqrt();
         let kappa = -f2 / (w * w * w);
         let nrm = (normal - t1 * f1) / w;
-        return JetCurvature {
+        let sample = Sample {
+            position: p,
             normal: nrm,
             mean: kappa,
             gaussian: 0.0,
@@ -177,25 +172,22 @@ pub fn fit_point(
             k2: 0.0,
             d1: Vec3::zeros(),
             d2: Vec3::zeros(),
-            residual,
-            condition: fit.condition,
-            radius: h,
             quality,
         };
+        return (sample, diagnostics);
     }
     let b10 = c[1] * inv_h;
     let b01 = c[2] * inv_h;
     let w = (1.0 + b10 * b10 + b01 * b01).sqrt();
     let jet_normal = (normal - t1 * b10 - t2 * b01) / w;
     if settings.degree < 2 {
-        return JetCurvature {
+        let sample = Sample {
+            position: p,
             normal: jet_normal,
-            residual,
-            condition: fit.condition,
-            radius: h,
             quality,
-            ..Default::default()
+            ..Sample::default()
         };
+        return (sample, diagnostics);
     }
     let inv_h2 = inv_h * inv_h;
     let b20 = 2.0 * c[3] * inv_h2;
@@ -235,7 +227,8 @@ pub fn fit_point(
     let tangent = t1 * wv.0 + t2 * wv.1 + normal * (wv.0 * b10 + wv.1 * b01);
     let d1 = tangent.normalize();
     let d2 = jet_normal.cross(&d1);
-    JetCurvature {
+    let sample = Sample {
+        position: p,
         normal: jet_normal,
         mean: 0.5 * (k1 + k2),
         gaussian: k1 * k2,
@@ -243,11 +236,9 @@ pub fn fit_point(
         k2,
         d1,
         d2,
-        residual,
-        condition: fit.condition,
-        radius: h,
         quality,
-    }
+    };
+    (sample, diagnostics)
 }
 
 struct Fit {
@@ -588,14 +579,14 @@ mod tests {
         let pts = quadric(-0.5, 0.0, -0.5, (0.0, 0.0));
         let list: Vec<u32> = (0..pts.len() as u32).collect();
         let mut ws = Workspace::default();
-        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        let (jc, fit) = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
         assert!(jc.quality.is_good(), "{:?}", jc.quality);
         assert!((jc.mean - 0.5).abs() < 1e-9, "{jc:?}");
         assert!((jc.gaussian - 0.25).abs() < 1e-9);
-        assert!(jc.residual < 1e-12);
+        assert!(fit.residual < 1e-12);
         // A saddle with a twist: Hessian [[2, 1], [1, −3]], κ = −eig.
         let pts = quadric(2.0, 1.0, -3.0, (0.0, 0.0));
-        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        let (jc, _) = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
         let l = [-0.5 - (6.25f64 + 1.0).sqrt(), -0.5 + (6.25f64 + 1.0).sqrt()];
         assert!(
             (jc.k1 + l[0]).abs() < 1e-8 && (jc.k2 + l[1]).abs() < 1e-8,
@@ -614,7 +605,7 @@ mod tests {
         let pts = quadric(0.0, 0.0, 0.0, (0.3, 0.2));
         let list: Vec<u32> = (0..pts.len() as u32).collect();
         let mut ws = Workspace::default();
-        let jc = fit_point(&pts, &list, Vec3::z(), &settings(3), &mut ws);
+        let (jc, _) = fit_point(&pts, &list, Vec3::z(), &settings(3), &mut ws);
         assert!(jc.mean.abs() < 1e-9 && jc.gaussian.abs() < 1e-9, "{jc:?}");
         let n = Vec3::new(-0.3, -0.2, 1.0).normalize();
         assert!((jc.normal - n).norm() < 1e-12);
@@ -661,20 +652,20 @@ mod tests {
         let pts = vec![Vec3::zeros(); 10];
         let list: Vec<u32> = (0..10).collect();
         let mut ws = Workspace::default();
-        let jc = fit_point(&pts, &list[..5], Vec3::z(), &settings(2), &mut ws);
+        let (jc, _) = fit_point(&pts, &list[..5], Vec3::z(), &settings(2), &mut ws);
         assert_eq!(jc.quality, Quality::TOO_FEW_NEIGHBOURS);
-        let jc = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
+        let (jc, _) = fit_point(&pts, &list, Vec3::z(), &settings(2), &mut ws);
         assert_eq!(jc.quality, Quality::DEGENERATE);
         // Collinear points: rank deficient.
         let line: Vec<Vec3> = (0..10).map(|i| Vec3::new(f64::from(i), 0.0, 0.0)).collect();
-        let jc = fit_point(&line, &list, Vec3::z(), &settings(2), &mut ws);
+        let (jc, _) = fit_point(&line, &list, Vec3::z(), &settings(2), &mut ws);
         assert_eq!(jc.quality, Quality::DEGENERATE);
         // A strip 10⁻⁴ wide: solvable but badly conditioned, flagged and still finite.
         let strip: Vec<Vec3> = (0..10)
             .map(|i| Vec3::new(f64::from(i), 1e-4 * f64::from(i % 3), 0.0))
             .collect();
-        let jc = fit_point(&strip, &list, Vec3::z(), &settings(2), &mut ws);
+        let (jc, fit) = fit_point(&strip, &list, Vec3::z(), &settings(2), &mut ws);
         assert!(jc.quality.contains(Quality::ILL_CONDITIONED), "{jc:?}");
-        assert!(jc.mean.is_finite() && jc.condition > 1e6);
+        assert!(jc.mean.is_finite() && fit.condition > 1e6);
     }
 }

@@ -2,25 +2,26 @@
 //!
 //! The pipeline for every point `p`:
 //! 1. its neighbourhood ([`Neighbourhood`]: k nearest, a radius, or k within a radius) from one
-//!    index ([`NeighbourIndex`]: a cell grid for k nearest, a k-d tree otherwise);
-//! 2. a PCA normal ([`pca_normals`]) given a consistent sign ([`Orientation`]; outward on
-//!    closed surfaces by default);
-//! 3. a least-squares jet of degree 2–4 of the height function over the tangent plane
-//!    ([`jet`]), whose fundamental forms give κ1, κ2 with directions, H and K, signed by the
+//!    index ([`NeighbourIndex`]: a cell grid for k nearest, a k-d tree otherwise), both in
+//!    [`crate::spatial`];
+//! 2. a PCA normal (thesis §3.2; the covariance's smallest eigenvector) given a consistent sign
+//!    ([`Orientation`]; outward on closed surfaces by default);
+//! 3. a least-squares jet of degree 2–4 of the height function over the tangent plane (Cazals &
+//!    Pouget 2005), whose fundamental forms give κ1, κ2 with directions, H and K, signed by the
 //!    oriented normal: a sphere of radius R with outward normals has H = +1/R.
 //!
 //! In 2D the same steps fit a polynomial curve and give its curvature κ (stored as H and κ1,
 //! with K = κ2 = 0, the [`CurvatureField`] convention for `dimension = 2`).
 //!
 //! ```
-//! use curvkit::curvature::point_cloud::{curvature, PointCloudCurvatureParams};
+//! use curvkit::curvature::point_cloud::{estimate, PointCloudCurvatureParams};
 //! use curvkit::shapes::{sample, Sphere};
 //! use curvkit::surface::point_cloud::PointCloud;
 //! use curvkit::{NoProgress, Vec3};
 //!
 //! let sphere = Sphere::new(Vec3::zeros(), 2.0)?;
 //! let cloud = PointCloud::from_points(&sample::uniform(&sphere, 3000))?;
-//! let field = curvature(&cloud, &PointCloudCurvatureParams::default(), &NoProgress)?;
+//! let field = estimate(&cloud, &PointCloudCurvatureParams::default(), &NoProgress)?;
 //! let mean_h = field.mean.iter().sum::<f64>() / field.len() as f64;
 //! assert!((mean_h - 0.5).abs() < 0.01); // H = +1/R with outward normals
 //! # Ok::<(), curvkit::Error>(())
@@ -29,24 +30,29 @@
 //! Besides the standard fields the result carries extra point data: `JetResidual` (RMS fit
 //! residual, world units), `JetCondition` (condition estimate of the scaled Vandermonde matrix),
 //! `NeighbourhoodRadius` (world units), `SurfaceVariation` (PCL's unitless "curvature", for
-//! comparison), and every extra field of the input cloud unchanged.
+//! comparison), and every extra field of the input cloud unchanged. Its
+//! [`adjacency`](CurvatureField::adjacency) is [`SampleAdjacency::Neighbours`], the lists the
+//! fit used.
 
-pub mod eigen;
+pub(crate) mod eigen;
+#[doc(hidden)]
 pub mod jet;
-pub mod neighbours;
-pub mod normals;
+mod normals;
 
 use rayon::prelude::*;
 
-pub use neighbours::{NeighbourIndex, Neighbourhood, Neighbours};
-pub use normals::{Orientation, PcaNormals, orient_normals, pca_normals};
+pub use normals::Orientation;
+#[doc(hidden)]
+pub use normals::{PcaNormals, orient_normals, pca_normals};
 
+use crate::spatial::{NeighbourIndex, Neighbourhood, Neighbours};
 use crate::surface::point_cloud::PointCloud;
 use crate::{
-    CurvatureField, Error, PrincipalDirections, Progress, Quality, Result, ScalarField, Vec3,
+    CurvatureField, Error, FieldLayout, Parts, Progress, Quality, Result, Sample, SampleAdjacency,
+    Vec3,
 };
 
-/// Parameters of [`curvature`] and [`curvature_multi_scale`].
+/// Parameters of [`estimate`] and [`estimate_multi_scale`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointCloudCurvatureParams {
     /// Neighbourhood of the normal estimate and of the jet fit. Default `Nearest { k: 20 }`.
@@ -57,7 +63,8 @@ pub struct PointCloudCurvatureParams {
     /// How normals get their sign. Default [`Orientation::MinimumSpanningTree`] (outward on
     /// closed surfaces).
     pub orientation: Orientation,
-    /// PCA ambiguity threshold on `λ₀/λ₁` (see [`pca_normals`]). Default 0.5.
+    /// PCA ambiguity threshold on `λ₀/λ₁`: a normal is [`Quality::AMBIGUOUS_NORMAL`] where the
+    /// two smallest covariance eigenvalues are closer than that. Default 0.5.
     pub ambiguity_ratio: f64,
     /// Condition estimate of the scaled fit above which a point is flagged
     /// [`Quality::ILL_CONDITIONED`]. Default 10⁶: a well spread neighbourhood gives 10–10³.
@@ -93,7 +100,7 @@ pub struct NormalParams {
     pub neighbourhood: Neighbourhood,
     /// Default [`Orientation::MinimumSpanningTree`].
     pub orientation: Orientation,
-    /// Default 0.5 (see [`pca_normals`]).
+    /// Default 0.5 (see [`PointCloudCurvatureParams::ambiguity_ratio`]).
     pub ambiguity_ratio: f64,
     /// `None` (default): PCA normals. `Some(d)`, d = 1…4: the normal of a degree-d jet fitted
     /// in the PCA frame, more accurate on curved surfaces (Cazals & Pouget 2005).
@@ -117,7 +124,7 @@ pub struct NormalEstimate {
     /// Unit normals (z = 0 in 2D), zero where the quality is invalid.
     pub normals: Vec<Vec3>,
     pub quality: Vec<Quality>,
-    /// Unitless surface variation λ₀/Σλ (see [`PcaNormals`]).
+    /// Unitless surface variation λ₀/Σλ (Pauly et al. 2002; PCL's "curvature").
     pub surface_variation: Vec<f64>,
 }
 
@@ -215,22 +222,23 @@ pub fn estimate_normals(
 /// the `(d+1)(d+2)/2` points a degree-`d` jet needs (`d + 1` in 2D), or orientation from input
 /// normals on a cloud without them. Points whose neighbourhood is too small (radius queries) or
 /// degenerate are flagged and zeroed, never NaN.
-pub fn curvature(
+pub fn estimate(
     cloud: &PointCloud,
     params: &PointCloudCurvatureParams,
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
-    let mut fields = curvature_multi_scale(cloud, params, &[params.neighbourhood], progress)?;
+    let mut fields = estimate_multi_scale(cloud, params, &[params.neighbourhood], progress)?;
     Ok(fields.remove(0))
 }
 
 /// Curvature at several neighbourhood sizes in one call: one k-d tree, one set of oriented
 /// normals (from `params.neighbourhood`), one jet fit per point and scale; all k-nearest
 /// scales share one query (the smaller lists are prefixes of the largest). Returns one field per
-/// entry of `scales`, in that order; each field's `method` names its scale.
+/// entry of `scales`, in that order; each field's `method` names its scale and its adjacency
+/// holds that scale's lists.
 ///
 /// The orientation runs alongside the jet fits and reports no progress stage of its own.
-pub fn curvature_multi_scale(
+pub fn estimate_multi_scale(
     cloud: &PointCloud,
     params: &PointCloudCurvatureParams,
     scales: &[Neighbourhood],
@@ -272,13 +280,13 @@ pub fn curvature_multi_scale(
         }
     }
 
-    let mut points = cloud.points();
+    let points = cloud.points();
     let index = match params.neighbourhood {
         Neighbourhood::Nearest { k } => NeighbourIndex::build_for(cloud, k)?,
         _ => NeighbourIndex::build(cloud)?,
     };
     let base = index.query(&params.neighbourhood, progress)?;
-    let mut pca = pca_normals(
+    let pca = pca_normals(
         &points,
         cloud.dimension(),
         &base,
@@ -319,29 +327,28 @@ pub fn curvature_multi_scale(
         .zip(&oriented)
         .map(|(raw, oriented)| raw.dot(oriented) < 0.0)
         .collect();
-    let mut variation = std::mem::take(&mut pca.surface_variation);
-    let count = fields.len();
+    // The fields of the base neighbourhood share its lists: the last takes them, any other a copy.
+    let mut base = Some(base);
+    let last_base = scales.iter().rposition(|h| *h == params.neighbourhood);
     for (s, field) in fields.iter_mut().enumerate() {
         reorient(field, &flipped, &oriented_quality);
-        // The last field takes the points and the surface variation instead of copies.
-        let (positions, values) = if s + 1 == count {
-            (std::mem::take(&mut points), std::mem::take(&mut variation))
-        } else {
-            (points.clone(), variation.clone())
-        };
-        field.positions = positions;
-        field.extra.push(ScalarField {
-            name: "SurfaceVariation".into(),
-            values,
-        });
         field.extra.extend(cloud.fields().iter().cloned());
+        if scales[s] == params.neighbourhood {
+            let lists = if Some(s) == last_base {
+                base.take()
+            } else {
+                base.clone()
+            };
+            field.adjacency = lists.map_or(SampleAdjacency::None, SampleAdjacency::Neighbours);
+        }
         field.validate()?;
     }
     Ok(fields)
 }
 
-/// The fields of every scale of [`curvature_multi_scale`], in the frames of the (unoriented)
-/// `pca` normals, without positions, surface variation or the input's fields.
+/// The fields of every scale of [`estimate_multi_scale`], in the frames of the (unoriented)
+/// `pca` normals, without the input's fields. Each field's adjacency holds the lists its scale
+/// was fitted on, except for the scales of `base`, which the caller still needs.
 #[allow(clippy::too_many_arguments)]
 fn fit_scales(
     cloud: &PointCloud,
@@ -363,7 +370,7 @@ fn fit_scales(
             _ => None,
         })
         .max();
-    let widest = match largest_k {
+    let mut widest = match largest_k {
         Some(k) if scales.iter().any(|h| *h != params.neighbourhood) => {
             if params.neighbourhood == (Neighbourhood::Nearest { k }) {
                 None
@@ -373,21 +380,33 @@ fn fit_scales(
         }
         _ => None,
     };
+    // The last scale cut from the widest list takes it whole when it keeps every entry.
+    let from_widest = |h: &Neighbourhood| {
+        *h != params.neighbourhood && matches!(h, Neighbourhood::Nearest { .. })
+    };
+    let last_from_widest = scales.iter().rposition(from_widest);
     let mut out = Vec::with_capacity(scales.len());
-    for hood in scales {
-        let owned;
-        let nb = if *hood == params.neighbourhood {
-            base
+    for (s, hood) in scales.iter().enumerate() {
+        let lists = if *hood == params.neighbourhood {
+            None
         } else if let Neighbourhood::Nearest { k } = *hood {
-            owned = widest.as_ref().unwrap_or(base).truncated(k);
-            &owned
+            match widest.take_if(|w| Some(s) == last_from_widest && k >= w.max_len()) {
+                Some(whole) => Some(whole),
+                None => Some(widest.as_ref().unwrap_or(base).truncated(k)),
+            }
         } else {
-            owned = index.query(hood, progress)?;
-            &owned
+            Some(index.query(hood, progress)?)
         };
-        out.push(fit_into_field(
-            cloud, points, nb, pca, &settings, hood, progress,
-        ));
+        let mut field = fit_into_field(
+            points,
+            lists.as_ref().unwrap_or(base),
+            pca,
+            &settings,
+            hood,
+            progress,
+        );
+        field.adjacency = lists.map_or(SampleAdjacency::None, SampleAdjacency::Neighbours);
+        out.push(field);
     }
     Ok(out)
 }
@@ -445,8 +464,8 @@ fn reorient(field: &mut CurvatureField, flipped: &[bool], quality: &[Quality]) {
 
 /// Jets of every point over its neighbour list, in parallel, in the frame of its (oriented)
 /// normal; points whose normal quality is invalid are not fitted and keep that quality. The
-/// building block of [`curvature`], public for callers that bring their own neighbourhoods or
-/// normals.
+/// jet stage of [`estimate`] alone, for benchmarks and tests.
+#[doc(hidden)]
 pub fn fit_jets(
     points: &[Vec3],
     nb: &Neighbours,
@@ -454,17 +473,17 @@ pub fn fit_jets(
     normal_quality: &[Quality],
     settings: &jet::FitSettings,
     progress: &dyn Progress,
-) -> Vec<jet::JetCurvature> {
+) -> Vec<Sample> {
     const CHUNK: usize = 2048;
     let n = points.len();
     progress.start("jets", n as u64);
-    let mut out = vec![jet::JetCurvature::default(); n];
+    let mut out = vec![Sample::default(); n];
     out.par_chunks_mut(CHUNK).enumerate().for_each_init(
         jet::Workspace::default,
         |ws, (c, chunk)| {
             for (j, slot) in chunk.iter_mut().enumerate() {
                 let i = c * CHUNK + j;
-                *slot = fit_or_skip(points, nb, normals, normal_quality, i, settings, ws);
+                *slot = fit_or_skip(points, nb, normals, normal_quality, i, settings, ws).0;
             }
             progress.advance(chunk.len() as u64);
         },
@@ -483,38 +502,31 @@ fn fit_or_skip(
     i: usize,
     settings: &jet::FitSettings,
     ws: &mut jet::Workspace,
-) -> jet::JetCurvature {
+) -> (Sample, jet::JetDiagnostics) {
     if normal_quality[i].is_valid() {
         jet::fit_point(points, nb.of(i), normals[i], settings, ws)
     } else {
-        jet::JetCurvature {
-            quality: normal_quality[i],
-            ..Default::default()
-        }
+        (
+            Sample::invalid(points[i], normal_quality[i]),
+            jet::JetDiagnostics::default(),
+        )
     }
 }
 
-/// One chunk of the output columns of [`fit_into_field`].
-struct Rows<'a> {
-    normal: &'a mut [Vec3],
-    mean: &'a mut [f64],
-    gaussian: &'a mut [f64],
-    k1: &'a mut [f64],
-    k2: &'a mut [f64],
-    d1: &'a mut [Vec3],
-    d2: &'a mut [Vec3],
-    quality: &'a mut [Quality],
-    residual: &'a mut [f64],
-    condition: &'a mut [f64],
-    radius: &'a mut [f64],
-}
+/// Extra columns of every field, in [`crate::Rows::put_extra`]'s numbering; the input cloud's
+/// own fields follow them.
+const EXTRAS: [&str; 4] = [
+    "JetResidual",
+    "JetCondition",
+    "NeighbourhoodRadius",
+    "SurfaceVariation",
+];
 
-/// The jets of every point (as [`fit_jets`]) written straight into the columns of a
-/// [`CurvatureField`], in parallel chunks: no per-point intermediate (136 bytes a point) and no
-/// serial assembly pass. Positions, the surface variation and the input's fields are left to
-/// the caller, which can move rather than copy them.
+/// The jets of every point (as [`fit_jets`]) written straight into a [`CurvatureField`] by
+/// the field's one writer ([`CurvatureField::par_fill`]): no per-point intermediate and no
+/// serial assembly pass. Invalid points keep their PCA normal and zero values. The input's
+/// fields and the adjacency are left to the caller.
 fn fit_into_field(
-    cloud: &PointCloud,
     points: &[Vec3],
     nb: &Neighbours,
     pca: &PcaNormals,
@@ -524,90 +536,42 @@ fn fit_into_field(
 ) -> CurvatureField {
     const CHUNK: usize = 2048;
     let n = points.len();
-    let dim = cloud.dimension();
     progress.start("jets", n as u64);
-    let method = format!("point-cloud/jet-d{}/{}", settings.degree, hood.label());
-    let mut field = CurvatureField::with_capacity(dim, 0, method);
-    let zeros = || vec![0.0; n];
-    let vectors = |len: usize| vec![Vec3::zeros(); len];
-    field.normals = vectors(n);
-    field.mean = zeros();
-    field.gaussian = zeros();
-    field.principal_first = zeros();
-    field.principal_second = zeros();
-    field.quality = vec![Quality::GOOD; n];
-    let directions = if dim == 3 { n } else { 0 };
-    let (mut first, mut second) = (vectors(directions), vectors(directions));
-    let (mut residual, mut condition, mut radius) = (zeros(), zeros(), zeros());
-    let mut tasks = Vec::with_capacity(n.div_ceil(CHUNK));
-    {
-        let mut d1 = first.chunks_mut(CHUNK);
-        let mut d2 = second.chunks_mut(CHUNK);
-        let columns = field
-            .normals
-            .chunks_mut(CHUNK)
-            .zip(field.mean.chunks_mut(CHUNK))
-            .zip(field.gaussian.chunks_mut(CHUNK))
-            .zip(field.principal_first.chunks_mut(CHUNK))
-            .zip(field.principal_second.chunks_mut(CHUNK))
-            .zip(field.quality.chunks_mut(CHUNK))
-            .zip(residual.chunks_mut(CHUNK))
-            .zip(condition.chunks_mut(CHUNK))
-            .zip(radius.chunks_mut(CHUNK));
-        for (c, ((((((((normal, mean), gaussian), k1), k2), quality), res), cond), rad)) in
-            columns.enumerate()
-        {
-            let rows = Rows {
-                normal,
-                mean,
-                gaussian,
-                k1,
-                k2,
-                d1: d1.next().unwrap_or_default(),
-                d2: d2.next().unwrap_or_default(),
-                quality,
-                residual: res,
-                condition: cond,
-                radius: rad,
-            };
-            tasks.push((c * CHUNK, rows));
-        }
-    }
-    tasks
-        .into_par_iter()
-        .for_each_init(jet::Workspace::default, |ws, (start, rows)| {
-            for j in 0..rows.mean.len() {
-                let i = start + j;
-                let jc = fit_or_skip(points, nb, &pca.normals, &pca.quality, i, settings, ws);
-                let q = jc.quality | pca.quality[i];
-                let ok = q.is_valid();
-                let pick = |v: f64| if ok { v } else { 0.0 };
-                rows.normal[j] = if ok { jc.normal } else { pca.normals[i] };
-                rows.mean[j] = pick(jc.mean);
-                rows.gaussian[j] = pick(jc.gaussian);
-                rows.k1[j] = pick(jc.k1);
-                rows.k2[j] = pick(jc.k2);
-                if let (Some(d1), Some(d2)) = (rows.d1.get_mut(j), rows.d2.get_mut(j)) {
-                    *d1 = if ok { jc.d1 } else { Vec3::zeros() };
-                    *d2 = if ok { jc.d2 } else { Vec3::zeros() };
-                }
-                rows.quality[j] = q;
-                rows.residual[j] = pick(jc.residual);
-                rows.condition[j] = pick(jc.condition);
-                rows.radius[j] = jc.radius;
-            }
-            progress.advance(rows.mean.len() as u64);
-        });
-    progress.finish();
-    if dim == 3 {
-        field.directions = Some(PrincipalDirections { first, second });
-    }
-    let named = |name: &str, values: Vec<f64>| ScalarField {
-        name: name.into(),
-        values,
+    let layout = FieldLayout {
+        dimension: settings.dimension,
+        method: format!("point-cloud/jet-d{}/{}", settings.degree, hood.label()),
+        sample_positions: false,
+        directions: settings.dimension == 3,
+        extras: EXTRAS.to_vec(),
     };
-    field.extra.push(named("JetResidual", residual));
-    field.extra.push(named("JetCondition", condition));
-    field.extra.push(named("NeighbourhoodRadius", radius));
+    let mut field = CurvatureField::with_layout(&layout, n);
+    field.par_fill(
+        Parts::Chunks(CHUNK),
+        jet::Workspace::default,
+        |ws, _, rows| {
+            for j in 0..rows.len() {
+                let i = rows.start() + j;
+                let (jet, diagnostics) =
+                    fit_or_skip(points, nb, &pca.normals, &pca.quality, i, settings, ws);
+                let quality = jet.quality | pca.quality[i];
+                let (sample, diagnostics) = if quality.is_valid() {
+                    (Sample { quality, ..jet }, diagnostics)
+                } else {
+                    let sample = Sample {
+                        normal: pca.normals[i],
+                        ..Sample::invalid(points[i], quality)
+                    };
+                    (sample, jet::JetDiagnostics::default())
+                };
+                rows.put(j, &sample);
+                rows.put_extra(0, j, diagnostics.residual);
+                rows.put_extra(1, j, diagnostics.condition);
+                rows.put_extra(2, j, diagnostics.radius);
+                rows.put_extra(3, j, pca.surface_variation[i]);
+            }
+            progress.advance(rows.len() as u64);
+        },
+    );
+    progress.finish();
     field
 }

@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use super::eigen::{sym2_smallest, sym3_eigenvalues, sym3_eigenvector};
-use super::neighbours::Neighbours;
+use crate::spatial::Neighbours;
 use crate::{Error, Progress, Quality, Result, Vec3};
 
 /// How PCA normals get a consistent sign.
@@ -659,7 +659,7 @@ mod tests {
     #[test]
     fn orientation_errors_on_bad_parameters() {
         let pts = vec![Vec3::zeros(); 3];
-        let nb = super::super::neighbours::NeighbourIndex::build(
+        let nb = crate::spatial::NeighbourIndex::build(
             &crate::surface::point_cloud::PointCloud::from_points(&pts).unwrap(),
         )
         .unwrap()
