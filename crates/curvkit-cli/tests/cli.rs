@@ -59,10 +59,10 @@ fn sphere_end_to_end_in_vti_and_npy_gives_h_one_over_r() {
     assert_eq!(image.active_scalars.as_deref(), Some("phi"));
     let [nx, ny, nz] = grid.dims();
     for (i, j, k) in [(nx / 2, ny / 2, nz / 2), (3, ny / 2, nz / 2)] {
-        let p = grid.position(i, j, k);
+        let p = grid.position([i, j, k]);
         let exact = ((p - curvkit::Vec3::new(-1.0, 0.5, 0.0)).norm() - 5.0).clamp(-0.75, 0.75);
         assert!(
-            (grid.value(i, j, k).unwrap() - exact).abs() < 1e-6,
+            (grid.value([i, j, k]).unwrap() - exact).abs() < 1e-6,
             "({i}, {j}, {k})"
         );
     }
@@ -161,8 +161,8 @@ fn every_shape_writes_a_grid_with_a_surface() {
     ]));
     let image = vtk::read_image_data(&out).unwrap();
     let grid = image.to_dense_grid3(None).unwrap();
-    let p = grid.position(0, 0, 0);
-    assert!((grid.value(0, 0, 0).unwrap() - (p.norm_squared() - 4.0)).abs() < 1e-12);
+    let p = grid.position([0, 0, 0]);
+    assert!((grid.value([0, 0, 0]).unwrap() - (p.norm_squared() - 4.0)).abs() < 1e-12);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -151,8 +151,8 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
-                    let exact = (grid.position(i, j, k) - center).norm() - 3.0;
-                    worst = worst.max((grid.value(i, j, k).unwrap() - exact).abs());
+                    let exact = (grid.position([i, j, k]) - center).norm() - 3.0;
+                    worst = worst.max((grid.value([i, j, k]).unwrap() - exact).abs());
                 }
             }
         }

@@ -4,9 +4,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{
-    LevelSetMethod, LevelSetParams, curvature_3d, curvature_3d_into,
-};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate, estimate_into};
 use curvkit::shapes::Sphere;
 use curvkit::{CurvatureField, NoProgress, Vec3};
 
@@ -24,18 +22,18 @@ fn level_set(c: &mut Criterion) {
             method,
             ..Default::default()
         };
-        let points = curvature_3d(&grid, &params).expect("curvature").len();
+        let points = estimate(&grid, &params, &NoProgress)
+            .expect("curvature")
+            .len();
         group.throughput(Throughput::Elements(points as u64));
         group.bench_function(method.name(), |b| {
-            b.iter(|| curvature_3d(&grid, &params).expect("curvature"))
+            b.iter(|| estimate(&grid, &params, &NoProgress).expect("curvature"))
         });
         // the same into a reused field: no allocation or first-touch page faults of the
         // 116 bytes of output per point, as in a simulation that re-evaluates every step
         let mut field = CurvatureField::default();
         group.bench_function(format!("{}/reused-output", method.name()), |b| {
-            b.iter(|| {
-                curvature_3d_into(&grid, &params, &NoProgress, &mut field).expect("curvature")
-            })
+            b.iter(|| estimate_into(&grid, &params, &NoProgress, &mut field).expect("curvature"))
         });
     }
     group.finish();

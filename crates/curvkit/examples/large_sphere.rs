@@ -6,10 +6,10 @@
 
 use std::time::Instant;
 
-use curvkit::Vec3;
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{LevelSetParams, curvature_3d};
+use curvkit::curvature::level_set::{LevelSetParams, estimate};
 use curvkit::shapes::Sphere;
+use curvkit::{NoProgress, Vec3};
 
 fn main() -> curvkit::Result<()> {
     let radius = 200.0;
@@ -26,7 +26,7 @@ fn main() -> curvkit::Result<()> {
         built.as_secs_f64()
     );
     let start = Instant::now();
-    let field = curvature_3d(&grid, &LevelSetParams::default())?;
+    let field = estimate(&grid, &LevelSetParams::default(), &NoProgress)?;
     let elapsed = start.elapsed().as_secs_f64();
     let (mut max_err, mut sum_err) = (0.0f64, 0.0);
     for &h in &field.mean {

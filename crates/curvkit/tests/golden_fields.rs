@@ -16,7 +16,7 @@ use curvkit::convert::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape, redistance,
     sparse_grid_from_curve, sparse_grid_from_shape,
 };
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_2d, curvature_3d};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
 use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
 use curvkit::curvature::point_cloud::{
     Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
@@ -149,7 +149,7 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
         let sparse =
             sparse_grid_from_shape(shape.as_ref(), *h, &ShapeGridParams::default()).unwrap();
         for method in METHODS {
-            let field = curvature_3d(&sparse, &level_set_params(method)).unwrap();
+            let field = estimate(&sparse, &level_set_params(method), &NoProgress).unwrap();
             out.insert(
                 format!("level-set/sparse/{name}/{}", method.name()),
                 digest(&field),
@@ -169,15 +169,15 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
         let m = method.name();
         out.insert(
             format!("level-set/dense/sphere/{m}"),
-            digest(&curvature_3d(&dense, &params).unwrap()),
+            digest(&estimate(&dense, &params, &NoProgress).unwrap()),
         );
         out.insert(
             format!("level-set/implicit/sphere/{m}"),
-            digest(&curvature_3d(&implicit, &params).unwrap()),
+            digest(&estimate(&implicit, &params, &NoProgress).unwrap()),
         );
         out.insert(
             format!("level-set/redistanced/sphere/{m}"),
-            digest(&curvature_3d(&redistanced, &params).unwrap()),
+            digest(&estimate(&redistanced, &params, &NoProgress).unwrap()),
         );
     }
     let options = [
@@ -206,7 +206,7 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
     for (name, params) in &options {
         out.insert(
             format!("level-set/options/coarse-torus/{name}"),
-            digest(&curvature_3d(&coarse, params).unwrap()),
+            digest(&estimate(&coarse, params, &NoProgress).unwrap()),
         );
     }
     let curves: Vec<(&str, Box<dyn Shape2>)> = vec![
@@ -229,11 +229,11 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
             let m = method.name();
             out.insert(
                 format!("level-set-2d/sparse/{name}/{m}"),
-                digest(&curvature_2d(&sparse, &params).unwrap()),
+                digest(&estimate(&sparse, &params, &NoProgress).unwrap()),
             );
             out.insert(
                 format!("level-set-2d/dense/{name}/{m}"),
-                digest(&curvature_2d(&dense, &params).unwrap()),
+                digest(&estimate(&dense, &params, &NoProgress).unwrap()),
             );
         }
     }
@@ -244,7 +244,7 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
     for method in METHODS {
         out.insert(
             format!("level-set/example/torus.vti/{}", method.name()),
-            digest(&curvature_3d(&torus, &level_set_params(method)).unwrap()),
+            digest(&estimate(&torus, &level_set_params(method), &NoProgress).unwrap()),
         );
     }
 }

@@ -6,9 +6,9 @@ mod level_set_common;
 use curvkit::convert::{
     ShapeGridParams, ShapeValues, dense_grid_from_shape, sparse_grid_from_shape,
 };
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_3d};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
 use curvkit::shapes::Sphere;
-use curvkit::{Quality, Vec3};
+use curvkit::{NoProgress, Quality, Vec3};
 use level_set_common::compare3;
 
 /// Observed orders log2(e(h)/e(h/2)) of a sequence of errors at halving spacings.
@@ -25,17 +25,18 @@ fn general_formula_converges_at_second_order_on_a_distance_sphere() {
     for &h in &spacings {
         // dense f64 values, so that storage rounding cannot blur the truncation error
         let grid = dense_grid_from_shape(&s, h, &ShapeGridParams::default()).unwrap();
-        let f = curvature_3d(&grid, &LevelSetParams::default()).unwrap();
+        let f = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
         let e = compare3(&f, &s, |_| true);
         assert_eq!(e.invalid, 0);
         h_err.push(e.max_h);
         k_err.push(e.max_k);
-        let raw = curvature_3d(
+        let raw = estimate(
             &grid,
             &LevelSetParams {
                 correct_offset: false,
                 ..Default::default()
             },
+            &NoProgress,
         )
         .unwrap();
         raw_err.push(compare3(&raw, &s, |_| true).max_h);
@@ -60,14 +61,16 @@ fn sparse_f32_band_matches_dense_f64_grid() {
     let s = Sphere::new(Vec3::new(0.0123, -0.0311, 0.0217), 1.0).unwrap();
     let h = 0.05;
     let p = ShapeGridParams::default();
-    let dense = curvature_3d(
+    let dense = estimate(
         &dense_grid_from_shape(&s, h, &p).unwrap(),
         &LevelSetParams::default(),
+        &NoProgress,
     )
     .unwrap();
-    let sparse = curvature_3d(
+    let sparse = estimate(
         &sparse_grid_from_shape(&s, h, &p).unwrap(),
         &LevelSetParams::default(),
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(dense.len(), sparse.len());
@@ -117,11 +120,13 @@ fn shape_operator_is_accurate_on_a_distance_function_and_wrong_on_a_non_distance
     )
     .unwrap();
     // φ = d: accurate
-    let e = compare3(&curvature_3d(&sdf, &shape_op).unwrap(), &s, |_| true);
+    let e = compare3(&estimate(&sdf, &shape_op, &NoProgress).unwrap(), &s, |_| {
+        true
+    });
     eprintln!("shape operator on the distance: {e:?}");
     assert!(e.max_h * r < 2e-3, "{e:?}");
     // φ = |x − c|² − R²: tr(Hess)/2 = 3 everywhere, the real H is 1/R = 1
-    let f = curvature_3d(&implicit, &shape_op).unwrap();
+    let f = estimate(&implicit, &shape_op, &NoProgress).unwrap();
     let e = compare3(&f, &s, |_| true);
     eprintln!("shape operator on |x|² − R²: {e:?}");
     assert!(e.mean_h * r > 1.0, "{e:?}");
@@ -132,7 +137,7 @@ fn shape_operator_is_accurate_on_a_distance_function_and_wrong_on_a_non_distance
             .all(|q| q.contains(Quality::NOT_CORRECTED_TO_SURFACE) || f.mean.is_empty())
     );
     // the General Formula stays right on the same grid, up to the uncorrected O(Δx/R) offset
-    let g = curvature_3d(&implicit, &LevelSetParams::default()).unwrap();
+    let g = estimate(&implicit, &LevelSetParams::default(), &NoProgress).unwrap();
     let e = compare3(&g, &s, |_| true);
     eprintln!("general formula on |x|² − R²: {e:?}");
     assert!(e.max_h * r < 0.6 * h / r, "{e:?}");

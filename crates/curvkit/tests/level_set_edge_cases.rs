@@ -2,13 +2,11 @@
 //! too-small grids, NaN values, bands too narrow for the stencil, curvatures beyond the grid's
 //! resolution, and determinism across thread counts.
 
-use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{
-    LevelSetMethod, LevelSetParams, curvature_2d, curvature_3d, surface_points_3d,
-};
-use curvkit::shapes::{Sphere, Torus};
+use curvkit::convert::{ShapeGridParams, sparse_grid_from_curve, sparse_grid_from_shape};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate, surface_points};
+use curvkit::shapes::{Circle, Sphere, Torus};
 use curvkit::surface::level_set::{BandValue, DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3};
-use curvkit::{Error, Quality, Vec2, Vec3};
+use curvkit::{Error, NoProgress, Quality, Vec2, Vec3};
 
 const METHODS: [LevelSetMethod; 3] = [
     LevelSetMethod::General,
@@ -31,7 +29,7 @@ fn vanishing_gradient_at_a_kink_is_flagged_with_zero_values() {
     let g =
         DenseGrid3::from_fn([9, 7, 7], Vec3::zeros(), h, |p| (p.x - 0.4).abs() - 0.3 * h).unwrap();
     for method in METHODS {
-        let f = curvature_3d(&g, &params(method)).unwrap();
+        let f = estimate(&g, &params(method), &NoProgress).unwrap();
         assert_eq!(f.len(), 7 * 7);
         let samples = f.sample_positions.as_ref().unwrap();
         for i in 0..f.len() {
@@ -68,7 +66,7 @@ fn no_surface_is_an_empty_error() {
     // constant φ: no sign change anywhere
     let g = DenseGrid3::new([4, 4, 4], Vec3::zeros(), 1.0, vec![2.5; 64]).unwrap();
     assert!(matches!(
-        curvature_3d(&g, &LevelSetParams::default()),
+        estimate(&g, &LevelSetParams::default(), &NoProgress),
         Err(Error::Empty(_))
     ));
     // a sparse grid without tiles (empty band)
@@ -77,7 +75,7 @@ fn no_surface_is_an_empty_error() {
     })
     .unwrap();
     assert_eq!(empty.tile_count(), 0);
-    let err = curvature_3d(&empty, &LevelSetParams::default()).unwrap_err();
+    let err = estimate(&empty, &LevelSetParams::default(), &NoProgress).unwrap_err();
     assert!(matches!(err, Error::Empty(_)));
     assert!(err.to_string().contains("no surface points"), "{err}");
     // a band entirely on one side of the surface
@@ -86,7 +84,7 @@ fn no_surface_is_an_empty_error() {
     })
     .unwrap();
     assert!(matches!(
-        curvature_2d(&one_side, &LevelSetParams::default()),
+        estimate(&one_side, &LevelSetParams::default(), &NoProgress),
         Err(Error::Empty(_))
     ));
 }
@@ -97,7 +95,7 @@ fn tiny_grid_evaluates_the_one_complete_stencil_and_flags_the_rest() {
     // every stencil point
     let g = DenseGrid3::from_fn([3, 3, 3], Vec3::zeros(), 1.0, |p| p.z - 1.02).unwrap();
     for method in METHODS {
-        let f = curvature_3d(&g, &params(method)).unwrap();
+        let f = estimate(&g, &params(method), &NoProgress).unwrap();
         assert_eq!(f.len(), 9);
         let samples = f.sample_positions.as_ref().unwrap();
         for (i, sample) in samples.iter().enumerate() {
@@ -112,7 +110,7 @@ fn tiny_grid_evaluates_the_one_complete_stencil_and_flags_the_rest() {
         }
     }
     let g2 = DenseGrid2::from_fn([3, 3], Vec2::zeros(), 1.0, |p| p.y - 0.97).unwrap();
-    let f = curvature_2d(&g2, &LevelSetParams::default()).unwrap();
+    let f = estimate(&g2, &LevelSetParams::default(), &NoProgress).unwrap();
     assert_eq!(f.len(), 3);
     assert_eq!(f.valid_count(), 1);
 }
@@ -151,7 +149,7 @@ fn a_band_too_narrow_for_the_stencil_flags_incomplete_stencils() {
         ..Default::default()
     };
     let g = sparse_grid_from_shape(&s, 0.05, &narrow).unwrap();
-    let f = curvature_3d(&g, &LevelSetParams::default()).unwrap();
+    let f = estimate(&g, &LevelSetParams::default(), &NoProgress).unwrap();
     let incomplete = f
         .quality
         .iter()
@@ -174,7 +172,7 @@ fn curvature_beyond_the_resolution_is_flagged_and_optionally_clamped() {
         (p - Vec3::repeat(0.4)).norm() - 0.7 * h
     })
     .unwrap();
-    let f = curvature_3d(&g, &LevelSetParams::default()).unwrap();
+    let f = estimate(&g, &LevelSetParams::default(), &NoProgress).unwrap();
     assert!(!f.is_empty());
     assert!(
         f.quality
@@ -182,12 +180,13 @@ fn curvature_beyond_the_resolution_is_flagged_and_optionally_clamped() {
             .all(|q| q.contains(Quality::BEYOND_RESOLUTION))
     );
     assert!(f.principal_first.iter().any(|&k| k > 1.0 / h));
-    let clamped = curvature_3d(
+    let clamped = estimate(
         &g,
         &LevelSetParams {
             clamp_to_resolution: true,
             ..Default::default()
         },
+        &NoProgress,
     )
     .unwrap();
     assert!(
@@ -208,6 +207,7 @@ fn curvature_beyond_the_resolution_is_flagged_and_optionally_clamped() {
 fn output_does_not_depend_on_the_thread_count() {
     let t = Torus::new(1.0, 0.35).unwrap();
     let g = sparse_grid_from_shape(&t, 0.04, &ShapeGridParams::default()).unwrap();
+    let c = Circle::new(Vec2::new(0.013, -0.021), 0.9).unwrap();
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -215,16 +215,23 @@ fn output_does_not_depend_on_the_thread_count() {
             .unwrap()
             .install(|| {
                 let grid = sparse_grid_from_shape(&t, 0.04, &ShapeGridParams::default()).unwrap();
+                let curve = sparse_grid_from_curve(&c, 0.01, &ShapeGridParams::default()).unwrap();
+                let method = params(LevelSetMethod::VariationOfNormal);
                 (
-                    curvature_3d(&grid, &params(LevelSetMethod::VariationOfNormal)).unwrap(),
-                    surface_points_3d(&grid),
+                    estimate(&grid, &method, &NoProgress).unwrap(),
+                    surface_points(&grid),
+                    estimate(&curve, &method, &NoProgress).unwrap(),
+                    surface_points(&curve),
                 )
             })
     };
-    let (one, p1) = run(1);
-    let (three, p3) = run(3);
+    let (one, p1, one_2d, q1) = run(1);
+    let (three, p3, three_2d, q3) = run(3);
     assert_eq!(one, three);
     assert_eq!(p1, p3);
-    assert_eq!(p1, surface_points_3d(&g));
+    assert_eq!(p1, surface_points(&g));
     assert_eq!(one.len(), p1.len());
+    assert_eq!(one_2d, three_2d);
+    assert_eq!(q1, q3);
+    assert_eq!(one_2d.len(), q1.len());
 }

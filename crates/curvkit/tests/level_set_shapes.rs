@@ -5,11 +5,11 @@
 mod level_set_common;
 
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_curve, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_2d, curvature_3d};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
 use curvkit::shapes::{
     Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
 };
-use curvkit::{CurvatureField, Quality, Vec2, Vec3};
+use curvkit::{CurvatureField, NoProgress, Quality, SampleAdjacency, Vec2, Vec3};
 use level_set_common::{Cavity, Errors, compare2, compare3};
 
 const METHODS: [LevelSetMethod; 3] = [
@@ -20,12 +20,13 @@ const METHODS: [LevelSetMethod; 3] = [
 
 fn run3(shape: &dyn Shape3, h: f64, method: LevelSetMethod) -> CurvatureField {
     let grid = sparse_grid_from_shape(shape, h, &ShapeGridParams::default()).unwrap();
-    let field = curvature_3d(
+    let field = estimate(
         &grid,
         &LevelSetParams {
             method,
             ..Default::default()
         },
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(field.dimension, 3);
@@ -201,12 +202,13 @@ fn saddle_has_negative_gaussian_curvature() {
 
 fn run2(shape: &dyn Shape2, h: f64, method: LevelSetMethod) -> CurvatureField {
     let grid = sparse_grid_from_curve(shape, h, &ShapeGridParams::default()).unwrap();
-    let field = curvature_2d(
+    let field = estimate(
         &grid,
         &LevelSetParams {
             method,
             ..Default::default()
         },
+        &NoProgress,
     )
     .unwrap();
     assert_eq!(field.dimension, 2);
@@ -237,4 +239,48 @@ fn circle_and_ellipse_all_methods() {
         assert_eq!(e.invalid, 0);
         assert!(e.max_h / 2.8 < 3e-3 && e.max_normal < 3e-3, "{e:?}");
     }
+}
+
+#[test]
+fn the_field_connects_each_sample_to_its_grid_neighbours_in_one_component() {
+    let s = Sphere::new(Vec3::new(0.011, -0.023, 0.017), 0.8).unwrap();
+    let h = 0.05;
+    let grid = sparse_grid_from_shape(&s, h, &ShapeGridParams::default()).unwrap();
+    let field = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
+    let SampleAdjacency::Grid(indices) = &field.adjacency else {
+        panic!("level sets give grid adjacency, got {:?}", field.adjacency);
+    };
+    assert_eq!(indices.len(), field.len());
+    let samples = field.sample_positions.as_ref().unwrap();
+    for (ijk, p) in indices.iter().zip(samples) {
+        let at = Vec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * h;
+        assert!((at - p).norm() < 1e-9, "{ijk:?} at {p}");
+    }
+    let graph = field.adjacency.graph(field.len()).unwrap();
+    assert_eq!(graph.len(), field.len());
+    for i in 0..graph.len() {
+        assert!(!graph.of(i).is_empty(), "sample {i} has no neighbour");
+        for &j in graph.of(i) {
+            let (a, b) = (indices[i], indices[j as usize]);
+            assert!((0..3).all(|k| (a[k] - b[k]).abs() <= 1), "{a:?} ~ {b:?}");
+        }
+    }
+    let mut seen = vec![false; graph.len()];
+    let mut stack = vec![0usize];
+    seen[0] = true;
+    let mut reached = 1;
+    while let Some(i) = stack.pop() {
+        for &j in graph.of(i) {
+            if !seen[j as usize] {
+                seen[j as usize] = true;
+                reached += 1;
+                stack.push(j as usize);
+            }
+        }
+    }
+    assert_eq!(
+        reached,
+        graph.len(),
+        "the sphere's samples are one component"
+    );
 }

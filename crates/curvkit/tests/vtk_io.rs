@@ -581,8 +581,8 @@ fn npy_arrays_become_grids() {
         .to_dense_grid3(Vec3::new(1.0, 2.0, 3.0), 0.5, AxisOrder::Xyz)
         .unwrap();
     assert_eq!(grid.dims(), [4, 3, 5]);
-    assert_eq!(grid.value(3, 2, 4), Some(324.0));
-    assert_eq!(grid.position(1, 0, 0), Vec3::new(1.5, 2.0, 3.0));
+    assert_eq!(grid.value([3, 2, 4]), Some(324.0));
+    assert_eq!(grid.position([1, 0, 0]), Vec3::new(1.5, 2.0, 3.0));
     assert!(
         array
             .to_dense_grid2(curvkit::Vec2::zeros(), 0.5, AxisOrder::Xyz)

@@ -11,33 +11,25 @@
 //! curvature stencils read. Far from the surface, where normal lines cross, a fast-marching or
 //! fast-sweeping solve would be needed instead.
 
-use crate::surface::level_set::{BLOCK, Block3, SparseGrid3};
+use crate::curvature::level_set::stencil::{Hessian, Plane, Star, norm_squared};
+use crate::surface::level_set::{Block, SparseGrid3};
 use crate::{Error, Result};
-
-const X: usize = 1;
-const Y: usize = BLOCK;
-const Z: usize = BLOCK * BLOCK;
 
 /// The local distance estimate at block index `c`, `None` where the stencil is incomplete or
 /// the gradient vanishes.
-fn distance_at(b: &Block3, c: usize, h: f64) -> Option<f64> {
-    let v = b[c];
-    let (xp, xm, yp, ym, zp, zm) = (b[c + X], b[c - X], b[c + Y], b[c - Y], b[c + Z], b[c - Z]);
-    let i2h = 0.5 / h;
-    let g = [(xp - xm) * i2h, (yp - ym) * i2h, (zp - zm) * i2h];
-    let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+fn distance_at(b: &Block, c: usize, h: f64) -> Option<f64> {
+    let star = Star::read::<3>(b, c);
+    let v = star.centre;
+    let g = star.gradient::<3>(0.5 / h);
+    let norm = norm_squared::<3>(&g).sqrt();
     if !(norm.is_finite() && norm > 1e-12) {
         return None;
     }
     let n = g.map(|c| c / norm);
-    let ih2 = 1.0 / (h * h);
-    let i4h2 = 0.25 * ih2;
-    let hxx = (xp - 2.0 * v + xm) * ih2;
-    let hyy = (yp - 2.0 * v + ym) * ih2;
-    let hzz = (zp - 2.0 * v + zm) * ih2;
-    let hxy = (b[c + X + Y] - b[c - X + Y] - b[c + X - Y] + b[c - X - Y]) * i4h2;
-    let hxz = (b[c + X + Z] - b[c - X + Z] - b[c + X - Z] + b[c - X - Z]) * i4h2;
-    let hyz = (b[c + Y + Z] - b[c - Y + Z] - b[c + Y - Z] + b[c - Y - Z]) * i4h2;
+    let plane = Plane::read::<3>(b, c);
+    let hess = Hessian::of::<3>(&star, &plane, 1.0 / (h * h));
+    let [hxx, hyy, hzz] = hess.diagonal;
+    let [hxy, hxz, hyz] = hess.mixed;
     if !(hxy + hxz + hyz).is_finite() {
         return None;
     }
@@ -77,9 +69,10 @@ pub fn redistance(grid: &SparseGrid3) -> Result<SparseGrid3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::NoProgress;
     use crate::Vec3;
     use crate::convert::{ShapeGridParams, ShapeValues, sparse_grid_from_shape};
-    use crate::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_3d};
+    use crate::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
     use crate::shapes::{Shape3, Sphere, Torus};
 
     /// A band one layer wider than the default: redistancing drops the outer layer.
@@ -91,12 +84,13 @@ mod tests {
     }
 
     fn shape_operator_errors(shape: &dyn Shape3, grid: &SparseGrid3) -> (f64, usize) {
-        let f = curvature_3d(
+        let f = estimate(
             grid,
             &LevelSetParams {
                 method: LevelSetMethod::ShapeOperator,
                 ..Default::default()
             },
+            &NoProgress,
         )
         .unwrap();
         let mut max: f64 = 0.0;

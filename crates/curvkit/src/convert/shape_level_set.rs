@@ -9,8 +9,10 @@
 use rayon::prelude::*;
 
 use crate::shapes::{Shape2, Shape3};
+use nalgebra::SVector;
+
 use crate::surface::level_set::{
-    BandValue, DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3, TILE,
+    BandValue, DenseGrid, DenseGrid2, DenseGrid3, SparseGrid, SparseGrid2, SparseGrid3, TILE,
 };
 use crate::{Error, Result, Vec2, Vec3};
 
@@ -121,46 +123,86 @@ fn too_many(what: &str, count: u64) -> Error {
     )
 }
 
-/// A sparse narrow-band grid of `shape` at `spacing`, built directly in the band.
-///
-/// Errors: invalid spacing or band width; a box of more than 2³² tiles.
-pub fn sparse_grid_from_shape(
-    shape: &dyn Shape3,
+/// What the builders need of a shape in `D` dimensions: one implementation over [`Shape3`]
+/// and [`Shape2`].
+trait Sampled<const D: usize>: Sync {
+    fn distance(&self, p: SVector<f64, D>) -> f64;
+    fn implicit_value(&self, p: SVector<f64, D>) -> f64;
+    fn box_bounds(&self) -> (SVector<f64, D>, SVector<f64, D>);
+}
+
+impl Sampled<3> for &dyn Shape3 {
+    fn distance(&self, p: Vec3) -> f64 {
+        self.signed_distance(p)
+    }
+    fn implicit_value(&self, p: Vec3) -> f64 {
+        self.implicit(p)
+    }
+    fn box_bounds(&self) -> (Vec3, Vec3) {
+        self.bounds()
+    }
+}
+
+impl Sampled<2> for &dyn Shape2 {
+    fn distance(&self, p: Vec2) -> f64 {
+        self.signed_distance(p)
+    }
+    fn implicit_value(&self, p: Vec2) -> f64 {
+        self.implicit(p)
+    }
+    fn box_bounds(&self) -> (Vec2, Vec2) {
+        self.bounds()
+    }
+}
+
+/// The value `values` asks for at `p`.
+fn value_at<const D: usize>(
+    shape: &impl Sampled<D>,
+    values: ShapeValues,
+    p: SVector<f64, D>,
+) -> f64 {
+    match values {
+        ShapeValues::SignedDistance => shape.distance(p),
+        ShapeValues::Implicit => shape.implicit_value(p),
+    }
+}
+
+/// The sparse narrow-band grid of `shape`; see [`sparse_grid_from_shape`].
+fn sparse_grid<const D: usize>(
+    shape: &impl Sampled<D>,
     spacing: f64,
     params: &ShapeGridParams,
-) -> Result<SparseGrid3> {
+    what: &str,
+) -> Result<SparseGrid<D>> {
     let w = params.half_width(spacing)?;
-    let (min, max) = shape.bounds();
+    let (min, max) = shape.box_bounds();
     let pad = w + spacing;
-    let (tlo, thi) = tile_box::<3>(
-        min.as_slice(),
-        max.as_slice(),
-        pad,
-        spacing,
-        "the shape's tile box",
-    )?;
-    let reach = w + 3.5 * 3f64.sqrt() * spacing;
+    let (tlo, thi) = tile_box::<D>(min.as_slice(), max.as_slice(), pad, spacing, what)?;
+    let reach = w + 3.5 * (D as f64).sqrt() * spacing;
     let tile_size = TILE as f64 * spacing;
     let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
-    let candidates: Vec<[i32; 3]> = (tlo[2]..=thi[2])
+    let extent: [u64; D] = std::array::from_fn(|a| (thi[a] as i64 - tlo[a] as i64 + 1) as u64);
+    let candidates: Vec<[i32; D]> = (0..extent.iter().product::<u64>())
         .into_par_iter()
-        .flat_map_iter(|tk| {
-            (tlo[1]..=thi[1]).flat_map(move |tj| {
-                (tlo[0]..=thi[0]).filter_map(move |ti| {
-                    let c = Vec3::new(centre(ti), centre(tj), centre(tk));
-                    (shape.signed_distance(c).abs() < reach).then_some([ti, tj, tk])
-                })
-            })
+        .filter_map(|n| {
+            let mut rest = n;
+            let tile: [i32; D] = std::array::from_fn(|a| {
+                let t = tlo[a] + (rest % extent[a]) as i32;
+                rest /= extent[a];
+                t
+            });
+            let c = SVector::<f64, D>::from_fn(|a, _| centre(tile[a]));
+            (shape.distance(c).abs() < reach).then_some(tile)
         })
         .collect();
     let values = params.values;
-    SparseGrid3::from_fn(Vec3::zeros(), spacing, w, candidates, |ijk| {
-        let p = Vec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * spacing;
-        let d = shape.signed_distance(p);
+    SparseGrid::from_fn(SVector::zeros(), spacing, w, candidates, |index| {
+        let p = SVector::<f64, D>::from_fn(|a, _| index[a] as f64) * spacing;
+        let d = shape.distance(p);
         if d.abs() < w {
             BandValue::Active(match values {
                 ShapeValues::SignedDistance => d,
-                ShapeValues::Implicit => shape.implicit(p),
+                ShapeValues::Implicit => shape.implicit_value(p),
             })
         } else if d < 0.0 {
             BandValue::Inside
@@ -170,49 +212,49 @@ pub fn sparse_grid_from_shape(
     })
 }
 
+/// The dense grid of `shape`; see [`dense_grid_from_shape`].
+fn dense_grid<const D: usize>(
+    shape: &impl Sampled<D>,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<DenseGrid<D>> {
+    let w = params.half_width(spacing)?;
+    let (min, max) = shape.box_bounds();
+    let mut lo = [0i64; D];
+    let mut dims = [0usize; D];
+    let mut count = 1u64;
+    for a in 0..D {
+        let (l, h) = index_range(min[a], max[a], w + spacing, spacing)?;
+        lo[a] = l;
+        dims[a] = (h - l + 1) as usize;
+        count = count.saturating_mul(dims[a] as u64);
+    }
+    if count > MAX_CELLS {
+        return Err(too_many("the dense grid", count));
+    }
+    let origin = SVector::<f64, D>::from_fn(|a, _| lo[a] as f64) * spacing;
+    let values = params.values;
+    DenseGrid::from_fn(dims, origin, spacing, |p| value_at(shape, values, p))
+}
+
+/// A sparse narrow-band grid of `shape` at `spacing`, built directly in the band.
+///
+/// Errors: invalid spacing or band width; a box of more than 2³² tiles.
+pub fn sparse_grid_from_shape(
+    shape: &dyn Shape3,
+    spacing: f64,
+    params: &ShapeGridParams,
+) -> Result<SparseGrid3> {
+    sparse_grid(&shape, spacing, params, "the shape's tile box")
+}
+
 /// A sparse narrow-band grid of the 2D curve `shape`; see [`sparse_grid_from_shape`].
 pub fn sparse_grid_from_curve(
     shape: &dyn Shape2,
     spacing: f64,
     params: &ShapeGridParams,
 ) -> Result<SparseGrid2> {
-    let w = params.half_width(spacing)?;
-    let (min, max) = shape.bounds();
-    let pad = w + spacing;
-    let (tlo, thi) = tile_box::<2>(
-        min.as_slice(),
-        max.as_slice(),
-        pad,
-        spacing,
-        "the curve's tile box",
-    )?;
-    let reach = w + 3.5 * 2f64.sqrt() * spacing;
-    let tile_size = TILE as f64 * spacing;
-    let centre = |t: i32| (t as f64 + 3.5 / TILE as f64) * tile_size;
-    let candidates: Vec<[i32; 2]> = (tlo[1]..=thi[1])
-        .into_par_iter()
-        .flat_map_iter(|tj| {
-            (tlo[0]..=thi[0]).filter_map(move |ti| {
-                let c = Vec2::new(centre(ti), centre(tj));
-                (shape.signed_distance(c).abs() < reach).then_some([ti, tj])
-            })
-        })
-        .collect();
-    let values = params.values;
-    SparseGrid2::from_fn(Vec2::zeros(), spacing, w, candidates, |ij| {
-        let p = Vec2::new(ij[0] as f64, ij[1] as f64) * spacing;
-        let d = shape.signed_distance(p);
-        if d.abs() < w {
-            BandValue::Active(match values {
-                ShapeValues::SignedDistance => d,
-                ShapeValues::Implicit => shape.implicit(p),
-            })
-        } else if d < 0.0 {
-            BandValue::Inside
-        } else {
-            BandValue::Outside
-        }
-    })
+    sparse_grid(&shape, spacing, params, "the curve's tile box")
 }
 
 /// A dense grid of `shape` over its bounds plus `band_half_width + 1` spacings, every point
@@ -224,26 +266,7 @@ pub fn dense_grid_from_shape(
     spacing: f64,
     params: &ShapeGridParams,
 ) -> Result<DenseGrid3> {
-    let w = params.half_width(spacing)?;
-    let (min, max) = shape.bounds();
-    let mut lo = [0i64; 3];
-    let mut dims = [0usize; 3];
-    let mut count = 1u64;
-    for a in 0..3 {
-        let (l, h) = index_range(min[a], max[a], w + spacing, spacing)?;
-        lo[a] = l;
-        dims[a] = (h - l + 1) as usize;
-        count = count.saturating_mul(dims[a] as u64);
-    }
-    if count > MAX_CELLS {
-        return Err(too_many("the dense grid", count));
-    }
-    let origin = Vec3::new(lo[0] as f64, lo[1] as f64, lo[2] as f64) * spacing;
-    let values = params.values;
-    DenseGrid3::from_fn(dims, origin, spacing, |p| match values {
-        ShapeValues::SignedDistance => shape.signed_distance(p),
-        ShapeValues::Implicit => shape.implicit(p),
-    })
+    dense_grid(&shape, spacing, params)
 }
 
 /// A dense grid of the 2D curve `shape`; see [`dense_grid_from_shape`].
@@ -252,26 +275,7 @@ pub fn dense_grid_from_curve(
     spacing: f64,
     params: &ShapeGridParams,
 ) -> Result<DenseGrid2> {
-    let w = params.half_width(spacing)?;
-    let (min, max) = shape.bounds();
-    let mut lo = [0i64; 2];
-    let mut dims = [0usize; 2];
-    let mut count = 1u64;
-    for a in 0..2 {
-        let (l, h) = index_range(min[a], max[a], w + spacing, spacing)?;
-        lo[a] = l;
-        dims[a] = (h - l + 1) as usize;
-        count = count.saturating_mul(dims[a] as u64);
-    }
-    if count > MAX_CELLS {
-        return Err(too_many("the dense grid", count));
-    }
-    let origin = Vec2::new(lo[0] as f64, lo[1] as f64) * spacing;
-    let values = params.values;
-    DenseGrid2::from_fn(dims, origin, spacing, |p| match values {
-        ShapeValues::SignedDistance => shape.signed_distance(p),
-        ShapeValues::Implicit => shape.implicit(p),
-    })
+    dense_grid(&shape, spacing, params)
 }
 
 #[cfg(test)]
@@ -297,7 +301,7 @@ mod tests {
         for k in (0..nz).step_by(3) {
             for j in 0..ny {
                 for i in 0..nx {
-                    let v = dense.value(i, j, k).unwrap();
+                    let v = dense.value([i, j, k]).unwrap();
                     let ijk = [o[0] + i as i64, o[1] + j as i64, o[2] + k as i64];
                     match sparse.probe(ijk) {
                         Some(s) => assert!((s - v).abs() < 1e-6),

@@ -3,9 +3,7 @@
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use curvkit::curvature::level_set::{
-    LevelSetMethod, LevelSetParams, curvature_2d_with_progress, curvature_3d_with_progress,
-};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
 use curvkit::io::npy::AxisOrder;
 use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
 use curvkit::{Progress, Vec3};
@@ -122,7 +120,7 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
     let (field, input) = match &grid {
         LevelSetGrid::D3(g) => {
             let [nx, ny, nz] = g.dims();
-            let field = curvature_3d_with_progress(g, &params, progress).for_file(path)?;
+            let field = estimate(g, &params, progress).for_file(path)?;
             (
                 field,
                 format!(
@@ -134,7 +132,7 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
         }
         LevelSetGrid::D2(g) => {
             let [nx, ny] = g.dims();
-            let field = curvature_2d_with_progress(g, &params, progress).for_file(path)?;
+            let field = estimate(g, &params, progress).for_file(path)?;
             (
                 field,
                 format!(

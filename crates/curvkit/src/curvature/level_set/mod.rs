@@ -1,5 +1,6 @@
 //! Level-set curvature: General Formula, Shape Operator and Variation of Normal (chapter §3.4),
-//! in 3D and for 2D curves (§3.4.4), on any grid behind [`LevelSetGrid3`] / [`LevelSetGrid2`].
+//! in 3D and for 2D curves (§3.4.4), on any grid behind [`Grid`]: one driver for both
+//! dimensions, [`estimate`] and [`estimate_into`], with the finite-difference stencils of its `stencil` module.
 //!
 //! # Surface points
 //! A grid point `p` is a *surface point* when it has a star neighbour `q` (±x, ±y, ±z; ±x, ±y in
@@ -8,7 +9,7 @@
 //! the surface. This gives one layer of points on each side of nothing — every crossing is
 //! covered exactly once (twice on a tie) — and it only compares values, so it works for
 //! level-set functions that are not distances too. Points without a value (outside the grid or
-//! the band) never count as neighbours. [`surface_points_3d`] lists them.
+//! the band) never count as neighbours. [`surface_points`] lists them.
 //!
 //! # Curvature of the zero level set
 //! A surface point sits up to about Δx/2 off φ = 0, and the stencils measure the level set
@@ -36,25 +37,27 @@
 //!
 //! # Performance
 //! The grid is processed tile by tile: a tile and its one-point halo are gathered into a small
-//! dense block and the stencils run on it without lookups or allocation. The surface masks of all
-//! tiles come first ([`LevelSetGrid3::surface_mask`]: cached at build time by sparse grids,
-//! computed on the fly by dense ones); their counts give every tile its own slice of the output
-//! arrays, which a parallel pass then fills, so the output order (tiles in grid order, points x
-//! fastest within a tile) does not depend on the number of threads. For repeated evaluations,
-//! [`curvature_3d_into`] reuses the output's memory.
+//! dense block and the stencils run on it without lookups or allocation; only the halo regions
+//! that the stencils of the tile's surface points read are gathered. The surface masks of all
+//! tiles come first (kept in the grid's mask cache where it has one, so that a second evaluation
+//! starts from them; sparse grids compute them from their sign masks, 64 points at a time);
+//! their counts give every tile its own slice of the output arrays, which a parallel pass then
+//! fills, so the output order (tiles in grid order, points x fastest within a tile) does not
+//! depend on the number of threads. For repeated evaluations, [`estimate_into`] reuses the
+//! output's memory.
 
-mod stencil;
+pub(crate) mod stencil;
+mod surface;
 
+use nalgebra::SVector;
 use rayon::prelude::*;
 
+use crate::adjacency::SampleAdjacency;
 use crate::curvature::principal_from_mean_gaussian;
-use crate::surface::level_set::{BLOCK, Block2, Block3, LevelSetGrid2, LevelSetGrid3, TILE};
-use crate::{
-    CurvatureField, Error, FieldLayout, NoProgress, Parts, Progress, Quality, Result, Rows, Sample,
-    Vec2, Vec3,
-};
+use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, TILE, TileMask, tile_planes, to_3d};
+use crate::{CurvatureField, Error, FieldLayout, Parts, Progress, Quality, Result, Sample};
 
-use stencil::{evaluate2, evaluate3};
+use surface::{stencil_regions, surface_masks};
 
 /// Name of the extra per-sample field holding φ at the grid point (world units; the signed
 /// distance to the surface when φ is a distance function).
@@ -144,7 +147,7 @@ impl LevelSetParams {
 
 /// What one sample evaluation needs besides the block.
 #[derive(Clone, Copy)]
-struct Setup {
+pub(crate) struct Setup {
     method: LevelSetMethod,
     /// 1/Δx, also the resolution bound on |κ|; with 1/(2Δx) and 1/Δx² computed once here, not
     /// per sample.
@@ -180,14 +183,14 @@ impl Setup {
 
 /// The field's columns for `params`: sample positions (the grid points) and, when asked for, the
 /// level-set value.
-fn layout(dimension: u8, params: &LevelSetParams) -> FieldLayout {
+fn layout(dimension: usize, params: &LevelSetParams) -> FieldLayout {
     let prefix = if dimension == 2 {
         "level-set-2d"
     } else {
         "level-set"
     };
     FieldLayout {
-        dimension,
+        dimension: dimension as u8,
         method: format!("{prefix}/{}", params.method.name()),
         sample_positions: true,
         directions: false,
@@ -196,33 +199,6 @@ fn layout(dimension: u8, params: &LevelSetParams) -> FieldLayout {
         } else {
             Vec::new()
         },
-    }
-}
-
-impl stencil::Sample {
-    /// The field's sample for the grid point `grid_point`.
-    #[inline]
-    fn at(&self, grid_point: Vec3) -> Sample {
-        Sample {
-            position: grid_point + self.displacement,
-            normal: self.normal,
-            mean: self.mean,
-            gaussian: self.gaussian,
-            k1: self.k1,
-            k2: self.k2,
-            quality: self.quality,
-            ..Sample::default()
-        }
-    }
-}
-
-/// Writes the evaluated sample `s` of grid point `grid_point` (where φ is `phi`) as row `n`.
-#[inline]
-fn put(rows: &mut Rows<'_>, n: usize, grid_point: Vec3, s: &stencil::Sample, value: Option<f64>) {
-    rows.put(n, &s.at(grid_point));
-    rows.put_sample_position(n, grid_point);
-    if let Some(phi) = value {
-        rows.put_extra(0, n, phi);
     }
 }
 
@@ -248,71 +224,69 @@ fn no_surface() -> Error {
     )
 }
 
-/// Per-tile surface masks of a 3D grid (bit `x + 8y` of word `z`), in parallel.
-fn masks3<G: LevelSetGrid3 + ?Sized>(grid: &G) -> Vec<[u64; TILE]> {
-    (0..grid.tile_count())
-        .into_par_iter()
-        .map_init(
-            || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-            |block, t| grid.surface_mask(t, block),
-        )
-        .collect()
+/// Block index of local point `l` (`[x, y, z]`, z = 0 in 2D) of a tile.
+#[inline(always)]
+fn block_index<const D: usize>(l: [usize; 3]) -> usize {
+    (0..D).map(|a| (l[a] + 1) * STRIDE[a]).sum()
 }
 
-/// Grid indices of the surface points of a 3D grid (see the module docs for the definition), in
-/// the order the estimators report them.
-pub fn surface_points_3d<G: LevelSetGrid3 + ?Sized>(grid: &G) -> Vec<[i64; 3]> {
-    let mut out = Vec::new();
-    for (t, mask) in masks3(grid).iter().enumerate() {
-        let o = grid.tile_origin(t);
-        for (z, &word) in mask.iter().enumerate() {
-            for_each_bit(word, |bit| {
-                out.push([
-                    o[0] + (bit % TILE) as i64,
-                    o[1] + (bit / TILE) as i64,
-                    o[2] + z as i64,
-                ])
-            });
+/// Calls `f` with the local coordinates `[x, y, z]` of every point set in `mask`, in row order
+/// (x fastest).
+#[inline(always)]
+fn for_each_point<const D: usize>(mask: &TileMask, mut f: impl FnMut([usize; 3])) {
+    for (z, &word) in mask.iter().enumerate().take(tile_planes(D)) {
+        let mut word = word;
+        while word != 0 {
+            let bit = word.trailing_zeros() as usize;
+            f([bit % TILE, bit / TILE, z]);
+            word &= word - 1;
         }
+    }
+}
+
+/// Grid index of local point `l` of the tile at `origin`, as the field's adjacency holds it
+/// (k = 0 in 2D).
+#[inline(always)]
+fn grid_index<const D: usize>(origin: &[i64; D], l: [usize; 3]) -> [i64; 3] {
+    std::array::from_fn(|a| if a < D { origin[a] + l[a] as i64 } else { 0 })
+}
+
+/// Grid indices of the surface points of `grid` (see the module docs for the definition), in the
+/// order the estimators report them.
+pub fn surface_points<const D: usize, G: Grid<D> + ?Sized>(grid: &G) -> Vec<[i64; D]> {
+    let masks = surface_masks(grid);
+    let mut out = Vec::new();
+    for (t, mask) in masks.iter().enumerate() {
+        let o = grid.tile_origin(t);
+        for_each_point::<D>(mask, |l| {
+            out.push(std::array::from_fn(|a| o[a] + l[a] as i64))
+        });
     }
     out
 }
 
-#[inline]
-fn for_each_bit(mut word: u64, mut f: impl FnMut(usize)) {
-    while word != 0 {
-        let bit = word.trailing_zeros() as usize;
-        f(bit);
-        word &= word - 1;
-    }
-}
-
-/// Curvature of the zero level set of a 3D grid at its surface points; see the module docs.
+/// Curvature of the zero level set of a 2D or 3D grid at its surface points, reporting progress
+/// (two stages, counted in tiles); see the module docs. A 2D grid gives a curve in the z = 0
+/// plane: as the field's docs say, `mean` and `principal_first` hold κ (positive on a circle with
+/// outward normals), `gaussian` and `principal_second` are zero. The field's adjacency is
+/// [`SampleAdjacency::Grid`], the grid index of every sample.
 ///
 /// Errors: invalid parameters; [`Error::Empty`] when the grid has no surface point.
-pub fn curvature_3d<G: LevelSetGrid3 + ?Sized>(
-    grid: &G,
-    params: &LevelSetParams,
-) -> Result<CurvatureField> {
-    curvature_3d_with_progress(grid, params, &NoProgress)
-}
-
-/// [`curvature_3d`] reporting progress (two stages, counted in tiles).
-pub fn curvature_3d_with_progress<G: LevelSetGrid3 + ?Sized>(
+pub fn estimate<const D: usize, G: Grid<D> + ?Sized>(
     grid: &G,
     params: &LevelSetParams,
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
     let mut field = CurvatureField::default();
-    curvature_3d_into(grid, params, progress, &mut field)?;
+    estimate_into(grid, params, progress, &mut field)?;
     Ok(field)
 }
 
-/// [`curvature_3d_with_progress`] writing into `field`, whose allocations are reused: for
-/// repeated evaluations (every time step of a simulation) this saves allocating and
-/// first-touching the output arrays, a large part of the cost on big grids. `field` is
-/// overwritten entirely; on error its contents are unspecified.
-pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
+/// [`estimate`] writing into `field`, whose allocations are reused: for repeated evaluations
+/// (every time step of a simulation) this saves allocating and first-touching the output arrays,
+/// a large part of the cost on big grids. `field` is overwritten entirely; on error its contents
+/// are unspecified.
+pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
     grid: &G,
     params: &LevelSetParams,
     progress: &dyn Progress,
@@ -320,14 +294,7 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
 ) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
-    let computed;
-    let masks = match grid.cached_surface_masks() {
-        Some(masks) => masks,
-        None => {
-            computed = masks3(grid);
-            &computed
-        }
-    };
+    let masks = surface_masks(grid);
     progress.advance(masks.len() as u64);
     progress.finish();
     let counts: Vec<usize> = masks
@@ -338,138 +305,45 @@ pub fn curvature_3d_into<G: LevelSetGrid3 + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    field.reset(&layout(3, params), total);
+    let mut indices = match std::mem::take(&mut field.adjacency) {
+        SampleAdjacency::Grid(indices) => indices,
+        _ => Vec::new(),
+    };
+    field.reset(&layout(D, params), total);
+    let sizes = group_sizes(&counts);
+    fill_indices(grid, &masks, &sizes, &mut indices);
     let with_value = params.level_set_value;
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
     let origin = grid.origin();
     field.par_fill(
-        Parts::Sizes(&group_sizes(&counts)),
+        Parts::Sizes(&sizes),
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-        |block: &mut Box<Block3>, g, rows| {
+        |block: &mut Box<Block>, g, rows| {
             let tiles = group_tiles(g, counts.len());
             let mut n = 0;
             for t in tiles.clone() {
+                if counts[t] == 0 {
+                    continue;
+                }
                 let mask = &masks[t];
-                if counts[t] == 0 {
-                    continue;
+                // tiles are gathered in storage order: start loading what the next tile with
+                // surface points reads while this one is evaluated
+                if let Some(ahead) = counts[t + 1..].iter().position(|&c| c > 0) {
+                    let ahead = t + 1 + ahead;
+                    grid.prefetch_regions(ahead, &stencil_regions::<D>(&masks[ahead]));
                 }
-                grid.gather_for(t, mask, block);
+                grid.gather_regions(t, &stencil_regions::<D>(mask), block);
                 let o = grid.tile_origin(t);
-                let base = origin + Vec3::new(o[0] as f64, o[1] as f64, o[2] as f64) * h;
-                for (z, &word) in mask.iter().enumerate() {
-                    for_each_bit(word, |bit| {
-                        let (x, y) = (bit % TILE, bit / TILE);
-                        let c = (x + 1) + BLOCK * ((y + 1) + BLOCK * (z + 1));
-                        let s = evaluate3(block, c, &setup);
-                        let p = base + Vec3::new(x as f64, y as f64, z as f64) * h;
-                        put(rows, n, p, &s, with_value.then_some(block[c]));
-                        n += 1;
-                    });
-                }
-            }
-            progress.advance(tiles.len() as u64);
-        },
-    );
-    progress.finish();
-    debug_assert!(field.validate().is_ok());
-    Ok(())
-}
-
-/// Per-tile surface masks of a 2D grid (bit `x + 8y`), in parallel.
-fn masks2<G: LevelSetGrid2 + ?Sized>(grid: &G) -> Vec<u64> {
-    (0..grid.tile_count())
-        .into_par_iter()
-        .map_init(
-            || Box::new([0.0; BLOCK * BLOCK]),
-            |block, t| grid.surface_mask(t, block),
-        )
-        .collect()
-}
-
-/// Grid indices of the surface points of a 2D grid, in the order the estimators report them.
-pub fn surface_points_2d<G: LevelSetGrid2 + ?Sized>(grid: &G) -> Vec<[i64; 2]> {
-    let mut out = Vec::new();
-    for (t, &mask) in masks2(grid).iter().enumerate() {
-        let o = grid.tile_origin(t);
-        for_each_bit(mask, |bit| {
-            out.push([o[0] + (bit % TILE) as i64, o[1] + (bit / TILE) as i64])
-        });
-    }
-    out
-}
-
-/// Curvature of the zero level set of a 2D grid (a curve in the z = 0 plane) at its surface
-/// points. As the field's docs say, `mean` and `principal_first` hold κ (positive on a circle
-/// with outward normals), `gaussian` and `principal_second` are zero.
-///
-/// Errors: invalid parameters; [`Error::Empty`] when the grid has no surface point.
-pub fn curvature_2d<G: LevelSetGrid2 + ?Sized>(
-    grid: &G,
-    params: &LevelSetParams,
-) -> Result<CurvatureField> {
-    curvature_2d_with_progress(grid, params, &NoProgress)
-}
-
-/// [`curvature_2d`] reporting progress (two stages, counted in tiles).
-pub fn curvature_2d_with_progress<G: LevelSetGrid2 + ?Sized>(
-    grid: &G,
-    params: &LevelSetParams,
-    progress: &dyn Progress,
-) -> Result<CurvatureField> {
-    let mut field = CurvatureField::default();
-    curvature_2d_into(grid, params, progress, &mut field)?;
-    Ok(field)
-}
-
-/// [`curvature_2d_with_progress`] writing into `field`, reusing its allocations; see
-/// [`curvature_3d_into`].
-pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
-    grid: &G,
-    params: &LevelSetParams,
-    progress: &dyn Progress,
-    field: &mut CurvatureField,
-) -> Result<()> {
-    let setup = Setup::new(params, grid.spacing())?;
-    progress.start("finding surface points", grid.tile_count() as u64);
-    let masks = masks2(grid);
-    progress.advance(masks.len() as u64);
-    progress.finish();
-    let counts: Vec<usize> = masks.iter().map(|m| m.count_ones() as usize).collect();
-    let total: usize = counts.iter().sum();
-    if total == 0 {
-        return Err(no_surface());
-    }
-    field.reset(&layout(2, params), total);
-    let with_value = params.level_set_value;
-    progress.start("level-set curvature", masks.len() as u64);
-    let h = grid.spacing();
-    let origin = grid.origin();
-    field.par_fill(
-        Parts::Sizes(&group_sizes(&counts)),
-        || Box::new([0.0; BLOCK * BLOCK]),
-        |block: &mut Box<Block2>, g, rows| {
-            let tiles = group_tiles(g, counts.len());
-            let mut n = 0;
-            for t in tiles.clone() {
-                if counts[t] == 0 {
-                    continue;
-                }
-                grid.gather(t, block);
-                let o = grid.tile_origin(t);
-                let base = origin + Vec2::new(o[0] as f64, o[1] as f64) * h;
-                for_each_bit(masks[t], |bit| {
-                    let (x, y) = (bit % TILE, bit / TILE);
-                    let c = (x + 1) + BLOCK * (y + 1);
-                    let s = evaluate2(block, c, &setup);
-                    let p = base + Vec2::new(x as f64, y as f64) * h;
-                    put(
-                        rows,
-                        n,
-                        Vec3::new(p.x, p.y, 0.0),
-                        &s,
-                        with_value.then_some(block[c]),
-                    );
+                let base = origin + SVector::<f64, D>::from_fn(|a, _| o[a] as f64) * h;
+                for_each_point::<D>(mask, |l| {
+                    let c = block_index::<D>(l);
+                    let p = to_3d(base + SVector::<f64, D>::from_fn(|a, _| l[a] as f64) * h);
+                    rows.put(n, &stencil::evaluate::<D>(block, c, &setup, p));
+                    rows.put_sample_position(n, p);
+                    if with_value {
+                        rows.put_extra(0, n, block[c]);
+                    }
                     n += 1;
                 });
             }
@@ -477,15 +351,44 @@ pub fn curvature_2d_into<G: LevelSetGrid2 + ?Sized>(
         },
     );
     progress.finish();
+    field.adjacency = SampleAdjacency::Grid(indices);
     debug_assert!(field.validate().is_ok());
     Ok(())
 }
 
-/// Offset correction and resolution bound shared by 2D and 3D: takes H and K of the level set
-/// through the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero
-/// level set with κ1, κ2 and the flags.
+/// Writes the grid index of every surface point into `indices` (resized to their number), in row
+/// order, group by group in parallel.
+fn fill_indices<const D: usize, G: Grid<D> + ?Sized>(
+    grid: &G,
+    masks: &[TileMask],
+    sizes: &[usize],
+    indices: &mut Vec<[i64; 3]>,
+) {
+    indices.resize(sizes.iter().sum(), [0; 3]);
+    let mut rest = indices.as_mut_slice();
+    let mut parts = Vec::with_capacity(sizes.len());
+    for &size in sizes {
+        let (part, tail) = rest.split_at_mut(size);
+        parts.push(part);
+        rest = tail;
+    }
+    parts.into_par_iter().enumerate().for_each(|(g, part)| {
+        let mut n = 0;
+        for t in group_tiles(g, masks.len()) {
+            let o = grid.tile_origin(t);
+            for_each_point::<D>(&masks[t], |l| {
+                part[n] = grid_index::<D>(&o, l);
+                n += 1;
+            });
+        }
+    });
+}
+
+/// Offset correction and resolution bound of a surface: takes H and K of the level set through
+/// the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero level set
+/// with κ1, κ2 and the flags (position and normal left for the stencil).
 #[inline]
-fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> stencil::Sample {
+fn finish_surface(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let (mut h, mut k) = (mean, gaussian);
     if d != 0.0 {
@@ -517,20 +420,19 @@ fn finish(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -
             k = k1 * k2;
         }
     }
-    stencil::Sample {
-        normal: Vec3::zeros(),
-        displacement: Vec3::zeros(),
+    Sample {
         mean: h,
         gaussian: k,
         k1,
         k2,
         quality,
+        ..Sample::default()
     }
 }
 
-/// 2D version of [`finish`]: κ₀ = κ/(1 − dκ).
+/// 2D version of [`finish_surface`]: κ₀ = κ/(1 − dκ).
 #[inline]
-fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> stencil::Sample {
+fn finish_curve(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let mut kappa = kappa;
     if d != 0.0 {
@@ -548,14 +450,13 @@ fn finish2(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> stencil::Sa
             kappa = kappa.clamp(-limit, limit);
         }
     }
-    stencil::Sample {
-        normal: Vec3::zeros(),
-        displacement: Vec3::zeros(),
+    Sample {
         mean: kappa,
         gaussian: 0.0,
         k1: kappa,
         k2: 0.0,
         quality,
+        ..Sample::default()
     }
 }
 

@@ -1,76 +1,274 @@
-//! The per-point stencils: surface-point test and the three curvature formulas, on a gathered
-//! block (NaN = no value). Central differences as eqs. 3.19–3.21, forward/backward differences as
-//! eqs. 3.25–3.26.
+//! Finite-difference stencils and operators on a gathered block (NaN = no value), in the spirit
+//! of OpenVDB's `math/Stencils.h` and `math/Operators.h`: the 7-point (5-point in 2D) star with
+//! central first and second differences (eqs. 3.19–3.20), the 19-point (9-point) plane stencil
+//! with the mixed second differences (eq. 3.21), forward/backward differences and the normal at
+//! the half-points (eqs. 3.25–3.26), and the curvature stencil of the three level-set formulas
+//! (chapter §3.4), which returns the field's [`Sample`]. Whole-grid algorithms (the curvature
+//! driver, redistancing) gather blocks and call these per point.
+//!
+//! Every operator is written once for `D` = 2 and 3; arrays are padded to three axes, the axes at
+//! and beyond `D` holding zero and never read.
 
-use super::{LevelSetMethod, Setup, finish, finish2};
-use crate::surface::level_set::{BLOCK, Block2, Block3};
-use crate::{Quality, Vec3};
+use super::{LevelSetMethod, Setup, finish_curve, finish_surface};
+use crate::surface::level_set::{Block, STRIDE};
+use crate::{Quality, Sample, Vec3};
 
-const X: usize = 1;
-const Y: usize = BLOCK;
-const Z: usize = BLOCK * BLOCK;
+/// The axis pairs of the mixed second derivatives: xy, xz, yz (xy only in 2D).
+const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
-/// One evaluated sample; `displacement` moves the grid point onto φ = 0.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Sample {
-    pub normal: Vec3,
-    pub displacement: Vec3,
-    pub mean: f64,
-    pub gaussian: f64,
-    pub k1: f64,
-    pub k2: f64,
-    pub quality: Quality,
+/// Number of axis pairs in `D` dimensions.
+const fn pairs(d: usize) -> usize {
+    if d == 3 { 3 } else { 1 }
 }
 
-impl Sample {
-    fn invalid(quality: Quality, normal: Vec3, displacement: Vec3) -> Sample {
-        Sample {
-            normal,
-            displacement,
-            mean: 0.0,
-            gaussian: 0.0,
-            k1: 0.0,
-            k2: 0.0,
-            quality,
+/// The star stencil: the centre and its neighbours ±1 along each axis.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Star {
+    /// φ at the centre.
+    pub centre: f64,
+    /// φ at +1 along each axis.
+    pub plus: [f64; 3],
+    /// φ at −1 along each axis.
+    pub minus: [f64; 3],
+}
+
+impl Star {
+    /// The star around block index `c`.
+    #[inline(always)]
+    pub fn read<const D: usize>(b: &Block, c: usize) -> Star {
+        let mut star = Star {
+            centre: b[c],
+            plus: [0.0; 3],
+            minus: [0.0; 3],
+        };
+        for a in 0..D {
+            star.plus[a] = b[c + STRIDE[a]];
+            star.minus[a] = b[c - STRIDE[a]];
+        }
+        star
+    }
+
+    /// Whether every neighbour holds a value.
+    #[inline(always)]
+    pub fn is_complete<const D: usize>(&self) -> bool {
+        let mut sum = self.plus[0] + self.minus[0];
+        for a in 1..D {
+            sum = sum + self.plus[a] + self.minus[a];
+        }
+        sum.is_finite()
+    }
+
+    /// Central differences ∂φ/∂xₐ, `i2h` = 1/(2Δx) (eq. 3.19).
+    #[inline(always)]
+    pub fn gradient<const D: usize>(&self, i2h: f64) -> [f64; 3] {
+        let mut g = [0.0; 3];
+        for (a, g) in g.iter_mut().enumerate().take(D) {
+            *g = (self.plus[a] - self.minus[a]) * i2h;
+        }
+        g
+    }
+
+    /// Central second differences ∂²φ/∂xₐ², `ih2` = 1/Δx² (eq. 3.20).
+    #[inline(always)]
+    pub fn second<const D: usize>(&self, ih2: f64) -> [f64; 3] {
+        let mut d = [0.0; 3];
+        for (a, d) in d.iter_mut().enumerate().take(D) {
+            *d = (self.plus[a] - 2.0 * self.centre + self.minus[a]) * ih2;
+        }
+        d
+    }
+
+    /// Forward difference along axis `a`, `ih` = 1/Δx (eq. 3.25).
+    #[inline(always)]
+    pub fn forward(&self, a: usize, ih: f64) -> f64 {
+        (self.plus[a] - self.centre) * ih
+    }
+
+    /// Backward difference along axis `a`, `ih` = 1/Δx (eq. 3.26).
+    #[inline(always)]
+    pub fn backward(&self, a: usize, ih: f64) -> f64 {
+        (self.centre - self.minus[a]) * ih
+    }
+}
+
+/// |g|² of a padded gradient.
+#[inline(always)]
+pub(crate) fn norm_squared<const D: usize>(g: &[f64; 3]) -> f64 {
+    let mut s = g[0] * g[0];
+    for v in &g[1..D] {
+        s += v * v;
+    }
+    s
+}
+
+/// The diagonal neighbours of the plane stencil: for each axis pair `(a, t)` of [`PAIRS`], φ at
+/// (+a +t, +a −t, −a +t, −a −t).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Plane {
+    /// Per axis pair, the four diagonal values.
+    pub diagonals: [[f64; 4]; 3],
+}
+
+impl Plane {
+    /// The diagonals around block index `c`.
+    #[inline(always)]
+    pub fn read<const D: usize>(b: &Block, c: usize) -> Plane {
+        let mut diagonals = [[0.0; 4]; 3];
+        for (p, d) in diagonals.iter_mut().enumerate().take(pairs(D)) {
+            let (sa, st) = (STRIDE[PAIRS[p].0], STRIDE[PAIRS[p].1]);
+            *d = [
+                b[c + sa + st],
+                b[c + sa - st],
+                b[c - sa + st],
+                b[c - sa - st],
+            ];
+        }
+        Plane { diagonals }
+    }
+
+    /// Whether every diagonal holds a value.
+    #[inline(always)]
+    pub fn is_complete<const D: usize>(&self) -> bool {
+        let mut sum = 0.0;
+        for (p, [pp, pm, mp, mm]) in self.diagonals.iter().enumerate().take(pairs(D)) {
+            sum = if p == 0 { pp + pm } else { sum + pp + pm } + mp + mm;
+        }
+        sum.is_finite()
+    }
+
+    /// Mixed second differences ∂²φ/∂xₐ∂xₜ for the pairs xy, xz, yz, `i4h2` = 1/(4Δx²)
+    /// (eq. 3.21).
+    #[inline(always)]
+    pub fn mixed<const D: usize>(&self, i4h2: f64) -> [f64; 3] {
+        let mut m = [0.0; 3];
+        for (p, [pp, pm, mp, mm]) in self.diagonals.iter().enumerate().take(pairs(D)) {
+            m[p] = (pp - mp - pm + mm) * i4h2;
+        }
+        m
+    }
+}
+
+/// The Hessian of φ from the star and plane stencils: diagonal and mixed (xy, xz, yz) entries.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Hessian {
+    pub diagonal: [f64; 3],
+    pub mixed: [f64; 3],
+}
+
+impl Hessian {
+    /// Central-difference Hessian, `ih2` = 1/Δx².
+    #[inline(always)]
+    pub fn of<const D: usize>(star: &Star, plane: &Plane, ih2: f64) -> Hessian {
+        Hessian {
+            diagonal: star.second::<D>(ih2),
+            mixed: plane.mixed::<D>(0.25 * ih2),
         }
     }
 }
 
-/// Curvature at block index `c` of a 3D block.
+/// The normal component along axis `a` at the half-point on side `forward` of block index `c`
+/// (eqs. 3.24–3.27): the one-sided difference along `a` over the length of the gradient whose
+/// tangential components average the central differences at the centre and at the neighbour;
+/// `None` where that gradient is below `min_gradient`.
+#[inline(always)]
+fn half_point_normal<const D: usize>(
+    b: &Block,
+    c: usize,
+    star: &Star,
+    g: &[f64; 3],
+    a: usize,
+    forward: bool,
+    setup: &Setup,
+) -> Option<f64> {
+    let (along, n) = if forward {
+        (star.forward(a, setup.ih), c + STRIDE[a])
+    } else {
+        (star.backward(a, setup.ih), c - STRIDE[a])
+    };
+    let mut tangential = [0.0; 2];
+    for (k, t) in (0..D).filter(|&t| t != a).enumerate() {
+        tangential[k] = 0.5 * (g[t] + (b[n + STRIDE[t]] - b[n - STRIDE[t]]) * setup.i2h);
+    }
+    let norm = if D == 2 {
+        along.hypot(tangential[0])
+    } else {
+        (along * along + tangential[0] * tangential[0] + tangential[1] * tangential[1]).sqrt()
+    };
+    (norm >= setup.min_gradient && norm > 0.0).then(|| along / norm)
+}
+
+/// Curvature stencil at block index `c` of grid point `at` (see the module docs of
+/// [`super`] for the methods, projection and flags).
 #[inline]
-pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
-    let v = b[c];
-    let (xp, xm, yp, ym, zp, zm) = (b[c + X], b[c - X], b[c + Y], b[c - Y], b[c + Z], b[c - Z]);
-    if !(xp + xm + yp + ym + zp + zm).is_finite() {
-        return Sample::invalid(Quality::INCOMPLETE_STENCIL, Vec3::zeros(), Vec3::zeros());
+pub(crate) fn evaluate<const D: usize>(b: &Block, c: usize, setup: &Setup, at: Vec3) -> Sample {
+    let invalid = |quality, normal, displacement: Vec3| Sample {
+        position: at + displacement,
+        normal,
+        quality,
+        ..Sample::default()
+    };
+    let star = Star::read::<D>(b, c);
+    if !star.is_complete::<D>() {
+        return invalid(Quality::INCOMPLETE_STENCIL, Vec3::zeros(), Vec3::zeros());
     }
-    let i2h = setup.i2h;
-    let (gx, gy, gz) = ((xp - xm) * i2h, (yp - ym) * i2h, (zp - zm) * i2h);
-    let g2 = gx * gx + gy * gy + gz * gz;
-    let g = g2.sqrt();
-    if !(g >= setup.min_gradient && g > 0.0) {
-        return Sample::invalid(Quality::SMALL_GRADIENT, Vec3::zeros(), Vec3::zeros());
+    let v = star.centre;
+    let g = star.gradient::<D>(setup.i2h);
+    let g2 = norm_squared::<D>(&g);
+    let gn = g2.sqrt();
+    if !(gn >= setup.min_gradient && gn > 0.0) {
+        return invalid(Quality::SMALL_GRADIENT, Vec3::zeros(), Vec3::zeros());
     }
-    let grad = Vec3::new(gx, gy, gz);
-    let inv_g = 1.0 / g;
+    let grad = Vec3::from(g);
+    let (normal, displacement) = if D == 3 {
+        let inv_g = 1.0 / gn;
+        (grad * inv_g, grad * (-v * (inv_g * inv_g)))
+    } else {
+        (Vec3::new(g[0] / gn, g[1] / gn, 0.0), grad * (-v / g2))
+    };
+    let plane = Plane::read::<D>(b, c);
+    if !plane.is_complete::<D>() {
+        return invalid(Quality::INCOMPLETE_STENCIL, normal, displacement);
+    }
+    let hess = Hessian::of::<D>(&star, &plane, setup.ih2);
+    let divergence = || {
+        let mut sum = 0.0;
+        for a in 0..D {
+            let f = half_point_normal::<D>(b, c, &star, &g, a, true, setup)?;
+            let bw = half_point_normal::<D>(b, c, &star, &g, a, false, setup)?;
+            sum = if a == 0 { f - bw } else { sum + (f - bw) };
+        }
+        Some(sum)
+    };
+    let values = if D == 3 {
+        surface(&g, &hess, gn, setup, divergence).map(|(h, k)| finish_surface(h, k, v, gn, setup))
+    } else {
+        curve(&g, &hess, g2, gn, setup, divergence).map(|kappa| finish_curve(kappa, v, gn, setup))
+    };
+    match values {
+        Some(s) => Sample {
+            position: at + displacement,
+            normal,
+            ..s
+        },
+        None => invalid(Quality::SMALL_GRADIENT, normal, displacement),
+    }
+}
+
+/// H and K of the level set through the point of a 3D grid; `None` where they are not finite or
+/// a half-point gradient of the Variation of Normal vanishes.
+#[inline(always)]
+fn surface(
+    g: &[f64; 3],
+    hess: &Hessian,
+    gn: f64,
+    setup: &Setup,
+    divergence: impl FnOnce() -> Option<f64>,
+) -> Option<(f64, f64)> {
+    let [gx, gy, gz] = *g;
+    let [dxx, dyy, dzz] = hess.diagonal;
+    let [dxy, dxz, dyz] = hess.mixed;
+    let inv_g = 1.0 / gn;
     let inv_g2 = inv_g * inv_g;
-    let normal = grad * inv_g;
-    let displacement = grad * (-v * inv_g2);
-    let (xpyp, xpym, xmyp, xmym) = (b[c + X + Y], b[c + X - Y], b[c - X + Y], b[c - X - Y]);
-    let (xpzp, xpzm, xmzp, xmzm) = (b[c + X + Z], b[c + X - Z], b[c - X + Z], b[c - X - Z]);
-    let (ypzp, ypzm, ymzp, ymzm) = (b[c + Y + Z], b[c + Y - Z], b[c - Y + Z], b[c - Y - Z]);
-    let edges = xpyp + xpym + xmyp + xmym + xpzp + xpzm + xmzp + xmzm + ypzp + ypzm + ymzp + ymzm;
-    if !edges.is_finite() {
-        return Sample::invalid(Quality::INCOMPLETE_STENCIL, normal, displacement);
-    }
-    let ih2 = setup.ih2;
-    let dxx = (xp - 2.0 * v + xm) * ih2;
-    let dyy = (yp - 2.0 * v + ym) * ih2;
-    let dzz = (zp - 2.0 * v + zm) * ih2;
-    let i4h2 = 0.25 * ih2;
-    let dxy = (xpyp - xmyp - xpym + xmym) * i4h2;
-    let dxz = (xpzp - xmzp - xpzm + xmzm) * i4h2;
-    let dyz = (ypzp - ymzp - ypzm + ymzm) * i4h2;
     // eq. 3.22: K = ∇φ adj(Hess) ∇φᵀ / |∇φ|⁴
     let gaussian = (gx * gx * (dyy * dzz - dyz * dyz)
         + gy * gy * (dxx * dzz - dxz * dxz)
@@ -88,124 +286,35 @@ pub(super) fn evaluate3(b: &Block3, c: usize, setup: &Setup) -> Sample {
         }
         // eq. 3.23
         LevelSetMethod::ShapeOperator => 0.5 * (dxx + dyy + dzz),
-        // eqs. 3.24–3.27
-        LevelSetMethod::VariationOfNormal => {
-            let half = 0.5;
-            // D_y, D_z at x±1; D_x, D_z at y±1; D_x, D_y at z±1 (all ·2h)
-            let flux = |forward: f64, t1: f64, t2: f64| {
-                let n = (forward * forward + t1 * t1 + t2 * t2).sqrt();
-                if n >= setup.min_gradient && n > 0.0 {
-                    Some(forward / n)
-                } else {
-                    None
-                }
-            };
-            let ih = setup.ih;
-            let fx = flux(
-                (xp - v) * ih,
-                half * (gy + (xpyp - xpym) * i2h),
-                half * (gz + (xpzp - xpzm) * i2h),
-            );
-            let bx = flux(
-                (v - xm) * ih,
-                half * (gy + (xmyp - xmym) * i2h),
-                half * (gz + (xmzp - xmzm) * i2h),
-            );
-            let fy = flux(
-                (yp - v) * ih,
-                half * (gx + (xpyp - xmyp) * i2h),
-                half * (gz + (ypzp - ypzm) * i2h),
-            );
-            let by = flux(
-                (v - ym) * ih,
-                half * (gx + (xpym - xmym) * i2h),
-                half * (gz + (ymzp - ymzm) * i2h),
-            );
-            let fz = flux(
-                (zp - v) * ih,
-                half * (gx + (xpzp - xmzp) * i2h),
-                half * (gy + (ypzp - ymzp) * i2h),
-            );
-            let bz = flux(
-                (v - zm) * ih,
-                half * (gx + (xpzm - xmzm) * i2h),
-                half * (gy + (ypzm - ymzm) * i2h),
-            );
-            match (fx, bx, fy, by, fz, bz) {
-                (Some(fx), Some(bx), Some(fy), Some(by), Some(fz), Some(bz)) => {
-                    i2h * ((fx - bx) + (fy - by) + (fz - bz))
-                }
-                _ => return Sample::invalid(Quality::SMALL_GRADIENT, normal, displacement),
-            }
-        }
+        // eqs. 3.24–3.27: the 1/(2Δx) carries the ½ of H = ½∇·n
+        LevelSetMethod::VariationOfNormal => setup.i2h * divergence()?,
     };
-    if !(mean.is_finite() && gaussian.is_finite()) {
-        return Sample::invalid(Quality::SMALL_GRADIENT, normal, displacement);
-    }
-    Sample {
-        normal,
-        displacement,
-        ..finish(mean, gaussian, v, g, setup)
-    }
+    (mean.is_finite() && gaussian.is_finite()).then_some((mean, gaussian))
 }
 
-/// Curvature at block index `c` of a 2D block.
-#[inline]
-pub(super) fn evaluate2(b: &Block2, c: usize, setup: &Setup) -> Sample {
-    let v = b[c];
-    let (xp, xm, yp, ym) = (b[c + X], b[c - X], b[c + Y], b[c - Y]);
-    if !(xp + xm + yp + ym).is_finite() {
-        return Sample::invalid(Quality::INCOMPLETE_STENCIL, Vec3::zeros(), Vec3::zeros());
-    }
-    let i2h = setup.i2h;
-    let (gx, gy) = ((xp - xm) * i2h, (yp - ym) * i2h);
-    let g2 = gx * gx + gy * gy;
-    let g = g2.sqrt();
-    if !(g >= setup.min_gradient && g > 0.0) {
-        return Sample::invalid(Quality::SMALL_GRADIENT, Vec3::zeros(), Vec3::zeros());
-    }
-    let normal = Vec3::new(gx / g, gy / g, 0.0);
-    let displacement = Vec3::new(gx, gy, 0.0) * (-v / g2);
-    let (pp, pm, mp, mm) = (b[c + X + Y], b[c + X - Y], b[c - X + Y], b[c - X - Y]);
-    if !(pp + pm + mp + mm).is_finite() {
-        return Sample::invalid(Quality::INCOMPLETE_STENCIL, normal, displacement);
-    }
-    let ih2 = setup.ih2;
-    let dxx = (xp - 2.0 * v + xm) * ih2;
-    let dyy = (yp - 2.0 * v + ym) * ih2;
-    let dxy = (pp - mp - pm + mm) * 0.25 * ih2;
+/// κ of the level set through the point of a 2D grid; `None` where it is not finite or a
+/// half-point gradient of the Variation of Normal vanishes.
+#[inline(always)]
+fn curve(
+    g: &[f64; 3],
+    hess: &Hessian,
+    g2: f64,
+    gn: f64,
+    setup: &Setup,
+    divergence: impl FnOnce() -> Option<f64>,
+) -> Option<f64> {
+    let [gx, gy, _] = *g;
+    let [dxx, dyy, _] = hess.diagonal;
+    let dxy = hess.mixed[0];
     let kappa = match setup.method {
         // eq. 3.28
-        LevelSetMethod::General => (gy * gy * dxx - 2.0 * gx * gy * dxy + gx * gx * dyy) / (g2 * g),
+        LevelSetMethod::General => {
+            (gy * gy * dxx - 2.0 * gx * gy * dxy + gx * gx * dyy) / (g2 * gn)
+        }
         // κ = ∇·n = tr Hess where |∇φ| = 1
         LevelSetMethod::ShapeOperator => dxx + dyy,
-        // κ = ∇·n from fluxes at the half-points (2D form of eqs. 3.24–3.27)
-        LevelSetMethod::VariationOfNormal => {
-            let flux = |forward: f64, t: f64| {
-                let n = forward.hypot(t);
-                if n >= setup.min_gradient && n > 0.0 {
-                    Some(forward / n)
-                } else {
-                    None
-                }
-            };
-            let ih = setup.ih;
-            let fx = flux((xp - v) * ih, 0.5 * (gy + (pp - pm) * i2h));
-            let bx = flux((v - xm) * ih, 0.5 * (gy + (mp - mm) * i2h));
-            let fy = flux((yp - v) * ih, 0.5 * (gx + (pp - mp) * i2h));
-            let by = flux((v - ym) * ih, 0.5 * (gx + (pm - mm) * i2h));
-            match (fx, bx, fy, by) {
-                (Some(fx), Some(bx), Some(fy), Some(by)) => ih * ((fx - bx) + (fy - by)),
-                _ => return Sample::invalid(Quality::SMALL_GRADIENT, normal, displacement),
-            }
-        }
+        // κ = ∇·n from the normals at the half-points (2D form of eqs. 3.24–3.27)
+        LevelSetMethod::VariationOfNormal => setup.ih * divergence()?,
     };
-    if !kappa.is_finite() {
-        return Sample::invalid(Quality::SMALL_GRADIENT, normal, displacement);
-    }
-    Sample {
-        normal,
-        displacement,
-        ..finish2(kappa, v, g, setup)
-    }
+    kappa.is_finite().then_some(kappa)
 }

@@ -1,8 +1,10 @@
 //! Unit tests of the surface-point rule, the offset correction and the parameters, on small dense
 //! grids. Accuracy against every analytic shape is in `tests/level_set_*.rs`.
 
+use super::surface::{self, stencil_regions};
 use super::*;
-use crate::surface::level_set::DenseGrid3;
+use crate::surface::level_set::{DenseGrid2, DenseGrid3, Regions, SparseGrid2, SparseGrid3, TILE};
+use crate::{NoProgress, Vec2, Vec3};
 
 fn sphere(n: usize, h: f64, r: f64, sign: f64) -> DenseGrid3 {
     let c = (n - 1) as f64 * h / 2.0 + 0.013;
@@ -19,7 +21,7 @@ fn surface_points_of_an_offset_plane_are_one_layer_for_any_scaling() {
     for scale in [1.0, 7.0, 0.01] {
         let g =
             DenseGrid3::from_fn([6, 5, 12], Vec3::zeros(), h, |p| scale * (p.z - 0.53)).unwrap();
-        let pts = surface_points_3d(&g);
+        let pts = surface_points(&g);
         assert_eq!(pts.len(), 6 * 5);
         assert!(pts.iter().all(|p| p[2] == 5), "scale {scale}");
     }
@@ -28,9 +30,9 @@ fn surface_points_of_an_offset_plane_are_one_layer_for_any_scaling() {
 #[test]
 fn every_crossing_edge_has_its_nearer_end_as_a_surface_point() {
     let g = sphere(23, 0.1, 0.77, 1.0);
-    let pts: std::collections::HashSet<[i64; 3]> = surface_points_3d(&g).into_iter().collect();
+    let pts: std::collections::HashSet<[i64; 3]> = surface_points(&g).into_iter().collect();
     let v = |p: [i64; 3]| {
-        g.value(p[0] as usize, p[1] as usize, p[2] as usize)
+        g.value([p[0] as usize, p[1] as usize, p[2] as usize])
             .unwrap()
     };
     let mut edges = 0;
@@ -86,12 +88,13 @@ fn offset_correction_has_the_right_sign_inside_and_outside_spheres_and_cavities(
     for sign in [1.0, -1.0] {
         let g = sphere(41, h, r, sign);
         let exact = sign / r;
-        let raw = curvature_3d(
+        let raw = estimate(
             &g,
             &LevelSetParams {
                 correct_offset: false,
                 ..Default::default()
             },
+            &NoProgress,
         )
         .unwrap();
         assert!(
@@ -116,7 +119,7 @@ fn offset_correction_has_the_right_sign_inside_and_outside_spheres_and_cavities(
             .iter()
             .map(|m| (m - exact).abs())
             .fold(0.0, f64::max);
-        let fixed = curvature_3d(&g, &LevelSetParams::default()).unwrap();
+        let fixed = estimate(&g, &LevelSetParams::default(), &NoProgress).unwrap();
         let err = fixed
             .mean
             .iter()
@@ -157,16 +160,17 @@ fn invalid_parameters_are_rejected() {
         },
     ] {
         assert!(matches!(
-            curvature_3d(&g, &bad),
+            estimate(&g, &bad, &NoProgress),
             Err(Error::InvalidParameter { .. })
         ));
     }
-    let f = curvature_3d(
+    let f = estimate(
         &g,
         &LevelSetParams {
             level_set_value: false,
             ..Default::default()
         },
+        &NoProgress,
     )
     .unwrap();
     assert!(f.extra.is_empty());
@@ -181,18 +185,166 @@ fn evaluating_into_a_used_field_gives_the_fresh_result() {
         method: LevelSetMethod::VariationOfNormal,
         ..Default::default()
     };
-    let mut field = curvature_3d(&big, &LevelSetParams::default()).unwrap();
+    let mut field = estimate(&big, &LevelSetParams::default(), &NoProgress).unwrap();
     field.directions = Some(crate::PrincipalDirections::default());
-    curvature_3d_into(&small, &params, &NoProgress, &mut field).unwrap();
-    assert_eq!(field, curvature_3d(&small, &params).unwrap());
+    estimate_into(&small, &params, &NoProgress, &mut field).unwrap();
+    assert_eq!(field, estimate(&small, &params, &NoProgress).unwrap());
     let no_value = LevelSetParams {
         level_set_value: false,
         ..Default::default()
     };
-    curvature_3d_into(&big, &no_value, &NoProgress, &mut field).unwrap();
-    curvature_3d_into(&big, &LevelSetParams::default(), &NoProgress, &mut field).unwrap();
+    estimate_into(&big, &no_value, &NoProgress, &mut field).unwrap();
+    estimate_into(&big, &LevelSetParams::default(), &NoProgress, &mut field).unwrap();
     assert_eq!(
         field,
-        curvature_3d(&big, &LevelSetParams::default()).unwrap()
+        estimate(&big, &LevelSetParams::default(), &NoProgress).unwrap()
     );
+}
+
+fn sphere_dense(n: usize, h: f64, r: f64) -> DenseGrid3 {
+    let c = (n - 1) as f64 * h / 2.0;
+    DenseGrid3::from_fn([n; 3], Vec3::zeros(), h, |p| {
+        (p - Vec3::repeat(c)).norm() - r
+    })
+    .unwrap()
+}
+
+#[test]
+fn sparse3_gather_matches_dense_gather_inside_the_band() {
+    let dense = sphere_dense(20, 0.1, 0.6);
+    let w = 0.25;
+    let sparse = SparseGrid3::from_dense(&dense, w).unwrap();
+    let mut bs = [0.0; BLOCK * BLOCK * BLOCK];
+    let mut bd = [0.0; BLOCK * BLOCK * BLOCK];
+    let mut compared = 0;
+    let corners = [0, 2, 6, 8, 18, 20, 24, 26];
+    let without_corners = Regions {
+        halo: corners.iter().fold((1 << 27) - 1, |h, c| h & !(1u32 << c)),
+        planes: 0..TILE,
+    };
+    for t in 0..Grid::tile_count(&sparse) {
+        let o = Grid::tile_origin(&sparse, t);
+        let td = (o[0] / 8 + 3 * (o[1] / 8 + 3 * (o[2] / 8))) as usize;
+        assert_eq!(dense.tile_origin(td), o);
+        sparse.gather(t, &mut bs);
+        dense.gather(td, &mut bd);
+        assert_eq!(
+            surface::tile_mask(&sparse, t, &mut bs),
+            surface::tile_mask(&dense, td, &mut bd)
+        );
+        // the regions the plane stencils read: everything but the 8 corners of the halo
+        bs.fill(f64::NAN);
+        sparse.gather_regions(t, &without_corners, &mut bs);
+        dense.gather(td, &mut bd);
+        for (at, (s, d)) in bs.iter().zip(&bd).enumerate() {
+            let edge = |c: usize| c == 0 || c == BLOCK - 1;
+            let (x, y, z) = (at % BLOCK, (at / BLOCK) % BLOCK, at / (BLOCK * BLOCK));
+            if edge(x) && edge(y) && edge(z) {
+                // corners: the plane stencil never reads them, the sparse gather skips them
+                assert!(s.is_nan());
+            } else if d.abs() < w {
+                assert!((s - d).abs() < 1e-6);
+                compared += 1;
+            } else {
+                assert!(s.is_nan());
+            }
+        }
+    }
+    assert!(compared > 1000);
+}
+
+#[test]
+fn sparse3_gather_for_gives_every_value_the_masked_stencils_read() {
+    let dense = sphere_dense(40, 0.1, 1.2);
+    let sparse = SparseGrid3::from_dense(&dense, 0.35).unwrap();
+    let mut full = [0.0; BLOCK * BLOCK * BLOCK];
+    let mut part = [0.0; BLOCK * BLOCK * BLOCK];
+    // single points on every face, edge and corner of the tile, and the surface points
+    let edge = [0, 3, TILE - 1];
+    let mut checked = 0;
+    for t in 0..Grid::tile_count(&sparse) {
+        let mut masks = vec![surface::tile_mask(&sparse, t, &mut full)];
+        for &x in &edge {
+            for &y in &edge {
+                for &z in &edge {
+                    let mut m = [0; TILE];
+                    m[z] = 1 << (x + TILE * y);
+                    masks.push(m);
+                }
+            }
+        }
+        sparse.gather(t, &mut full);
+        for mask in &masks {
+            part.fill(12345.0);
+            sparse.gather_regions(t, &stencil_regions::<3>(mask), &mut part);
+            for (z, &word) in mask.iter().enumerate() {
+                for bit in (0..64).filter(|b| word >> b & 1 == 1) {
+                    let (x, y) = (bit % TILE + 1, bit / TILE + 1);
+                    let c = (x + BLOCK * (y + BLOCK * (z + 1))) as isize;
+                    let (sx, sy, sz) = (1, BLOCK as isize, (BLOCK * BLOCK) as isize);
+                    for a in [-1, 0, 1] {
+                        for b in [-1, 0, 1] {
+                            for d in [sx * a + sy * b, sx * a + sz * b, sy * a + sz * b] {
+                                let i = (c + d) as usize;
+                                assert_eq!(part[i].to_bits(), full[i].to_bits());
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000);
+}
+
+#[test]
+fn sparse2_round_trip_and_gather() {
+    let dense =
+        DenseGrid2::from_fn([40, 33], Vec2::new(-2.0, -1.5), 0.1, |p| p.norm() - 1.2).unwrap();
+    let w = 0.35;
+    let sparse = SparseGrid2::from_dense(&dense, w).unwrap();
+    let in_band = dense.values().iter().filter(|v| v.abs() < w).count();
+    assert_eq!(sparse.active_count(), in_band);
+    let back = sparse.to_dense().unwrap();
+    let (lo, _) = sparse.index_bounds().unwrap();
+    let off = (back.origin() - dense.origin()) / 0.1;
+    assert!((off - Vec2::new(lo[0] as f64, lo[1] as f64)).norm() < 1e-9);
+    for j in 0..33 {
+        for i in 0..40 {
+            let v = dense.value([i, j]).unwrap();
+            let (bi, bj) = (i as i64 - lo[0], j as i64 - lo[1]);
+            let Some(b) = back.value([bi as usize, bj as usize]) else {
+                assert!(v.abs() >= w);
+                continue;
+            };
+            if v.abs() < w {
+                assert!((b - v).abs() < 1e-6);
+                assert_eq!(sparse.probe([i as i64, j as i64]), Some(b));
+            } else {
+                assert_eq!(b, w.copysign(v), "sign at {i} {j}");
+            }
+        }
+    }
+    let mut bs = [0.0; BLOCK * BLOCK * BLOCK];
+    let mut bd = [0.0; BLOCK * BLOCK * BLOCK];
+    for t in 0..Grid::tile_count(&sparse) {
+        let o = Grid::tile_origin(&sparse, t);
+        let td = (o[0] / 8 + 5 * (o[1] / 8)) as usize;
+        sparse.gather(t, &mut bs);
+        dense.gather(td, &mut bd);
+        assert_eq!(
+            surface::tile_mask(&sparse, t, &mut bs),
+            surface::tile_mask(&dense, td, &mut bd)
+        );
+        sparse.gather(t, &mut bs);
+        dense.gather(td, &mut bd);
+        for (s, d) in bs[..BLOCK * BLOCK].iter().zip(&bd[..BLOCK * BLOCK]) {
+            if d.abs() < w {
+                assert!((s - d).abs() < 1e-6);
+            } else {
+                assert!(s.is_nan());
+            }
+        }
+    }
 }

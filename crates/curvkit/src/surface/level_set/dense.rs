@@ -1,24 +1,48 @@
 //! Dense level-set grids: every grid point stored, `f64`, x fastest (VTK's point order).
 
+use nalgebra::SVector;
 use rayon::prelude::*;
 
-use super::{BLOCK, Block2, Block3, LevelSetGrid2, LevelSetGrid3, TILE, check_spacing};
-use crate::{Error, Result, Vec2, Vec3};
+use super::{
+    BLOCK, Block, Grid, Regions, TILE, block_len, check_origin, check_spacing, tile_planes,
+};
+use crate::{Error, Result};
 
 /// Smallest number of points per axis: the central-difference stencils need a point on each
 /// side of the centre.
 pub const MIN_POINTS_PER_AXIS: usize = 3;
 
-/// First non-finite value, reported with its grid index so the user can find it.
-fn check_values(values: &[f64], index_of: impl Fn(usize) -> String) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(at) => Err(Error::InvalidInput(format!(
-            "level-set value at grid index {} is {} (values must be finite)",
-            index_of(at),
-            values[at]
-        ))),
-    }
+/// A dense `D`-dimensional level-set grid: `dims[0]·…·dims[D−1]` values in world units,
+/// negative inside.
+///
+/// Point `(i, j, k)` is stored at `i + nx·(j + ny·k)` (x fastest, VTK's point order) and sits at
+/// `origin + (i, j, k)·spacing`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenseGrid<const D: usize> {
+    dims: [usize; D],
+    origin: SVector<f64, D>,
+    spacing: f64,
+    values: Vec<f64>,
+}
+
+/// A dense 3D level-set grid.
+pub type DenseGrid3 = DenseGrid<3>;
+/// A dense 2D level-set grid.
+pub type DenseGrid2 = DenseGrid<2>;
+
+/// The grid index of storage index `at` in a grid of dimensions `dims`, as `(i, j, k)`.
+fn unravel<const D: usize>(dims: &[usize; D], at: usize) -> [usize; D] {
+    let mut rest = at;
+    std::array::from_fn(|a| {
+        let i = rest % dims[a];
+        rest /= dims[a];
+        i
+    })
+}
+
+fn format_index(index: &[usize]) -> String {
+    let parts: Vec<String> = index.iter().map(|i| i.to_string()).collect();
+    format!("({})", parts.join(", "))
 }
 
 fn check_dims(dims: &[usize]) -> Result<usize> {
@@ -34,48 +58,37 @@ fn check_dims(dims: &[usize]) -> Result<usize> {
         .ok_or_else(|| Error::InvalidInput(format!("grid dimensions {dims:?} overflow")))
 }
 
-/// A dense 3D level-set grid: `dims[0]·dims[1]·dims[2]` values in world units, negative inside.
-///
-/// Point `(i, j, k)` is stored at `i + nx·(j + ny·k)` (x fastest, VTK's point order) and sits at
-/// `origin + (i, j, k)·spacing`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DenseGrid3 {
-    dims: [usize; 3],
-    origin: Vec3,
-    spacing: f64,
-    values: Vec<f64>,
-}
-
-impl DenseGrid3 {
+impl<const D: usize> DenseGrid<D> {
     /// A grid from its values in x-fastest order.
     ///
     /// Errors: fewer than 3 points on an axis (the stencils need a neighbour on each side),
-    /// `values.len() != nx·ny·nz`, spacing not finite and positive, a non-finite origin, or a
-    /// NaN/infinite value (the message names its grid index).
-    pub fn new(dims: [usize; 3], origin: Vec3, spacing: f64, values: Vec<f64>) -> Result<Self> {
+    /// `values.len()` not the product of `dims`, spacing not finite and positive, a non-finite
+    /// origin, or a NaN/infinite value (the message names its grid index).
+    pub fn new(
+        dims: [usize; D],
+        origin: SVector<f64, D>,
+        spacing: f64,
+        values: Vec<f64>,
+    ) -> Result<Self> {
         let len = check_dims(&dims)?;
         check_spacing(spacing)?;
-        if !origin.iter().all(|c| c.is_finite()) {
-            return Err(Error::parameter("origin", "grid origin must be finite"));
-        }
+        check_origin(&origin)?;
         if values.len() != len {
+            let sizes: Vec<String> = dims.iter().map(|n| n.to_string()).collect();
             return Err(Error::InvalidInput(format!(
-                "grid of dimensions {}×{}×{} needs {len} values, got {}",
-                dims[0],
-                dims[1],
-                dims[2],
+                "grid of dimensions {} needs {len} values, got {}",
+                sizes.join("×"),
                 values.len()
             )));
         }
-        check_values(&values, |at| {
-            let (i, j, k) = (
-                at % dims[0],
-                (at / dims[0]) % dims[1],
-                at / (dims[0] * dims[1]),
-            );
-            format!("({i}, {j}, {k})")
-        })?;
-        Ok(DenseGrid3 {
+        if let Some(at) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::InvalidInput(format!(
+                "level-set value at grid index {} is {} (values must be finite)",
+                format_index(&unravel(&dims, at)),
+                values[at]
+            )));
+        }
+        Ok(DenseGrid {
             dims,
             origin,
             spacing,
@@ -84,36 +97,29 @@ impl DenseGrid3 {
     }
 
     /// A grid whose value at each point is `f(world position)`, evaluated in parallel.
-    /// Same errors as [`DenseGrid3::new`].
+    /// Same errors as [`DenseGrid::new`].
     pub fn from_fn(
-        dims: [usize; 3],
-        origin: Vec3,
+        dims: [usize; D],
+        origin: SVector<f64, D>,
         spacing: f64,
-        f: impl Fn(Vec3) -> f64 + Sync,
+        f: impl Fn(SVector<f64, D>) -> f64 + Sync,
     ) -> Result<Self> {
         let len = check_dims(&dims)?;
         check_spacing(spacing)?;
         let values = (0..len)
             .into_par_iter()
-            .map(|at| {
-                let (i, j, k) = (
-                    at % dims[0],
-                    (at / dims[0]) % dims[1],
-                    at / (dims[0] * dims[1]),
-                );
-                f(origin + Vec3::new(i as f64, j as f64, k as f64) * spacing)
-            })
+            .map(|at| f(position_of(&origin, spacing, unravel(&dims, at))))
             .collect();
         Self::new(dims, origin, spacing, values)
     }
 
-    /// Points per axis `[nx, ny, nz]`.
-    pub fn dims(&self) -> [usize; 3] {
+    /// Points per axis `[nx, ny, (nz)]`.
+    pub fn dims(&self) -> [usize; D] {
         self.dims
     }
 
-    /// World position of point (0, 0, 0).
-    pub fn origin(&self) -> Vec3 {
+    /// World position of point 0.
+    pub fn origin(&self) -> SVector<f64, D> {
         self.origin
     }
 
@@ -132,40 +138,42 @@ impl DenseGrid3 {
         self.values
     }
 
-    /// Storage index of point `(i, j, k)`, `None` outside the grid.
-    pub fn index(&self, i: usize, j: usize, k: usize) -> Option<usize> {
-        let [nx, ny, nz] = self.dims;
-        (i < nx && j < ny && k < nz).then(|| i + nx * (j + ny * k))
+    /// Storage index of point `index`, `None` outside the grid.
+    pub fn index(&self, index: [usize; D]) -> Option<usize> {
+        let inside = (0..D).all(|a| index[a] < self.dims[a]);
+        inside.then(|| (0..D).rev().fold(0, |at, a| at * self.dims[a] + index[a]))
     }
 
-    /// Value at point `(i, j, k)`, `None` outside the grid.
-    pub fn value(&self, i: usize, j: usize, k: usize) -> Option<f64> {
-        self.index(i, j, k).map(|at| self.values[at])
+    /// Value at point `index`, `None` outside the grid.
+    pub fn value(&self, index: [usize; D]) -> Option<f64> {
+        self.index(index).map(|at| self.values[at])
     }
 
-    /// World position of point `(i, j, k)` (also for indices outside the grid).
-    pub fn position(&self, i: usize, j: usize, k: usize) -> Vec3 {
-        self.origin + Vec3::new(i as f64, j as f64, k as f64) * self.spacing
+    /// World position of point `index` (also for indices outside the grid).
+    pub fn position(&self, index: [usize; D]) -> SVector<f64, D> {
+        position_of(&self.origin, self.spacing, index)
     }
 
     /// World-space box `(min, max)` spanned by the grid points.
-    pub fn bounds(&self) -> (Vec3, Vec3) {
-        let [nx, ny, nz] = self.dims;
-        (self.origin, self.position(nx - 1, ny - 1, nz - 1))
+    pub fn bounds(&self) -> (SVector<f64, D>, SVector<f64, D>) {
+        (self.origin, self.position(self.dims.map(|n| n - 1)))
     }
 
-    fn tiles_per_axis(&self) -> [usize; 3] {
+    fn tiles_per_axis(&self) -> [usize; D] {
         self.dims.map(|n| n.div_ceil(TILE))
-    }
-
-    fn tile_coords(&self, tile: usize) -> [usize; 3] {
-        let [tx, ty, _] = self.tiles_per_axis();
-        [tile % tx, (tile / tx) % ty, tile / (tx * ty)]
     }
 }
 
-impl LevelSetGrid3 for DenseGrid3 {
-    fn origin(&self) -> Vec3 {
+fn position_of<const D: usize>(
+    origin: &SVector<f64, D>,
+    spacing: f64,
+    index: [usize; D],
+) -> SVector<f64, D> {
+    origin + SVector::<f64, D>::from_fn(|a, _| index[a] as f64) * spacing
+}
+
+impl<const D: usize> Grid<D> for DenseGrid<D> {
+    fn origin(&self) -> SVector<f64, D> {
         self.origin
     }
 
@@ -177,24 +185,31 @@ impl LevelSetGrid3 for DenseGrid3 {
         self.tiles_per_axis().iter().product()
     }
 
-    fn tile_origin(&self, tile: usize) -> [i64; 3] {
-        self.tile_coords(tile).map(|t| (t * TILE) as i64)
+    fn tile_origin(&self, tile: usize) -> [i64; D] {
+        unravel(&self.tiles_per_axis(), tile).map(|t| (t * TILE) as i64)
     }
 
-    fn gather(&self, tile: usize, block: &mut Block3) {
-        block.fill(f64::NAN);
+    /// Copies every region: rows of a dense grid are contiguous, a full gather is as cheap as
+    /// a partial one.
+    fn gather_regions(&self, tile: usize, _regions: &Regions, block: &mut Block) {
+        block[..block_len(D)].fill(f64::NAN);
         if tile >= self.tile_count() {
             return;
         }
-        let [nx, ny, nz] = self.dims.map(|n| n as i64);
-        let [ox, oy, oz] = self.tile_origin(tile).map(|o| o - 1);
+        let o = self.tile_origin(tile);
+        let n = |a: usize| if a < D { self.dims[a] as i64 } else { 1 };
+        // block plane z = 0 is grid plane k = −1 of the tile in 3D, the only plane in 2D
+        let first = |a: usize| if a < D { o[a] - 1 } else { 0 };
+        let (nx, ny, nz) = (n(0), n(1), n(2));
+        let (ox, oy, oz) = (first(0), first(1), first(2));
         // x range of the block row that lies inside the grid
         let x0 = (-ox).max(0);
         let x1 = (nx - ox).min(BLOCK as i64);
         if x0 >= x1 {
             return;
         }
-        for z in 0..BLOCK as i64 {
+        let planes = if D == 3 { BLOCK } else { tile_planes(D) };
+        for z in 0..planes as i64 {
             let k = oz + z;
             if !(0..nz).contains(&k) {
                 continue;
@@ -206,161 +221,9 @@ impl LevelSetGrid3 for DenseGrid3 {
                 }
                 let src = ((ox + x0) + nx * (j + ny * k)) as usize;
                 let dst = (x0 + BLOCK as i64 * (y + BLOCK as i64 * z)) as usize;
-                let n = (x1 - x0) as usize;
-                block[dst..dst + n].copy_from_slice(&self.values[src..src + n]);
+                let len = (x1 - x0) as usize;
+                block[dst..dst + len].copy_from_slice(&self.values[src..src + len]);
             }
-        }
-    }
-}
-
-/// A dense 2D level-set grid: `dims[0]·dims[1]` values in world units, negative inside.
-///
-/// Point `(i, j)` is stored at `i + nx·j` (x fastest) and sits at `origin + (i, j)·spacing`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DenseGrid2 {
-    dims: [usize; 2],
-    origin: Vec2,
-    spacing: f64,
-    values: Vec<f64>,
-}
-
-impl DenseGrid2 {
-    /// A grid from its values in x-fastest order. Errors as for [`DenseGrid3::new`].
-    pub fn new(dims: [usize; 2], origin: Vec2, spacing: f64, values: Vec<f64>) -> Result<Self> {
-        let len = check_dims(&dims)?;
-        check_spacing(spacing)?;
-        if !origin.iter().all(|c| c.is_finite()) {
-            return Err(Error::parameter("origin", "grid origin must be finite"));
-        }
-        if values.len() != len {
-            return Err(Error::InvalidInput(format!(
-                "grid of dimensions {}×{} needs {len} values, got {}",
-                dims[0],
-                dims[1],
-                values.len()
-            )));
-        }
-        check_values(&values, |at| {
-            format!("({}, {})", at % dims[0], at / dims[0])
-        })?;
-        Ok(DenseGrid2 {
-            dims,
-            origin,
-            spacing,
-            values,
-        })
-    }
-
-    /// A grid whose value at each point is `f(world position)`, evaluated in parallel.
-    pub fn from_fn(
-        dims: [usize; 2],
-        origin: Vec2,
-        spacing: f64,
-        f: impl Fn(Vec2) -> f64 + Sync,
-    ) -> Result<Self> {
-        let len = check_dims(&dims)?;
-        check_spacing(spacing)?;
-        let values = (0..len)
-            .into_par_iter()
-            .map(|at| {
-                let (i, j) = (at % dims[0], at / dims[0]);
-                f(origin + Vec2::new(i as f64, j as f64) * spacing)
-            })
-            .collect();
-        Self::new(dims, origin, spacing, values)
-    }
-
-    /// Points per axis `[nx, ny]`.
-    pub fn dims(&self) -> [usize; 2] {
-        self.dims
-    }
-
-    /// World position of point (0, 0).
-    pub fn origin(&self) -> Vec2 {
-        self.origin
-    }
-
-    /// Grid spacing Δx in world units.
-    pub fn spacing(&self) -> f64 {
-        self.spacing
-    }
-
-    /// All values, x fastest.
-    pub fn values(&self) -> &[f64] {
-        &self.values
-    }
-
-    /// The values, x fastest, taking the grid apart.
-    pub fn into_values(self) -> Vec<f64> {
-        self.values
-    }
-
-    /// Storage index of point `(i, j)`, `None` outside the grid.
-    pub fn index(&self, i: usize, j: usize) -> Option<usize> {
-        let [nx, ny] = self.dims;
-        (i < nx && j < ny).then(|| i + nx * j)
-    }
-
-    /// Value at point `(i, j)`, `None` outside the grid.
-    pub fn value(&self, i: usize, j: usize) -> Option<f64> {
-        self.index(i, j).map(|at| self.values[at])
-    }
-
-    /// World position of point `(i, j)`.
-    pub fn position(&self, i: usize, j: usize) -> Vec2 {
-        self.origin + Vec2::new(i as f64, j as f64) * self.spacing
-    }
-
-    /// World-space box `(min, max)` spanned by the grid points.
-    pub fn bounds(&self) -> (Vec2, Vec2) {
-        let [nx, ny] = self.dims;
-        (self.origin, self.position(nx - 1, ny - 1))
-    }
-
-    fn tiles_per_axis(&self) -> [usize; 2] {
-        self.dims.map(|n| n.div_ceil(TILE))
-    }
-}
-
-impl LevelSetGrid2 for DenseGrid2 {
-    fn origin(&self) -> Vec2 {
-        self.origin
-    }
-
-    fn spacing(&self) -> f64 {
-        self.spacing
-    }
-
-    fn tile_count(&self) -> usize {
-        self.tiles_per_axis().iter().product()
-    }
-
-    fn tile_origin(&self, tile: usize) -> [i64; 2] {
-        let [tx, _] = self.tiles_per_axis();
-        [((tile % tx) * TILE) as i64, ((tile / tx) * TILE) as i64]
-    }
-
-    fn gather(&self, tile: usize, block: &mut Block2) {
-        block.fill(f64::NAN);
-        if tile >= self.tile_count() {
-            return;
-        }
-        let [nx, ny] = self.dims.map(|n| n as i64);
-        let [ox, oy] = self.tile_origin(tile).map(|o| o - 1);
-        let x0 = (-ox).max(0);
-        let x1 = (nx - ox).min(BLOCK as i64);
-        if x0 >= x1 {
-            return;
-        }
-        for y in 0..BLOCK as i64 {
-            let j = oy + y;
-            if !(0..ny).contains(&j) {
-                continue;
-            }
-            let src = ((ox + x0) + nx * j) as usize;
-            let dst = (x0 + BLOCK as i64 * y) as usize;
-            let n = (x1 - x0) as usize;
-            block[dst..dst + n].copy_from_slice(&self.values[src..src + n]);
         }
     }
 }
@@ -368,6 +231,7 @@ impl LevelSetGrid2 for DenseGrid2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Vec2, Vec3};
 
     fn ramp3(dims: [usize; 3]) -> DenseGrid3 {
         let n = dims.iter().product();
@@ -383,16 +247,13 @@ mod tests {
     #[test]
     fn dense3_is_x_fastest_and_maps_index_to_world() {
         let g = ramp3([4, 3, 5]);
-        assert_eq!(g.value(1, 0, 0), Some(1.0));
-        assert_eq!(g.value(0, 1, 0), Some(4.0));
-        assert_eq!(g.value(0, 0, 1), Some(12.0));
-        assert_eq!(g.value(4, 0, 0), None);
-        assert_eq!(g.position(2, 1, 4), Vec3::new(2.0, 2.5, 5.0));
+        assert_eq!(g.value([1, 0, 0]), Some(1.0));
+        assert_eq!(g.value([0, 1, 0]), Some(4.0));
+        assert_eq!(g.value([0, 0, 1]), Some(12.0));
+        assert_eq!(g.value([4, 0, 0]), None);
+        assert_eq!(g.position([2, 1, 4]), Vec3::new(2.0, 2.5, 5.0));
         assert_eq!(g.bounds().1, Vec3::new(2.5, 3.0, 5.0));
-        assert_eq!(
-            LevelSetGrid3::world(&g, [2, 1, 4]),
-            Vec3::new(2.0, 2.5, 5.0)
-        );
+        assert_eq!(Grid::world(&g, [2, 1, 4]), Vec3::new(2.0, 2.5, 5.0));
     }
 
     #[test]
@@ -432,8 +293,8 @@ mod tests {
         g.gather(1, &mut b);
         assert_eq!(g.tile_origin(1), [8, 0, 0]);
         let at = |x: usize, y: usize, z: usize| b[x + BLOCK * (y + BLOCK * z)];
-        assert_eq!(at(0, 1, 1), g.value(7, 0, 0).unwrap());
-        assert_eq!(at(2, 3, 2), g.value(9, 2, 1).unwrap());
+        assert_eq!(at(0, 1, 1), g.value([7, 0, 0]).unwrap());
+        assert_eq!(at(2, 3, 2), g.value([9, 2, 1]).unwrap());
         assert!(at(3, 1, 1).is_nan()); // i = 10 is outside
         assert!(at(1, 0, 1).is_nan()); // j = -1
         assert!(at(1, 1, 4).is_nan()); // k = 3
@@ -446,14 +307,14 @@ mod tests {
         let g =
             DenseGrid2::from_fn([9, 4], Vec2::new(-1.0, 0.0), 0.25, |p| p.x + 10.0 * p.y).unwrap();
         assert_eq!(g.tile_count(), 2);
-        let mut b = [0.0; BLOCK * BLOCK];
+        let mut b = [0.0; BLOCK * BLOCK * BLOCK];
         g.gather(0, &mut b);
         assert_eq!(b[1 + BLOCK], -1.0);
         assert_eq!(b[2 + 2 * BLOCK], -0.75 + 2.5);
         assert!(b[0].is_nan());
         g.gather(1, &mut b);
-        assert_eq!(b[BLOCK], g.value(7, 0).unwrap());
-        assert_eq!(b[1 + BLOCK], g.value(8, 0).unwrap());
+        assert_eq!(b[BLOCK], g.value([7, 0]).unwrap());
+        assert_eq!(b[1 + BLOCK], g.value([8, 0]).unwrap());
         assert!(b[2 + BLOCK].is_nan());
     }
 }

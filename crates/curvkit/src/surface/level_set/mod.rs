@@ -1,155 +1,182 @@
 //! Level-set grids, 2D and 3D: a dense grid for small inputs and array import, and a block-sparse
-//! narrow-band grid whose memory grows with the surface area, not the volume.
+//! narrow-band grid whose memory grows with the surface area, not the volume. Both are generic
+//! over the dimension `D` (2 or 3), with the aliases [`DenseGrid2`], [`DenseGrid3`],
+//! [`SparseGrid2`] and [`SparseGrid3`].
 //!
 //! Conventions (docs/methods.md): values are in world units, negative inside the material and positive
 //! outside; the surface is φ = 0. Spacing Δx is the same on every axis and grid index `(i, j, k)`
 //! sits at world position `origin + (i, j, k)·Δx`.
 //!
-//! Every estimator reads a grid through one interface, [`LevelSetGrid3`] (or [`LevelSetGrid2`]):
-//! the grid is cut into tiles of [`TILE`] points per axis and the estimator asks for one tile at a
-//! time together with a one-point halo ([`Block3`], [`Block2`]). Points that the grid does not
-//! hold (outside a dense grid, outside the narrow band of a sparse one) come back as NaN, which
-//! is why grids reject NaN input: in a block, NaN means "no value here", never a value. Working on
-//! a small dense block keeps the stencil loops free of lookups, allocations and branches on the
-//! grid type.
+//! Every whole-grid algorithm reads a grid through one interface, [`Grid`]: the grid is cut into
+//! tiles of [`TILE`] points per axis and the algorithm asks for one tile at a time together with
+//! a one-point halo ([`Block`]). Points that the grid does not hold (outside a dense grid,
+//! outside the narrow band of a sparse one) come back as NaN, which is why grids reject NaN
+//! input: in a block, NaN means "no value here", never a value. Working on a small dense block
+//! keeps the stencil loops free of lookups, allocations and branches on the grid type.
+//!
+//! A grid knows values, tiles and which points are active or negative, nothing of the rules of
+//! the algorithms that read it: those say which halo regions they need ([`Regions`]) and may keep
+//! per-tile results in the grid's [`MaskCache`].
 
 mod dense;
 mod sparse;
 
-pub use dense::{DenseGrid2, DenseGrid3};
-pub use sparse::{BandValue, SparseGrid2, SparseGrid3};
+pub use dense::{DenseGrid, DenseGrid2, DenseGrid3, MIN_POINTS_PER_AXIS};
+pub use sparse::{BandValue, SparseGrid, SparseGrid2, SparseGrid3};
 
-use crate::{Vec2, Vec3};
+use std::ops::Range;
+use std::sync::OnceLock;
+
+use nalgebra::SVector;
+
+use crate::Vec3;
 
 /// Grid points per tile edge: tiles are 8³ in 3D and 8² in 2D, like OpenVDB's leaf nodes.
 pub const TILE: usize = 8;
 /// Points per block edge: a tile plus a one-point halo on each side.
 pub const BLOCK: usize = TILE + 2;
-/// Values of a 3D block, x fastest: entry `(x, y, z)` (each in `0..BLOCK`, where `1..=TILE` is
-/// the tile itself) is at `x + BLOCK·(y + BLOCK·z)`. NaN where the grid holds no value.
-pub type Block3 = [f64; BLOCK * BLOCK * BLOCK];
-/// Values of a 2D block, x fastest: entry `(x, y)` is at `x + BLOCK·y`. NaN where the grid holds
-/// no value.
-pub type Block2 = [f64; BLOCK * BLOCK];
+/// Values of a gathered block, x fastest: entry `(x, y, z)` (each in `0..BLOCK`, where
+/// `1..=TILE` is the tile itself) is at `x + BLOCK·(y + BLOCK·z)`; a 2D block uses the plane
+/// z = 0, its first `BLOCK²` entries. NaN where the grid holds no value.
+pub type Block = [f64; BLOCK * BLOCK * BLOCK];
+/// One bit per point of a tile: bit `x + 8y` of word `z` (word 0 only in 2D).
+pub type TileMask = [u64; TILE];
 
-/// Read access to a 3D level-set grid, tile by tile; implemented by [`DenseGrid3`] and
-/// [`SparseGrid3`].
-pub trait LevelSetGrid3: Sync {
-    /// World position of grid index (0, 0, 0).
-    fn origin(&self) -> Vec3;
+/// Block strides of the x, y and z axes.
+pub const STRIDE: [usize; 3] = [1, BLOCK, BLOCK * BLOCK];
+
+/// Points per tile in `D` dimensions.
+pub const fn tile_len(d: usize) -> usize {
+    TILE.pow(d as u32)
+}
+
+/// Entries of a block that a `D`-dimensional gather fills.
+pub const fn block_len(d: usize) -> usize {
+    BLOCK.pow(d as u32)
+}
+
+/// Tile planes (words of a [`TileMask`]) in `D` dimensions: `TILE` in 3D, one in 2D.
+pub const fn tile_planes(d: usize) -> usize {
+    if d == 3 { TILE } else { 1 }
+}
+
+/// The halo regions of a block that a gather copies: the tile and its `3^D` neighbours at offsets
+/// `(dx, dy, dz)` ∈ {0, 1, 2}^D (1 = the tile itself), region `dx + 3dy + 9dz`, and, of the
+/// regions spanning the tile in z, only the tile planes `planes`. The entries of regions left out
+/// are unspecified after the gather.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Regions {
+    /// Bit `dx + 3dy + 9dz` set for every region to copy.
+    pub halo: u32,
+    /// Tile planes of the regions that span the tile in z.
+    pub planes: Range<usize>,
+}
+
+impl Regions {
+    /// Every region of a `D`-dimensional block.
+    pub fn all(d: usize) -> Regions {
+        Regions {
+            halo: (1u32 << 3usize.pow(d as u32)) - 1,
+            planes: 0..tile_planes(d),
+        }
+    }
+
+    /// Whether region `n` = `dx + 3dy + 9dz` is copied.
+    #[inline]
+    pub fn contains(&self, n: usize) -> bool {
+        self.halo >> n & 1 == 1
+    }
+}
+
+/// The active and negative points of one tile and the values it stores, as a grid keeps them:
+/// what a whole-grid algorithm needs to test signs 64 points at a time instead of point by point.
+#[derive(Debug, Clone, Copy)]
+pub struct TileSigns<'a> {
+    /// Bit set where the point holds a value (inside the band).
+    pub active: &'a TileMask,
+    /// Bit set where the point is active and φ < 0.
+    pub negative: &'a TileMask,
+    /// The tile's values, x fastest (NaN where inactive).
+    pub values: &'a [f32],
+}
+
+/// Per-tile masks that an algorithm computed from a grid and asked the grid to keep, keyed by the
+/// algorithm's rule: a grid is immutable, so a second evaluation starts from the masks without a
+/// pass over the band. One rule at a time; a grid read under another rule computes afresh.
+#[derive(Debug, Clone, Default)]
+pub struct MaskCache {
+    cell: OnceLock<(&'static str, Vec<TileMask>)>,
+}
+
+impl MaskCache {
+    /// The masks kept under `rule`, built by `build` when none are kept yet; `None` when the
+    /// cache holds another rule's masks.
+    pub fn get_or_build(
+        &self,
+        rule: &'static str,
+        build: impl FnOnce() -> Vec<TileMask>,
+    ) -> Option<&[TileMask]> {
+        let (key, masks) = self.cell.get_or_init(|| (rule, build()));
+        (*key == rule).then_some(masks.as_slice())
+    }
+
+    /// Heap memory held, in bytes.
+    pub fn memory_bytes(&self) -> usize {
+        self.cell
+            .get()
+            .map_or(0, |(_, m)| m.capacity() * std::mem::size_of::<TileMask>())
+    }
+}
+
+/// Read access to a `D`-dimensional level-set grid, tile by tile; implemented by [`DenseGrid`]
+/// and [`SparseGrid`].
+pub trait Grid<const D: usize>: Sync {
+    /// World position of grid index 0.
+    fn origin(&self) -> SVector<f64, D>;
     /// Grid spacing Δx in world units.
     fn spacing(&self) -> f64;
     /// Number of tiles the grid is cut into.
     fn tile_count(&self) -> usize;
     /// Grid index of the first point (minimum corner) of tile `tile`.
-    fn tile_origin(&self, tile: usize) -> [i64; 3];
-    /// Fills `block` with tile `tile` and a one-point halo; NaN where the grid holds no value
-    /// (also for `tile >= tile_count()`). The 8 halo corners may be NaN too: no stencil reads
-    /// them (the widest, the 19-point plane stencil, stays within the faces and edges).
-    fn gather(&self, tile: usize, block: &mut Block3);
-    /// Like [`gather`](Self::gather), but only the entries that the 19-point plane stencils of
-    /// the points set in `mask` (bits as in [`surface_mask`](Self::surface_mask)) read are
-    /// guaranteed; the others are unspecified. Grids whose full gather is costly skip the rest;
-    /// the default gathers everything.
-    fn gather_for(&self, tile: usize, mask: &[u64; TILE], block: &mut Block3) {
-        let _ = mask;
-        self.gather(tile, block);
+    fn tile_origin(&self, tile: usize) -> [i64; D];
+    /// Fills the first [`block_len`]`(D)` entries of `block` with the regions `regions` of tile
+    /// `tile` and its one-point halo; NaN where the grid holds no value (also for
+    /// `tile >= tile_count()`). Grids for which a full gather is cheap may copy more.
+    fn gather_regions(&self, tile: usize, regions: &Regions, block: &mut Block);
+    /// Fills `block` with tile `tile` and its whole halo.
+    fn gather(&self, tile: usize, block: &mut Block) {
+        self.gather_regions(tile, &Regions::all(D), block);
     }
-    /// Surface points of tile `tile`: bit `x + 8y` of word `z` is set when local point (x, y, z)
-    /// is a surface point (see [`crate::curvature::level_set`] for the rule). `block` is scratch
-    /// space; the default gathers into it and applies the rule there.
-    fn surface_mask(&self, tile: usize, block: &mut Block3) -> [u64; TILE] {
-        self.gather(tile, block);
-        surface_mask_of_block3(block)
+    /// A hint that [`gather_regions`](Self::gather_regions) of `tile` follows soon: grids whose
+    /// neighbour tiles lie far apart in memory start loading them. The default does nothing.
+    fn prefetch_regions(&self, tile: usize, regions: &Regions) {
+        let _ = (tile, regions);
     }
-    /// The surface masks of all tiles, in tile order, when the grid keeps them (as
-    /// [`surface_mask`](Self::surface_mask) would return them); estimators then read them in
-    /// place instead of collecting a copy. The default keeps none.
-    fn cached_surface_masks(&self) -> Option<&[[u64; TILE]]> {
+    /// The sign and activity masks of tile `tile`, for grids that keep them; `None` otherwise.
+    fn tile_signs(&self, tile: usize) -> Option<TileSigns<'_>> {
+        let _ = tile;
         None
     }
-    /// World position of grid index `ijk`.
-    fn world(&self, ijk: [i64; 3]) -> Vec3 {
-        let h = self.spacing();
-        self.origin() + Vec3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) * h
+    /// The tile at offset `offset` ∈ {−1, 0, 1}^D (given as `offset + 1`, the region number of
+    /// [`Regions`]) from tile `tile`, for grids that keep [`tile_signs`](Self::tile_signs).
+    fn neighbour_tile(&self, tile: usize, region: usize) -> Option<usize> {
+        let _ = (tile, region);
+        None
+    }
+    /// The grid's cache for per-tile masks of the algorithms that read it, if it keeps one.
+    fn mask_cache(&self) -> Option<&MaskCache> {
+        None
+    }
+    /// World position of grid index `index`.
+    fn world(&self, index: [i64; D]) -> SVector<f64, D> {
+        self.origin() + SVector::<f64, D>::from_fn(|a, _| index[a] as f64) * self.spacing()
     }
 }
 
-/// Read access to a 2D level-set grid, tile by tile; implemented by [`DenseGrid2`] and
-/// [`SparseGrid2`].
-pub trait LevelSetGrid2: Sync {
-    /// World position of grid index (0, 0).
-    fn origin(&self) -> Vec2;
-    /// Grid spacing Δx in world units.
-    fn spacing(&self) -> f64;
-    /// Number of tiles the grid is cut into.
-    fn tile_count(&self) -> usize;
-    /// Grid index of the first point (minimum corner) of tile `tile`.
-    fn tile_origin(&self, tile: usize) -> [i64; 2];
-    /// Fills `block` with tile `tile` and a one-point halo; NaN where the grid holds no value
-    /// (also for `tile >= tile_count()`).
-    fn gather(&self, tile: usize, block: &mut Block2);
-    /// Surface points of tile `tile` (bit `x + 8y`); see [`LevelSetGrid3::surface_mask`].
-    fn surface_mask(&self, tile: usize, block: &mut Block2) -> u64 {
-        self.gather(tile, block);
-        surface_mask_of_block2(block)
-    }
-    /// World position of grid index `ij`.
-    fn world(&self, ij: [i64; 2]) -> Vec2 {
-        let h = self.spacing();
-        self.origin() + Vec2::new(ij[0] as f64, ij[1] as f64) * h
-    }
-}
-
-/// True when `q` is on the other side of the surface than `v` (exactly one is negative) and `v`
-/// is at least as close to it: the surface-point rule. NaN on either side gives false.
-#[inline(always)]
-fn crosses(v: f64, q: f64) -> bool {
-    ((v < 0.0) != (q < 0.0)) & (v.abs() <= q.abs())
-}
-
-/// The surface-point rule on a gathered 3D block: bit `x + 8y` of word `z`.
-pub fn surface_mask_of_block3(b: &Block3) -> [u64; TILE] {
-    const Y: usize = BLOCK;
-    const Z: usize = BLOCK * BLOCK;
-    let mut mask = [0u64; TILE];
-    for (z, word) in mask.iter_mut().enumerate() {
-        for y in 0..TILE {
-            let row = 1 + Y * (y + 1) + Z * (z + 1);
-            let mut bits = 0u64;
-            for x in 0..TILE {
-                let c = row + x;
-                let v = b[c];
-                let s = crosses(v, b[c + 1])
-                    | crosses(v, b[c - 1])
-                    | crosses(v, b[c + Y])
-                    | crosses(v, b[c - Y])
-                    | crosses(v, b[c + Z])
-                    | crosses(v, b[c - Z]);
-                bits |= (s as u64) << x;
-            }
-            *word |= bits << (TILE * y);
-        }
-    }
-    mask
-}
-
-/// The surface-point rule on a gathered 2D block: bit `x + 8y`.
-pub fn surface_mask_of_block2(b: &Block2) -> u64 {
-    const Y: usize = BLOCK;
-    let mut mask = 0u64;
-    for y in 0..TILE {
-        for x in 0..TILE {
-            let c = (x + 1) + Y * (y + 1);
-            let v = b[c];
-            let s = crosses(v, b[c + 1])
-                | crosses(v, b[c - 1])
-                | crosses(v, b[c + Y])
-                | crosses(v, b[c - Y]);
-            mask |= (s as u64) << (x + TILE * y);
-        }
-    }
-    mask
+/// `p` as a 3D point, z = 0 for a 2D one: where 2D samples sit in a field.
+#[inline]
+pub fn to_3d<const D: usize>(p: SVector<f64, D>) -> Vec3 {
+    Vec3::from_fn(|a, _| if a < D { p[a] } else { 0.0 })
 }
 
 /// Checks a grid spacing: finite and positive.
@@ -162,4 +189,32 @@ fn check_spacing(spacing: f64) -> crate::Result<()> {
             format!("grid spacing must be finite and positive, got {spacing}"),
         ))
     }
+}
+
+/// Checks a grid origin: every coordinate finite.
+fn check_origin<const D: usize>(origin: &SVector<f64, D>) -> crate::Result<()> {
+    if origin.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(crate::Error::parameter(
+            "origin",
+            "grid origin must be finite",
+        ))
+    }
+}
+
+/// Local coordinates `[x, y, z]` of point `l` of a tile, x fastest (z = 0 in 2D).
+#[inline]
+fn local(l: usize) -> [usize; 3] {
+    [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)]
+}
+
+/// Block index of local point `l` (`[x, y, z]`, z = 0 in 2D) of a tile.
+#[inline(always)]
+pub fn block_index<const D: usize>(l: [usize; 3]) -> usize {
+    let mut c = 0;
+    for a in 0..D {
+        c += (l[a] + 1) * STRIDE[a];
+    }
+    c
 }

@@ -1,0 +1,302 @@
+//! Building sparse grids: from a function of the grid index on candidate tiles, from the band of
+//! a dense grid, and by recomputing the active values of an existing grid.
+
+use nalgebra::SVector;
+use rayon::prelude::*;
+
+use super::{Masks, NO_TILE, SparseGrid, slots};
+use crate::surface::level_set::{
+    BLOCK, Block, DenseGrid, Grid, MaskCache, TILE, block_index, check_origin, check_spacing,
+    local, tile_len,
+};
+use crate::{Error, Result};
+
+/// What a sparse-grid builder knows about one grid point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BandValue {
+    /// Inside the narrow band, with its value (world units).
+    Active(f64),
+    /// Outside the band on the inside (φ < 0) of the surface.
+    Inside,
+    /// Outside the band on the outside (φ > 0) of the surface.
+    Outside,
+}
+
+/// Tiles filled per parallel batch while building: bounds the memory spent on candidate tiles
+/// that turn out to hold no band point.
+const BUILD_BATCH: usize = 4096;
+
+/// Tile coordinates lie in `(-COORD_LIMIT, COORD_LIMIT - 1)` (about ±8·10⁶ grid points per
+/// axis), so that they and their neighbours fit the Morton key.
+const COORD_LIMIT: i32 = 1 << 20;
+
+fn check_background(background: f64) -> Result<()> {
+    if background.is_finite() && background > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter(
+            "band_half_width",
+            format!("narrow-band half-width must be finite and positive, got {background}"),
+        ))
+    }
+}
+
+fn to_f32(v: f64, index: impl Fn() -> String) -> Result<f32> {
+    let s = v as f32;
+    if s.is_finite() {
+        Ok(s)
+    } else {
+        Err(Error::InvalidInput(format!(
+            "level-set value at grid index {} is {v} (values must be finite and fit in f32)",
+            index()
+        )))
+    }
+}
+
+fn check_coords<const D: usize>(candidates: &[[i32; D]]) -> Result<()> {
+    match candidates
+        .iter()
+        .find(|c| c.iter().any(|&t| t <= -COORD_LIMIT || t >= COORD_LIMIT - 1))
+    {
+        None => Ok(()),
+        Some(c) => Err(Error::InvalidInput(format!(
+            "tile coordinate {c:?} is out of range (|tile| < {COORD_LIMIT})"
+        ))),
+    }
+}
+
+pub(super) fn in_range(c: &[i32]) -> bool {
+    c.iter().all(|&t| t > -COORD_LIMIT && t < COORD_LIMIT)
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Spreads the low 32 bits of `v` to every second bit.
+fn spread2(v: u64) -> u64 {
+    let mut x = v & 0xffff_ffff;
+    x = (x | x << 16) & 0x0000_ffff_0000_ffff;
+    x = (x | x << 8) & 0x00ff_00ff_00ff_00ff;
+    x = (x | x << 4) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x | x << 2) & 0x3333_3333_3333_3333;
+    x = (x | x << 1) & 0x5555_5555_5555_5555;
+    x
+}
+
+/// Morton (Z-curve) key of a tile: sorting by it keeps most of a tile's neighbours close in
+/// memory, which the halo gather needs (it is bound by memory latency, not arithmetic).
+pub(super) fn key<const D: usize>(c: &[i32; D]) -> u64 {
+    let spread = if D == 3 { spread3 } else { spread2 };
+    c.iter().enumerate().fold(0, |k, (a, &t)| {
+        k | spread((t as i64 + COORD_LIMIT as i64) as u64) << a
+    })
+}
+
+/// Fills the values `out` of the tile at tile coordinates `c` from `f`; its masks, or `None`
+/// when no point is active.
+fn fill_tile<const D: usize>(
+    out: &mut [f32],
+    c: &[i32; D],
+    f: &(impl Fn([i64; D]) -> BandValue + Sync),
+) -> Result<Option<Masks>> {
+    let mut masks = Masks::default();
+    let base = c.map(|t| t as i64 * TILE as i64);
+    for (l, value) in out.iter_mut().enumerate() {
+        let p = local(l);
+        let index: [i64; D] = std::array::from_fn(|a| base[a] + p[a] as i64);
+        let bit = 1u64 << (p[0] + TILE * p[1]);
+        match f(index) {
+            BandValue::Active(v) => {
+                let v = to_f32(v, || format!("{index:?}"))?;
+                *value = v;
+                masks.active[p[2]] |= bit;
+                if v < 0.0 {
+                    masks.negative[p[2]] |= bit;
+                }
+            }
+            BandValue::Inside => masks.inside[p[2]] |= bit,
+            BandValue::Outside => {}
+        }
+    }
+    Ok(masks.active.iter().any(|&w| w != 0).then_some(masks))
+}
+
+/// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the sorted
+/// coordinates.
+fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
+    coords
+        .par_iter()
+        .flat_map_iter(|c| {
+            (0..slots(D)).map(move |n| {
+                let mut q = *c;
+                let mut rest = n;
+                for t in q.iter_mut() {
+                    *t += (rest % 3) as i32 - 1;
+                    rest /= 3;
+                }
+                coords
+                    .binary_search_by_key(&key(&q), key)
+                    .map_or(NO_TILE, |at| at as u32)
+            })
+        })
+        .collect()
+}
+
+impl<const D: usize> SparseGrid<D> {
+    /// Builds a grid from the tiles `candidates` (tile coordinates, any order, duplicates
+    /// allowed), asking `f` about every point of each (grid index → [`BandValue`]), in parallel.
+    /// Tiles without an active point are dropped. `background` is the narrow-band half-width in
+    /// world units: inactive points read as ±background.
+    ///
+    /// Errors: spacing or background not finite and positive, an active value that is not
+    /// finite (the message names its index).
+    pub fn from_fn(
+        origin: SVector<f64, D>,
+        spacing: f64,
+        background: f64,
+        mut candidates: Vec<[i32; D]>,
+        f: impl Fn([i64; D]) -> BandValue + Sync,
+    ) -> Result<Self> {
+        check_spacing(spacing)?;
+        check_background(background)?;
+        check_origin(&origin)?;
+        check_coords(&candidates)?;
+        candidates.par_sort_unstable_by_key(key);
+        candidates.dedup();
+        let len = tile_len(D);
+        let (mut coords, mut values, mut masks) = (Vec::new(), Vec::new(), Vec::new());
+        let mut scratch = Vec::new();
+        for batch in candidates.chunks(BUILD_BATCH) {
+            scratch.clear();
+            scratch.resize(batch.len() * len, f32::NAN);
+            let filled: Vec<Result<Option<Masks>>> = scratch
+                .par_chunks_mut(len)
+                .zip(batch.par_iter())
+                .map(|(out, c)| fill_tile(out, c, &f))
+                .collect();
+            for ((c, tile), out) in batch.iter().zip(filled).zip(scratch.chunks(len)) {
+                if let Some(tile) = tile? {
+                    coords.push(*c);
+                    values.extend_from_slice(out);
+                    masks.push(tile);
+                }
+            }
+        }
+        coords.shrink_to_fit();
+        values.shrink_to_fit();
+        masks.shrink_to_fit();
+        let neighbours = neighbours(&coords);
+        Ok(SparseGrid {
+            origin,
+            spacing,
+            background,
+            coords,
+            values,
+            masks,
+            neighbours,
+            cache: MaskCache::default(),
+        })
+    }
+
+    /// The narrow band of a dense grid: points with |φ| < `band_half_width` (world units) are
+    /// active. Origin, spacing and indices are the dense grid's.
+    pub fn from_dense(dense: &DenseGrid<D>, band_half_width: f64) -> Result<Self> {
+        check_background(band_half_width)?;
+        let dims = dense.dims();
+        let tiles = dims.map(|n| n.div_ceil(TILE));
+        let candidates = (0..tiles.iter().product())
+            .map(|n: usize| {
+                let mut rest = n;
+                std::array::from_fn(|a| {
+                    let t = rest % tiles[a];
+                    rest /= tiles[a];
+                    t as i32
+                })
+            })
+            .collect();
+        let values = dense.values();
+        Self::from_fn(
+            dense.origin(),
+            dense.spacing(),
+            band_half_width,
+            candidates,
+            |index| {
+                // points past the far edge of the dense grid take the side of the nearest point
+                let at = (0..D).rev().fold(0, |at, a| {
+                    at * dims[a] + (index[a] as usize).min(dims[a] - 1)
+                });
+                let v = values[at];
+                let inside_grid = (0..D).all(|a| (index[a] as usize) < dims[a]);
+                if inside_grid && v.abs() < band_half_width {
+                    BandValue::Active(v)
+                } else if v < 0.0 {
+                    BandValue::Inside
+                } else {
+                    BandValue::Outside
+                }
+            },
+        )
+    }
+
+    /// A grid with the same tiles whose active values are recomputed from their neighbourhood:
+    /// `f(block, c)` gets the gathered block of the point's tile and the point's block index and
+    /// returns the new value, or `None` to make the point inactive (it keeps its side). Used by
+    /// redistancing.
+    pub fn map_active(&self, f: impl Fn(&Block, usize) -> Option<f64> + Sync) -> SparseGrid<D> {
+        let len = tile_len(D);
+        let mut values = vec![f32::NAN; self.values.len()];
+        let masks = values
+            .par_chunks_mut(len)
+            .enumerate()
+            .map_init(
+                || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+                |block, (t, out)| {
+                    self.gather(t, block);
+                    let old = self.masks[t];
+                    let mut masks = Masks {
+                        inside: old.inside,
+                        ..Masks::default()
+                    };
+                    let old_values = &self.values[t * len..(t + 1) * len];
+                    for (l, (&v, new)) in old_values.iter().zip(out.iter_mut()).enumerate() {
+                        if v.is_nan() {
+                            continue;
+                        }
+                        let p = local(l);
+                        let bit = 1u64 << (p[0] + TILE * p[1]);
+                        match f(block, block_index::<D>(p)).map(|n| n as f32) {
+                            Some(n) if n.is_finite() => {
+                                *new = n;
+                                masks.active[p[2]] |= bit;
+                                if n < 0.0 {
+                                    masks.negative[p[2]] |= bit;
+                                }
+                            }
+                            _ if v < 0.0 => masks.inside[p[2]] |= bit,
+                            _ => {}
+                        }
+                    }
+                    masks
+                },
+            )
+            .collect();
+        SparseGrid {
+            origin: self.origin,
+            spacing: self.spacing,
+            background: self.background,
+            coords: self.coords.clone(),
+            values,
+            masks,
+            neighbours: self.neighbours.clone(),
+            cache: MaskCache::default(),
+        }
+    }
+}
