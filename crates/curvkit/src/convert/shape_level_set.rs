@@ -14,7 +14,7 @@ use nalgebra::SVector;
 use crate::surface::level_set::{
     BandValue, DenseGrid, DenseGrid2, DenseGrid3, SparseGrid, SparseGrid2, SparseGrid3, TILE,
 };
-use crate::{Error, Result, Vec2, Vec3};
+use crate::{Error, Result};
 
 /// Largest number of grid points (dense) or tile slots in the shape's box (sparse) a builder
 /// accepts, so that a typo in the spacing gives an error instead of exhausting memory.
@@ -131,29 +131,25 @@ trait Sampled<const D: usize>: Sync {
     fn box_bounds(&self) -> (SVector<f64, D>, SVector<f64, D>);
 }
 
-impl Sampled<3> for &dyn Shape3 {
-    fn distance(&self, p: Vec3) -> f64 {
-        self.signed_distance(p)
-    }
-    fn implicit_value(&self, p: Vec3) -> f64 {
-        self.implicit(p)
-    }
-    fn box_bounds(&self) -> (Vec3, Vec3) {
-        self.bounds()
-    }
+/// [`Sampled`] for the shape trait `$shape` of dimension `$d`.
+macro_rules! sampled {
+    ($shape:ident, $d:literal) => {
+        impl Sampled<$d> for &dyn $shape {
+            fn distance(&self, p: SVector<f64, $d>) -> f64 {
+                self.signed_distance(p)
+            }
+            fn implicit_value(&self, p: SVector<f64, $d>) -> f64 {
+                self.implicit(p)
+            }
+            fn box_bounds(&self) -> (SVector<f64, $d>, SVector<f64, $d>) {
+                self.bounds()
+            }
+        }
+    };
 }
 
-impl Sampled<2> for &dyn Shape2 {
-    fn distance(&self, p: Vec2) -> f64 {
-        self.signed_distance(p)
-    }
-    fn implicit_value(&self, p: Vec2) -> f64 {
-        self.implicit(p)
-    }
-    fn box_bounds(&self) -> (Vec2, Vec2) {
-        self.bounds()
-    }
-}
+sampled!(Shape3, 3);
+sampled!(Shape2, 2);
 
 /// The value `values` asks for at `p`.
 fn value_at<const D: usize>(
@@ -282,6 +278,7 @@ pub fn dense_grid_from_curve(
 mod tests {
     use super::*;
     use crate::shapes::{Circle, Sphere};
+    use crate::{Vec2, Vec3};
 
     #[test]
     fn sparse_sphere_band_matches_dense_band() {

@@ -201,17 +201,9 @@ fn evaluating_into_a_used_field_gives_the_fresh_result() {
     );
 }
 
-fn sphere_dense(n: usize, h: f64, r: f64) -> DenseGrid3 {
-    let c = (n - 1) as f64 * h / 2.0;
-    DenseGrid3::from_fn([n; 3], Vec3::zeros(), h, |p| {
-        (p - Vec3::repeat(c)).norm() - r
-    })
-    .unwrap()
-}
-
 #[test]
 fn sparse3_gather_matches_dense_gather_inside_the_band() {
-    let dense = sphere_dense(20, 0.1, 0.6);
+    let dense = sphere(20, 0.1, 0.6, 1.0);
     let w = 0.25;
     let sparse = SparseGrid3::from_dense(&dense, w).unwrap();
     let mut bs = [0.0; BLOCK * BLOCK * BLOCK];
@@ -255,7 +247,7 @@ fn sparse3_gather_matches_dense_gather_inside_the_band() {
 
 #[test]
 fn sparse3_gather_for_gives_every_value_the_masked_stencils_read() {
-    let dense = sphere_dense(40, 0.1, 1.2);
+    let dense = sphere(40, 0.1, 1.2, 1.0);
     let sparse = SparseGrid3::from_dense(&dense, 0.35).unwrap();
     let mut full = [0.0; BLOCK * BLOCK * BLOCK];
     let mut part = [0.0; BLOCK * BLOCK * BLOCK];
