@@ -3,9 +3,7 @@
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-use super::{
-    BLOCK, Block, Grid, Regions, TILE, block_len, check_origin, check_spacing, tile_planes,
-};
+use super::{BLOCK, Block, Grid, Regions, TILE, block_len, check_origin, check_spacing};
 use crate::{Error, Result};
 
 /// Smallest number of points per axis: the central-difference stencils need a point on each
@@ -208,7 +206,7 @@ impl<const D: usize> Grid<D> for DenseGrid<D> {
         if x0 >= x1 {
             return;
         }
-        let planes = if D == 3 { BLOCK } else { tile_planes(D) };
+        let planes = if D == 3 { BLOCK } else { 1 };
         for z in 0..planes as i64 {
             let k = oz + z;
             if !(0..nz).contains(&k) {

@@ -157,8 +157,9 @@ pub trait Grid<const D: usize>: Sync {
         let _ = tile;
         None
     }
-    /// The tile at offset `offset` ∈ {−1, 0, 1}^D (given as `offset + 1`, the region number of
-    /// [`Regions`]) from tile `tile`, for grids that keep [`tile_signs`](Self::tile_signs).
+    /// The tile whose points fill halo region `region` (numbered as in [`Regions`]) of tile
+    /// `tile`, for grids that keep [`tile_signs`](Self::tile_signs); `None` where the grid holds
+    /// no tile there.
     fn neighbour_tile(&self, tile: usize, region: usize) -> Option<usize> {
         let _ = (tile, region);
         None
@@ -175,7 +176,7 @@ pub trait Grid<const D: usize>: Sync {
 
 /// `p` as a 3D point, z = 0 for a 2D one: where 2D samples sit in a field.
 #[inline]
-pub fn to_3d<const D: usize>(p: SVector<f64, D>) -> Vec3 {
+pub(crate) fn to_3d<const D: usize>(p: SVector<f64, D>) -> Vec3 {
     Vec3::from_fn(|a, _| if a < D { p[a] } else { 0.0 })
 }
 
