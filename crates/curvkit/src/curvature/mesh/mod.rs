@@ -1,0 +1,162 @@
+//! Triangle-mesh curvature: discrete operators and curvature tensors.
+//!
+//! Two estimators, both producing a [`CurvatureField`] with one sample per vertex:
+//!
+//! - [`operators`] — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
+//!   Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
+//!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
+//!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
+//! - [`curvature_tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
+//!   triangle meshes": a second fundamental form per face fitted to the change of the vertex
+//!   normals along its edges, rotated into each vertex's tangent frame and averaged over a k-ring
+//!   with mixed-area weights. Gives κ1, κ2 **and principal directions**. Chosen over a local
+//!   quadric fit because it needs no least-squares system per vertex (3 unknowns per face), works
+//!   on a 1-ring with any valence and at boundaries, and its scale is set by the ring count.
+//!
+//! ## Sign and orientation
+//! Vertex normals are angle-weighted averages of the face normals (Thürmer and Wüthrich; weights
+//! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside give outward normals,
+//! and then a sphere of radius R has `H = +1/R`. The cotangent operator gives the mean-curvature
+//! vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`, magnitude only); its **sign**
+//! comes from its direction against the vertex normal (docs/methods.md erratum 5). Reversing every face
+//! flips the normals, the sign of H and swaps κ1 ↔ −κ2; K does not change.
+//!
+//! ## Robust cotangents
+//! An edge weight is `cot α + cot β` of the two opposite angles. In a sliver a cotangent grows
+//! like 1/angle and lets one bad triangle dominate the vertex sum. [`MeshOperatorParams`] clamps
+//! every cotangent to `±cot(min_angle)` (default 1°, `|cot| ≤ 57.3`); vertices where a clamp was
+//! applied get [`Quality::ILL_CONDITIONED`] (a warning: the value is computed, from a bounded
+//! operator). Faces of (near) zero area — see [`DEGENERATE_RATIO`] — have no angles at all:
+//! their vertices are flagged [`Quality::DEGENERATE`] and get zero values, never NaN. The mixed
+//! area is exact geometry (it only uses cotangents of non-obtuse triangles, which are
+//! non-negative and weighted by the squared opposite edge) and is not clamped.
+//!
+//! ## Boundaries
+//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum includes
+//! the boundary's geodesic curvature and is not the surface's mean curvature. Boundary vertices
+//! are flagged [`Quality::BOUNDARY`] so classification does not raise features there.
+//!
+//! ## Pointwise and integrated measures
+//! `mean`, `gaussian`, `principal_*` are always **per unit area** (pointwise). With
+//! [`MeshOperatorParams::integrated_measures`] the field also carries the integrated values as
+//! extra scalars: [`VERTEX_AREA`] (`A_mixed`), [`INTEGRATED_MEAN_CURVATURE`] (`H·A_mixed`) and
+//! [`INTEGRATED_GAUSSIAN_CURVATURE`] (`K·A_mixed`, the angle deficit itself, which sums to
+//! `2π·χ` over a closed mesh — Gauss–Bonnet).
+//!
+//! ## Evaluation
+//! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
+//! ascending) and evaluates only its own corner of each face — the two cotangents opposite its
+//! edges, its share of the mixed area, its angle (`mixed_area`) — summing them in registers
+//! (`normals`) and writing its [`Sample`](crate::Sample) through the field's one parallel writer
+//! ([`CurvatureField::par_fill`]). The angle deficit sums the corner angles exactly with one
+//! `atan2` per vertex (a complex product), and the normal's angle weights use a polynomial
+//! accurate to 1e-5 rad; docs/performance.md says why no per-face buffer is used. No allocation
+//! inside the loop, and the result is bitwise independent of the number of threads. The tensor
+//! estimator does need per-face data (the face's second fundamental form) and keeps a per-face
+//! pass for it.
+//!
+//! Both estimators hand the mesh's triangles to the field as its adjacency
+//! ([`SampleAdjacency::Triangles`]), so writers and region growing need nothing beside the field.
+
+use rayon::prelude::*;
+
+mod mixed_area;
+mod normals;
+mod operators;
+mod tensor;
+
+pub use operators::operators;
+pub use tensor::curvature_tensor;
+
+use crate::adjacency::SampleAdjacency;
+pub use crate::surface::mesh::DEGENERATE_RATIO;
+use crate::surface::mesh::TriMesh;
+use crate::{CurvatureField, Error, FieldLayout, Result};
+
+/// Extra field: mixed Voronoi area of each vertex (world units²).
+pub const VERTEX_AREA: &str = "VertexArea";
+/// Extra field: mean curvature integrated over the vertex's mixed area, `H·A` (world units).
+pub const INTEGRATED_MEAN_CURVATURE: &str = "IntegratedMeanCurvature";
+/// Extra field: Gaussian curvature integrated over the vertex's mixed area, `K·A` — the angle
+/// deficit (dimensionless, radians).
+pub const INTEGRATED_GAUSSIAN_CURVATURE: &str = "IntegratedGaussianCurvature";
+
+/// Vertices per progress report and per parallel work unit.
+const CHUNK: usize = 8192;
+
+/// Parameters of the discrete operators ([`operators`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshOperatorParams {
+    /// Smallest angle, in degrees, whose cotangent enters the Laplacian unclamped; cotangents
+    /// are limited to `±cot(min_angle_degrees)`. Default 1° (`|cot| ≤ 57.3`): low enough not to
+    /// touch reasonable meshes (a 256-segment UV sphere's pole triangles have 1.4°), high enough
+    /// that a single sliver cannot dominate a vertex sum. Must be in (0°, 45°].
+    pub min_angle_degrees: f64,
+    /// Also report the integrated measures and the vertex area as extra fields
+    /// ([`VERTEX_AREA`], [`INTEGRATED_MEAN_CURVATURE`], [`INTEGRATED_GAUSSIAN_CURVATURE`]).
+    /// Default false.
+    pub integrated_measures: bool,
+}
+
+impl Default for MeshOperatorParams {
+    fn default() -> Self {
+        MeshOperatorParams {
+            min_angle_degrees: 1.0,
+            integrated_measures: false,
+        }
+    }
+}
+
+impl MeshOperatorParams {
+    fn cot_limit(&self) -> Result<f64> {
+        let a = self.min_angle_degrees;
+        if !(a.is_finite() && a > 0.0 && a <= 45.0) {
+            return Err(Error::parameter(
+                "min_angle_degrees",
+                format!("must be in (0, 45], got {a}"),
+            ));
+        }
+        Ok(1.0 / a.to_radians().tan())
+    }
+}
+
+/// Parameters of the curvature-tensor estimator ([`curvature_tensor`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshTensorParams {
+    /// Neighbourhood scale in edge rings: the vertex tensor averages the face tensors of all
+    /// faces touching a vertex within `rings − 1` edges of it (1 = the incident faces, as in
+    /// Rusinkiewicz 2004). Larger rings smooth noise at the cost of resolution. Default 1; must be
+    /// in 1..=4.
+    pub rings: usize,
+    /// Also report [`VERTEX_AREA`] as an extra field. Default false.
+    pub integrated_measures: bool,
+}
+
+impl Default for MeshTensorParams {
+    fn default() -> Self {
+        MeshTensorParams {
+            rings: 1,
+            integrated_measures: false,
+        }
+    }
+}
+
+/// The columns of a mesh field: vertex positions, no sample positions, directions when the
+/// estimator gives them, and the named extra columns.
+fn layout(method: &str, directions: bool, extras: Vec<&'static str>) -> FieldLayout {
+    FieldLayout {
+        dimension: 3,
+        method: method.into(),
+        sample_positions: false,
+        directions,
+        extras,
+    }
+}
+
+/// `field` with the mesh's triangles as its adjacency: the samples are the mesh's vertices, in
+/// order. The copy is parallel, so that its first-touch page faults are spread over the threads.
+fn with_triangles(mut field: CurvatureField, mesh: &TriMesh) -> CurvatureField {
+    field.adjacency = SampleAdjacency::Triangles(mesh.triangles().par_iter().copied().collect());
+    debug_assert!(field.validate().is_ok());
+    field
+}
