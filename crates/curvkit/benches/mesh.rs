@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
+use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
 use curvkit::shapes::mesh::icosphere;
 use curvkit::surface::mesh::TriMesh;
@@ -24,19 +24,22 @@ fn mesh_benches(c: &mut Criterion) {
     g.bench_function("connectivity", |b| {
         b.iter(|| TriMesh::new(black_box(positions.clone()), black_box(triangles.clone())))
     });
-    let params = MeshOperatorParams::default();
+    let params = MeshParams::default();
     g.bench_function("operators_H_K_k1_k2", |b| {
-        b.iter(|| operators(black_box(&mesh), &params, &NoProgress))
+        b.iter(|| estimate(black_box(&mesh), &params, &NoProgress))
     });
     g.bench_function("operators_including_connectivity", |b| {
         b.iter(|| {
             let m = TriMesh::new(positions.clone(), triangles.clone()).expect("mesh");
-            operators(&m, &params, &NoProgress)
+            estimate(&m, &params, &NoProgress)
         })
     });
-    let tensor = MeshTensorParams::default();
+    let tensor = MeshParams {
+        method: MeshMethod::Tensor,
+        ..MeshParams::default()
+    };
     g.bench_function("tensor_1ring_with_directions", |b| {
-        b.iter(|| curvature_tensor(black_box(&mesh), &tensor, &NoProgress))
+        b.iter(|| estimate(black_box(&mesh), &tensor, &NoProgress))
     });
 
     let dir = std::env::temp_dir().join(format!("curvkit-bench-{}", std::process::id()));

@@ -17,7 +17,7 @@ use curvkit::convert::{
     sparse_grid_from_curve, sparse_grid_from_shape,
 };
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, curvature_2d, curvature_3d};
-use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
+use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
 use curvkit::curvature::point_cloud::{
     Neighbourhood, NormalParams, Orientation, PointCloudCurvatureParams, curvature,
     curvature_multi_scale, estimate_normals,
@@ -279,35 +279,37 @@ fn mesh_cases(out: &mut BTreeMap<String, String>) {
         ("saddle", mesh::saddle_patch(0.5, 1.0, 30).unwrap()),
         ("bunny.ply", example_mesh("bunny.ply")),
     ];
-    let integrated = MeshOperatorParams {
+    let integrated = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    let unclamped = MeshOperatorParams {
+    let unclamped = MeshParams {
         min_angle_degrees: 1e-4,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
     for (name, m) in &meshes {
         out.insert(
             format!("mesh/{name}/operators"),
-            digest(&operators(m, &MeshOperatorParams::default(), &NoProgress).unwrap()),
+            digest(&estimate(m, &MeshParams::default(), &NoProgress).unwrap()),
         );
         out.insert(
             format!("mesh/{name}/operators-integrated"),
-            digest(&operators(m, &integrated, &NoProgress).unwrap()),
+            digest(&estimate(m, &integrated, &NoProgress).unwrap()),
         );
         out.insert(
             format!("mesh/{name}/operators-unclamped"),
-            digest(&operators(m, &unclamped, &NoProgress).unwrap()),
+            digest(&estimate(m, &unclamped, &NoProgress).unwrap()),
         );
         for rings in [1, 2] {
-            let params = MeshTensorParams {
+            let params = MeshParams {
+                method: MeshMethod::Tensor,
                 rings,
                 integrated_measures: rings == 2,
+                ..MeshParams::default()
             };
             out.insert(
                 format!("mesh/{name}/tensor-rings-{rings}"),
-                digest(&curvature_tensor(m, &params, &NoProgress).unwrap()),
+                digest(&estimate(m, &params, &NoProgress).unwrap()),
             );
         }
     }

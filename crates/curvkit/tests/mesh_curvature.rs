@@ -5,8 +5,8 @@
 use std::f64::consts::PI;
 
 use curvkit::curvature::mesh::{
-    INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, MeshOperatorParams, MeshTensorParams,
-    VERTEX_AREA, curvature_tensor, operators,
+    INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, MeshMethod, MeshParams, VERTEX_AREA,
+    estimate,
 };
 use curvkit::shapes::mesh::{
     ellipsoid, icosphere, jittered_sphere, obtuse_sphere, open_cylinder, saddle_patch, torus,
@@ -17,19 +17,20 @@ use curvkit::surface::mesh::TriMesh;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
 fn ops(mesh: &TriMesh) -> CurvatureField {
-    let params = MeshOperatorParams {
+    let params = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    operators(mesh, &params, &NoProgress).unwrap()
+    estimate(mesh, &params, &NoProgress).unwrap()
 }
 
 fn tensor(mesh: &TriMesh, rings: usize) -> CurvatureField {
-    let params = MeshTensorParams {
+    let params = MeshParams {
+        method: MeshMethod::Tensor,
         rings,
-        ..MeshTensorParams::default()
+        ..MeshParams::default()
     };
-    curvature_tensor(mesh, &params, &NoProgress).unwrap()
+    estimate(mesh, &params, &NoProgress).unwrap()
 }
 
 /// (max, mean) of |value − exact| / |exact| over valid samples.
@@ -399,16 +400,17 @@ fn deterministic_regardless_of_thread_count() {
 #[test]
 fn parameters_are_checked() {
     let m = icosphere(Vec3::zeros(), 1.0, 2).unwrap();
-    let bad = MeshOperatorParams {
+    let bad = MeshParams {
         min_angle_degrees: 0.0,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    assert!(operators(&m, &bad, &NoProgress).is_err());
-    let bad = MeshTensorParams {
+    assert!(estimate(&m, &bad, &NoProgress).is_err());
+    let bad = MeshParams {
+        method: MeshMethod::Tensor,
         rings: 0,
-        ..MeshTensorParams::default()
+        ..MeshParams::default()
     };
-    assert!(curvature_tensor(&m, &bad, &NoProgress).is_err());
+    assert!(estimate(&m, &bad, &NoProgress).is_err());
 }
 
 #[test]
@@ -536,6 +538,6 @@ fn tensor_on_saddle_has_opposite_principal_curvatures_along_the_axes() {
     }
     eprintln!("tensor saddle: κ abs. error {kerr:e}, direction error max {derr}°");
     // Measured: κ abs. error 5.2e-4, direction error 1e-3° (with the first two rings next to
-    // the boundary included, κ is off by up to 0.18: see `curvature_tensor`'s docs).
+    // the boundary included, κ is off by up to 0.18: see the tensor's docs in `curvature::mesh`).
     assert!(kerr < 3e-3 && derr < 0.05, "{kerr} {derr}");
 }

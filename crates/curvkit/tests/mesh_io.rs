@@ -4,10 +4,7 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use curvkit::curvature::mesh::{
-    INTEGRATED_GAUSSIAN_CURVATURE, MeshOperatorParams, MeshTensorParams, curvature_tensor,
-    operators,
-};
+use curvkit::curvature::mesh::{INTEGRATED_GAUSSIAN_CURVATURE, MeshMethod, MeshParams, estimate};
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::off::write_off;
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
@@ -65,7 +62,7 @@ fn every_format_reads_the_same_sphere() {
     }
     std::fs::write(dir.join("S.STL"), stl).unwrap();
 
-    let reference = operators(&m, &MeshOperatorParams::default(), &NoProgress).unwrap();
+    let reference = estimate(&m, &MeshParams::default(), &NoProgress).unwrap();
     for name in ["s.ply", "s.off", "s.obj", "S.STL"] {
         let data = read_mesh(&dir.join(name), WeldTolerance::default()).unwrap();
         let mesh = data.into_mesh().unwrap();
@@ -75,7 +72,7 @@ fn every_format_reads_the_same_sphere() {
             mesh.report()
         );
         assert_eq!(mesh.vertex_count(), m.vertex_count(), "{name}");
-        let f = operators(&mesh, &MeshOperatorParams::default(), &NoProgress).unwrap();
+        let f = estimate(&mesh, &MeshParams::default(), &NoProgress).unwrap();
         // STL stores f32: curvature agrees to f32 rounding, the others exactly.
         let tol = if name.ends_with("STL") { 1e-4 } else { 1e-12 };
         for (a, b) in f.mean.iter().zip(&reference.mean) {
@@ -89,7 +86,15 @@ fn every_format_reads_the_same_sphere() {
 fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     let dir = temp_dir("write");
     let m = icosphere(Vec3::zeros(), 2.0, 4).unwrap();
-    let field = curvature_tensor(&m, &MeshTensorParams::default(), &NoProgress).unwrap();
+    let field = estimate(
+        &m,
+        &MeshParams {
+            method: MeshMethod::Tensor,
+            ..MeshParams::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
     let ply = dir.join("c.ply");
     write_ply(
         &ply,
@@ -145,11 +150,11 @@ fn bundled_bunny_runs_through_both_estimators() {
     // genus-0 manifold (its scan holes were filled), so Gauss–Bonnet gives 4π.
     assert_eq!((r.vertices, r.faces), (1839, 3674));
     assert!(r.is_closed_manifold(), "{r:?}");
-    let params = MeshOperatorParams {
+    let params = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    let f = operators(&mesh, &params, &NoProgress).unwrap();
+    let f = estimate(&mesh, &params, &NoProgress).unwrap();
     f.validate().unwrap();
     let total: f64 = f.extra(INTEGRATED_GAUSSIAN_CURVATURE).unwrap().iter().sum();
     assert!(
@@ -164,7 +169,15 @@ fn bundled_bunny_runs_through_both_estimators() {
         .collect();
     h.sort_by(f64::total_cmp);
     assert!(h[h.len() / 2] > 0.0, "median H {}", h[h.len() / 2]);
-    let t = curvature_tensor(&mesh, &MeshTensorParams::default(), &NoProgress).unwrap();
+    let t = estimate(
+        &mesh,
+        &MeshParams {
+            method: MeshMethod::Tensor,
+            ..MeshParams::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
     t.validate().unwrap();
 }
 

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::Args;
 use curvkit::Progress;
-use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
+use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
 use curvkit::io::Format;
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::stl::WeldTolerance;
@@ -54,19 +54,14 @@ pub struct MeshArgs {
     pub weld_tolerance: f64,
 }
 
-enum Estimator {
-    Operators,
-    Tensor,
-}
-
 pub fn run(
     args: &CurvatureArgs,
     format: &Format,
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
-    let estimator = match args.method {
-        None | Some(Method::Operators) => Estimator::Operators,
-        Some(Method::Tensor) => Estimator::Tensor,
+    let method = match args.method {
+        None | Some(Method::Operators) => MeshMethod::Operators,
+        Some(Method::Tensor) => MeshMethod::Tensor,
         Some(other) => {
             return Err(Failure::usage(format!(
                 "--method {} is a level-set method; triangle meshes take `operators` (default) or \
@@ -105,22 +100,13 @@ pub fn run(
     progress.finish();
     let connectivity_time = start.elapsed();
     let start = Instant::now();
-    let field = match estimator {
-        Estimator::Operators => {
-            let params = MeshOperatorParams {
-                min_angle_degrees: m.min_angle,
-                integrated_measures: m.integrated,
-            };
-            operators(&mesh, &params, progress).for_file(path)?
-        }
-        Estimator::Tensor => {
-            let params = MeshTensorParams {
-                rings: m.rings as usize,
-                integrated_measures: m.integrated,
-            };
-            curvature_tensor(&mesh, &params, progress).for_file(path)?
-        }
+    let params = MeshParams {
+        method,
+        min_angle_degrees: m.min_angle,
+        rings: m.rings as usize,
+        integrated_measures: m.integrated,
     };
+    let field = estimate(&mesh, &params, progress).for_file(path)?;
     let estimate_time = start.elapsed();
     let r = mesh.report();
     let mut input = format!(

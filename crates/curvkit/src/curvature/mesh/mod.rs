@@ -1,12 +1,13 @@
 //! Triangle-mesh curvature: discrete operators and curvature tensors.
 //!
-//! Two estimators, both producing a [`CurvatureField`] with one sample per vertex:
+//! Two estimators behind one entry point, [`estimate`], chosen by [`MeshParams::method`], both
+//! producing a [`CurvatureField`] with one sample per vertex:
 //!
-//! - [`operators`] — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
+//! - [`MeshMethod::Operators`] (the default) — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
 //!   Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
 //!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
 //!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
-//! - [`curvature_tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
+//! - [`MeshMethod::Tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
 //!   triangle meshes": a second fundamental form per face fitted to the change of the vertex
 //!   normals along its edges, rotated into each vertex's tangent frame and averaged over a k-ring
 //!   with mixed-area weights. Gives κ1, κ2 **and principal directions**. Chosen over a local
@@ -23,7 +24,7 @@
 //!
 //! ## Robust cotangents
 //! An edge weight is `cot α + cot β` of the two opposite angles. In a sliver a cotangent grows
-//! like 1/angle and lets one bad triangle dominate the vertex sum. [`MeshOperatorParams`] clamps
+//! like 1/angle and lets one bad triangle dominate the vertex sum. The operators clamp
 //! every cotangent to `±cot(min_angle)` (default 1°, `|cot| ≤ 57.3`); vertices where a clamp was
 //! applied get [`Quality::ILL_CONDITIONED`] (a warning: the value is computed, from a bounded
 //! operator). Faces of (near) zero area — see [`DEGENERATE_RATIO`] — have no angles at all:
@@ -38,7 +39,7 @@
 //!
 //! ## Pointwise and integrated measures
 //! `mean`, `gaussian`, `principal_*` are always **per unit area** (pointwise). With
-//! [`MeshOperatorParams::integrated_measures`] the field also carries the integrated values as
+//! [`MeshParams::integrated_measures`] the operators' field also carries the integrated values as
 //! extra scalars: [`VERTEX_AREA`] (`A_mixed`), [`INTEGRATED_MEAN_CURVATURE`] (`H·A_mixed`) and
 //! [`INTEGRATED_GAUSSIAN_CURVATURE`] (`K·A_mixed`, the angle deficit itself, which sums to
 //! `2π·χ` over a closed mesh — Gauss–Bonnet).
@@ -65,13 +66,10 @@ mod normals;
 mod operators;
 mod tensor;
 
-pub use operators::operators;
-pub use tensor::curvature_tensor;
-
 use crate::adjacency::SampleAdjacency;
 pub use crate::surface::mesh::DEGENERATE_RATIO;
 use crate::surface::mesh::TriMesh;
-use crate::{CurvatureField, Error, FieldLayout, Result};
+use crate::{CurvatureField, Error, FieldLayout, Progress, Result};
 
 /// Extra field: mixed Voronoi area of each vertex (world units²).
 pub const VERTEX_AREA: &str = "VertexArea";
@@ -84,31 +82,66 @@ pub const INTEGRATED_GAUSSIAN_CURVATURE: &str = "IntegratedGaussianCurvature";
 /// Vertices per progress report and per parallel work unit.
 const CHUNK: usize = 8192;
 
-/// Parameters of the discrete operators ([`operators`]).
+/// Which estimator [`estimate`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MeshMethod {
+    /// The discrete operators of Meyer et al. (2003): H from the cotangent Laplacian, K from the
+    /// angle deficit, κ1, κ2 from H and K; no directions. `method` of the field is
+    /// `"mesh/operators"`.
+    #[default]
+    Operators,
+    /// The curvature tensor of Rusinkiewicz (2004): κ1, κ2 and principal directions, averaged
+    /// over [`MeshParams::rings`] rings. `method` of the field is `"mesh/tensor"`.
+    Tensor,
+}
+
+impl MeshMethod {
+    /// The method's name, as in the field's `method` after `mesh/`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshMethod::Operators => "operators",
+            MeshMethod::Tensor => "tensor",
+        }
+    }
+}
+
+/// Parameters of [`estimate`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct MeshOperatorParams {
-    /// Smallest angle, in degrees, whose cotangent enters the Laplacian unclamped; cotangents
-    /// are limited to `±cot(min_angle_degrees)`. Default 1° (`|cot| ≤ 57.3`): low enough not to
-    /// touch reasonable meshes (a 256-segment UV sphere's pole triangles have 1.4°), high enough
-    /// that a single sliver cannot dominate a vertex sum. Must be in (0°, 45°].
+pub struct MeshParams {
+    /// Which estimator runs. Default [`MeshMethod::Operators`].
+    pub method: MeshMethod,
+    /// Operators: smallest angle, in degrees, whose cotangent enters the Laplacian unclamped;
+    /// cotangents are limited to `±cot(min_angle_degrees)`. Default 1° (`|cot| ≤ 57.3`): low
+    /// enough not to touch reasonable meshes (a 256-segment UV sphere's pole triangles have
+    /// 1.4°), high enough that a single sliver cannot dominate a vertex sum. Must be in
+    /// (0°, 45°].
     pub min_angle_degrees: f64,
-    /// Also report the integrated measures and the vertex area as extra fields
-    /// ([`VERTEX_AREA`], [`INTEGRATED_MEAN_CURVATURE`], [`INTEGRATED_GAUSSIAN_CURVATURE`]).
-    /// Default false.
+    /// Tensor: neighbourhood scale in edge rings: the vertex tensor averages the face tensors of
+    /// all faces touching a vertex within `rings − 1` edges of it (1 = the incident faces, as in
+    /// Rusinkiewicz 2004). Larger rings smooth noise at the cost of resolution. Default 1; must
+    /// be in 1..=4.
+    pub rings: usize,
+    /// Also report the vertex area as an extra field ([`VERTEX_AREA`]) and, for the operators,
+    /// the integrated measures ([`INTEGRATED_MEAN_CURVATURE`],
+    /// [`INTEGRATED_GAUSSIAN_CURVATURE`]). Default false.
     pub integrated_measures: bool,
 }
 
-impl Default for MeshOperatorParams {
+impl Default for MeshParams {
     fn default() -> Self {
-        MeshOperatorParams {
+        MeshParams {
+            method: MeshMethod::Operators,
             min_angle_degrees: 1.0,
+            rings: 1,
             integrated_measures: false,
         }
     }
 }
 
-impl MeshOperatorParams {
-    fn cot_limit(&self) -> Result<f64> {
+impl MeshParams {
+    /// `cot(min_angle_degrees)`, the operators' cotangent limit, after checking every parameter
+    /// (whichever method runs, so that a bad value is never silently ignored).
+    fn validated_cot_limit(&self) -> Result<f64> {
         let a = self.min_angle_degrees;
         if !(a.is_finite() && a > 0.0 && a <= 45.0) {
             return Err(Error::parameter(
@@ -116,29 +149,41 @@ impl MeshOperatorParams {
                 format!("must be in (0, 45], got {a}"),
             ));
         }
+        if !(1..=4).contains(&self.rings) {
+            return Err(Error::parameter(
+                "rings",
+                format!("must be in 1..=4, got {}", self.rings),
+            ));
+        }
         Ok(1.0 / a.to_radians().tan())
     }
 }
 
-/// Parameters of the curvature-tensor estimator ([`curvature_tensor`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MeshTensorParams {
-    /// Neighbourhood scale in edge rings: the vertex tensor averages the face tensors of all
-    /// faces touching a vertex within `rings − 1` edges of it (1 = the incident faces, as in
-    /// Rusinkiewicz 2004). Larger rings smooth noise at the cost of resolution. Default 1; must be
-    /// in 1..=4.
-    pub rings: usize,
-    /// Also report [`VERTEX_AREA`] as an extra field. Default false.
-    pub integrated_measures: bool,
-}
-
-impl Default for MeshTensorParams {
-    fn default() -> Self {
-        MeshTensorParams {
-            rings: 1,
-            integrated_measures: false,
+/// Curvature at every vertex of `mesh` by the estimator [`MeshParams::method`] names; see the
+/// module docs for sign, clamping, boundary and integrated-measure rules.
+///
+/// Quality per vertex: the mesh's topology flags ([`TriMesh::vertex_flags`]) plus
+/// [`Quality::DEGENERATE`](crate::Quality::DEGENERATE) (a zero-area incident face, zero mixed
+/// area or no defined normal), for the operators
+/// [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) (a cotangent was clamped) and
+/// [`Quality::CLAMPED_DISCRIMINANT`](crate::Quality::CLAMPED_DISCRIMINANT). Invalid vertices
+/// have zero curvature. The field's adjacency is the mesh's triangles
+/// ([`SampleAdjacency::Triangles`]).
+pub fn estimate(
+    mesh: &TriMesh,
+    params: &MeshParams,
+    progress: &dyn Progress,
+) -> Result<CurvatureField> {
+    let cot_limit = params.validated_cot_limit()?;
+    let field = match params.method {
+        MeshMethod::Operators => {
+            operators::operators(mesh, cot_limit, params.integrated_measures, progress)
         }
-    }
+        MeshMethod::Tensor => {
+            tensor::curvature_tensor(mesh, params.rings, params.integrated_measures, progress)
+        }
+    };
+    Ok(field)
 }
 
 /// The columns of a mesh field: vertex positions, no sample positions, directions when the

@@ -6,29 +6,22 @@ use std::f64::consts::PI;
 
 use super::normals::{VertexSums, gather};
 use super::{
-    CHUNK, INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, MeshOperatorParams,
-    VERTEX_AREA, layout, with_triangles,
+    CHUNK, INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, VERTEX_AREA, layout,
+    with_triangles,
 };
 use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::mesh::TriMesh;
-use crate::{CurvatureField, Parts, Progress, Quality, Result, Sample, Vec3};
+use crate::{CurvatureField, Parts, Progress, Quality, Sample, Vec3};
 
 /// Mean, Gaussian and principal curvatures at every vertex by the discrete operators of Meyer et
-/// al. (2003). See the module docs for sign, clamping and boundary rules.
-///
-/// Quality per vertex: the mesh's topology flags ([`TriMesh::vertex_flags`]) plus
-/// [`Quality::DEGENERATE`] (a zero-area incident face, zero mixed area or no defined normal),
-/// [`Quality::ILL_CONDITIONED`] (a cotangent was clamped) and
-/// [`Quality::CLAMPED_DISCRIMINANT`]. Invalid vertices have zero curvature.
-///
-/// `method` of the result is `"mesh/operators"`.
-pub fn operators(
+/// al. (2003), cotangents clamped to `±cot_limit`; the vertex area and the integrated measures
+/// as extra columns when `integrated`.
+pub(super) fn operators(
     mesh: &TriMesh,
-    params: &MeshOperatorParams,
+    cot_limit: f64,
+    integrated: bool,
     progress: &dyn Progress,
-) -> Result<CurvatureField> {
-    let cot_limit = params.cot_limit()?;
-    let integrated = params.integrated_measures;
+) -> CurvatureField {
     let extras = if integrated {
         vec![
             VERTEX_AREA,
@@ -62,7 +55,7 @@ pub fn operators(
         },
     );
     progress.finish();
-    Ok(with_triangles(field, mesh))
+    with_triangles(field, mesh)
 }
 
 /// The vertex's sample and its angle deficit (zero where the sample is invalid).

@@ -7,9 +7,9 @@ use rayon::prelude::*;
 
 use super::mixed_area::{corner_terms, rotate_to};
 use super::normals::{VertexSums, gather};
-use super::{CHUNK, MeshTensorParams, VERTEX_AREA, layout, with_triangles};
+use super::{CHUNK, VERTEX_AREA, layout, with_triangles};
 use crate::surface::mesh::TriMesh;
-use crate::{CurvatureField, Error, Parts, Progress, Quality, Result, Sample, Vec3};
+use crate::{CurvatureField, Parts, Progress, Quality, Sample, Vec3};
 
 /// A face's second fundamental form in its own frame `(u, v)`, `n = u × v`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -93,8 +93,9 @@ fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
 }
 
 /// κ1, κ2, their principal directions and H, K at every vertex by the curvature tensor of
-/// Rusinkiewicz (2004), averaged over [`MeshTensorParams::rings`] rings with mixed-area weights
-/// (the corner's mixed area for incident faces, a third of the face area for faces further out).
+/// Rusinkiewicz (2004), averaged over `rings` rings with mixed-area weights (the corner's mixed
+/// area for incident faces, a third of the face area for faces further out); the vertex area as
+/// an extra column when `integrated`.
 ///
 /// Normals are the angle-weighted vertex normals, as in the operators. Directions are unit,
 /// tangent, `d1 × d2 = n`, `d1` belonging to κ1. Quality as in the operators (without the
@@ -102,19 +103,12 @@ fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
 /// (one-sided average) and [`Quality::BOUNDARY`]. Near a boundary the vertex normals are
 /// one-sided, and the vertices one or two rings in inherit that error (on the saddle test patch,
 /// κ errors of up to 0.18 for |κ| ≈ 1 there, against 5e-4 inside).
-///
-/// `method` of the result is `"mesh/tensor"`.
-pub fn curvature_tensor(
+pub(super) fn curvature_tensor(
     mesh: &TriMesh,
-    params: &MeshTensorParams,
+    rings: usize,
+    integrated: bool,
     progress: &dyn Progress,
-) -> Result<CurvatureField> {
-    if !(1..=4).contains(&params.rings) {
-        return Err(Error::parameter(
-            "rings",
-            format!("must be in 1..=4, got {}", params.rings),
-        ));
-    }
+) -> CurvatureField {
     let n = mesh.vertex_count();
     let positions = mesh.positions();
     let triangles = mesh.triangles();
@@ -148,7 +142,6 @@ pub fn curvature_tensor(
     progress.advance(triangles.len() as u64);
     progress.finish();
 
-    let integrated = params.integrated_measures;
     let extras = if integrated {
         vec![VERTEX_AREA]
     } else {
@@ -156,7 +149,6 @@ pub fn curvature_tensor(
     };
     let mut field = CurvatureField::with_layout(&layout("mesh/tensor", true, extras), n);
     progress.start("mesh: curvature tensor", n as u64);
-    let rings = params.rings;
     field.par_fill(
         Parts::Chunks(CHUNK),
         || (Vec::<u32>::new(), Vec::<u32>::new()),
@@ -179,7 +171,7 @@ pub fn curvature_tensor(
         },
     );
     progress.finish();
-    Ok(with_triangles(field, mesh))
+    with_triangles(field, mesh)
 }
 
 /// Faces touching a vertex within `rings − 1` edges of `v`, sorted and unique (deterministic).
