@@ -70,12 +70,7 @@ pub fn field_writer(path: &Path) -> Result<FieldWriter, Failure> {
         })
 }
 
-/// Writes `field` to `path` (triangles for meshes, `None` for point samples).
-pub fn write_field(
-    path: &Path,
-    field: &CurvatureField,
-    triangles: Option<&[[u32; 3]]>,
-    vtk_args: &VtkArgs,
-) -> Result<(), Failure> {
-    field_writer(path)?(path, field, triangles, &vtk_args.options()).for_file(path)
+/// Writes `field` to `path`, with its triangles when the samples are mesh vertices.
+pub fn write_field(path: &Path, field: &CurvatureField, vtk_args: &VtkArgs) -> Result<(), Failure> {
+    field_writer(path)?(path, field, &vtk_args.options()).for_file(path)
 }

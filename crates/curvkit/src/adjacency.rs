@@ -40,6 +40,15 @@ impl SampleAdjacency {
         };
         Some(SampleGraph::from_directed_edges(len, edges))
     }
+
+    /// The triangles, when the samples are the vertices of a mesh: what the writers put out as
+    /// faces.
+    pub fn triangles(&self) -> Option<&[[u32; 3]]> {
+        match self {
+            SampleAdjacency::Triangles(triangles) => Some(triangles),
+            _ => None,
+        }
+    }
 }
 
 /// A symmetric graph over the samples of a field in compressed rows: the neighbours of sample

@@ -12,7 +12,7 @@ use curvkit::io::{
     extensions, format_for, read_level_set, write_level_set,
 };
 use curvkit::surface::level_set::DenseGrid3;
-use curvkit::{CurvatureField, Error, Quality, Vec3};
+use curvkit::{CurvatureField, Error, Quality, SampleAdjacency, Vec3};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("curvkit-formats-{name}-{}", std::process::id()));
@@ -149,7 +149,9 @@ fn every_entry_reads_and_writes_through_its_extensions_in_any_case() {
                     None => {}
                 }
                 if let Some(write) = format.writers.field {
-                    write(&path, &field(), Some(&f), &VtkWriteOptions::default()).unwrap();
+                    let mut with_faces = field();
+                    with_faces.adjacency = SampleAdjacency::Triangles(f.clone());
+                    write(&path, &with_faces, &VtkWriteOptions::default()).unwrap();
                     assert_eq!(points_in(&path, format), 4, "{name}");
                 }
                 if let Some(write) = format.writers.points {

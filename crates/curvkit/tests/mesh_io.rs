@@ -98,7 +98,7 @@ fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     let ply = dir.join("c.ply");
     write_ply(
         &ply,
-        &PlyData::from_field(&field, Some(m.triangles())),
+        &PlyData::from_field(&field),
         PlyFormat::BinaryLittleEndian,
     )
     .unwrap();
@@ -127,13 +127,7 @@ fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     assert_eq!(back.normals.as_ref().unwrap(), &field.normals);
 
     let vtp = dir.join("c.vtp");
-    write_poly_data(
-        &vtp,
-        &field,
-        Some(m.triangles()),
-        &VtkWriteOptions::default(),
-    )
-    .unwrap();
+    write_poly_data(&vtp, &field, &VtkWriteOptions::default()).unwrap();
     let poly = read_poly_data(&vtp).unwrap();
     assert_eq!(poly.triangles, m.triangles());
     assert_eq!(poly.points.len(), m.vertex_count());

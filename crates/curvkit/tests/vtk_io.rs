@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use curvkit::io::vtk::{self, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names};
-use curvkit::{CurvatureField, PrincipalDirections, Quality, ScalarField, Vec3};
+use curvkit::{CurvatureField, PrincipalDirections, Quality, SampleAdjacency, ScalarField, Vec3};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -376,7 +376,11 @@ fn poly_data_carries_every_field_in_every_encoding() {
                     ..VtkWriteOptions::default()
                 };
                 let path = dir.join("f.vtp");
-                vtk::write_poly_data(&path, &field, tris, &options).unwrap();
+                let mut field = field.clone();
+                if let Some(t) = tris {
+                    field.adjacency = SampleAdjacency::Triangles(t.to_vec());
+                }
+                vtk::write_poly_data(&path, &field, &options).unwrap();
                 let back = vtk::read_poly_data(&path).unwrap();
                 assert_eq!(back.points, field.positions);
                 let scalar = |name| &back.array(name).unwrap_or_else(|| panic!("{name}")).values;
@@ -416,7 +420,7 @@ fn poly_data_without_optional_fields_has_only_the_standard_arrays() {
     field.sample_positions = None;
     field.extra.clear();
     let path = dir.join("m.vtp");
-    vtk::write_poly_data(&path, &field, None, &VtkWriteOptions::default()).unwrap();
+    vtk::write_poly_data(&path, &field, &VtkWriteOptions::default()).unwrap();
     let back = vtk::read_poly_data(&path).unwrap();
     let got: Vec<&str> = back.point_data.iter().map(|a| a.name.as_str()).collect();
     assert_eq!(
@@ -437,22 +441,18 @@ fn poly_data_without_optional_fields_has_only_the_standard_arrays() {
 fn poly_data_writer_rejects_bad_fields_and_triangles() {
     let dir = temp_dir("poly-bad");
     let path = dir.join("b.vtp");
-    let field = sample_field(3);
-    let message = vtk::write_poly_data(
-        &path,
-        &field,
-        Some(&[[0, 1, 3]]),
-        &VtkWriteOptions::default(),
-    )
-    .unwrap_err()
-    .to_string();
+    let mut field = sample_field(3);
+    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 3]]);
+    let message = vtk::write_poly_data(&path, &field, &VtkWriteOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(
         message.contains("triangle index 3 is out of range for 3 points"),
         "{message}"
     );
-    let mut ragged = field.clone();
+    let mut ragged = sample_field(3);
     ragged.mean.pop();
-    assert!(vtk::write_poly_data(&path, &ragged, None, &VtkWriteOptions::default()).is_err());
+    assert!(vtk::write_poly_data(&path, &ragged, &VtkWriteOptions::default()).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -460,12 +460,13 @@ fn poly_data_writer_rejects_bad_fields_and_triangles() {
 fn malformed_poly_data_gives_a_reason() {
     let dir = temp_dir("poly-malformed");
     let path = dir.join("t.vtp");
-    let field = sample_field(4);
+    let mut field = sample_field(4);
+    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [1, 2, 3]]);
     let ascii = VtkWriteOptions {
         encoding: Encoding::Ascii,
         ..VtkWriteOptions::default()
     };
-    vtk::write_poly_data(&path, &field, Some(&[[0, 1, 2], [1, 2, 3]]), &ascii).unwrap();
+    vtk::write_poly_data(&path, &field, &ascii).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let polys = text.find("<Polys>").unwrap();
     let offsets = polys + text[polys..].find("Name=\"offsets\"").unwrap();

@@ -32,9 +32,9 @@ pub type MeshReader = fn(&Path, WeldTolerance) -> Result<MeshData>;
 /// Reads a level-set grid, 2D or 3D as the file says.
 pub type LevelSetReader = fn(&Path, &LevelSetReadOptions) -> Result<LevelSetGrid>;
 /// Writes a curvature field: one point per sample, and the triangles when the samples are mesh
-/// vertices. The VTK options apply to VTK files only.
-pub type FieldWriter =
-    fn(&Path, &CurvatureField, Option<&[[u32; 3]]>, &VtkWriteOptions) -> Result<()>;
+/// vertices ([`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles) in the field's
+/// adjacency). The VTK options apply to VTK files only.
+pub type FieldWriter = fn(&Path, &CurvatureField, &VtkWriteOptions) -> Result<()>;
 /// Writes a point cloud with normals and no curvature. The VTK options apply to VTK files only.
 pub type PointsWriter = fn(&Path, &OrientedPoints<'_>, &VtkWriteOptions) -> Result<()>;
 /// Writes a level-set grid.
@@ -260,15 +260,10 @@ pub static FORMATS: &[Format] = &[
     },
 ];
 
-fn write_ply_field(
-    path: &Path,
-    field: &CurvatureField,
-    triangles: Option<&[[u32; 3]]>,
-    _: &VtkWriteOptions,
-) -> Result<()> {
+fn write_ply_field(path: &Path, field: &CurvatureField, _: &VtkWriteOptions) -> Result<()> {
     super::ply::write_ply(
         path,
-        &super::ply::PlyData::from_field(field, triangles),
+        &super::ply::PlyData::from_field(field),
         super::ply::PlyFormat::BinaryLittleEndian,
     )
 }

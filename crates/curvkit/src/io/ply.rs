@@ -70,8 +70,9 @@ impl PlyData {
     }
 
     /// A PLY carrying a curvature field as vertex properties (standard point-data names), with
-    /// the given triangles.
-    pub fn from_field(field: &CurvatureField, faces: Option<&[[u32; 3]]>) -> PlyData {
+    /// the field's triangles as faces when its samples are mesh vertices
+    /// ([`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles)).
+    pub fn from_field(field: &CurvatureField) -> PlyData {
         let mut props = vec![
             ScalarField {
                 name: "MeanCurvature".into(),
@@ -111,7 +112,11 @@ impl PlyData {
         PlyData {
             positions: field.positions.clone(),
             normals: Some(field.normals.clone()),
-            faces: faces.map(<[_]>::to_vec).unwrap_or_default(),
+            faces: field
+                .adjacency
+                .triangles()
+                .map(<[_]>::to_vec)
+                .unwrap_or_default(),
             vertex_properties: props,
             triangulated_polygons: 0,
         }

@@ -147,7 +147,6 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
     };
     Ok(Outcome {
         field,
-        triangles: None,
         input,
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })

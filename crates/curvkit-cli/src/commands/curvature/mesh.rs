@@ -135,10 +135,8 @@ pub fn run(
         }
     }
     input.push(')');
-    let (_, triangles) = mesh.into_parts();
     Ok(Outcome {
         field,
-        triangles: Some(triangles),
         input,
         timings: vec![
             ("read", read_time),

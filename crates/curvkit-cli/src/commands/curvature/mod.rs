@@ -115,11 +115,10 @@ impl InputKind {
     }
 }
 
-/// What an arm hands back: the field, triangles when the samples are mesh vertices, a one-line
-/// description of the input for the summary, and its timed stages.
+/// What an arm hands back: the field (with the triangles as its adjacency when the samples are
+/// mesh vertices), a one-line description of the input for the summary, and its timed stages.
 pub struct Outcome {
     pub field: CurvatureField,
-    pub triangles: Option<Vec<[u32; 3]>>,
     pub input: String,
     pub timings: Vec<(&'static str, Duration)>,
 }
@@ -170,12 +169,7 @@ pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
     };
     progress.spinner("writing");
     let start = Instant::now();
-    output::write_field(
-        &args.output,
-        &outcome.field,
-        outcome.triangles.as_deref(),
-        &args.vtk,
-    )?;
+    output::write_field(&args.output, &outcome.field, &args.vtk)?;
     progress.finish();
     let mut summary = Summary::new(
         &outcome.field,

@@ -166,7 +166,6 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
     )?;
     Ok(Outcome {
         field,
-        triangles: None,
         input: describe(path, &cloud),
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })

@@ -33,13 +33,14 @@ fn flatten(vectors: &[Vec3]) -> Vec<f64> {
 /// Writes `field` as a `.vtp` file: one point per sample at `field.positions`, every array of the
 /// field as point data (names in [`names`]; every `extra` field under its own name), the Quality
 /// bit values as field data and in a comment, and either one vertex cell per point (so ParaView
-/// shows the points) or, when `triangles` is given, those triangles (indices into the samples).
+/// shows the points) or, when the samples are mesh vertices, the field's triangles
+/// ([`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles)).
 pub fn write_poly_data(
     path: &Path,
     field: &CurvatureField,
-    triangles: Option<&[[u32; 3]]>,
     options: &VtkWriteOptions,
 ) -> Result<()> {
+    let triangles = field.adjacency.triangles();
     write_points(path, field, triangles, options, Arrays::WithCurvature)
 }
 
