@@ -384,17 +384,58 @@ fn sliver_and_zero_area_faces_are_flagged_without_nan() {
 
 #[test]
 fn deterministic_regardless_of_thread_count() {
-    let m = jittered_sphere(Vec3::zeros(), 1.0, 24, 0.2, 3).unwrap();
-    let a = ops(&m);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let b = pool.install(|| ops(&m));
-    assert_eq!(a, b);
-    let c = tensor(&m, 2);
-    let d = pool.install(|| tensor(&m, 2));
-    assert_eq!(c, d);
+    let pool = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let (one, three) = (pool(1), pool(3));
+    // Frequency 60 gives 36 002 vertices: several parallel work items per thread.
+    for frequency in [24, 60] {
+        let m = jittered_sphere(Vec3::zeros(), 1.0, frequency, 0.2, 3).unwrap();
+        let a = three.install(|| ops(&m));
+        let b = one.install(|| ops(&m));
+        assert_eq!(a, b);
+        let c = three.install(|| tensor(&m, 2));
+        let d = one.install(|| tensor(&m, 2));
+        assert_eq!(c, d);
+    }
+}
+
+#[test]
+fn adjacency_graph_is_the_mesh_edge_set() {
+    let m = icosphere(Vec3::zeros(), 1.0, 6).unwrap();
+    let mut edges: Vec<(u32, u32)> = m
+        .triangles()
+        .iter()
+        .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    for field in [ops(&m), tensor(&m, 1)] {
+        assert_eq!(field.adjacency.triangles(), Some(m.triangles()));
+        let graph = field.adjacency.graph(field.len()).unwrap();
+        assert_eq!(graph.len(), m.vertex_count());
+        let mut from_graph = Vec::new();
+        for i in 0..graph.len() {
+            let degree = graph.of(i).len();
+            assert!(
+                degree == 5 || degree == 6,
+                "vertex {i} has {degree} neighbours"
+            );
+            from_graph.extend(
+                graph
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| j as usize > i)
+                    .map(|&j| (i as u32, j)),
+            );
+        }
+        assert_eq!(from_graph, edges);
+        assert_eq!(graph.edge_count(), edges.len());
+    }
 }
 
 #[test]
