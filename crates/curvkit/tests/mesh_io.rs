@@ -23,6 +23,14 @@ fn bunny() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.ply")
 }
 
+/// The curvature tensor with default parameters.
+fn tensor() -> MeshParams {
+    MeshParams {
+        method: MeshMethod::Tensor,
+        ..MeshParams::default()
+    }
+}
+
 #[test]
 fn every_format_reads_the_same_sphere() {
     let dir = temp_dir("formats");
@@ -86,15 +94,7 @@ fn every_format_reads_the_same_sphere() {
 fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     let dir = temp_dir("write");
     let m = icosphere(Vec3::zeros(), 2.0, 4).unwrap();
-    let field = estimate(
-        &m,
-        &MeshParams {
-            method: MeshMethod::Tensor,
-            ..MeshParams::default()
-        },
-        &NoProgress,
-    )
-    .unwrap();
+    let field = estimate(&m, &tensor(), &NoProgress).unwrap();
     let ply = dir.join("c.ply");
     write_ply(
         &ply,
@@ -163,15 +163,7 @@ fn bundled_bunny_runs_through_both_estimators() {
         .collect();
     h.sort_by(f64::total_cmp);
     assert!(h[h.len() / 2] > 0.0, "median H {}", h[h.len() / 2]);
-    let t = estimate(
-        &mesh,
-        &MeshParams {
-            method: MeshMethod::Tensor,
-            ..MeshParams::default()
-        },
-        &NoProgress,
-    )
-    .unwrap();
+    let t = estimate(&mesh, &tensor(), &NoProgress).unwrap();
     t.validate().unwrap();
 }
 
