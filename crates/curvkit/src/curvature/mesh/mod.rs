@@ -3,10 +3,10 @@
 //! Two estimators behind one entry point, [`estimate`], chosen by [`MeshParams::method`], both
 //! producing a [`CurvatureField`] with one sample per vertex:
 //!
-//! - [`MeshMethod::Operators`] (the default) — the discrete differential-geometry operators of Meyer, Desbrun, Schröder and
-//!   Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
-//!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
-//!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
+//! - [`MeshMethod::Operators`] (the default) — the discrete differential-geometry operators of
+//!   Meyer, Desbrun, Schröder and Barr (2003), as in section 3.3 of the source chapter: the mixed
+//!   Voronoi area (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature
+//!   and the angle deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
 //! - [`MeshMethod::Tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
 //!   triangle meshes": a second fundamental form per face fitted to the change of the vertex
 //!   normals along its edges, rotated into each vertex's tangent frame and averaged over a k-ring
@@ -16,26 +16,30 @@
 //!
 //! ## Sign and orientation
 //! Vertex normals are angle-weighted averages of the face normals (Thürmer and Wüthrich; weights
-//! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside give outward normals,
-//! and then a sphere of radius R has `H = +1/R`. The cotangent operator gives the mean-curvature
-//! vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`, magnitude only); its **sign**
-//! comes from its direction against the vertex normal (docs/methods.md erratum 5). Reversing every face
-//! flips the normals, the sign of H and swaps κ1 ↔ −κ2; K does not change.
+//! to 1e-5 rad), so they follow the face orientation: counter-clockwise faces seen from outside
+//! give outward normals, and then a sphere of radius R has `H = +1/R`. The cotangent operator
+//! gives the mean-curvature vector `2H·n` whose length is `|2H|` (chapter eq. for `H_{x_i}`,
+//! magnitude only); its **sign** comes from its direction against the vertex normal
+//! (docs/methods.md erratum 5). Reversing every face flips the normals, the sign of H and swaps
+//! κ1 ↔ −κ2; K does not change.
 //!
 //! ## Robust cotangents
 //! An edge weight is `cot α + cot β` of the two opposite angles. In a sliver a cotangent grows
-//! like 1/angle and lets one bad triangle dominate the vertex sum. The operators clamp
-//! every cotangent to `±cot(min_angle)` (default 1°, `|cot| ≤ 57.3`); vertices where a clamp was
-//! applied get [`Quality::ILL_CONDITIONED`] (a warning: the value is computed, from a bounded
-//! operator). Faces of (near) zero area — see [`DEGENERATE_RATIO`] — have no angles at all:
-//! their vertices are flagged [`Quality::DEGENERATE`] and get zero values, never NaN. The mixed
-//! area is exact geometry (it only uses cotangents of non-obtuse triangles, which are
-//! non-negative and weighted by the squared opposite edge) and is not clamped.
+//! like 1/angle and lets one bad triangle dominate the vertex sum. The operators clamp every
+//! cotangent to `±cot(min_angle)` ([`MeshParams::min_angle_degrees`], default 1°,
+//! `|cot| ≤ 57.3`); vertices where a clamp was applied get
+//! [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) (a warning: the value is
+//! computed, from a bounded operator). Faces of (near) zero area — see [`DEGENERATE_RATIO`] — have
+//! no angles at all: their vertices are flagged [`Quality::DEGENERATE`](crate::Quality::DEGENERATE)
+//! and get zero values, never NaN. The mixed area is exact geometry (it only uses cotangents of
+//! non-obtuse triangles, which are non-negative and weighted by the squared opposite edge) and is
+//! not clamped.
 //!
 //! ## Boundaries
-//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum includes
-//! the boundary's geodesic curvature and is not the surface's mean curvature. Boundary vertices
-//! are flagged [`Quality::BOUNDARY`] so classification does not raise features there.
+//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum
+//! includes the boundary's geodesic curvature and is not the surface's mean curvature. Boundary
+//! vertices are flagged [`Quality::BOUNDARY`](crate::Quality::BOUNDARY) so classification does not
+//! raise features there.
 //!
 //! ## Pointwise and integrated measures
 //! `mean`, `gaussian`, `principal_*` are always **per unit area** (pointwise). With
