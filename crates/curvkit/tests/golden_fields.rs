@@ -16,10 +16,10 @@ use curvkit::convert::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape, redistance,
     sparse_grid_from_curve, sparse_grid_from_shape,
 };
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
-use curvkit::curvature::mesh::{MeshOperatorParams, MeshTensorParams, curvature_tensor, operators};
+use curvkit::curvature::level_set::{self, LevelSetMethod, LevelSetParams};
+use curvkit::curvature::mesh::{self as mesh_curvature, MeshMethod, MeshParams};
 use curvkit::curvature::point_cloud::{
-    NormalParams, Orientation, PointCloudCurvatureParams, estimate, estimate_multi_scale,
+    self, NormalParams, Orientation, PointCloudCurvatureParams, estimate_multi_scale,
     estimate_normals,
 };
 use curvkit::io::mesh_formats::read_mesh;
@@ -150,7 +150,8 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
         let sparse =
             sparse_grid_from_shape(shape.as_ref(), *h, &ShapeGridParams::default()).unwrap();
         for method in METHODS {
-            let field = estimate(&sparse, &level_set_params(method), &NoProgress).unwrap();
+            let field =
+                level_set::estimate(&sparse, &level_set_params(method), &NoProgress).unwrap();
             out.insert(
                 format!("level-set/sparse/{name}/{}", method.name()),
                 digest(&field),
@@ -170,15 +171,15 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
         let m = method.name();
         out.insert(
             format!("level-set/dense/sphere/{m}"),
-            digest(&estimate(&dense, &params, &NoProgress).unwrap()),
+            digest(&level_set::estimate(&dense, &params, &NoProgress).unwrap()),
         );
         out.insert(
             format!("level-set/implicit/sphere/{m}"),
-            digest(&estimate(&implicit, &params, &NoProgress).unwrap()),
+            digest(&level_set::estimate(&implicit, &params, &NoProgress).unwrap()),
         );
         out.insert(
             format!("level-set/redistanced/sphere/{m}"),
-            digest(&estimate(&redistanced, &params, &NoProgress).unwrap()),
+            digest(&level_set::estimate(&redistanced, &params, &NoProgress).unwrap()),
         );
     }
     let options = [
@@ -207,7 +208,7 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
     for (name, params) in &options {
         out.insert(
             format!("level-set/options/coarse-torus/{name}"),
-            digest(&estimate(&coarse, params, &NoProgress).unwrap()),
+            digest(&level_set::estimate(&coarse, params, &NoProgress).unwrap()),
         );
     }
     let curves: Vec<(&str, Box<dyn Shape2>)> = vec![
@@ -230,11 +231,11 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
             let m = method.name();
             out.insert(
                 format!("level-set-2d/sparse/{name}/{m}"),
-                digest(&estimate(&sparse, &params, &NoProgress).unwrap()),
+                digest(&level_set::estimate(&sparse, &params, &NoProgress).unwrap()),
             );
             out.insert(
                 format!("level-set-2d/dense/{name}/{m}"),
-                digest(&estimate(&dense, &params, &NoProgress).unwrap()),
+                digest(&level_set::estimate(&dense, &params, &NoProgress).unwrap()),
             );
         }
     }
@@ -245,7 +246,7 @@ fn level_set_cases(out: &mut BTreeMap<String, String>) {
     for method in METHODS {
         out.insert(
             format!("level-set/example/torus.vti/{}", method.name()),
-            digest(&estimate(&torus, &level_set_params(method), &NoProgress).unwrap()),
+            digest(&level_set::estimate(&torus, &level_set_params(method), &NoProgress).unwrap()),
         );
     }
 }
@@ -280,35 +281,37 @@ fn mesh_cases(out: &mut BTreeMap<String, String>) {
         ("saddle", mesh::saddle_patch(0.5, 1.0, 30).unwrap()),
         ("bunny.ply", example_mesh("bunny.ply")),
     ];
-    let integrated = MeshOperatorParams {
+    let integrated = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    let unclamped = MeshOperatorParams {
+    let unclamped = MeshParams {
         min_angle_degrees: 1e-4,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
     for (name, m) in &meshes {
         out.insert(
             format!("mesh/{name}/operators"),
-            digest(&operators(m, &MeshOperatorParams::default(), &NoProgress).unwrap()),
+            digest(&mesh_curvature::estimate(m, &MeshParams::default(), &NoProgress).unwrap()),
         );
         out.insert(
             format!("mesh/{name}/operators-integrated"),
-            digest(&operators(m, &integrated, &NoProgress).unwrap()),
+            digest(&mesh_curvature::estimate(m, &integrated, &NoProgress).unwrap()),
         );
         out.insert(
             format!("mesh/{name}/operators-unclamped"),
-            digest(&operators(m, &unclamped, &NoProgress).unwrap()),
+            digest(&mesh_curvature::estimate(m, &unclamped, &NoProgress).unwrap()),
         );
         for rings in [1, 2] {
-            let params = MeshTensorParams {
+            let params = MeshParams {
+                method: MeshMethod::Tensor,
                 rings,
                 integrated_measures: rings == 2,
+                ..MeshParams::default()
             };
             out.insert(
                 format!("mesh/{name}/tensor-rings-{rings}"),
-                digest(&curvature_tensor(m, &params, &NoProgress).unwrap()),
+                digest(&mesh_curvature::estimate(m, &params, &NoProgress).unwrap()),
             );
         }
     }
@@ -361,7 +364,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     for (name, cloud) in &clouds {
         for degree in [2, 3, 4] {
             let k = if degree == 4 { 30 } else { 20 };
-            let field = estimate(
+            let field = point_cloud::estimate(
                 cloud,
                 &cloud_params(Neighbourhood::Nearest { k }, degree),
                 &NoProgress,
@@ -382,7 +385,9 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
         ),
     ];
     for (name, neighbourhood) in neighbourhoods {
-        let field = estimate(torus_cloud, &cloud_params(neighbourhood, 2), &NoProgress).unwrap();
+        let field =
+            point_cloud::estimate(torus_cloud, &cloud_params(neighbourhood, 2), &NoProgress)
+                .unwrap();
         out.insert(format!("points/torus/{name}"), digest(&field));
     }
     let viewpoint = PointCloudCurvatureParams {
@@ -391,7 +396,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     };
     out.insert(
         "points/torus/viewpoint".into(),
-        digest(&estimate(torus_cloud, &viewpoint, &NoProgress).unwrap()),
+        digest(&point_cloud::estimate(torus_cloud, &viewpoint, &NoProgress).unwrap()),
     );
     let points = uniform(&sphere, 2000);
     let exact_normals: Vec<Vec3> = points
@@ -408,7 +413,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     };
     out.insert(
         "points/sphere/align-with-input".into(),
-        digest(&estimate(&with_normals, &aligned, &NoProgress).unwrap()),
+        digest(&point_cloud::estimate(&with_normals, &aligned, &NoProgress).unwrap()),
     );
     let scales = [
         Neighbourhood::Nearest { k: 12 },
@@ -423,7 +428,7 @@ fn point_cloud_cases(out: &mut BTreeMap<String, String>) {
     let circle = Circle::new(Vec2::new(0.0, 0.1), 1.0).unwrap();
     let circle_cloud = PointCloud::from_points_2d(&irregular_2d(&circle, 500, 9)).unwrap();
     for degree in [2, 3] {
-        let field = estimate(
+        let field = point_cloud::estimate(
             &circle_cloud,
             &cloud_params(Neighbourhood::Nearest { k: 10 }, degree),
             &NoProgress,

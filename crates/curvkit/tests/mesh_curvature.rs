@@ -5,8 +5,8 @@
 use std::f64::consts::PI;
 
 use curvkit::curvature::mesh::{
-    INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, MeshOperatorParams, MeshTensorParams,
-    VERTEX_AREA, curvature_tensor, operators,
+    INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, MeshMethod, MeshParams, VERTEX_AREA,
+    estimate,
 };
 use curvkit::shapes::mesh::{
     ellipsoid, icosphere, jittered_sphere, obtuse_sphere, open_cylinder, saddle_patch, torus,
@@ -17,19 +17,20 @@ use curvkit::surface::mesh::TriMesh;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
 fn ops(mesh: &TriMesh) -> CurvatureField {
-    let params = MeshOperatorParams {
+    let params = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    operators(mesh, &params, &NoProgress).unwrap()
+    estimate(mesh, &params, &NoProgress).unwrap()
 }
 
 fn tensor(mesh: &TriMesh, rings: usize) -> CurvatureField {
-    let params = MeshTensorParams {
+    let params = MeshParams {
+        method: MeshMethod::Tensor,
         rings,
-        ..MeshTensorParams::default()
+        ..MeshParams::default()
     };
-    curvature_tensor(mesh, &params, &NoProgress).unwrap()
+    estimate(mesh, &params, &NoProgress).unwrap()
 }
 
 /// (max, mean) of |value − exact| / |exact| over valid samples.
@@ -383,32 +384,74 @@ fn sliver_and_zero_area_faces_are_flagged_without_nan() {
 
 #[test]
 fn deterministic_regardless_of_thread_count() {
-    let m = jittered_sphere(Vec3::zeros(), 1.0, 24, 0.2, 3).unwrap();
-    let a = ops(&m);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let b = pool.install(|| ops(&m));
-    assert_eq!(a, b);
-    let c = tensor(&m, 2);
-    let d = pool.install(|| tensor(&m, 2));
-    assert_eq!(c, d);
+    let pool = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let (one, three) = (pool(1), pool(3));
+    // Frequency 60 gives 36 002 vertices: several parallel work items per thread.
+    for frequency in [24, 60] {
+        let m = jittered_sphere(Vec3::zeros(), 1.0, frequency, 0.2, 3).unwrap();
+        let a = three.install(|| ops(&m));
+        let b = one.install(|| ops(&m));
+        assert_eq!(a, b);
+        let c = three.install(|| tensor(&m, 2));
+        let d = one.install(|| tensor(&m, 2));
+        assert_eq!(c, d);
+    }
+}
+
+#[test]
+fn adjacency_graph_is_the_mesh_edge_set() {
+    let m = icosphere(Vec3::zeros(), 1.0, 6).unwrap();
+    let mut edges: Vec<(u32, u32)> = m
+        .triangles()
+        .iter()
+        .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    for field in [ops(&m), tensor(&m, 1)] {
+        assert_eq!(field.adjacency.triangles(), Some(m.triangles()));
+        let graph = field.adjacency.graph(field.len()).unwrap();
+        assert_eq!(graph.len(), m.vertex_count());
+        let mut from_graph = Vec::new();
+        for i in 0..graph.len() {
+            let degree = graph.of(i).len();
+            assert!(
+                degree == 5 || degree == 6,
+                "vertex {i} has {degree} neighbours"
+            );
+            from_graph.extend(
+                graph
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| j as usize > i)
+                    .map(|&j| (i as u32, j)),
+            );
+        }
+        assert_eq!(from_graph, edges);
+        assert_eq!(graph.edge_count(), edges.len());
+    }
 }
 
 #[test]
 fn parameters_are_checked() {
     let m = icosphere(Vec3::zeros(), 1.0, 2).unwrap();
-    let bad = MeshOperatorParams {
+    let bad = MeshParams {
         min_angle_degrees: 0.0,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    assert!(operators(&m, &bad, &NoProgress).is_err());
-    let bad = MeshTensorParams {
+    assert!(estimate(&m, &bad, &NoProgress).is_err());
+    let bad = MeshParams {
+        method: MeshMethod::Tensor,
         rings: 0,
-        ..MeshTensorParams::default()
+        ..MeshParams::default()
     };
-    assert!(curvature_tensor(&m, &bad, &NoProgress).is_err());
+    assert!(estimate(&m, &bad, &NoProgress).is_err());
 }
 
 #[test]
@@ -536,6 +579,6 @@ fn tensor_on_saddle_has_opposite_principal_curvatures_along_the_axes() {
     }
     eprintln!("tensor saddle: κ abs. error {kerr:e}, direction error max {derr}°");
     // Measured: κ abs. error 5.2e-4, direction error 1e-3° (with the first two rings next to
-    // the boundary included, κ is off by up to 0.18: see `curvature_tensor`'s docs).
+    // the boundary included, κ is off by up to 0.18: see the tensor's docs in `curvature::mesh`).
     assert!(kerr < 3e-3 && derr < 0.05, "{kerr} {derr}");
 }

@@ -4,10 +4,7 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use curvkit::curvature::mesh::{
-    INTEGRATED_GAUSSIAN_CURVATURE, MeshOperatorParams, MeshTensorParams, curvature_tensor,
-    operators,
-};
+use curvkit::curvature::mesh::{INTEGRATED_GAUSSIAN_CURVATURE, MeshMethod, MeshParams, estimate};
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::off::write_off;
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
@@ -24,6 +21,14 @@ fn temp_dir(name: &str) -> PathBuf {
 
 fn bunny() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.ply")
+}
+
+/// The curvature tensor with default parameters.
+fn tensor() -> MeshParams {
+    MeshParams {
+        method: MeshMethod::Tensor,
+        ..MeshParams::default()
+    }
 }
 
 #[test]
@@ -65,7 +70,7 @@ fn every_format_reads_the_same_sphere() {
     }
     std::fs::write(dir.join("S.STL"), stl).unwrap();
 
-    let reference = operators(&m, &MeshOperatorParams::default(), &NoProgress).unwrap();
+    let reference = estimate(&m, &MeshParams::default(), &NoProgress).unwrap();
     for name in ["s.ply", "s.off", "s.obj", "S.STL"] {
         let data = read_mesh(&dir.join(name), WeldTolerance::default()).unwrap();
         let mesh = data.into_mesh().unwrap();
@@ -75,7 +80,7 @@ fn every_format_reads_the_same_sphere() {
             mesh.report()
         );
         assert_eq!(mesh.vertex_count(), m.vertex_count(), "{name}");
-        let f = operators(&mesh, &MeshOperatorParams::default(), &NoProgress).unwrap();
+        let f = estimate(&mesh, &MeshParams::default(), &NoProgress).unwrap();
         // STL stores f32: curvature agrees to f32 rounding, the others exactly.
         let tol = if name.ends_with("STL") { 1e-4 } else { 1e-12 };
         for (a, b) in f.mean.iter().zip(&reference.mean) {
@@ -89,11 +94,11 @@ fn every_format_reads_the_same_sphere() {
 fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     let dir = temp_dir("write");
     let m = icosphere(Vec3::zeros(), 2.0, 4).unwrap();
-    let field = curvature_tensor(&m, &MeshTensorParams::default(), &NoProgress).unwrap();
+    let field = estimate(&m, &tensor(), &NoProgress).unwrap();
     let ply = dir.join("c.ply");
     write_ply(
         &ply,
-        &PlyData::from_field(&field, Some(m.triangles())),
+        &PlyData::from_field(&field),
         PlyFormat::BinaryLittleEndian,
     )
     .unwrap();
@@ -122,13 +127,7 @@ fn curvature_round_trips_through_ply_properties_and_vtp_faces() {
     assert_eq!(back.normals.as_ref().unwrap(), &field.normals);
 
     let vtp = dir.join("c.vtp");
-    write_poly_data(
-        &vtp,
-        &field,
-        Some(m.triangles()),
-        &VtkWriteOptions::default(),
-    )
-    .unwrap();
+    write_poly_data(&vtp, &field, &VtkWriteOptions::default()).unwrap();
     let poly = read_poly_data(&vtp).unwrap();
     assert_eq!(poly.triangles, m.triangles());
     assert_eq!(poly.points.len(), m.vertex_count());
@@ -145,11 +144,11 @@ fn bundled_bunny_runs_through_both_estimators() {
     // genus-0 manifold (its scan holes were filled), so Gauss–Bonnet gives 4π.
     assert_eq!((r.vertices, r.faces), (1839, 3674));
     assert!(r.is_closed_manifold(), "{r:?}");
-    let params = MeshOperatorParams {
+    let params = MeshParams {
         integrated_measures: true,
-        ..MeshOperatorParams::default()
+        ..MeshParams::default()
     };
-    let f = operators(&mesh, &params, &NoProgress).unwrap();
+    let f = estimate(&mesh, &params, &NoProgress).unwrap();
     f.validate().unwrap();
     let total: f64 = f.extra(INTEGRATED_GAUSSIAN_CURVATURE).unwrap().iter().sum();
     assert!(
@@ -164,7 +163,7 @@ fn bundled_bunny_runs_through_both_estimators() {
         .collect();
     h.sort_by(f64::total_cmp);
     assert!(h[h.len() / 2] > 0.0, "median H {}", h[h.len() / 2]);
-    let t = curvature_tensor(&mesh, &MeshTensorParams::default(), &NoProgress).unwrap();
+    let t = estimate(&mesh, &tensor(), &NoProgress).unwrap();
     t.validate().unwrap();
 }
 
