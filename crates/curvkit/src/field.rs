@@ -226,7 +226,7 @@ impl CurvatureField {
     /// estimators run again and again (every time step of a simulation), reuse saves allocating
     /// and first-touching the output, a large part of the cost on big grids. The values are
     /// unspecified until [`CurvatureField::par_fill`] writes them; the adjacency is reset to
-    /// [`SampleAdjacency::None`].
+    /// [`SampleAdjacency::None`], or to grid indices when the layout asks for them.
     pub fn reset(&mut self, layout: &FieldLayout, len: usize) {
         self.dimension = layout.dimension;
         self.method.clone_from(&layout.method);
@@ -270,7 +270,16 @@ impl CurvatureField {
                 }
             })
             .collect();
-        self.adjacency = SampleAdjacency::None;
+        self.adjacency = if layout.grid_indices {
+            let mut indices = match std::mem::take(&mut self.adjacency) {
+                SampleAdjacency::Grid(indices) => indices,
+                _ => Vec::new(),
+            };
+            fit(&mut indices, len, [0; 3]);
+            SampleAdjacency::Grid(indices)
+        } else {
+            SampleAdjacency::None
+        };
     }
 
     /// Writes every row of the field in parallel: the rows are split into work items as `parts`
@@ -327,6 +336,10 @@ impl CurvatureField {
             second_directions,
             quality: &mut self.quality,
             extras: self.extra.iter_mut().map(|e| &mut e.values[..]).collect(),
+            grid_indices: match &mut self.adjacency {
+                SampleAdjacency::Grid(indices) => &mut indices[..],
+                _ => &mut [][..],
+            },
         }
     }
 
@@ -427,17 +440,14 @@ impl Sample {
         }
     }
 
-    /// True when every value a writer stores is finite.
-    #[inline]
+    /// True when every value a writer stores is finite: `x · 0` is ±0 for every finite `x` and
+    /// NaN for NaN and ±∞, so one sum of such products tests all sixteen values without a branch
+    /// per value (and cannot overflow, unlike a sum of the values themselves).
+    #[inline(always)]
     fn is_finite(&self) -> bool {
-        let scalars = self.mean.is_finite()
-            & self.gaussian.is_finite()
-            & self.k1.is_finite()
-            & self.k2.is_finite();
-        let vectors = [self.normal, self.d1, self.d2]
-            .iter()
-            .all(|v| v.x.is_finite() & v.y.is_finite() & v.z.is_finite());
-        scalars & vectors
+        let vectors = self.normal * 0.0 + self.d1 * 0.0 + self.d2 * 0.0;
+        let scalars = self.mean * 0.0 + self.gaussian * 0.0 + self.k1 * 0.0 + self.k2 * 0.0;
+        vectors.x + vectors.y + vectors.z + scalars == 0.0
     }
 }
 
@@ -455,6 +465,9 @@ pub struct FieldLayout {
     pub directions: bool,
     /// Names of the extra columns, in the order [`Rows::put_extra`] numbers them.
     pub extras: Vec<&'static str>,
+    /// Whether the field's adjacency is [`SampleAdjacency::Grid`], written row by row with
+    /// [`Rows::put_grid_index`] in the same pass as the values.
+    pub grid_indices: bool,
 }
 
 /// How [`CurvatureField::par_fill`] splits the rows into parallel work items.
@@ -484,6 +497,7 @@ pub struct Rows<'a> {
     second_directions: &'a mut [Vec3],
     quality: &'a mut [Quality],
     extras: Vec<&'a mut [f64]>,
+    grid_indices: &'a mut [[i64; 3]],
 }
 
 /// The first `n` entries of `rest` (all of it when shorter: optional columns are empty), leaving
@@ -515,23 +529,29 @@ impl<'a> Rows<'a> {
     /// sample with a NaN or infinite curvature, normal or direction is stored as invalid, its
     /// values zero and [`Quality::NON_FINITE_RESULT`] set, so no estimator can leak NaN into a
     /// file. Principal directions are stored only in fields that have them.
-    #[inline]
+    #[inline(always)]
     pub fn put(&mut self, n: usize, sample: &Sample) {
-        let stored = if sample.is_finite() {
-            *sample
+        if sample.is_finite() {
+            self.store(n, sample);
         } else {
-            Sample::invalid(sample.position, sample.quality | Quality::NON_FINITE_RESULT)
-        };
-        self.positions[n] = stored.position;
-        self.normals[n] = stored.normal;
-        self.mean[n] = stored.mean;
-        self.gaussian[n] = stored.gaussian;
-        self.first[n] = stored.k1;
-        self.second[n] = stored.k2;
-        self.quality[n] = stored.quality;
+            let invalid =
+                Sample::invalid(sample.position, sample.quality | Quality::NON_FINITE_RESULT);
+            self.store(n, &invalid);
+        }
+    }
+
+    #[inline(always)]
+    fn store(&mut self, n: usize, sample: &Sample) {
+        self.positions[n] = sample.position;
+        self.normals[n] = sample.normal;
+        self.mean[n] = sample.mean;
+        self.gaussian[n] = sample.gaussian;
+        self.first[n] = sample.k1;
+        self.second[n] = sample.k2;
+        self.quality[n] = sample.quality;
         if !self.first_directions.is_empty() {
-            self.first_directions[n] = stored.d1;
-            self.second_directions[n] = stored.d2;
+            self.first_directions[n] = sample.d1;
+            self.second_directions[n] = sample.d2;
         }
     }
 
@@ -540,6 +560,14 @@ impl<'a> Rows<'a> {
     pub fn put_sample_position(&mut self, n: usize, position: Vec3) {
         if !self.sample_positions.is_empty() {
             self.sample_positions[n] = position;
+        }
+    }
+
+    /// Writes the grid index of row `n`, in fields whose layout has grid indices.
+    #[inline]
+    pub fn put_grid_index(&mut self, n: usize, index: [i64; 3]) {
+        if !self.grid_indices.is_empty() {
+            self.grid_indices[n] = index;
         }
     }
 
@@ -573,6 +601,7 @@ impl<'a> Rows<'a> {
             second_directions: split_front(&mut self.second_directions, n),
             quality: split_front(&mut self.quality, n),
             extras: self.extras.iter_mut().map(|e| split_front(e, n)).collect(),
+            grid_indices: split_front(&mut self.grid_indices, n),
         }
     }
 }
@@ -651,6 +680,7 @@ mod tests {
             sample_positions: true,
             directions,
             extras,
+            grid_indices: false,
         }
     }
 

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # curvkit
 //!
 //! Curvature of discretized surfaces — point clouds, triangle meshes and level-set grids — and the
@@ -14,6 +15,38 @@
 //! - Curvatures are in inverse world units, areas in world units squared.
 //! - A sample whose value cannot be trusted is never NaN: its [`Quality`] says why and its
 //!   values are zero.
+//!
+//! ## A worked example
+//! The same sphere of radius 2 as a level set, a mesh and a point cloud; every estimator returns
+//! a [`CurvatureField`] with H ≈ 1/2, and its [`SampleAdjacency`] says how the samples connect.
+//!
+//! ```
+//! use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
+//! use curvkit::curvature::{level_set, mesh, point_cloud};
+//! use curvkit::shapes::{self, Sphere, sample};
+//! use curvkit::surface::point_cloud::PointCloud;
+//! use curvkit::{NoProgress, Vec3};
+//!
+//! let sphere = Sphere::new(Vec3::zeros(), 2.0)?;
+//! let grid = sparse_grid_from_shape(&sphere, 0.1, &ShapeGridParams::default())?;
+//! let from_grid = level_set::estimate(&grid, &Default::default(), &NoProgress)?;
+//! let triangles = shapes::mesh::icosphere(Vec3::zeros(), 2.0, 16)?;
+//! let from_mesh = mesh::estimate(&triangles, &Default::default(), &NoProgress)?;
+//! let cloud = PointCloud::from_points(&sample::uniform(&sphere, 4000))?;
+//! let from_points = point_cloud::estimate(&cloud, &Default::default(), &NoProgress)?;
+//!
+//! for field in [&from_grid, &from_mesh, &from_points] {
+//!     let valid: Vec<f64> = (0..field.len())
+//!         .filter(|&i| field.quality[i].is_valid())
+//!         .map(|i| field.mean[i])
+//!         .collect();
+//!     let mean_h = valid.iter().sum::<f64>() / valid.len() as f64;
+//!     assert!((mean_h - 0.5).abs() < 0.01, "{}: {mean_h}", field.method);
+//!     let graph = field.adjacency.graph(field.len()).expect("every estimator sets it");
+//!     assert!(graph.edge_count() > field.len());
+//! }
+//! # Ok::<(), curvkit::Error>(())
+//! ```
 
 pub mod adjacency;
 pub mod convert;

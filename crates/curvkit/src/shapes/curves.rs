@@ -6,11 +6,15 @@ use crate::{Result, Vec2};
 /// A circle: κ = 1/r.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Circle {
+    /// Centre, world units.
     pub center: Vec2,
+    /// Radius r > 0, world units.
     pub radius: f64,
 }
 
 impl Circle {
+    /// A circle; errors on a non-finite centre or a radius that is not positive and finite
+    /// (within 1e±100).
     pub fn new(center: Vec2, radius: f64) -> Result<Self> {
         require_finite_vector("center", center.as_slice())?;
         Ok(Circle {
@@ -59,10 +63,12 @@ impl Shape2 for Circle {
 /// curvature is `a/b²`, at `(0, b)` it is `b/a²`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ellipse {
+    /// Semi-axes (a, b) along x and y, positive.
     pub semi_axes: Vec2,
 }
 
 impl Ellipse {
+    /// An ellipse; errors on a semi-axis that is not positive and finite.
     pub fn new(semi_axes: Vec2) -> Result<Self> {
         for &a in semi_axes.iter() {
             require_positive("semi_axes", a)?;

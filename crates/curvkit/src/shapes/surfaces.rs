@@ -10,11 +10,15 @@ use nalgebra::Matrix3;
 /// A sphere: H = 1/R, K = 1/R² everywhere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sphere {
+    /// Centre, world units.
     pub center: Vec3,
+    /// Radius R > 0, world units.
     pub radius: f64,
 }
 
 impl Sphere {
+    /// A sphere; errors on a non-finite centre or a radius that is not positive and finite
+    /// (within 1e±100).
     pub fn new(center: Vec3, radius: f64) -> Result<Self> {
         require_finite_vector("center", center.as_slice())?;
         Ok(Sphere {
@@ -73,12 +77,17 @@ impl Shape3 for Sphere {
 /// `half_extent` bounds the patch worth sampling.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plane {
+    /// A point of the plane.
     pub point: Vec3,
+    /// Unit normal, pointing outside.
     pub normal: Vec3,
+    /// Half the side of the square patch worth sampling, centred on `point`.
     pub half_extent: f64,
 }
 
 impl Plane {
+    /// A plane; `normal` need not be unit length. Errors on non-finite input, a zero normal or
+    /// a half-extent that is not positive.
     pub fn new(point: Vec3, normal: Vec3, half_extent: f64) -> Result<Self> {
         require_finite_vector("point", point.as_slice())?;
         if !normal.iter().all(|x| x.is_finite()) {
@@ -139,11 +148,14 @@ impl Shape3 for Plane {
 /// H = 1/(2r), K = 0. `half_length` bounds the part worth sampling (|z| ≤ half_length).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cylinder {
+    /// Radius r > 0.
     pub radius: f64,
+    /// Half the length of the part worth sampling, along z.
     pub half_length: f64,
 }
 
 impl Cylinder {
+    /// A cylinder; errors on a radius or half-length that is not positive and finite.
     pub fn new(radius: f64, half_length: f64) -> Result<Self> {
         Ok(Cylinder {
             radius: require_positive("radius", radius)?,
@@ -202,11 +214,14 @@ impl Shape3 for Cylinder {
 /// equator, so K > 0 on the outer side and K < 0 on the inner side.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Torus {
+    /// Distance from the centre to the tube's centre line.
     pub major: f64,
+    /// Tube radius, smaller than `major`.
     pub minor: f64,
 }
 
 impl Torus {
+    /// A ring torus; errors unless `major > minor > 0`, both finite.
     pub fn new(major: f64, minor: f64) -> Result<Self> {
         let major = require_positive("major", major)?;
         let minor = require_positive("minor", minor)?;
@@ -287,10 +302,12 @@ impl Shape3 for Torus {
 /// An axis-aligned ellipsoid centred at the origin, `Σ (xᵢ/aᵢ)² = 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ellipsoid {
+    /// Semi-axes (a, b, c) along x, y and z, positive.
     pub semi_axes: Vec3,
 }
 
 impl Ellipsoid {
+    /// An ellipsoid; errors on a semi-axis that is not positive and finite.
     pub fn new(semi_axes: Vec3) -> Result<Self> {
         for &a in semi_axes.iter() {
             require_positive("semi_axes", a)?;
@@ -332,11 +349,15 @@ impl Shape3 for Ellipsoid {
 /// closest point comes from a Newton solve, exact for points nearer than the focal distance 1/|c|.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Saddle {
+    /// The saddle is z = c(x² − y²)/2: its principal curvatures at the centre are ±c.
     pub c: f64,
+    /// Half the side of the square patch worth sampling.
     pub half_extent: f64,
 }
 
 impl Saddle {
+    /// A saddle; errors on a `c` of zero or extreme magnitude, or a half-extent that is not
+    /// positive and finite.
     pub fn new(c: f64, half_extent: f64) -> Result<Self> {
         if !super::MAGNITUDE.contains(&c.abs()) {
             return Err(Error::parameter(

@@ -11,12 +11,23 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Neighbourhood {
     /// The `k` nearest points, the point itself included.
-    Nearest { k: usize },
+    Nearest {
+        /// Neighbours per point.
+        k: usize,
+    },
     /// Every point within `radius` (inclusive), the point itself included.
-    Radius { radius: f64 },
+    Radius {
+        /// World units.
+        radius: f64,
+    },
     /// The `k` nearest points that lie within `radius`: adaptive where sampling is dense,
     /// bounded where it is sparse.
-    NearestWithin { k: usize, radius: f64 },
+    NearestWithin {
+        /// Neighbours per point at most.
+        k: usize,
+        /// World units.
+        radius: f64,
+    },
 }
 
 impl Default for Neighbourhood {

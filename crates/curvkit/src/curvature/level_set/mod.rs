@@ -50,9 +50,7 @@ pub(crate) mod stencil;
 mod surface;
 
 use nalgebra::SVector;
-use rayon::prelude::*;
 
-use crate::adjacency::SampleAdjacency;
 use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, TILE, TileMask, tile_planes, to_3d};
 use crate::{CurvatureField, Error, FieldLayout, Parts, Progress, Quality, Result, Sample};
@@ -181,8 +179,8 @@ impl Setup {
     }
 }
 
-/// The field's columns for `params`: sample positions (the grid points) and, when asked for, the
-/// level-set value.
+/// The field's columns for `params`: sample positions (the grid points), the grid indices as
+/// adjacency and, when asked for, the level-set value.
 fn layout(dimension: usize, params: &LevelSetParams) -> FieldLayout {
     let prefix = if dimension == 2 {
         "level-set-2d"
@@ -199,6 +197,7 @@ fn layout(dimension: usize, params: &LevelSetParams) -> FieldLayout {
         } else {
             Vec::new()
         },
+        grid_indices: true,
     }
 }
 
@@ -269,9 +268,25 @@ pub fn surface_points<const D: usize, G: Grid<D> + ?Sized>(grid: &G) -> Vec<[i64
 /// (two stages, counted in tiles); see the module docs. A 2D grid gives a curve in the z = 0
 /// plane: as the field's docs say, `mean` and `principal_first` hold κ (positive on a circle with
 /// outward normals), `gaussian` and `principal_second` are zero. The field's adjacency is
-/// [`SampleAdjacency::Grid`], the grid index of every sample.
+/// [`SampleAdjacency::Grid`](crate::SampleAdjacency::Grid), the grid index of every sample.
 ///
 /// Errors: invalid parameters; [`Error::Empty`] when the grid has no surface point.
+///
+/// ```
+/// use curvkit::convert::{ShapeGridParams, sparse_grid_from_curve};
+/// use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
+/// use curvkit::shapes::Circle;
+/// use curvkit::{NoProgress, Vec2};
+///
+/// // a circle of radius 4 as a 2D signed-distance level set: κ = 1/4 at every sample
+/// let circle = Circle::new(Vec2::zeros(), 4.0)?;
+/// let grid = sparse_grid_from_curve(&circle, 0.1, &ShapeGridParams::default())?;
+/// let params = LevelSetParams { method: LevelSetMethod::ShapeOperator, ..Default::default() };
+/// let field = estimate(&grid, &params, &NoProgress)?;
+/// assert_eq!(field.dimension, 2);
+/// assert!(field.mean.iter().all(|kappa| (kappa - 0.25).abs() < 1e-3));
+/// # Ok::<(), curvkit::Error>(())
+/// ```
 pub fn estimate<const D: usize, G: Grid<D> + ?Sized>(
     grid: &G,
     params: &LevelSetParams,
@@ -305,13 +320,8 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    let mut indices = match std::mem::take(&mut field.adjacency) {
-        SampleAdjacency::Grid(indices) => indices,
-        _ => Vec::new(),
-    };
     field.reset(&layout(D, params), total);
     let sizes = group_sizes(&counts);
-    fill_indices(grid, &masks, &sizes, &mut indices);
     let with_value = params.level_set_value;
     progress.start("level-set curvature", masks.len() as u64);
     let h = grid.spacing();
@@ -322,18 +332,26 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         |block: &mut Box<Block>, g, rows| {
             let tiles = group_tiles(g, counts.len());
             let mut n = 0;
+            // the regions of the tile prefetched last, which is the next one gathered
+            let mut prefetched = None;
             for t in tiles.clone() {
                 if counts[t] == 0 {
                     continue;
                 }
                 let mask = &masks[t];
+                let regions = match prefetched.take() {
+                    Some((tile, regions)) if tile == t => regions,
+                    _ => stencil_regions::<D>(mask),
+                };
                 // tiles are gathered in storage order: start loading what the next tile with
                 // surface points reads while this one is evaluated
                 if let Some(ahead) = counts[t + 1..].iter().position(|&c| c > 0) {
                     let ahead = t + 1 + ahead;
-                    grid.prefetch_regions(ahead, &stencil_regions::<D>(&masks[ahead]));
+                    let ahead_regions = stencil_regions::<D>(&masks[ahead]);
+                    grid.prefetch_regions(ahead, &ahead_regions);
+                    prefetched = Some((ahead, ahead_regions));
                 }
-                grid.gather_regions(t, &stencil_regions::<D>(mask), block);
+                grid.gather_regions(t, &regions, block);
                 let o = grid.tile_origin(t);
                 let base = origin + SVector::<f64, D>::from_fn(|a, _| o[a] as f64) * h;
                 for_each_point::<D>(mask, |l| {
@@ -341,6 +359,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
                     let p = to_3d(base + SVector::<f64, D>::from_fn(|a, _| l[a] as f64) * h);
                     rows.put(n, &stencil::evaluate::<D>(block, c, &setup, p));
                     rows.put_sample_position(n, p);
+                    rows.put_grid_index(n, grid_index::<D>(&o, l));
                     if with_value {
                         rows.put_extra(0, n, block[c]);
                     }
@@ -351,37 +370,8 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         },
     );
     progress.finish();
-    field.adjacency = SampleAdjacency::Grid(indices);
     debug_assert!(field.validate().is_ok());
     Ok(())
-}
-
-/// Writes the grid index of every surface point into `indices` (resized to their number), in row
-/// order, group by group in parallel.
-fn fill_indices<const D: usize, G: Grid<D> + ?Sized>(
-    grid: &G,
-    masks: &[TileMask],
-    sizes: &[usize],
-    indices: &mut Vec<[i64; 3]>,
-) {
-    indices.resize(sizes.iter().sum(), [0; 3]);
-    let mut rest = indices.as_mut_slice();
-    let mut parts = Vec::with_capacity(sizes.len());
-    for &size in sizes {
-        let (part, tail) = rest.split_at_mut(size);
-        parts.push(part);
-        rest = tail;
-    }
-    parts.into_par_iter().enumerate().for_each(|(g, part)| {
-        let mut n = 0;
-        for t in group_tiles(g, masks.len()) {
-            let o = grid.tile_origin(t);
-            for_each_point::<D>(&masks[t], |l| {
-                part[n] = grid_index::<D>(&o, l);
-                n += 1;
-            });
-        }
-    });
 }
 
 /// Offset correction and resolution bound of a surface: takes H and K of the level set through

@@ -173,6 +173,21 @@ impl MeshParams {
 /// [`Quality::CLAMPED_DISCRIMINANT`](crate::Quality::CLAMPED_DISCRIMINANT). Invalid vertices
 /// have zero curvature. The field's adjacency is the mesh's triangles
 /// ([`SampleAdjacency::Triangles`]).
+///
+/// ```
+/// use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
+/// use curvkit::shapes::mesh::icosphere;
+/// use curvkit::{NoProgress, Vec3};
+///
+/// // a unit icosphere: H ≈ 1, K ≈ 1, and the tensor method adds principal directions
+/// let sphere = icosphere(Vec3::zeros(), 1.0, 16)?;
+/// let params = MeshParams { method: MeshMethod::Tensor, ..Default::default() };
+/// let field = estimate(&sphere, &params, &NoProgress)?;
+/// let worst = field.mean.iter().map(|h| (h - 1.0).abs()).fold(0.0, f64::max);
+/// assert!(worst < 0.05, "{worst}");
+/// assert!(field.directions.is_some());
+/// # Ok::<(), curvkit::Error>(())
+/// ```
 pub fn estimate(
     mesh: &TriMesh,
     params: &MeshParams,
@@ -199,6 +214,7 @@ fn layout(method: &str, directions: bool, extras: Vec<&'static str>) -> FieldLay
         sample_positions: false,
         directions,
         extras,
+        grid_indices: false,
     }
 }
 

@@ -123,6 +123,7 @@ impl Default for NormalParams {
 pub struct NormalEstimate {
     /// Unit normals (z = 0 in 2D), zero where the quality is invalid.
     pub normals: Vec<Vec3>,
+    /// Per-point quality: PCA ambiguity, too few neighbours, orientation doubts.
     pub quality: Vec<Quality>,
     /// Unitless surface variation λ₀/Σλ (Pauly et al. 2002; PCL's "curvature").
     pub surface_variation: Vec<f64>,
@@ -222,6 +223,26 @@ pub fn estimate_normals(
 /// the `(d+1)(d+2)/2` points a degree-`d` jet needs (`d + 1` in 2D), or orientation from input
 /// normals on a cloud without them. Points whose neighbourhood is too small (radius queries) or
 /// degenerate are flagged and zeroed, never NaN.
+///
+/// ```
+/// use curvkit::curvature::point_cloud::{PointCloudCurvatureParams, estimate};
+/// use curvkit::shapes::{Torus, sample};
+/// use curvkit::spatial::Neighbourhood;
+/// use curvkit::surface::point_cloud::PointCloud;
+/// use curvkit::NoProgress;
+///
+/// // points on a torus: κ1 = 1/minor = 2.5 around the tube, normals oriented outward
+/// let torus = Torus::new(1.0, 0.4)?;
+/// let cloud = PointCloud::from_points(&sample::uniform(&torus, 5000))?;
+/// let params = PointCloudCurvatureParams {
+///     neighbourhood: Neighbourhood::Nearest { k: 20 },
+///     ..Default::default()
+/// };
+/// let field = estimate(&cloud, &params, &NoProgress)?;
+/// let good = (0..field.len()).filter(|&i| (field.principal_first[i] - 2.5).abs() < 0.1);
+/// assert!(good.count() > field.len() * 9 / 10);
+/// # Ok::<(), curvkit::Error>(())
+/// ```
 pub fn estimate(
     cloud: &PointCloud,
     params: &PointCloudCurvatureParams,
@@ -543,6 +564,7 @@ fn fit_into_field(
         sample_positions: false,
         directions: settings.dimension == 3,
         extras: EXTRAS.to_vec(),
+        grid_indices: false,
     };
     let mut field = CurvatureField::with_layout(&layout, n);
     field.par_fill(

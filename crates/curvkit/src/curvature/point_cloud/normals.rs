@@ -33,7 +33,10 @@ pub enum Orientation {
     /// it, or, when its normal is far from that direction, along the cloud's least-spread axis,
     /// signed to have a positive largest component.
     /// `graph_k` nearest neighbours of each point (symmetrised) form the graph.
-    MinimumSpanningTree { graph_k: usize },
+    MinimumSpanningTree {
+        /// Neighbours per point in the spanning tree's graph.
+        graph_k: usize,
+    },
 }
 
 impl Orientation {

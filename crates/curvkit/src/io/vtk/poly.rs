@@ -10,6 +10,10 @@ use crate::{CurvatureField, Error, Quality, Result, Vec3};
 const FORMAT: &str = "vtp";
 
 /// Point-data names the writer uses, in the order it writes them (README.md's output names).
+#[allow(
+    missing_docs,
+    reason = "each constant is the point-data name it spells"
+)]
 pub mod names {
     pub const MEAN: &str = "MeanCurvature";
     pub const GAUSSIAN: &str = "GaussianCurvature";
@@ -196,10 +200,13 @@ fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> 
 /// triangle cells (other cell kinds are rejected).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolyData {
+    /// Point positions.
     pub points: Vec<Vec3>,
+    /// Point-data arrays by name, as stored.
     pub point_data: Vec<DataArray>,
     /// Number of vertex cells.
     pub vertex_count: usize,
+    /// Triangle cells over point indices.
     pub triangles: Vec<[u32; 3]>,
 }
 
