@@ -43,19 +43,21 @@ pub type Block = [f64; BLOCK * BLOCK * BLOCK];
 pub type TileMask = [u64; TILE];
 
 /// Block strides of the x, y and z axes.
+#[doc(hidden)]
 pub const STRIDE: [usize; 3] = [1, BLOCK, BLOCK * BLOCK];
 
 /// Points per tile in `D` dimensions.
-pub const fn tile_len(d: usize) -> usize {
+pub(crate) const fn tile_len(d: usize) -> usize {
     TILE.pow(d as u32)
 }
 
 /// Entries of a block that a `D`-dimensional gather fills.
-pub const fn block_len(d: usize) -> usize {
+pub(crate) const fn block_len(d: usize) -> usize {
     BLOCK.pow(d as u32)
 }
 
 /// Tile planes (words of a [`TileMask`]) in `D` dimensions: `TILE` in 3D, one in 2D.
+#[doc(hidden)]
 pub const fn tile_planes(d: usize) -> usize {
     if d == 3 { TILE } else { 1 }
 }
@@ -139,7 +141,7 @@ pub trait Grid<const D: usize>: Sync {
     fn tile_count(&self) -> usize;
     /// Grid index of the first point (minimum corner) of tile `tile`.
     fn tile_origin(&self, tile: usize) -> [i64; D];
-    /// Fills the first [`block_len`]`(D)` entries of `block` with the regions `regions` of tile
+    /// Fills the first `BLOCK^D` entries of `block` with the regions `regions` of tile
     /// `tile` and its one-point halo; NaN where the grid holds no value (also for
     /// `tile >= tile_count()`). Grids for which a full gather is cheap may copy more.
     fn gather_regions(&self, tile: usize, regions: &Regions, block: &mut Block);
@@ -211,6 +213,7 @@ fn local(l: usize) -> [usize; 3] {
 }
 
 /// Block index of local point `l` (`[x, y, z]`, z = 0 in 2D) of a tile.
+#[doc(hidden)]
 #[inline(always)]
 pub fn block_index<const D: usize>(l: [usize; 3]) -> usize {
     let mut c = 0;
