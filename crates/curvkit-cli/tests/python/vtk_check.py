@@ -24,8 +24,8 @@ POINT_ARRAYS = {"MeanCurvature": 1, "GaussianCurvature": 1, "PrincipalCurvature1
 QUALITY_BITS = ["boundary", "degenerate", "small-gradient", "incomplete-stencil",
                 "beyond-resolution", "clamped-discriminant", "non-manifold",
                 "too-few-neighbours", "ambiguous-normal", "ill-conditioned",
-                "not-corrected-to-surface", "non-finite-input"]
-INVALID = 2 | 4 | 8 | 64 | 128 | 2048
+                "not-corrected-to-surface", "non-finite-input", "non-finite-result"]
+INVALID = 2 | 4 | 8 | 64 | 128 | 2048 | 4096
 
 
 def expect(ok, message):
