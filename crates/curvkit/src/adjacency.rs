@@ -6,6 +6,8 @@
 //! of every level-set sample, the triangles of a mesh, the neighbour lists of a point cloud.
 //! [`SampleAdjacency::graph`] turns any of them into one symmetric [`SampleGraph`].
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::spatial::Neighbours;
@@ -21,8 +23,10 @@ pub enum SampleAdjacency {
     /// in every axis.
     Grid(Vec<[i64; 3]>),
     /// Meshes: the triangles, over sample indices (the samples are the mesh's vertices).
-    /// Samples are neighbours when they share an edge.
-    Triangles(Vec<[u32; 3]>),
+    /// Samples are neighbours when they share an edge. Shared with the
+    /// [`TriMesh`](crate::surface::mesh::TriMesh) the field came from, so estimating a mesh does
+    /// not copy its faces.
+    Triangles(Arc<[[u32; 3]]>),
     /// Point clouds: each sample's neighbour list, itself first, nearest first, as the
     /// estimator queried it. Samples are neighbours when either lists the other.
     Neighbours(Neighbours),
@@ -153,7 +157,7 @@ mod tests {
     #[test]
     fn triangles_give_their_edges_once_in_both_directions() {
         // two triangles sharing the edge 1–2, and a vertex 4 that no triangle uses
-        let adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [2, 1, 3]]);
+        let adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [2, 1, 3]].into());
         let graph = adjacency.graph(5).unwrap();
         assert_eq!(graph.len(), 5);
         assert_eq!(graph.of(0), [1, 2]);
@@ -195,7 +199,7 @@ mod tests {
     #[test]
     fn unknown_adjacency_has_no_graph_and_out_of_range_entries_are_ignored() {
         assert!(SampleAdjacency::None.graph(3).is_none());
-        let graph = SampleAdjacency::Triangles(vec![[0, 1, 7]])
+        let graph = SampleAdjacency::Triangles(vec![[0, 1, 7]].into())
             .graph(2)
             .unwrap();
         assert_eq!(graph.of(0), [1]);

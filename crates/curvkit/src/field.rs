@@ -790,7 +790,7 @@ mod tests {
         let mut field = CurvatureField::with_layout(&layout(true, vec!["A", "B"]), 100);
         let mean = field.mean.as_ptr();
         let b = field.extra("B").unwrap().as_ptr();
-        field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2]]);
+        field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2]].into());
         field.reset(&layout(false, vec!["B"]), 50);
         assert_eq!(field.len(), 50);
         assert_eq!(field.mean.as_ptr(), mean);

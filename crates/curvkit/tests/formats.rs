@@ -150,7 +150,7 @@ fn every_entry_reads_and_writes_through_its_extensions_in_any_case() {
                 }
                 if let Some(write) = format.writers.field {
                     let mut with_faces = field();
-                    with_faces.adjacency = SampleAdjacency::Triangles(f.clone());
+                    with_faces.adjacency = SampleAdjacency::Triangles(f.clone().into());
                     write(&path, &with_faces, &VtkWriteOptions::default()).unwrap();
                     assert_eq!(points_in(&path, format), 4, "{name}");
                 }

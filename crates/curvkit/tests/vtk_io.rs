@@ -378,7 +378,7 @@ fn poly_data_carries_every_field_in_every_encoding() {
                 let path = dir.join("f.vtp");
                 let mut field = field.clone();
                 if let Some(t) = tris {
-                    field.adjacency = SampleAdjacency::Triangles(t.to_vec());
+                    field.adjacency = SampleAdjacency::Triangles(t.to_vec().into());
                 }
                 vtk::write_poly_data(&path, &field, &options).unwrap();
                 let back = vtk::read_poly_data(&path).unwrap();
@@ -442,7 +442,7 @@ fn poly_data_writer_rejects_bad_fields_and_triangles() {
     let dir = temp_dir("poly-bad");
     let path = dir.join("b.vtp");
     let mut field = sample_field(3);
-    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 3]]);
+    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 3]].into());
     let message = vtk::write_poly_data(&path, &field, &VtkWriteOptions::default())
         .unwrap_err()
         .to_string();
@@ -461,7 +461,7 @@ fn malformed_poly_data_gives_a_reason() {
     let dir = temp_dir("poly-malformed");
     let path = dir.join("t.vtp");
     let mut field = sample_field(4);
-    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [1, 2, 3]]);
+    field.adjacency = SampleAdjacency::Triangles(vec![[0, 1, 2], [1, 2, 3]].into());
     let ascii = VtkWriteOptions {
         encoding: Encoding::Ascii,
         ..VtkWriteOptions::default()

@@ -23,6 +23,7 @@
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -84,7 +85,8 @@ impl MeshReport {
 #[derive(Debug, Clone)]
 pub struct TriMesh {
     positions: Vec<Vec3>,
-    triangles: Vec<[u32; 3]>,
+    /// Shared with the curvature fields of the mesh (their adjacency).
+    triangles: Arc<[[u32; 3]]>,
     face_offsets: Vec<u32>,
     vertex_faces: Vec<u32>,
     vertex_flags: Vec<Quality>,
@@ -186,7 +188,7 @@ impl TriMesh {
 
         let mut mesh = TriMesh {
             positions,
-            triangles,
+            triangles: triangles.into(),
             face_offsets,
             vertex_faces,
             vertex_flags: Vec::new(),
@@ -422,7 +424,13 @@ impl TriMesh {
 
     /// Consumes the mesh and returns its positions and triangles.
     pub fn into_parts(self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        (self.positions, self.triangles)
+        (self.positions, self.triangles.to_vec())
+    }
+
+    /// The triangles as the shared array a curvature field's
+    /// [`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles) holds.
+    pub fn shared_triangles(&self) -> Arc<[[u32; 3]]> {
+        Arc::clone(&self.triangles)
     }
 }
 

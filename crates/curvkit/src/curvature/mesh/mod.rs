@@ -63,7 +63,6 @@
 //! Both estimators hand the mesh's triangles to the field as its adjacency
 //! ([`SampleAdjacency::Triangles`]), so writers and region growing need nothing beside the field.
 
-use rayon::prelude::*;
 
 mod mixed_area;
 mod normals;
@@ -221,7 +220,7 @@ fn layout(method: &str, directions: bool, extras: Vec<&'static str>) -> FieldLay
 /// `field` with the mesh's triangles as its adjacency: the samples are the mesh's vertices, in
 /// order. The copy is parallel, so that its first-touch page faults are spread over the threads.
 fn with_triangles(mut field: CurvatureField, mesh: &TriMesh) -> CurvatureField {
-    field.adjacency = SampleAdjacency::Triangles(mesh.triangles().par_iter().copied().collect());
+    field.adjacency = SampleAdjacency::Triangles(mesh.shared_triangles());
     debug_assert!(field.validate().is_ok());
     field
 }
