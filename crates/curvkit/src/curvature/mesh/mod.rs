@@ -63,7 +63,6 @@
 //! Both estimators hand the mesh's triangles to the field as its adjacency
 //! ([`SampleAdjacency::Triangles`]), so writers and region growing need nothing beside the field.
 
-
 mod mixed_area;
 mod normals;
 mod operators;
