@@ -10,7 +10,37 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use crate::Vec3;
 use crate::spatial::Neighbours;
+
+/// Where a level set's grid lies in the world: grid index `(i, j, k)` is the point
+/// `origin + (i, j, k)·spacing`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridFrame {
+    /// World position of grid index `(0, 0, 0)` (`z = 0` in 2D).
+    pub origin: Vec3,
+    /// The grid spacing Δx, in world units.
+    pub spacing: f64,
+}
+
+impl Default for GridFrame {
+    fn default() -> Self {
+        GridFrame {
+            origin: Vec3::zeros(),
+            spacing: 1.0,
+        }
+    }
+}
+
+/// The samples of a level set as grid points: every sample's integer index and the frame that
+/// places the indices in the world.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GridSamples {
+    /// Where the grid lies.
+    pub frame: GridFrame,
+    /// The grid index `(i, j, k)` of every sample (`k = 0` in 2D).
+    pub indices: Vec<[i64; 3]>,
+}
 
 /// How the samples of a field connect, in the form the estimator had.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -21,7 +51,7 @@ pub enum SampleAdjacency {
     /// Level sets: the integer grid index `(i, j, k)` of every sample (`k = 0` in 2D), at
     /// `origin + (i, j, k)·Δx`. Samples are neighbours when their indices differ by at most one
     /// in every axis.
-    Grid(Vec<[i64; 3]>),
+    Grid(GridSamples),
     /// Meshes: the triangles, over sample indices (the samples are the mesh's vertices).
     /// Samples are neighbours when they share an edge. Shared with the
     /// [`TriMesh`](crate::surface::mesh::TriMesh) the field came from, so estimating a mesh does
@@ -36,13 +66,73 @@ impl SampleAdjacency {
     /// The symmetric neighbour graph over `len` samples (without self-loops), or `None` when the
     /// adjacency is unknown. Entries that name a sample at or beyond `len` are ignored.
     pub fn graph(&self, len: usize) -> Option<SampleGraph> {
-        let edges = match self {
+        self.subgraph(len, None)
+    }
+
+    /// The graph among the samples `selected` marks (all when `None`): the edges of
+    /// [`SampleAdjacency::graph`] whose two ends are both selected, over the same `len` sample
+    /// numbers (unselected samples have no neighbours). Region growing needs only the flagged
+    /// few percent of a field; this costs in proportion to them, not to the field.
+    pub fn subgraph(&self, len: usize, selected: Option<&[bool]>) -> Option<SampleGraph> {
+        let keep = |i: u32| selected.is_none_or(|s| s.get(i as usize).copied().unwrap_or(false));
+        let mut edges = match self {
             SampleAdjacency::None => return None,
-            SampleAdjacency::Grid(indices) => grid_edges(&indices[..indices.len().min(len)]),
+            SampleAdjacency::Grid(grid) => {
+                let indices = &grid.indices[..grid.indices.len().min(len)];
+                return Some(SampleGraph::from_directed_edges(
+                    len,
+                    grid_edges(indices, selected),
+                ));
+            }
             SampleAdjacency::Triangles(triangles) => triangle_edges(triangles),
             SampleAdjacency::Neighbours(lists) => list_edges(lists),
         };
+        if selected.is_some() {
+            edges.retain(|&(a, b)| keep(a) && keep(b));
+        }
         Some(SampleGraph::from_directed_edges(len, edges))
+    }
+
+    /// The typical distance between neighbouring samples, the Δx of resolution-relative
+    /// thresholds and of refinement levels: the grid spacing of a level set, the median edge
+    /// length of a mesh, the median distance from a point to its nearest neighbour in a cloud.
+    /// `None` when the adjacency is unknown or gives no positive distance. `positions` are the
+    /// field's sample positions (for meshes and clouds the vertices and points themselves).
+    pub fn spacing(&self, positions: &[Vec3]) -> Option<f64> {
+        let point = |i: u32| positions.get(i as usize);
+        let mut lengths: Vec<f64> = match self {
+            SampleAdjacency::None => return None,
+            SampleAdjacency::Grid(grid) => return Some(grid.frame.spacing),
+            SampleAdjacency::Triangles(triangles) => triangles
+                .par_iter()
+                .flat_map_iter(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+                .filter(|(a, b)| a < b)
+                .filter_map(|(a, b)| Some((point(a)? - point(b)?).norm()))
+                .collect(),
+            SampleAdjacency::Neighbours(lists) => (0..lists.len())
+                .into_par_iter()
+                .filter_map(|i| {
+                    let list = lists.of(i);
+                    let nearest = list.iter().find(|&&j| j as usize != i)?;
+                    Some((positions.get(i)? - point(*nearest)?).norm())
+                })
+                .collect(),
+        };
+        lengths.retain(|l| l.is_finite() && *l > 0.0);
+        if lengths.is_empty() {
+            return None;
+        }
+        let middle = lengths.len() / 2;
+        let (_, median, _) = lengths.select_nth_unstable_by(middle, f64::total_cmp);
+        Some(*median)
+    }
+
+    /// The grid samples, when the field came from a level set.
+    pub fn grid(&self) -> Option<&GridSamples> {
+        match self {
+            SampleAdjacency::Grid(grid) => Some(grid),
+            _ => None,
+        }
     }
 
     /// The triangles, when the samples are the vertices of a mesh: what the writers put out as
@@ -120,11 +210,14 @@ fn list_edges(lists: &Neighbours) -> Vec<(u32, u32)> {
 
 /// Edges between samples whose grid indices differ by at most one in every axis, found by binary
 /// search in the indices sorted once. Only the 13 "forward" offsets of the 26 are searched; the
-/// graph adds the other direction.
-fn grid_edges(indices: &[[i64; 3]]) -> Vec<(u32, u32)> {
+/// graph adds the other direction. With `selected`, only the selected samples are sorted and
+/// searched.
+fn grid_edges(indices: &[[i64; 3]], selected: Option<&[bool]>) -> Vec<(u32, u32)> {
+    let chosen = |i: usize| selected.is_none_or(|s| s.get(i).copied().unwrap_or(false));
     let mut sorted: Vec<([i64; 3], u32)> = indices
         .par_iter()
         .enumerate()
+        .filter(|&(i, _)| chosen(i))
         .map(|(i, &ijk)| (ijk, i as u32))
         .collect();
     sorted.par_sort_unstable();
@@ -138,13 +231,12 @@ fn grid_edges(indices: &[[i64; 3]]) -> Vec<(u32, u32)> {
             .ok()
             .map(|at| sorted[at].1)
     };
-    indices
+    sorted
         .par_iter()
-        .enumerate()
-        .flat_map_iter(|(i, &[x, y, z])| {
+        .flat_map_iter(|&([x, y, z], i)| {
             forward.iter().filter_map(move |&[dx, dy, dz]| {
                 let key = [x.checked_add(dx)?, y.checked_add(dy)?, z.checked_add(dz)?];
-                find(key).map(|j| (i as u32, j))
+                find(key).map(|j| (i, j))
             })
         })
         .collect()
@@ -153,6 +245,13 @@ fn grid_edges(indices: &[[i64; 3]]) -> Vec<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn grid_adjacency(indices: Vec<[i64; 3]>) -> SampleAdjacency {
+        SampleAdjacency::Grid(GridSamples {
+            frame: GridFrame::default(),
+            indices,
+        })
+    }
 
     #[test]
     fn triangles_give_their_edges_once_in_both_directions() {
@@ -173,7 +272,7 @@ mod tests {
         // a 3 × 3 patch of a plane z = 0 plus one sample two layers up
         let mut indices: Vec<[i64; 3]> = (0..9).map(|i| [i % 3, i / 3, 0]).collect();
         indices.push([1, 1, 2]);
-        let graph = SampleAdjacency::Grid(indices.clone())
+        let graph = grid_adjacency(indices.clone())
             .graph(indices.len())
             .unwrap();
         assert_eq!(graph.of(4).len(), 8, "the centre touches the whole ring");
@@ -191,7 +290,7 @@ mod tests {
     #[test]
     fn extreme_grid_indices_do_not_overflow() {
         let indices = vec![[i64::MAX, i64::MAX, 0], [i64::MAX - 1, i64::MAX, 0]];
-        let graph = SampleAdjacency::Grid(indices).graph(2).unwrap();
+        let graph = grid_adjacency(indices).graph(2).unwrap();
         assert_eq!(graph.of(0), [1]);
         assert_eq!(graph.of(1), [0]);
     }
@@ -204,5 +303,47 @@ mod tests {
             .unwrap();
         assert_eq!(graph.of(0), [1]);
         assert_eq!(graph.edge_count(), 1);
+    }
+
+    #[test]
+    fn a_subgraph_keeps_the_edges_between_selected_samples_only() {
+        // a row of five grid points; samples 0, 1 and 3, 4 selected: two pieces
+        let indices: Vec<[i64; 3]> = (0..5).map(|i| [i, 0, 0]).collect();
+        let selected = [true, true, false, true, true];
+        for adjacency in [
+            grid_adjacency(indices),
+            SampleAdjacency::Triangles(vec![[0, 1, 2], [2, 3, 4]].into()),
+        ] {
+            let graph = adjacency.subgraph(5, Some(&selected)).unwrap();
+            assert_eq!(graph.of(0), [1]);
+            assert_eq!(graph.of(1), [0], "{adjacency:?}");
+            assert!(graph.of(2).is_empty());
+            assert_eq!(graph.of(3), [4]);
+            assert_eq!(graph.edge_count(), 2);
+        }
+    }
+
+    #[test]
+    fn spacing_is_the_grid_step_or_the_median_edge() {
+        let grid = SampleAdjacency::Grid(GridSamples {
+            frame: GridFrame {
+                origin: Vec3::zeros(),
+                spacing: 0.25,
+            },
+            indices: vec![[0, 0, 0]],
+        });
+        assert_eq!(grid.spacing(&[Vec3::zeros()]), Some(0.25));
+        // a right triangle with legs 1 and 2 and a second one sharing the long leg
+        let positions = [
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::new(-3.0, 0.0, 0.0),
+        ];
+        let mesh = SampleAdjacency::Triangles(vec![[0, 1, 2], [0, 2, 3]].into());
+        // edges 1, √5, 2, 2 (shared, counted once per triangle), √13, 3: median of six is the 4th
+        let spacing = mesh.spacing(&positions).unwrap();
+        assert!((spacing - 5f64.sqrt()).abs() < 1e-12, "{spacing}");
+        assert_eq!(SampleAdjacency::None.spacing(&positions), None);
     }
 }

@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use crate::adjacency::SampleAdjacency;
+use crate::adjacency::{GridFrame, GridSamples, SampleAdjacency};
 use crate::{Error, Result, Vec3};
 
 bitflags::bitflags! {
@@ -270,15 +270,16 @@ impl CurvatureField {
                 }
             })
             .collect();
-        self.adjacency = if layout.grid_indices {
-            let mut indices = match std::mem::take(&mut self.adjacency) {
-                SampleAdjacency::Grid(indices) => indices,
-                _ => Vec::new(),
-            };
-            fit(&mut indices, len, [0; 3]);
-            SampleAdjacency::Grid(indices)
-        } else {
-            SampleAdjacency::None
+        self.adjacency = match layout.grid {
+            Some(frame) => {
+                let mut indices = match std::mem::take(&mut self.adjacency) {
+                    SampleAdjacency::Grid(grid) => grid.indices,
+                    _ => Vec::new(),
+                };
+                fit(&mut indices, len, [0; 3]);
+                SampleAdjacency::Grid(GridSamples { frame, indices })
+            }
+            None => SampleAdjacency::None,
         };
     }
 
@@ -337,7 +338,7 @@ impl CurvatureField {
             quality: &mut self.quality,
             extras: self.extra.iter_mut().map(|e| &mut e.values[..]).collect(),
             grid_indices: match &mut self.adjacency {
-                SampleAdjacency::Grid(indices) => &mut indices[..],
+                SampleAdjacency::Grid(grid) => &mut grid.indices[..],
                 _ => &mut [][..],
             },
         }
@@ -465,9 +466,10 @@ pub struct FieldLayout {
     pub directions: bool,
     /// Names of the extra columns, in the order [`Rows::put_extra`] numbers them.
     pub extras: Vec<&'static str>,
-    /// Whether the field's adjacency is [`SampleAdjacency::Grid`], written row by row with
-    /// [`Rows::put_grid_index`] in the same pass as the values.
-    pub grid_indices: bool,
+    /// For level sets, the grid the samples lie on: the field's adjacency is then
+    /// [`SampleAdjacency::Grid`], its indices written row by row with [`Rows::put_grid_index`] in
+    /// the same pass as the values.
+    pub grid: Option<GridFrame>,
 }
 
 /// How [`CurvatureField::par_fill`] splits the rows into parallel work items.
@@ -680,7 +682,7 @@ mod tests {
             sample_positions: true,
             directions,
             extras,
-            grid_indices: false,
+            grid: None,
         }
     }
 

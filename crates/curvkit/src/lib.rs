@@ -59,7 +59,7 @@ pub mod shapes;
 pub mod spatial;
 pub mod surface;
 
-pub use adjacency::{SampleAdjacency, SampleGraph};
+pub use adjacency::{GridFrame, GridSamples, SampleAdjacency, SampleGraph};
 pub use error::{Error, Result};
 pub use field::{
     CurvatureField, FieldLayout, Parts, PrincipalDirections, Quality, Rows, Sample, ScalarField,

@@ -9,7 +9,7 @@ use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
 use curvkit::shapes::{
     Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
 };
-use curvkit::{CurvatureField, NoProgress, Quality, SampleAdjacency, Vec2, Vec3};
+use curvkit::{CurvatureField, NoProgress, Quality, Vec2, Vec3};
 use level_set_common::{Cavity, Errors, compare2, compare3};
 
 const METHODS: [LevelSetMethod; 3] = [
@@ -247,9 +247,11 @@ fn the_field_connects_each_sample_to_its_grid_neighbours_in_one_component() {
     let h = 0.05;
     let grid = sparse_grid_from_shape(&s, h, &ShapeGridParams::default()).unwrap();
     let field = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
-    let SampleAdjacency::Grid(indices) = &field.adjacency else {
+    let Some(grid_samples) = field.adjacency.grid() else {
         panic!("level sets give grid adjacency, got {:?}", field.adjacency);
     };
+    assert_eq!(grid_samples.frame.spacing, h);
+    let indices = &grid_samples.indices;
     assert_eq!(indices.len(), field.len());
     let samples = field.sample_positions.as_ref().unwrap();
     for (ijk, p) in indices.iter().zip(samples) {

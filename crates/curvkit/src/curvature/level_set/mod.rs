@@ -53,7 +53,9 @@ use nalgebra::SVector;
 
 use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, TILE, TileMask, tile_planes, to_3d};
-use crate::{CurvatureField, Error, FieldLayout, Parts, Progress, Quality, Result, Sample};
+use crate::{
+    CurvatureField, Error, FieldLayout, GridFrame, Parts, Progress, Quality, Result, Sample, Vec3,
+};
 
 use surface::{stencil_regions, surface_masks};
 
@@ -181,7 +183,7 @@ impl Setup {
 
 /// The field's columns for `params`: sample positions (the grid points), the grid indices as
 /// adjacency and, when asked for, the level-set value.
-fn layout(dimension: usize, params: &LevelSetParams) -> FieldLayout {
+fn layout(dimension: usize, params: &LevelSetParams, grid: GridFrame) -> FieldLayout {
     let prefix = if dimension == 2 {
         "level-set-2d"
     } else {
@@ -197,7 +199,7 @@ fn layout(dimension: usize, params: &LevelSetParams) -> FieldLayout {
         } else {
             Vec::new()
         },
-        grid_indices: true,
+        grid: Some(grid),
     }
 }
 
@@ -320,12 +322,16 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
     if total == 0 {
         return Err(no_surface());
     }
-    field.reset(&layout(D, params), total);
+    let h = grid.spacing();
+    let origin = grid.origin();
+    let frame = GridFrame {
+        origin: Vec3::from_fn(|a, _| if a < D { origin[a] } else { 0.0 }),
+        spacing: h,
+    };
+    field.reset(&layout(D, params, frame), total);
     let sizes = group_sizes(&counts);
     let with_value = params.level_set_value;
     progress.start("level-set curvature", masks.len() as u64);
-    let h = grid.spacing();
-    let origin = grid.origin();
     field.par_fill(
         Parts::Sizes(&sizes),
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),

@@ -212,7 +212,7 @@ fn layout(method: &str, directions: bool, extras: Vec<&'static str>) -> FieldLay
         sample_positions: false,
         directions,
         extras,
-        grid_indices: false,
+        grid: None,
     }
 }
 

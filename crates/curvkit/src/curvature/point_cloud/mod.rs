@@ -564,7 +564,7 @@ fn fit_into_field(
         sample_positions: false,
         directions: settings.dimension == 3,
         extras: EXTRAS.to_vec(),
-        grid_indices: false,
+        grid: None,
     };
     let mut field = CurvatureField::with_layout(&layout, n);
     field.par_fill(
