@@ -3,7 +3,9 @@
 //! resolution, and determinism across thread counts.
 
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_curve, sparse_grid_from_shape};
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate, surface_points};
+use curvkit::curvature::level_set::{
+    LevelSetMethod, LevelSetParams, Sampling, estimate, surface_points,
+};
 use curvkit::shapes::{Circle, Sphere, Torus};
 use curvkit::surface::level_set::{BandValue, DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3};
 use curvkit::{Error, NoProgress, Quality, Vec2, Vec3};
@@ -219,9 +221,9 @@ fn output_does_not_depend_on_the_thread_count() {
                 let method = params(LevelSetMethod::VariationOfNormal);
                 (
                     estimate(&grid, &method, &NoProgress).unwrap(),
-                    surface_points(&grid),
+                    surface_points(&grid, Sampling::Crossing),
                     estimate(&curve, &method, &NoProgress).unwrap(),
-                    surface_points(&curve),
+                    surface_points(&curve, Sampling::Crossing),
                 )
             })
     };
@@ -229,7 +231,7 @@ fn output_does_not_depend_on_the_thread_count() {
     let (three, p3, three_2d, q3) = run(3);
     assert_eq!(one, three);
     assert_eq!(p1, p3);
-    assert_eq!(p1, surface_points(&g));
+    assert_eq!(p1, surface_points(&g, Sampling::Crossing));
     assert_eq!(one.len(), p1.len());
     assert_eq!(one_2d, three_2d);
     assert_eq!(q1, q3);

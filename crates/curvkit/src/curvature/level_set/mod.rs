@@ -3,13 +3,17 @@
 //! dimensions, [`estimate`] and [`estimate_into`], with the finite-difference stencils of its `stencil` module.
 //!
 //! # Surface points
-//! A grid point `p` is a *surface point* when it has a star neighbour `q` (±x, ±y, ±z; ±x, ±y in
-//! 2D) on the other side of the surface (exactly one of φ_p, φ_q is negative) and
+//! Under the default rule, [`Sampling::Crossing`], a grid point `p` is a *surface point* when
+//! φ_p = 0 (the surface passes through it), or when it has a star neighbour `q` (±x, ±y, ±z;
+//! ±x, ±y in 2D) on the other side of the surface (exactly one of φ_p, φ_q is negative) and
 //! `|φ_p| ≤ |φ_q|`: of the two ends of every grid edge the zero set crosses, the one nearer to
 //! the surface. This gives one layer of points on each side of nothing — every crossing is
 //! covered exactly once (twice on a tie) — and it only compares values, so it works for
 //! level-set functions that are not distances too. Points without a value (outside the grid or
-//! the band) never count as neighbours. [`surface_points`] lists them.
+//! the band) never count as neighbours. The zeros matter where walls lie on grid planes, as in
+//! process simulation: the grid points on a box's convex edge have φ = 0 and no negative star
+//! neighbour. [`Sampling::Band`] is ViennaLS's rule, every point with `|φ| ≤ Δx/2`, for
+//! comparing with it. [`surface_points`] lists them.
 //!
 //! # Curvature of the zero level set
 //! A surface point sits up to about Δx/2 off φ = 0, and the stencils measure the level set
@@ -91,6 +95,28 @@ impl LevelSetMethod {
     }
 }
 
+/// Which grid points are the samples of a level set's surface (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sampling {
+    /// Grid points with φ = 0 and the nearer end of every star edge the zero set crosses: one
+    /// layer, for any level-set function.
+    #[default]
+    Crossing,
+    /// Every grid point with `|φ| ≤ Δx/2` (φ in world units), ViennaLS's "active points": on a
+    /// distance function the same layer almost everywhere, but it depends on |∇φ| = 1.
+    Band,
+}
+
+impl Sampling {
+    /// The rule's name on the command line: `crossing` or `viennals`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampling::Crossing => "crossing",
+            Sampling::Band => "viennals",
+        }
+    }
+}
+
 /// Parameters of the level-set curvature estimators.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevelSetParams {
@@ -112,6 +138,8 @@ pub struct LevelSetParams {
     pub distance_tolerance: f64,
     /// Add the extra field [`LEVEL_SET_VALUE`] (φ at each grid point). Default `true`.
     pub level_set_value: bool,
+    /// Which grid points are samples. Default [`Sampling::Crossing`].
+    pub sampling: Sampling,
 }
 
 impl Default for LevelSetParams {
@@ -123,6 +151,7 @@ impl Default for LevelSetParams {
             correct_offset: true,
             distance_tolerance: 0.05,
             level_set_value: true,
+            sampling: Sampling::Crossing,
         }
     }
 }
@@ -252,10 +281,13 @@ fn grid_index<const D: usize>(origin: &[i64; D], l: [usize; 3]) -> [i64; 3] {
     std::array::from_fn(|a| if a < D { origin[a] + l[a] as i64 } else { 0 })
 }
 
-/// Grid indices of the surface points of `grid` (see the module docs for the definition), in the
-/// order the estimators report them.
-pub fn surface_points<const D: usize, G: Grid<D> + ?Sized>(grid: &G) -> Vec<[i64; D]> {
-    let masks = surface_masks(grid);
+/// Grid indices of the surface points of `grid` under `sampling` (see the module docs for the
+/// rules), in the order the estimators report them.
+pub fn surface_points<const D: usize, G: Grid<D> + ?Sized>(
+    grid: &G,
+    sampling: Sampling,
+) -> Vec<[i64; D]> {
+    let masks = surface_masks(grid, sampling);
     let mut out = Vec::new();
     for (t, mask) in masks.iter().enumerate() {
         let o = grid.tile_origin(t);
@@ -311,7 +343,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
 ) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
-    let masks = surface_masks(grid);
+    let masks = surface_masks(grid, params.sampling);
     progress.advance(masks.len() as u64);
     progress.finish();
     let counts: Vec<usize> = masks

@@ -7,12 +7,22 @@ use std::borrow::Cow;
 
 use rayon::prelude::*;
 
+use super::Sampling;
 use crate::surface::level_set::{
     BLOCK, Block, Grid, Regions, STRIDE, TILE, TileMask, TileSigns, tile_planes,
 };
 
-/// The key of this rule's masks in a grid's mask cache.
-const RULE: &str = "level-set surface points: nearer end of a crossing star edge";
+impl Sampling {
+    /// The key of this rule's masks in a grid's mask cache.
+    fn cache_key(self) -> &'static str {
+        match self {
+            Sampling::Crossing => {
+                "level-set surface points: zeros and nearer ends of crossing star edges"
+            }
+            Sampling::Band => "level-set surface points: |phi| <= dx/2",
+        }
+    }
+}
 
 /// True when `q` is on the other side of the surface than `v` (exactly one is negative) and `v`
 /// is at least as close to it: the surface-point rule. NaN on either side gives false.
@@ -21,20 +31,23 @@ fn crosses(v: f64, q: f64) -> bool {
     ((v < 0.0) != (q < 0.0)) & (v.abs() <= q.abs())
 }
 
-/// The surface masks of every tile of `grid`, in tile order: from the grid's cache (built on the
-/// first call) or computed in parallel.
-pub(super) fn surface_masks<const D: usize, G: Grid<D> + ?Sized>(grid: &G) -> Cow<'_, [TileMask]> {
+/// The surface masks of every tile of `grid` under `sampling`, in tile order: from the grid's
+/// cache (built on the first call) or computed in parallel.
+pub(super) fn surface_masks<const D: usize, G: Grid<D> + ?Sized>(
+    grid: &G,
+    sampling: Sampling,
+) -> Cow<'_, [TileMask]> {
     let compute = || {
         (0..grid.tile_count())
             .into_par_iter()
             .map_init(
                 || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-                |block, t| tile_mask(grid, t, block),
+                |block, t| tile_mask(grid, t, block, sampling),
             )
             .collect()
     };
     match grid.mask_cache() {
-        Some(cache) => match cache.get_or_build(RULE, compute) {
+        Some(cache) => match cache.get_or_build(sampling.cache_key(), compute) {
             Some(masks) => Cow::Borrowed(masks),
             None => Cow::Owned(compute()),
         },
@@ -42,22 +55,42 @@ pub(super) fn surface_masks<const D: usize, G: Grid<D> + ?Sized>(grid: &G) -> Co
     }
 }
 
-/// The surface mask of tile `t`; `block` is scratch space.
+/// The surface mask of tile `t` under `sampling`; `block` is scratch space.
 pub(super) fn tile_mask<const D: usize, G: Grid<D> + ?Sized>(
     grid: &G,
     t: usize,
     block: &mut Block,
+    sampling: Sampling,
 ) -> TileMask {
-    match grid.tile_signs(t) {
-        Some(own) => mask_of_signs::<D, G>(grid, t, own),
-        None => {
+    match (sampling, grid.tile_signs(t)) {
+        (Sampling::Crossing, Some(own)) => mask_of_signs::<D, G>(grid, t, own),
+        (Sampling::Crossing, None) => {
             grid.gather(t, block);
             mask_of_block::<D>(block)
+        }
+        (Sampling::Band, _) => {
+            grid.gather(t, block);
+            band_mask_of_block::<D>(block, 0.5 * grid.spacing())
         }
     }
 }
 
-/// The surface-point rule on a gathered block.
+/// ViennaLS's rule on a gathered block: every point with `|φ| ≤ half_width` (NaN never).
+fn band_mask_of_block<const D: usize>(b: &Block, half_width: f64) -> TileMask {
+    let mut mask = [0u64; TILE];
+    for (z, word) in mask.iter_mut().enumerate().take(tile_planes(D)) {
+        for y in 0..TILE {
+            let row = STRIDE[1] * (y + 1) + if D == 3 { STRIDE[2] * (z + 1) } else { 0 };
+            for x in 0..TILE {
+                let inside = b[row + x + 1].abs() <= half_width;
+                *word |= (inside as u64) << (x + TILE * y);
+            }
+        }
+    }
+    mask
+}
+
+/// The surface-point rule on a gathered block: zeros, and the nearer ends of crossing edges.
 pub(super) fn mask_of_block<const D: usize>(b: &Block) -> TileMask {
     let mut mask = [0u64; TILE];
     for (z, word) in mask.iter_mut().enumerate().take(tile_planes(D)) {
@@ -67,7 +100,7 @@ pub(super) fn mask_of_block<const D: usize>(b: &Block) -> TileMask {
             for x in 0..TILE {
                 let c = row + x + 1;
                 let v = b[c];
-                let mut s = false;
+                let mut s = v == 0.0;
                 for stride in &STRIDE[..D] {
                     s |= crosses(v, b[c + stride]) | crosses(v, b[c - stride]);
                 }
@@ -126,6 +159,9 @@ fn mask_of_signs<const D: usize, G: Grid<D> + ?Sized>(
     let mut out = [0u64; TILE];
     let centre = (3usize.pow(D as u32) - 1) / 2;
     let planes = tile_planes(D);
+    for (z, word) in out.iter_mut().enumerate().take(planes) {
+        *word = own.active[z] & zeros(&own.values[T2 * z..T2 * (z + 1)]);
+    }
     // region numbers dx + 3dy + 9dz of the neighbours at +x, −x, +y, −y, +z, −z
     let steps = [1, 3, 9];
     for dir in 0..2 * D {
@@ -175,6 +211,15 @@ fn mask_of_signs<const D: usize, G: Grid<D> + ?Sized>(
         }
     }
     out
+}
+
+/// The bits of the values of an 8×8 plane that are exactly zero.
+#[inline]
+fn zeros(plane: &[f32]) -> u64 {
+    plane
+        .iter()
+        .enumerate()
+        .fold(0, |bits, (i, &v)| bits | (((v == 0.0) as u64) << i))
 }
 
 /// The block regions that the curvature stencils (the 19-point plane stencil in 3D, 9-point in

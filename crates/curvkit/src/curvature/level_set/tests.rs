@@ -21,7 +21,7 @@ fn surface_points_of_an_offset_plane_are_one_layer_for_any_scaling() {
     for scale in [1.0, 7.0, 0.01] {
         let g =
             DenseGrid3::from_fn([6, 5, 12], Vec3::zeros(), h, |p| scale * (p.z - 0.53)).unwrap();
-        let pts = surface_points(&g);
+        let pts = surface_points(&g, Sampling::Crossing);
         assert_eq!(pts.len(), 6 * 5);
         assert!(pts.iter().all(|p| p[2] == 5), "scale {scale}");
     }
@@ -30,7 +30,8 @@ fn surface_points_of_an_offset_plane_are_one_layer_for_any_scaling() {
 #[test]
 fn every_crossing_edge_has_its_nearer_end_as_a_surface_point() {
     let g = sphere(23, 0.1, 0.77, 1.0);
-    let pts: std::collections::HashSet<[i64; 3]> = surface_points(&g).into_iter().collect();
+    let pts: std::collections::HashSet<[i64; 3]> =
+        surface_points(&g, Sampling::Crossing).into_iter().collect();
     let v = |p: [i64; 3]| {
         g.value([p[0] as usize, p[1] as usize, p[2] as usize])
             .unwrap()
@@ -221,8 +222,8 @@ fn sparse3_gather_matches_dense_gather_inside_the_band() {
         sparse.gather(t, &mut bs);
         dense.gather(td, &mut bd);
         assert_eq!(
-            surface::tile_mask(&sparse, t, &mut bs),
-            surface::tile_mask(&dense, td, &mut bd)
+            surface::tile_mask(&sparse, t, &mut bs, Sampling::Crossing),
+            surface::tile_mask(&dense, td, &mut bd, Sampling::Crossing)
         );
         // the regions the plane stencils read: everything but the 8 corners of the halo
         bs.fill(f64::NAN);
@@ -255,7 +256,12 @@ fn sparse3_gather_for_gives_every_value_the_masked_stencils_read() {
     let edge = [0, 3, TILE - 1];
     let mut checked = 0;
     for t in 0..Grid::tile_count(&sparse) {
-        let mut masks = vec![surface::tile_mask(&sparse, t, &mut full)];
+        let mut masks = vec![surface::tile_mask(
+            &sparse,
+            t,
+            &mut full,
+            Sampling::Crossing,
+        )];
         for &x in &edge {
             for &y in &edge {
                 for &z in &edge {
@@ -326,8 +332,8 @@ fn sparse2_round_trip_and_gather() {
         sparse.gather(t, &mut bs);
         dense.gather(td, &mut bd);
         assert_eq!(
-            surface::tile_mask(&sparse, t, &mut bs),
-            surface::tile_mask(&dense, td, &mut bd)
+            surface::tile_mask(&sparse, t, &mut bs, Sampling::Crossing),
+            surface::tile_mask(&dense, td, &mut bd, Sampling::Crossing)
         );
         sparse.gather(t, &mut bs);
         dense.gather(td, &mut bd);
@@ -339,4 +345,76 @@ fn sparse2_round_trip_and_gather() {
             }
         }
     }
+}
+
+/// A box-subtracted trench whose walls and floor lie on grid planes, φ = max(z − top,
+/// −box distance) in grid units times `h` (the CSG difference a process simulator writes): the
+/// rim points have φ = 0 and no negative star neighbour.
+fn grid_aligned_trench(h: f64) -> DenseGrid3 {
+    let n = [24, 6, 20];
+    let (top, half_width, floor) = (14.0 * h, 4.0 * h, 6.0 * h);
+    let centre = 11.0 * h;
+    DenseGrid3::from_fn(n, Vec3::zeros(), h, |p| {
+        let plane = p.z - top;
+        let outside_box = [
+            (p.x - centre).abs() - half_width,
+            floor - p.z,
+            f64::NEG_INFINITY,
+        ]
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max);
+        plane.max(-outside_box)
+    })
+    .unwrap()
+}
+
+#[test]
+fn grid_points_on_the_surface_are_samples_under_either_rule() {
+    let h = 0.25;
+    let dense = grid_aligned_trench(h);
+    let sparse = SparseGrid3::from_dense(&dense, 3.0 * h).unwrap();
+    let rim_point = [7i64, 2, 14]; // x = 11 − 4, on the left rim: φ = 0
+    assert_eq!(dense.value([7, 2, 14]), Some(0.0));
+    for sampling in [Sampling::Crossing, Sampling::Band] {
+        let from_dense = surface_points(&dense, sampling);
+        let from_sparse = surface_points(&sparse, sampling);
+        assert!(from_dense.contains(&rim_point), "{sampling:?}");
+        let mut a = from_dense.clone();
+        let mut b = from_sparse.clone();
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b, "sign masks and gathered blocks agree ({sampling:?})");
+        // every grid point with φ = 0 is a sample, and under the band rule nothing else is
+        for p in &from_dense {
+            let v = dense.value(p.map(|c| c as usize)).unwrap();
+            if sampling == Sampling::Band {
+                assert!(v.abs() <= 0.5 * h, "{p:?}: {v}");
+            }
+        }
+        for k in 0..20 {
+            for j in 0..6 {
+                for i in 0..24 {
+                    if dense.value([i, j, k]) == Some(0.0) {
+                        assert!(from_dense.contains(&[i as i64, j as i64, k as i64]));
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_band_rule_keeps_every_point_within_half_a_cell() {
+    let h = 0.1;
+    // plane z = 0.53: |φ| ≤ 0.05 holds only for the layer z = 0.5 (φ = −0.03)
+    let g = DenseGrid3::from_fn([6, 5, 12], Vec3::zeros(), h, |p| p.z - 0.53).unwrap();
+    let pts = surface_points(&g, Sampling::Band);
+    assert_eq!(pts.len(), 30);
+    assert!(pts.iter().all(|p| p[2] == 5));
+    let params = LevelSetParams {
+        sampling: Sampling::Band,
+        ..Default::default()
+    };
+    let field = estimate(&g, &params, &NoProgress).unwrap();
+    assert_eq!(field.len(), 30);
 }
