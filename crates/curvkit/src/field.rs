@@ -134,6 +134,20 @@ pub struct ScalarField {
     pub values: Vec<f64>,
 }
 
+/// A per-sample integer column with named values: what classification adds to a field
+/// (`FeatureMarkers`, `RegionId`, `SurfaceType`). Writers store it as integers, with the names of
+/// its values in the file's metadata (VTK field data, PLY header comments).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LabelField {
+    /// The point-data name writers use.
+    pub name: String,
+    /// One value per sample.
+    pub values: Vec<u32>,
+    /// The names of the values, where they have names (`(1, "peak")`, …); empty for plain
+    /// numbers such as region ids.
+    pub classes: Vec<(u32, &'static str)>,
+}
+
 /// Curvature at a set of surface samples, struct of arrays.
 ///
 /// Every `Vec` has one entry per sample. In 2D (curves in the z = 0 plane) `mean` and
@@ -164,6 +178,8 @@ pub struct CurvatureField {
     pub quality: Vec<Quality>,
     /// Extra named per-sample values.
     pub extra: Vec<ScalarField>,
+    /// Named integer columns added by classification (never by an estimator).
+    pub labels: Vec<LabelField>,
     /// Which estimator made this field, for summaries and file metadata (e.g. `"level-set/general"`).
     pub method: String,
     /// How the samples connect (grid indices, triangles or neighbour lists), as the estimator
@@ -186,6 +202,7 @@ impl CurvatureField {
             directions: None,
             quality: Vec::with_capacity(capacity),
             extra: Vec::new(),
+            labels: Vec::new(),
             method: method.into(),
             adjacency: SampleAdjacency::None,
         }
@@ -253,6 +270,7 @@ impl CurvatureField {
         } else {
             self.directions = None;
         }
+        self.labels.clear();
         let mut previous = std::mem::take(&mut self.extra);
         self.extra = layout
             .extras
@@ -381,12 +399,12 @@ impl CurvatureField {
                 )));
             }
         }
-        for extra in &self.extra {
-            if extra.values.len() != n {
+        let columns = self.extra.iter().map(|e| (e.values.len(), &e.name));
+        let labels = self.labels.iter().map(|l| (l.values.len(), &l.name));
+        for (len, name) in columns.chain(labels) {
+            if len != n {
                 return Err(Error::InvalidInput(format!(
-                    "curvature field has {n} positions but {} values of `{}`",
-                    extra.values.len(),
-                    extra.name
+                    "curvature field has {n} positions but {len} values of `{name}`"
                 )));
             }
         }

@@ -49,6 +49,7 @@
 //! ```
 
 pub mod adjacency;
+pub mod classify;
 pub mod convert;
 pub mod curvature;
 pub mod error;

@@ -261,6 +261,13 @@ fn open_cylinder_is_flat_inside_and_flags_its_boundary() {
                 f.quality[i].is_valid(),
                 "boundary is a warning, not invalid"
             );
+            // the rim's own turning is in the tangent plane: H is the cylinder's, ½ of 1/r up
+            // to the one-sided ring (half the Voronoi area, all of the normal component)
+            assert!(
+                f.mean[i] > 0.0 && f.mean[i] < 1.1 / r,
+                "boundary H = {}",
+                f.mean[i]
+            );
         } else {
             // A triangulated cylinder is developable: the angles sum to 2π exactly.
             assert!(f.gaussian[i].abs() < 1e-9, "K = {}", f.gaussian[i]);
@@ -270,6 +277,27 @@ fn open_cylinder_is_flat_inside_and_flags_its_boundary() {
         }
     }
     assert_eq!(boundary, 96);
+}
+
+#[test]
+fn a_flat_patch_has_zero_mean_curvature_at_its_boundary_too() {
+    // a 9 × 9 grid of points in z = 0, each quad split into two triangles
+    let n = 9u32;
+    let positions: Vec<Vec3> = (0..n * n)
+        .map(|i| Vec3::new(f64::from(i % n) * 0.3, f64::from(i / n) * 0.2, 0.0))
+        .collect();
+    let mut triangles = Vec::new();
+    for y in 0..n - 1 {
+        for x in 0..n - 1 {
+            let a = y * n + x;
+            triangles.push([a, a + 1, a + n + 1]);
+            triangles.push([a, a + n + 1, a + n]);
+        }
+    }
+    let f = ops(&TriMesh::new(positions, triangles).unwrap());
+    for i in 0..f.len() {
+        assert!(f.mean[i].abs() < 1e-12, "vertex {i}: H = {}", f.mean[i]);
+    }
 }
 
 #[test]

@@ -152,6 +152,7 @@ pub(super) fn write_ply_points(
         faces: Vec::new(),
         vertex_properties: cloud.fields.to_vec(),
         triangulated_polygons: 0,
+        comments: Vec::new(),
     };
     crate::io::ply::write_ply(path, &data, crate::io::ply::PlyFormat::BinaryLittleEndian)
 }

@@ -36,10 +36,13 @@
 //! not clamped.
 //!
 //! ## Boundaries
-//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6); its cotangent sum
-//! includes the boundary's geodesic curvature and is not the surface's mean curvature. Boundary
-//! vertices are flagged [`Quality::BOUNDARY`](crate::Quality::BOUNDARY) so classification does not
-//! raise features there.
+//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6), which holds the
+//! boundary's own turning as well as the surface's bending. Its cotangent sum holds, besides
+//! `2H·n·A`, the boundary's conormal term, a vector in the tangent plane: the operators take H
+//! from the sum's component along the vertex normal there (on a flat patch exactly zero, where
+//! the length of the sum would report the boundary's turning as bending). Boundary vertices are
+//! flagged [`Quality::BOUNDARY`](crate::Quality::BOUNDARY), and classification leaves their K out,
+//! so a boundary raises no feature.
 //!
 //! ## Pointwise and integrated measures
 //! `mean`, `gaussian`, `principal_*` are always **per unit area** (pointwise). With

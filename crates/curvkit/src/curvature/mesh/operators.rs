@@ -73,11 +73,17 @@ fn operator_sample(position: Vec3, s: &VertexSums) -> (Sample, f64) {
     let boundary = q.contains(Quality::BOUNDARY);
     let deficit = if boundary { PI } else { 2.0 * PI } - s.angle;
     // ½ Σ (cot α + cot β)(x_i − x_j) = 2H·n·A; its length gives |H|, its direction the sign.
-    let magnitude = s.laplacian.norm() / (2.0 * s.area);
-    let mean = if s.laplacian.dot(&s.normal) < 0.0 {
-        -magnitude
+    // At a boundary vertex the sum also holds the boundary's conormal term, which lies in the
+    // tangent plane: only its normal component is the surface's bending.
+    let mean = if boundary {
+        s.laplacian.dot(&s.normal) / (2.0 * s.area)
     } else {
-        magnitude
+        let magnitude = s.laplacian.norm() / (2.0 * s.area);
+        if s.laplacian.dot(&s.normal) < 0.0 {
+            -magnitude
+        } else {
+            magnitude
+        }
     };
     let gaussian = deficit / s.area;
     if !(mean.is_finite() && gaussian.is_finite()) {

@@ -50,6 +50,9 @@ pub struct PlyData {
     pub vertex_properties: Vec<ScalarField>,
     /// How many polygons with more than three corners were fan-triangulated on reading.
     pub triangulated_polygons: usize,
+    /// Header comments written after curvkit's own (the names of label values, e.g.
+    /// `SurfaceType: 0=invalid 1=peak …`); not filled on reading.
+    pub comments: Vec<String>,
 }
 
 /// PLY body encoding.
@@ -113,6 +116,21 @@ impl PlyData {
             }
         }
         props.extend(field.extra.iter().cloned());
+        let mut comments = Vec::new();
+        for label in &field.labels {
+            props.push(ScalarField {
+                name: label.name.clone(),
+                values: label.values.iter().map(|&v| f64::from(v)).collect(),
+            });
+            if !label.classes.is_empty() {
+                let classes: Vec<String> = label
+                    .classes
+                    .iter()
+                    .map(|(value, class)| format!("{value}={class}"))
+                    .collect();
+                comments.push(format!("{}: {}", label.name, classes.join(" ")));
+            }
+        }
         PlyData {
             positions: field.positions.clone(),
             normals: Some(field.normals.clone()),
@@ -123,6 +141,7 @@ impl PlyData {
                 .unwrap_or_default(),
             vertex_properties: props,
             triangulated_polygons: 0,
+            comments,
         }
     }
 }
@@ -158,6 +177,7 @@ mod tests {
                 values: vec![0.5, 1.0, -2.0, 1e-300],
             }],
             triangulated_polygons: 0,
+            comments: Vec::new(),
         }
     }
 

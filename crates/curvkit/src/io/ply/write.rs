@@ -49,6 +49,14 @@ pub fn encode_ply(data: &PlyData, format: PlyFormat) -> Result<Vec<u8>> {
     };
     let io = |e: std::io::Error| Error::InvalidInput(format!("PLY encoding failed: {e}"));
     write!(out, "ply\nformat {fmt} 1.0\ncomment written by curvkit\n").map_err(io)?;
+    for comment in &data.comments {
+        if comment.contains(['\n', '\r']) {
+            return Err(Error::InvalidInput(format!(
+                "PLY comment `{comment}` must be one line"
+            )));
+        }
+        writeln!(out, "comment {comment}").map_err(io)?;
+    }
     writeln!(out, "element vertex {n}").map_err(io)?;
     let mut names: Vec<&str> = vec!["x", "y", "z"];
     if data.normals.is_some() {

@@ -105,6 +105,13 @@ fn write_points(
         let array_name = format!("{}{name}", names::QUALITY_BIT_PREFIX);
         w.array("Array", 6, &array_name, 1, &value, " NumberOfTuples=\"1\"")?;
     }
+    for label in &field.labels {
+        for &(value, class) in &label.classes {
+            let array_name = format!("{}:{class}", label.name);
+            let value = Values::U32(vec![value]);
+            w.array("Array", 6, &array_name, 1, &value, " NumberOfTuples=\"1\"")?;
+        }
+    }
     let method: Vec<u32> = field.method.bytes().map(u32::from).collect();
     let tuples = format!(" NumberOfTuples=\"{}\"", method.len());
     w.array("Array", 6, names::METHOD, 1, &Values::U32(method), &tuples)?;
@@ -142,6 +149,10 @@ fn write_points(
     for extra in &field.extra {
         let values = w.floats(&extra.values);
         w.array("DataArray", 8, &extra.name, 1, &values, "")?;
+    }
+    for label in &field.labels {
+        let values = Values::U32(label.values.clone());
+        w.array("DataArray", 8, &label.name, 1, &values, "")?;
     }
     w.xml.push_str("      </PointData>\n      <Points>\n");
     let positions = flatten(&field.positions);
