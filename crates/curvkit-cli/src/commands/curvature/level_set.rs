@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate};
+use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, Sampling, estimate};
 use curvkit::io::npy::AxisOrder;
 use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
 use curvkit::{Progress, Vec3};
@@ -22,6 +22,16 @@ pub enum NpyAxes {
     Xyz,
     /// `phi[k, j, i]`: the last axis is x (image stacks).
     Zyx,
+}
+
+/// Which grid points are samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum SamplingArg {
+    /// Points with φ = 0 and the nearer end of every grid edge the surface crosses.
+    #[default]
+    Crossing,
+    /// ViennaLS's active points: every point with |φ| ≤ Δx/2.
+    Viennals,
 }
 
 /// Level-set options.
@@ -55,6 +65,15 @@ pub struct LevelSetArgs {
     /// correcting it to the zero level set.
     #[arg(long, help_heading = "Level-set options")]
     pub no_offset_correction: bool,
+    /// Level sets: which grid points are surface samples.
+    #[arg(
+        long,
+        value_enum,
+        default_value_t,
+        value_name = "RULE",
+        help_heading = "Level-set options"
+    )]
+    pub sampling: SamplingArg,
 }
 
 /// Reads the grid through the library. A bad `--npy-spacing` is bad usage (exit 2), reported
@@ -108,6 +127,10 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
         method,
         clamp_to_resolution: args.level_set.clamp_to_resolution,
         correct_offset: !args.level_set.no_offset_correction,
+        sampling: match args.level_set.sampling {
+            SamplingArg::Crossing => Sampling::Crossing,
+            SamplingArg::Viennals => Sampling::Band,
+        },
         ..LevelSetParams::default()
     };
     let start = Instant::now();

@@ -157,16 +157,23 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
     Ok(())
 }
 
-pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
+/// Reads `args.input` and runs the estimator its representation and options select: the part of
+/// `curvkit curvature` that `curvkit detect` shares. Checks `-o` first, so that a typo there does
+/// not cost the whole estimate.
+pub fn estimate(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
     let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
     check_options_apply(args, kind)?;
     output::field_writer(&args.output)?;
+    match kind {
+        InputKind::LevelSet => level_set::run(args, progress),
+        InputKind::Mesh(format) => mesh::run(args, format, progress),
+        InputKind::PointCloud => point_cloud::run(args, progress),
+    }
+}
+
+pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
     let progress = BarProgress::new(!quiet);
-    let outcome = match kind {
-        InputKind::LevelSet => level_set::run(args, &progress)?,
-        InputKind::Mesh(format) => mesh::run(args, format, &progress)?,
-        InputKind::PointCloud => point_cloud::run(args, &progress)?,
-    };
+    let outcome = estimate(args, &progress)?;
     progress.spinner("writing");
     let start = Instant::now();
     output::write_field(&args.output, &outcome.field, &args.vtk)?;
