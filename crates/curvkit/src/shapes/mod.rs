@@ -10,11 +10,13 @@
 
 mod curves;
 mod ellipsoid_projection;
+pub mod features;
 pub mod mesh;
 pub mod sample;
 mod surfaces;
 
 pub use curves::{Circle, Ellipse};
+pub use features::{Feature, FeatureKind, FeatureShape};
 pub use surfaces::{Cylinder, Ellipsoid, Plane, Saddle, Sphere, Torus};
 
 use crate::{Error, Quality, Result, Sample, Vec2, Vec3};
