@@ -15,13 +15,17 @@ use super::level_set_formats::{
     LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_npy_grid, read_vti_grid,
     write_npy_grid, write_vti_grid,
 };
-use super::mesh_formats::{MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh};
+use super::mesh_formats::{
+    MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_off_mesh,
+    write_ply_mesh,
+};
 use super::point_formats::{
     OrientedPoints, read_csv_points, read_ply_points, read_pts_points, read_xyz_points,
     write_csv_points, write_ply_points, write_vtp_points, write_xyz_points,
 };
 use super::stl::WeldTolerance;
 use super::vtk::{VtkWriteOptions, write_poly_data};
+use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
 use crate::{CurvatureField, Error, Result};
 
@@ -37,6 +41,8 @@ pub type LevelSetReader = fn(&Path, &LevelSetReadOptions) -> Result<LevelSetGrid
 pub type FieldWriter = fn(&Path, &CurvatureField, &VtkWriteOptions) -> Result<()>;
 /// Writes a point cloud with normals and no curvature. The VTK options apply to VTK files only.
 pub type PointsWriter = fn(&Path, &OrientedPoints<'_>, &VtkWriteOptions) -> Result<()>;
+/// Writes a triangle mesh: its vertices and faces, nothing else.
+pub type MeshWriter = fn(&Path, &TriMesh) -> Result<()>;
 /// Writes a level-set grid.
 pub type LevelSetWriter = fn(&Path, &LevelSetGrid, &LevelSetWriteOptions) -> Result<()>;
 
@@ -117,6 +123,8 @@ pub struct Writers {
     pub points: Option<PointsWriter>,
     /// Level-set grids.
     pub level_set: Option<LevelSetWriter>,
+    /// Triangle meshes without fields (what `curvkit shape --as mesh` writes).
+    pub mesh: Option<MeshWriter>,
 }
 
 /// One file format: its extensions, what reading yields and what it can be written with.
@@ -154,6 +162,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: Some(write_vti_grid),
+            mesh: None,
         },
     },
     Format {
@@ -166,6 +175,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: Some(write_npy_grid),
+            mesh: None,
         },
     },
     Format {
@@ -181,6 +191,7 @@ pub static FORMATS: &[Format] = &[
             field: Some(write_ply_field),
             points: Some(write_ply_points),
             level_set: None,
+            mesh: Some(write_ply_mesh),
         },
     },
     Format {
@@ -192,6 +203,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
+            mesh: None,
         },
     },
     Format {
@@ -203,6 +215,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
+            mesh: None,
         },
     },
     Format {
@@ -214,6 +227,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
+            mesh: Some(write_off_mesh),
         },
     },
     Format {
@@ -227,6 +241,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: Some(write_xyz_points),
             level_set: None,
+            mesh: None,
         },
     },
     Format {
@@ -238,6 +253,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: Some(write_csv_points),
             level_set: None,
+            mesh: None,
         },
     },
     Format {
@@ -249,6 +265,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
+            mesh: None,
         },
     },
     Format {
@@ -261,6 +278,7 @@ pub static FORMATS: &[Format] = &[
             field: Some(write_poly_data),
             points: Some(write_vtp_points),
             level_set: None,
+            mesh: None,
         },
     },
 ];
@@ -375,6 +393,13 @@ mod tests {
     fn every_extension_finds_its_entry_in_any_case() {
         for format in FORMATS {
             assert!(format.reader.is_some() || format.writers.field.is_some());
+            if format.writers.mesh.is_some() {
+                assert!(
+                    format.reader.and_then(|r| r.mesh()).is_some(),
+                    "{}",
+                    format.name
+                );
+            }
             for ext in format.extensions {
                 for name in [
                     format!("a.{ext}"),

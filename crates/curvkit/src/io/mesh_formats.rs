@@ -4,6 +4,7 @@
 //! The format modules ([`ply`](super::ply), [`obj`](super::obj), [`stl`](super::stl),
 //! [`off`](super::off)) document what each reader keeps. Polygons are fan-triangulated by every
 //! reader and counted in [`MeshData::triangulated_polygons`]; STL corners are welded.
+//! [`write_mesh`] writes a [`TriMesh`] as PLY or OFF.
 
 use std::path::Path;
 
@@ -50,6 +51,28 @@ pub fn read_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
     }
 }
 
+/// Writes `mesh` (vertices and triangles only), choosing the writer by extension through
+/// [`FORMATS`](super::formats::FORMATS): `.ply` (binary little endian) or `.off` (ASCII).
+pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    match format_for(path)?.writers.mesh {
+        Some(write) => write(path, mesh),
+        None => Err(not_a(path, "mesh writer", |f| f.writers.mesh.is_some())),
+    }
+}
+
+pub(super) fn write_ply_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    let data = super::ply::PlyData {
+        positions: mesh.positions().to_vec(),
+        faces: mesh.triangles().to_vec(),
+        ..Default::default()
+    };
+    super::ply::write_ply(path, &data, super::ply::PlyFormat::BinaryLittleEndian)
+}
+
+pub(super) fn write_off_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    super::off::write_off(path, mesh.positions(), mesh.triangles())
+}
+
 pub(super) fn read_ply_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     let d = super::ply::read_ply(path)?;
     Ok(MeshData {
@@ -90,4 +113,32 @@ pub(super) fn read_stl_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData
         stl_corners: d.corners,
         ..MeshData::default()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::FeatureShape;
+
+    #[test]
+    fn written_meshes_read_back_and_other_formats_are_refused() {
+        let dir = std::env::temp_dir().join(format!("curvkit-write-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mesh = FeatureShape::trench(0.6, 0.4, 1.0)
+            .unwrap()
+            .mesh(0.2)
+            .unwrap();
+        for name in ["t.ply", "t.OFF"] {
+            let path = dir.join(name);
+            write_mesh(&path, &mesh).unwrap();
+            let back = read_mesh(&path, WeldTolerance::default()).unwrap();
+            assert_eq!(back.positions, mesh.positions(), "{name}");
+            assert_eq!(back.faces, mesh.triangles(), "{name}");
+        }
+        for name in ["t.vti", "t.xyz", "t.dae"] {
+            let e = write_mesh(&dir.join(name), &mesh).unwrap_err();
+            assert!(matches!(e, crate::Error::Unsupported(_)), "{name}: {e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -22,3 +22,4 @@ pub use formats::{
 pub use level_set_formats::{
     LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_level_set, write_level_set,
 };
+pub use mesh_formats::write_mesh;
