@@ -28,6 +28,11 @@ pub fn points_writable(f: &Format) -> bool {
     f.writers.points.is_some()
 }
 
+/// Formats a triangle mesh (vertices and faces only) can be written in.
+pub fn mesh_writable(f: &Format) -> bool {
+    f.writers.mesh.is_some()
+}
+
 /// Formats a level-set grid can be written in.
 pub fn level_set_writable(f: &Format) -> bool {
     f.writers.level_set.is_some()
@@ -87,8 +92,10 @@ pub fn normals_output_help() -> String {
 pub fn shape_about() -> String {
     format!(
         "Write an analytic shape as a level-set grid ({}), to test estimators against exact \
-         curvature.",
-        list(level_set_writable)
+         curvature; the shapes with sharp features also as a mesh ({}) or points ({}).",
+        list(level_set_writable),
+        list(mesh_writable),
+        list(points_writable)
     )
 }
 
@@ -100,8 +107,11 @@ pub fn shape_output_help(array: &str) -> String {
         .map(|f| format!(".{} ({})", f.extensions[0], f.name))
         .collect();
     format!(
-        "Output file: {}; the array is named `{array}` where the format names arrays.",
-        named.join(" or ")
+        "Output file: {}; the array is named `{array}` where the format names arrays. The \
+         shapes with sharp features also write meshes ({}) and point clouds ({}); see --as.",
+        named.join(" or "),
+        list(mesh_writable),
+        list(points_writable)
     )
 }
 

@@ -104,13 +104,18 @@ enum Command {
     #[command(about = formats::shape_about(), long_about = "\
 Write an analytic shape as a level-set grid: its signed distance (negative inside) sampled on a
 uniform grid that covers the shape plus a margin, clipped to a narrow band, or with --implicit
-its implicit function. Lengths are world units.
+its implicit function. The shapes with sharp features (trench, box, step, rounded-trench, via)
+can be rotated (--rotate, --axis) and also written as a conforming mesh or a point cloud (--as;
+by default what the output's extension holds, a level set first). Lengths are world units.
 
 Examples:
   curvkit shape sphere --radius 10 --spacing 0.25 -o sphere.vti
   curvkit shape torus --major 6 --minor 2 --spacing 0.2 -o torus.vti
   curvkit shape sphere --radius 10 --spacing 0.25 --implicit -o sphere-implicit.vti
-  curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti")]
+  curvkit shape circle --radius 5 --spacing 0.1 -o circle.vti
+  curvkit shape trench --spacing 0.1 -o trench.vti
+  curvkit shape via --radius 0.5 --rotate 30 --axis 1,0,0 --spacing 0.05 -o via.ply
+  curvkit shape box --half-sizes 1,0.5,0.5 --spacing 0.1 --as points -o box.xyz")]
     Shape(shape::ShapeArgs),
     /// Estimate curvature at the surface samples of a file and write them as VTK PolyData.
     // Negative numbers are values, so `--radius -1` reports a bad radius rather than an

@@ -1,16 +1,21 @@
-//! `curvkit shape`: an analytic shape written as a level-set grid (`.vti` or `.npy`).
+//! `curvkit shape`: an analytic shape written as a level-set grid (`.vti` or `.npy`); the shapes
+//! with sharp features (trench, box, step, rounded trench, via) also as a triangle mesh or a
+//! point cloud (`--as`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use clap::{Args, Subcommand};
+use clap::{Args, Subcommand, ValueEnum};
+use curvkit::ScalarField;
 use curvkit::convert::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
     sparse_grid_from_curve, sparse_grid_from_shape,
 };
-use curvkit::io::{LevelSetGrid, LevelSetWriteOptions, write_level_set};
+use curvkit::io::point_formats::write_point_cloud;
+use curvkit::io::{LevelSetGrid, LevelSetWriteOptions, write_level_set, write_mesh};
 use curvkit::shapes::{
-    Circle, Cylinder, Ellipse, Ellipsoid, Plane, Saddle, Shape2, Shape3, Sphere, Torus,
+    Circle, Cylinder, Ellipse, Ellipsoid, FeatureShape, Plane, Saddle, Shape2, Shape3, Sphere,
+    Torus,
 };
 use curvkit::surface::level_set::{DenseGrid2, DenseGrid3};
 use curvkit::{Vec2, Vec3};
@@ -52,6 +57,61 @@ pub struct GridArgs {
     pub implicit: bool,
     #[command(flatten)]
     pub vtk: VtkArgs,
+}
+
+/// What `curvkit shape` writes of a shape with sharp features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutputAs {
+    /// The signed distance on a grid (.vti, .npy).
+    LevelSet,
+    /// A conforming triangle mesh with vertices on every sharp edge and corner (.ply, .off).
+    Mesh,
+    /// The mesh's vertices as a point cloud (.ply, .xyz, .csv, .vtp).
+    Points,
+}
+
+impl OutputAs {
+    fn noun(self) -> &'static str {
+        match self {
+            OutputAs::LevelSet => "level sets",
+            OutputAs::Mesh => "meshes",
+            OutputAs::Points => "point clouds",
+        }
+    }
+
+    fn writable(self, format: &curvkit::io::Format) -> bool {
+        match self {
+            OutputAs::LevelSet => formats::level_set_writable(format),
+            OutputAs::Mesh => formats::mesh_writable(format),
+            OutputAs::Points => formats::points_writable(format),
+        }
+    }
+}
+
+/// Options of the shapes with sharp features: a rotation and the representation to write.
+#[derive(Debug, Clone, Args)]
+pub struct FeatureArgs {
+    /// Rotate the shape by DEG degrees (right-handed) about --axis through the origin.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
+    pub rotate: f64,
+    /// Rotation axis X,Y,Z (any non-zero vector).
+    #[arg(long, default_value = "0,0,1", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub axis: Vec3,
+    /// What to write: `level-set` (the signed distance; .vti, .npy), `mesh` (a conforming
+    /// triangle mesh with vertices on every sharp edge and corner, edges about --spacing long;
+    /// .ply, .off) or `points` (the mesh's vertices, with exact normals — 0 0 0, "unknown", on
+    /// sharp edges — and the distance to the feature set as `FeatureDistance` where the format
+    /// holds fields; .ply, .xyz, .csv, .vtp). Default: by the output's extension, a level set
+    /// where the format holds one, else a mesh, else points.
+    #[arg(long = "as", value_enum, value_name = "WHAT")]
+    pub representation: Option<OutputAs>,
+    #[command(flatten)]
+    pub grid: GridArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -124,6 +184,77 @@ pub enum ShapeKind {
         half_extent: f64,
         #[command(flatten)]
         grid: GridArgs,
+    },
+    /// Plane z = 0 with a rectangular trench |x| < W/2, floor at z = −D, along y, material
+    /// below: sharp convex rim edges (x = ±W/2, z = 0) and concave floor edges (z = −D).
+    Trench {
+        /// Width W of the trench, world units.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        width: f64,
+        /// Depth D of the trench, world units.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        depth: f64,
+        /// Half side L of the square patch |x|, |y| ≤ L, world units (W/2 < L).
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        feature: FeatureArgs,
+    },
+    /// Closed box |x| ≤ A, |y| ≤ B, |z| ≤ C, material inside: 12 sharp edges, 8 corners.
+    #[command(name = "box")]
+    SharpBox {
+        /// Half sizes A,B,C, world units.
+        #[arg(long, default_value = "1,0.75,0.5", value_parser = parse_vec3, allow_hyphen_values = true)]
+        half_sizes: Vec3,
+        #[command(flatten)]
+        feature: FeatureArgs,
+    },
+    /// Step: z = 0 for x < 0, z = H for x > 0, material below: a convex top edge (x = 0,
+    /// z = H) and a concave bottom edge (x = 0, z = 0).
+    Step {
+        /// Height H of the step, world units.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        height: f64,
+        /// Half side L of the square patch, world units.
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        feature: FeatureArgs,
+    },
+    /// The trench with its four edges rounded by fillets of radius R (2R ≤ D, R ≤ W/2): no sharp
+    /// edge; curvature 1/R on the convex rim fillets and −1/R on the concave floor fillets.
+    RoundedTrench {
+        /// Width W of the trench, world units.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        width: f64,
+        /// Depth D of the trench, world units.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        depth: f64,
+        /// Fillet radius R, world units.
+        #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
+        fillet: f64,
+        /// Half side L of the square patch, world units (W/2 + R < L).
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        feature: FeatureArgs,
+    },
+    /// Via: plane z = 0 with a cylindrical hole of radius ρ and depth D around the z axis,
+    /// material below: a convex rim circle (z = 0) and a concave floor circle (z = −D); the
+    /// wall has H = −1/(2ρ).
+    Via {
+        /// Radius ρ of the hole, world units.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        radius: f64,
+        /// Depth D of the hole, world units.
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        depth: f64,
+        /// Radius L of the disc-shaped patch r ≤ L (its mesh), half side of the grid's box,
+        /// world units (ρ < L).
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+        half_extent: f64,
+        #[command(flatten)]
+        feature: FeatureArgs,
     },
     /// Circle |x − c| = R in 2D: κ = 1/R (written as a one-layer 2D image).
     Circle {
@@ -258,6 +389,15 @@ fn summary_count(n: f64) -> String {
     }
 }
 
+/// How the level set is described in the summary line.
+fn level_set_what(grid: &GridArgs) -> String {
+    if grid.implicit {
+        "implicit function".to_string()
+    } else {
+        format!("signed distance clipped to ±{} voxels", grid.band)
+    }
+}
+
 fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
     let (min, max) = shape.bounds();
     check_written_size(min.as_slice(), max.as_slice(), grid)?;
@@ -266,7 +406,8 @@ fn write3(shape: &dyn Shape3, grid: &GridArgs) -> Result<String, Failure> {
     let origin = dense.origin();
     write_grid(LevelSetGrid::D3(dense), grid)?;
     Ok(format!(
-        "{}×{}×{} points from ({}, {}, {})",
+        "{}, {}×{}×{} points from ({}, {}, {})",
+        level_set_what(grid),
         dims[0],
         dims[1],
         dims[2],
@@ -284,12 +425,121 @@ fn write2(shape: &dyn Shape2, grid: &GridArgs) -> Result<String, Failure> {
     let origin = dense.origin();
     write_grid(LevelSetGrid::D2(dense), grid)?;
     Ok(format!(
-        "{}×{} points from ({}, {})",
+        "{}, {}×{} points from ({}, {})",
+        level_set_what(grid),
         dims[0],
         dims[1],
         short(origin.x),
         short(origin.y)
     ))
+}
+
+/// The representation `--as` asks for, or the output's extension implies, checked against what
+/// the format can write.
+fn output_as(feature: &FeatureArgs) -> Result<OutputAs, Failure> {
+    let output = &feature.grid.output;
+    let format = curvkit::io::format_for(output).ok();
+    let chosen = feature.representation.or_else(|| {
+        let format = format?;
+        [OutputAs::LevelSet, OutputAs::Mesh, OutputAs::Points]
+            .into_iter()
+            .find(|r| r.writable(format))
+    });
+    let ext = curvkit::io::extension(output);
+    match chosen {
+        Some(r) if format.is_some_and(|f| r.writable(f)) => Ok(r),
+        Some(r) => Err(Failure::file(
+            output,
+            format!(
+                "cannot write `.{ext}` {}; use {}",
+                r.noun(),
+                formats::list(|f| r.writable(f))
+            ),
+        )),
+        None => Err(Failure::file(
+            output,
+            format!(
+                "cannot write `.{ext}` files; use {} (level sets), {} (meshes) or {} (point \
+                 clouds)",
+                formats::list(formats::level_set_writable),
+                formats::list(formats::mesh_writable),
+                formats::list(formats::points_writable)
+            ),
+        )),
+    }
+}
+
+/// Writes a shape with sharp features, rotated as asked, in the representation [`output_as`]
+/// picks; returns the summary line's description.
+fn write_feature(shape: FeatureShape, feature: &FeatureArgs) -> Result<String, Failure> {
+    let grid = &feature.grid;
+    let representation = output_as(feature)?;
+    if representation == OutputAs::LevelSet {
+        check_grid_args(grid)?;
+    } else if !(grid.spacing.is_finite() && grid.spacing > 0.0) {
+        return Err(Failure::usage(format!(
+            "--spacing must be a positive number, got {}",
+            grid.spacing
+        )));
+    }
+    let shape = shape
+        .rotated(feature.axis, feature.rotate)
+        .map_err(Failure::usage)?;
+    let rotated = if feature.rotate == 0.0 {
+        String::new()
+    } else {
+        let a = feature.axis;
+        format!(
+            ", rotated {}° about ({}, {}, {})",
+            short(feature.rotate),
+            short(a.x),
+            short(a.y),
+            short(a.z)
+        )
+    };
+    let output = &grid.output;
+    let described = match representation {
+        OutputAs::LevelSet => write3(&shape, grid)?,
+        OutputAs::Mesh => {
+            let mesh = shape
+                .mesh(grid.spacing)
+                .map_err(|e| generation_failure(output, e))?;
+            write_mesh(output, &mesh).for_file(output)?;
+            format!(
+                "mesh of {} vertices and {} triangles",
+                mesh.vertex_count(),
+                mesh.face_count()
+            )
+        }
+        OutputAs::Points => {
+            let points = shape
+                .points(grid.spacing)
+                .map_err(|e| generation_failure(output, e))?;
+            let distance: Vec<f64> = points.iter().map(|p| shape.feature_distance(*p)).collect();
+            let (lo, hi) = Shape3::bounds(&shape);
+            let on_edge = 1e-9 * (hi - lo).amax();
+            let sharp = shape.fillet_radius().is_none();
+            // A sharp edge has no normal: 0 0 0 marks it unknown, as `curvkit normals` does.
+            let normals: Vec<Vec3> = points
+                .iter()
+                .zip(&distance)
+                .map(|(p, d)| {
+                    if sharp && *d <= on_edge {
+                        Vec3::zeros()
+                    } else {
+                        shape.curvature_at(*p).normal
+                    }
+                })
+                .collect();
+            let fields = [ScalarField {
+                name: "FeatureDistance".into(),
+                values: distance,
+            }];
+            write_point_cloud(output, &points, Some(&normals), &fields, 3).for_file(output)?;
+            format!("{} points", points.len())
+        }
+    };
+    Ok(format!("{described}{rotated}"))
 }
 
 pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
@@ -343,6 +593,54 @@ pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
             let shape = Saddle::new(*c, *half_extent).map_err(bad)?;
             ("saddle", grid, write3(&shape, grid)?)
         }
+        ShapeKind::Trench {
+            width,
+            depth,
+            half_extent,
+            feature,
+        } => {
+            let shape = FeatureShape::trench(*width, *depth, *half_extent).map_err(bad)?;
+            ("trench", &feature.grid, write_feature(shape, feature)?)
+        }
+        ShapeKind::SharpBox {
+            half_sizes,
+            feature,
+        } => {
+            let shape = FeatureShape::sharp_box(*half_sizes).map_err(bad)?;
+            ("box", &feature.grid, write_feature(shape, feature)?)
+        }
+        ShapeKind::Step {
+            height,
+            half_extent,
+            feature,
+        } => {
+            let shape = FeatureShape::step(*height, *half_extent).map_err(bad)?;
+            ("step", &feature.grid, write_feature(shape, feature)?)
+        }
+        ShapeKind::RoundedTrench {
+            width,
+            depth,
+            fillet,
+            half_extent,
+            feature,
+        } => {
+            let shape =
+                FeatureShape::rounded_trench(*width, *depth, *fillet, *half_extent).map_err(bad)?;
+            (
+                "rounded trench",
+                &feature.grid,
+                write_feature(shape, feature)?,
+            )
+        }
+        ShapeKind::Via {
+            radius,
+            depth,
+            half_extent,
+            feature,
+        } => {
+            let shape = FeatureShape::via(*radius, *depth, *half_extent).map_err(bad)?;
+            ("via", &feature.grid, write_feature(shape, feature)?)
+        }
         ShapeKind::Circle {
             radius,
             center,
@@ -359,13 +657,8 @@ pub fn run(args: &ShapeArgs, quiet: bool) -> Result<(), Failure> {
         }
     };
     if !quiet {
-        let what = if grid.implicit {
-            "implicit function".to_string()
-        } else {
-            format!("signed distance clipped to ±{} voxels", grid.band)
-        };
         println!(
-            "wrote {}: {name}, {what}, {described}, Δx = {} ({:.3} s)",
+            "wrote {}: {name}, {described}, Δx = {} ({:.3} s)",
             display(&grid.output),
             short(grid.spacing),
             start.elapsed().as_secs_f64()
