@@ -2,10 +2,13 @@
 //! surface bends more than a threshold, with the threshold absolute, relative to the sample
 //! spacing, or derived from the field.
 
+use std::collections::HashMap;
+
 use rayon::prelude::*;
 
 use super::{no_valid_samples, sample_spacing};
-use crate::{CurvatureField, Error, Quality, Result};
+use crate::adjacency::GridSamples;
+use crate::{CurvatureField, Error, Quality, Result, SampleAdjacency};
 
 /// The default of [`Threshold::Cells`]: a feature is where the smallest radius of curvature spans
 /// fewer than 4 sample spacings. On a sharp edge the estimators report curvatures of order
@@ -21,10 +24,12 @@ pub enum Threshold {
     Absolute(f64),
     /// Resolution-relative: a sample is a feature where its smallest radius of curvature,
     /// `1/max(|κ1|, |κ2|)`, spans fewer than N sample spacings, `max(|κ1|, |κ2|) > t` with
-    /// `t = 1/(N·Δx)`. The largest principal curvature contains the K test: where H ≈ 0 on a
-    /// saddle, `max|κ| = √|K|`.
+    /// `t = 1/(N·Δx)`, and so is every sample next to one ([`extend_to_neighbours`]). The
+    /// largest principal curvature contains the K test: where H ≈ 0 on a saddle,
+    /// `max|κ| = √|K|`.
     Cells(f64),
-    /// Derived from the field ([`auto_threshold`]), tested like [`Threshold::Absolute`].
+    /// Derived from the field ([`auto_threshold`]), tested like [`Threshold::Absolute`] and
+    /// extended to the neighbours of flagged samples like [`Threshold::Cells`].
     Auto,
 }
 
@@ -157,7 +162,9 @@ pub fn curvature_features(field: &CurvatureField, params: &FeatureParams) -> Res
         Threshold::Auto => {
             let h = sample_spacing(field, params.spacing)?;
             let t = auto_threshold(field, params.gaussian_test, h)?;
-            Ok(mean_or_gaussian(field, t, params.gaussian_test, Some(h)))
+            let mut flags = mean_or_gaussian(field, t, params.gaussian_test, Some(h));
+            flags.flags = extend_to_neighbours(field, &flags.flags, h);
+            Ok(FeatureFlags::new(flags.flags, flags.rule, t, Some(h)))
         }
         Threshold::Cells(n) => {
             require_positive("cells", n)?;
@@ -172,10 +179,11 @@ pub fn curvature_features(field: &CurvatureField, params: &FeatureParams) -> Res
             let h = sample_spacing(field, params.spacing)?;
             let t = 1.0 / (n * h);
             require_positive("threshold", t)?;
-            let flags = (0..field.len())
+            let flags: Vec<bool> = (0..field.len())
                 .into_par_iter()
                 .map(|i| valid(i) && largest_principal(field, i) > t)
                 .collect();
+            let flags = extend_to_neighbours(field, &flags, h);
             Ok(FeatureFlags::new(
                 flags,
                 FeatureRule::LargestPrincipal,
@@ -183,6 +191,122 @@ pub fn curvature_features(field: &CurvatureField, params: &FeatureParams) -> Res
                 Some(h),
             ))
         }
+    }
+}
+
+/// The flags extended to the valid samples next to a flagged one: the 26 (8 in 2D) grid
+/// neighbours of a level-set sample, the vertices sharing a triangle with a mesh vertex, the
+/// listed neighbours of a point within two sample spacings `spacing`. A field without
+/// adjacency keeps its flags.
+///
+/// Why the resolution rules extend: a discretized sharp edge spreads its curvature over the
+/// width of the estimator's stencil, and the samples at its tails — often the ones a cell from
+/// the edge — get values below any threshold that keeps smooth surfaces unflagged, down to
+/// exactly zero where the stencil's terms that see the edge are multiplied by a zero gradient
+/// component (a grid-aligned trench) or a mesh vertex's ring lies in one face. Those samples are
+/// as close to the edge as the flagged ones; flagging the neighbours puts the whole band of the
+/// edge, and nothing more than a spacing beyond it, in the flags (docs/detection.md has the
+/// measurements).
+pub fn extend_to_neighbours(field: &CurvatureField, flags: &[bool], spacing: f64) -> Vec<bool> {
+    let valid = |i: usize| field.quality[i].is_valid();
+    let mut out = flags.to_vec();
+    match &field.adjacency {
+        SampleAdjacency::None => {}
+        SampleAdjacency::Grid(grid) => {
+            let near = GridMarks::around_flagged(grid, field.dimension, flags);
+            out.par_iter_mut().enumerate().for_each(|(i, f)| {
+                *f = *f || (valid(i) && near.contains(grid.indices[i]));
+            });
+        }
+        SampleAdjacency::Triangles(triangles) => {
+            let touched: Vec<u32> = triangles
+                .par_iter()
+                .filter(|t| {
+                    t.iter()
+                        .any(|&v| flags.get(v as usize).copied().unwrap_or(false))
+                })
+                .flat_map_iter(|t| t.iter().copied())
+                .collect();
+            for v in touched {
+                if let Some(f) = out.get_mut(v as usize) {
+                    *f = *f || valid(v as usize);
+                }
+            }
+        }
+        SampleAdjacency::Neighbours(lists) => {
+            let reach = 2.0 * spacing;
+            let close =
+                |i: usize, j: usize| (field.positions[i] - field.positions[j]).norm() <= reach;
+            let n = lists.len().min(field.len());
+            let listed: Vec<u32> = (0..n)
+                .into_par_iter()
+                .filter(|&i| flags[i])
+                .flat_map_iter(|i| {
+                    lists
+                        .of(i)
+                        .iter()
+                        .copied()
+                        .filter(move |&j| (j as usize) < flags.len() && close(i, j as usize))
+                })
+                .collect();
+            out[..n].par_iter_mut().enumerate().for_each(|(i, f)| {
+                *f = *f
+                    || (valid(i)
+                        && lists.of(i).iter().any(|&j| {
+                            flags.get(j as usize).copied().unwrap_or(false) && close(i, j as usize)
+                        }));
+            });
+            for j in listed {
+                out[j as usize] = out[j as usize] || valid(j as usize);
+            }
+        }
+    }
+    out
+}
+
+/// The grid indices within one step (in every axis) of a flagged sample, as bits of 8³ tiles
+/// (8² in 2D) in a map from tile to its bits: the flagged samples are a few percent of a field
+/// and lie in runs of the same tile, so this costs in proportion to them, and the test of every
+/// sample one bit lookup in the tile it shares with its predecessors.
+struct GridMarks {
+    tiles: HashMap<[i64; 3], [u64; 8]>,
+}
+
+impl GridMarks {
+    const EDGE: i64 = 8;
+
+    fn split(index: [i64; 3]) -> ([i64; 3], usize, u64) {
+        let tile = index.map(|c| c.div_euclid(Self::EDGE));
+        let local = index.map(|c| c.rem_euclid(Self::EDGE) as usize);
+        (tile, local[2], 1u64 << (local[0] + 8 * local[1]))
+    }
+
+    fn around_flagged(grid: &GridSamples, dimension: u8, flags: &[bool]) -> GridMarks {
+        let z_reach = if dimension == 2 { 0 } else { 1 };
+        let mut tiles: HashMap<[i64; 3], [u64; 8]> = HashMap::new();
+        for (&[x, y, z], _) in grid.indices.iter().zip(flags).filter(|(_, f)| **f) {
+            for dz in -z_reach..=z_reach {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let (Some(a), Some(b), Some(c)) =
+                            (x.checked_add(dx), y.checked_add(dy), z.checked_add(dz))
+                        else {
+                            continue;
+                        };
+                        let (tile, word, bit) = Self::split([a, b, c]);
+                        tiles.entry(tile).or_insert([0; 8])[word] |= bit;
+                    }
+                }
+            }
+        }
+        GridMarks { tiles }
+    }
+
+    fn contains(&self, index: [i64; 3]) -> bool {
+        let (tile, word, bit) = Self::split(index);
+        self.tiles
+            .get(&tile)
+            .is_some_and(|bits| bits[word] & bit != 0)
     }
 }
 

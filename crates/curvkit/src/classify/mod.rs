@@ -20,7 +20,7 @@ mod surface_type;
 
 pub use features::{
     DEFAULT_CELLS, FeatureFlags, FeatureParams, FeatureRule, Threshold, auto_threshold,
-    curvature_features, feature_strength,
+    curvature_features, extend_to_neighbours, feature_strength,
 };
 pub use normal_angle::{NormalAngleParams, normal_angle_features};
 pub use surface_type::{SurfaceType, SurfaceTypeParams, SurfaceTypes, surface_types};

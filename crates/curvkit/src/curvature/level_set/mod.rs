@@ -4,7 +4,7 @@
 //!
 //! # Surface points
 //! Under the default rule, [`Sampling::Crossing`], a grid point `p` is a *surface point* when
-//! φ_p = 0 (the surface passes through it), or when it has a star neighbour `q` (±x, ±y, ±z;
+//! φ_p = 0 (the surface passes through it; `|φ_p| ≤ 10⁻⁹·Δx`, zero up to rounding), or when it has a star neighbour `q` (±x, ±y, ±z;
 //! ±x, ±y in 2D) on the other side of the surface (exactly one of φ_p, φ_q is negative) and
 //! `|φ_p| ≤ |φ_q|`: of the two ends of every grid edge the zero set crosses, the one nearer to
 //! the surface. This gives one layer of points on each side of nothing — every crossing is

@@ -24,6 +24,11 @@ impl Sampling {
     }
 }
 
+/// A grid point with `|φ| ≤ ON_SURFACE·Δx` lies on the surface: zero up to the rounding of the
+/// coordinates a level set is computed from (an exact distance to a corner evaluated at the
+/// corner comes out as ±10⁻¹⁷, and a tiny negative value with zero neighbours crosses nothing).
+const ON_SURFACE: f64 = 1e-9;
+
 /// True when `q` is on the other side of the surface than `v` (exactly one is negative) and `v`
 /// is at least as close to it: the surface-point rule. NaN on either side gives false.
 #[inline(always)]
@@ -66,7 +71,7 @@ pub(super) fn tile_mask<const D: usize, G: Grid<D> + ?Sized>(
         (Sampling::Crossing, Some(own)) => mask_of_signs::<D, G>(grid, t, own),
         (Sampling::Crossing, None) => {
             grid.gather(t, block);
-            mask_of_block::<D>(block)
+            mask_of_block::<D>(block, ON_SURFACE * grid.spacing())
         }
         (Sampling::Band, _) => {
             grid.gather(t, block);
@@ -90,8 +95,9 @@ fn band_mask_of_block<const D: usize>(b: &Block, half_width: f64) -> TileMask {
     mask
 }
 
-/// The surface-point rule on a gathered block: zeros, and the nearer ends of crossing edges.
-pub(super) fn mask_of_block<const D: usize>(b: &Block) -> TileMask {
+/// The surface-point rule on a gathered block: zeros (`|φ| ≤ zero`), and the nearer ends of
+/// crossing edges.
+pub(super) fn mask_of_block<const D: usize>(b: &Block, zero: f64) -> TileMask {
     let mut mask = [0u64; TILE];
     for (z, word) in mask.iter_mut().enumerate().take(tile_planes(D)) {
         for y in 0..TILE {
@@ -100,7 +106,7 @@ pub(super) fn mask_of_block<const D: usize>(b: &Block) -> TileMask {
             for x in 0..TILE {
                 let c = row + x + 1;
                 let v = b[c];
-                let mut s = v == 0.0;
+                let mut s = v.abs() <= zero;
                 for stride in &STRIDE[..D] {
                     s |= crosses(v, b[c + stride]) | crosses(v, b[c - stride]);
                 }
@@ -159,8 +165,9 @@ fn mask_of_signs<const D: usize, G: Grid<D> + ?Sized>(
     let mut out = [0u64; TILE];
     let centre = (3usize.pow(D as u32) - 1) / 2;
     let planes = tile_planes(D);
+    let zero = (ON_SURFACE * grid.spacing()) as f32;
     for (z, word) in out.iter_mut().enumerate().take(planes) {
-        *word = own.active[z] & zeros(&own.values[T2 * z..T2 * (z + 1)]);
+        *word = own.active[z] & zeros(&own.values[T2 * z..T2 * (z + 1)], zero);
     }
     // region numbers dx + 3dy + 9dz of the neighbours at +x, −x, +y, −y, +z, −z
     let steps = [1, 3, 9];
@@ -213,13 +220,13 @@ fn mask_of_signs<const D: usize, G: Grid<D> + ?Sized>(
     out
 }
 
-/// The bits of the values of an 8×8 plane that are exactly zero.
+/// The bits of the values of an 8×8 plane within `zero` of zero.
 #[inline]
-fn zeros(plane: &[f32]) -> u64 {
+fn zeros(plane: &[f32], zero: f32) -> u64 {
     plane
         .iter()
         .enumerate()
-        .fold(0, |bits, (i, &v)| bits | (((v == 0.0) as u64) << i))
+        .fold(0, |bits, (i, &v)| bits | (((v.abs() <= zero) as u64) << i))
 }
 
 /// The block regions that the curvature stencils (the 19-point plane stencil in 3D, 9-point in

@@ -418,3 +418,28 @@ fn the_band_rule_keeps_every_point_within_half_a_cell() {
     let field = estimate(&g, &params, &NoProgress).unwrap();
     assert_eq!(field.len(), 30);
 }
+
+#[test]
+fn values_zero_up_to_rounding_are_on_the_surface() {
+    // the trench with its zeros turned into −10⁻¹⁷, as an exact distance evaluated at a corner
+    // comes out: the corner point has no negative star neighbour's nearer end to be
+    let h = 0.25;
+    let exact = grid_aligned_trench(h);
+    let rounded = DenseGrid3::from_fn([24, 6, 20], Vec3::zeros(), h, |p| {
+        let ijk = (p / h).map(|c| c.round() as usize);
+        let v = exact.value([ijk.x, ijk.y, ijk.z]).unwrap();
+        if v == 0.0 { -1e-17 } else { v }
+    })
+    .unwrap();
+    let sparse = SparseGrid3::from_dense(&rounded, 3.0 * h).unwrap();
+    let mut want = surface_points(&exact, Sampling::Crossing);
+    want.sort_unstable();
+    for got in [
+        surface_points(&rounded, Sampling::Crossing),
+        surface_points(&sparse, Sampling::Crossing),
+    ] {
+        let mut got = got;
+        got.sort_unstable();
+        assert_eq!(got, want);
+    }
+}
