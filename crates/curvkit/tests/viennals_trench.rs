@@ -16,6 +16,8 @@ use curvkit::classify::{FeatureParams, Threshold, curvature_features, feature_st
 use curvkit::curvature::level_set::{LevelSetParams, Sampling, estimate};
 use curvkit::io::npy::read_npy;
 use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
+use curvkit::shapes::FeatureShape;
+use curvkit::surface::level_set::DenseGrid3;
 use curvkit::{NoProgress, Vec3};
 
 /// ViennaLS's default `DetectFeatures` threshold (world units).
@@ -102,7 +104,8 @@ impl Comparison {
     }
 }
 
-fn compare(name: &str, threshold: f64, sampling: Sampling) -> Comparison {
+/// The dense grid ViennaLS exported as `name`, with its JSON description and the read options.
+fn grid_of(name: &str) -> (DenseGrid3, String, LevelSetReadOptions) {
     let json = std::fs::read_to_string(data(&format!("{name}.json"))).unwrap();
     let origin = json_numbers(&json, "origin");
     let spacing = json_numbers(&json, "spacing")[0];
@@ -121,6 +124,12 @@ fn compare(name: &str, threshold: f64, sampling: Sampling) -> Comparison {
         shape,
         "{name}: dims"
     );
+    (grid, json, options)
+}
+
+fn compare(name: &str, threshold: f64, sampling: Sampling) -> Comparison {
+    let (grid, _, options) = grid_of(name);
+    let spacing = grid.spacing();
     let params = LevelSetParams {
         correct_offset: false,
         sampling,
@@ -265,5 +274,42 @@ fn comparison_detects_wrong_threshold_and_sampling() {
                 "{name}: the crossing rule gives ViennaLS's active set"
             );
         }
+    }
+}
+
+/// The default detection — curvkit's own sampling, offset correction and resolution rule — on a
+/// trench another tool wrote: ViennaLS's box-subtracted pit, whose band comes from its
+/// Manhattan-style expansion rather than a true distance. Precision and recall against the
+/// pit's twelve edges (those of the box `|x| ≤ w/2, |y| ≤ l/2, −d ≤ z ≤ 0`), as in
+/// `tests/detection.rs`: recall over the valid samples within 1 Δx of an edge, precision
+/// counting a flag within 3 Δx as right.
+#[test]
+fn default_detection_finds_the_edges_of_a_viennals_trench() {
+    for name in ["trench_dx025", "trench_dx010"] {
+        let (grid, json, _) = grid_of(name);
+        let h = grid.spacing();
+        let [w, l, d] = ["width", "length", "depth"].map(|key| json_numbers(&json, key)[0]);
+        let pit = FeatureShape::sharp_box(Vec3::new(w / 2.0, l / 2.0, d / 2.0)).unwrap();
+        let centre = Vec3::new(0.0, 0.0, -d / 2.0);
+        let field = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
+        let flags = curvature_features(&field, &FeatureParams::default()).unwrap();
+        let (mut near, mut found, mut flagged, mut right) = (0usize, 0usize, 0usize, 0usize);
+        for i in (0..field.len()).filter(|&i| field.quality[i].is_valid()) {
+            let distance = pit.feature_distance(field.positions[i] - centre);
+            if distance <= h {
+                near += 1;
+                found += usize::from(flags.flags[i]);
+            }
+            if flags.flags[i] {
+                flagged += 1;
+                right += usize::from(distance <= 3.0 * h);
+            }
+        }
+        let (precision, recall) = (right as f64 / flagged as f64, found as f64 / near as f64);
+        eprintln!("{name}: precision {precision:.3}, recall {recall:.3} ({flagged} flagged)");
+        assert!(
+            precision >= 0.9 && recall >= 0.9,
+            "{name}: P {precision}, R {recall}"
+        );
     }
 }
