@@ -55,6 +55,7 @@ pub mod error;
 pub mod field;
 pub mod io;
 pub mod progress;
+pub mod regions;
 pub mod shapes;
 pub mod spatial;
 pub mod surface;
