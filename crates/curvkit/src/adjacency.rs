@@ -208,35 +208,101 @@ fn list_edges(lists: &Neighbours) -> Vec<(u32, u32)> {
         .collect()
 }
 
-/// Edges between samples whose grid indices differ by at most one in every axis, found by binary
-/// search in the indices sorted once. Only the 13 "forward" offsets of the 26 are searched; the
-/// graph adds the other direction. With `selected`, only the selected samples are sorted and
-/// searched.
+/// Edges between samples whose grid indices differ by at most one in every axis. The indices are
+/// sorted once; for each of the 13 "forward" offsets `d` of the 26 (the graph adds the other
+/// direction) the sorted keys shifted by `d` keep their order, so the neighbours are found by one
+/// linear merge of the sorted list with itself: each parallel chunk binary-searches its start
+/// once and then walks. With `selected`, only the selected samples are sorted and merged.
+///
+/// Where the indices span fewer than 2²¹ − 2 values per axis (any grid that fits in memory), they
+/// are packed into one `u64` key, `(x, y, z)` relative to the lowest index less one, 21 bits
+/// each, so that sorting and merging compare one word; a shift by `d` is then the addition of a
+/// constant, and the margin of one keeps every shifted key in range.
 fn grid_edges(indices: &[[i64; 3]], selected: Option<&[bool]>) -> Vec<(u32, u32)> {
     let chosen = |i: usize| selected.is_none_or(|s| s.get(i).copied().unwrap_or(false));
-    let mut sorted: Vec<([i64; 3], u32)> = indices
+    let forward: Vec<[i64; 3]> = (-1..=1)
+        .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| [dx, dy, dz])))
+        .filter(|&d| d > [0, 0, 0])
+        .collect();
+    let (lower, upper) = indices
         .par_iter()
         .enumerate()
         .filter(|&(i, _)| chosen(i))
-        .map(|(i, &ijk)| (ijk, i as u32))
+        .map(|(_, &ijk)| (ijk, ijk))
+        .reduce(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(lo, hi), (a, b)| {
+                (
+                    [0, 1, 2].map(|k| lo[k].min(a[k])),
+                    [0, 1, 2].map(|k| hi[k].max(b[k])),
+                )
+            },
+        );
+    const BITS: u32 = 21;
+    let fits = (0..3).all(|k| (upper[k] as i128 - lower[k] as i128) < (1i128 << BITS) - 2);
+    if !fits {
+        return merge_edges(
+            indices,
+            &chosen,
+            &forward,
+            |ijk| Some(ijk),
+            |[x, y, z], [dx, dy, dz]| {
+                Some([x.checked_add(dx)?, y.checked_add(dy)?, z.checked_add(dz)?])
+            },
+        );
+    }
+    let pack = move |ijk: [i64; 3]| -> Option<u64> {
+        let p = |k: usize| (ijk[k] - lower[k] + 1) as u64;
+        Some((p(0) << (2 * BITS)) | (p(1) << BITS) | p(2))
+    };
+    merge_edges(indices, &chosen, &forward, pack, |key, [dx, dy, dz]| {
+        let shift = (dx << (2 * BITS)) + (dy << BITS) + dz;
+        Some(key.wrapping_add(shift as u64))
+    })
+}
+
+/// [`grid_edges`] over keys made by `key` (order-preserving) and shifted by `shift`, which
+/// returns `None` where a shifted key cannot exist.
+fn merge_edges<K, C, M, S>(
+    indices: &[[i64; 3]],
+    chosen: &C,
+    forward: &[[i64; 3]],
+    key: M,
+    shift: S,
+) -> Vec<(u32, u32)>
+where
+    K: Ord + Copy + Send + Sync,
+    C: Fn(usize) -> bool + Sync,
+    M: Fn([i64; 3]) -> Option<K> + Sync,
+    S: Fn(K, [i64; 3]) -> Option<K> + Sync,
+{
+    let mut sorted: Vec<(K, u32)> = indices
+        .par_iter()
+        .enumerate()
+        .filter(|&(i, _)| chosen(i))
+        .filter_map(|(i, &ijk)| Some((key(ijk)?, i as u32)))
         .collect();
     sorted.par_sort_unstable();
-    let forward: Vec<[i64; 3]> = (-1..=1)
-        .flat_map(|dz| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dx| [dx, dy, dz])))
-        .filter(|&d| d > [0, 0, 0])
-        .collect();
-    let find = |key: [i64; 3]| {
-        sorted
-            .binary_search_by(|(ijk, _)| ijk.cmp(&key))
-            .ok()
-            .map(|at| sorted[at].1)
-    };
+    const CHUNK: usize = 4096;
+    let sorted = &sorted;
+    let shift = &shift;
     sorted
-        .par_iter()
-        .flat_map_iter(|&([x, y, z], i)| {
-            forward.iter().filter_map(move |&[dx, dy, dz]| {
-                let key = [x.checked_add(dx)?, y.checked_add(dy)?, z.checked_add(dz)?];
-                find(key).map(|j| (i, j))
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            forward.iter().flat_map(move |&d| {
+                // a key that overflows has no neighbour at this offset and is skipped; the
+                // others keep their order, so one pointer walks forward through the list
+                let first = chunk.iter().find_map(|&(k, _)| shift(k, d));
+                let mut at = first.map_or(sorted.len(), |first| {
+                    sorted.partition_point(|(k, _)| *k < first)
+                });
+                chunk.iter().filter_map(move |&(k, i)| {
+                    let target = shift(k, d)?;
+                    while at < sorted.len() && sorted[at].0 < target {
+                        at += 1;
+                    }
+                    (at < sorted.len() && sorted[at].0 == target).then(|| (i, sorted[at].1))
+                })
             })
         })
         .collect()
@@ -283,6 +349,46 @@ mod tests {
                 assert!(graph.of(j as usize).contains(&(i as u32)));
                 let (a, b) = (indices[i], indices[j as usize]);
                 assert!((0..3).all(|axis| (a[axis] - b[axis]).abs() <= 1));
+            }
+        }
+    }
+
+    #[test]
+    fn grid_neighbours_match_a_brute_force_search() {
+        // about two thirds of the points of a 20³ box, in scrambled order, over several merge
+        // chunks, near the origin, near the ends of the index range, and split in two halves
+        // 2⁴⁰ apart (too far apart to pack the keys)
+        let mut state = 0x853c_49e6_748f_ea9b_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (base, split) in [
+            ([-3, 0, 5], 0),
+            ([i64::MAX - 19, i64::MIN, 0], 0),
+            ([0; 3], 1 << 40),
+        ] {
+            let mut indices: Vec<(u64, [i64; 3])> = (0..8000)
+                .map(|v| (next(), [v % 20, v / 20 % 20, v / 400]))
+                .filter(|(r, _)| r % 3 != 0)
+                .map(|(r, ijk)| (r, [0, 1, 2].map(|a| base[a] + ijk[a])))
+                .map(|(r, [x, y, z])| (r, [x + split * (y % 2), y, z]))
+                .collect();
+            indices.sort_unstable();
+            let indices: Vec<[i64; 3]> = indices.into_iter().map(|(_, ijk)| ijk).collect();
+            let selected: Vec<bool> = (0..indices.len()).map(|i| i % 7 != 3).collect();
+            let graph = grid_adjacency(indices.clone())
+                .subgraph(indices.len(), Some(&selected))
+                .unwrap();
+            for i in (0..indices.len()).step_by(97) {
+                let expected: Vec<u32> = (0..indices.len())
+                    .filter(|&j| j != i && selected[i] && selected[j])
+                    .filter(|&j| (0..3).all(|a| indices[i][a].abs_diff(indices[j][a]) <= 1))
+                    .map(|j| j as u32)
+                    .collect();
+                assert_eq!(graph.of(i), expected, "sample {i}");
             }
         }
     }
