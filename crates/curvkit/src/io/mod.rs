@@ -3,6 +3,7 @@
 //! Which extension means which format, and what each format reads and writes, is the one table
 //! [`FORMATS`]; look a path up with [`format_for`].
 
+mod atomic;
 pub mod formats;
 pub mod level_set_formats;
 pub mod mesh_formats;
@@ -11,6 +12,7 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod point_formats;
+pub mod regions;
 pub mod stl;
 mod text;
 pub mod vtk;

@@ -379,6 +379,7 @@ pub(crate) enum Values<'a> {
     F32(Vec<f32>),
     U32(Vec<u32>),
     I64(Vec<i64>),
+    U8(Vec<u8>),
 }
 
 impl Values<'_> {
@@ -388,6 +389,7 @@ impl Values<'_> {
             Values::F32(_) => ScalarType::Float32,
             Values::U32(_) => ScalarType::UInt32,
             Values::I64(_) => ScalarType::Int64,
+            Values::U8(_) => ScalarType::UInt8,
         }
     }
 
@@ -397,6 +399,7 @@ impl Values<'_> {
             Values::F32(v) => v.len(),
             Values::U32(v) => v.len(),
             Values::I64(v) => v.len(),
+            Values::U8(v) => v.len(),
         }
     }
 
@@ -407,6 +410,7 @@ impl Values<'_> {
             Values::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             Values::U32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             Values::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::U8(v) => v.clone(),
         }
     }
 
@@ -423,6 +427,7 @@ impl Values<'_> {
             Values::F32(v) => fold(&mut v.iter().map(|&x| x as f64)),
             Values::U32(v) => fold(&mut v.iter().map(|&x| x as f64)),
             Values::I64(v) => fold(&mut v.iter().map(|&x| x as f64)),
+            Values::U8(v) => fold(&mut v.iter().map(|&x| f64::from(x))),
         }
     }
 
@@ -445,6 +450,7 @@ impl Values<'_> {
             Values::F32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
             Values::U32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
             Values::I64(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
+            Values::U8(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
         }
         out
     }

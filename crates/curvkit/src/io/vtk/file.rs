@@ -291,7 +291,13 @@ impl Writer {
     }
 
     /// Closes the file and writes it to `path`.
-    pub fn finish(mut self, path: &Path) -> Result<()> {
+    pub fn finish(self, path: &Path) -> Result<()> {
+        let bytes = self.into_bytes();
+        std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    }
+
+    /// Closes the file and returns its bytes.
+    pub fn into_bytes(mut self) -> Vec<u8> {
         let mut bytes = Vec::new();
         if self.appended.is_empty() && self.options.encoding != Encoding::Appended {
             self.xml.push_str("</VTKFile>\n");
@@ -303,6 +309,6 @@ impl Writer {
             bytes.extend_from_slice(&self.appended);
             bytes.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
         }
-        std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+        bytes
     }
 }

@@ -1,4 +1,5 @@
-//! VTK XML: ImageData (`.vti`) read and write, PolyData (`.vtp`) write and read.
+//! VTK XML: ImageData (`.vti`) read and write, PolyData (`.vtp`) write and read,
+//! UnstructuredGrid (`.vtu`) write for refinement boxes.
 //!
 //! curvkit reads what VTK and ParaView write by default (appended raw or base64 binary,
 //! zlib-compressed or not, UInt32 or UInt64 headers, either byte order) as well as ascii and
@@ -13,6 +14,7 @@ mod data;
 mod file;
 mod image;
 mod poly;
+mod unstructured;
 mod xml;
 
 pub use data::{HeaderType, ScalarType};
@@ -20,6 +22,7 @@ pub use image::{ImageData, parse_image_data, read_image_data, write_image_data};
 pub use poly::{
     PolyData, names, parse_poly_data, read_poly_data, write_normals_poly_data, write_poly_data,
 };
+pub use unstructured::{box_names, boxes_vtu, write_boxes_vtu};
 
 /// One named point-data array: `components` values per point, point after point.
 #[derive(Debug, Clone, PartialEq)]

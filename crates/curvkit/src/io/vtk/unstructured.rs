@@ -1,0 +1,125 @@
+//! VTK XML UnstructuredGrid (`.vtu`) of refinement boxes: one hexahedron (a quad in 2D) per
+//! box, in world coordinates, with the box's numbers as cell data.
+
+use std::path::Path;
+
+use super::VtkWriteOptions;
+use super::data::Values;
+use super::file::Writer;
+use crate::Result;
+use crate::regions::Regions;
+
+/// VTK's cell type of a hexahedron.
+const VTK_HEXAHEDRON: u8 = 12;
+/// VTK's cell type of a quadrilateral.
+const VTK_QUAD: u8 = 9;
+
+/// Cell-data names of [`write_boxes_vtu`], in the order it writes them.
+#[allow(missing_docs, reason = "each constant is the cell-data name it spells")]
+pub mod box_names {
+    pub const BOX_ID: &str = "BoxId";
+    pub const LEVEL: &str = "Level";
+    pub const EFFICIENCY: &str = "Efficiency";
+    pub const TAGGED_CELLS: &str = "TaggedCells";
+    pub const CLUSTER_EFFICIENCY: &str = "ClusterEfficiency";
+    pub const REGION_COUNT: &str = "RegionCount";
+}
+
+/// The `.vtu` bytes of the refinement boxes of `regions`.
+pub fn boxes_vtu(regions: &Regions, options: &VtkWriteOptions) -> Result<Vec<u8>> {
+    let boxes = &regions.boxes;
+    let flat = regions.index_space.dimension == 2;
+    let corners = if flat { 4 } else { 8 };
+    let mut points = Vec::with_capacity(boxes.len() * corners * 3);
+    for b in boxes {
+        let (lo, hi) = (b.world_lower, b.world_upper);
+        let z_layers: &[f64] = if flat { &[lo[2]] } else { &[lo[2], hi[2]] };
+        // VTK's corner order: counter-clockwise around the bottom face, then the top face
+        for &z in z_layers {
+            for (x, y) in [
+                (lo[0], lo[1]),
+                (hi[0], lo[1]),
+                (hi[0], hi[1]),
+                (lo[0], hi[1]),
+            ] {
+                points.extend_from_slice(&[x, y, z]);
+            }
+        }
+    }
+    let n = boxes.len();
+    let comment = format!(
+        "written by curvkit: {n} refinement boxes on level 1 (ratio {}); cell data {} (the \
+         levels the box's regions ask for), {} (tagged base cells / box volume in base cells), \
+         {}, {}, {}",
+        regions.index_space.ratio,
+        box_names::LEVEL,
+        box_names::EFFICIENCY,
+        box_names::TAGGED_CELLS,
+        box_names::CLUSTER_EFFICIENCY,
+        box_names::REGION_COUNT
+    );
+    let mut w = Writer::new("UnstructuredGrid", options, &comment);
+    w.xml.push_str(&format!(
+        "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{n}\">\n      \
+         <CellData Scalars=\"{}\">\n",
+        n * corners,
+        box_names::LEVEL
+    ));
+    let u32s = |f: &dyn Fn(usize) -> u32| Values::U32((0..n).map(f).collect());
+    w.array(
+        "DataArray",
+        8,
+        box_names::BOX_ID,
+        1,
+        &u32s(&|i| boxes[i].id),
+        "",
+    )?;
+    w.array(
+        "DataArray",
+        8,
+        box_names::LEVEL,
+        1,
+        &u32s(&|i| boxes[i].level),
+        "",
+    )?;
+    let efficiency: Vec<f64> = boxes.iter().map(|b| b.efficiency).collect();
+    let values = w.floats(&efficiency);
+    w.array("DataArray", 8, box_names::EFFICIENCY, 1, &values, "")?;
+    let tagged = Values::I64(boxes.iter().map(|b| b.tagged_cells as i64).collect());
+    w.array("DataArray", 8, box_names::TAGGED_CELLS, 1, &tagged, "")?;
+    let cluster: Vec<f64> = boxes.iter().map(|b| b.cluster_efficiency).collect();
+    let values = w.floats(&cluster);
+    w.array(
+        "DataArray",
+        8,
+        box_names::CLUSTER_EFFICIENCY,
+        1,
+        &values,
+        "",
+    )?;
+    let counts = u32s(&|i| boxes[i].regions.len() as u32);
+    w.array("DataArray", 8, box_names::REGION_COUNT, 1, &counts, "")?;
+    w.xml.push_str("      </CellData>\n      <Points>\n");
+    let values = w.floats(&points);
+    w.array("DataArray", 8, "Points", 3, &values, "")?;
+    w.xml.push_str("      </Points>\n      <Cells>\n");
+    let connectivity = Values::I64((0..(n * corners) as i64).collect());
+    w.array("DataArray", 8, "connectivity", 1, &connectivity, "")?;
+    let offsets = Values::I64((1..=n as i64).map(|c| c * corners as i64).collect());
+    w.array("DataArray", 8, "offsets", 1, &offsets, "")?;
+    let kind = if flat { VTK_QUAD } else { VTK_HEXAHEDRON };
+    w.array("DataArray", 8, "types", 1, &Values::U8(vec![kind; n]), "")?;
+    w.xml
+        .push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
+    Ok(w.into_bytes())
+}
+
+/// Writes the refinement boxes of `regions` as a `.vtu` file ParaView opens as is: one
+/// hexahedron (VTK_HEXAHEDRON = 12; a quad, VTK_QUAD = 9, in 2D) per box spanning its world
+/// corners, with cell data `BoxId`, `Level` (the refinement levels its regions ask for),
+/// `Efficiency` (base level), `TaggedCells` (base level), `ClusterEfficiency` and `RegionCount`
+/// ([`box_names`]). The file is written to a temporary sibling and renamed into place.
+pub fn write_boxes_vtu(path: &Path, regions: &Regions, options: &VtkWriteOptions) -> Result<()> {
+    let bytes = boxes_vtu(regions, options)?;
+    crate::io::atomic::write_atomically(path, &bytes)
+}
