@@ -245,7 +245,7 @@ fn grid_edges(indices: &[[i64; 3]], selected: Option<&[bool]>) -> Vec<(u32, u32)
             indices,
             &chosen,
             &forward,
-            |ijk| Some(ijk),
+            Some,
             |[x, y, z], [dx, dy, dz]| {
                 Some([x.checked_add(dx)?, y.checked_add(dy)?, z.checked_add(dz)?])
             },

@@ -219,7 +219,8 @@ fn inflection(
 ) -> Option<(usize, i64)> {
     let size = bounds.size();
     // (strength, −distance from the middle, −rank of the axis) → the largest wins
-    let mut best: Option<((i64, i128, i64), (usize, i64))> = None;
+    type Best = Option<((i64, i128, i64), (usize, i64))>;
+    let mut best: Best = None;
     for (rank, &axis) in axes.iter().enumerate() {
         let side = size[axis] as usize;
         if side < 4 || !dense(size[axis], tags.len()) {
@@ -374,7 +375,7 @@ fn base_cell(geometry: &Geometry<'_>, space: &IndexSpace, i: usize) -> Result<[i
             for (a, c) in cell.iter_mut().enumerate() {
                 let x = ((p[a] - space.origin[a]) / space.spacing).floor();
                 // far below i64's range: the refined level multiplies by the blocking factor
-                if !(x.abs() < 2f64.powi(52)) {
+                if x.is_nan() || x.abs() >= 2f64.powi(52) {
                     return Err(Error::InvalidInput(format!(
                         "sample {i} lies {x} base cells from the origin; the base spacing {} \
                          is too small for the extent of the samples",
@@ -438,7 +439,7 @@ pub(super) fn refinement_boxes(
     let mut runs = merge_runs(runs);
     let grow = (params.margin / space.spacing).ceil();
     if grow > 0.0 {
-        if !(grow < 2f64.powi(31)) {
+        if grow >= 2f64.powi(31) {
             return Err(Error::InvalidInput(format!(
                 "a margin of {} is {grow} base cells; use a smaller margin",
                 params.margin

@@ -548,7 +548,7 @@ fn region_stats(
 /// The suggested spacing `1/(N·κ)` and the levels `ceil(log2(Δx/Δx_new))` (≥ 0) that reach it
 /// from `spacing`; a ratio within 10⁻⁹ of a power of two counts as that power.
 fn suggestion(kappa: f64, cells: f64, spacing: f64) -> (Option<f64>, u32) {
-    if !(kappa > 0.0) || !kappa.is_finite() {
+    if kappa.is_nan() || kappa <= 0.0 || !kappa.is_finite() {
         return (None, 0);
     }
     let suggested = 1.0 / (cells * kappa);

@@ -204,9 +204,9 @@ fn noisy_plane(side: i64, seed: u64) -> (CurvatureField, Vec<bool>) {
     };
     let n = field.len();
     let mut flags = vec![false; n];
-    for i in 0..n {
+    for (i, flag) in flags.iter_mut().enumerate() {
         let r = next();
-        flags[i] = r % 9 == 0;
+        *flag = r % 9 == 0;
         set_curvature(&mut field, i, (r % 1000) as f64 / 100.0, 0.0);
         if r % 97 == 0 {
             field.quality[i] = Quality::INCOMPLETE_STENCIL;
@@ -329,8 +329,8 @@ fn clustering_invariants_hold_on_random_tags() {
             let r = 1 + next(6);
             for _ in 0..200 {
                 let mut p = c;
-                for axis in 0..dims {
-                    p[axis] += next(2 * r as u64 + 1) - r;
+                for c in p.iter_mut().take(dims) {
+                    *c += next(2 * r as u64 + 1) - r;
                 }
                 cells.push(p);
             }
@@ -398,9 +398,9 @@ fn boxes_are_aligned_refined_and_cover_every_flagged_cell() {
         // every flagged member's cell, refined, is in exactly one box holding its region
         let grid = field.adjacency.grid().unwrap();
         let r = ratio as i64;
-        for i in 0..field.len() {
+        for (i, &flag) in flags.iter().enumerate() {
             let id = found.region_id[i];
-            if id == 0 || !flags[i] {
+            if id == 0 || !flag {
                 continue;
             }
             let [x, y, _] = grid.indices[i];
