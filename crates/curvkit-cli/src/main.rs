@@ -16,7 +16,7 @@ mod summary;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand, error::ErrorKind};
 
-use commands::{curvature, normals, shape};
+use commands::{curvature, detect, normals, shape};
 
 const LONG_ABOUT: &str = "\
 curvkit measures the curvature of discretized surfaces and writes one result type for all of
@@ -75,6 +75,35 @@ Examples:
   curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
   curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp";
 
+/// `curvkit detect --help`.
+const DETECT_ABOUT: &str = "\
+Find the parts of a surface that need a finer resolution. INPUT is read and its curvature
+estimated exactly as `curvkit curvature` does (same formats and estimator options); then every
+sample is classified and flagged, and the flagged samples are grouped into refinement regions
+and boxes an adaptive simulator can take as they are.
+
+Written: -o FILE (.vtp or .ply) with the curvature point data plus FeatureMarkers (0/1),
+RegionId (0 = in no region), SurfaceType (0 invalid, 1 peak, 2 ridge, 3 saddle-ridge, 4 flat,
+5 minimal, 6 saddle-valley, 7 valley, 8 pit; names in the file's field data), ShapeIndex and
+Curvedness; --regions FILE, JSON with every region (bounding box, sample counts, max |H| and
+|K|, suggested spacing and refinement level), the Berger-Rigoutsos boxes of the refined level
+and, for level sets, the 8³ tiles to refine (schema in docs/regions.schema.json); --boxes
+FILE.vtu, the boxes as hexahedra for ParaView. Nothing is written unless everything is.
+
+Detectors: --detector curvature (default) flags, by default, samples whose smallest radius of
+curvature spans fewer than --cells N = 4 sample spacings (Δx: the grid spacing, the median mesh
+edge or the median nearest-neighbour distance); --threshold T flags |H| > T or |K| > T² instead
+(Lenz et al. 2023, ViennaLS's DetectFeatures; --no-gaussian-test drops the K test), and
+--threshold auto derives T from the field. --detector normal-angle flags samples with a
+neighbour whose normal differs by more than --angle degrees (level sets: the 3×3×3 box of grid
+points, --box 5 for 5×5×5; meshes: the 1-ring; point clouds: the k neighbours).
+
+Examples:
+  curvkit detect examples/data/trench.vti -o trench.vtp --regions trench.json --boxes trench.vtu
+  curvkit detect phi.npy --npy-spacing 0.25 --threshold 1 --no-offset-correction \\
+      --sampling viennals -o phi.vtp --regions phi.json
+  curvkit detect part.stl --detector normal-angle --angle 20 -o part.vtp --regions part.json";
+
 /// The long help of `curvkit curvature`, its input formats listed from the library's table.
 fn curvature_long_about() -> String {
     format!(
@@ -125,6 +154,13 @@ Examples:
         long_about = curvature_long_about()
     )]
     Curvature(curvature::CurvatureArgs),
+    /// Find the parts of a surface that need a finer resolution: feature flags, surface types
+    /// and refinement regions with AMR boxes.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = DETECT_ABOUT
+    )]
+    Detect(detect::DetectArgs),
     /// Estimate oriented normals of a point cloud and write them (formats listed from the
     /// library's table).
     #[command(
@@ -150,12 +186,17 @@ fn main() {
         .try_get_matches()
         .unwrap_or_else(|error| usage_exit(error));
     let mut cli = Cli::from_arg_matches(&matches).unwrap_or_else(|error| usage_exit(error));
-    if let (Command::Curvature(args), Some((_, sub))) = (&mut cli.command, matches.subcommand()) {
-        args.given = given_on_command_line(sub);
+    match (&mut cli.command, matches.subcommand()) {
+        (Command::Curvature(args), Some((_, sub))) => args.given = given_on_command_line(sub),
+        (Command::Detect(args), Some((_, sub))) => {
+            args.curvature.given = given_on_command_line(sub);
+        }
+        _ => {}
     }
     let result = match &cli.command {
         Command::Shape(args) => shape::run(args, cli.quiet),
         Command::Curvature(args) => curvature::run(args, cli.quiet),
+        Command::Detect(args) => detect::run(args, cli.quiet),
         Command::Normals(args) => normals::run(args, cli.quiet),
     };
     if let Err(failure) = result {

@@ -52,6 +52,7 @@ pub mod adjacency;
 pub mod classify;
 pub mod convert;
 pub mod curvature;
+pub mod detect;
 pub mod error;
 pub mod field;
 pub mod io;

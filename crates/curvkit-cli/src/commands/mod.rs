@@ -2,6 +2,7 @@
 //! returning `Result<(), Failure>`.
 
 pub mod curvature;
+pub mod detect;
 pub mod normals;
 pub mod shape;
 

@@ -35,10 +35,10 @@ use crate::{CurvatureField, Error, Result, Vec3};
 
 pub use boxes::{IndexBox, cluster_cells};
 
-/// The resolution rule's default `N`: a feature is resolved when its radius of curvature spans
-/// `N` sample spacings, so the spacing that resolves curvature κ is `1/(N·|κ|)`. The classifier
-/// uses the same rule; both read this constant.
-pub const DEFAULT_CELLS: f64 = 4.0;
+/// The resolution rule's default `N`, the classifier's: a feature is resolved when its radius of
+/// curvature spans `N` sample spacings, so the spacing that resolves curvature κ is
+/// `1/(N·|κ|)`.
+pub use crate::classify::DEFAULT_CELLS;
 
 /// The region number of a sample: 0 when the sample is in no region, else the 1-based index of
 /// its [`Region`] in [`Regions::regions`].

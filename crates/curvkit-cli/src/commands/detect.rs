@@ -1,0 +1,454 @@
+//! `curvkit detect`: curvature, feature flags, surface types and refinement regions of a surface
+//! file, written as a `.vtp`/`.ply` with the per-sample results, a regions JSON and optionally a
+//! `.vtu` of the refinement boxes.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+use curvkit::classify::{FeatureParams, NormalAngleParams, SurfaceType, Threshold};
+use curvkit::detect::{DetectParams, Detection, Detector, detect};
+use curvkit::regions::{BoxParams, RegionParams};
+use curvkit::{CurvatureField, Progress};
+
+use super::curvature::{self, CurvatureArgs};
+use crate::failure::{Failure, ForFile};
+use crate::output;
+use crate::progress::BarProgress;
+use crate::summary::{Summary, number, short};
+
+#[derive(Debug, Args)]
+pub struct DetectArgs {
+    #[command(flatten)]
+    pub curvature: CurvatureArgs,
+    /// Which detector flags features.
+    #[arg(
+        long,
+        value_enum,
+        default_value_t,
+        value_name = "DETECTOR",
+        help_heading = "Detection"
+    )]
+    pub detector: DetectorArg,
+    /// Curvature detector: an absolute threshold T in inverse world units, flagging |H| > T or
+    /// |K| > T² (ViennaLS's DetectFeatures rule), or `auto` for one derived from the field (see
+    /// docs/detection.md).
+    #[arg(long, value_name = "T|auto", value_parser = parse_threshold, conflicts_with = "cells",
+          help_heading = "Detection")]
+    pub threshold: Option<ThresholdArg>,
+    /// Curvature detector: flag where the smallest radius of curvature spans fewer than N sample
+    /// spacings, max(|κ1|, |κ2|) > 1/(N·Δx) (the default rule, N = 4). Δx is the grid spacing,
+    /// the median mesh edge or the median nearest-neighbour distance.
+    #[arg(long, value_name = "N", help_heading = "Detection")]
+    pub cells: Option<f64>,
+    /// Curvature detector with --threshold: test |H| > T only, without |K| > T².
+    #[arg(long, help_heading = "Detection")]
+    pub no_gaussian_test: bool,
+    /// Normal-angle detector: the largest angle between neighbouring normals that is not a
+    /// feature, degrees in (0, 180) [default: 30].
+    #[arg(long, value_name = "DEG", help_heading = "Detection")]
+    pub angle: Option<f64>,
+    /// Normal-angle detector on level sets: the edge of the box of grid points compared, 3 or 5
+    /// [default: 3].
+    #[arg(long = "box", value_name = "EDGE", help_heading = "Detection")]
+    pub box_size: Option<usize>,
+    /// Regions: drop components with fewer flagged samples than this.
+    #[arg(
+        long,
+        default_value_t = 1,
+        value_name = "SAMPLES",
+        help_heading = "Regions"
+    )]
+    pub min_region: usize,
+    /// Regions: grow every region by this distance, world units.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "M",
+        help_heading = "Regions"
+    )]
+    pub margin: f64,
+    /// Boxes: the smallest fraction of tagged cells in a box.
+    #[arg(
+        long,
+        default_value_t = 0.7,
+        value_name = "FRACTION",
+        help_heading = "Regions"
+    )]
+    pub box_efficiency: f64,
+    /// Boxes: the largest box edge, in cells of the refined level (a multiple of the blocking
+    /// factor).
+    #[arg(
+        long,
+        default_value_t = 64,
+        value_name = "CELLS",
+        help_heading = "Regions"
+    )]
+    pub max_box_size: u32,
+    /// Boxes: box corners and sizes on the refined level are multiples of this.
+    #[arg(
+        long,
+        default_value_t = 8,
+        value_name = "CELLS",
+        help_heading = "Regions"
+    )]
+    pub blocking_factor: u32,
+    /// Boxes: the refinement ratio between the base level and the refined one.
+    #[arg(
+        long,
+        default_value_t = 2,
+        value_name = "RATIO",
+        help_heading = "Regions"
+    )]
+    pub ratio: u32,
+    /// Boxes of meshes and point clouds: the cell size of the base index space, world units
+    /// [default: the median sample spacing].
+    #[arg(long, value_name = "DX", help_heading = "Regions")]
+    pub base_spacing: Option<f64>,
+    /// Where to write the regions, as JSON (schema: docs/regions.schema.json).
+    #[arg(long, value_name = "FILE", help_heading = "Regions")]
+    pub regions: PathBuf,
+    /// Where to write the refinement boxes as a VTK unstructured grid (.vtu) to overlay in
+    /// ParaView.
+    #[arg(long, value_name = "FILE", help_heading = "Regions")]
+    pub boxes: Option<PathBuf>,
+}
+
+/// The detectors `--detector` selects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum DetectorArg {
+    /// Curvature rule (Lenz et al. 2023): large |H| or |K|, or a radius of curvature below
+    /// --cells sample spacings.
+    #[default]
+    Curvature,
+    /// The normal-angle baseline (chapter §3.5): a neighbour's normal differs by more than
+    /// --angle.
+    NormalAngle,
+}
+
+/// A parsed `--threshold`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ThresholdArg {
+    Value(f64),
+    Auto,
+}
+
+fn parse_threshold(text: &str) -> Result<ThresholdArg, String> {
+    if text.eq_ignore_ascii_case("auto") {
+        return Ok(ThresholdArg::Auto);
+    }
+    let t: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is neither a number nor `auto`"))?;
+    if t.is_finite() && t > 0.0 {
+        Ok(ThresholdArg::Value(t))
+    } else {
+        Err(format!("must be a positive curvature, got {text}"))
+    }
+}
+
+impl DetectArgs {
+    /// The library's parameters, refusing options of the other detector (silently ignoring
+    /// `--angle` with the curvature rule would let the user believe it took effect).
+    fn params(&self) -> Result<DetectParams, Failure> {
+        let detector = match self.detector {
+            DetectorArg::Curvature => {
+                if self.angle.is_some() || self.box_size.is_some() {
+                    return Err(Failure::usage(
+                        "--angle and --box belong to --detector normal-angle",
+                    ));
+                }
+                if self.no_gaussian_test && self.threshold.is_none() {
+                    return Err(Failure::usage(
+                        "--no-gaussian-test needs --threshold (the --cells rule tests the largest \
+                         principal curvature, which has no separate Gaussian test)",
+                    ));
+                }
+                let threshold = match (self.threshold, self.cells) {
+                    (Some(ThresholdArg::Value(t)), _) => Threshold::Absolute(t),
+                    (Some(ThresholdArg::Auto), _) => Threshold::Auto,
+                    (None, Some(n)) if n.is_finite() && n > 0.0 => Threshold::Cells(n),
+                    (None, Some(n)) => {
+                        return Err(Failure::usage(format!(
+                            "--cells must be a positive number, got {n}"
+                        )));
+                    }
+                    (None, None) => Threshold::default(),
+                };
+                Detector::Curvature(FeatureParams {
+                    threshold,
+                    gaussian_test: !self.no_gaussian_test,
+                    spacing: None,
+                })
+            }
+            DetectorArg::NormalAngle => {
+                if self.threshold.is_some() || self.cells.is_some() || self.no_gaussian_test {
+                    return Err(Failure::usage(
+                        "--threshold, --cells and --no-gaussian-test belong to --detector \
+                         curvature",
+                    ));
+                }
+                let defaults = NormalAngleParams::default();
+                let angle = self.angle.unwrap_or(defaults.angle_degrees);
+                if !(angle > 0.0 && angle < 180.0) {
+                    return Err(Failure::usage(format!(
+                        "--angle must be strictly between 0 and 180 degrees, got {angle}"
+                    )));
+                }
+                let box_size = self.box_size.unwrap_or(defaults.box_size);
+                if !matches!(box_size, 3 | 5) {
+                    return Err(Failure::usage(format!(
+                        "--box must be 3 or 5, got {box_size}"
+                    )));
+                }
+                Detector::NormalAngle(NormalAngleParams {
+                    angle_degrees: angle,
+                    box_size,
+                })
+            }
+        };
+        Ok(DetectParams {
+            detector,
+            surface_types: Default::default(),
+            regions: RegionParams {
+                min_region: self.min_region,
+                margin: self.margin,
+                base_spacing: self.base_spacing,
+                boxes: BoxParams {
+                    efficiency: self.box_efficiency,
+                    max_box_size: self.max_box_size,
+                    blocking_factor: self.blocking_factor,
+                    ratio: self.ratio,
+                },
+                ..RegionParams::default()
+            },
+        })
+    }
+}
+
+/// An output file written under a temporary name beside it and renamed into place only when
+/// every output of the run has been written, so that a failure leaves nothing half-written.
+struct Staged {
+    target: PathBuf,
+    partial: PathBuf,
+}
+
+impl Staged {
+    /// Checks that `target`'s folder exists before any work is done.
+    fn new(target: &Path) -> Result<Staged, Failure> {
+        let folder = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !folder.is_dir() {
+            return Err(Failure::file(
+                target,
+                format!(
+                    "cannot write here: the folder {} does not exist",
+                    folder.display()
+                ),
+            ));
+        }
+        if target.is_dir() {
+            return Err(Failure::file(target, "is a folder, not a file"));
+        }
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let partial = folder.join(format!(".{}.partial-{name}", std::process::id()));
+        Ok(Staged {
+            target: target.to_path_buf(),
+            partial,
+        })
+    }
+}
+
+/// Renames every staged file into place, or removes them all when `written` failed.
+fn commit(staged: &[&Staged], written: Result<(), Failure>) -> Result<(), Failure> {
+    let result = written.and_then(|()| {
+        staged.iter().try_for_each(|s| {
+            std::fs::rename(&s.partial, &s.target).map_err(|e| Failure::file(&s.target, e))
+        })
+    });
+    if result.is_err() {
+        for s in staged {
+            let _ = std::fs::remove_file(&s.partial);
+        }
+    }
+    result
+}
+
+pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
+    let params = args.params()?;
+    let field_out = Staged::new(&args.curvature.output)?;
+    let regions_out = Staged::new(&args.regions)?;
+    let boxes_out = match &args.boxes {
+        Some(path) => {
+            if !curvkit::io::extension(path).eq_ignore_ascii_case("vtu") {
+                return Err(Failure::file(
+                    path,
+                    "refinement boxes are written as a VTK unstructured grid: name it .vtu",
+                ));
+            }
+            Some(Staged::new(path)?)
+        }
+        None => None,
+    };
+    let progress = BarProgress::new(!quiet);
+    let outcome = curvature::estimate(&args.curvature, &progress)?;
+    let input = &args.curvature.input;
+    progress.spinner("detecting");
+    let start = Instant::now();
+    let detection = detect(&outcome.field, &params).for_file(input)?;
+    let detect_time = start.elapsed();
+    progress.finish();
+    let mut field = outcome.field;
+    detection.label(&mut field);
+    progress.spinner("writing");
+    let start = Instant::now();
+    let vtk = args.curvature.vtk.options();
+    let written = (|| {
+        output::field_writer(&field_out.target)?(&field_out.partial, &field, &vtk)
+            .for_file(&field_out.target)?;
+        curvkit::io::regions::write_regions_json(&regions_out.partial, &detection.regions)
+            .for_file(&regions_out.target)?;
+        if let Some(boxes) = &boxes_out {
+            curvkit::io::vtk::write_boxes_vtu(&boxes.partial, &detection.regions, &vtk)
+                .for_file(&boxes.target)?;
+        }
+        Ok(())
+    })();
+    let staged: Vec<&Staged> = [Some(&field_out), Some(&regions_out), boxes_out.as_ref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    commit(&staged, written)?;
+    progress.finish();
+    if !quiet {
+        let mut summary = Summary::new(
+            &field,
+            outcome.input,
+            field_out.target.display().to_string(),
+        );
+        summary.timings = outcome.timings;
+        summary.timings.push(("detect", detect_time));
+        summary.timings.push(("write", start.elapsed()));
+        print!("{}", summary.render());
+        print!("{}", render_detection(&field, &detection, args));
+    }
+    Ok(())
+}
+
+/// A coordinate or length for the summary: four significant decimals, without trailing zeros
+/// (0.1 rather than 0.10000000000000003), or scientific notation outside 10⁻³ … 10⁶.
+fn coordinate(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        let text = format!("{v:.4}");
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        if text == "-0" {
+            "0".into()
+        } else {
+            text.into()
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The detection part of the summary: flagged fraction, surface types, regions and boxes.
+fn render_detection(field: &CurvatureField, detection: &Detection, args: &DetectArgs) -> String {
+    let mut out = String::new();
+    let features = &detection.features;
+    let rule = match (&features.rule, features.spacing) {
+        (curvkit::classify::FeatureRule::LargestPrincipal, Some(h)) => format!(
+            "max(|κ1|, |κ2|) > {} = 1/(N·Δx), Δx = {}",
+            number(features.threshold),
+            short(h)
+        ),
+        (curvkit::classify::FeatureRule::MeanOrGaussian { gaussian_test }, _) => format!(
+            "|H| > {t}{}",
+            if *gaussian_test {
+                format!(" or |K| > {}²", number(features.threshold))
+            } else {
+                String::new()
+            },
+            t = number(features.threshold)
+        ),
+        (curvkit::classify::FeatureRule::NormalAngle, _) => {
+            format!(
+                "a neighbour's normal more than {}° away",
+                short(features.threshold)
+            )
+        }
+        (_, None) => format!("threshold {}", number(features.threshold)),
+    };
+    let detector = match args.detector {
+        DetectorArg::Curvature => "curvature",
+        DetectorArg::NormalAngle => "normal-angle",
+    };
+    let _ = writeln!(out, "detector   {detector}: {rule}");
+    let n = field.len().max(1);
+    let _ = writeln!(
+        out,
+        "features   {} of {} samples ({:.2} %)",
+        features.flagged,
+        field.len(),
+        100.0 * features.flagged as f64 / n as f64
+    );
+    let counts = detection.types.counts();
+    let types: Vec<String> = SurfaceType::NAMES
+        .iter()
+        .zip(counts)
+        .filter(|(_, c)| *c > 0)
+        .map(|((_, name), c)| format!("{name} {c}"))
+        .collect();
+    let _ = writeln!(out, "types      {}", types.join(", "));
+    let regions = &detection.regions;
+    let _ = writeln!(out, "regions    {}", regions.regions.len());
+    const SHOWN: usize = 20;
+    for r in regions.regions.iter().take(SHOWN) {
+        let spacing = r.suggested_spacing.map_or("none".to_string(), |s| {
+            format!("{} (+{} levels)", coordinate(s), r.level)
+        });
+        let _ = writeln!(
+            out,
+            "  #{:<4} {:>8} flagged  [{}, {}, {}]–[{}, {}, {}]  max|H| {}  max|K| {}  spacing {spacing}",
+            r.id,
+            r.flagged,
+            coordinate(r.lower[0]),
+            coordinate(r.lower[1]),
+            coordinate(r.lower[2]),
+            coordinate(r.upper[0]),
+            coordinate(r.upper[1]),
+            coordinate(r.upper[2]),
+            number(r.max_abs_mean),
+            number(r.max_abs_gaussian),
+        );
+    }
+    if regions.regions.len() > SHOWN {
+        let _ = writeln!(
+            out,
+            "  … {} more in {}",
+            regions.regions.len() - SHOWN,
+            args.regions.display()
+        );
+    }
+    let _ = writeln!(
+        out,
+        "boxes      {} on the refined level (ratio {}, blocking factor {}, efficiency ≥ {})",
+        regions.boxes.len(),
+        args.ratio,
+        args.blocking_factor,
+        args.box_efficiency
+    );
+    if !regions.tiles.is_empty() {
+        let _ = writeln!(out, "tiles      {} of 8³ to refine", regions.tiles.len());
+    }
+    let _ = writeln!(out, "regions to {}", args.regions.display());
+    if let Some(boxes) = &args.boxes {
+        let _ = writeln!(out, "boxes to   {}", boxes.display());
+    }
+    out
+}
