@@ -42,6 +42,9 @@ pub struct GridSamples {
     pub indices: Vec<[i64; 3]>,
 }
 
+/// At most this many triangles or points enter [`SampleAdjacency::spacing`]'s median.
+pub const SPACING_SAMPLES: usize = 1 << 16;
+
 /// How the samples of a field connect, in the form the estimator had.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub enum SampleAdjacency {
@@ -84,8 +87,19 @@ impl SampleAdjacency {
                     grid_edges(indices, selected),
                 ));
             }
-            SampleAdjacency::Triangles(triangles) => triangle_edges(triangles),
-            SampleAdjacency::Neighbours(lists) => list_edges(lists),
+            SampleAdjacency::Triangles(triangles) => match selected {
+                // only the triangles with two selected corners hold a selected edge
+                Some(_) => {
+                    let touched: Vec<[u32; 3]> = triangles
+                        .par_iter()
+                        .filter(|t| t.iter().filter(|&&v| keep(v)).count() >= 2)
+                        .copied()
+                        .collect();
+                    triangle_edges(&touched)
+                }
+                None => triangle_edges(triangles),
+            },
+            SampleAdjacency::Neighbours(lists) => list_edges(lists, selected),
         };
         if selected.is_some() {
             edges.retain(|&(a, b)| keep(a) && keep(b));
@@ -98,19 +112,25 @@ impl SampleAdjacency {
     /// length of a mesh, the median distance from a point to its nearest neighbour in a cloud.
     /// `None` when the adjacency is unknown or gives no positive distance. `positions` are the
     /// field's sample positions (for meshes and clouds the vertices and points themselves).
+    ///
+    /// Large meshes and clouds take the median over an evenly strided subset of at most
+    /// [`SPACING_SAMPLES`] triangles or points: a typical length needs no more, and the
+    /// resolution rules call this once per detection on fields of millions of samples.
     pub fn spacing(&self, positions: &[Vec3]) -> Option<f64> {
         let point = |i: u32| positions.get(i as usize);
+        let stride = |n: usize| n.div_ceil(SPACING_SAMPLES).max(1);
         let mut lengths: Vec<f64> = match self {
             SampleAdjacency::None => return None,
             SampleAdjacency::Grid(grid) => return Some(grid.frame.spacing),
             SampleAdjacency::Triangles(triangles) => triangles
                 .par_iter()
+                .step_by(stride(triangles.len()))
                 .flat_map_iter(|&[a, b, c]| [(a, b), (b, c), (c, a)])
-                .filter(|(a, b)| a < b)
                 .filter_map(|(a, b)| Some((point(a)? - point(b)?).norm()))
                 .collect(),
             SampleAdjacency::Neighbours(lists) => (0..lists.len())
                 .into_par_iter()
+                .step_by(stride(lists.len()))
                 .filter_map(|i| {
                     let list = lists.of(i);
                     let nearest = list.iter().find(|&&j| j as usize != i)?;
@@ -201,9 +221,12 @@ fn triangle_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
         .collect()
 }
 
-fn list_edges(lists: &Neighbours) -> Vec<(u32, u32)> {
+/// The listed pairs, from the selected samples only when `selected` is given (the graph adds the
+/// other direction, so a pair between two selected samples is found from either).
+fn list_edges(lists: &Neighbours, selected: Option<&[bool]>) -> Vec<(u32, u32)> {
     (0..lists.len())
         .into_par_iter()
+        .filter(|&i| selected.is_none_or(|s| s.get(i).copied().unwrap_or(false)))
         .flat_map_iter(|i| lists.of(i).iter().map(move |&j| (i as u32, j)))
         .collect()
 }

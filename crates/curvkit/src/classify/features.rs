@@ -2,9 +2,8 @@
 //! surface bends more than a threshold, with the threshold absolute, relative to the sample
 //! spacing, or derived from the field.
 
-use std::collections::HashMap;
-
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use super::{no_valid_samples, sample_spacing};
 use crate::adjacency::GridSamples;
@@ -214,9 +213,29 @@ pub fn extend_to_neighbours(field: &CurvatureField, flags: &[bool], spacing: f64
         SampleAdjacency::None => {}
         SampleAdjacency::Grid(grid) => {
             let near = GridMarks::around_flagged(grid, field.dimension, flags);
-            out.par_iter_mut().enumerate().for_each(|(i, f)| {
-                *f = *f || (valid(i) && near.contains(grid.indices[i]));
-            });
+            const CHUNK: usize = 4096;
+            out.par_chunks_mut(CHUNK)
+                .zip(grid.indices.par_chunks(CHUNK))
+                .enumerate()
+                .for_each(|(c, (flags, indices))| {
+                    // samples come tile by tile: one map lookup per run of the same tile
+                    let mut last: Option<([i64; 3], Option<&[u64; 8]>)> = None;
+                    for (k, (f, &index)) in flags.iter_mut().zip(indices).enumerate() {
+                        if *f || !valid(c * CHUNK + k) {
+                            continue;
+                        }
+                        let (tile, word, bit) = GridMarks::split(index);
+                        let bits = match last {
+                            Some((t, bits)) if t == tile => bits,
+                            _ => {
+                                let bits = near.tiles.get(&tile);
+                                last = Some((tile, bits));
+                                bits
+                            }
+                        };
+                        *f = bits.is_some_and(|b| b[word] & bit != 0);
+                    }
+                });
         }
         SampleAdjacency::Triangles(triangles) => {
             let touched: Vec<u32> = triangles
@@ -267,9 +286,9 @@ pub fn extend_to_neighbours(field: &CurvatureField, flags: &[bool], spacing: f64
 /// The grid indices within one step (in every axis) of a flagged sample, as bits of 8³ tiles
 /// (8² in 2D) in a map from tile to its bits: the flagged samples are a few percent of a field
 /// and lie in runs of the same tile, so this costs in proportion to them, and the test of every
-/// sample one bit lookup in the tile it shares with its predecessors.
+/// sample one bit test in the tile it shares with its predecessors.
 struct GridMarks {
-    tiles: HashMap<[i64; 3], [u64; 8]>,
+    tiles: FxHashMap<[i64; 3], [u64; 8]>,
 }
 
 impl GridMarks {
@@ -283,7 +302,7 @@ impl GridMarks {
 
     fn around_flagged(grid: &GridSamples, dimension: u8, flags: &[bool]) -> GridMarks {
         let z_reach = if dimension == 2 { 0 } else { 1 };
-        let mut tiles: HashMap<[i64; 3], [u64; 8]> = HashMap::new();
+        let mut tiles: FxHashMap<[i64; 3], [u64; 8]> = FxHashMap::default();
         for (&[x, y, z], _) in grid.indices.iter().zip(flags).filter(|(_, f)| **f) {
             for dz in -z_reach..=z_reach {
                 for dy in -1..=1 {
@@ -300,13 +319,6 @@ impl GridMarks {
             }
         }
         GridMarks { tiles }
-    }
-
-    fn contains(&self, index: [i64; 3]) -> bool {
-        let (tile, word, bit) = Self::split(index);
-        self.tiles
-            .get(&tile)
-            .is_some_and(|bits| bits[word] & bit != 0)
     }
 }
 

@@ -155,26 +155,36 @@ pub fn surface_types(field: &CurvatureField, params: &SurfaceTypeParams) -> Resu
         return Err(no_valid_samples(field));
     }
     let curve = field.dimension == 2;
-    let per_sample: Vec<(SurfaceType, f64, f64)> = (0..field.len())
-        .into_par_iter()
-        .map(|i| {
+    let n = field.len();
+    let mut out = SurfaceTypes {
+        types: vec![SurfaceType::Invalid; n],
+        shape_index: vec![0.0; n],
+        curvedness: vec![0.0; n],
+        tolerance,
+    };
+    let sign = |x: f64| {
+        if x.abs() <= tolerance {
+            0
+        } else if x > 0.0 {
+            1
+        } else {
+            -1
+        }
+    };
+    out.types
+        .par_iter_mut()
+        .zip(out.shape_index.par_iter_mut())
+        .zip(out.curvedness.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((kind, shape_index), curvedness))| {
             let q: Quality = field.quality[i];
             if !q.is_valid() {
-                return (SurfaceType::Invalid, 0.0, 0.0);
+                return;
             }
             let (k1, k2) = if curve {
                 (field.mean[i], 0.0)
             } else {
                 (field.principal_first[i], field.principal_second[i])
-            };
-            let sign = |x: f64| {
-                if x.abs() <= tolerance {
-                    0
-                } else if x > 0.0 {
-                    1
-                } else {
-                    -1
-                }
             };
             let h = sign(if curve { k1 } else { field.mean[i] });
             let k = if k1.abs() <= tolerance || k2.abs() <= tolerance {
@@ -182,27 +192,11 @@ pub fn surface_types(field: &CurvatureField, params: &SurfaceTypeParams) -> Resu
             } else {
                 sign(k1) * sign(k2)
             };
-            let kind = SurfaceType::from_signs(h, k);
-            let shape_index = if kind == SurfaceType::Flat {
-                0.0
-            } else {
-                std::f64::consts::FRAC_2_PI * (k1 + k2).atan2(k1 - k2)
-            };
-            let curvedness = (0.5 * (k1 * k1 + k2 * k2)).sqrt();
-            (kind, shape_index, curvedness)
-        })
-        .collect();
-    let mut out = SurfaceTypes {
-        tolerance,
-        ..Default::default()
-    };
-    out.types.reserve(per_sample.len());
-    out.shape_index.reserve(per_sample.len());
-    out.curvedness.reserve(per_sample.len());
-    for (t, s, c) in per_sample {
-        out.types.push(t);
-        out.shape_index.push(s);
-        out.curvedness.push(c);
-    }
+            *kind = SurfaceType::from_signs(h, k);
+            if *kind != SurfaceType::Flat {
+                *shape_index = std::f64::consts::FRAC_2_PI * (k1 + k2).atan2(k1 - k2);
+            }
+            *curvedness = (0.5 * (k1 * k1 + k2 * k2)).sqrt();
+        });
     Ok(out)
 }

@@ -1,9 +1,9 @@
 //! Connected components of the flagged samples, small ones dropped, grown by the margin.
 
-use std::collections::{HashSet, VecDeque};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::VecDeque;
 
 use rayon::prelude::*;
+use rustc_hash::FxHashSet;
 
 use super::{Geometry, RegionId, RegionParams};
 use crate::{CurvatureField, Error, Result, SampleGraph};
@@ -118,32 +118,7 @@ fn label_components(
     (sizes, first)
 }
 
-/// A multiplicative hash for small integer keys (std's SipHash is several times slower and the
-/// keys here are not attacker-chosen in a way that matters: the worst case is a slow lookup).
-#[derive(Default)]
-struct IntHasher(u64);
-
-impl Hasher for IntHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
-    }
-
-    fn write_i64(&mut self, v: i64) {
-        self.write_u64(v as u64);
-    }
-}
-
-type Buckets = HashSet<(i64, i64, i64), BuildHasherDefault<IntHasher>>;
+type Buckets = FxHashSet<(i64, i64, i64)>;
 
 /// The margin: every valid sample within `margin` of a seed (a flagged sample of a kept
 /// component), reached through the adjacency among the candidates, joins; the members' components
