@@ -61,7 +61,7 @@ pub struct Detection {
 /// Flags features, classifies every sample and builds the refinement regions of `field`.
 ///
 /// Errors: those of the detector, of [`surface_types`] and of
-/// [`find_regions`](crate::regions::find_regions) — invalid parameters, an empty field, one
+/// [`find_regions`] — invalid parameters, an empty field, one
 /// whose samples are all invalid, or one without the adjacency the chosen rule needs.
 pub fn detect(field: &CurvatureField, params: &DetectParams) -> Result<Detection> {
     let features = match &params.detector {

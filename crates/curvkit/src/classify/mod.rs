@@ -1,5 +1,5 @@
 //! What the curvature says about the surface: surface types, feature flags and the normal-angle
-//! baseline, read from a [`CurvatureField`](crate::CurvatureField) alone, so one pipeline serves
+//! baseline, read from a [`CurvatureField`] alone, so one pipeline serves
 //! level sets, meshes and point clouds and the estimators know nothing of it.
 //!
 //! - [`surface_types`]: the eight HK classes of Besl and Jain (1986), Koenderink's shape index
