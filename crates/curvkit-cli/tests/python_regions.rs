@@ -18,32 +18,8 @@ use curvkit::regions::{BoxParams, RegionParams, find_regions};
 use curvkit::shapes::{self, Circle, Sphere};
 use curvkit::{CurvatureField, NoProgress, Vec2, Vec3};
 
-fn python() -> String {
-    std::env::var("CURVKIT_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// True when jsonschema and Python VTK import; otherwise skips (locally) or fails (under CI).
-fn python_packages_available() -> bool {
-    let probe = Command::new(python())
-        .args(["-c", "import jsonschema, vtkmodules.vtkIOXML, numpy"])
-        .output();
-    let reason = match probe {
-        Ok(out) if out.status.success() => return true,
-        Ok(out) => {
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            stderr.trim().lines().last().unwrap_or_default().to_string()
-        }
-        Err(e) => format!("cannot run {}: {e}", python()),
-    };
-    if std::env::var_os("CI").is_some() {
-        panic!(
-            "CI is set but jsonschema or Python VTK is unavailable ({reason}); .ci/run installs them"
-        );
-    }
-    eprintln!("skipping the Python regions check: {reason} (pip install jsonschema vtk numpy)");
-    false
-}
-
+mod common;
+use common::{python, python_modules_available};
 fn write(
     dir: &Path,
     name: &str,
@@ -64,7 +40,10 @@ fn write(
 
 #[test]
 fn jsonschema_and_python_vtk_read_the_region_files() {
-    if !python_packages_available() {
+    if !python_modules_available(
+        "jsonschema, vtkmodules.vtkIOXML, numpy",
+        "jsonschema vtk numpy",
+    ) {
         return;
     }
     let dir = std::env::temp_dir().join(format!("curvkit-python-regions-{}", std::process::id()));

@@ -12,30 +12,8 @@ use std::process::Command;
 
 use curvkit::io::vtk::{self, names};
 
-fn python() -> String {
-    std::env::var("CURVKIT_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// True when Python VTK is importable; otherwise skips (locally) or fails (under CI).
-fn python_vtk_available() -> bool {
-    let probe = Command::new(python())
-        .args(["-c", "import vtkmodules.vtkIOXML, numpy"])
-        .output();
-    let reason = match probe {
-        Ok(out) if out.status.success() => return true,
-        Ok(out) => {
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            stderr.trim().lines().last().unwrap_or_default().to_string()
-        }
-        Err(e) => format!("cannot run {}: {e}", python()),
-    };
-    if std::env::var_os("CI").is_some() {
-        panic!("CI is set but Python VTK is unavailable ({reason}); .ci/run installs it with pip");
-    }
-    eprintln!("skipping the Python VTK check: {reason} (pip install vtk to run it)");
-    false
-}
-
+mod common;
+use common::{python, python_modules_available};
 fn script(args: &[&str]) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/vtk_check.py");
     let out = Command::new(python())
@@ -76,7 +54,7 @@ fn temp_dir() -> PathBuf {
 
 #[test]
 fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
-    if !python_vtk_available() {
+    if !python_modules_available("vtkmodules.vtkIOXML, numpy", "vtk numpy") {
         return;
     }
     let dir = temp_dir();

@@ -21,6 +21,18 @@ fn trench(half_extent: f64) -> FeatureShape {
         .expect("valid trench")
 }
 
+/// Prints what the benchmark detects on `field`: samples, flagged fraction, regions and boxes.
+fn describe(name: &str, field: &CurvatureField, params: &DetectParams) {
+    let detection = detect(field, params).expect("detection");
+    eprintln!(
+        "{name}: {} samples, {:.2} % flagged, {} regions, {} boxes",
+        field.len(),
+        100.0 * detection.features.flagged as f64 / field.len() as f64,
+        detection.regions.regions.len(),
+        detection.regions.boxes.len()
+    );
+}
+
 fn level_set_trench(c: &mut Criterion) {
     // ±50 at Δx = 0.05: about 4·10⁶ surface points
     let shape = trench(50.0);
@@ -30,14 +42,7 @@ fn level_set_trench(c: &mut Criterion) {
     let mut field = CurvatureField::default();
     level_set::estimate_into(&grid, &Default::default(), &NoProgress, &mut field)
         .expect("curvature");
-    let detection = detect(&field, &params).expect("detection");
-    eprintln!(
-        "level-set trench: {} surface points, {:.2} % flagged, {} regions, {} boxes",
-        field.len(),
-        100.0 * detection.features.flagged as f64 / field.len() as f64,
-        detection.regions.regions.len(),
-        detection.regions.boxes.len()
-    );
+    describe("level-set trench", &field, &params);
     let mut group = c.benchmark_group("detect_level_set_trench_50_dx0.05");
     group.sample_size(10);
     group.throughput(Throughput::Elements(field.len() as u64));
@@ -65,14 +70,7 @@ fn level_set_trench(c: &mut Criterion) {
 fn curvature_and_detection(c: &mut Criterion, name: &str, estimate: impl Fn() -> CurvatureField) {
     let field = estimate();
     let params = DetectParams::default();
-    let detection = detect(&field, &params).expect("detection");
-    eprintln!(
-        "{name}: {} samples, {:.2} % flagged, {} regions, {} boxes",
-        field.len(),
-        100.0 * detection.features.flagged as f64 / field.len() as f64,
-        detection.regions.regions.len(),
-        detection.regions.boxes.len()
-    );
+    describe(name, &field, &params);
     let mut group = c.benchmark_group(name);
     group.sample_size(10);
     group.throughput(Throughput::Elements(field.len() as u64));

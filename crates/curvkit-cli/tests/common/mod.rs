@@ -49,3 +49,30 @@ pub fn example(name: &str) -> PathBuf {
         .join("../../examples/data")
         .join(name)
 }
+
+/// The Python interpreter of the independent checks: `CURVKIT_PYTHON`, default `python3`.
+pub fn python() -> String {
+    std::env::var("CURVKIT_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// True when `python()` can run `import {modules}`; otherwise the check is skipped with the
+/// reason printed, except under CI (`CI` set), where it panics: CI must not skip it silently.
+/// `install` names the pip packages in the messages.
+pub fn python_modules_available(modules: &str, install: &str) -> bool {
+    let probe = Command::new(python())
+        .args(["-c", &format!("import {modules}")])
+        .output();
+    let reason = match probe {
+        Ok(out) if out.status.success() => return true,
+        Ok(out) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            stderr.trim().lines().last().unwrap_or_default().to_string()
+        }
+        Err(e) => format!("cannot run {}: {e}", python()),
+    };
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but `import {modules}` fails ({reason}); .ci/run installs {install}");
+    }
+    eprintln!("skipping a Python check: {reason} (pip install {install})");
+    false
+}
