@@ -182,6 +182,10 @@ fn the_normal_angle_detector_and_the_threshold_options() {
         &["--angle", "20"],
         &["--no-gaussian-test"],
         &["--threshold", "1", "--cells", "4"],
+        &["--margin", "-1"],
+        &["--box-efficiency", "1.5"],
+        &["--blocking-factor", "3"],
+        &["--ratio", "1"],
     ] {
         let stderr = failed(&run(bad), 2);
         assert!(stderr.starts_with("curvkit: "), "{bad:?}: {stderr}");

@@ -301,7 +301,11 @@ pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
     let input = &args.curvature.input;
     progress.spinner("detecting");
     let start = Instant::now();
-    let detection = detect(&outcome.field, &params).for_file(input)?;
+    // a parameter the library refuses (a margin of −1, an efficiency of 2) is bad usage
+    let detection = detect(&outcome.field, &params).map_err(|e| match e {
+        curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
+        other => Failure::file(input, other),
+    })?;
     let detect_time = start.elapsed();
     progress.finish();
     let mut field = outcome.field;
