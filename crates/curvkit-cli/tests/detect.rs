@@ -186,6 +186,8 @@ fn the_normal_angle_detector_and_the_threshold_options() {
         &["--box-efficiency", "1.5"],
         &["--blocking-factor", "3"],
         &["--ratio", "1"],
+        &["--flat-tolerance", "0"],
+        &["--flat-cells", "-2"],
     ] {
         let stderr = failed(&run(bad), 2);
         assert!(stderr.starts_with("curvkit: "), "{bad:?}: {stderr}");

@@ -210,3 +210,45 @@ fn the_automatic_threshold_finds_the_edges_and_leaves_the_flats() {
         );
     }
 }
+
+#[test]
+fn the_trench_gets_boxes_along_its_edges_and_none_on_its_flats() {
+    use curvkit::detect::{DetectParams, detect};
+    let shape = rotated(FeatureShape::trench(1.2, 0.8, 2.0).unwrap(), 30.0);
+    for representation in ALL {
+        let field = field_of(&shape, representation);
+        let detection = detect(&field, &DetectParams::default()).unwrap();
+        let boxes = &detection.regions.boxes;
+        assert!(!boxes.is_empty(), "{representation:?}");
+        let inside = |p: Vec3, b: &curvkit::regions::RefinementBox| {
+            (0..3).all(|a| p[a] >= b.world_lower[a] && p[a] <= b.world_upper[a])
+        };
+        for i in (0..field.len()).filter(|&i| field.quality[i].is_valid()) {
+            let p = field.positions[i];
+            let d = shape.feature_distance(p);
+            let covered = boxes.iter().any(|b| inside(p, b));
+            if detection.features.flags[i] {
+                assert!(
+                    covered,
+                    "{representation:?}: flagged sample at {p} in no box"
+                );
+            }
+            // a box reaches at most one blocking block (8 refined = 4 base cells) and the
+            // flags' own 3 Δx beyond an edge
+            if d > 8.0 * H {
+                assert!(
+                    !covered,
+                    "{representation:?}: flat sample at {p} ({d} from an edge) boxed"
+                );
+            }
+        }
+        for b in boxes {
+            assert!(b.cluster_efficiency >= 0.7, "{representation:?}: {b:?}");
+            for a in 0..3 {
+                assert_eq!(b.lower[a].rem_euclid(8), 0, "{b:?}");
+                assert_eq!((b.upper[a] + 1).rem_euclid(8), 0, "{b:?}");
+                assert!(b.upper[a] - b.lower[a] < 64, "{b:?}");
+            }
+        }
+    }
+}

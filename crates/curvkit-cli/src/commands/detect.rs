@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use curvkit::classify::{FeatureParams, NormalAngleParams, SurfaceType, Threshold};
+use curvkit::classify::{
+    FeatureParams, NormalAngleParams, SurfaceType, SurfaceTypeParams, Threshold,
+};
 use curvkit::detect::{DetectParams, Detection, Detector, detect};
 use curvkit::regions::{BoxParams, RegionParams};
 use curvkit::{CurvatureField, Progress};
@@ -53,6 +55,19 @@ pub struct DetectArgs {
     /// [default: 3].
     #[arg(long = "box", value_name = "EDGE", help_heading = "Detection")]
     pub box_size: Option<usize>,
+    /// Surface types: |H| (and the smaller |κ| for K) at most this counts as zero, inverse world
+    /// units [default: 1/(10⁴·Δx), see --flat-cells].
+    #[arg(
+        long,
+        value_name = "EPS",
+        conflicts_with = "flat_cells",
+        help_heading = "Detection"
+    )]
+    pub flat_tolerance: Option<f64>,
+    /// Surface types: a radius of curvature longer than N sample spacings counts as straight
+    /// [default: 10000].
+    #[arg(long, value_name = "N", help_heading = "Detection")]
+    pub flat_cells: Option<f64>,
     /// Regions: drop components with fewer flagged samples than this.
     #[arg(
         long,
@@ -208,9 +223,14 @@ impl DetectArgs {
                 })
             }
         };
+        let surface_types = match (self.flat_tolerance, self.flat_cells) {
+            (Some(e), _) => SurfaceTypeParams::Absolute(e),
+            (None, Some(n)) => SurfaceTypeParams::Cells(n),
+            (None, None) => SurfaceTypeParams::default(),
+        };
         Ok(DetectParams {
             detector,
-            surface_types: Default::default(),
+            surface_types,
             regions: RegionParams {
                 min_region: self.min_region,
                 margin: self.margin,
