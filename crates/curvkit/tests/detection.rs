@@ -252,3 +252,32 @@ fn the_trench_gets_boxes_along_its_edges_and_none_on_its_flats() {
         }
     }
 }
+
+#[test]
+fn detection_does_not_depend_on_the_thread_count() {
+    use curvkit::detect::{DetectParams, detect};
+    use curvkit::regions::RegionParams;
+    let shape = oblique(FeatureShape::trench(1.2, 0.8, 2.0).unwrap());
+    let params = DetectParams {
+        regions: RegionParams {
+            margin: 0.15,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    for representation in ALL {
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let field = field_of(&shape, representation);
+                    detect(&field, &params).unwrap()
+                })
+        };
+        let (one, three) = (run(1), run(3));
+        assert_eq!(one, three, "{representation:?}");
+        assert!(!one.regions.boxes.is_empty());
+    }
+}
