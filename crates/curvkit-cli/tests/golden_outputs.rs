@@ -31,6 +31,7 @@ fn runs(dir: &Path) -> Vec<(&'static str, Vec<String>)> {
     let torus = s(&example("torus.vti")).to_owned();
     let bunny_mesh = s(&example("bunny.ply")).to_owned();
     let bunny_points = s(&example("bunny.xyz")).to_owned();
+    let trench = s(&example("trench.vti")).to_owned();
     let sphere = s(&dir.join("sphere.vti")).to_owned();
     let circle = s(&dir.join("circle.vti")).to_owned();
     let args = |list: &[&str]| list.iter().map(|a| a.to_string()).collect::<Vec<_>>();
@@ -104,8 +105,39 @@ fn runs(dir: &Path) -> Vec<(&'static str, Vec<String>)> {
         ),
         ("bunny-normals.xyz", args(&["normals", &bunny_points])),
         ("bunny-normals.vtp", args(&["normals", &bunny_points])),
+        (
+            "trench-detect.vtp",
+            args(&[
+                "detect",
+                &trench,
+                "--regions",
+                s(&dir.join(DETECT_SIDE_FILES[0])),
+                "--boxes",
+                s(&dir.join(DETECT_SIDE_FILES[1])),
+            ]),
+        ),
+        (
+            "bunny-detect.ply",
+            args(&[
+                "detect",
+                &bunny_mesh,
+                "--detector",
+                "normal-angle",
+                "--margin",
+                "0.01",
+                "--regions",
+                s(&dir.join(DETECT_SIDE_FILES[2])),
+            ]),
+        ),
     ]
 }
+
+/// The files `curvkit detect` writes beside its `-o` in [`runs`], digested too.
+const DETECT_SIDE_FILES: [&str; 3] = [
+    "trench-regions.json",
+    "trench-boxes.vtu",
+    "bunny-regions.json",
+];
 
 fn recorded_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden_outputs.txt")
@@ -122,6 +154,9 @@ fn every_output_file_reproduces_its_recorded_bytes() {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         ok(&curvkit(&args));
         cases.insert(name, digest(&path));
+    }
+    for name in DETECT_SIDE_FILES {
+        cases.insert(name, digest(&dir.join(name)));
     }
     let path = recorded_path();
     if std::env::var_os("CURVKIT_RECORD_GOLDEN").is_some() {
