@@ -11,7 +11,7 @@ use curvkit::classify::{
     FeatureParams, NormalAngleParams, SurfaceType, SurfaceTypeParams, Threshold,
 };
 use curvkit::detect::{DetectParams, Detection, Detector, detect};
-use curvkit::regions::{BoxParams, RegionParams};
+use curvkit::regions::{BoxParams, DEFAULT_CELLS, RegionParams};
 use curvkit::{CurvatureField, Progress};
 
 use super::curvature::{self, CurvatureArgs};
@@ -41,7 +41,8 @@ pub struct DetectArgs {
     pub threshold: Option<ThresholdArg>,
     /// Curvature detector: flag where the smallest radius of curvature spans fewer than N sample
     /// spacings, max(|κ1|, |κ2|) > 1/(N·Δx) (the default rule, N = 4). Δx is the grid spacing,
-    /// the median mesh edge or the median nearest-neighbour distance.
+    /// the median mesh edge or the median nearest-neighbour distance. The regions' suggested
+    /// spacing 1/(N·max|κ|) uses the same N.
     #[arg(long, value_name = "N", help_heading = "Detection")]
     pub cells: Option<f64>,
     /// Curvature detector with --threshold: test |H| > T only, without |K| > T².
@@ -234,6 +235,8 @@ impl DetectArgs {
             regions: RegionParams {
                 min_region: self.min_region,
                 margin: self.margin,
+                // the suggested spacing follows the same resolution rule as the flags
+                cells: self.cells.unwrap_or(DEFAULT_CELLS),
                 base_spacing: self.base_spacing,
                 boxes: BoxParams {
                     efficiency: self.box_efficiency,
@@ -241,7 +244,6 @@ impl DetectArgs {
                     blocking_factor: self.blocking_factor,
                     ratio: self.ratio,
                 },
-                ..RegionParams::default()
             },
         })
     }
