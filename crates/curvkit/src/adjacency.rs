@@ -42,8 +42,21 @@ pub struct GridSamples {
     pub indices: Vec<[i64; 3]>,
 }
 
-/// At most this many triangles or points enter [`SampleAdjacency::spacing`]'s median.
-pub const SPACING_SAMPLES: usize = 1 << 16;
+/// How many runs of items [`SampleAdjacency::spacing`] takes its median over, at most.
+pub const SPACING_RUNS: usize = 256;
+/// How many consecutive triangles or points a run of [`SampleAdjacency::spacing`] holds.
+pub const SPACING_RUN: usize = 64;
+
+/// The item numbers of at most [`SPACING_RUNS`] evenly spaced runs of [`SPACING_RUN`]
+/// consecutive items out of `n` (all of them when `n` is small).
+fn sampled_runs(n: usize) -> impl Iterator<Item = usize> {
+    let (runs, step, run) = if n <= SPACING_RUNS * SPACING_RUN {
+        (1, 0, n)
+    } else {
+        (SPACING_RUNS, n / SPACING_RUNS, SPACING_RUN)
+    };
+    (0..runs).flat_map(move |r| r * step..r * step + run)
+}
 
 /// How the samples of a field connect, in the form the estimator had.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -113,24 +126,23 @@ impl SampleAdjacency {
     /// `None` when the adjacency is unknown or gives no positive distance. `positions` are the
     /// field's sample positions (for meshes and clouds the vertices and points themselves).
     ///
-    /// Large meshes and clouds take the median over an evenly strided subset of at most
-    /// [`SPACING_SAMPLES`] triangles or points: a typical length needs no more, and the
-    /// resolution rules call this once per detection on fields of millions of samples.
+    /// Large meshes and clouds take the median over [`SPACING_RUNS`] evenly spaced runs of
+    /// [`SPACING_RUN`] consecutive triangles or points: a typical length needs no more, and
+    /// consecutive items touch memory that lies together, where a plain stride misses the
+    /// cache on every item.
     pub fn spacing(&self, positions: &[Vec3]) -> Option<f64> {
         let point = |i: u32| positions.get(i as usize);
-        let stride = |n: usize| n.div_ceil(SPACING_SAMPLES).max(1);
         let mut lengths: Vec<f64> = match self {
             SampleAdjacency::None => return None,
             SampleAdjacency::Grid(grid) => return Some(grid.frame.spacing),
-            SampleAdjacency::Triangles(triangles) => triangles
-                .par_iter()
-                .step_by(stride(triangles.len()))
-                .flat_map_iter(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+            SampleAdjacency::Triangles(triangles) => sampled_runs(triangles.len())
+                .flat_map(|t| {
+                    let [a, b, c] = triangles[t];
+                    [(a, b), (b, c), (c, a)]
+                })
                 .filter_map(|(a, b)| Some((point(a)? - point(b)?).norm()))
                 .collect(),
-            SampleAdjacency::Neighbours(lists) => (0..lists.len())
-                .into_par_iter()
-                .step_by(stride(lists.len()))
+            SampleAdjacency::Neighbours(lists) => sampled_runs(lists.len())
                 .filter_map(|i| {
                     let list = lists.of(i);
                     let nearest = list.iter().find(|&&j| j as usize != i)?;

@@ -4,7 +4,7 @@
 
 use crate::classify::{
     FeatureFlags, FeatureParams, NormalAngleParams, SurfaceType, SurfaceTypeParams, SurfaceTypes,
-    curvature_features, normal_angle_features, surface_types,
+    curvature_features, normal_angle_features, sample_spacing, surface_types,
 };
 use crate::field::LabelField;
 use crate::regions::{RegionParams, Regions, find_regions};
@@ -70,7 +70,19 @@ pub fn detect(field: &CurvatureField, params: &DetectParams) -> Result<Detection
         Detector::Curvature(p) => curvature_features(field, p)?,
         Detector::NormalAngle(p) => normal_angle_features(field, p)?,
     };
-    let types = surface_types(field, &params.surface_types)?;
+    // the sample spacing, found once: the flags may have found it already
+    let spacing = match (features.spacing, &params.surface_types) {
+        (Some(h), _) => Some(h),
+        (None, SurfaceTypeParams::Cells(_)) => Some(sample_spacing(field, None)?),
+        (None, SurfaceTypeParams::Absolute(_)) => None,
+    };
+    let type_params = match (params.surface_types, spacing) {
+        (SurfaceTypeParams::Cells(n), Some(h)) if n.is_finite() && n > 0.0 => {
+            SurfaceTypeParams::Absolute(1.0 / (n * h))
+        }
+        (other, _) => other,
+    };
+    let types = surface_types(field, &type_params)?;
     let regions = find_regions(field, &features.flags, &params.regions)?;
     Ok(Detection {
         features,

@@ -155,13 +155,6 @@ pub fn surface_types(field: &CurvatureField, params: &SurfaceTypeParams) -> Resu
         return Err(no_valid_samples(field));
     }
     let curve = field.dimension == 2;
-    let n = field.len();
-    let mut out = SurfaceTypes {
-        types: vec![SurfaceType::Invalid; n],
-        shape_index: vec![0.0; n],
-        curvedness: vec![0.0; n],
-        tolerance,
-    };
     let sign = |x: f64| {
         if x.abs() <= tolerance {
             0
@@ -171,15 +164,12 @@ pub fn surface_types(field: &CurvatureField, params: &SurfaceTypeParams) -> Resu
             -1
         }
     };
-    out.types
-        .par_iter_mut()
-        .zip(out.shape_index.par_iter_mut())
-        .zip(out.curvedness.par_iter_mut())
-        .enumerate()
-        .for_each(|(i, ((kind, shape_index), curvedness))| {
+    let (types, (shape_index, curvedness)) = (0..field.len())
+        .into_par_iter()
+        .map(|i| {
             let q: Quality = field.quality[i];
             if !q.is_valid() {
-                return;
+                return (SurfaceType::Invalid, (0.0, 0.0));
             }
             let (k1, k2) = if curve {
                 (field.mean[i], 0.0)
@@ -192,11 +182,20 @@ pub fn surface_types(field: &CurvatureField, params: &SurfaceTypeParams) -> Resu
             } else {
                 sign(k1) * sign(k2)
             };
-            *kind = SurfaceType::from_signs(h, k);
-            if *kind != SurfaceType::Flat {
-                *shape_index = std::f64::consts::FRAC_2_PI * (k1 + k2).atan2(k1 - k2);
-            }
-            *curvedness = (0.5 * (k1 * k1 + k2 * k2)).sqrt();
-        });
+            let kind = SurfaceType::from_signs(h, k);
+            let shape_index = if kind == SurfaceType::Flat {
+                0.0
+            } else {
+                std::f64::consts::FRAC_2_PI * (k1 + k2).atan2(k1 - k2)
+            };
+            (kind, (shape_index, (0.5 * (k1 * k1 + k2 * k2)).sqrt()))
+        })
+        .unzip();
+    let out = SurfaceTypes {
+        types,
+        shape_index,
+        curvedness,
+        tolerance,
+    };
     Ok(out)
 }
