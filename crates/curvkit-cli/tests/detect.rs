@@ -222,6 +222,13 @@ fn bad_outputs_and_inputs_leave_nothing_written() {
         1,
     );
     assert!(stderr.contains(".vtu"), "{stderr}");
+    let same = dir.join("same.vtp");
+    let stderr = failed(
+        &curvkit(&["detect", s(&input), "-o", s(&same), "--regions", s(&same)]),
+        2,
+    );
+    assert!(stderr.contains("two outputs"), "{stderr}");
+    assert!(!same.exists());
     assert!(!out.exists() && !dir.join("r.json").exists());
     // a mesh whose only triangle has no area: every sample invalid, nothing to detect
     let degenerate = dir.join("degenerate.obj");

@@ -318,6 +318,21 @@ pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
         }
         None => None,
     };
+    let targets: Vec<&Path> = [Some(&field_out), Some(&regions_out), boxes_out.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(|s| s.target.as_path())
+        .collect();
+    if let Some(twice) = targets
+        .iter()
+        .enumerate()
+        .find(|(i, t)| targets[..*i].contains(t))
+    {
+        return Err(Failure::usage(format!(
+            "{} is given for two outputs; -o, --regions and --boxes need three files",
+            twice.1.display()
+        )));
+    }
     let progress = BarProgress::new(!quiet);
     let outcome = curvature::estimate(&args.curvature, &progress)?;
     let input = &args.curvature.input;
