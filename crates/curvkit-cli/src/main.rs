@@ -63,8 +63,9 @@ A mesh sample is each vertex: by default the discrete operators (mixed Voronoi a
 Laplace-Beltrami H, angle-deficit K), or with --method tensor a curvature tensor with
 principal directions; the triangles are written too.
 
-A level-set sample is a grid point next to a sign change of φ (the nearer end of each crossed
-grid edge). Samples whose stencil leaves the grid are flagged incomplete-stencil, with zero
+A level-set sample is a grid point where φ = 0 or next to a sign change of φ (the nearer end of
+each crossed grid edge); --sampling viennals takes every point with |φ| ≤ Δx/2 instead, as
+ViennaLS does. Samples whose stencil leaves the grid are flagged incomplete-stencil, with zero
 values.
 
 Examples:
