@@ -16,6 +16,9 @@ use curvkit::shapes::FeatureShape;
 use curvkit::surface::point_cloud::PointCloud;
 use curvkit::{CurvatureField, NoProgress, Vec3};
 
+mod detection_score;
+use detection_score::{Score, score as score_with};
+
 /// The sample spacing every representation is built at.
 const H: f64 = 0.1;
 
@@ -49,36 +52,9 @@ fn field_of(shape: &FeatureShape, representation: Representation) -> CurvatureFi
     }
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Score {
-    precision: f64,
-    recall: f64,
-}
-
 /// Precision and recall of `flags` against the shape's exact feature set.
 fn score(shape: &FeatureShape, field: &CurvatureField, flags: &FeatureFlags) -> Score {
-    let (mut near, mut found, mut flagged, mut right) = (0usize, 0usize, 0usize, 0usize);
-    for i in (0..field.len()).filter(|&i| field.quality[i].is_valid()) {
-        let d = shape.feature_distance(field.positions[i]);
-        let f = flags.flags[i];
-        if d <= H {
-            near += 1;
-            found += usize::from(f);
-        }
-        if f {
-            flagged += 1;
-            right += usize::from(d <= 3.0 * H);
-        }
-    }
-    assert!(near > 0, "no sample near a feature");
-    Score {
-        precision: if flagged == 0 {
-            0.0
-        } else {
-            right as f64 / flagged as f64
-        },
-        recall: found as f64 / near as f64,
-    }
+    score_with(field, &flags.flags, H, |p| shape.feature_distance(p))
 }
 
 /// Rotated about z (walls stay vertical, edges leave the grid planes), and for the oblique case

@@ -20,6 +20,9 @@ use curvkit::shapes::FeatureShape;
 use curvkit::surface::level_set::DenseGrid3;
 use curvkit::{NoProgress, Vec3};
 
+mod detection_score;
+use detection_score::{Score, score};
+
 /// ViennaLS's default `DetectFeatures` threshold (world units).
 const THRESHOLD: f64 = 1.0;
 /// The sampling rule that reproduces ViennaLS's active points.
@@ -293,20 +296,13 @@ fn default_detection_finds_the_edges_of_a_viennals_trench() {
         let centre = Vec3::new(0.0, 0.0, -d / 2.0);
         let field = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
         let flags = curvature_features(&field, &FeatureParams::default()).unwrap();
-        let (mut near, mut found, mut flagged, mut right) = (0usize, 0usize, 0usize, 0usize);
-        for i in (0..field.len()).filter(|&i| field.quality[i].is_valid()) {
-            let distance = pit.feature_distance(field.positions[i] - centre);
-            if distance <= h {
-                near += 1;
-                found += usize::from(flags.flags[i]);
-            }
-            if flags.flags[i] {
-                flagged += 1;
-                right += usize::from(distance <= 3.0 * h);
-            }
-        }
-        let (precision, recall) = (right as f64 / flagged as f64, found as f64 / near as f64);
-        eprintln!("{name}: precision {precision:.3}, recall {recall:.3} ({flagged} flagged)");
+        let Score { precision, recall } = score(&field, &flags.flags, h, |p| {
+            pit.feature_distance(p - centre)
+        });
+        eprintln!(
+            "{name}: precision {precision:.3}, recall {recall:.3} ({} flagged)",
+            flags.flagged
+        );
         assert!(
             precision >= 0.9 && recall >= 0.9,
             "{name}: P {precision}, R {recall}"
