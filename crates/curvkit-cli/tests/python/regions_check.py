@@ -9,6 +9,8 @@ Prints one line per check; exits non-zero with a reason on the first failure.
 import json
 import sys
 
+import commands  # the scripts' shared command line, beside them
+
 import numpy as np
 from jsonschema import Draft202012Validator
 from vtkmodules.util.numpy_support import vtk_to_numpy
@@ -113,13 +115,4 @@ def check_vtu(path, json_path):
 COMMANDS = {"check-json": check_json, "check-vtu": check_vtu}
 
 if __name__ == "__main__":
-    command = []
-    for word in sys.argv[1:] + ["+"]:
-        if word != "+":
-            command.append(word)
-            continue
-        if command:
-            if command[0] not in COMMANDS:
-                sys.exit(f"unknown command {command[0]}")
-            COMMANDS[command[0]](*command[1:])
-        command = []
+    commands.run(COMMANDS)

@@ -11,6 +11,8 @@ Prints one line per check; exits non-zero with a reason on the first failure.
 """
 import sys
 
+import commands  # the scripts' shared command line, beside them
+
 import numpy as np
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -189,13 +191,4 @@ COMMANDS = {
 }
 
 if __name__ == "__main__":
-    command = []
-    for word in sys.argv[1:] + ["+"]:
-        if word != "+":
-            command.append(word)
-            continue
-        if command:
-            if command[0] not in COMMANDS:
-                sys.exit(f"unknown command {command[0]}")
-            COMMANDS[command[0]](*command[1:])
-        command = []
+    commands.run(COMMANDS)
