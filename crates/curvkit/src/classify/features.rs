@@ -156,14 +156,27 @@ pub fn curvature_features(field: &CurvatureField, params: &FeatureParams) -> Res
     match params.threshold {
         Threshold::Absolute(t) => {
             require_positive("threshold", t)?;
-            Ok(mean_or_gaussian(field, t, params.gaussian_test, None))
+            Ok(FeatureFlags::new(
+                above(field, t, params.gaussian_test),
+                FeatureRule::MeanOrGaussian {
+                    gaussian_test: params.gaussian_test,
+                },
+                t,
+                None,
+            ))
         }
         Threshold::Auto => {
             let h = sample_spacing(field, params.spacing)?;
             let t = auto_threshold(field, params.gaussian_test, h)?;
-            let mut flags = mean_or_gaussian(field, t, params.gaussian_test, Some(h));
-            flags.flags = extend_to_neighbours(field, &flags.flags, h);
-            Ok(FeatureFlags::new(flags.flags, flags.rule, t, Some(h)))
+            let flags = extend_to_neighbours(field, &above(field, t, params.gaussian_test), h);
+            Ok(FeatureFlags::new(
+                flags,
+                FeatureRule::MeanOrGaussian {
+                    gaussian_test: params.gaussian_test,
+                },
+                t,
+                Some(h),
+            ))
         }
         Threshold::Cells(n) => {
             require_positive("cells", n)?;
@@ -322,22 +335,12 @@ impl GridMarks {
     }
 }
 
-fn mean_or_gaussian(
-    field: &CurvatureField,
-    t: f64,
-    gaussian_test: bool,
-    spacing: Option<f64>,
-) -> FeatureFlags {
-    let flags = (0..field.len())
+/// Whether each sample is valid with a [`feature_strength`] above `t`.
+fn above(field: &CurvatureField, t: f64, gaussian_test: bool) -> Vec<bool> {
+    (0..field.len())
         .into_par_iter()
         .map(|i| field.quality[i].is_valid() && feature_strength(field, i, gaussian_test) > t)
-        .collect();
-    FeatureFlags::new(
-        flags,
-        FeatureRule::MeanOrGaussian { gaussian_test },
-        t,
-        spacing,
-    )
+        .collect()
 }
 
 fn require_positive(name: &'static str, value: f64) -> Result<()> {
