@@ -20,6 +20,14 @@
 //! vertex). Anything else — an edge used by three faces, two fans touching at a vertex ("bow
 //! tie"), two faces that disagree on orientation — marks the vertex non-manifold, and the
 //! estimators report it invalid rather than computing a value that means nothing.
+//!
+//! [`TriMesh::orient_consistently`] repairs meshes whose faces are not consistently wound (the
+//! flipped patches of scans and STL exports), reporting what it did in an
+//! [`OrientationReport`].
+
+mod orientation;
+
+pub use orientation::{NonOrientableComponent, OrientationReport};
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
