@@ -329,8 +329,8 @@ fn options_of_another_representation_are_refused() {
             "a point cloud",
         ),
         (
-            &["curvature", "a.ply", "-o", "b.vtp", "--degree", "3"],
-            "--degree",
+            &["curvature", "a.ply", "-o", "b.vtp", "-k", "30"],
+            "--neighbours",
             "a triangle mesh",
         ),
         (

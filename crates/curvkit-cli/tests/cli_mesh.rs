@@ -27,7 +27,7 @@ fn sphere_mesh_gives_h_one_over_r_with_faces_in_the_vtp() {
         ..PlyData::default()
     };
     write_ply(&input, &data, PlyFormat::BinaryLittleEndian).unwrap();
-    for method in ["operators", "tensor"] {
+    for method in ["auto", "operators", "fit", "tensor"] {
         let out = dir.join(format!("{method}.vtp"));
         let stdout = ok(&curvkit(&[
             "curvature",
@@ -48,7 +48,10 @@ fn sphere_mesh_gives_h_one_over_r_with_faces_in_the_vtp() {
         for v in h {
             assert!((v - 1.0 / r).abs() < 2e-2 / r, "{method}: H = {v}");
         }
-        assert_eq!(poly.array(names::DIRECTION_1).is_some(), method == "tensor");
+        assert_eq!(
+            poly.array(names::DIRECTION_1).is_some(),
+            method == "tensor" || method == "fit"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -130,5 +133,72 @@ fn wrong_method_is_usage_and_bad_mesh_is_one_line() {
         stderr.contains("cut.ply") && stderr.contains("truncated"),
         "{stderr}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn flipped_faces_are_reoriented_unless_kept_and_fit_options_are_checked() {
+    let dir = temp_dir("orientation");
+    let r = 2.0;
+    let m = icosphere(Vec3::zeros(), r, 8).unwrap();
+    // Every third face reversed.
+    let faces: Vec<[u32; 3]> = m
+        .triangles()
+        .iter()
+        .enumerate()
+        .map(|(f, t)| if f % 3 == 0 { [t[0], t[2], t[1]] } else { *t })
+        .collect();
+    let flipped = faces.len().div_ceil(3);
+    let input = dir.join("flipped.ply");
+    let data = PlyData {
+        positions: m.positions().to_vec(),
+        faces,
+        ..PlyData::default()
+    };
+    write_ply(&input, &data, PlyFormat::BinaryLittleEndian).unwrap();
+    let out = dir.join("out.vtp");
+    let stdout = ok(&curvkit(&["curvature", s(&input), "-o", s(&out)]));
+    assert!(
+        stdout.contains(&format!("{flipped} faces reoriented")),
+        "{stdout}"
+    );
+    let poly = vtk::read_poly_data(&out).unwrap();
+    assert!(
+        poly.array(names::MEAN)
+            .unwrap()
+            .values
+            .iter()
+            .all(|&h| h > 0.0)
+    );
+    let stdout = ok(&curvkit(&[
+        "curvature",
+        s(&input),
+        "-o",
+        s(&out),
+        "--keep-orientation",
+        "--method",
+        "fit",
+        "--degree",
+        "3",
+        "--rings",
+        "3",
+    ]));
+    assert!(!stdout.contains("reoriented"), "{stdout}");
+    for (args, needle) in [
+        (vec!["--method", "fit", "--min-angle", "1"], "--min-angle"),
+        (
+            vec!["--rings", "2", "--radius", "0.5"],
+            "--rings or --radius",
+        ),
+        (vec!["--method", "tensor", "--degree", "3"], "--degree"),
+        (vec!["--method", "tensor", "--rings", "6"], "--rings 1 to 4"),
+    ] {
+        let mut all = vec!["curvature", s(&input), "-o", s(&out)];
+        all.extend(args);
+        let output = curvkit(&all);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{all:?}: {stderr}");
+        assert!(stderr.contains(needle), "{all:?}: {stderr}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

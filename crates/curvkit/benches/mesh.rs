@@ -1,6 +1,8 @@
 //! Mesh curvature on a ~1M-vertex geodesic sphere (frequency 316: 998 562 vertices, 1 997 120
 //! faces): connectivity build, the discrete operators (H, K, κ1, κ2) with and without the
-//! connectivity build, the curvature tensor, and reading the mesh back from a binary PLY.
+//! connectivity build, the default (auto: all well shaped here, so the operators plus the
+//! shape test), the fit at every vertex, the curvature tensor, and reading the mesh back from a
+//! binary PLY; then auto on a mesh where a third of the vertices take the fit.
 //! Throughput is in vertices per second.
 
 use std::hint::black_box;
@@ -8,9 +10,9 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
-use curvkit::shapes::mesh::icosphere;
+use curvkit::shapes::mesh::{icosphere, jittered_sphere};
 use curvkit::surface::mesh::TriMesh;
-use curvkit::{NoProgress, Vec3};
+use curvkit::{NoProgress, Quality, Vec3};
 
 fn mesh_benches(c: &mut Criterion) {
     let mesh = icosphere(Vec3::zeros(), 1.0, 316).expect("sphere mesh");
@@ -24,7 +26,10 @@ fn mesh_benches(c: &mut Criterion) {
     g.bench_function("connectivity", |b| {
         b.iter(|| TriMesh::new(black_box(positions.clone()), black_box(triangles.clone())))
     });
-    let params = MeshParams::default();
+    let params = MeshParams {
+        method: MeshMethod::Operators,
+        ..MeshParams::default()
+    };
     g.bench_function("operators_H_K_k1_k2", |b| {
         b.iter(|| estimate(black_box(&mesh), &params, &NoProgress))
     });
@@ -33,6 +38,17 @@ fn mesh_benches(c: &mut Criterion) {
             let m = TriMesh::new(positions.clone(), triangles.clone()).expect("mesh");
             estimate(&m, &params, &NoProgress)
         })
+    });
+    let auto = MeshParams::default();
+    g.bench_function("auto_default_all_well_shaped", |b| {
+        b.iter(|| estimate(black_box(&mesh), &auto, &NoProgress))
+    });
+    let fit = MeshParams {
+        method: MeshMethod::Fit,
+        ..MeshParams::default()
+    };
+    g.bench_function("fit_default_60_vertices", |b| {
+        b.iter(|| estimate(black_box(&mesh), &fit, &NoProgress))
     });
     let tensor = MeshParams {
         method: MeshMethod::Tensor,
@@ -53,7 +69,41 @@ fn mesh_benches(c: &mut Criterion) {
     write_ply(&path, &data, PlyFormat::BinaryLittleEndian).expect("write PLY");
     g.bench_function("read_binary_ply", |b| b.iter(|| read_ply(black_box(&path))));
     g.finish();
+
+    // A third of the vertices need the fit: a well-shaped sphere beside a sphere whose vertices
+    // were jittered along the surface into slivers (its own component, fitted throughout).
+    let mixed = two_spheres_one_irregular();
+    let fitted = estimate(&mixed, &auto, &NoProgress)
+        .expect("auto")
+        .quality
+        .iter()
+        .filter(|q| q.contains(Quality::FITTED))
+        .count();
+    eprintln!(
+        "mesh_1M_third_fitted: {fitted} of {} vertices fitted",
+        mixed.vertex_count()
+    );
+    let mut g = c.benchmark_group("mesh_1M_third_fitted");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(mixed.vertex_count() as u64));
+    g.bench_function("auto_default", |b| {
+        b.iter(|| estimate(black_box(&mixed), &auto, &NoProgress))
+    });
+    g.finish();
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An icosphere of 665,642 vertices and, beside it, one of 331,242 vertices moved along the
+/// surface by up to 0.45 of an edge (slivers around a good part of its vertices).
+fn two_spheres_one_irregular() -> TriMesh {
+    let good = icosphere(Vec3::zeros(), 1.0, 258).expect("sphere mesh");
+    let jittered = jittered_sphere(Vec3::new(3.0, 0.0, 0.0), 1.0, 182, 0.45, 1).expect("sphere");
+    let (mut positions, mut triangles) = good.into_parts();
+    let offset = positions.len() as u32;
+    let (p, t) = jittered.into_parts();
+    positions.extend(p);
+    triangles.extend(t.into_iter().map(|f| f.map(|v| v + offset)));
+    TriMesh::new(positions, triangles).expect("mesh")
 }
 
 criterion_group!(benches, mesh_benches);

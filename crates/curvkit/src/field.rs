@@ -52,6 +52,10 @@ bitflags::bitflags! {
         /// zero at extreme coordinate scales); the values were zeroed by the field writer
         /// ([`Rows::put`]).
         const NON_FINITE_RESULT = 1 << 12;
+        /// Mesh vertex whose value is the local fit's, not the discrete operators' (a boundary
+        /// vertex, a sliver 1-ring, an irregularly sampled part: see
+        /// `curvature::mesh::MeshMethod::Auto`). Informational.
+        const FITTED = 1 << 13;
     }
 }
 
@@ -69,7 +73,7 @@ impl Quality {
         .union(Quality::NON_FINITE_RESULT);
 
     /// Every bit with its name as files and summaries spell it, in bit order.
-    pub const NAMES: [(Quality, &'static str); 13] = [
+    pub const NAMES: [(Quality, &'static str); 14] = [
         (Self::BOUNDARY, "boundary"),
         (Self::DEGENERATE, "degenerate"),
         (Self::SMALL_GRADIENT, "small-gradient"),
@@ -83,6 +87,7 @@ impl Quality {
         (Self::NOT_CORRECTED_TO_SURFACE, "not-corrected-to-surface"),
         (Self::NON_FINITE_INPUT, "non-finite-input"),
         (Self::NON_FINITE_RESULT, "non-finite-result"),
+        (Self::FITTED, "fitted"),
     ];
 
     /// True when no bit is set.

@@ -281,27 +281,35 @@ fn mesh_cases(out: &mut BTreeMap<String, String>) {
         ("saddle", mesh::saddle_patch(0.5, 1.0, 30).unwrap()),
         ("bunny.ply", example_mesh("bunny.ply")),
     ];
-    let integrated = MeshParams {
-        integrated_measures: true,
+    let operators = MeshParams {
+        method: MeshMethod::Operators,
         ..MeshParams::default()
     };
-    let unclamped = MeshParams {
-        min_angle_degrees: 1e-4,
+    let integrated = MeshParams {
+        integrated_measures: true,
+        ..operators.clone()
+    };
+    let clamped = MeshParams {
+        min_angle_degrees: Some(1.0),
+        ..operators.clone()
+    };
+    let fit = MeshParams {
+        method: MeshMethod::Fit,
         ..MeshParams::default()
     };
     for (name, m) in &meshes {
-        out.insert(
-            format!("mesh/{name}/operators"),
-            digest(&mesh_curvature::estimate(m, &MeshParams::default(), &NoProgress).unwrap()),
-        );
-        out.insert(
-            format!("mesh/{name}/operators-integrated"),
-            digest(&mesh_curvature::estimate(m, &integrated, &NoProgress).unwrap()),
-        );
-        out.insert(
-            format!("mesh/{name}/operators-unclamped"),
-            digest(&mesh_curvature::estimate(m, &unclamped, &NoProgress).unwrap()),
-        );
+        for (variant, params) in [
+            ("auto", &MeshParams::default()),
+            ("operators", &operators),
+            ("operators-integrated", &integrated),
+            ("operators-clamped", &clamped),
+            ("fit", &fit),
+        ] {
+            out.insert(
+                format!("mesh/{name}/{variant}"),
+                digest(&mesh_curvature::estimate(m, params, &NoProgress).unwrap()),
+            );
+        }
         for rings in [1, 2] {
             let params = MeshParams {
                 method: MeshMethod::Tensor,

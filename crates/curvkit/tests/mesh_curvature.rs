@@ -18,6 +18,7 @@ use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
 fn ops(mesh: &TriMesh) -> CurvatureField {
     let params = MeshParams {
+        method: MeshMethod::Operators,
         integrated_measures: true,
         ..MeshParams::default()
     };
@@ -384,25 +385,29 @@ fn sliver_and_zero_area_faces_are_flagged_without_nan() {
     assert_eq!(m.report().degenerate_faces, 1);
     let f = ops(&m);
     no_nan(&f);
-    // The sliver (0, 4, 5) has its tiny angle at vertex 0: that cotangent weights edge (4, 5),
-    // so vertices 4 and 5 get the clamp, vertex 0 does not.
-    for v in [4, 5] {
+    // The sliver (0, 4, 5) has its tiny angle at vertex 0. Unclamped, the operator at vertex 0
+    // is computed with the true cotangents and flagged for its sliver 1-ring.
+    assert!(f.quality[0].contains(Quality::ILL_CONDITIONED));
+    assert!(f.quality[0].is_valid() && f.mean[0] > 0.0);
+    // The fan is open: its rim vertices take the fit.
+    for v in 1..6 {
         assert!(
-            f.quality[v].contains(Quality::ILL_CONDITIONED),
-            "{v}: {:?}",
-            f.quality[v]
-        );
-        assert!(f.quality[v].is_valid());
-        assert!(
-            f.mean[v].abs() < 1e4,
-            "clamped operator stays bounded: {}",
-            f.mean[v]
+            f.quality[v].contains(Quality::BOUNDARY | Quality::FITTED),
+            "{v}"
         );
     }
-    assert!(!f.quality[0].contains(Quality::ILL_CONDITIONED));
-    assert!(f.quality[0].is_valid() && f.mean[0] > 0.0);
+    // With the clamp, the cotangent of the sliver's angle at 0 weights edge (4, 5), which only
+    // vertices 4 and 5 use: vertex 0 is not clamped.
+    let clamped = MeshParams {
+        method: MeshMethod::Operators,
+        min_angle_degrees: Some(1.0),
+        ..MeshParams::default()
+    };
+    let c = estimate(&m, &clamped, &NoProgress).unwrap();
+    assert_eq!(c.mean[0], f.mean[0]);
+    // Three collinear points: nothing to fit, no value, no NaN.
     for v in 6..9 {
-        assert!(f.quality[v].contains(Quality::DEGENERATE));
+        assert!(!f.quality[v].is_valid(), "{:?}", f.quality[v]);
         assert_eq!((f.mean[v], f.gaussian[v]), (0.0, 0.0));
     }
     let g = tensor(&m, 1);
@@ -470,7 +475,7 @@ fn adjacency_graph_is_the_mesh_edge_set() {
 fn parameters_are_checked() {
     let m = icosphere(Vec3::zeros(), 1.0, 2).unwrap();
     let bad = MeshParams {
-        min_angle_degrees: 0.0,
+        min_angle_degrees: Some(0.0),
         ..MeshParams::default()
     };
     assert!(estimate(&m, &bad, &NoProgress).is_err());

@@ -26,7 +26,8 @@ POINT_ARRAYS = {"MeanCurvature": 1, "GaussianCurvature": 1, "PrincipalCurvature1
 QUALITY_BITS = ["boundary", "degenerate", "small-gradient", "incomplete-stencil",
                 "beyond-resolution", "clamped-discriminant", "non-manifold",
                 "too-few-neighbours", "ambiguous-normal", "ill-conditioned",
-                "not-corrected-to-surface", "non-finite-input", "non-finite-result"]
+                "not-corrected-to-surface", "non-finite-input", "non-finite-result",
+                "fitted"]
 INVALID = 2 | 4 | 8 | 64 | 128 | 2048 | 4096
 
 

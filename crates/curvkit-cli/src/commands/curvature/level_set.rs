@@ -116,10 +116,10 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
         Method::General => LevelSetMethod::General,
         Method::ShapeOperator => LevelSetMethod::ShapeOperator,
         Method::VariationOfNormal => LevelSetMethod::VariationOfNormal,
-        Method::Operators | Method::Tensor => {
+        Method::Auto | Method::Operators | Method::Fit | Method::Tensor => {
             return Err(Failure::usage(
-                "--method operators and tensor are for triangle meshes; level sets take \
-                 general (default), shape-operator or variation-of-normal",
+                "--method auto, operators, fit and tensor are for triangle meshes; level sets \
+                 take general (default), shape-operator or variation-of-normal",
             ));
         }
     };

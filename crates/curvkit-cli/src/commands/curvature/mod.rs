@@ -32,7 +32,7 @@ pub struct CurvatureArgs {
     /// Output file (its help lists the curvature formats of the library's table).
     #[arg(short, long, value_name = "FILE", help = formats::curvature_output_help())]
     pub output: PathBuf,
-    /// Curvature estimator [default: general for level sets, operators for meshes].
+    /// Curvature estimator [default: general for level sets, auto for meshes].
     #[arg(long, value_enum, value_name = "METHOD")]
     pub method: Option<Method>,
     #[command(flatten)]
@@ -61,9 +61,17 @@ pub enum Method {
     /// Level sets: Variation of Normal (eqs. 3.24–3.27), H from the change of the normal between
     /// half-points.
     VariationOfNormal,
+    /// Meshes: the operators where the vertex's 1-ring is well shaped, the local fit where it
+    /// is not (slivers, boundaries, marching-cubes meshes); fitted vertices carry the `fitted`
+    /// Quality bit. The default for meshes.
+    Auto,
     /// Meshes: discrete operators (Meyer et al. 2003) — mixed Voronoi area, cotangent
     /// Laplace–Beltrami H signed by the vertex normal, angle-deficit K; no directions. Fast.
+    /// Boundary vertices take the fit.
     Operators,
+    /// Meshes: least-squares jet (as for point clouds) over each vertex's rings (--rings,
+    /// --radius, --degree) in the frame of its normal; κ1, κ2 with principal directions.
+    Fit,
     /// Meshes: curvature tensor (Rusinkiewicz 2004) averaged over --rings; κ1, κ2 with principal
     /// directions (PrincipalDirection1, PrincipalDirection2).
     Tensor,
@@ -143,10 +151,11 @@ fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Fail
         InputKind::PointCloud => ("point-cloud", "a point cloud"),
     };
     for (group, options) in groups.iter().filter(|(group, _)| *group != own) {
-        if let Some(option) = options
-            .get_arguments()
-            .find(|option| args.given.iter().any(|id| id == option.get_id().as_str()))
-        {
+        if let Some(option) = options.get_arguments().find(|option| {
+            let id = option.get_id().as_str();
+            let shared = own == "mesh" && mesh::FIT_OPTIONS.contains(&id);
+            !shared && args.given.iter().any(|given| given == id)
+        }) {
             return Err(Failure::usage(format!(
                 "--{} is a {group} option, but {} is {input}",
                 option.get_long().unwrap_or(option.get_id().as_str()),

@@ -46,11 +46,13 @@ pub struct PointCloudArgs {
     )]
     pub k: Option<usize>,
     /// Point clouds: use every point within this distance (world units) instead of the k
-    /// nearest.
+    /// nearest. Meshes (fitted vertices): fit over the vertices within this distance reached
+    /// along edges, instead of the default rings.
     #[arg(long, value_name = "R", help_heading = "Point-cloud options")]
     pub radius: Option<f64>,
     /// Point clouds: degree of the fitted jet, 2 to 4 (4 is most accurate on clean, dense
-    /// scans; 2 is most robust to noise).
+    /// scans; 2 is most robust to noise). Meshes (fitted vertices): the same, where the default
+    /// is to fit 2 and 4 and keep 4 only where it explains the residual of 2.
     #[arg(
         long,
         default_value_t = 2,

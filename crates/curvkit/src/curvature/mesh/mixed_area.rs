@@ -2,6 +2,7 @@
 //! operator and the corner's share of the mixed Voronoi area (Meyer et al. 2003, Algorithm 1;
 //! chapter §3.3).
 
+use super::well_shaped::SLIVER_COT;
 use crate::Vec3;
 
 /// What one face contributes to one of its corners.
@@ -18,6 +19,9 @@ pub(super) struct CornerTerms {
     pub(super) normal: Vec3,
     /// A cotangent was clamped.
     pub(super) clamped: bool,
+    /// One of the face's angles is below
+    /// [`WELL_SHAPED_MIN_ANGLE_DEGREES`](super::WELL_SHAPED_MIN_ANGLE_DEGREES).
+    pub(super) sliver: bool,
 }
 
 /// Corner `i` of the (non-degenerate) triangle `(x_i, x_j, x_k)`. Always inlined, so that the
@@ -37,6 +41,7 @@ pub(super) fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> Corn
     let cot_j = dot_j * inv;
     let cot_k = dot_k * inv;
     let clamped = cot_j.abs() > cot_limit || cot_k.abs() > cot_limit;
+    let sliver = cot_j.max(cot_k).max(dot_i * inv) > SLIVER_COT;
     let (cj, ck) = (
         cot_j.clamp(-cot_limit, cot_limit),
         cot_k.clamp(-cot_limit, cot_limit),
@@ -57,6 +62,7 @@ pub(super) fn corner_terms(xi: Vec3, xj: Vec3, xk: Vec3, cot_limit: f64) -> Corn
         angle_vector: (dot_i, twice_area),
         normal: n * inv,
         clamped,
+        sliver,
     }
 }
 

@@ -1,18 +1,26 @@
 //! Triangle-mesh curvature: discrete operators and curvature tensors.
 //!
-//! Two estimators behind one entry point, [`estimate`], chosen by [`MeshParams::method`], both
+//! Four estimators behind one entry point, [`estimate`], chosen by [`MeshParams::method`], all
 //! producing a [`CurvatureField`] with one sample per vertex:
 //!
-//! - [`MeshMethod::Operators`] (the default) — the discrete differential-geometry operators of
-//!   Meyer, Desbrun, Schröder and Barr (2003), as in section 3.3 of the source chapter: the mixed
-//!   Voronoi area (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature
-//!   and the angle deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
+//! - [`MeshMethod::Auto`] (the default) — the operators where the vertex's 1-ring is well shaped,
+//!   the fit where it is not: interior, no zero-area face, no angle below
+//!   [`WELL_SHAPED_MIN_ANGLE_DEGREES`] around the vertex, and in a part of the mesh where at most
+//!   [`IRREGULAR_COMPONENT_FRACTION`] of the vertices touch such a sliver (docs/mesh-robustness.md
+//!   says why and has the measurements). On a well-shaped mesh it gives the operators' values bit for bit.
+//! - [`MeshMethod::Operators`] — the discrete differential-geometry operators of Meyer, Desbrun,
+//!   Schröder and Barr (2003), as in section 3.3 of the source chapter: the mixed Voronoi area
+//!   (Algorithm 1), the cotangent Laplace–Beltrami operator for the mean curvature and the angle
+//!   deficit for the Gaussian curvature; κ1, κ2 from H and K. Fast, no directions.
+//! - [`MeshMethod::Fit`] — the point-cloud jet of Cazals and Pouget (2005) (chapter §3.2,
+//!   [`crate::curvature::point_cloud::jet`]) over the vertex's rings ([`FitNeighbourhood`]) in
+//!   the frame of its angle-weighted normal; κ1, κ2 **and principal directions**. Independent of
+//!   the triangles' shapes (only their connectivity chooses the neighbours), so slivers and
+//!   marching-cubes meshes do not hurt it; slower.
 //! - [`MeshMethod::Tensor`] — Rusinkiewicz (2004), "Estimating curvatures and their derivatives on
 //!   triangle meshes": a second fundamental form per face fitted to the change of the vertex
 //!   normals along its edges, rotated into each vertex's tangent frame and averaged over a k-ring
-//!   with mixed-area weights. Gives κ1, κ2 **and principal directions**. Chosen over a local
-//!   quadric fit because it needs no least-squares system per vertex (3 unknowns per face), works
-//!   on a 1-ring with any valence and at boundaries, and its scale is set by the ring count.
+//!   with mixed-area weights. Gives κ1, κ2 and principal directions.
 //!
 //! ## Sign and orientation
 //! Vertex normals are angle-weighted averages of the face normals (Thürmer and Wüthrich; weights
@@ -23,33 +31,36 @@
 //! (docs/methods.md erratum 5). Reversing every face flips the normals, the sign of H and swaps
 //! κ1 ↔ −κ2; K does not change.
 //!
-//! ## Robust cotangents
-//! An edge weight is `cot α + cot β` of the two opposite angles. In a sliver a cotangent grows
-//! like 1/angle and lets one bad triangle dominate the vertex sum. The operators clamp every
-//! cotangent to `±cot(min_angle)` ([`MeshParams::min_angle_degrees`], default 1°,
-//! `|cot| ≤ 57.3`); vertices where a clamp was applied get
-//! [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) (a warning: the value is
-//! computed, from a bounded operator). Faces of (near) zero area — see [`DEGENERATE_RATIO`] — have
-//! no angles at all: their vertices are flagged [`Quality::DEGENERATE`](crate::Quality::DEGENERATE)
-//! and get zero values, never NaN. The mixed area is exact geometry (it only uses cotangents of
-//! non-obtuse triangles, which are non-negative and weighted by the squared opposite edge) and is
-//! not clamped.
+//! ## Cotangents and slivers
+//! An edge weight is `cot α + cot β` of the two opposite angles. The operators use the true
+//! cotangents by default: only then is the Laplacian of the positions exactly zero on a plane and
+//! the discrete mean-curvature normal on a smooth patch (linear precision). A sliver's cotangent
+//! grows like 1/angle, and with it the operator's error on a curved surface; vertices whose
+//! 1-ring has an angle below [`WELL_SHAPED_MIN_ANGLE_DEGREES`] are flagged
+//! [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) by the operators, and fitted by
+//! `Auto`. [`MeshParams::min_angle_degrees`] clamps every cotangent to `±cot(min_angle)` as an
+//! explicit option, at the cost of linear precision (a residual growing like 1/area at the
+//! clamped vertices, which are flagged ill-conditioned). Faces of (near) zero area — see
+//! [`DEGENERATE_RATIO`] — have no angles at all: the operators have no value at their vertices,
+//! which take the fit. The mixed area is exact geometry (it only uses cotangents of non-obtuse
+//! triangles, which are non-negative and weighted by the squared opposite edge) and is never
+//! clamped.
 //!
 //! ## Boundaries
-//! A boundary vertex's angle deficit is `π − Σθ` (docs/methods.md erratum 6), which holds the
-//! boundary's own turning as well as the surface's bending. Its cotangent sum holds, besides
-//! `2H·n·A`, the boundary's conormal term, a vector in the tangent plane: the operators take H
-//! from the sum's component along the vertex normal there (on a flat patch exactly zero, where
-//! the length of the sum would report the boundary's turning as bending). Boundary vertices are
-//! flagged [`Quality::BOUNDARY`](crate::Quality::BOUNDARY), and classification leaves their K out,
-//! so a boundary raises no feature.
+//! A boundary vertex has no closed 1-ring: its cotangent sum holds the boundary's conormal term
+//! and its angle deficit the boundary's turning. The operators and `Auto` give it the fit over its
+//! one-sided neighbourhood instead ([`Quality::FITTED`](crate::Quality::FITTED)), so a flat open
+//! patch has H = K = 0 at every vertex and a hemisphere's rim is as accurate as its interior;
+//! [`Quality::BOUNDARY`](crate::Quality::BOUNDARY) stays set as a warning (the neighbourhood is
+//! one-sided). The tensor keeps its own one-sided average.
 //!
 //! ## Pointwise and integrated measures
 //! `mean`, `gaussian`, `principal_*` are always **per unit area** (pointwise). With
 //! [`MeshParams::integrated_measures`] the operators' field also carries the integrated values as
 //! extra scalars: [`VERTEX_AREA`] (`A_mixed`), [`INTEGRATED_MEAN_CURVATURE`] (`H·A_mixed`) and
 //! [`INTEGRATED_GAUSSIAN_CURVATURE`] (`K·A_mixed`, the angle deficit itself, which sums to
-//! `2π·χ` over a closed mesh — Gauss–Bonnet).
+//! `2π·χ` over a closed mesh — Gauss–Bonnet — where every vertex takes the operators; `K·A` of
+//! the fit at fitted vertices).
 //!
 //! ## Evaluation
 //! One parallel pass over vertices: each vertex walks its incident faces (vertex → face list,
@@ -61,17 +72,26 @@
 //! accurate to 1e-5 rad; docs/performance.md says why no per-face buffer is used. No allocation
 //! inside the loop, and the result is bitwise independent of the number of threads. The tensor
 //! estimator does need per-face data (the face's second fundamental form) and keeps a per-face
-//! pass for it.
+//! pass for it. A fitted vertex collects its rings by breadth-first search over the vertex → face
+//! lists into per-worker buffers (no allocation once they have grown) and solves the quadric and
+//! quartic jets from one set of moments.
 //!
-//! Both estimators hand the mesh's triangles to the field as its adjacency
+//! Every estimator hands the mesh's triangles to the field as its adjacency
 //! ([`SampleAdjacency::Triangles`]), so writers and region growing need nothing beside the field.
 
+mod fit;
 mod mixed_area;
 mod normals;
 mod operators;
 mod tensor;
+mod well_shaped;
 
+pub use fit::{DEFAULT_FIT_VERTICES, MAX_FIT_RINGS, MAX_FIT_VERTICES};
+pub use well_shaped::{IRREGULAR_COMPONENT_FRACTION, WELL_SHAPED_MIN_ANGLE_DEGREES};
+
+use self::fit::VertexFit;
 use crate::adjacency::SampleAdjacency;
+use crate::curvature::point_cloud::jet::MAX_DEGREE;
 pub use crate::surface::mesh::DEGENERATE_RATIO;
 use crate::surface::mesh::TriMesh;
 use crate::{CurvatureField, Error, FieldLayout, Progress, Result};
@@ -90,11 +110,23 @@ const CHUNK: usize = 8192;
 /// Which estimator [`estimate`] runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MeshMethod {
-    /// The discrete operators of Meyer et al. (2003): H from the cotangent Laplacian, K from the
-    /// angle deficit, κ1, κ2 from H and K; no directions. `method` of the field is
-    /// `"mesh/operators"`.
+    /// The operators where the vertex's 1-ring is well shaped, the fit where it is not (the
+    /// module docs give the rule); the fitted vertices carry
+    /// [`Quality::FITTED`](crate::Quality::FITTED). No directions. `method` of the field is
+    /// `"mesh/auto"`.
     #[default]
+    Auto,
+    /// The discrete operators of Meyer et al. (2003): H from the cotangent Laplacian, K from the
+    /// angle deficit, κ1, κ2 from H and K; no directions. Boundary vertices and vertices next to
+    /// a zero-area face, where the operators have no value, take the fit
+    /// ([`Quality::FITTED`](crate::Quality::FITTED)). `method` of the field is
+    /// `"mesh/operators"`.
     Operators,
+    /// The local fit at every vertex: the point-cloud jet over the vertex's neighbourhood
+    /// ([`MeshParams::fit_neighbourhood`], [`MeshParams::degree`]) in the frame of its
+    /// angle-weighted normal; κ1, κ2 **and principal directions**. `method` of the field is
+    /// `"mesh/fit"`.
+    Fit,
     /// The curvature tensor of Rusinkiewicz (2004): κ1, κ2 and principal directions, averaged
     /// over [`MeshParams::rings`] rings. `method` of the field is `"mesh/tensor"`.
     Tensor,
@@ -104,30 +136,58 @@ impl MeshMethod {
     /// The method's name, as in the field's `method` after `mesh/`.
     pub fn name(self) -> &'static str {
         match self {
+            MeshMethod::Auto => "auto",
             MeshMethod::Operators => "operators",
+            MeshMethod::Fit => "fit",
             MeshMethod::Tensor => "tensor",
         }
     }
 }
 
+/// The vertices the fit of a vertex takes, beside the vertex itself.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum FitNeighbourhood {
+    /// Whole edge rings, added until they hold at least [`DEFAULT_FIT_VERTICES`] vertices
+    /// (four rings of a regular mesh) or [`MAX_FIT_RINGS`] rings are taken.
+    #[default]
+    Default,
+    /// The vertices within this many edges (1..=[`MAX_FIT_RINGS`]).
+    Rings(usize),
+    /// The vertices within this distance (world units) of the vertex that are reached along
+    /// edges without leaving it.
+    Radius(f64),
+}
+
 /// Parameters of [`estimate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshParams {
-    /// Which estimator runs. Default [`MeshMethod::Operators`].
+    /// Which estimator runs. Default [`MeshMethod::Auto`].
     pub method: MeshMethod,
-    /// Operators: smallest angle, in degrees, whose cotangent enters the Laplacian unclamped;
-    /// cotangents are limited to `±cot(min_angle_degrees)`. Default 1° (`|cot| ≤ 57.3`): low
-    /// enough not to touch reasonable meshes (a 256-segment UV sphere's pole triangles have
-    /// 1.4°), high enough that a single sliver cannot dominate a vertex sum. Must be in
-    /// (0°, 45°].
-    pub min_angle_degrees: f64,
+    /// Operators: limit the cotangents to `±cot(min_angle_degrees)`, flagging the vertices where
+    /// a limit was applied [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED).
+    /// Default `None`: **no limit**, because clamping breaks the operator's linear precision —
+    /// with the true cotangents the Laplacian of the positions is exactly zero on a plane and
+    /// exactly the mean-curvature normal's discrete value on a smooth surface, with a clamped one
+    /// it keeps a residual of the order of the clamped weight's error times the edge, which
+    /// grows like 1/area (on the Stanford dragon, correlation of H with libigl 0.525 clamped at
+    /// 1°, 0.9996 unclamped). When given, in (0°, 45°].
+    pub min_angle_degrees: Option<f64>,
     /// Tensor: neighbourhood scale in edge rings: the vertex tensor averages the face tensors of
     /// all faces touching a vertex within `rings − 1` edges of it (1 = the incident faces, as in
     /// Rusinkiewicz 2004). Larger rings smooth noise at the cost of resolution. Default 1; must
     /// be in 1..=4.
     pub rings: usize,
-    /// Also report the vertex area as an extra field ([`VERTEX_AREA`]) and, for the operators,
-    /// the integrated measures ([`INTEGRATED_MEAN_CURVATURE`],
+    /// Fit (and the fitted vertices of the other methods): the vertices each fit takes. Wider
+    /// neighbourhoods average out measurement noise (the curvature error from position noise σ
+    /// falls like σ/(h²·√n) for radius h and n vertices) at the cost of resolution (features
+    /// narrower than h are smoothed). Default [`FitNeighbourhood::Default`].
+    pub fit_neighbourhood: FitNeighbourhood,
+    /// Fit: degree of the jet, 2..=4; `None` (the default) fits degree 2 and 4 and keeps the
+    /// quartic where it explains the quadric's residual
+    /// ([`fit_point_selecting_degree`](crate::curvature::point_cloud::jet::fit_point_selecting_degree)).
+    pub degree: Option<usize>,
+    /// Also report the vertex area as an extra field ([`VERTEX_AREA`]) and, except for the
+    /// tensor, the integrated measures ([`INTEGRATED_MEAN_CURVATURE`],
     /// [`INTEGRATED_GAUSSIAN_CURVATURE`]). Default false.
     pub integrated_measures: bool,
 }
@@ -135,44 +195,87 @@ pub struct MeshParams {
 impl Default for MeshParams {
     fn default() -> Self {
         MeshParams {
-            method: MeshMethod::Operators,
-            min_angle_degrees: 1.0,
+            method: MeshMethod::Auto,
+            min_angle_degrees: None,
             rings: 1,
+            fit_neighbourhood: FitNeighbourhood::Default,
+            degree: None,
             integrated_measures: false,
         }
     }
 }
 
 impl MeshParams {
-    /// `cot(min_angle_degrees)`, the operators' cotangent limit, after checking every parameter
+    /// The operators' cotangent limit (infinite when unclamped), after checking every parameter
     /// (whichever method runs, so that a bad value is never silently ignored).
     fn validated_cot_limit(&self) -> Result<f64> {
-        let a = self.min_angle_degrees;
-        if !(a.is_finite() && a > 0.0 && a <= 45.0) {
-            return Err(Error::parameter(
-                "min_angle_degrees",
-                format!("must be in (0, 45], got {a}"),
-            ));
-        }
         if !(1..=4).contains(&self.rings) {
             return Err(Error::parameter(
                 "rings",
                 format!("must be in 1..=4, got {}", self.rings),
             ));
         }
-        Ok(1.0 / a.to_radians().tan())
+        match self.fit_neighbourhood {
+            FitNeighbourhood::Default => {}
+            FitNeighbourhood::Rings(r) => {
+                if !(1..=MAX_FIT_RINGS).contains(&r) {
+                    return Err(Error::parameter(
+                        "fit_neighbourhood",
+                        format!("rings must be in 1..={MAX_FIT_RINGS}, got {r}"),
+                    ));
+                }
+            }
+            FitNeighbourhood::Radius(r) => {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::parameter(
+                        "fit_neighbourhood",
+                        format!("radius must be finite and > 0, got {r}"),
+                    ));
+                }
+            }
+        }
+        if let Some(d) = self.degree {
+            if !(2..=MAX_DEGREE).contains(&d) {
+                return Err(Error::parameter(
+                    "degree",
+                    format!("must be in 2..={MAX_DEGREE}, got {d}"),
+                ));
+            }
+        }
+        match self.min_angle_degrees {
+            None => Ok(f64::INFINITY),
+            Some(a) if a.is_finite() && a > 0.0 && a <= 45.0 => Ok(1.0 / a.to_radians().tan()),
+            Some(a) => Err(Error::parameter(
+                "min_angle_degrees",
+                format!("must be in (0, 45], got {a}"),
+            )),
+        }
+    }
+
+    fn vertex_fit(&self) -> VertexFit {
+        VertexFit {
+            neighbourhood: self.fit_neighbourhood,
+            degree: self.degree,
+            max_condition: FIT_MAX_CONDITION,
+        }
     }
 }
+
+/// Condition estimate of the fit above which a fitted vertex is flagged
+/// [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED), as for point clouds.
+const FIT_MAX_CONDITION: f64 = 1e6;
 
 /// Curvature at every vertex of `mesh` by the estimator [`MeshParams::method`] names; see the
 /// module docs for sign, clamping, boundary and integrated-measure rules.
 ///
 /// Quality per vertex: the mesh's topology flags ([`TriMesh::vertex_flags`]) plus
-/// [`Quality::DEGENERATE`](crate::Quality::DEGENERATE) (a zero-area incident face, zero mixed
-/// area or no defined normal), for the operators
-/// [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) (a cotangent was clamped) and
-/// [`Quality::CLAMPED_DISCRIMINANT`](crate::Quality::CLAMPED_DISCRIMINANT). Invalid vertices
-/// have zero curvature. The field's adjacency is the mesh's triangles
+/// [`Quality::DEGENERATE`](crate::Quality::DEGENERATE) (no value could be computed: a zero-area
+/// incident face for the operators, no defined normal, a failed fit),
+/// [`Quality::FITTED`](crate::Quality::FITTED) (the value is the local fit's),
+/// [`Quality::ILL_CONDITIONED`](crate::Quality::ILL_CONDITIONED) (operators: the 1-ring has an
+/// angle below [`WELL_SHAPED_MIN_ANGLE_DEGREES`] or a cotangent was clamped; fit: a badly spread
+/// neighbourhood) and [`Quality::CLAMPED_DISCRIMINANT`](crate::Quality::CLAMPED_DISCRIMINANT).
+/// Invalid vertices have zero curvature. The field's adjacency is the mesh's triangles
 /// ([`SampleAdjacency::Triangles`]).
 ///
 /// ```
@@ -180,12 +283,12 @@ impl MeshParams {
 /// use curvkit::shapes::mesh::icosphere;
 /// use curvkit::{NoProgress, Vec3};
 ///
-/// // a unit icosphere: H ≈ 1, K ≈ 1, and the tensor method adds principal directions
+/// // a unit icosphere: H ≈ 1, K ≈ 1, and the fit adds principal directions
 /// let sphere = icosphere(Vec3::zeros(), 1.0, 16)?;
-/// let params = MeshParams { method: MeshMethod::Tensor, ..Default::default() };
+/// let params = MeshParams { method: MeshMethod::Fit, ..Default::default() };
 /// let field = estimate(&sphere, &params, &NoProgress)?;
 /// let worst = field.mean.iter().map(|h| (h - 1.0).abs()).fold(0.0, f64::max);
-/// assert!(worst < 0.05, "{worst}");
+/// assert!(worst < 2e-3, "{worst}");
 /// assert!(field.directions.is_some());
 /// # Ok::<(), curvkit::Error>(())
 /// ```
@@ -195,13 +298,35 @@ pub fn estimate(
     progress: &dyn Progress,
 ) -> Result<CurvatureField> {
     let cot_limit = params.validated_cot_limit()?;
+    let fit = params.vertex_fit();
+    let integrated = params.integrated_measures;
     let field = match params.method {
+        MeshMethod::Auto => {
+            let choice = well_shaped::fit_where_ill_shaped(mesh);
+            operators::evaluate(
+                mesh,
+                "mesh/auto",
+                cot_limit,
+                &choice,
+                fit,
+                integrated,
+                progress,
+            )
+        }
         MeshMethod::Operators => {
-            operators::operators(mesh, cot_limit, params.integrated_measures, progress)
+            let choice = well_shaped::fit_where_undefined(mesh);
+            operators::evaluate(
+                mesh,
+                "mesh/operators",
+                cot_limit,
+                &choice,
+                fit,
+                integrated,
+                progress,
+            )
         }
-        MeshMethod::Tensor => {
-            tensor::curvature_tensor(mesh, params.rings, params.integrated_measures, progress)
-        }
+        MeshMethod::Fit => operators::fit_everywhere(mesh, fit, integrated, progress),
+        MeshMethod::Tensor => tensor::curvature_tensor(mesh, params.rings, integrated, progress),
     };
     Ok(field)
 }

@@ -16,6 +16,9 @@ pub(super) struct VertexSums {
     pub(super) angle: f64,
     pub(super) normal: Vec3,
     pub(super) flags: Quality,
+    /// An incident face has an angle below
+    /// [`WELL_SHAPED_MIN_ANGLE_DEGREES`](super::WELL_SHAPED_MIN_ANGLE_DEGREES).
+    pub(super) sliver: bool,
 }
 
 /// The sums at vertex `v`, cotangents clamped to `±cot_limit`. Adds to the mesh's topology flags
@@ -46,6 +49,7 @@ pub(super) fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
         if c.clamped {
             s.flags.insert(Quality::ILL_CONDITIONED);
         }
+        s.sliver |= c.sliver;
         s.laplacian += c.laplacian;
         s.area += c.area;
         angles.add(c.angle_vector);

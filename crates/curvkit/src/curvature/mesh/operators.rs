@@ -4,7 +4,9 @@
 
 use std::f64::consts::PI;
 
+use super::fit::{FitWorkspace, VertexFit};
 use super::normals::{VertexSums, gather};
+use super::well_shaped::FitChoice;
 use super::{
     CHUNK, INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, VERTEX_AREA, layout,
     with_triangles,
@@ -13,14 +15,52 @@ use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::mesh::TriMesh;
 use crate::{CurvatureField, Parts, Progress, Quality, Sample, Vec3};
 
-/// Mean, Gaussian and principal curvatures at every vertex by the discrete operators of Meyer et
-/// al. (2003), cotangents clamped to `±cot_limit`; the vertex area and the integrated measures
-/// as extra columns when `integrated`.
-pub(super) fn operators(
+/// Mean, Gaussian and principal curvatures at every vertex: the discrete operators of Meyer et
+/// al. (2003), cotangents clamped to `±cot_limit` (infinite: unclamped), at the vertices `choice`
+/// leaves to them, the local `fit` at the others ([`Quality::FITTED`]); the vertex area and the
+/// integrated measures as extra columns when `integrated`. No directions (the operators give
+/// none).
+pub(super) fn evaluate(
     mesh: &TriMesh,
+    method: &str,
     cot_limit: f64,
+    choice: &FitChoice,
+    fit: VertexFit,
     integrated: bool,
     progress: &dyn Progress,
+) -> CurvatureField {
+    fill(mesh, method, false, integrated, progress, |v, ws| {
+        let sums = gather(mesh, v, cot_limit);
+        if choice.fits(v) {
+            fitted_sample(mesh, v, &sums, fit, ws)
+        } else {
+            operator_sample(mesh.positions()[v], &sums)
+        }
+    })
+}
+
+/// The local fit at every vertex, with principal directions (`MeshMethod::Fit`).
+pub(super) fn fit_everywhere(
+    mesh: &TriMesh,
+    fit: VertexFit,
+    integrated: bool,
+    progress: &dyn Progress,
+) -> CurvatureField {
+    fill(mesh, "mesh/fit", true, integrated, progress, |v, ws| {
+        let sums = gather(mesh, v, f64::INFINITY);
+        fitted_sample(mesh, v, &sums, fit, ws)
+    })
+}
+
+/// One parallel pass writing `sample(v)` (the sample, its area and its integrated Gaussian
+/// curvature) at every vertex.
+fn fill(
+    mesh: &TriMesh,
+    method: &str,
+    directions: bool,
+    integrated: bool,
+    progress: &dyn Progress,
+    sample: impl Fn(usize, &mut FitWorkspace) -> (Sample, f64, f64) + Sync,
 ) -> CurvatureField {
     let extras = if integrated {
         vec![
@@ -32,23 +72,20 @@ pub(super) fn operators(
         Vec::new()
     };
     let n = mesh.vertex_count();
-    let mut field = CurvatureField::with_layout(&layout("mesh/operators", false, extras), n);
-    let positions = mesh.positions();
+    let mut field = CurvatureField::with_layout(&layout(method, directions, extras), n);
     progress.start("mesh: curvature", n as u64);
     field.par_fill(
         Parts::Chunks(CHUNK),
-        || (),
-        |_, _, rows| {
+        FitWorkspace::default,
+        |ws, _, rows| {
             let base = rows.start();
             for k in 0..rows.len() {
-                let v = base + k;
-                let sums = gather(mesh, v, cot_limit);
-                let (sample, deficit) = operator_sample(positions[v], &sums);
-                rows.put(k, &sample);
+                let (s, area, integrated_gaussian) = sample(base + k, ws);
+                rows.put(k, &s);
                 if integrated {
-                    rows.put_extra(0, k, sums.area);
-                    rows.put_extra(1, k, sample.mean * sums.area);
-                    rows.put_extra(2, k, deficit);
+                    rows.put_extra(0, k, area);
+                    rows.put_extra(1, k, s.mean * area);
+                    rows.put_extra(2, k, integrated_gaussian);
                 }
             }
             progress.advance(rows.len() as u64);
@@ -58,8 +95,40 @@ pub(super) fn operators(
     with_triangles(field, mesh)
 }
 
-/// The vertex's sample and its angle deficit (zero where the sample is invalid).
-fn operator_sample(position: Vec3, s: &VertexSums) -> (Sample, f64) {
+/// The fit's sample at vertex `v` in the frame of its angle-weighted normal, flagged
+/// [`Quality::FITTED`], with the vertex's mixed area and `K·A`. The operators' own flags that do
+/// not concern the fit (a zero-area face, a clamped or sliver 1-ring) are dropped; a vertex
+/// without a normal, or whose fit fails, stays invalid.
+fn fitted_sample(
+    mesh: &TriMesh,
+    v: usize,
+    sums: &VertexSums,
+    fit: VertexFit,
+    ws: &mut FitWorkspace,
+) -> (Sample, f64, f64) {
+    let position = mesh.positions()[v];
+    let topology = mesh.vertex_flags()[v] - Quality::DEGENERATE;
+    let normal_undefined = sums.normal == Vec3::zeros();
+    if !topology.is_valid() || normal_undefined {
+        let (sample, _, _) = operator_sample(position, sums);
+        return (sample, 0.0, 0.0);
+    }
+    let (mut sample, _) = fit.fit(mesh, v, sums.normal, ws);
+    sample.quality |= topology | Quality::FITTED;
+    let area = if sums.area > 0.0 && sums.area.is_finite() {
+        sums.area
+    } else {
+        0.0
+    };
+    let integrated_gaussian = sample.gaussian * area;
+    (sample, area, integrated_gaussian)
+}
+
+/// The operators' sample at a vertex, with its mixed area and angle deficit (zero where the
+/// sample is invalid). A 1-ring with a sliver ([`VertexSums::sliver`]) is flagged
+/// [`Quality::ILL_CONDITIONED`]: the value is computed with the true cotangents (exact on a
+/// plane), but on a curved surface its error grows like the sliver's cotangent.
+fn operator_sample(position: Vec3, s: &VertexSums) -> (Sample, f64, f64) {
     let mut q = s.flags;
     let mut sample = Sample {
         position,
@@ -68,27 +137,24 @@ fn operator_sample(position: Vec3, s: &VertexSums) -> (Sample, f64) {
         ..Sample::default()
     };
     if !q.is_valid() {
-        return (sample, 0.0);
+        return (sample, 0.0, 0.0);
     }
-    let boundary = q.contains(Quality::BOUNDARY);
-    let deficit = if boundary { PI } else { 2.0 * PI } - s.angle;
+    if s.sliver {
+        q.insert(Quality::ILL_CONDITIONED);
+    }
+    // Boundary vertices are fitted (`well_shaped`), so the 1-ring is closed here.
+    let deficit = 2.0 * PI - s.angle;
     // ½ Σ (cot α + cot β)(x_i − x_j) = 2H·n·A; its length gives |H|, its direction the sign.
-    // At a boundary vertex the sum also holds the boundary's conormal term, which lies in the
-    // tangent plane: only its normal component is the surface's bending.
-    let mean = if boundary {
-        s.laplacian.dot(&s.normal) / (2.0 * s.area)
+    let magnitude = s.laplacian.norm() / (2.0 * s.area);
+    let mean = if s.laplacian.dot(&s.normal) < 0.0 {
+        -magnitude
     } else {
-        let magnitude = s.laplacian.norm() / (2.0 * s.area);
-        if s.laplacian.dot(&s.normal) < 0.0 {
-            -magnitude
-        } else {
-            magnitude
-        }
+        magnitude
     };
     let gaussian = deficit / s.area;
     if !(mean.is_finite() && gaussian.is_finite()) {
         sample.quality.insert(Quality::DEGENERATE);
-        return (sample, 0.0);
+        return (sample, 0.0, 0.0);
     }
     let (k1, k2, clamped) = principal_from_mean_gaussian(mean, gaussian);
     if clamped {
@@ -99,5 +165,5 @@ fn operator_sample(position: Vec3, s: &VertexSums) -> (Sample, f64) {
     sample.k1 = k1;
     sample.k2 = k2;
     sample.quality = q;
-    (sample, deficit)
+    (sample, s.area, deficit)
 }

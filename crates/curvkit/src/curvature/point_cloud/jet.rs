@@ -106,139 +106,333 @@ pub fn fit_point(
     settings: &FitSettings,
     ws: &mut Workspace,
 ) -> (Sample, JetDiagnostics) {
-    let p = list.first().map_or(Vec3::zeros(), |&i| points[i as usize]);
-    let invalid = |q: Quality| (Sample::invalid(p, q), JetDiagnostics::default());
-    let m = settings.terms();
-    let rows = list.len();
-    if rows < m {
-        return invalid(Quality::TOO_FEW_NEIGHBOURS);
-    }
-    let (t1, t2) = if settings.dimension == 2 {
-        (Vec3::new(normal.y, -normal.x, 0.0), Vec3::zeros())
-    } else {
-        super::eigen::tangent_basis(normal)
+    let frame = match Frame::fill(
+        points,
+        list,
+        normal,
+        settings.dimension,
+        settings.terms(),
+        ws,
+    ) {
+        Ok(frame) => frame,
+        Err(quality) => return invalid_at(points, list, quality),
     };
-    // One pass over the neighbours: tangent coordinates, heights, and the radius h.
-    ws.local.clear();
-    let mut h2 = 0.0f64;
-    for &j in list {
-        let d = points[j as usize] - p;
-        h2 = h2.max(d.norm_squared());
-        ws.local.push([d.dot(&t1), d.dot(&t2), d.dot(&normal)]);
+    match solve(ws, frame.inv_h, settings) {
+        Some(fit) => frame.sample(&fit, settings),
+        None => frame.invalid(Quality::DEGENERATE),
     }
-    let h = h2.sqrt();
-    if h == 0.0 || !h.is_finite() {
-        return invalid(Quality::DEGENERATE);
-    }
-    let inv_h = 1.0 / h;
-    let fit = match fit_by_normal_equations(ws, inv_h, settings) {
-        Some(fit) => fit,
-        None => {
-            fill_vandermonde(ws, inv_h, settings);
-            match least_squares(&mut ws.a, &mut ws.z, rows, m) {
-                Some(fit) => fit,
-                None => return invalid(Quality::DEGENERATE),
-            }
+}
+
+/// Residual ratio below which [`fit_point_selecting_degree`] takes the quartic jet: the quartic
+/// terms then explain at least half of the quadric's residual, which noise cannot do (nine more
+/// unknowns lower a noise-dominated residual by the factor `√((n − 15)/(n − 6))`, 0.93 for
+/// n = 60 neighbours), whereas the quartic part of a smooth surface does.
+pub const QUARTIC_RESIDUAL_RATIO: f64 = 0.5;
+
+/// Fits the quadric (d = 2) and the quartic (d = 4) jet of `list[0]` over `list` on one frame
+/// and keeps the quartic when its residual is below [`QUARTIC_RESIDUAL_RATIO`] times the
+/// quadric's, the quadric otherwise; returns the degree kept beside the sample.
+///
+/// Why: the quadric's curvature is biased by the surface's fourth-order terms, by a relative
+/// amount of order `(h/R)²` for a neighbourhood radius `h` on a sphere of radius `R` (0.6% at two
+/// rings of a 2,562-vertex sphere), while the quartic fit amplifies position noise far more (on
+/// a marching-cubes mesh, max error 12% against 1.6% for the quadric over the same 60 vertices).
+/// The residuals say which of the two dominates at each vertex. `settings.degree` is ignored.
+pub fn fit_point_selecting_degree(
+    points: &[Vec3],
+    list: &[u32],
+    normal: Vec3,
+    settings: &FitSettings,
+    ws: &mut Workspace,
+) -> (Sample, JetDiagnostics, usize) {
+    let quadric = FitSettings {
+        degree: 2,
+        ..*settings
+    };
+    let quartic = FitSettings {
+        degree: 4,
+        ..*settings
+    };
+    let frame = match Frame::fill(
+        points,
+        list,
+        normal,
+        settings.dimension,
+        quadric.terms(),
+        ws,
+    ) {
+        Ok(frame) => frame,
+        Err(quality) => {
+            let (sample, diagnostics) = invalid_at(points, list, quality);
+            return (sample, diagnostics, 2);
         }
     };
-    let c = &fit.coefficients;
-    let mut quality = Quality::GOOD;
-    if fit.condition > settings.max_condition {
-        quality.insert(Quality::ILL_CONDITIONED);
-    }
-    let diagnostics = JetDiagnostics {
-        residual: fit.residual,
-        condition: fit.condition,
-        radius: h,
+    let inv_h = frame.inv_h;
+    let basis = |u: f64, v: f64| -> [f64; 15] { monomials(u * inv_h, v * inv_h, 4, false) };
+    let quartic_possible = settings.dimension == 3 && list.len() >= quartic.terms();
+    let (g, rhs) = quartic_moments(ws, inv_h);
+    let low = if settings.dimension == 3 {
+        let g6: [[f64; 6]; 6] = std::array::from_fn(|a| std::array::from_fn(|b| g[a][b]));
+        let rhs6: [f64; 6] = std::array::from_fn(|a| rhs[a]);
+        solve_normal_equations(g6, rhs6, ws, |u, v| {
+            let row = basis(u, v);
+            std::array::from_fn(|a| row[a])
+        })
+    } else {
+        None
     };
-    if settings.dimension == 2 {
-        // y = f(x) along the tangent; κ = −f'' / (1 + f'²)^{3/2} (see the module docs for the
-        // sign), the normal of the graph is (−f', 1)/√(1 + f'²) in the (t, n) frame.
-        let f1 = c[1] * inv_h;
-        let f2 = if settings.degree >= 2 {
-            2.0 * c[2] * inv_h * inv_h
-        } else {
-            0.0
-        };
-        let w = (1.0 + f1 * f1).sqrt();
-        let kappa = -f2 / (w * w * w);
-        let nrm = (normal - t1 * f1) / w;
-        let sample = Sample {
-            position: p,
-            normal: nrm,
-            mean: kappa,
-            gaussian: 0.0,
-            k1: kappa,
-            k2: 0.0,
-            d1: Vec3::zeros(),
-            d2: Vec3::zeros(),
-            quality,
-        };
-        return (sample, diagnostics);
+    let Some(low) = low.or_else(|| solve(ws, inv_h, &quadric)) else {
+        let (sample, diagnostics) = frame.invalid(Quality::DEGENERATE);
+        return (sample, diagnostics, 2);
+    };
+    if quartic_possible {
+        let high = solve_normal_equations(g, rhs, ws, basis).or_else(|| solve(ws, inv_h, &quartic));
+        if let Some(high) = high {
+            if high.condition <= settings.max_condition
+                && high.residual < QUARTIC_RESIDUAL_RATIO * low.residual
+            {
+                let (sample, diagnostics) = frame.sample(&high, &quartic);
+                return (sample, diagnostics, 4);
+            }
+        }
     }
-    let b10 = c[1] * inv_h;
-    let b01 = c[2] * inv_h;
-    let w = (1.0 + b10 * b10 + b01 * b01).sqrt();
-    let jet_normal = (normal - t1 * b10 - t2 * b01) / w;
-    if settings.degree < 2 {
+    let (sample, diagnostics) = frame.sample(&low, &quadric);
+    (sample, diagnostics, 2)
+}
+
+/// Exponents `(a, b)` of the quartic basis `u^a v^b`, in the order of [`monomials`].
+const QUARTIC_BASIS: [(usize, usize); 15] = [
+    (0, 0),
+    (1, 0),
+    (0, 1),
+    (2, 0),
+    (1, 1),
+    (0, 2),
+    (3, 0),
+    (2, 1),
+    (1, 2),
+    (0, 3),
+    (4, 0),
+    (3, 1),
+    (2, 2),
+    (1, 3),
+    (0, 4),
+];
+
+/// The normal equations `AᵀA`, `Aᵀz` of the quartic jet from the 45 distinct moments
+/// `Σ u^a v^b`, `a + b ≤ 8`, instead of the 120 products of the upper triangle per neighbour (as
+/// [`quadric_moments`] does for the quadric). The basis is ordered by total degree, so the
+/// quadric's system is the leading 6 × 6 block.
+#[inline(always)]
+fn quartic_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15]) {
+    // Moment (a, b) at index a·9 + b of a 9 × 9 table (only a + b ≤ 8 filled).
+    let mut moments = [0.0f64; 81];
+    let mut rhs = [0.0f64; 15];
+    for &[u, v, z] in &ws.local {
+        let (u, v) = (u * inv_h, v * inv_h);
+        let mut upow = [1.0f64; 9];
+        let mut vpow = [1.0f64; 9];
+        for e in 1..9 {
+            upow[e] = upow[e - 1] * u;
+            vpow[e] = vpow[e - 1] * v;
+        }
+        for a in 0..9 {
+            for b in 0..9 - a {
+                moments[a * 9 + b] += upow[a] * vpow[b];
+            }
+        }
+        for (r, &(a, b)) in rhs.iter_mut().zip(&QUARTIC_BASIS) {
+            *r += upow[a] * vpow[b] * z;
+        }
+    }
+    let g = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let ((a1, b1), (a2, b2)) = (QUARTIC_BASIS[i], QUARTIC_BASIS[j]);
+            moments[(a1 + a2) * 9 + b1 + b2]
+        })
+    });
+    (g, rhs)
+}
+
+/// The least-squares jet of `settings`' degree over the neighbours in `ws`: the normal equations
+/// when they are well conditioned, Householder QR otherwise; `None` when rank deficient.
+fn solve(ws: &mut Workspace, inv_h: f64, settings: &FitSettings) -> Option<Fit> {
+    match fit_by_normal_equations(ws, inv_h, settings) {
+        Some(fit) => Some(fit),
+        None => {
+            fill_vandermonde(ws, inv_h, settings);
+            least_squares(&mut ws.a, &mut ws.z, ws.local.len(), settings.terms())
+        }
+    }
+}
+
+/// The local frame of one point: its position, tangents `t1`, `t2`, oriented normal, and the
+/// reciprocal of the neighbourhood radius `h`.
+struct Frame {
+    p: Vec3,
+    t1: Vec3,
+    t2: Vec3,
+    normal: Vec3,
+    h: f64,
+    inv_h: f64,
+}
+
+type Invalid = (Sample, JetDiagnostics);
+
+/// The invalid result of point `list[0]` with `quality`.
+fn invalid_at(points: &[Vec3], list: &[u32], quality: Quality) -> Invalid {
+    let p = list.first().map_or(Vec3::zeros(), |&i| points[i as usize]);
+    (Sample::invalid(p, quality), JetDiagnostics::default())
+}
+
+impl Frame {
+    /// The frame at `list[0]` with normal `normal`, and the neighbours' tangent coordinates and
+    /// heights in `ws` (one pass). `Err` with the invalid sample's quality when fewer than
+    /// `terms` neighbours are listed or they all coincide with the point.
+    fn fill(
+        points: &[Vec3],
+        list: &[u32],
+        normal: Vec3,
+        dimension: u8,
+        terms: usize,
+        ws: &mut Workspace,
+    ) -> Result<Frame, Quality> {
+        let p = list.first().map_or(Vec3::zeros(), |&i| points[i as usize]);
+        if list.len() < terms {
+            return Err(Quality::TOO_FEW_NEIGHBOURS);
+        }
+        let (t1, t2) = if dimension == 2 {
+            (Vec3::new(normal.y, -normal.x, 0.0), Vec3::zeros())
+        } else {
+            super::eigen::tangent_basis(normal)
+        };
+        ws.local.clear();
+        let mut h2 = 0.0f64;
+        for &j in list {
+            let d = points[j as usize] - p;
+            h2 = h2.max(d.norm_squared());
+            ws.local.push([d.dot(&t1), d.dot(&t2), d.dot(&normal)]);
+        }
+        let h = h2.sqrt();
+        if h == 0.0 || !h.is_finite() {
+            return Err(Quality::DEGENERATE);
+        }
+        Ok(Frame {
+            p,
+            t1,
+            t2,
+            normal,
+            h,
+            inv_h: 1.0 / h,
+        })
+    }
+
+    fn invalid(&self, quality: Quality) -> Invalid {
+        (Sample::invalid(self.p, quality), JetDiagnostics::default())
+    }
+
+    /// The curvature of the fitted jet at the frame's origin (see the module docs).
+    fn sample(&self, fit: &Fit, settings: &FitSettings) -> (Sample, JetDiagnostics) {
+        let (p, t1, t2, normal, inv_h) = (self.p, self.t1, self.t2, self.normal, self.inv_h);
+        let c = &fit.coefficients;
+        let mut quality = Quality::GOOD;
+        if fit.condition > settings.max_condition {
+            quality.insert(Quality::ILL_CONDITIONED);
+        }
+        let diagnostics = JetDiagnostics {
+            residual: fit.residual,
+            condition: fit.condition,
+            radius: self.h,
+        };
+        if settings.dimension == 2 {
+            // y = f(x) along the tangent; κ = −f'' / (1 + f'²)^{3/2} (see the module docs for the
+            // sign), the normal of the graph is (−f', 1)/√(1 + f'²) in the (t, n) frame.
+            let f1 = c[1] * inv_h;
+            let f2 = if settings.degree >= 2 {
+                2.0 * c[2] * inv_h * inv_h
+            } else {
+                0.0
+            };
+            let w = (1.0 + f1 * f1).sqrt();
+            let kappa = -f2 / (w * w * w);
+            let nrm = (normal - t1 * f1) / w;
+            let sample = Sample {
+                position: p,
+                normal: nrm,
+                mean: kappa,
+                gaussian: 0.0,
+                k1: kappa,
+                k2: 0.0,
+                d1: Vec3::zeros(),
+                d2: Vec3::zeros(),
+                quality,
+            };
+            return (sample, diagnostics);
+        }
+        let b10 = c[1] * inv_h;
+        let b01 = c[2] * inv_h;
+        let w = (1.0 + b10 * b10 + b01 * b01).sqrt();
+        let jet_normal = (normal - t1 * b10 - t2 * b01) / w;
+        if settings.degree < 2 {
+            let sample = Sample {
+                position: p,
+                normal: jet_normal,
+                quality,
+                ..Sample::default()
+            };
+            return (sample, diagnostics);
+        }
+        let inv_h2 = inv_h * inv_h;
+        let b20 = 2.0 * c[3] * inv_h2;
+        let b11 = c[4] * inv_h2;
+        let b02 = 2.0 * c[5] * inv_h2;
+        // Fundamental forms (docs/methods.md erratum 4).
+        let (ee, ff, gg) = (1.0 + b10 * b10, b10 * b01, 1.0 + b01 * b01);
+        let (e, f, g) = (b20 / w, b11 / w, b02 / w);
+        // I = L Lᵀ; S = L⁻¹ II L⁻ᵀ is symmetric and similar to I⁻¹ II.
+        let l11 = ee.sqrt();
+        let l21 = ff / l11;
+        let l22 = (gg - l21 * l21).sqrt();
+        // L⁻¹ = [[i11, 0], [i21, i22]].
+        let (i11, i21, i22) = (1.0 / l11, -l21 / (l11 * l22), 1.0 / l22);
+        let s00 = i11 * i11 * e;
+        let s01 = i11 * (i21 * e + i22 * f);
+        let s11 = i21 * i21 * e + 2.0 * i21 * i22 * f + i22 * i22 * g;
+        let mean_s = 0.5 * (s00 + s11);
+        let half = 0.5 * (s00 - s11);
+        let disc = (half * half + s01 * s01).sqrt();
+        // Weingarten eigenvalues λ = mean_s ± disc; κ = −λ, so κ1 = −(mean_s − disc).
+        let k1 = disc - mean_s;
+        let k2 = -disc - mean_s;
+        // Eigenvector of the smaller λ (κ1) of S, from the better conditioned of the two rows of
+        // S − λI (no trigonometry), then back to the parameter plane: w = L⁻ᵀ y.
+        let lambda = mean_s - disc;
+        let (a, b) = (s01, lambda - s00);
+        let (c, d) = (lambda - s11, s01);
+        let y = if disc == 0.0 {
+            (1.0, 0.0)
+        } else if a * a + b * b >= c * c + d * d {
+            (a, b)
+        } else {
+            (c, d)
+        };
+        let wv = (i11 * y.0 + i21 * y.1, i22 * y.1);
+        let tangent = t1 * wv.0 + t2 * wv.1 + normal * (wv.0 * b10 + wv.1 * b01);
+        let d1 = tangent.normalize();
+        let d2 = jet_normal.cross(&d1);
         let sample = Sample {
             position: p,
             normal: jet_normal,
+            mean: 0.5 * (k1 + k2),
+            gaussian: k1 * k2,
+            k1,
+            k2,
+            d1,
+            d2,
             quality,
-            ..Sample::default()
         };
-        return (sample, diagnostics);
+        (sample, diagnostics)
     }
-    let inv_h2 = inv_h * inv_h;
-    let b20 = 2.0 * c[3] * inv_h2;
-    let b11 = c[4] * inv_h2;
-    let b02 = 2.0 * c[5] * inv_h2;
-    // Fundamental forms (docs/methods.md erratum 4).
-    let (ee, ff, gg) = (1.0 + b10 * b10, b10 * b01, 1.0 + b01 * b01);
-    let (e, f, g) = (b20 / w, b11 / w, b02 / w);
-    // I = L Lᵀ; S = L⁻¹ II L⁻ᵀ is symmetric and similar to I⁻¹ II.
-    let l11 = ee.sqrt();
-    let l21 = ff / l11;
-    let l22 = (gg - l21 * l21).sqrt();
-    // L⁻¹ = [[i11, 0], [i21, i22]].
-    let (i11, i21, i22) = (1.0 / l11, -l21 / (l11 * l22), 1.0 / l22);
-    let s00 = i11 * i11 * e;
-    let s01 = i11 * (i21 * e + i22 * f);
-    let s11 = i21 * i21 * e + 2.0 * i21 * i22 * f + i22 * i22 * g;
-    let mean_s = 0.5 * (s00 + s11);
-    let half = 0.5 * (s00 - s11);
-    let disc = (half * half + s01 * s01).sqrt();
-    // Weingarten eigenvalues λ = mean_s ± disc; κ = −λ, so κ1 = −(mean_s − disc).
-    let k1 = disc - mean_s;
-    let k2 = -disc - mean_s;
-    // Eigenvector of the smaller λ (κ1) of S, from the better conditioned of the two rows of
-    // S − λI (no trigonometry), then back to the parameter plane: w = L⁻ᵀ y.
-    let lambda = mean_s - disc;
-    let (a, b) = (s01, lambda - s00);
-    let (c, d) = (lambda - s11, s01);
-    let y = if disc == 0.0 {
-        (1.0, 0.0)
-    } else if a * a + b * b >= c * c + d * d {
-        (a, b)
-    } else {
-        (c, d)
-    };
-    let wv = (i11 * y.0 + i21 * y.1, i22 * y.1);
-    let tangent = t1 * wv.0 + t2 * wv.1 + normal * (wv.0 * b10 + wv.1 * b01);
-    let d1 = tangent.normalize();
-    let d2 = jet_normal.cross(&d1);
-    let sample = Sample {
-        position: p,
-        normal: jet_normal,
-        mean: 0.5 * (k1 + k2),
-        gaussian: k1 * k2,
-        k1,
-        k2,
-        d1,
-        d2,
-        quality,
-    };
-    (sample, diagnostics)
 }
 
 struct Fit {

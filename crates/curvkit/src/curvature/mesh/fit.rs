@@ -1,0 +1,215 @@
+//! The local fit of a mesh vertex: the point-cloud jet ([`crate::curvature::point_cloud::jet`])
+//! over the vertex's k-ring or over the vertices within a radius reached along edges, in the
+//! frame of the vertex's angle-weighted normal.
+//!
+//! The neighbourhood is collected by breadth-first search over the vertex → face lists, so it
+//! follows the surface (two sheets of a thin part never mix) and is one-sided at a boundary,
+//! where the fit then gives a real value instead of the operators' boundary rule. A small
+//! open-addressing set with generation stamps marks the visited vertices, so collecting is linear
+//! in the neighbourhood and nothing is cleared between vertices.
+
+use super::FitNeighbourhood;
+use crate::curvature::point_cloud::jet::{
+    FitSettings, JetDiagnostics, Workspace, fit_point, fit_point_selecting_degree,
+};
+use crate::surface::mesh::TriMesh;
+use crate::{Sample, Vec3};
+
+/// Vertices the default neighbourhood grows to, ring by ring: four rings of a regular mesh
+/// (1 + 6 + 12 + 18 + 24 = 61). Fewer (three rings, 37) let a marching-cubes mesh's position
+/// errors through (max error of H 4% against 1.6% on ViennaLS's sphere, docs/mesh-robustness.md).
+pub const DEFAULT_FIT_VERTICES: usize = 60;
+/// Rings the default neighbourhood grows to at most, however few vertices they hold.
+pub const MAX_FIT_RINGS: usize = 8;
+/// Most vertices a fit takes (the nearest rings first): bounds the work and memory of a vertex
+/// whatever `--radius` says.
+pub const MAX_FIT_VERTICES: usize = 1024;
+
+/// One worker's buffers: the neighbour list, the visited set and the jet workspace.
+#[derive(Debug, Default)]
+pub(super) struct FitWorkspace {
+    list: Vec<u32>,
+    visited: StampSet,
+    jet: Workspace,
+}
+
+/// How a vertex is fitted: the neighbourhood and the jet's degree (`None`: 2 or 4 by residual).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct VertexFit {
+    pub(super) neighbourhood: FitNeighbourhood,
+    pub(super) degree: Option<usize>,
+    pub(super) max_condition: f64,
+}
+
+impl VertexFit {
+    /// The jet of vertex `v` in the frame of unit normal `normal` (non-zero), with its
+    /// diagnostics. The sample's normal is the jet's, on the side of `normal`.
+    pub(super) fn fit(
+        &self,
+        mesh: &TriMesh,
+        v: usize,
+        normal: Vec3,
+        ws: &mut FitWorkspace,
+    ) -> (Sample, JetDiagnostics) {
+        collect(mesh, v, self.neighbourhood, ws);
+        let settings = FitSettings {
+            degree: self.degree.unwrap_or(2),
+            dimension: 3,
+            max_condition: self.max_condition,
+        };
+        let positions = mesh.positions();
+        match self.degree {
+            Some(_) => fit_point(positions, &ws.list, normal, &settings, &mut ws.jet),
+            None => {
+                let (sample, diagnostics, _) =
+                    fit_point_selecting_degree(positions, &ws.list, normal, &settings, &mut ws.jet);
+                (sample, diagnostics)
+            }
+        }
+    }
+}
+
+/// Fills `ws.list` with `v` first, then its neighbourhood ring by ring (each ring in the order
+/// the faces list it), at most [`MAX_FIT_VERTICES`].
+fn collect(mesh: &TriMesh, v: usize, neighbourhood: FitNeighbourhood, ws: &mut FitWorkspace) {
+    let list = &mut ws.list;
+    let visited = &mut ws.visited;
+    visited.next_generation();
+    list.clear();
+    list.push(v as u32);
+    visited.insert(v as u32);
+    let positions = mesh.positions();
+    let triangles = mesh.triangles();
+    let centre = positions[v];
+    let (rings, min_vertices, radius2) = match neighbourhood {
+        FitNeighbourhood::Default => (MAX_FIT_RINGS, DEFAULT_FIT_VERTICES, f64::INFINITY),
+        FitNeighbourhood::Rings(r) => (r, usize::MAX, f64::INFINITY),
+        FitNeighbourhood::Radius(r) => (usize::MAX, usize::MAX, r * r),
+    };
+    let mut frontier = 0..1;
+    let mut ring = 0;
+    while ring < rings && list.len() < min_vertices && !frontier.is_empty() {
+        let end = list.len();
+        'ring: for i in frontier {
+            for &f in mesh.faces_of(list[i] as usize) {
+                for &w in &triangles[f as usize] {
+                    if (positions[w as usize] - centre).norm_squared() <= radius2
+                        && visited.insert(w)
+                    {
+                        list.push(w);
+                        if list.len() == MAX_FIT_VERTICES {
+                            break 'ring;
+                        }
+                    }
+                }
+            }
+        }
+        frontier = end..list.len();
+        ring += 1;
+        if list.len() == MAX_FIT_VERTICES {
+            break;
+        }
+    }
+}
+
+/// A set of vertex indices for one neighbourhood: open addressing with linear probing, each slot
+/// holding the generation it was written in, so that starting a new neighbourhood is one
+/// increment instead of a clear.
+#[derive(Debug, Default)]
+struct StampSet {
+    keys: Vec<u32>,
+    stamps: Vec<u32>,
+    generation: u32,
+}
+
+impl StampSet {
+    /// Slots: four per possible member, a power of two.
+    const SLOTS: usize = 4 * MAX_FIT_VERTICES;
+
+    fn next_generation(&mut self) {
+        if self.keys.is_empty() {
+            self.keys = vec![0; Self::SLOTS];
+            self.stamps = vec![0; Self::SLOTS];
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            // After 2³² neighbourhoods the stamps would repeat: start clean.
+            self.stamps.fill(0);
+            self.generation = 1;
+        }
+    }
+
+    /// Inserts `key`; true when it was not in the set.
+    #[inline]
+    fn insert(&mut self, key: u32) -> bool {
+        let mask = Self::SLOTS - 1;
+        let mut slot = (key.wrapping_mul(0x9E37_79B9) >> 20) as usize & mask;
+        loop {
+            if self.stamps[slot] != self.generation {
+                self.stamps[slot] = self.generation;
+                self.keys[slot] = key;
+                return true;
+            }
+            if self.keys[slot] == key {
+                return false;
+            }
+            slot = (slot + 1) & mask;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::mesh::icosphere;
+
+    #[test]
+    fn rings_of_a_regular_mesh_have_the_hexagonal_counts() {
+        let mesh = icosphere(Vec3::zeros(), 1.0, 32).unwrap();
+        // The vertex farthest from the twelve of valence 5.
+        let fives: Vec<Vec3> = (0..mesh.vertex_count())
+            .filter(|&w| mesh.faces_of(w).len() == 5)
+            .map(|w| mesh.positions()[w])
+            .collect();
+        let clearance = |p: &Vec3| {
+            fives
+                .iter()
+                .map(|q| (p - q).norm())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let v = (0..mesh.vertex_count())
+            .max_by(|&a, &b| {
+                clearance(&mesh.positions()[a]).total_cmp(&clearance(&mesh.positions()[b]))
+            })
+            .unwrap();
+        let mut ws = FitWorkspace::default();
+        for (rings, count) in [(1, 7), (2, 19), (3, 37), (4, 61)] {
+            collect(&mesh, v, FitNeighbourhood::Rings(rings), &mut ws);
+            assert_eq!(ws.list.len(), count, "{rings} rings");
+            assert_eq!(ws.list[0] as usize, v);
+            let mut sorted = ws.list.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            assert_eq!(sorted.len(), count, "no vertex twice");
+        }
+        collect(&mesh, v, FitNeighbourhood::Default, &mut ws);
+        assert_eq!(ws.list.len(), 61);
+    }
+
+    #[test]
+    fn radius_keeps_the_vertices_within_it_and_the_cap_holds() {
+        let mesh = icosphere(Vec3::zeros(), 1.0, 32).unwrap();
+        let v = mesh.vertex_count() - 1;
+        let centre = mesh.positions()[v];
+        let mut ws = FitWorkspace::default();
+        collect(&mesh, v, FitNeighbourhood::Radius(0.2), &mut ws);
+        let inside = mesh
+            .positions()
+            .iter()
+            .filter(|p| (*p - centre).norm() <= 0.2)
+            .count();
+        assert_eq!(ws.list.len(), inside);
+        collect(&mesh, v, FitNeighbourhood::Radius(10.0), &mut ws);
+        assert_eq!(ws.list.len(), MAX_FIT_VERTICES);
+    }
+}
