@@ -659,7 +659,9 @@ pub fn weld_vertices(
 mod tests {
     use super::*;
 
-    fn tetrahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    /// A regular tetrahedron, faces counter-clockwise seen from outside (shared with the
+    /// orientation tests).
+    pub(super) fn tetrahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let p = vec![
             Vec3::new(1.0, 1.0, 1.0),
             Vec3::new(1.0, -1.0, -1.0),

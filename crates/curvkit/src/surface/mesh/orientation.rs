@@ -313,18 +313,8 @@ fn has_repeated_index(t: &[u32; 3]) -> bool {
 mod tests {
     use std::sync::Arc;
 
+    use super::super::tests::tetrahedron;
     use super::*;
-
-    fn tetrahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = vec![
-            Vec3::new(1.0, 1.0, 1.0),
-            Vec3::new(1.0, -1.0, -1.0),
-            Vec3::new(-1.0, 1.0, -1.0),
-            Vec3::new(-1.0, -1.0, 1.0),
-        ];
-        let t = vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]];
-        (p, t)
-    }
 
     /// Three triangles in a row in the plane z = 0, all counter-clockwise seen from +z.
     fn strip() -> (Vec<Vec3>, Vec<[u32; 3]>) {
