@@ -10,7 +10,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::curvature::mesh::{MeshMethod, MeshParams, estimate};
 use curvkit::io::ply::{PlyData, PlyFormat, read_ply, write_ply};
-use curvkit::shapes::mesh::{icosphere, jittered_sphere};
+use curvkit::shapes::mesh::{icosphere, split_edges};
 use curvkit::surface::mesh::TriMesh;
 use curvkit::{NoProgress, Quality, Vec3};
 
@@ -70,8 +70,7 @@ fn mesh_benches(c: &mut Criterion) {
     g.bench_function("read_binary_ply", |b| b.iter(|| read_ply(black_box(&path))));
     g.finish();
 
-    // A third of the vertices need the fit: a well-shaped sphere beside a sphere whose vertices
-    // were jittered along the surface into slivers (its own component, fitted throughout).
+    // A third of the vertices need the fit: a well-shaped sphere beside a sphere full of slivers.
     let mixed = two_spheres_one_irregular();
     let fitted = estimate(&mixed, &auto, &NoProgress)
         .expect("auto")
@@ -93,14 +92,19 @@ fn mesh_benches(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// An icosphere of 665,642 vertices and, beside it, one of 331,242 vertices moved along the
-/// surface by up to 0.45 of an edge (slivers around a good part of its vertices).
+/// An icosphere of 665,642 vertices and, beside it, one of 225,002 vertices with 75,000 edges
+/// split near an end (300,002 vertices, its own component, fitted throughout: 31%).
 fn two_spheres_one_irregular() -> TriMesh {
     let good = icosphere(Vec3::zeros(), 1.0, 258).expect("sphere mesh");
-    let jittered = jittered_sphere(Vec3::new(3.0, 0.0, 0.0), 1.0, 182, 0.45, 1).expect("sphere");
+    let centre = Vec3::new(3.0, 0.0, 0.0);
+    let base = icosphere(centre, 1.0, 150).expect("sphere mesh");
+    let slivers = split_edges(&base, 75_000, 2e-3, 1, |p| {
+        centre + (p - centre).normalize()
+    })
+    .expect("split edges");
     let (mut positions, mut triangles) = good.into_parts();
     let offset = positions.len() as u32;
-    let (p, t) = jittered.into_parts();
+    let (p, t) = slivers.into_parts();
     positions.extend(p);
     triangles.extend(t.into_iter().map(|f| f.map(|v| v + offset)));
     TriMesh::new(positions, triangles).expect("mesh")

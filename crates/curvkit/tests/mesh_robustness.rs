@@ -8,7 +8,7 @@ use std::path::Path;
 use curvkit::curvature::mesh::{FitNeighbourhood, MeshMethod, MeshParams, estimate};
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::stl::WeldTolerance;
-use curvkit::shapes::mesh::{icosphere, torus};
+use curvkit::shapes::mesh::{icosphere, split_edges, torus};
 use curvkit::shapes::{Shape3, Sphere, Torus};
 use curvkit::surface::mesh::TriMesh;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
@@ -51,57 +51,6 @@ fn interior_edges(triangles: &[[u32; 3]]) -> Vec<((u32, u32), [usize; 2])> {
         .filter(|(_, f)| f.len() == 2)
         .map(|(e, f)| (e, [f[0], f[1]]))
         .collect()
-}
-
-/// `count` interior edges, no two on one face, each split at the fraction `t` of its length from
-/// a random end, the new vertex moved by `place` (onto the surface); each of the edge's two faces
-/// becomes two, one of them a sliver whose smallest angle is about `t` times the face's angle.
-fn split_edges_near_ends(
-    mesh: &TriMesh,
-    count: usize,
-    t: f64,
-    seed: u64,
-    place: impl Fn(Vec3) -> Vec3,
-) -> TriMesh {
-    let mut positions = mesh.positions().to_vec();
-    let triangles = mesh.triangles().to_vec();
-    let edges = interior_edges(&triangles);
-    let mut used = vec![false; triangles.len()];
-    let mut added = Vec::new();
-    let mut rng = Lcg(seed);
-    let mut done = 0;
-    while done < count {
-        let ((a, b), faces) = edges[rng.next() as usize % edges.len()];
-        if faces.iter().any(|&f| used[f]) {
-            continue;
-        }
-        let (from, to) = if rng.next() % 2 == 0 { (a, b) } else { (b, a) };
-        let p = positions[from as usize] + (positions[to as usize] - positions[from as usize]) * t;
-        let m = positions.len() as u32;
-        positions.push(place(p));
-        for f in faces {
-            used[f] = true;
-            let tri = triangles[f];
-            let c = (0..3)
-                .find(|&c| {
-                    let (x, y) = (tri[c], tri[(c + 1) % 3]);
-                    (x == a && y == b) || (x == b && y == a)
-                })
-                .unwrap();
-            let (x, y, z) = (tri[c], tri[(c + 1) % 3], tri[(c + 2) % 3]);
-            added.push([x, m, z]);
-            added.push([m, y, z]);
-        }
-        done += 1;
-    }
-    let mut out: Vec<[u32; 3]> = triangles
-        .iter()
-        .zip(&used)
-        .filter(|(_, u)| !**u)
-        .map(|(t, _)| *t)
-        .collect();
-    out.extend(added);
-    TriMesh::new(positions, out).unwrap()
 }
 
 /// The sphere mesh with `count` random edge flips (each keeping the mesh manifold, no edge
@@ -186,12 +135,12 @@ fn sliver_sphere_beats_the_quadric_fit() {
     // 0.0022 (issue 14).
     let r = 2.0;
     let ico = icosphere(Vec3::zeros(), r, 16).unwrap();
-    let mesh = split_edges_near_ends(&ico, 669, 1.7e-4, 12345, |p| p * (r / p.norm()));
+    let mesh = split_edges(&ico, 669, 1.7e-4, 12345, |p| p * (r / p.norm())).unwrap();
     assert_eq!(mesh.vertex_count(), 3231);
     assert!(smallest_angle(&mesh) < 0.02, "{}", smallest_angle(&mesh));
     let f = default_estimate(&mesh);
     let (mean, max) = abs_errors(&f, &f.mean, |_| 1.0 / r);
-    // Measured: mean 3.2e-4, max 8.4e-4.
+    // Measured: mean 3.2e-4, max 8.1e-4; K the same.
     assert!(mean <= 0.0022 / 2.0, "mean |H − 1/R| {mean}");
     assert!(max <= 10.0 * mean, "max {max} against mean {mean}");
     let (k_mean, k_max) = abs_errors(&f, &f.gaussian, |_| 1.0 / (r * r));
@@ -210,7 +159,7 @@ fn sliver_sphere_beats_the_quadric_fit() {
 fn sliver_torus_and_flipped_sphere_are_within_bounds() {
     let shape = Torus::new(2.0, 0.5).unwrap();
     let base = torus(2.0, 0.5, 192, 64).unwrap();
-    let mesh = split_edges_near_ends(&base, 6000, 2e-4, 7, |p| shape.closest_point(p));
+    let mesh = split_edges(&base, 6000, 2e-4, 7, |p| shape.closest_point(p)).unwrap();
     assert!(smallest_angle(&mesh) < 0.02);
     let f = default_estimate(&mesh);
     let exact: Vec<_> = mesh
@@ -220,7 +169,7 @@ fn sliver_torus_and_flipped_sphere_are_within_bounds() {
         .collect();
     let (h_mean, h_max) = abs_errors(&f, &f.mean, |i| exact[i].mean);
     let (k_mean, k_max) = abs_errors(&f, &f.gaussian, |i| exact[i].gaussian);
-    // |H| ≤ 1.33, |K| ≤ 0.67 on this torus. Measured: H 1.6e-3 / 6.2e-3, K 1.6e-3 / 7.5e-3.
+    // |H| ≤ 1.33, |K| ≤ 0.67 on this torus. Measured: H 1.6e-3 / 6.2e-3, K 1.6e-3 / 7.2e-3.
     assert!(h_mean < 4e-3 && h_max < 1.5e-2, "H: {h_mean} {h_max}");
     assert!(k_mean < 4e-3 && k_max < 1.5e-2, "K: {k_mean} {k_max}");
 
@@ -362,7 +311,7 @@ fn assert_flat(name: &str, mesh: &TriMesh, field: &CurvatureField) {
 fn open_planes_are_flat_at_every_vertex_boundary_included() {
     let regular = plane_grid(20, 0.05, 0.0, 1);
     let irregular = plane_grid(20, 0.05, 0.6, 2);
-    let slivers = split_edges_near_ends(&regular, 150, 1.7e-4, 5, |p| p);
+    let slivers = split_edges(&regular, 150, 1.7e-4, 5, |p| p).unwrap();
     assert!(smallest_angle(&slivers) < 0.02);
     for (name, mesh) in [
         ("regular", &regular),

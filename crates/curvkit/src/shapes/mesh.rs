@@ -233,6 +233,93 @@ pub fn jittered_sphere(
     TriMesh::new(p, t)
 }
 
+/// `mesh` with `count` of its interior edges (chosen at random, no two on one face) split at the
+/// fraction `fraction` of their length from a random end, each new vertex moved by `place` (onto
+/// the surface the mesh approximates, e.g. `|p| shape.closest_point(p)`; the identity for a
+/// plane). Each split edge's two faces become four, two of them slivers whose smallest angle is
+/// about `fraction` times the original angle: the meshes scans and CAD exports contain, for
+/// testing estimators against slivers. Deterministic for a given `seed`.
+///
+/// Errors: `fraction` outside (0, 0.5], or more splits asked than the mesh has edges with
+/// untouched faces (about a third of its edges).
+pub fn split_edges(
+    mesh: &TriMesh,
+    count: usize,
+    fraction: f64,
+    seed: u64,
+    place: impl Fn(Vec3) -> Vec3,
+) -> Result<TriMesh> {
+    if !(fraction > 0.0 && fraction <= 0.5) {
+        return Err(Error::parameter(
+            "fraction",
+            format!("must be in (0, 0.5], got {fraction}"),
+        ));
+    }
+    let mut positions = mesh.positions().to_vec();
+    let triangles = mesh.triangles();
+    let mut faces_of_edge = std::collections::BTreeMap::<(u32, u32), Vec<usize>>::new();
+    for (f, t) in triangles.iter().enumerate() {
+        for c in 0..3 {
+            let (a, b) = (t[c], t[(c + 1) % 3]);
+            faces_of_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(f);
+        }
+    }
+    let mut candidates: Vec<((u32, u32), [usize; 2])> = faces_of_edge
+        .into_iter()
+        .filter(|(_, f)| f.len() == 2)
+        .map(|(e, f)| (e, [f[0], f[1]]))
+        .collect();
+    let mut rng = SplitMix64(seed);
+    // A random order of the candidates (Fisher–Yates), taken in turn.
+    for i in (1..candidates.len()).rev() {
+        let j = (rng.next_f64() * (i + 1) as f64) as usize;
+        candidates.swap(i, j.min(i));
+    }
+    let mut used = vec![false; triangles.len()];
+    let mut added = Vec::with_capacity(4 * count);
+    let mut done = 0;
+    for ((a, b), faces) in candidates {
+        if done == count {
+            break;
+        }
+        if faces.iter().any(|&f| used[f]) {
+            continue;
+        }
+        let (from, to) = if rng.next_f64() < 0.5 { (a, b) } else { (b, a) };
+        let p = positions[from as usize]
+            + (positions[to as usize] - positions[from as usize]) * fraction;
+        let m = positions.len() as u32;
+        positions.push(place(p));
+        for f in faces {
+            used[f] = true;
+            let t = triangles[f];
+            // Rotate the face so that the split edge is its first, (x, y), opposite z.
+            let c = (0..3).find(|&c| t[c] != a && t[c] != b).unwrap_or(0);
+            let (x, y, z) = (t[(c + 1) % 3], t[(c + 2) % 3], t[c]);
+            added.push([x, m, z]);
+            added.push([m, y, z]);
+        }
+        done += 1;
+    }
+    if done < count {
+        return Err(Error::parameter(
+            "count",
+            format!("only {done} edges could be split, {count} asked"),
+        ));
+    }
+    let mut out: Vec<[u32; 3]> = triangles
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| !**u)
+        .map(|(t, _)| *t)
+        .collect();
+    out.extend(added);
+    TriMesh::new(positions, out)
+}
+
 /// Ellipsoid `x²/a² + y²/b² + z²/c² = 1`: a geodesic sphere scaled by the semi-axes.
 pub fn ellipsoid(semi_axes: Vec3, frequency: usize) -> Result<TriMesh> {
     positive("semi_axes.x", semi_axes.x)?;

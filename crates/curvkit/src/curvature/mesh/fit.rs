@@ -8,6 +8,8 @@
 //! open-addressing set with generation stamps marks the visited vertices, so collecting is linear
 //! in the neighbourhood and nothing is cleared between vertices.
 
+use rayon::prelude::*;
+
 use super::FitNeighbourhood;
 use crate::curvature::point_cloud::jet::{
     FitSettings, JetDiagnostics, Workspace, fit_point, fit_point_selecting_degree,
@@ -33,6 +35,63 @@ pub(super) struct FitWorkspace {
     jet: Workspace,
 }
 
+/// Every vertex's neighbours (the other vertices of its faces, in the order its faces first list
+/// them), as a compressed list: the breadth-first search of a fit then reads about 6 entries per
+/// vertex instead of 18 face corners. Built when many vertices are fitted; the search over the
+/// faces visits the same vertices in the same order, so both give bitwise the same fit.
+#[derive(Debug, Default)]
+pub(super) struct VertexLinks {
+    offsets: Vec<u32>,
+    neighbours: Vec<u32>,
+}
+
+impl VertexLinks {
+    /// The links of every vertex of `mesh`, in parallel chunks concatenated in order.
+    pub(super) fn build(mesh: &TriMesh) -> VertexLinks {
+        const CHUNK: usize = 8192;
+        let n = mesh.vertex_count();
+        let triangles = mesh.triangles();
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut counts = Vec::with_capacity(CHUNK);
+                let mut list = Vec::with_capacity(CHUNK * 7);
+                for v in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let start = list.len();
+                    for &f in mesh.faces_of(v) {
+                        for &w in &triangles[f as usize] {
+                            if w as usize != v && !list[start..].contains(&w) {
+                                list.push(w);
+                            }
+                        }
+                    }
+                    counts.push((list.len() - start) as u32);
+                }
+                (counts, list)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut neighbours = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
+        for (counts, list) in chunks {
+            for count in counts {
+                let last = offsets[offsets.len() - 1];
+                offsets.push(last + count);
+            }
+            neighbours.extend_from_slice(&list);
+        }
+        VertexLinks {
+            offsets,
+            neighbours,
+        }
+    }
+
+    #[inline]
+    fn of(&self, v: usize) -> &[u32] {
+        &self.neighbours[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+}
+
 /// How a vertex is fitted: the neighbourhood and the jet's degree (`None`: 2 or 4 by residual).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct VertexFit {
@@ -47,11 +106,12 @@ impl VertexFit {
     pub(super) fn fit(
         &self,
         mesh: &TriMesh,
+        links: Option<&VertexLinks>,
         v: usize,
         normal: Vec3,
         ws: &mut FitWorkspace,
     ) -> (Sample, JetDiagnostics) {
-        collect(mesh, v, self.neighbourhood, ws);
+        collect(mesh, links, v, self.neighbourhood, ws);
         let settings = FitSettings {
             degree: self.degree.unwrap_or(2),
             dimension: 3,
@@ -70,8 +130,15 @@ impl VertexFit {
 }
 
 /// Fills `ws.list` with `v` first, then its neighbourhood ring by ring (each ring in the order
-/// the faces list it), at most [`MAX_FIT_VERTICES`].
-fn collect(mesh: &TriMesh, v: usize, neighbourhood: FitNeighbourhood, ws: &mut FitWorkspace) {
+/// the faces list it), at most [`MAX_FIT_VERTICES`]; through `links` when given, through the
+/// faces otherwise (the same list).
+fn collect(
+    mesh: &TriMesh,
+    links: Option<&VertexLinks>,
+    v: usize,
+    neighbourhood: FitNeighbourhood,
+    ws: &mut FitWorkspace,
+) {
     let list = &mut ws.list;
     let visited = &mut ws.visited;
     visited.next_generation();
@@ -90,15 +157,28 @@ fn collect(mesh: &TriMesh, v: usize, neighbourhood: FitNeighbourhood, ws: &mut F
     let mut ring = 0;
     while ring < rings && list.len() < min_vertices && !frontier.is_empty() {
         let end = list.len();
+        let mut add = |w: u32, list: &mut Vec<u32>| {
+            if (positions[w as usize] - centre).norm_squared() <= radius2 && visited.insert(w) {
+                list.push(w);
+            }
+            list.len() == MAX_FIT_VERTICES
+        };
         'ring: for i in frontier {
-            for &f in mesh.faces_of(list[i] as usize) {
-                for &w in &triangles[f as usize] {
-                    if (positions[w as usize] - centre).norm_squared() <= radius2
-                        && visited.insert(w)
-                    {
-                        list.push(w);
-                        if list.len() == MAX_FIT_VERTICES {
+            let u = list[i] as usize;
+            match links {
+                Some(links) => {
+                    for &w in links.of(u) {
+                        if add(w, list) {
                             break 'ring;
+                        }
+                    }
+                }
+                None => {
+                    for &f in mesh.faces_of(u) {
+                        for &w in &triangles[f as usize] {
+                            if add(w, list) {
+                                break 'ring;
+                            }
                         }
                     }
                 }
@@ -184,7 +264,7 @@ mod tests {
             .unwrap();
         let mut ws = FitWorkspace::default();
         for (rings, count) in [(1, 7), (2, 19), (3, 37), (4, 61)] {
-            collect(&mesh, v, FitNeighbourhood::Rings(rings), &mut ws);
+            collect(&mesh, None, v, FitNeighbourhood::Rings(rings), &mut ws);
             assert_eq!(ws.list.len(), count, "{rings} rings");
             assert_eq!(ws.list[0] as usize, v);
             let mut sorted = ws.list.clone();
@@ -192,8 +272,13 @@ mod tests {
             sorted.dedup();
             assert_eq!(sorted.len(), count, "no vertex twice");
         }
-        collect(&mesh, v, FitNeighbourhood::Default, &mut ws);
+        collect(&mesh, None, v, FitNeighbourhood::Default, &mut ws);
         assert_eq!(ws.list.len(), 61);
+        // The links give the same list as the faces.
+        let links = VertexLinks::build(&mesh);
+        let by_faces = ws.list.clone();
+        collect(&mesh, Some(&links), v, FitNeighbourhood::Default, &mut ws);
+        assert_eq!(ws.list, by_faces);
     }
 
     #[test]
@@ -202,14 +287,14 @@ mod tests {
         let v = mesh.vertex_count() - 1;
         let centre = mesh.positions()[v];
         let mut ws = FitWorkspace::default();
-        collect(&mesh, v, FitNeighbourhood::Radius(0.2), &mut ws);
+        collect(&mesh, None, v, FitNeighbourhood::Radius(0.2), &mut ws);
         let inside = mesh
             .positions()
             .iter()
             .filter(|p| (*p - centre).norm() <= 0.2)
             .count();
         assert_eq!(ws.list.len(), inside);
-        collect(&mesh, v, FitNeighbourhood::Radius(10.0), &mut ws);
+        collect(&mesh, None, v, FitNeighbourhood::Radius(10.0), &mut ws);
         assert_eq!(ws.list.len(), MAX_FIT_VERTICES);
     }
 }

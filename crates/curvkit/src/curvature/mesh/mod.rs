@@ -301,18 +301,7 @@ pub fn estimate(
     let fit = params.vertex_fit();
     let integrated = params.integrated_measures;
     let field = match params.method {
-        MeshMethod::Auto => {
-            let choice = well_shaped::fit_where_ill_shaped(mesh);
-            operators::evaluate(
-                mesh,
-                "mesh/auto",
-                cot_limit,
-                &choice,
-                fit,
-                integrated,
-                progress,
-            )
-        }
+        MeshMethod::Auto => operators::evaluate_auto(mesh, cot_limit, fit, integrated, progress),
         MeshMethod::Operators => {
             let choice = well_shaped::fit_where_undefined(mesh);
             operators::evaluate(

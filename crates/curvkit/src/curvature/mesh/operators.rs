@@ -3,17 +3,18 @@
 //! curvature, both over the mixed Voronoi area; κ1, κ2 follow from H and K.
 
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::fit::{FitWorkspace, VertexFit};
+use super::fit::{FitWorkspace, VertexFit, VertexLinks};
 use super::normals::{VertexSums, gather};
-use super::well_shaped::FitChoice;
+use super::well_shaped::{self, FitChoice};
 use super::{
     CHUNK, INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, VERTEX_AREA, layout,
     with_triangles,
 };
 use crate::curvature::principal_from_mean_gaussian;
 use crate::surface::mesh::TriMesh;
-use crate::{CurvatureField, Parts, Progress, Quality, Sample, Vec3};
+use crate::{CurvatureField, Parts, Progress, Quality, Rows, Sample, Vec3};
 
 /// Mean, Gaussian and principal curvatures at every vertex: the discrete operators of Meyer et
 /// al. (2003), cotangents clamped to `±cot_limit` (infinite: unclamped), at the vertices `choice`
@@ -32,11 +33,58 @@ pub(super) fn evaluate(
     fill(mesh, method, false, integrated, progress, |v, ws| {
         let sums = gather(mesh, v, cot_limit);
         if choice.fits(v) {
-            fitted_sample(mesh, v, &sums, fit, ws)
+            fitted_sample(mesh, None, v, &sums, fit, ws)
         } else {
             operator_sample(mesh.positions()[v], &sums)
         }
     })
+}
+
+/// `MeshMethod::Auto`: the operators (with the fit where they have no value), then the fit again
+/// at the vertices the well-shaped rule rejects. The operators' pass records which vertices
+/// touch a sliver, so a well-shaped mesh takes one pass and a scan of those flags.
+pub(super) fn evaluate_auto(
+    mesh: &TriMesh,
+    cot_limit: f64,
+    fit: VertexFit,
+    integrated: bool,
+    progress: &dyn Progress,
+) -> CurvatureField {
+    let undefined = well_shaped::fit_where_undefined(mesh);
+    let sliver: Vec<AtomicBool> = (0..mesh.vertex_count())
+        .map(|_| AtomicBool::new(false))
+        .collect();
+    let mut field = fill(mesh, "mesh/auto", false, integrated, progress, |v, ws| {
+        let sums = gather(mesh, v, cot_limit);
+        sliver[v].store(sums.sliver, Ordering::Relaxed);
+        if undefined.fits(v) {
+            fitted_sample(mesh, None, v, &sums, fit, ws)
+        } else {
+            operator_sample(mesh.positions()[v], &sums)
+        }
+    });
+    let sliver: Vec<bool> = sliver.into_iter().map(AtomicBool::into_inner).collect();
+    let refit = well_shaped::refit_where_ill_shaped(mesh, &sliver, &undefined);
+    if !refit.is_empty() {
+        // The links cost about a tenth of the fits when every vertex is refitted.
+        let links = (refit.count() >= mesh.vertex_count() / 16).then(|| VertexLinks::build(mesh));
+        field.par_fill(
+            Parts::Chunks(CHUNK),
+            FitWorkspace::default,
+            |ws, _, rows| {
+                let base = rows.start();
+                for k in 0..rows.len() {
+                    let v = base + k;
+                    if refit.fits(v) {
+                        let sums = gather(mesh, v, cot_limit);
+                        let row = fitted_sample(mesh, links.as_ref(), v, &sums, fit, ws);
+                        put(rows, k, row, integrated);
+                    }
+                }
+            },
+        );
+    }
+    field
 }
 
 /// The local fit at every vertex, with principal directions (`MeshMethod::Fit`).
@@ -46,9 +94,10 @@ pub(super) fn fit_everywhere(
     integrated: bool,
     progress: &dyn Progress,
 ) -> CurvatureField {
+    let links = VertexLinks::build(mesh);
     fill(mesh, "mesh/fit", true, integrated, progress, |v, ws| {
         let sums = gather(mesh, v, f64::INFINITY);
-        fitted_sample(mesh, v, &sums, fit, ws)
+        fitted_sample(mesh, Some(&links), v, &sums, fit, ws)
     })
 }
 
@@ -80,13 +129,7 @@ fn fill(
         |ws, _, rows| {
             let base = rows.start();
             for k in 0..rows.len() {
-                let (s, area, integrated_gaussian) = sample(base + k, ws);
-                rows.put(k, &s);
-                if integrated {
-                    rows.put_extra(0, k, area);
-                    rows.put_extra(1, k, s.mean * area);
-                    rows.put_extra(2, k, integrated_gaussian);
-                }
+                put(rows, k, sample(base + k, ws), integrated);
             }
             progress.advance(rows.len() as u64);
         },
@@ -95,12 +138,26 @@ fn fill(
     with_triangles(field, mesh)
 }
 
-/// The fit's sample at vertex `v` in the frame of its angle-weighted normal, flagged
+/// Writes row `k`: the sample and, when `integrated`, its area, `H·A` and integrated `K`.
+#[inline(always)]
+fn put(rows: &mut Rows<'_>, k: usize, row: (Sample, f64, f64), integrated: bool) {
+    let (sample, area, integrated_gaussian) = row;
+    rows.put(k, &sample);
+    if integrated {
+        rows.put_extra(0, k, area);
+        rows.put_extra(1, k, sample.mean * area);
+        rows.put_extra(2, k, integrated_gaussian);
+    }
+}
+
+/// The fit's sample at vertex `v` (neighbours through `links` when given) in the frame of its
+/// angle-weighted normal, flagged
 /// [`Quality::FITTED`], with the vertex's mixed area and `K·A`. The operators' own flags that do
 /// not concern the fit (a zero-area face, a clamped or sliver 1-ring) are dropped; a vertex
 /// without a normal, or whose fit fails, stays invalid.
 fn fitted_sample(
     mesh: &TriMesh,
+    links: Option<&VertexLinks>,
     v: usize,
     sums: &VertexSums,
     fit: VertexFit,
@@ -113,7 +170,7 @@ fn fitted_sample(
         let (sample, _, _) = operator_sample(position, sums);
         return (sample, 0.0, 0.0);
     }
-    let (mut sample, _) = fit.fit(mesh, v, sums.normal, ws);
+    let (mut sample, _) = fit.fit(mesh, links, v, sums.normal, ws);
     sample.quality |= topology | Quality::FITTED;
     let area = if sums.area > 0.0 && sums.area.is_finite() {
         sums.area

@@ -22,9 +22,10 @@
 //!
 //! The rule holds everywhere on regular meshes (icospheres, UV spheres, tori, the bundled
 //! bunny, whose smallest angle is above 10°) and fails on slivers and on marching-cubes meshes;
-//! docs/mesh-robustness.md has the measurements. It costs one pass over the faces (three
-//! cotangents each) and one over the vertices; the components are only labelled when some
-//! vertex has a sliver.
+//! docs/mesh-robustness.md has the measurements. Rule 3 is evaluated inside the operators' own
+//! pass (the three cotangents of each face are computed there anyway), so on a well-shaped mesh
+//! the rule costs nothing; the components are only labelled, and the failing vertices refitted
+//! in a second pass, when some vertex has a sliver.
 
 use rayon::prelude::*;
 
@@ -54,6 +55,16 @@ impl FitChoice {
         self.fit.get(v).copied().unwrap_or(false)
     }
 
+    /// Number of vertices that fit.
+    pub(super) fn count(&self) -> usize {
+        self.fit.iter().filter(|&&f| f).count()
+    }
+
+    /// True when no vertex fits.
+    pub(super) fn is_empty(&self) -> bool {
+        self.fit.is_empty()
+    }
+
     fn from_flags(fit: Vec<bool>) -> FitChoice {
         if fit.iter().any(|&f| f) {
             FitChoice { fit }
@@ -74,55 +85,47 @@ pub(super) fn fit_where_undefined(mesh: &TriMesh) -> FitChoice {
     )
 }
 
-/// All four rules of the module docs — what `MeshMethod::Auto` fits.
-pub(super) fn fit_where_ill_shaped(mesh: &TriMesh) -> FitChoice {
-    let sliver_faces = sliver_faces(mesh);
+/// Rules 3 and 4, after the operators have run: the vertices besides `fitted` that `Auto` fits,
+/// given which vertices touch a sliver (`touches_sliver`, from the operators' own pass, so that a
+/// well-shaped mesh costs nothing more than the operators). Empty when nothing is to be refitted.
+pub(super) fn refit_where_ill_shaped(
+    mesh: &TriMesh,
+    touches_sliver: &[bool],
+    fitted: &FitChoice,
+) -> FitChoice {
+    if !touches_sliver.iter().any(|&s| s) {
+        return FitChoice::default();
+    }
     let flags = mesh.vertex_flags();
-    let touches_sliver: Vec<bool> = (0..mesh.vertex_count())
+    let mut refit: Vec<bool> = (0..mesh.vertex_count())
         .into_par_iter()
         .with_min_len(4096)
-        .map(|v| mesh.faces_of(v).iter().any(|&f| sliver_faces[f as usize]))
+        .map(|v| touches_sliver[v] && fittable(flags[v]) && !fitted.fits(v))
         .collect();
-    let mut fit: Vec<bool> = flags
-        .par_iter()
-        .zip(&touches_sliver)
-        .map(|(&q, &sliver)| undefined(q) || sliver)
-        .collect();
-    if touches_sliver.iter().any(|&s| s) {
-        fit_irregular_components(mesh, &touches_sliver, &mut fit);
-    }
-    FitChoice::from_flags(fit)
+    fit_irregular_components(mesh, touches_sliver, fitted, &mut refit);
+    FitChoice::from_flags(refit)
 }
 
 /// A vertex whose operator value does not exist, but whose fit may: on a boundary or a zero-area
 /// face, and not otherwise invalid (non-manifold and isolated vertices stay invalid).
 fn undefined(q: Quality) -> bool {
-    let topology_invalid = Quality::NON_MANIFOLD | Quality::TOO_FEW_NEIGHBOURS;
-    !q.intersects(topology_invalid) && q.intersects(Quality::BOUNDARY | Quality::DEGENERATE)
+    fittable(q) && q.intersects(Quality::BOUNDARY | Quality::DEGENERATE)
 }
 
-/// Per face: an angle below [`WELL_SHAPED_MIN_ANGLE_DEGREES`] (or no area at all).
-fn sliver_faces(mesh: &TriMesh) -> Vec<bool> {
-    let limit = SLIVER_COT;
-    let positions = mesh.positions();
-    mesh.triangles()
-        .par_iter()
-        .with_min_len(4096)
-        .map(|t| {
-            let [a, b, c] = t.map(|v| positions[v as usize]);
-            let (ab, ac, bc) = (b - a, c - a, c - b);
-            let twice_area = ab.cross(&ac).norm();
-            // cot of the corner angles at a, b, c; an angle below the limit has a larger cot.
-            let dots = [ab.dot(&ac), -ab.dot(&bc), ac.dot(&bc)];
-            let largest = dots.iter().fold(f64::NEG_INFINITY, |m, &d| m.max(d));
-            !(largest <= limit * twice_area && twice_area > 0.0)
-        })
-        .collect()
+/// A vertex the fit can take: not non-manifold or isolated.
+fn fittable(q: Quality) -> bool {
+    !q.intersects(Quality::NON_MANIFOLD | Quality::TOO_FEW_NEIGHBOURS)
 }
 
 /// Rule 4: every vertex of a component in which more than [`IRREGULAR_COMPONENT_FRACTION`] of
-/// the vertices touch a sliver takes the fit. Components by union–find over the faces' edges.
-fn fit_irregular_components(mesh: &TriMesh, touches_sliver: &[bool], fit: &mut [bool]) {
+/// the vertices touch a sliver takes the fit (marked in `refit` unless already `fitted`).
+/// Components by union–find over the faces' edges.
+fn fit_irregular_components(
+    mesh: &TriMesh,
+    touches_sliver: &[bool],
+    fitted: &FitChoice,
+    refit: &mut [bool],
+) {
     let n = mesh.vertex_count();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     for t in mesh.triangles() {
@@ -144,8 +147,8 @@ fn fit_irregular_components(mesh: &TriMesh, touches_sliver: &[bool], fit: &mut [
         let r = roots[v] as usize;
         let irregular =
             f64::from(slivers[r]) > IRREGULAR_COMPONENT_FRACTION * f64::from(vertices[r]);
-        if irregular && !mesh.vertex_flags()[v].intersects(Quality::NON_MANIFOLD) {
-            fit[v] = true;
+        if irregular && fittable(mesh.vertex_flags()[v]) && !fitted.fits(v) {
+            refit[v] = true;
         }
     }
 }

@@ -168,16 +168,13 @@ pub fn fit_point_selecting_degree(
         }
     };
     let inv_h = frame.inv_h;
-    let basis = |u: f64, v: f64| -> [f64; 15] { monomials(u * inv_h, v * inv_h, 4, false) };
     let quartic_possible = settings.dimension == 3 && list.len() >= quartic.terms();
-    let (g, rhs) = quartic_moments(ws, inv_h);
+    let (g, rhs, zz) = quartic_moments(ws, inv_h);
+    let rows = list.len();
     let low = if settings.dimension == 3 {
         let g6: [[f64; 6]; 6] = std::array::from_fn(|a| std::array::from_fn(|b| g[a][b]));
         let rhs6: [f64; 6] = std::array::from_fn(|a| rhs[a]);
-        solve_normal_equations(g6, rhs6, ws, |u, v| {
-            let row = basis(u, v);
-            std::array::from_fn(|a| row[a])
-        })
+        solve_from_moments(g6, rhs6, zz, rows)
     } else {
         None
     };
@@ -186,7 +183,7 @@ pub fn fit_point_selecting_degree(
         return (sample, diagnostics, 2);
     };
     if quartic_possible {
-        let high = solve_normal_equations(g, rhs, ws, basis).or_else(|| solve(ws, inv_h, &quartic));
+        let high = solve_from_moments(g, rhs, zz, rows).or_else(|| solve(ws, inv_h, &quartic));
         if let Some(high) = high {
             if high.condition <= settings.max_condition
                 && high.residual < QUARTIC_RESIDUAL_RATIO * low.residual
@@ -219,16 +216,19 @@ const QUARTIC_BASIS: [(usize, usize); 15] = [
     (0, 4),
 ];
 
-/// The normal equations `AᵀA`, `Aᵀz` of the quartic jet from the 45 distinct moments
+/// The normal equations `AᵀA`, `Aᵀz` (and `zᵀz`) of the quartic jet from the 45 distinct moments
 /// `Σ u^a v^b`, `a + b ≤ 8`, instead of the 120 products of the upper triangle per neighbour (as
 /// [`quadric_moments`] does for the quadric). The basis is ordered by total degree, so the
-/// quadric's system is the leading 6 × 6 block.
+/// quadric's system is the leading 6 × 6 block. (Building the 45 monomials from the 15 basis
+/// functions, or degree by degree, measured slower than these power tables.)
 #[inline(always)]
-fn quartic_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15]) {
+fn quartic_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15], f64) {
     // Moment (a, b) at index a·9 + b of a 9 × 9 table (only a + b ≤ 8 filled).
     let mut moments = [0.0f64; 81];
     let mut rhs = [0.0f64; 15];
+    let mut zz = 0.0f64;
     for &[u, v, z] in &ws.local {
+        zz += z * z;
         let (u, v) = (u * inv_h, v * inv_h);
         let mut upow = [1.0f64; 9];
         let mut vpow = [1.0f64; 9];
@@ -251,7 +251,7 @@ fn quartic_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15]) {
             moments[(a1 + a2) * 9 + b1 + b2]
         })
     });
-    (g, rhs)
+    (g, rhs, zz)
 }
 
 /// The least-squares jet of `settings`' degree over the neighbours in `ws`: the normal equations
@@ -580,9 +580,85 @@ fn quadric_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 6]; 6], [f64; 6]) {
     (g, rhs)
 }
 
+/// `AᵀA = L D Lᵀ` (square-root-free Cholesky) of a normal-equations matrix, on the stack.
+struct Ldlt<const M: usize> {
+    /// Unit lower triangular `L` (`l[j][k]`, k < j).
+    l: [[f64; M]; M],
+    inv_d: [f64; M],
+    /// `sqrt(max D / min D)`, the condition estimate of the scaled Vandermonde matrix.
+    condition: f64,
+}
+
+impl<const M: usize> Ldlt<M> {
+    /// Factors `g` (upper triangle used). `None` when a pivot is not positive or the condition
+    /// estimate is above [`NORMAL_EQUATIONS_LIMIT`], so that the caller falls back to QR.
+    /// Right-looking: once pivot k is known, the updates of the trailing upper triangle are
+    /// independent of each other, so the dependency chain is one division and a
+    /// multiply–subtract per pivot, not a dot product per entry as row by row.
+    #[inline(always)]
+    fn factor(g: [[f64; M]; M]) -> Option<Self> {
+        let mut a = g;
+        let mut l = [[0.0f64; M]; M];
+        let mut d = [0.0f64; M];
+        let mut inv_d = [0.0f64; M];
+        for k in 0..M {
+            let dk = a[k][k];
+            if dk.is_nan() || dk <= 0.0 {
+                return None;
+            }
+            d[k] = dk;
+            inv_d[k] = 1.0 / dk;
+            for j in k + 1..M {
+                l[j][k] = a[k][j] * inv_d[k];
+            }
+            for i in k + 1..M {
+                // Indexed rather than zipped rows (which needs a split borrow of `a`): the
+                // zipped form is slower over the whole fit.
+                #[allow(clippy::needless_range_loop)]
+                for j in i..M {
+                    a[i][j] -= l[i][k] * a[k][j];
+                }
+            }
+        }
+        let largest = d.iter().fold(0.0f64, |a, &b| a.max(b));
+        let smallest = d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let condition = (largest / smallest).sqrt();
+        if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
+            return None;
+        }
+        Some(Ldlt {
+            l,
+            inv_d,
+            condition,
+        })
+    }
+
+    /// `x` with `L D Lᵀ x = b`.
+    #[inline(always)]
+    fn solve(&self, b: [f64; M]) -> [f64; M] {
+        let mut y = b;
+        for i in 0..M {
+            y[i] -= dot(&self.l[i][..i], &y[..i]);
+        }
+        for (yi, inv) in y.iter_mut().zip(&self.inv_d) {
+            *yi *= inv;
+        }
+        for i in (0..M).rev() {
+            let s: f64 = (i + 1..M).map(|k| self.l[k][i] * y[k]).sum();
+            y[i] -= s;
+        }
+        y
+    }
+}
+
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
+}
+
 /// Least squares from the normal equations `g c = rhs` (upper triangle of `g` used), solved by
-/// LDLᵀ (square-root-free Cholesky) on the stack with one refinement step; `basis` gives a neighbour's row of the
-/// scaled Vandermonde matrix from its unscaled `(u, v)`. `None` when the factor's diagonal puts the
+/// LDLᵀ on the stack with one refinement step; `basis` gives a neighbour's row of the scaled
+/// Vandermonde matrix from its unscaled `(u, v)`. `None` when the factor's diagonal puts the
 /// condition estimate above [`NORMAL_EQUATIONS_LIMIT`] or the refinement step is not small, so
 /// that the caller falls back to QR.
 #[inline(always)]
@@ -592,56 +668,8 @@ fn solve_normal_equations<const M: usize>(
     ws: &Workspace,
     basis: impl Fn(f64, f64) -> [f64; M],
 ) -> Option<Fit> {
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    // AᵀA = L D Lᵀ with L unit lower triangular (`l[j][k]`, k < j), D the square of the
-    // Cholesky (and QR) diagonal, no square roots. Right-looking: once pivot k is known, the
-    // updates of the trailing upper triangle `a` are independent of each other, so the
-    // dependency chain is one division and a multiply–subtract per pivot, not a dot product
-    // per entry as row by row.
-    let mut a = g;
-    let mut l = [[0.0f64; M]; M];
-    let mut d = [0.0f64; M];
-    let mut inv_d = [0.0f64; M];
-    for k in 0..M {
-        let dk = a[k][k];
-        if dk.is_nan() || dk <= 0.0 {
-            return None;
-        }
-        d[k] = dk;
-        inv_d[k] = 1.0 / dk;
-        for j in k + 1..M {
-            l[j][k] = a[k][j] * inv_d[k];
-        }
-        for i in k + 1..M {
-            // Indexed rather than zipped rows (which needs a split borrow of `a`): the zipped
-            // form is slower over the whole fit.
-            #[allow(clippy::needless_range_loop)]
-            for j in i..M {
-                a[i][j] -= l[i][k] * a[k][j];
-            }
-        }
-    }
-    let largest = d.iter().fold(0.0f64, |a, &b| a.max(b));
-    let smallest = d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-    let condition = (largest / smallest).sqrt();
-    if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
-        return None;
-    }
-    let solve = |b: [f64; M]| -> [f64; M] {
-        let mut y = b;
-        for i in 0..M {
-            y[i] -= dot(&l[i][..i], &y[..i]);
-        }
-        for (yi, inv) in y.iter_mut().zip(&inv_d) {
-            *yi *= inv;
-        }
-        for i in (0..M).rev() {
-            let s: f64 = (i + 1..M).map(|k| l[k][i] * y[k]).sum();
-            y[i] -= s;
-        }
-        y
-    };
-    let mut c = solve(rhs);
+    let ldlt = Ldlt::factor(g)?;
+    let mut c = ldlt.solve(rhs);
     // Residual of this solution and its projection Aᵀr, for the refinement step.
     let mut atr = [0.0f64; M];
     let mut rss = 0.0f64;
@@ -655,7 +683,7 @@ fn solve_normal_equations<const M: usize>(
             *t += x * res;
         }
     }
-    let delta = solve(atr);
+    let delta = ldlt.solve(atr);
     let mut cmax = 0.0f64;
     let mut dmax = 0.0f64;
     for (ca, da) in c.iter_mut().zip(&delta) {
@@ -671,7 +699,32 @@ fn solve_normal_equations<const M: usize>(
     Some(Fit {
         coefficients,
         residual: (rss / ws.local.len() as f64).sqrt(),
-        condition,
+        condition: ldlt.condition,
+    })
+}
+
+/// Least squares from moments alone, for [`fit_point_selecting_degree`]: `g c = rhs` by LDLᵀ
+/// without refinement, and the residual sum of squares `zᵀz − cᵀ rhs` (exact at the
+/// least-squares solution) instead of a pass over the neighbours. Below the condition limit
+/// the coefficients' relative error is about `cond² · ε ≤ 10⁻⁸`, far below any curvature
+/// tolerance; the residual loses digits only where it is tiny against the heights, where both
+/// degrees fit alike. `None` as for [`Ldlt::factor`].
+#[inline(always)]
+fn solve_from_moments<const M: usize>(
+    g: [[f64; M]; M],
+    rhs: [f64; M],
+    zz: f64,
+    rows: usize,
+) -> Option<Fit> {
+    let ldlt = Ldlt::factor(g)?;
+    let c = ldlt.solve(rhs);
+    let rss = (zz - dot(&c, &rhs)).max(0.0);
+    let mut coefficients = [0.0f64; MAX_TERMS];
+    coefficients[..M].copy_from_slice(&c);
+    Some(Fit {
+        coefficients,
+        residual: (rss / rows as f64).sqrt(),
+        condition: ldlt.condition,
     })
 }
 
