@@ -157,8 +157,14 @@ fn collect(
     let mut ring = 0;
     while ring < rings && list.len() < min_vertices && !frontier.is_empty() {
         let end = list.len();
+        // The visited test first: most candidates were seen before, and their positions (a
+        // random memory access each) are only read for a radius, once per vertex. A vertex
+        // outside the radius stays visited and out of the list.
         let mut add = |w: u32, list: &mut Vec<u32>| {
-            if (positions[w as usize] - centre).norm_squared() <= radius2 && visited.insert(w) {
+            if visited.insert(w)
+                && (radius2 == f64::INFINITY
+                    || (positions[w as usize] - centre).norm_squared() <= radius2)
+            {
                 list.push(w);
             }
             list.len() == MAX_FIT_VERTICES
