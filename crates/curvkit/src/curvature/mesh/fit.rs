@@ -4,9 +4,9 @@
 //!
 //! The neighbourhood is collected by breadth-first search over the vertex → face lists, so it
 //! follows the surface (two sheets of a thin part never mix) and is one-sided at a boundary,
-//! where the fit then gives a real value instead of the operators' boundary rule. A small
-//! open-addressing set with generation stamps marks the visited vertices, so collecting is linear
-//! in the neighbourhood and nothing is cleared between vertices.
+//! where the fit then gives a real value instead of the operators' boundary rule. Generation
+//! stamps per vertex mark the visited ones, so collecting is linear in the neighbourhood and
+//! nothing is cleared between vertices.
 
 use rayon::prelude::*;
 
@@ -141,7 +141,7 @@ fn collect(
 ) {
     let list = &mut ws.list;
     let visited = &mut ws.visited;
-    visited.next_generation();
+    visited.next_generation(mesh.vertex_count());
     list.clear();
     list.push(v as u32);
     visited.insert(v as u32);
@@ -198,24 +198,22 @@ fn collect(
     }
 }
 
-/// A set of vertex indices for one neighbourhood: open addressing with linear probing, each slot
-/// holding the generation it was written in, so that starting a new neighbourhood is one
-/// increment instead of a clear.
+/// The vertices seen by one neighbourhood's search: a stamp per vertex of the mesh, equal to the
+/// current generation when seen, so that starting a new neighbourhood is one increment instead
+/// of a clear, and a test is one load (a hash set of the neighbourhood measured slower: two
+/// loads and a hash per test). Allocated zeroed at the first search of a worker: the operating
+/// system maps the pages lazily, and a worker touches only those of the vertices it searches.
 #[derive(Debug, Default)]
 struct StampSet {
-    keys: Vec<u32>,
     stamps: Vec<u32>,
     generation: u32,
 }
 
 impl StampSet {
-    /// Slots: four per possible member, a power of two.
-    const SLOTS: usize = 4 * MAX_FIT_VERTICES;
-
-    fn next_generation(&mut self) {
-        if self.keys.is_empty() {
-            self.keys = vec![0; Self::SLOTS];
-            self.stamps = vec![0; Self::SLOTS];
+    fn next_generation(&mut self, vertices: usize) {
+        if self.stamps.len() != vertices {
+            self.stamps = vec![0; vertices];
+            self.generation = 0;
         }
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
@@ -225,22 +223,13 @@ impl StampSet {
         }
     }
 
-    /// Inserts `key`; true when it was not in the set.
+    /// Marks vertex `v` seen; true when it was not.
     #[inline]
-    fn insert(&mut self, key: u32) -> bool {
-        let mask = Self::SLOTS - 1;
-        let mut slot = (key.wrapping_mul(0x9E37_79B9) >> 20) as usize & mask;
-        loop {
-            if self.stamps[slot] != self.generation {
-                self.stamps[slot] = self.generation;
-                self.keys[slot] = key;
-                return true;
-            }
-            if self.keys[slot] == key {
-                return false;
-            }
-            slot = (slot + 1) & mask;
-        }
+    fn insert(&mut self, v: u32) -> bool {
+        let stamp = &mut self.stamps[v as usize];
+        let new = *stamp != self.generation;
+        *stamp = self.generation;
+        new
     }
 }
 

@@ -171,19 +171,17 @@ pub fn fit_point_selecting_degree(
     let quartic_possible = settings.dimension == 3 && list.len() >= quartic.terms();
     let (g, rhs, zz) = quartic_moments(ws, inv_h);
     let rows = list.len();
-    let low = if settings.dimension == 3 {
-        let g6: [[f64; 6]; 6] = std::array::from_fn(|a| std::array::from_fn(|b| g[a][b]));
-        let rhs6: [f64; 6] = std::array::from_fn(|a| rhs[a]);
-        solve_from_moments(g6, rhs6, zz, rows)
+    let (low, high) = if settings.dimension == 3 {
+        nested_fits(g, rhs, zz, rows, quartic_possible)
     } else {
-        None
+        (None, None)
     };
     let Some(low) = low.or_else(|| solve(ws, inv_h, &quadric)) else {
         let (sample, diagnostics) = frame.invalid(Quality::DEGENERATE);
         return (sample, diagnostics, 2);
     };
     if quartic_possible {
-        let high = solve_from_moments(g, rhs, zz, rows).or_else(|| solve(ws, inv_h, &quartic));
+        let high = high.or_else(|| solve(ws, inv_h, &quartic));
         if let Some(high) = high {
             if high.condition <= settings.max_condition
                 && high.residual < QUARTIC_RESIDUAL_RATIO * low.residual
@@ -703,29 +701,76 @@ fn solve_normal_equations<const M: usize>(
     })
 }
 
-/// Least squares from moments alone, for [`fit_point_selecting_degree`]: `g c = rhs` by LDLᵀ
-/// without refinement, and the residual sum of squares `zᵀz − cᵀ rhs` (exact at the
-/// least-squares solution) instead of a pass over the neighbours. Below the condition limit
-/// the coefficients' relative error is about `cond² · ε ≤ 10⁻⁸`, far below any curvature
-/// tolerance; the residual loses digits only where it is tiny against the heights, where both
-/// degrees fit alike. `None` as for [`Ldlt::factor`].
+/// The quadric's and (when `quartic`) the quartic's least squares from one LDLᵀ of the quartic's
+/// normal equations `g`, `rhs` (the quadric's are their leading 6 × 6 block, whose factor is the
+/// leading block of the whole factor), for [`fit_point_selecting_degree`]. With `L w = rhs`, the
+/// residual sum of squares of the model of the first `m` terms is `zᵀz − Σ_{k<m} w_k²/d_k`
+/// (exact at the least-squares solution), so neither residual needs a pass over the neighbours,
+/// and only the back substitution is done per model. No refinement step: below the condition
+/// limit the coefficients' relative error is about `cond² · ε ≤ 10⁻⁸`, far below any curvature
+/// tolerance; a residual loses digits only where it is tiny against the heights, where both
+/// degrees fit alike. A model is `None` when a pivot of its block is not positive or its
+/// condition estimate is above [`NORMAL_EQUATIONS_LIMIT`] (the caller falls back to QR).
 #[inline(always)]
-fn solve_from_moments<const M: usize>(
-    g: [[f64; M]; M],
-    rhs: [f64; M],
+fn nested_fits(
+    g: [[f64; 15]; 15],
+    rhs: [f64; 15],
     zz: f64,
     rows: usize,
-) -> Option<Fit> {
-    let ldlt = Ldlt::factor(g)?;
-    let c = ldlt.solve(rhs);
-    let rss = (zz - dot(&c, &rhs)).max(0.0);
-    let mut coefficients = [0.0f64; MAX_TERMS];
-    coefficients[..M].copy_from_slice(&c);
-    Some(Fit {
-        coefficients,
-        residual: (rss / rows as f64).sqrt(),
-        condition: ldlt.condition,
-    })
+    quartic: bool,
+) -> (Option<Fit>, Option<Fit>) {
+    let m = if quartic { 15 } else { 6 };
+    let mut a = g;
+    let mut l = [[0.0f64; 15]; 15];
+    let mut d = [0.0f64; 15];
+    let mut pivots = 0;
+    for k in 0..m {
+        let dk = a[k][k];
+        if dk.is_nan() || dk <= 0.0 {
+            break;
+        }
+        d[k] = dk;
+        let inv = 1.0 / dk;
+        for j in k + 1..m {
+            l[j][k] = a[k][j] * inv;
+        }
+        for i in k + 1..m {
+            #[allow(clippy::needless_range_loop)]
+            for j in i..m {
+                a[i][j] -= l[i][k] * a[k][j];
+            }
+        }
+        pivots += 1;
+    }
+    let mut w = rhs;
+    for i in 0..pivots {
+        w[i] -= dot(&l[i][..i], &w[..i]);
+    }
+    let y: [f64; 15] = std::array::from_fn(|k| if k < pivots { w[k] / d[k] } else { 0.0 });
+    let model = |terms: usize| -> Option<Fit> {
+        if pivots < terms {
+            return None;
+        }
+        let largest = d[..terms].iter().fold(0.0f64, |a, &b| a.max(b));
+        let smallest = d[..terms].iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let condition = (largest / smallest).sqrt();
+        if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
+            return None;
+        }
+        let mut c = [0.0f64; MAX_TERMS];
+        c[..terms].copy_from_slice(&y[..terms]);
+        for i in (0..terms).rev() {
+            let s: f64 = (i + 1..terms).map(|k| l[k][i] * c[k]).sum();
+            c[i] -= s;
+        }
+        let rss = (zz - dot(&w[..terms], &y[..terms])).max(0.0);
+        Some(Fit {
+            coefficients: c,
+            residual: (rss / rows as f64).sqrt(),
+            condition,
+        })
+    };
+    (model(6), if quartic { model(15) } else { None })
 }
 
 /// Householder QR least squares of the column-major `rows × m` matrix `a` against `z`, both
