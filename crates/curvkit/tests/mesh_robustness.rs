@@ -8,7 +8,7 @@ use std::path::Path;
 use curvkit::curvature::mesh::{FitNeighbourhood, MeshMethod, MeshParams, estimate};
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::stl::WeldTolerance;
-use curvkit::shapes::mesh::{icosphere, split_edges, torus};
+use curvkit::shapes::mesh::{icosphere, interior_edges, split_edges, torus};
 use curvkit::shapes::{Shape3, Sphere, Torus};
 use curvkit::surface::mesh::TriMesh;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
@@ -32,25 +32,6 @@ impl Lcg {
     fn unit(&mut self) -> f64 {
         self.next() as f64 / (1u64 << 31) as f64
     }
-}
-
-/// The undirected interior edges of `triangles` with their two faces, in a fixed order.
-fn interior_edges(triangles: &[[u32; 3]]) -> Vec<((u32, u32), [usize; 2])> {
-    let mut faces_of_edge = std::collections::BTreeMap::<(u32, u32), Vec<usize>>::new();
-    for (f, t) in triangles.iter().enumerate() {
-        for c in 0..3 {
-            let (a, b) = (t[c], t[(c + 1) % 3]);
-            faces_of_edge
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push(f);
-        }
-    }
-    faces_of_edge
-        .into_iter()
-        .filter(|(_, f)| f.len() == 2)
-        .map(|(e, f)| (e, [f[0], f[1]]))
-        .collect()
 }
 
 /// The sphere mesh with `count` random edge flips (each keeping the mesh manifold, no edge

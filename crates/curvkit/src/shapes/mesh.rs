@@ -233,6 +233,26 @@ pub fn jittered_sphere(
     TriMesh::new(p, t)
 }
 
+/// The edges used by exactly two faces, as `(low, high)` vertex pairs in ascending order, each
+/// with its two faces (in face order): the edges a split or a flip can change.
+pub fn interior_edges(triangles: &[[u32; 3]]) -> Vec<((u32, u32), [usize; 2])> {
+    let mut faces_of_edge = std::collections::BTreeMap::<(u32, u32), Vec<usize>>::new();
+    for (f, t) in triangles.iter().enumerate() {
+        for c in 0..3 {
+            let (a, b) = (t[c], t[(c + 1) % 3]);
+            faces_of_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(f);
+        }
+    }
+    faces_of_edge
+        .into_iter()
+        .filter(|(_, f)| f.len() == 2)
+        .map(|(e, f)| (e, [f[0], f[1]]))
+        .collect()
+}
+
 /// `mesh` with `count` of its interior edges (chosen at random, no two on one face) split at the
 /// fraction `fraction` of their length from a random end, each new vertex moved by `place` (onto
 /// the surface the mesh approximates, e.g. `|p| shape.closest_point(p)`; the identity for a
@@ -257,21 +277,7 @@ pub fn split_edges(
     }
     let mut positions = mesh.positions().to_vec();
     let triangles = mesh.triangles();
-    let mut faces_of_edge = std::collections::BTreeMap::<(u32, u32), Vec<usize>>::new();
-    for (f, t) in triangles.iter().enumerate() {
-        for c in 0..3 {
-            let (a, b) = (t[c], t[(c + 1) % 3]);
-            faces_of_edge
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push(f);
-        }
-    }
-    let mut candidates: Vec<((u32, u32), [usize; 2])> = faces_of_edge
-        .into_iter()
-        .filter(|(_, f)| f.len() == 2)
-        .map(|(e, f)| (e, [f[0], f[1]]))
-        .collect();
+    let mut candidates = interior_edges(triangles);
     let mut rng = SplitMix64(seed);
     // A random order of the candidates (Fisher–Yates), taken in turn.
     for i in (1..candidates.len()).rev() {
