@@ -301,19 +301,24 @@ pub fn estimate(
     let fit = params.vertex_fit();
     let integrated = params.integrated_measures;
     let field = match params.method {
-        MeshMethod::Auto => operators::evaluate_auto(mesh, cot_limit, fit, integrated, progress),
-        MeshMethod::Operators => {
-            let choice = well_shaped::fit_where_undefined(mesh);
-            operators::evaluate(
-                mesh,
-                "mesh/operators",
-                cot_limit,
-                &choice,
-                fit,
-                integrated,
-                progress,
-            )
-        }
+        MeshMethod::Auto => operators::evaluate(
+            mesh,
+            "mesh/auto",
+            cot_limit,
+            fit,
+            true,
+            integrated,
+            progress,
+        ),
+        MeshMethod::Operators => operators::evaluate(
+            mesh,
+            "mesh/operators",
+            cot_limit,
+            fit,
+            false,
+            integrated,
+            progress,
+        ),
         MeshMethod::Fit => operators::fit_everywhere(mesh, fit, integrated, progress),
         MeshMethod::Tensor => tensor::curvature_tensor(mesh, params.rings, integrated, progress),
     };

@@ -17,74 +17,77 @@ use crate::surface::mesh::TriMesh;
 use crate::{CurvatureField, Parts, Progress, Quality, Rows, Sample, Vec3};
 
 /// Mean, Gaussian and principal curvatures at every vertex: the discrete operators of Meyer et
-/// al. (2003), cotangents clamped to `±cot_limit` (infinite: unclamped), at the vertices `choice`
-/// leaves to them, the local `fit` at the others ([`Quality::FITTED`]); the vertex area and the
-/// integrated measures as extra columns when `integrated`. No directions (the operators give
-/// none).
+/// al. (2003), cotangents clamped to `±cot_limit` (infinite: unclamped), with the local `fit`
+/// ([`Quality::FITTED`]) where they have no value (boundaries, zero-area faces) and, when
+/// `refit_ill_shaped` (`MeshMethod::Auto`), also where the well-shaped rule rejects the vertex;
+/// the vertex area and the integrated measures as extra columns when `integrated`. No
+/// directions (the operators give none). The operators' pass records which vertices touch a
+/// sliver, so a well-shaped mesh takes one pass and a scan of those flags.
 pub(super) fn evaluate(
     mesh: &TriMesh,
     method: &str,
     cot_limit: f64,
-    choice: &FitChoice,
     fit: VertexFit,
-    integrated: bool,
-    progress: &dyn Progress,
-) -> CurvatureField {
-    fill(mesh, method, false, integrated, progress, |v, ws| {
-        let sums = gather(mesh, v, cot_limit);
-        if choice.fits(v) {
-            fitted_sample(mesh, None, v, &sums, fit, ws)
-        } else {
-            operator_sample(mesh.positions()[v], &sums)
-        }
-    })
-}
-
-/// `MeshMethod::Auto`: the operators (with the fit where they have no value), then the fit again
-/// at the vertices the well-shaped rule rejects. The operators' pass records which vertices
-/// touch a sliver, so a well-shaped mesh takes one pass and a scan of those flags.
-pub(super) fn evaluate_auto(
-    mesh: &TriMesh,
-    cot_limit: f64,
-    fit: VertexFit,
+    refit_ill_shaped: bool,
     integrated: bool,
     progress: &dyn Progress,
 ) -> CurvatureField {
     let undefined = well_shaped::fit_where_undefined(mesh);
-    let sliver: Vec<AtomicBool> = (0..mesh.vertex_count())
-        .map(|_| AtomicBool::new(false))
-        .collect();
-    let mut field = fill(mesh, "mesh/auto", false, integrated, progress, |v, ws| {
+    let sliver: Vec<AtomicBool> = if refit_ill_shaped {
+        (0..mesh.vertex_count())
+            .map(|_| AtomicBool::new(false))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut field = fill(mesh, method, false, integrated, progress, |v, ws| {
         let sums = gather(mesh, v, cot_limit);
-        sliver[v].store(sums.sliver, Ordering::Relaxed);
+        if let Some(flag) = sliver.get(v) {
+            flag.store(sums.sliver, Ordering::Relaxed);
+        }
         if undefined.fits(v) {
             fitted_sample(mesh, None, v, &sums, fit, ws)
         } else {
             operator_sample(mesh.positions()[v], &sums)
         }
     });
-    let sliver: Vec<bool> = sliver.into_iter().map(AtomicBool::into_inner).collect();
-    let refit = well_shaped::refit_where_ill_shaped(mesh, &sliver, &undefined);
-    if !refit.is_empty() {
-        // The links cost about a tenth of the fits when every vertex is refitted.
-        let links = (refit.count() >= mesh.vertex_count() / 16).then(|| VertexLinks::build(mesh));
-        field.par_fill(
-            Parts::Chunks(CHUNK),
-            FitWorkspace::default,
-            |ws, _, rows| {
-                let base = rows.start();
-                for k in 0..rows.len() {
-                    let v = base + k;
-                    if refit.fits(v) {
-                        let sums = gather(mesh, v, cot_limit);
-                        let row = fitted_sample(mesh, links.as_ref(), v, &sums, fit, ws);
-                        put(rows, k, row, integrated);
-                    }
-                }
-            },
-        );
+    if refit_ill_shaped {
+        let sliver: Vec<bool> = sliver.into_iter().map(AtomicBool::into_inner).collect();
+        let refit = well_shaped::refit_where_ill_shaped(mesh, &sliver, &undefined);
+        refit_rows(&mut field, mesh, &refit, cot_limit, fit, integrated);
     }
     field
+}
+
+/// Rewrites the rows of the vertices `refit` names with the fit (nothing when it names none).
+fn refit_rows(
+    field: &mut CurvatureField,
+    mesh: &TriMesh,
+    refit: &FitChoice,
+    cot_limit: f64,
+    fit: VertexFit,
+    integrated: bool,
+) {
+    if refit.is_empty() {
+        return;
+    }
+    // The links cost about a tenth of the fits when every vertex is refitted.
+    let links = (refit.count() >= mesh.vertex_count() / 16).then(|| VertexLinks::build(mesh));
+    field.par_fill(
+        Parts::Chunks(CHUNK),
+        FitWorkspace::default,
+        |ws, _, rows| {
+            let base = rows.start();
+            for k in 0..rows.len() {
+                let v = base + k;
+                if refit.fits(v) {
+                    let sums = gather(mesh, v, cot_limit);
+                    let row = fitted_sample(mesh, links.as_ref(), v, &sums, fit, ws);
+                    put(rows, k, row, integrated);
+                }
+            }
+        },
+    );
 }
 
 /// The local fit at every vertex, with principal directions (`MeshMethod::Fit`).

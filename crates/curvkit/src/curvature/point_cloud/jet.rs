@@ -578,31 +578,34 @@ fn quadric_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 6]; 6], [f64; 6]) {
     (g, rhs)
 }
 
-/// `AᵀA = L D Lᵀ` (square-root-free Cholesky) of a normal-equations matrix, on the stack.
+/// `AᵀA = L D Lᵀ` (square-root-free Cholesky) of a normal-equations matrix, on the stack, as far
+/// as its pivots are positive: the leading `k × k` block of the factor is the factor of the
+/// matrix's leading block, so one factor serves nested models (the quadric inside the quartic).
 struct Ldlt<const M: usize> {
     /// Unit lower triangular `L` (`l[j][k]`, k < j).
     l: [[f64; M]; M],
+    d: [f64; M],
     inv_d: [f64; M],
-    /// `sqrt(max D / min D)`, the condition estimate of the scaled Vandermonde matrix.
-    condition: f64,
+    /// Leading pivots that are positive (`M` when the whole matrix was factored).
+    pivots: usize,
 }
 
 impl<const M: usize> Ldlt<M> {
-    /// Factors `g` (upper triangle used). `None` when a pivot is not positive or the condition
-    /// estimate is above [`NORMAL_EQUATIONS_LIMIT`], so that the caller falls back to QR.
-    /// Right-looking: once pivot k is known, the updates of the trailing upper triangle are
-    /// independent of each other, so the dependency chain is one division and a
-    /// multiply–subtract per pivot, not a dot product per entry as row by row.
+    /// Factors `g` (upper triangle used) until a pivot is not positive. Right-looking: once
+    /// pivot k is known, the updates of the trailing upper triangle are independent of each
+    /// other, so the dependency chain is one division and a multiply–subtract per pivot, not a
+    /// dot product per entry as row by row.
     #[inline(always)]
-    fn factor(g: [[f64; M]; M]) -> Option<Self> {
+    fn factor(g: [[f64; M]; M]) -> Self {
         let mut a = g;
         let mut l = [[0.0f64; M]; M];
         let mut d = [0.0f64; M];
         let mut inv_d = [0.0f64; M];
+        let mut pivots = 0;
         for k in 0..M {
             let dk = a[k][k];
             if dk.is_nan() || dk <= 0.0 {
-                return None;
+                break;
             }
             d[k] = dk;
             inv_d[k] = 1.0 / dk;
@@ -617,34 +620,56 @@ impl<const M: usize> Ldlt<M> {
                     a[i][j] -= l[i][k] * a[k][j];
                 }
             }
+            pivots += 1;
         }
-        let largest = d.iter().fold(0.0f64, |a, &b| a.max(b));
-        let smallest = d.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        let condition = (largest / smallest).sqrt();
-        if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
-            return None;
-        }
-        Some(Ldlt {
+        Ldlt {
             l,
+            d,
             inv_d,
-            condition,
-        })
+            pivots,
+        }
     }
 
-    /// `x` with `L D Lᵀ x = b`.
+    /// The condition estimate `sqrt(max D / min D)` of the leading `terms` × `terms` block (that
+    /// of its scaled Vandermonde matrix); `None` when that block has a pivot that is not positive
+    /// or the estimate is above [`NORMAL_EQUATIONS_LIMIT`], so that the caller falls back to QR.
+    fn condition(&self, terms: usize) -> Option<f64> {
+        if self.pivots < terms {
+            return None;
+        }
+        let largest = self.d[..terms].iter().fold(0.0f64, |a, &b| a.max(b));
+        let smallest = self.d[..terms].iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let condition = (largest / smallest).sqrt();
+        (!condition.is_nan() && condition <= NORMAL_EQUATIONS_LIMIT).then_some(condition)
+    }
+
+    /// `w` with `L w = b` over the factored pivots (the rest of `b` unchanged).
+    #[inline(always)]
+    fn forward(&self, b: [f64; M]) -> [f64; M] {
+        let mut w = b;
+        for i in 0..self.pivots {
+            w[i] -= dot(&self.l[i][..i], &w[..i]);
+        }
+        w
+    }
+
+    /// Solves `Lᵀ x = y` in place over the leading `terms` entries.
+    #[inline(always)]
+    fn back(&self, y: &mut [f64; M], terms: usize) {
+        for i in (0..terms).rev() {
+            let s: f64 = (i + 1..terms).map(|k| self.l[k][i] * y[k]).sum();
+            y[i] -= s;
+        }
+    }
+
+    /// `x` with `L D Lᵀ x = b` (the whole matrix factored).
     #[inline(always)]
     fn solve(&self, b: [f64; M]) -> [f64; M] {
-        let mut y = b;
-        for i in 0..M {
-            y[i] -= dot(&self.l[i][..i], &y[..i]);
-        }
+        let mut y = self.forward(b);
         for (yi, inv) in y.iter_mut().zip(&self.inv_d) {
             *yi *= inv;
         }
-        for i in (0..M).rev() {
-            let s: f64 = (i + 1..M).map(|k| self.l[k][i] * y[k]).sum();
-            y[i] -= s;
-        }
+        self.back(&mut y, M);
         y
     }
 }
@@ -666,7 +691,8 @@ fn solve_normal_equations<const M: usize>(
     ws: &Workspace,
     basis: impl Fn(f64, f64) -> [f64; M],
 ) -> Option<Fit> {
-    let ldlt = Ldlt::factor(g)?;
+    let ldlt = Ldlt::factor(g);
+    let condition = ldlt.condition(M)?;
     let mut c = ldlt.solve(rhs);
     // Residual of this solution and its projection Aᵀr, for the refinement step.
     let mut atr = [0.0f64; M];
@@ -697,7 +723,7 @@ fn solve_normal_equations<const M: usize>(
     Some(Fit {
         coefficients,
         residual: (rss / ws.local.len() as f64).sqrt(),
-        condition: ldlt.condition,
+        condition,
     })
 }
 
@@ -719,50 +745,28 @@ fn nested_fits(
     rows: usize,
     quartic: bool,
 ) -> (Option<Fit>, Option<Fit>) {
-    let m = if quartic { 15 } else { 6 };
-    let mut a = g;
-    let mut l = [[0.0f64; 15]; 15];
-    let mut d = [0.0f64; 15];
-    let mut pivots = 0;
-    for k in 0..m {
-        let dk = a[k][k];
-        if dk.is_nan() || dk <= 0.0 {
-            break;
+    let ldlt = if quartic {
+        Ldlt::factor(g)
+    } else {
+        // Only the quadric's leading block: the zero pivot after it stops the factor there.
+        let leading = std::array::from_fn(|i| {
+            std::array::from_fn(|j| if i < 6 && j < 6 { g[i][j] } else { 0.0 })
+        });
+        Ldlt::factor(leading)
+    };
+    let w = ldlt.forward(rhs);
+    let y: [f64; 15] = std::array::from_fn(|k| {
+        if k < ldlt.pivots {
+            w[k] / ldlt.d[k]
+        } else {
+            0.0
         }
-        d[k] = dk;
-        let inv = 1.0 / dk;
-        for j in k + 1..m {
-            l[j][k] = a[k][j] * inv;
-        }
-        for i in k + 1..m {
-            #[allow(clippy::needless_range_loop)]
-            for j in i..m {
-                a[i][j] -= l[i][k] * a[k][j];
-            }
-        }
-        pivots += 1;
-    }
-    let mut w = rhs;
-    for i in 0..pivots {
-        w[i] -= dot(&l[i][..i], &w[..i]);
-    }
-    let y: [f64; 15] = std::array::from_fn(|k| if k < pivots { w[k] / d[k] } else { 0.0 });
+    });
     let model = |terms: usize| -> Option<Fit> {
-        if pivots < terms {
-            return None;
-        }
-        let largest = d[..terms].iter().fold(0.0f64, |a, &b| a.max(b));
-        let smallest = d[..terms].iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        let condition = (largest / smallest).sqrt();
-        if condition.is_nan() || condition > NORMAL_EQUATIONS_LIMIT {
-            return None;
-        }
+        let condition = ldlt.condition(terms)?;
         let mut c = [0.0f64; MAX_TERMS];
         c[..terms].copy_from_slice(&y[..terms]);
-        for i in (0..terms).rev() {
-            let s: f64 = (i + 1..terms).map(|k| l[k][i] * c[k]).sum();
-            c[i] -= s;
-        }
+        ldlt.back(&mut c, terms);
         let rss = (zz - dot(&w[..terms], &y[..terms])).max(0.0);
         Some(Fit {
             coefficients: c,
