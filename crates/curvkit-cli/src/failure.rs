@@ -4,7 +4,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// A failed run: the file it concerns (if any) and what went wrong.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Failure {
     file: Option<PathBuf>,
     message: String,
@@ -17,6 +17,15 @@ impl Failure {
         Failure {
             file: Some(file.to_path_buf()),
             message: error.to_string(),
+            usage: false,
+        }
+    }
+
+    /// A failure that concerns no one file (the count of a batch's failed inputs).
+    pub fn message(message: impl fmt::Display) -> Self {
+        Failure {
+            file: None,
+            message: message.to_string(),
             usage: false,
         }
     }

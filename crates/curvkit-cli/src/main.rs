@@ -192,6 +192,7 @@ fn main() {
         (Command::Detect(args), Some((_, sub))) => {
             args.curvature.given = given_on_command_line(sub);
         }
+        (Command::Normals(args), Some((_, sub))) => args.given = given_on_command_line(sub),
         _ => {}
     }
     let result = match &cli.command {

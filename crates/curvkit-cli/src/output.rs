@@ -1,10 +1,11 @@
 //! Writing results: the output format follows the file extension (through the library's format
 //! table), the VTK options come from the command line.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use curvkit::CurvatureField;
+use curvkit::io::atomic::check_writable;
 use curvkit::io::formats::FieldWriter;
 use curvkit::io::vtk::{Encoding, HeaderType, VtkWriteOptions};
 
@@ -59,7 +60,7 @@ pub fn field_writer(path: &Path) -> Result<FieldWriter, Failure> {
         .ok()
         .and_then(|f| f.writers.field)
         .ok_or_else(|| {
-            Failure::file(
+            unwritable(
                 path,
                 format!(
                     "cannot write `.{}` files; curvkit writes curvature to {}",
@@ -68,6 +69,103 @@ pub fn field_writer(path: &Path) -> Result<FieldWriter, Failure> {
                 ),
             )
         })
+}
+
+/// A wrong output extension is bad usage (exit 2), reported before any work.
+fn unwritable(path: &Path, message: String) -> Failure {
+    Failure::usage(format!("{}: {message}", path.display()))
+}
+
+/// Checks the output paths of a run before any work: none is one of the inputs (also through
+/// another spelling of the same file: `./a.ply`, a symbolic link, a hard link), none is given
+/// twice (bad usage, exit 2), and each can be created in its folder (exit 1 otherwise).
+pub fn check_outputs(inputs: &[PathBuf], outputs: &[&Path]) -> Result<(), Failure> {
+    let inputs: Vec<FileIdentity> = inputs.iter().map(|i| FileIdentity::of(i)).collect();
+    let mut seen: Vec<FileIdentity> = Vec::new();
+    for output in outputs {
+        let identity = FileIdentity::of(output);
+        if inputs.iter().any(|i| i.same(&identity)) {
+            return Err(Failure::usage(format!(
+                "{} is an input; writing a result over it would destroy it",
+                output.display()
+            )));
+        }
+        if seen.iter().any(|s| s.same(&identity)) {
+            return Err(Failure::usage(format!(
+                "{} is the output of two results; give each its own file",
+                output.display()
+            )));
+        }
+        seen.push(identity);
+    }
+    for output in outputs {
+        check_writable(output).map_err(|e| Failure::file(output, e))?;
+    }
+    Ok(())
+}
+
+/// What makes two paths the same file: the canonical path (the folder's, for a file that does
+/// not exist yet), and on Unix the device and inode of an existing file, which hard links share.
+struct FileIdentity {
+    path: PathBuf,
+    inode: Option<(u64, u64)>,
+}
+
+impl FileIdentity {
+    fn of(path: &Path) -> FileIdentity {
+        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| {
+            let folder = match path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let folder = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
+            folder.join(path.file_name().unwrap_or_default())
+        });
+        FileIdentity {
+            path: canonical,
+            inode: inode(path),
+        }
+    }
+
+    fn same(&self, other: &FileIdentity) -> bool {
+        self.path == other.path || (self.inode.is_some() && self.inode == other.inode)
+    }
+}
+
+#[cfg(unix)]
+fn inode(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn inode(_: &Path) -> Option<(u64, u64)> {
+    None
+}
+
+/// `--encoding`, `--no-compress` and `--float32` shape VTK files only: refused when no output
+/// is one.
+pub fn check_vtk_options<'a>(
+    given: &[String],
+    outputs: impl IntoIterator<Item = &'a PathBuf>,
+) -> Result<(), Failure> {
+    let vtk_option = ["encoding", "no_compress", "float32"]
+        .into_iter()
+        .find(|id| given.iter().any(|g| g == id));
+    let Some(id) = vtk_option else {
+        return Ok(());
+    };
+    let any_vtk = outputs.into_iter().any(|o| {
+        let extension = curvkit::io::extension(o);
+        extension.len() == 3 && extension.starts_with("vt")
+    });
+    if any_vtk {
+        return Ok(());
+    }
+    Err(Failure::usage(format!(
+        "--{} shapes VTK files (.vtp, .vtu), and no output is one",
+        id.replace('_', "-")
+    )))
 }
 
 /// Writes `field` to `path`, with its triangles when the samples are mesh vertices.

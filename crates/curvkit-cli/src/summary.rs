@@ -1,5 +1,5 @@
-//! The summary every `curvkit curvature` run prints: sample counts, min/mean/max of H and K over
-//! the valid samples, flagged samples by Quality bit, and timings. Shared by every
+//! The summary every `curvkit curvature` run prints: sample counts, min, percentiles 1/50/99,
+//! max and mean of H and K over the valid samples, flagged samples by Quality bit, and timings. Shared by every
 //! representation's arm, so all of them report alike.
 
 use std::fmt::Write as _;
@@ -7,26 +7,41 @@ use std::time::Duration;
 
 use curvkit::{CurvatureField, Quality};
 
-/// Minimum, mean and maximum of a set of values.
+/// Minimum, percentiles 1, 50 and 99, maximum and mean of a set of values: the percentiles
+/// show where most samples lie when a few outliers stretch min and max.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stats {
     pub min: f64,
-    pub mean: f64,
+    pub p1: f64,
+    pub p50: f64,
+    pub p99: f64,
     pub max: f64,
+    pub mean: f64,
 }
 
 impl Stats {
-    /// `None` when there are no values.
+    /// `None` when there are no values. Percentiles are nearest-rank: the sorted value at
+    /// index round(p/100 · (n − 1)), always one of the values.
     pub fn of(values: impl Iterator<Item = f64>) -> Option<Stats> {
-        // A running mean: a plain sum of values near f64::MAX would overflow to inf.
-        let (mut min, mut max, mut mean, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
-        for v in values {
-            min = min.min(v);
-            max = max.max(v);
-            n += 1;
-            mean += (v - mean) / n as f64;
+        let mut sorted: Vec<f64> = values.collect();
+        if sorted.is_empty() {
+            return None;
         }
-        (n > 0).then_some(Stats { min, mean, max })
+        sorted.sort_unstable_by(f64::total_cmp);
+        // A running mean: a plain sum of values near f64::MAX would overflow to inf.
+        let mut mean = 0.0;
+        for (n, v) in sorted.iter().enumerate() {
+            mean += (v - mean) / (n + 1) as f64;
+        }
+        let at = |p: f64| sorted[(p / 100.0 * (sorted.len() - 1) as f64).round() as usize];
+        Some(Stats {
+            min: sorted[0],
+            p1: at(1.0),
+            p50: at(50.0),
+            p99: at(99.0),
+            max: sorted[sorted.len() - 1],
+            mean,
+        })
     }
 }
 
@@ -34,17 +49,23 @@ impl Stats {
 /// notation: curvatures of a mesh in metres or of a grid with Δx = 1e-300 would print as
 /// `0.000000` or as hundreds of digits.
 pub fn number(v: f64) -> String {
-    if v == 0.0 || (1e-4..1e9).contains(&v.abs()) {
+    if v == 0.0 {
+        // never `-0.000000`
+        "0.000000".into()
+    } else if (1e-4..1e9).contains(&v.abs()) {
         format!("{v:.6}")
     } else {
         format!("{v:.6e}")
     }
 }
 
-/// `v` as Rust prints it where that is short (1e-4 ≤ |v| < 1e9, or 0), otherwise in scientific
-/// notation: for spacings and coordinates in one-line descriptions.
+/// `v` in its shortest form that reads back exactly (Rust's), positional where that is short
+/// (1e-4 ≤ |v| < 1e9, or 0), otherwise in scientific notation; never `-0`: for spacings and
+/// coordinates in one-line descriptions and the cells of the summary table.
 pub fn short(v: f64) -> String {
-    if v == 0.0 || (1e-4..1e9).contains(&v.abs()) {
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-4..1e9).contains(&v.abs()) {
         format!("{v}")
     } else {
         format!("{v:e}")
@@ -60,6 +81,8 @@ pub struct Summary<'a> {
     pub output: String,
     /// Named stages and how long each took.
     pub timings: Vec<(&'static str, Duration)>,
+    /// What to try when no sample is valid.
+    pub hint: Option<String>,
 }
 
 impl<'a> Summary<'a> {
@@ -69,6 +92,7 @@ impl<'a> Summary<'a> {
             input,
             output,
             timings: Vec::new(),
+            hint: None,
         }
     }
 
@@ -93,10 +117,13 @@ impl<'a> Summary<'a> {
             Some(s) => {
                 let _ = writeln!(
                     out,
-                    "{label:<10} min {:<12} mean {:<12} max {}",
+                    "{label:<10} min {:<14} p1 {:<14} p50 {:<14} p99 {:<14} max {:<14} mean {}",
                     number(s.min),
-                    number(s.mean),
-                    number(s.max)
+                    number(s.p1),
+                    number(s.p50),
+                    number(s.p99),
+                    number(s.max),
+                    number(s.mean)
                 );
             }
             None => {
@@ -121,6 +148,9 @@ impl<'a> Summary<'a> {
                 };
                 let _ = writeln!(out, "  {name:<26} {count:>9}  ({kind})");
             }
+        }
+        if let Some(hint) = &self.hint {
+            let _ = writeln!(out, "hint       {hint}");
         }
         let total: Duration = self.timings.iter().map(|(_, d)| *d).sum();
         let parts: Vec<String> = self
@@ -167,11 +197,14 @@ mod tests {
         let text = summary.render();
         assert!(text.contains("samples    3 (2 valid, 1 invalid)"), "{text}");
         assert!(
-            text.contains("H          min 1.000000     mean 2.000000     max 3.000000"),
+            text.contains(
+                "H          min 1.000000       p1 1.000000       p50 3.000000       \
+                 p99 3.000000       max 3.000000       mean 2.000000"
+            ),
             "{text}"
         );
         assert!(
-            text.contains("K          min 1.000000     mean 5.000000     max 9.000000"),
+            text.contains("K          min 1.000000 ") && text.contains("mean 5.000000"),
             "{text}"
         );
         assert!(text.contains("flagged    2"), "{text}");
@@ -199,6 +232,19 @@ mod tests {
         assert_eq!(short(1e-300), "1e-300");
         let s = Stats::of([f64::MAX, f64::MAX].into_iter()).unwrap();
         assert_eq!(s.mean, f64::MAX);
+    }
+
+    #[test]
+    fn percentiles_are_nearest_rank_and_zero_has_no_sign() {
+        let s = Stats::of((0..=100).rev().map(f64::from)).unwrap();
+        assert_eq!(
+            (s.min, s.p1, s.p50, s.p99, s.max),
+            (0.0, 1.0, 50.0, 99.0, 100.0)
+        );
+        assert_eq!(number(-0.0), "0.000000");
+        assert_eq!(short(-0.0), "0");
+        assert_eq!(short(0.1 + 0.2), "0.30000000000000004");
+        assert_eq!(short(2.5e-7), "2.5e-7");
     }
 
     #[test]

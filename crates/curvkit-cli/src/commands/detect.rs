@@ -14,11 +14,12 @@ use curvkit::detect::{DetectParams, Detection, Detector, detect};
 use curvkit::regions::{BoxParams, DEFAULT_CELLS, RegionParams};
 use curvkit::{CurvatureField, Progress};
 
-use super::curvature::{self, CurvatureArgs};
+use super::curvature::{self, CurvatureArgs, batch, plan};
 use crate::failure::{Failure, ForFile};
 use crate::output;
 use crate::progress::BarProgress;
 use crate::summary::{Summary, number, short};
+use curvkit::io::atomic::temporary_path;
 
 #[derive(Debug, Args)]
 pub struct DetectArgs {
@@ -122,12 +123,23 @@ pub struct DetectArgs {
     /// [default: the median sample spacing].
     #[arg(long, value_name = "DX", help_heading = "Regions")]
     pub base_spacing: Option<f64>,
-    /// Where to write the regions, as JSON (schema: docs/regions.schema.json).
-    #[arg(long, value_name = "FILE", help_heading = "Regions")]
-    pub regions: PathBuf,
+    /// Where to write the regions, as JSON (schema: docs/regions.schema.json); with -O DIR,
+    /// DIR/INPUT.regions.json.
+    #[arg(
+        long,
+        value_name = "FILE",
+        help_heading = "Regions",
+        conflicts_with = "output_dir"
+    )]
+    pub regions: Option<PathBuf>,
     /// Where to write the refinement boxes as a VTK unstructured grid (.vtu) to overlay in
-    /// ParaView.
-    #[arg(long, value_name = "FILE", help_heading = "Regions")]
+    /// ParaView; with -O DIR, always DIR/INPUT.boxes.vtu.
+    #[arg(
+        long,
+        value_name = "FILE",
+        help_heading = "Regions",
+        conflicts_with = "output_dir"
+    )]
     pub boxes: Option<PathBuf>,
 }
 
@@ -249,37 +261,17 @@ impl DetectArgs {
     }
 }
 
-/// An output file written under a temporary name beside it and renamed into place only when
-/// every output of the run has been written, so that a failure leaves nothing half-written.
+/// An output file written under its temporary name (`.NAME.curvkit-PID.tmp`, which a later run
+/// recognises and removes if this one is killed) and renamed into place only when every output
+/// of the run has been written, so that a failure leaves nothing half-written.
 struct Staged {
     target: PathBuf,
     partial: PathBuf,
 }
 
 impl Staged {
-    /// Checks that `target`'s folder exists before any work is done.
     fn new(target: &Path) -> Result<Staged, Failure> {
-        let folder = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        if !folder.is_dir() {
-            return Err(Failure::file(
-                target,
-                format!(
-                    "cannot write here: the folder {} does not exist",
-                    folder.display()
-                ),
-            ));
-        }
-        if target.is_dir() {
-            return Err(Failure::file(target, "is a folder, not a file"));
-        }
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let partial = folder.join(format!(".{}.partial-{name}", std::process::id()));
+        let partial = temporary_path(target, std::process::id()).for_file(target)?;
         Ok(Staged {
             target: target.to_path_buf(),
             partial,
@@ -288,7 +280,7 @@ impl Staged {
 }
 
 /// Renames every staged file into place, or removes them all when `written` failed.
-fn commit(staged: &[&Staged], written: Result<(), Failure>) -> Result<(), Failure> {
+fn commit(staged: &[Staged], written: Result<(), Failure>) -> Result<(), Failure> {
     let result = written.and_then(|()| {
         staged.iter().try_for_each(|s| {
             std::fs::rename(&s.partial, &s.target).map_err(|e| Failure::file(&s.target, e))
@@ -302,44 +294,76 @@ fn commit(staged: &[&Staged], written: Result<(), Failure>) -> Result<(), Failur
     result
 }
 
-pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
-    let params = args.params()?;
-    let field_out = Staged::new(&args.curvature.output)?;
-    let regions_out = Staged::new(&args.regions)?;
-    let boxes_out = match &args.boxes {
-        Some(path) => {
-            if !curvkit::io::extension(path).eq_ignore_ascii_case("vtu") {
-                return Err(Failure::file(
-                    path,
-                    "refinement boxes are written as a VTK unstructured grid: name it .vtu",
-                ));
-            }
-            Some(Staged::new(path)?)
-        }
-        None => None,
-    };
-    let targets: Vec<&Path> = [Some(&field_out), Some(&regions_out), boxes_out.as_ref()]
+/// The outputs of one input: the field, the regions and, if asked for, the boxes. With `-O DIR`
+/// they are named after the input: `a.vti.vtp`, `a.vti.regions.json`, `a.vti.boxes.vtu`.
+fn outputs_of(args: &DetectArgs, input: &Path) -> Vec<PathBuf> {
+    let c = &args.curvature;
+    match (&c.output, &c.output_dir) {
+        (Some(field), _) => [
+            Some(field.clone()),
+            args.regions.clone(),
+            args.boxes.clone(),
+        ]
         .into_iter()
         .flatten()
-        .map(|s| s.target.as_path())
-        .collect();
-    if let Some(twice) = targets
-        .iter()
-        .enumerate()
-        .find(|(i, t)| targets[..*i].contains(t))
-    {
-        return Err(Failure::usage(format!(
-            "{} is given for two outputs; -o, --regions and --boxes need three files",
-            twice.1.display()
-        )));
+        .collect(),
+        (None, Some(folder)) => [".vtp", ".regions.json", ".boxes.vtu"]
+            .iter()
+            .map(|suffix| curvature::named_after(folder, input, suffix))
+            .collect(),
+        (None, None) => Vec::new(),
     }
+}
+
+pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
+    let params = args.params()?;
+    if args.curvature.output.is_some() && args.regions.is_none() {
+        return Err(Failure::usage(
+            "-o needs --regions FILE too (or write everything to a folder with -O DIR)",
+        ));
+    }
+    if let Some(path) = &args.boxes {
+        if !curvkit::io::extension(path).eq_ignore_ascii_case("vtu") {
+            return Err(Failure::usage(format!(
+                "{}: refinement boxes are written as a VTK unstructured grid: name it .vtu",
+                path.display()
+            )));
+        }
+    }
+    let jobs = plan::plan(&args.curvature, |input| outputs_of(args, input))?;
+    let mut table = batch::Table::new(jobs.len());
+    for job in &jobs {
+        let started = Instant::now();
+        let result = job
+            .kind
+            .clone()
+            .and_then(|kind| run_one(args, &params, job, kind, quiet));
+        table.record(job, result, started.elapsed());
+    }
+    table.finish(args.curvature.summary.as_deref(), quiet)
+}
+
+/// One input of `curvkit detect`: estimate, detect, write every output or none, print.
+fn run_one(
+    args: &DetectArgs,
+    params: &DetectParams,
+    job: &plan::Job,
+    kind: curvature::InputKind,
+    quiet: bool,
+) -> Result<batch::RunStats, Failure> {
+    let curvature_args = job.args(&args.curvature, kind);
+    let staged: Vec<Staged> = job
+        .outputs
+        .iter()
+        .map(|o| Staged::new(o))
+        .collect::<Result<_, _>>()?;
     let progress = BarProgress::new(!quiet);
-    let outcome = curvature::estimate(&args.curvature, &progress)?;
-    let input = &args.curvature.input;
+    let outcome = curvature::estimate(&curvature_args, kind, &progress)?;
+    let input = &job.input;
     progress.spinner("detecting");
     let start = Instant::now();
     // a parameter the library refuses (a margin of −1, an efficiency of 2) is bad usage
-    let detection = detect(&outcome.field, &params).map_err(|e| match e {
+    let detection = detect(&outcome.field, params).map_err(|e| match e {
         curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
         other => Failure::file(input, other),
     })?;
@@ -349,37 +373,38 @@ pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
     detection.label(&mut field);
     progress.spinner("writing");
     let start = Instant::now();
-    let vtk = args.curvature.vtk.options();
+    let vtk = curvature_args.vtk.options();
     let written = (|| {
+        let field_out = &staged[0];
         output::field_writer(&field_out.target)?(&field_out.partial, &field, &vtk)
             .for_file(&field_out.target)?;
+        let regions_out = &staged[1];
         curvkit::io::regions::write_regions_json(&regions_out.partial, &detection.regions)
             .for_file(&regions_out.target)?;
-        if let Some(boxes) = &boxes_out {
+        if let Some(boxes) = staged.get(2) {
             curvkit::io::vtk::write_boxes_vtu(&boxes.partial, &detection.regions, &vtk)
                 .for_file(&boxes.target)?;
         }
         Ok(())
     })();
-    let staged: Vec<&Staged> = [Some(&field_out), Some(&regions_out), boxes_out.as_ref()]
-        .into_iter()
-        .flatten()
-        .collect();
     commit(&staged, written)?;
     progress.finish();
     if !quiet {
         let mut summary = Summary::new(
             &field,
             outcome.input,
-            field_out.target.display().to_string(),
+            staged[0].target.display().to_string(),
         );
         summary.timings = outcome.timings;
         summary.timings.push(("detect", detect_time));
         summary.timings.push(("write", start.elapsed()));
         print!("{}", summary.render());
-        print!("{}", render_detection(&field, &detection, args));
+        print!(
+            "{}",
+            render_detection(&field, &detection, args, &job.outputs)
+        );
     }
-    Ok(())
+    Ok(batch::RunStats::of(&field))
 }
 
 /// A coordinate or length for the summary: four significant decimals, without trailing zeros
@@ -399,7 +424,12 @@ fn coordinate(v: f64) -> String {
 }
 
 /// The detection part of the summary: flagged fraction, surface types, regions and boxes.
-fn render_detection(field: &CurvatureField, detection: &Detection, args: &DetectArgs) -> String {
+fn render_detection(
+    field: &CurvatureField,
+    detection: &Detection,
+    args: &DetectArgs,
+    outputs: &[PathBuf],
+) -> String {
     let mut out = String::new();
     let features = &detection.features;
     let rule = match (&features.rule, features.spacing) {
@@ -473,7 +503,7 @@ fn render_detection(field: &CurvatureField, detection: &Detection, args: &Detect
             out,
             "  … {} more in {}",
             regions.regions.len() - SHOWN,
-            args.regions.display()
+            outputs[1].display()
         );
     }
     let _ = writeln!(
@@ -487,8 +517,8 @@ fn render_detection(field: &CurvatureField, detection: &Detection, args: &Detect
     if !regions.tiles.is_empty() {
         let _ = writeln!(out, "tiles      {} of 8³ to refine", regions.tiles.len());
     }
-    let _ = writeln!(out, "regions to {}", args.regions.display());
-    if let Some(boxes) = &args.boxes {
+    let _ = writeln!(out, "regions to {}", outputs[1].display());
+    if let Some(boxes) = outputs.get(2) {
         let _ = writeln!(out, "boxes to   {}", boxes.display());
     }
     out

@@ -11,7 +11,7 @@ use curvkit::io::point_formats::OrientedPoints;
 use crate::commands::curvature::point_cloud::{self, PointCloudArgs};
 use crate::failure::{Failure, ForFile};
 use crate::formats;
-use crate::output::VtkArgs;
+use crate::output::{self, VtkArgs};
 use crate::progress::BarProgress;
 
 #[derive(Debug, Args)]
@@ -30,6 +30,29 @@ pub struct NormalsArgs {
     pub point_cloud: PointCloudArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
+    /// Ids of the options typed on the command line (filled in by `main`), to refuse those that
+    /// do not apply to normals.
+    #[arg(skip)]
+    pub given: Vec<String>,
+}
+
+/// Refuses the point-cloud options of `curvkit curvature` that normals do not take, and the
+/// VTK options when the output is no VTK file.
+fn check_options_apply(args: &NormalsArgs) -> Result<(), Failure> {
+    let given = |id: &str| args.given.iter().any(|g| g == id);
+    if given("degree") {
+        return Err(Failure::usage(
+            "--degree is the curvature jet's; curvkit normals takes --jet-degree",
+        ));
+    }
+    let ply = curvkit::io::format_for(&args.input)
+        .is_ok_and(|f| f.representation() == Some(curvkit::io::Representation::MeshOrPoints));
+    if given("points") && !ply {
+        return Err(Failure::usage(
+            "--points reads a .ply file's vertices; other point formats are points already",
+        ));
+    }
+    output::check_vtk_options(&args.given, [&args.output])
 }
 
 pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
@@ -38,20 +61,20 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
         .ok()
         .and_then(|f| f.writers.points)
         .ok_or_else(|| {
-            Failure::file(
-                out,
-                format!(
-                    "cannot write `.{}` normals; curvkit writes {}",
-                    curvkit::io::extension(out),
-                    formats::list(formats::points_writable)
-                ),
-            )
+            Failure::usage(format!(
+                "{}: cannot write `.{}` normals; curvkit writes {}",
+                out.display(),
+                curvkit::io::extension(out),
+                formats::list(formats::points_writable)
+            ))
         })?;
+    check_options_apply(args)?;
+    output::check_outputs(std::slice::from_ref(&args.input), &[out.as_path()])?;
     let hood = args.point_cloud.neighbourhood()?;
     let progress = BarProgress::new(!quiet);
     let start = Instant::now();
     progress.spinner("reading");
-    let cloud = point_cloud::read(&args.input)?;
+    let cloud = point_cloud::read(&args.input, None)?;
     curvkit::Progress::finish(&progress);
     let params = NormalParams {
         neighbourhood: hood,

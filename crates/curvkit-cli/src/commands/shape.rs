@@ -287,16 +287,14 @@ fn check_grid_args(grid: &GridArgs) -> Result<(), Failure> {
     let writable =
         curvkit::io::format_for(&grid.output).is_ok_and(|f| f.writers.level_set.is_some());
     if writable {
-        return Ok(());
+        return crate::output::check_outputs(&[], &[grid.output.as_path()]);
     }
-    Err(Failure::file(
-        &grid.output,
-        format!(
-            "cannot write `.{}` level sets; use {}",
-            curvkit::io::extension(&grid.output),
-            formats::list(formats::level_set_writable)
-        ),
-    ))
+    Err(Failure::usage(format!(
+        "{}: cannot write `.{}` level sets; use {}",
+        grid.output.display(),
+        curvkit::io::extension(&grid.output),
+        formats::list(formats::level_set_writable)
+    )))
 }
 
 /// Writes `dense` to the grid's output, in the format its extension names (checked by
@@ -447,25 +445,24 @@ fn output_as(feature: &FeatureArgs) -> Result<OutputAs, Failure> {
     });
     let ext = curvkit::io::extension(output);
     match chosen {
-        Some(r) if format.is_some_and(|f| r.writable(f)) => Ok(r),
-        Some(r) => Err(Failure::file(
-            output,
-            format!(
-                "cannot write `.{ext}` {}; use {}",
-                r.noun(),
-                formats::list(|f| r.writable(f))
-            ),
-        )),
-        None => Err(Failure::file(
-            output,
-            format!(
-                "cannot write `.{ext}` files; use {} (level sets), {} (meshes) or {} (point \
-                 clouds)",
-                formats::list(formats::level_set_writable),
-                formats::list(formats::mesh_writable),
-                formats::list(formats::points_writable)
-            ),
-        )),
+        Some(r) if format.is_some_and(|f| r.writable(f)) => {
+            crate::output::check_outputs(&[], &[output.as_path()])?;
+            Ok(r)
+        }
+        Some(r) => Err(Failure::usage(format!(
+            "{}: cannot write `.{ext}` {}; use {}",
+            output.display(),
+            r.noun(),
+            formats::list(|f| r.writable(f))
+        ))),
+        None => Err(Failure::usage(format!(
+            "{}: cannot write `.{ext}` files; use {} (level sets), {} (meshes) or {} (point \
+             clouds)",
+            output.display(),
+            formats::list(formats::level_set_writable),
+            formats::list(formats::mesh_writable),
+            formats::list(formats::points_writable)
+        ))),
     }
 }
 

@@ -3,7 +3,7 @@
 //! Which extension means which format, and what each format reads and writes, is the one table
 //! [`FORMATS`]; look a path up with [`format_for`].
 
-mod atomic;
+pub mod atomic;
 pub mod formats;
 pub mod level_set_formats;
 pub mod mesh_formats;

@@ -14,6 +14,7 @@
 //! the values to the grid's x-fastest layout. Arrays indexed `phi[k, j, i]` (image stacks,
 //! `indexing="xy"`-style volumes) use [`AxisOrder::Zyx`].
 
+use std::io::Write;
 use std::path::Path;
 
 use crate::surface::level_set::{DenseGrid2, DenseGrid3};
@@ -325,15 +326,17 @@ pub fn write_npy(path: &Path, shape: &[usize], values: &[f64]) -> Result<()> {
     header.push('\n');
     let len = u16::try_from(header.len())
         .map_err(|_| Error::InvalidInput("npy header too long".into()))?;
-    let mut bytes = Vec::with_capacity(header.len() + 10 + values.len() * 8);
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&[1, 0]);
-    bytes.extend_from_slice(&len.to_le_bytes());
-    bytes.extend_from_slice(header.as_bytes());
-    for v in values {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    // streamed: a second copy of a grid of 2²⁸ values would be another 2 GiB
+    crate::io::atomic::write_streaming(path, |file| {
+        file.write_all(MAGIC)?;
+        file.write_all(&[1, 0])?;
+        file.write_all(&len.to_le_bytes())?;
+        file.write_all(header.as_bytes())?;
+        for v in values {
+            file.write_all(&v.to_le_bytes())?;
+        }
+        Ok(())
+    })
 }
 
 #[cfg(test)]

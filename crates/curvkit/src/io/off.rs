@@ -187,7 +187,7 @@ pub fn parse_off(text: &str) -> Result<OffData> {
 
 /// Writes positions and triangles as ASCII OFF (shortest round-trip decimal coordinates).
 pub fn write_off(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<()> {
-    std::fs::write(path, encode_off(positions, faces)?).map_err(|e| Error::io(path, e))
+    crate::io::atomic::write_atomically(path, encode_off(positions, faces)?.as_bytes())
 }
 
 /// OFF text for positions and triangles.

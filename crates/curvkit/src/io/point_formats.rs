@@ -25,7 +25,7 @@
 //!   malformed line is reported with its 1-based line number.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 
 use super::formats::format_for;
@@ -476,29 +476,28 @@ pub fn write_points_text(
     if normals.is_some() {
         names.extend(&["nx", "ny", "nz"][..d]);
     }
-    let file = File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut w = BufWriter::new(file);
-    let io = |e| Error::io(path, e);
-    if csv {
-        writeln!(w, "{}", names.join(sep)).map_err(io)?;
-    } else {
-        writeln!(w, "# {}", names.join(sep)).map_err(io)?;
-    }
-    for (i, p) in points.iter().enumerate() {
-        for c in 0..d {
-            if c > 0 {
-                w.write_all(sep.as_bytes()).map_err(io)?;
-            }
-            write!(w, "{:e}", p[c]).map_err(io)?;
+    super::atomic::write_streaming(path, |w| {
+        if csv {
+            writeln!(w, "{}", names.join(sep))?;
+        } else {
+            writeln!(w, "# {}", names.join(sep))?;
         }
-        if let Some(n) = normals {
-            for v in n[i].iter().take(d) {
-                write!(w, "{sep}{v:e}").map_err(io)?;
+        for (i, p) in points.iter().enumerate() {
+            for c in 0..d {
+                if c > 0 {
+                    w.write_all(sep.as_bytes())?;
+                }
+                write!(w, "{:e}", p[c])?;
             }
+            if let Some(n) = normals {
+                for v in n[i].iter().take(d) {
+                    write!(w, "{sep}{v:e}")?;
+                }
+            }
+            w.write_all(b"\n")?;
         }
-        w.write_all(b"\n").map_err(io)?;
-    }
-    w.flush().map_err(io)
+        Ok(())
+    })
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, Sampling, estimate};
 use curvkit::io::npy::AxisOrder;
-use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
+use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions};
 use curvkit::{Progress, Vec3};
 
 use super::{CurvatureArgs, Method, Outcome};
@@ -78,26 +78,44 @@ pub struct LevelSetArgs {
 
 /// Reads the grid through the library. A bad `--npy-spacing` is bad usage (exit 2), reported
 /// in the option's terms; everything else is a problem with the file.
-fn read(args: &CurvatureArgs) -> Result<LevelSetGrid, Failure> {
+fn read(args: &CurvatureArgs, format: &Format) -> Result<LevelSetGrid, Failure> {
     let path = &args.input;
     let ls = &args.level_set;
+    let is_npy = format.extensions.contains(&"npy");
+    // A .npy array has no coordinates: a silent origin of 0,0,0 would put the surface wherever
+    // the user did not mean it.
+    let npy_origin = match ls.npy_origin {
+        Some(origin) => origin,
+        None if is_npy => {
+            return Err(Failure::usage(format!(
+                "{} is a .npy array, which holds no coordinates: give the world position of \
+                 element [0, 0, 0] as --npy-origin X,Y,Z (and the spacing as --npy-spacing DX)",
+                path.display()
+            )));
+        }
+        None => Vec3::zeros(),
+    };
+    let read = format
+        .reader
+        .and_then(|r| r.level_set())
+        .ok_or_else(|| Failure::file(path, format!("{} holds no level set", format.name)))?;
     let options = LevelSetReadOptions {
         array: ls.array.clone(),
-        npy_origin: ls.npy_origin.unwrap_or_else(Vec3::zeros),
+        npy_origin,
         npy_spacing: ls.npy_spacing,
         npy_axes: match ls.npy_axes {
             NpyAxes::Xyz => AxisOrder::Xyz,
             NpyAxes::Zyx => AxisOrder::Zyx,
         },
     };
-    read_level_set(path, &options).map_err(|e| match (e, ls.npy_spacing) {
+    read(path, &options).map_err(|e| match (e, ls.npy_spacing) {
         (
             curvkit::Error::InvalidParameter {
                 name: "npy_spacing",
                 ..
             },
             None,
-        ) => Failure::usage("a .npy input needs --npy-spacing (and usually --npy-origin)"),
+        ) => Failure::usage("a .npy input needs --npy-spacing (and --npy-origin)"),
         (
             curvkit::Error::InvalidParameter {
                 name: "npy_spacing",
@@ -111,7 +129,11 @@ fn read(args: &CurvatureArgs) -> Result<LevelSetGrid, Failure> {
     })
 }
 
-pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
+pub fn run(
+    args: &CurvatureArgs,
+    format: &Format,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
     let method = match args.method.unwrap_or_default() {
         Method::General => LevelSetMethod::General,
         Method::ShapeOperator => LevelSetMethod::ShapeOperator,
@@ -135,7 +157,7 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
     };
     let start = Instant::now();
     progress.spinner("reading");
-    let grid = read(args)?;
+    let grid = read(args, format)?;
     progress.finish();
     let read_time = start.elapsed();
     let start = Instant::now();

@@ -9,7 +9,6 @@ use clap::Args;
 use curvkit::Progress;
 use curvkit::curvature::mesh::{FitNeighbourhood, MeshMethod, MeshParams, estimate};
 use curvkit::io::Format;
-use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::stl::WeldTolerance;
 use curvkit::surface::mesh::TriMesh;
 
@@ -80,7 +79,11 @@ pub fn run(
     let path = &args.input;
     let start = Instant::now();
     progress.spinner("reading");
-    let data = read_mesh(path, weld).for_file(path)?;
+    let read = format
+        .reader
+        .and_then(|r| r.mesh())
+        .ok_or_else(|| Failure::file(path, format!("{} holds no mesh", format.name)))?;
+    let data = read(path, weld).for_file(path)?;
     let polygons = data.triangulated_polygons;
     let corners = data.stl_corners;
     progress.finish();

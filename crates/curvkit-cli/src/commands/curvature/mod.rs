@@ -7,14 +7,17 @@
 //! with a `run` returning [`Outcome`], a match arm in [`run`], and its options as a flattened
 //! `Args` struct in [`CurvatureArgs`].
 
+pub mod batch;
+mod hints;
 mod level_set;
 mod mesh;
+pub mod plan;
 pub mod point_cloud;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use clap::{Args, Command, ValueEnum};
+use clap::{Args, ValueEnum};
 use curvkit::io::{Format, Representation};
 use curvkit::{CurvatureField, Progress};
 
@@ -24,15 +27,29 @@ use crate::output::{self, VtkArgs};
 use crate::progress::BarProgress;
 use crate::summary::Summary;
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct CurvatureArgs {
-    /// Input surface (its help lists the readable formats of the library's table).
-    #[arg(value_name = "INPUT", help = formats::curvature_input_help())]
-    pub input: PathBuf,
+    /// Input surfaces (its help lists the readable formats of the library's table).
+    #[arg(value_name = "INPUT", required = true, help = formats::curvature_input_help())]
+    pub inputs: Vec<PathBuf>,
     /// Output file (its help lists the curvature formats of the library's table).
-    #[arg(short, long, value_name = "FILE", help = formats::curvature_output_help())]
-    pub output: PathBuf,
-    /// Curvature estimator [default: general for level sets, auto for meshes].
+    #[arg(short, long, value_name = "FILE", help = formats::curvature_output_help(),
+          required_unless_present = "output_dir", conflicts_with = "output_dir")]
+    pub output: Option<PathBuf>,
+    /// Output folder, for one input or several: each input's result is named after the input's
+    /// full file name, `a.vti` → DIR/a.vti.vtp, so that no two collide.
+    #[arg(short = 'O', long, value_name = "DIR")]
+    pub output_dir: Option<PathBuf>,
+    /// Read every input as this format whatever its extension (e.g. `xyz` for `scan.txt`).
+    #[arg(long, value_name = "EXT")]
+    pub input_format: Option<String>,
+    /// Write a table of every input's run, one row each (input, representation, method,
+    /// samples, valid samples, min/p1/p50/p99/max of H and K over the valid samples, flagged
+    /// samples, time, status, error), as CSV or JSON by the file's extension.
+    #[arg(long, value_name = "FILE")]
+    pub summary: Option<PathBuf>,
+    /// Curvature estimator [default: general for level sets, auto for meshes; point clouds have
+    /// one, the jet fit].
     #[arg(long, value_enum, value_name = "METHOD")]
     pub method: Option<Method>,
     #[command(flatten)]
@@ -44,9 +61,14 @@ pub struct CurvatureArgs {
     #[command(flatten)]
     pub vtk: VtkArgs,
     /// Ids of the options typed on the command line (filled in by `main` from clap's matches),
-    /// to refuse those of another representation rather than ignore them.
+    /// to refuse those that fit no input rather than ignore them; narrowed to those that fit
+    /// [`input`](Self::input) for its run.
     #[arg(skip)]
     pub given: Vec<String>,
+    /// The input of the run under way: one of [`inputs`](Self::inputs), set by
+    /// [`plan::Job::args`] (the arms read it).
+    #[arg(skip)]
+    pub input: PathBuf,
 }
 
 /// The estimators `--method` selects; each applies to the representations its doc names.
@@ -77,48 +99,53 @@ pub enum Method {
     Tensor,
 }
 
-/// The representations curvkit reads, by file extension.
+/// The representations curvkit reads, each with the format of the file.
 #[derive(Debug, Clone, Copy)]
 pub enum InputKind {
     /// A level-set grid.
-    LevelSet,
-    /// A triangle mesh in the given format.
+    LevelSet(&'static Format),
+    /// A triangle mesh.
     Mesh(&'static Format),
     /// A point cloud (text formats, or PLY vertices with `--points`).
-    PointCloud,
+    PointCloud(&'static Format),
 }
 
 impl InputKind {
-    /// The representation of `path` as the library's format table says, PLY's chosen by
-    /// `--points`.
-    pub fn detect(path: &Path, points: bool) -> Result<InputKind, Failure> {
-        let readable = || formats::list(formats::readable);
-        let format = curvkit::io::format_for(path).map_err(|unknown| {
-            Failure::file(
-                path,
-                format!(
-                    "unknown input format `.{}` (curvkit reads {})",
-                    unknown.extension,
-                    readable()
-                ),
-            )
-        })?;
+    /// The representation of `path` read as `format` (its extension's, or `--input-format`'s),
+    /// PLY's chosen by `--points`.
+    pub fn of(path: &Path, format: &'static Format, points: bool) -> Result<InputKind, Failure> {
         match format.representation() {
-            Some(Representation::LevelSet) => Ok(InputKind::LevelSet),
-            Some(Representation::MeshOrPoints) if points => Ok(InputKind::PointCloud),
+            Some(Representation::LevelSet) => Ok(InputKind::LevelSet(format)),
+            Some(Representation::MeshOrPoints) if points => Ok(InputKind::PointCloud(format)),
             Some(Representation::TriangleMesh | Representation::MeshOrPoints) => {
                 Ok(InputKind::Mesh(format))
             }
-            Some(Representation::PointCloud) => Ok(InputKind::PointCloud),
+            Some(Representation::PointCloud) => Ok(InputKind::PointCloud(format)),
             None => Err(Failure::file(
                 path,
                 format!(
                     "cannot read `.{}` ({}) files, curvkit only writes them (curvkit reads {})",
-                    curvkit::io::extension(path),
+                    format.extensions[0],
                     format.name,
-                    readable()
+                    formats::list(formats::readable)
                 ),
             )),
+        }
+    }
+
+    /// The file format the input is read as.
+    pub fn format(self) -> &'static Format {
+        match self {
+            InputKind::LevelSet(f) | InputKind::Mesh(f) | InputKind::PointCloud(f) => f,
+        }
+    }
+
+    /// What the input is, for messages and the summary table.
+    pub fn name(self) -> &'static str {
+        match self {
+            InputKind::LevelSet(_) => "level set",
+            InputKind::Mesh(_) => "triangle mesh",
+            InputKind::PointCloud(_) => "point cloud",
         }
     }
 }
@@ -131,71 +158,68 @@ pub struct Outcome {
     pub timings: Vec<(&'static str, Duration)>,
 }
 
-/// An option of one representation given for an input of another is a usage error: silently
-/// ignoring `-k 30` on a level set would let the user believe it took effect.
-fn check_options_apply(args: &CurvatureArgs, kind: InputKind) -> Result<(), Failure> {
-    let groups = [
-        (
-            "level-set",
-            level_set::LevelSetArgs::augment_args(Command::new("level-set")),
-        ),
-        ("mesh", mesh::MeshArgs::augment_args(Command::new("mesh"))),
-        (
-            "point-cloud",
-            point_cloud::PointCloudArgs::augment_args(Command::new("points")),
-        ),
-    ];
-    let (own, input) = match kind {
-        InputKind::LevelSet => ("level-set", "a level-set grid"),
-        InputKind::Mesh(_) => ("mesh", "a triangle mesh"),
-        InputKind::PointCloud => ("point-cloud", "a point cloud"),
-    };
-    for (group, options) in groups.iter().filter(|(group, _)| *group != own) {
-        if let Some(option) = options.get_arguments().find(|option| {
-            let id = option.get_id().as_str();
-            let shared = own == "mesh" && mesh::FIT_OPTIONS.contains(&id);
-            !shared && args.given.iter().any(|given| given == id)
-        }) {
-            return Err(Failure::usage(format!(
-                "--{} is a {group} option, but {} is {input}",
-                option.get_long().unwrap_or(option.get_id().as_str()),
-                args.input.display(),
-            )));
-        }
+/// Reads the job's input and runs the estimator its representation and options select: the
+/// part of `curvkit curvature` that `curvkit detect` shares. Outputs and options were checked
+/// by [`plan::plan`] before any work.
+pub fn estimate(
+    args: &CurvatureArgs,
+    kind: InputKind,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
+    match kind {
+        InputKind::LevelSet(format) => level_set::run(args, format, progress),
+        InputKind::Mesh(format) => mesh::run(args, format, progress),
+        InputKind::PointCloud(format) => point_cloud::run(args, format, progress),
     }
-    Ok(())
 }
 
-/// Reads `args.input` and runs the estimator its representation and options select: the part of
-/// `curvkit curvature` that `curvkit detect` shares. Checks `-o` first, so that a typo there does
-/// not cost the whole estimate.
-pub fn estimate(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
-    let kind = InputKind::detect(&args.input, args.point_cloud.points)?;
-    check_options_apply(args, kind)?;
-    output::field_writer(&args.output)?;
-    match kind {
-        InputKind::LevelSet => level_set::run(args, progress),
-        InputKind::Mesh(format) => mesh::run(args, format, progress),
-        InputKind::PointCloud => point_cloud::run(args, progress),
-    }
+/// The output of `input` in the folder `-O`: its full file name plus `suffix`, so that
+/// `a.vti` and `a.ply` give `a.vti.vtp` and `a.ply.vtp`.
+pub fn named_after(folder: &Path, input: &Path, suffix: &str) -> PathBuf {
+    let mut name = input.file_name().unwrap_or_default().to_os_string();
+    name.push(suffix);
+    folder.join(name)
 }
 
 pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
+    let jobs = plan::plan(args, |input| match (&args.output, &args.output_dir) {
+        (Some(file), _) => vec![file.clone()],
+        (None, Some(folder)) => vec![named_after(folder, input, ".vtp")],
+        (None, None) => Vec::new(),
+    })?;
+    let mut table = batch::Table::new(jobs.len());
+    for job in &jobs {
+        let started = Instant::now();
+        let result = job
+            .kind
+            .clone()
+            .and_then(|kind| run_one(args, job, kind, quiet));
+        table.record(job, result, started.elapsed());
+    }
+    table.finish(args.summary.as_deref(), quiet)
+}
+
+/// One input of `curvkit curvature`: estimate, write, print the summary.
+fn run_one(
+    args: &CurvatureArgs,
+    job: &plan::Job,
+    kind: InputKind,
+    quiet: bool,
+) -> Result<batch::RunStats, Failure> {
+    let args = job.args(args, kind);
+    let output = &job.outputs[0];
     let progress = BarProgress::new(!quiet);
-    let outcome = estimate(args, &progress)?;
+    let outcome = estimate(&args, kind, &progress)?;
     progress.spinner("writing");
     let start = Instant::now();
-    output::write_field(&args.output, &outcome.field, &args.vtk)?;
+    output::write_field(output, &outcome.field, &args.vtk)?;
     progress.finish();
-    let mut summary = Summary::new(
-        &outcome.field,
-        outcome.input,
-        args.output.display().to_string(),
-    );
+    let mut summary = Summary::new(&outcome.field, outcome.input, output.display().to_string());
     summary.timings = outcome.timings;
     summary.timings.push(("write", start.elapsed()));
+    summary.hint = hints::no_valid_samples(&args, kind, &outcome.field);
     if !quiet {
         print!("{}", summary.render());
     }
-    Ok(())
+    Ok(batch::RunStats::of(&outcome.field))
 }

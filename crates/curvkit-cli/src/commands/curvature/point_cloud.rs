@@ -7,6 +7,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use curvkit::Vec3;
 use curvkit::curvature::point_cloud::{Orientation, PointCloudCurvatureParams};
+use curvkit::io::Format;
 use curvkit::io::point_formats::read_point_cloud;
 use curvkit::spatial::Neighbourhood;
 use curvkit::surface::point_cloud::PointCloud;
@@ -119,9 +120,13 @@ impl PointCloudArgs {
     }
 }
 
-/// Reads a point cloud (text by extension, PLY vertices).
-pub fn read(path: &Path) -> Result<PointCloud, Failure> {
-    read_point_cloud(path).for_file(path)
+/// Reads a point cloud as `format` (text, PLY vertices), or by its extension when `None`.
+pub fn read(path: &Path, format: Option<&Format>) -> Result<PointCloud, Failure> {
+    match format.and_then(|f| f.reader).and_then(|r| r.points()) {
+        Some(read) => read(path),
+        None => read_point_cloud(path),
+    }
+    .for_file(path)
 }
 
 /// A one-line description of the cloud for summaries.
@@ -139,7 +144,11 @@ pub fn describe(path: &Path, cloud: &PointCloud) -> String {
     )
 }
 
-pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Failure> {
+pub fn run(
+    args: &CurvatureArgs,
+    format: &Format,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
     let pc = &args.point_cloud;
     let hood = pc.neighbourhood()?;
     if !(2..=4).contains(&pc.degree) {
@@ -151,7 +160,7 @@ pub fn run(args: &CurvatureArgs, progress: &BarProgress) -> Result<Outcome, Fail
     let path = &args.input;
     let start = Instant::now();
     progress.spinner("reading");
-    let cloud = read(path)?;
+    let cloud = read(path, Some(format))?;
     curvkit::Progress::finish(progress);
     let read_time = start.elapsed();
     let params = PointCloudCurvatureParams {

@@ -155,7 +155,7 @@ pub fn read_ply(path: &Path) -> Result<PlyData> {
 /// Writes `data` as PLY in the given encoding.
 pub fn write_ply(path: &Path, data: &PlyData, format: PlyFormat) -> Result<()> {
     let bytes = encode_ply(data, format)?;
-    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    crate::io::atomic::write_atomically(path, &bytes)
 }
 
 #[cfg(test)]

@@ -290,25 +290,30 @@ impl Writer {
         Ok(())
     }
 
-    /// Closes the file and writes it to `path`.
+    /// Closes the file and writes it to `path` through a temporary file renamed into place,
+    /// streaming the XML and the appended data without joining them in memory.
     pub fn finish(self, path: &Path) -> Result<()> {
-        let bytes = self.into_bytes();
-        std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+        crate::io::atomic::write_streaming(path, |file| self.write_to(file))
     }
 
     /// Closes the file and returns its bytes.
-    pub fn into_bytes(mut self) -> Vec<u8> {
-        let mut bytes = Vec::new();
+    pub fn into_bytes(self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(self.xml.len() + self.appended.len() + 64);
+        // writing to a Vec cannot fail
+        let _ = self.write_to(&mut bytes);
+        bytes
+    }
+
+    /// Closes the file into `out`: the XML, then the appended section if there is one.
+    fn write_to(mut self, out: &mut impl std::io::Write) -> std::io::Result<()> {
         if self.appended.is_empty() && self.options.encoding != Encoding::Appended {
             self.xml.push_str("</VTKFile>\n");
-            bytes.extend_from_slice(self.xml.as_bytes());
+            out.write_all(self.xml.as_bytes())
         } else {
             self.xml.push_str("  <AppendedData encoding=\"raw\">\n   _");
-            bytes.reserve(self.xml.len() + self.appended.len() + 32);
-            bytes.extend_from_slice(self.xml.as_bytes());
-            bytes.extend_from_slice(&self.appended);
-            bytes.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
+            out.write_all(self.xml.as_bytes())?;
+            out.write_all(&self.appended)?;
+            out.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
         }
-        bytes
     }
 }
