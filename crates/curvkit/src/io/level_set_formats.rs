@@ -79,7 +79,15 @@ pub fn write_level_set(
 }
 
 pub(super) fn read_vti_grid(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
-    let image = vtk::read_image_data(path)?;
+    grid_from_image(vtk::read_image_data(path)?, options)
+}
+
+/// The grid of `.vti` bytes, as [`read_level_set`] reads a `.vti` file.
+pub fn parse_vti_grid(bytes: &[u8], options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    grid_from_image(vtk::parse_image_data(bytes)?, options)
+}
+
+fn grid_from_image(image: vtk::ImageData, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
     let array = options.array.as_deref();
     if image.dims()[2] == 1 {
         image.to_dense_grid2(array).map(LevelSetGrid::D2)
@@ -91,6 +99,17 @@ pub(super) fn read_vti_grid(path: &Path, options: &LevelSetReadOptions) -> Resul
 /// Checks the options before the file is opened, so that a forgotten spacing is reported as
 /// such rather than after reading a large array.
 pub(super) fn read_npy_grid(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    let spacing = npy_spacing(options)?;
+    grid_from_npy(npy::read_npy(path)?, spacing, options)
+}
+
+/// The grid of `.npy` bytes, as [`read_level_set`] reads a `.npy` file.
+pub fn parse_npy_grid(bytes: &[u8], options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+    let spacing = npy_spacing(options)?;
+    grid_from_npy(npy::parse_npy(bytes)?, spacing, options)
+}
+
+fn npy_spacing(options: &LevelSetReadOptions) -> Result<f64> {
     let spacing = options.npy_spacing.ok_or_else(|| {
         Error::parameter(
             "npy_spacing",
@@ -103,7 +122,14 @@ pub(super) fn read_npy_grid(path: &Path, options: &LevelSetReadOptions) -> Resul
             format!("must be a positive number, got {spacing}"),
         ));
     }
-    let array = npy::read_npy(path)?;
+    Ok(spacing)
+}
+
+fn grid_from_npy(
+    array: npy::NpyArray,
+    spacing: f64,
+    options: &LevelSetReadOptions,
+) -> Result<LevelSetGrid> {
     let (origin, axes) = (options.npy_origin, options.npy_axes);
     if array.shape.len() == 2 {
         array

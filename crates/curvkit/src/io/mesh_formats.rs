@@ -13,6 +13,7 @@ use crate::{Result, ScalarField, Vec3};
 
 use super::formats::{format_for, not_a};
 use super::stl::WeldTolerance;
+use super::vtk::read_bytes;
 
 /// Vertices, triangles and what else a mesh file carried.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -74,7 +75,24 @@ pub(super) fn write_off_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 }
 
 pub(super) fn read_ply_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
-    let d = super::ply::read_ply(path)?;
+    parse_ply_mesh(&read_bytes(path)?)
+}
+
+pub(super) fn read_obj_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
+    parse_obj_mesh(&read_bytes(path)?)
+}
+
+pub(super) fn read_off_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
+    parse_off_mesh(&read_bytes(path)?)
+}
+
+pub(super) fn read_stl_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
+    parse_stl_mesh(&read_bytes(path)?, weld)
+}
+
+/// The mesh of PLY bytes, as [`read_mesh`] reads a `.ply` file.
+pub fn parse_ply_mesh(bytes: &[u8]) -> Result<MeshData> {
+    let d = super::ply::parse_ply(bytes)?;
     Ok(MeshData {
         positions: d.positions,
         faces: d.faces,
@@ -85,8 +103,9 @@ pub(super) fn read_ply_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     })
 }
 
-pub(super) fn read_obj_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
-    let d = super::obj::read_obj(path)?;
+/// The mesh of OBJ bytes, as [`read_mesh`] reads an `.obj` file.
+pub fn parse_obj_mesh(bytes: &[u8]) -> Result<MeshData> {
+    let d = super::obj::parse_obj_bytes(bytes)?;
     Ok(MeshData {
         positions: d.positions,
         faces: d.faces,
@@ -95,8 +114,9 @@ pub(super) fn read_obj_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     })
 }
 
-pub(super) fn read_off_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
-    let d = super::off::read_off(path)?;
+/// The mesh of OFF bytes, as [`read_mesh`] reads an `.off` file.
+pub fn parse_off_mesh(bytes: &[u8]) -> Result<MeshData> {
+    let d = super::off::parse_off_bytes(bytes)?;
     Ok(MeshData {
         positions: d.positions,
         faces: d.faces,
@@ -105,8 +125,9 @@ pub(super) fn read_off_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     })
 }
 
-pub(super) fn read_stl_mesh(path: &Path, weld: WeldTolerance) -> Result<MeshData> {
-    let d = super::stl::read_stl(path, weld)?;
+/// The mesh of STL bytes, corners welded with `weld`, as [`read_mesh`] reads an `.stl` file.
+pub fn parse_stl_mesh(bytes: &[u8], weld: WeldTolerance) -> Result<MeshData> {
+    let d = super::stl::parse_stl(bytes, weld)?;
     Ok(MeshData {
         positions: d.positions,
         faces: d.faces,

@@ -69,11 +69,22 @@ pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
 }
 
 pub(super) fn read_ply_points(path: &Path) -> Result<PointCloud> {
-    let ply = crate::io::ply::read_ply(path)?;
+    cloud_from_ply(crate::io::ply::read_ply(path)?, &path.display())
+}
+
+/// The point cloud of PLY bytes (its vertices), as [`read_point_cloud`] reads a `.ply` file.
+pub fn parse_ply_points(bytes: &[u8]) -> Result<PointCloud> {
+    cloud_from_ply(crate::io::ply::parse_ply(bytes)?, &"PLY input")
+}
+
+/// `source` names the input in the message of a file without vertices.
+fn cloud_from_ply(
+    ply: crate::io::ply::PlyData,
+    source: &dyn std::fmt::Display,
+) -> Result<PointCloud> {
     if ply.positions.is_empty() {
         return Err(Error::Empty(format!(
-            "{}: the PLY file has no vertices",
-            path.display()
+            "{source}: the PLY file has no vertices"
         )));
     }
     let mut cloud = PointCloud::from_points(&ply.positions)?;
