@@ -616,8 +616,10 @@ pub fn weld_vertices(
             });
             let mut found: Option<u32> = None;
             for corner in 0..8 {
-                let key =
-                    [0, 1, 2].map(|k| cell[k] + if corner >> k & 1 == 1 { side[k] } else { 0 });
+                // saturating: a coordinate beyond i64::MAX cells has saturated to the last cell
+                let key = [0, 1, 2].map(|k| {
+                    cell[k].saturating_add(if corner >> k & 1 == 1 { side[k] } else { 0 })
+                });
                 let mut r = head.get(&key).copied();
                 while let Some(id) = r {
                     if (welded[id as usize] - p).norm_squared() <= tol2 {
