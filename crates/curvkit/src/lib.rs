@@ -55,6 +55,8 @@ pub mod curvature;
 pub mod detect;
 pub mod error;
 pub mod field;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod io;
 pub mod progress;
 pub mod regions;
