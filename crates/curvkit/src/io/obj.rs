@@ -8,6 +8,7 @@
 
 use std::path::Path;
 
+use super::text::quote;
 use crate::{Error, Result, Vec3};
 
 const FMT: &str = "OBJ";
@@ -39,12 +40,62 @@ pub fn parse_obj_bytes(bytes: &[u8]) -> Result<ObjData> {
     parse_obj(&text)
 }
 
+/// Whether `keyword` starts an OBJ statement (geometry, grouping, display attributes,
+/// free-form curves and surfaces, or a comment), as the format specification lists them.
+fn is_obj_keyword(keyword: &str) -> bool {
+    keyword.starts_with('#')
+        || matches!(
+            keyword,
+            "v" | "vt"
+                | "vn"
+                | "vp"
+                | "f"
+                | "fo"
+                | "l"
+                | "p"
+                | "g"
+                | "o"
+                | "s"
+                | "mg"
+                | "usemtl"
+                | "mtllib"
+                | "maplib"
+                | "usemap"
+                | "cstype"
+                | "deg"
+                | "bmat"
+                | "step"
+                | "curv"
+                | "curv2"
+                | "surf"
+                | "parm"
+                | "trim"
+                | "hole"
+                | "scrv"
+                | "sp"
+                | "end"
+                | "con"
+                | "bevel"
+                | "c_interp"
+                | "d_interp"
+                | "lod"
+                | "shadow_obj"
+                | "trace_obj"
+                | "ctech"
+                | "stech"
+                | "call"
+                | "csh"
+        )
+}
+
 /// Parses OBJ text.
 pub fn parse_obj(text: &str) -> Result<ObjData> {
     let mut data = ObjData::default();
     let mut corners: Vec<u32> = Vec::new();
     // Faces may refer to vertices defined later; check indices at the end, remembering a line.
     let mut max_ref: Option<(usize, usize)> = None;
+    // The first line that is no OBJ statement, reported when the file holds no geometry.
+    let mut unrecognised: Option<(usize, &str)> = None;
     for (n, line) in text.lines().enumerate() {
         let line_no = n + 1;
         let at = || format!("line {line_no}");
@@ -65,7 +116,7 @@ pub fn parse_obj(text: &str) -> Result<ObjData> {
                 for token in w {
                     let first = token.split('/').next().unwrap_or("");
                     let i: i64 = first.parse().map_err(|_| {
-                        Error::format_at(FMT, format!("bad face corner `{token}`"), at())
+                        Error::format_at(FMT, format!("bad face corner {}", quote(token)), at())
                     })?;
                     let idx = if i > 0 {
                         i - 1
@@ -101,7 +152,22 @@ pub fn parse_obj(text: &str) -> Result<ObjData> {
                     data.triangulated_polygons += 1;
                 }
             }
+            Some(keyword) if unrecognised.is_none() && !is_obj_keyword(keyword) => {
+                unrecognised = Some((line_no, line));
+            }
             _ => {}
+        }
+    }
+    if data.positions.is_empty() && data.faces.is_empty() {
+        if let Some((line_no, line)) = unrecognised {
+            return Err(Error::format_at(
+                FMT,
+                format!(
+                    "not an OBJ file: no `v` or `f` records, and {} is no OBJ statement",
+                    quote(line.trim())
+                ),
+                format!("line {line_no}"),
+            ));
         }
     }
     if let Some((m, line)) = max_ref {

@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::text::quote;
 use crate::{Error, Result, Vec3};
 
 const FMT: &str = "OFF";
@@ -70,7 +71,10 @@ pub fn parse_off(text: &str) -> Result<OffData> {
     if base != "OFF" {
         return Err(Error::format_at(
             FMT,
-            format!("expected the keyword `OFF`, found `{keyword}`"),
+            format!(
+                "not an OFF file: the first line must start with `OFF`, found {}",
+                quote(first)
+            ),
             format!("line {n0}"),
         ));
     }
@@ -161,7 +165,7 @@ pub fn parse_off(text: &str) -> Result<OffData> {
                 Err(_) => {
                     return Err(Error::format_at(
                         FMT,
-                        format!("face {f} has vertex index `{token}`, not an integer"),
+                        format!("face {f} has vertex index {}, not an integer", quote(token)),
                         at(),
                     ));
                 }
@@ -169,7 +173,10 @@ pub fn parse_off(text: &str) -> Result<OffData> {
             if v >= nv {
                 return Err(Error::format_at(
                     FMT,
-                    format!("face {f} refers to vertex {token}, outside 0..{nv}"),
+                    format!(
+                        "face {f} refers to vertex {}, outside 0..{nv}",
+                        shown(token, v)
+                    ),
                     at(),
                 ));
             }
@@ -183,6 +190,15 @@ pub fn parse_off(text: &str) -> Result<OffData> {
         }
     }
     Ok(data)
+}
+
+/// A vertex index as an error shows it: the number, or an excerpt of a numeral too long for one.
+fn shown(token: &str, index: usize) -> String {
+    if index == usize::MAX {
+        quote(token)
+    } else {
+        index.to_string()
+    }
 }
 
 /// Writes positions and triangles as ASCII OFF (shortest round-trip decimal coordinates).

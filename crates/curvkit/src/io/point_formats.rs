@@ -29,6 +29,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
 use super::formats::format_for;
+use super::text::quote;
 use super::vtk::VtkWriteOptions;
 use crate::surface::point_cloud::PointCloud;
 use crate::{CurvatureField, Error, Quality, Result, ScalarField, Vec3};
@@ -298,7 +299,7 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
                 // A header line: column names.
                 let names: Vec<String> = split(&line).map(|t| t.to_ascii_lowercase()).collect();
                 let (r, d, n, ex) =
-                    header_roles(&names).map_err(|m| Error::format_at(fmt, m, at()))?;
+                    header_roles(&names, &line).map_err(|m| Error::format_at(fmt, m, at()))?;
                 roles = Some(r);
                 dimension = d;
                 has_normals = n;
@@ -317,7 +318,7 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
         if let Some(token) = bad_token {
             return Err(Error::format_at(
                 fmt,
-                format!("`{token}` is not a number"),
+                format!("{} is not a number", quote(&token)),
                 at(),
             ));
         }
@@ -369,13 +370,14 @@ pub fn parse_points_text(reader: impl BufRead, format: TextFormat) -> Result<Poi
 
 type Layout = (Vec<Role>, u8, bool, Vec<String>);
 
-fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
+/// The roles of the columns a header line names; `line` is quoted in errors.
+fn header_roles(names: &[String], line: &str) -> std::result::Result<Layout, String> {
     let mut roles = Vec::with_capacity(names.len());
     let mut extra = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for name in names {
         if !seen.insert(name.as_str()) {
-            return Err(format!("header names column `{name}` twice"));
+            return Err(format!("header names column {} twice", quote(name)));
         }
         let role = match name.as_str() {
             "x" => Role::X,
@@ -390,7 +392,7 @@ fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
             }
         };
         if !matches!(role, Role::Extra(_)) && roles.contains(&role) {
-            return Err(format!("header names column `{name}` twice"));
+            return Err(format!("header names column {} twice", quote(name)));
         }
         roles.push(role);
     }
@@ -400,8 +402,9 @@ fn header_roles(names: &[String]) -> std::result::Result<Layout, String> {
     let has = |r: Role| roles.contains(&r);
     if !has(Role::X) || !has(Role::Y) {
         return Err(format!(
-            "header `{}` has no x and y columns",
-            names.join(" ")
+            "{} is neither numbers nor a header naming x and y columns (is this a point \
+             cloud?)",
+            quote(line.trim())
         ));
     }
     let dimension = if has(Role::Z) { 3 } else { 2 };

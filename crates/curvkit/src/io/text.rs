@@ -6,6 +6,57 @@
 
 use crate::{Error, Result};
 
+/// Longest excerpt of a file's contents an error message quotes, in characters: enough to
+/// recognise a token or line, short enough that a message stays one short line whatever the
+/// file holds.
+pub(crate) const EXCERPT_CHARS: usize = 40;
+
+/// `text` as an error message quotes it: in backticks, at most [`EXCERPT_CHARS`] characters
+/// of quoted text (`…` marks a cut), control and other non-printable characters escaped (`\0`,
+/// `\u{7f}`, counted as the characters they take), so a binary or huge input cannot flood or
+/// garble the terminal.
+pub(crate) fn quote(text: &str) -> String {
+    format!("`{}`", excerpt(text))
+}
+
+/// [`quote`] without the backticks, for messages that show a value in its own delimiters
+/// (`Direction="…"`).
+pub(crate) fn excerpt(text: &str) -> String {
+    let mut out = String::with_capacity(EXCERPT_CHARS + 8);
+    let mut written = 0;
+    for c in text.chars() {
+        let escaped: String = match c {
+            '\0' => "\\0".into(),
+            c if c.is_control() || c == '\u{feff}' || c == '\u{fffd}' => {
+                c.escape_default().collect()
+            }
+            c => c.into(),
+        };
+        let len = escaped.chars().count();
+        if written + len > EXCERPT_CHARS {
+            out.push('…');
+            break;
+        }
+        written += len;
+        out.push_str(&escaped);
+    }
+    out
+}
+
+/// Most names a message lists; the rest are counted.
+const LISTED_NAMES: usize = 8;
+
+/// Names from a file as a message lists them: each [`quote`]d, at most a few, then how many
+/// there are in all.
+pub(crate) fn quote_list<'a>(names: impl ExactSizeIterator<Item = &'a str>) -> String {
+    let total = names.len();
+    let mut listed: Vec<String> = names.take(LISTED_NAMES).map(quote).collect();
+    if total > LISTED_NAMES {
+        listed.push(format!("… ({total} in all)"));
+    }
+    listed.join(", ")
+}
+
 /// Decodes `bytes` into UTF-8 text, line by line. A line that is not valid UTF-8 is decoded
 /// lossily (U+FFFD) when its invalid bytes all lie in a `#` comment or `is_data` says the line
 /// carries nothing the reader parses; otherwise it is an error naming the line.
@@ -45,6 +96,17 @@ pub(crate) fn decode_lines(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quotes_are_short_single_lines_with_escapes() {
+        assert_eq!(quote("abc"), "`abc`");
+        let nul = quote(&"\0".repeat(10_000_000));
+        assert!(
+            nul.len() < 200 && nul.ends_with("…`") && nul.starts_with("`\\0\\0"),
+            "{nul}"
+        );
+        assert!(!quote("a\nb\rc\td").contains(['\n', '\r', '\t']));
+    }
 
     #[test]
     fn latin1_comments_decode_and_data_bytes_fail_with_the_line() {

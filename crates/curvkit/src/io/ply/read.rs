@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use super::header::{Element, Header, PropertyKind, parse_header};
 use super::{FMT, PlyData, PlyFormat};
+use crate::io::text::quote;
 use crate::{Error, Result, ScalarField, Vec3};
 
 /// Where the properties the reader keeps sit in a vertex record.
@@ -167,13 +168,14 @@ fn parse_ascii(
         let mut extras: Vec<Vec<f64>> =
             vec![Vec::new(); if is_vertex { layout.extras.len() } else { 0 }];
         for item in 0..el.count {
-            let at = || format!("element {} item {item}", el.name);
+            let at = || format!("element {} item {item}", quote(&el.name));
             let mut next = || -> Result<f64> {
                 let t = tokens
                     .next()
                     .ok_or_else(|| Error::format_at(FMT, "file ends early", at()))?;
-                t.parse::<f64>()
-                    .map_err(|_| Error::format_at(FMT, format!("`{t}` is not a number"), at()))
+                t.parse::<f64>().map_err(|_| {
+                    Error::format_at(FMT, format!("{} is not a number", quote(t)), at())
+                })
             };
             record.clear();
             for (pi, p) in el.properties.iter().enumerate() {
@@ -247,8 +249,9 @@ fn parse_binary(
         Error::format_at(
             FMT,
             format!(
-                "file ends inside element `{}` (item {item} of {}); it is truncated",
-                el.name, el.count
+                "file ends inside element {} (item {item} of {}); it is truncated",
+                quote(&el.name),
+                el.count
             ),
             format!("byte {at}"),
         )
@@ -314,7 +317,7 @@ fn parse_binary(
                             return Err(Error::format_at(
                                 FMT,
                                 format!("negative list count {n}"),
-                                format!("element {} item {item}", el.name),
+                                format!("element {} item {item}", quote(&el.name)),
                             ));
                         }
                         pos += count.size();

@@ -5,6 +5,7 @@ use std::path::Path;
 use super::data::Values;
 use super::file::{VtkFile, Writer, read_bytes};
 use super::{DataArray, VtkWriteOptions};
+use crate::io::text::excerpt;
 use crate::{CurvatureField, Error, Quality, Result, Vec3};
 
 const FORMAT: &str = "vtp";
@@ -236,10 +237,9 @@ pub fn read_poly_data(path: &Path) -> Result<PolyData> {
 fn count(piece: &super::xml::Element, name: &str) -> Result<usize> {
     match piece.attribute(name) {
         None => Ok(0),
-        Some(v) => v
-            .trim()
-            .parse()
-            .map_err(|_| Error::format(FORMAT, format!("{name}=\"{v}\" is not a count"))),
+        Some(v) => v.trim().parse().map_err(|_| {
+            Error::format(FORMAT, format!("{name}=\"{}\" is not a count", excerpt(v)))
+        }),
     }
 }
 
