@@ -1,6 +1,7 @@
 //! The PLY header: format line, elements and their properties.
 
 use super::{FMT, PlyFormat};
+use crate::io::text::quote;
 use crate::{Error, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,6 +101,17 @@ impl Element {
             })
             .sum()
     }
+
+    /// Fewest bytes one binary item takes: its scalars and the counts of its (empty) lists.
+    pub(super) fn min_record_size(&self) -> usize {
+        self.properties
+            .iter()
+            .map(|p| match p.kind {
+                PropertyKind::Scalar(s) => s.size(),
+                PropertyKind::List { count, .. } => count.size(),
+            })
+            .sum()
+    }
 }
 
 pub(super) struct Header {
@@ -115,8 +127,21 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
             "not a PLY file (does not start with `ply`)",
         ));
     }
-    let end = find(bytes, b"end_header")
-        .ok_or_else(|| Error::format(FMT, "header has no `end_header` line"))?;
+    let end = find(bytes, b"end_header").ok_or_else(|| {
+        if bytes.len() > MAX_HEADER_BYTES {
+            Error::format(
+                FMT,
+                format!(
+                    "no `end_header` in the first {} MiB: the header is longer than the {} MiB \
+                     curvkit accepts, or the file is not PLY",
+                    MAX_HEADER_BYTES >> 20,
+                    MAX_HEADER_BYTES >> 20
+                ),
+            )
+        } else {
+            Error::format(FMT, "header has no `end_header` line")
+        }
+    })?;
     let mut body_start = end + b"end_header".len();
     // The header ends with `end_header` and a single line break (LF or CRLF).
     if bytes.get(body_start) == Some(&b'\r') {
@@ -144,7 +169,7 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
                     (other, _) => {
                         return Err(Error::format_at(
                             FMT,
-                            format!("unknown format `{}`", other.unwrap_or("")),
+                            format!("unknown format {}", quote(other.unwrap_or(""))),
                             at(),
                         ));
                     }
@@ -159,7 +184,11 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
                     .next()
                     .and_then(|c| c.parse::<usize>().ok())
                     .ok_or_else(|| {
-                        Error::format_at(FMT, format!("element `{name}` has no valid count"), at())
+                        Error::format_at(
+                            FMT,
+                            format!("element {} has no valid count", quote(name)),
+                            at(),
+                        )
                     })?;
                 elements.push(Element {
                     name: name.to_string(),
@@ -173,8 +202,9 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
                     .last_mut()
                     .ok_or_else(|| Error::format_at(FMT, "property before any element", at()))?;
                 let ty = words.next().unwrap_or("");
-                let bad_type =
-                    |t: &str| Error::format_at(FMT, format!("unknown property type `{t}`"), at());
+                let bad_type = |t: &str| {
+                    Error::format_at(FMT, format!("unknown property type {}", quote(t)), at())
+                };
                 let kind = if ty == "list" {
                     let c = words.next().unwrap_or("");
                     let i = words.next().unwrap_or("");
@@ -199,8 +229,9 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
                     return Err(Error::format_at(
                         FMT,
                         format!(
-                            "property `{name}` is declared twice in element `{}`",
-                            element.name
+                            "property {} is declared twice in element {}",
+                            quote(name),
+                            quote(&element.name)
                         ),
                         at(),
                     ));
@@ -213,13 +244,14 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
             Some(other) => {
                 return Err(Error::format_at(
                     FMT,
-                    format!("unexpected header keyword `{other}`"),
+                    format!("unexpected header keyword {}", quote(other)),
                     at(),
                 ));
             }
         }
     }
     let format = format.ok_or_else(|| Error::format(FMT, "header has no `format` line"))?;
+    check_counts_fit(&elements, format, &bytes[body_start.min(bytes.len())..])?;
     Ok(Header {
         format,
         elements,
@@ -227,9 +259,66 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header> {
     })
 }
 
+/// Refuses element counts the body cannot hold, before any loop runs over them: a count is a
+/// number in the header, and an element without properties (or a huge count) would otherwise
+/// make the reader spin through 2⁶⁴ items that consume no input. In ASCII every item takes at
+/// least one line; in binary, every item takes at least its scalars and list counts.
+fn check_counts_fit(elements: &[Element], format: PlyFormat, body: &[u8]) -> Result<()> {
+    let too_many = |el: &Element, room: String| {
+        Error::format_at(
+            FMT,
+            format!(
+                "element {} declares {} items but {room}",
+                quote(&el.name),
+                el.count
+            ),
+            format!("element {}", quote(&el.name)),
+        )
+    };
+    if format == PlyFormat::Ascii {
+        let lines = body.iter().filter(|&&b| b == b'\n').count() + 1;
+        let mut used = 0usize;
+        for el in elements {
+            used = used.saturating_add(el.count);
+            if used > lines {
+                return Err(too_many(
+                    el,
+                    format!(
+                        "the ASCII body has only {lines} lines (one item per line): the file is \
+                         truncated or its header is wrong"
+                    ),
+                ));
+            }
+        }
+        return Ok(());
+    }
+    let mut used = 0usize;
+    for el in elements {
+        let needed = el.min_record_size().checked_mul(el.count);
+        used = needed
+            .and_then(|n| used.checked_add(n))
+            .unwrap_or(usize::MAX);
+        if used > body.len() {
+            return Err(too_many(
+                el,
+                format!(
+                    "the binary body of {} bytes cannot hold them (at least {} bytes each): \
+                     the file is truncated or its header is wrong",
+                    body.len(),
+                    el.min_record_size()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The most header bytes the reader looks through for `end_header`.
+const MAX_HEADER_BYTES: usize = 1 << 20;
+
 fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
     // The header is short; search only its plausible range so a binary body is not scanned.
-    let limit = haystack.len().min(1 << 20);
+    let limit = haystack.len().min(MAX_HEADER_BYTES);
     haystack[..limit]
         .windows(needle.len())
         .position(|w| w == needle)
