@@ -16,6 +16,7 @@
 
 use std::path::Path;
 
+use super::text::quote;
 use crate::surface::level_set::{DenseGrid2, DenseGrid3};
 use crate::{Error, Result, Vec2, Vec3};
 
@@ -54,11 +55,14 @@ impl NpyArray {
                 self.shape
             )));
         }
-        let count = self
-            .shape
-            .iter()
-            .try_fold(1usize, |acc, &n| acc.checked_mul(n));
-        if count != Some(self.values.len()) {
+        let count = element_count(&self.shape)?;
+        if count == 0 {
+            return Err(Error::Empty(format!(
+                "npy array of shape {:?} holds no values",
+                self.shape
+            )));
+        }
+        if count != self.values.len() {
             return Err(Error::InvalidInput(format!(
                 "npy array of shape {:?} holds {} values",
                 self.shape,
@@ -173,6 +177,23 @@ enum Kind {
     UInt,
 }
 
+/// The number of elements of `shape`. A zero axis makes the array empty, but the other axes must
+/// still multiply without overflow: `(0, 2⁶⁴−1, 2⁶⁴−1)` is a forged shape, not an empty array,
+/// and a loop over its axes would never end.
+fn element_count(shape: &[usize]) -> Result<usize> {
+    let nonzero = shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d.max(1)));
+    match nonzero {
+        None => Err(Error::format(
+            FORMAT,
+            format!("shape {shape:?} is too large: more elements than memory can address"),
+        )),
+        Some(_) if shape.contains(&0) => Ok(0),
+        Some(n) => Ok(n),
+    }
+}
+
 /// Parses the bytes of a `.npy` file.
 pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
     if !bytes.starts_with(MAGIC) {
@@ -207,14 +228,22 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
         "True" => true,
         "False" => false,
         other => {
-            return Err(Error::format(FORMAT, format!("fortran_order is `{other}`")));
+            return Err(Error::format(
+                FORMAT,
+                format!("fortran_order is {}", quote(other)),
+            ));
         }
     };
     let shape_text = dict_value(header, "shape")?;
     let inner = shape_text
         .strip_prefix('(')
         .and_then(|s| s.strip_suffix(')'))
-        .ok_or_else(|| Error::format(FORMAT, format!("shape `{shape_text}` is not a tuple")))?;
+        .ok_or_else(|| {
+            Error::format(
+                FORMAT,
+                format!("shape {} is not a tuple", quote(shape_text)),
+            )
+        })?;
     let shape: Vec<usize> = inner
         .split(',')
         .map(str::trim)
@@ -224,7 +253,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
         .map_err(|_| {
             Error::format(
                 FORMAT,
-                format!("shape `{shape_text}` is not a tuple of sizes"),
+                format!("shape {} is not a tuple of sizes", quote(shape_text)),
             )
         })?;
 
@@ -235,7 +264,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
     let big = match order {
         '<' | '|' | '=' => false,
         '>' => true,
-        _ => return Err(Error::Unsupported(format!("npy dtype `{descr}`"))),
+        _ => return Err(Error::Unsupported(format!("npy dtype {}", quote(descr)))),
     };
     let kind = match (kind, size) {
         ('f', 4 | 8) => Kind::Float,
@@ -243,14 +272,12 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
         ('u', 1 | 2 | 4 | 8) => Kind::UInt,
         _ => {
             return Err(Error::Unsupported(format!(
-                "npy dtype `{descr}`; curvkit reads float32/64 and integer arrays"
+                "npy dtype {}; curvkit reads float32/64 and integer arrays",
+                quote(descr)
             )));
         }
     };
-    let count = shape
-        .iter()
-        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
-        .ok_or_else(|| Error::format(FORMAT, "shape too large"))?;
+    let count = element_count(&shape)?;
     let data = &bytes[header_start + header_len..];
     let needed = count
         .checked_mul(size)
@@ -259,7 +286,8 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
         return Err(Error::format(
             FORMAT,
             format!(
-                "truncated: shape {shape:?} of `{descr}` needs {needed} bytes of data, the file holds {}",
+                "truncated: shape {shape:?} of {} needs {needed} bytes of data, the file holds {}",
+                quote(descr),
                 data.len()
             ),
         ));
@@ -268,7 +296,8 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
         return Err(Error::format(
             FORMAT,
             format!(
-                "shape {shape:?} of `{descr}` needs {needed} bytes of data, the file holds {}",
+                "shape {shape:?} of {} needs {needed} bytes of data, the file holds {}",
+                quote(descr),
                 data.len()
             ),
         ));

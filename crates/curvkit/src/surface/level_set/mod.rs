@@ -182,15 +182,38 @@ pub(crate) fn to_3d<const D: usize>(p: SVector<f64, D>) -> Vec3 {
     Vec3::from_fn(|a, _| if a < D { p[a] } else { 0.0 })
 }
 
-/// Checks a grid spacing: finite and positive.
-fn check_spacing(spacing: f64) -> crate::Result<()> {
-    if spacing.is_finite() && spacing > 0.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::parameter(
-            "spacing",
-            format!("grid spacing must be finite and positive, got {spacing}"),
+/// Smallest grid spacing a grid accepts. The estimators work in world units and divide by Δx
+/// and Δx² (and curvatures scale like 1/Δx, Gaussian curvature like 1/Δx²); from here up to
+/// [`MAX_SPACING`] those factors are finite normal numbers (1/Δx² ≤ 1e300). A subnormal spacing
+/// such as 1e-310 would make 1/Δx infinite and every normal and curvature NaN, so it is refused
+/// where every grid is built instead of being repaired in each estimator.
+pub const MIN_SPACING: f64 = 1e-150;
+
+/// Largest grid spacing a grid accepts; beyond it 1/Δx² would underflow (see [`MIN_SPACING`]).
+pub const MAX_SPACING: f64 = 1e150;
+
+/// What is wrong with a grid spacing, `None` when it is usable: finite, positive, and within
+/// [`MIN_SPACING`]`..=`[`MAX_SPACING`].
+pub(crate) fn spacing_problem(spacing: f64) -> Option<String> {
+    if !(spacing.is_finite() && spacing > 0.0) {
+        Some(format!(
+            "grid spacing must be finite and positive, got {spacing}"
         ))
+    } else if !(MIN_SPACING..=MAX_SPACING).contains(&spacing) {
+        Some(format!(
+            "grid spacing {spacing:e} is outside {MIN_SPACING:e}..={MAX_SPACING:e}, where the \
+             curvature stencils' 1/Δx² stays a finite number (rescale the coordinates)"
+        ))
+    } else {
+        None
+    }
+}
+
+/// Checks a grid spacing (see [`spacing_problem`]).
+fn check_spacing(spacing: f64) -> crate::Result<()> {
+    match spacing_problem(spacing) {
+        None => Ok(()),
+        Some(problem) => Err(crate::Error::parameter("spacing", problem)),
     }
 }
 
