@@ -82,9 +82,9 @@ pub(super) fn read_vti_grid(path: &Path, options: &LevelSetReadOptions) -> Resul
     let image = vtk::read_image_data(path)?;
     let array = options.array.as_deref();
     if image.dims()[2] == 1 {
-        image.to_dense_grid2(array).map(LevelSetGrid::D2)
+        image.into_dense_grid2(array).map(LevelSetGrid::D2)
     } else {
-        image.to_dense_grid3(array).map(LevelSetGrid::D3)
+        image.into_dense_grid3(array).map(LevelSetGrid::D3)
     }
 }
 
@@ -97,11 +97,8 @@ pub(super) fn read_npy_grid(path: &Path, options: &LevelSetReadOptions) -> Resul
             "a .npy array holds values only: give its grid spacing (and usually its origin)",
         )
     })?;
-    if !(spacing.is_finite() && spacing > 0.0) {
-        return Err(Error::parameter(
-            "npy_spacing",
-            format!("must be a positive number, got {spacing}"),
-        ));
+    if let Some(problem) = crate::surface::level_set::spacing_problem(spacing) {
+        return Err(Error::parameter("npy_spacing", problem));
     }
     let array = npy::read_npy(path)?;
     let (origin, axes) = (options.npy_origin, options.npy_axes);

@@ -20,6 +20,7 @@ use base64::engine::general_purpose::STANDARD;
 use flate2::Compression;
 use rayon::prelude::*;
 
+use crate::io::text::quote;
 use crate::{Error, Result};
 
 /// Uncompressed block size VTK uses; our writer uses the same so files look like VTK's.
@@ -190,7 +191,8 @@ fn decode_ascii(
                 return Err(Error::format(
                     format,
                     format!(
-                        "{what}: value {index} `{token}` is not a {} number",
+                        "{what}: value {index} {} is not a {} number",
+                        quote(token),
                         ty.name()
                     ),
                 ));
@@ -323,45 +325,91 @@ fn decode_binary(
             format!("{what}: {compressed_total} compressed bytes cannot inflate to {expected}"),
         ));
     }
-    // Blocks inflate independently, in parallel; `total == expected` above makes the chunks
-    // of `out` match the block sizes (the last one `last_size` when that is not 0).
-    let mut out = vec![0u8; expected];
-    out.par_chunks_mut(block_size.max(1))
+    if expected == 0 {
+        return Ok(Vec::new());
+    }
+    if block_size % ty.size() != 0 {
+        // Blocks that split values: inflate all bytes first, then convert (twice the memory).
+        let mut out = vec![0u8; expected];
+        out.par_chunks_mut(block_size.max(1))
+            .zip(slices.par_iter())
+            .enumerate()
+            .try_for_each(|(i, (target, block))| inflate_block(block, target, i, format, what))?;
+        return Ok(convert(&out, ty, layout.byte_order));
+    }
+    // Blocks inflate independently, in parallel, each through a buffer of one block straight
+    // into its values: peak memory is the f64 output plus a block per thread, never the
+    // inflated bytes of the whole array beside it. `total == expected` above makes the chunks
+    // of `values` match the block sizes (the last one `last_size` when that is not 0).
+    let mut values = vec![0.0f64; count];
+    values
+        .par_chunks_mut(block_size / ty.size())
         .zip(slices.par_iter())
         .enumerate()
-        .try_for_each(|(i, (target, block))| {
-            let bad = |e: &dyn std::fmt::Display| {
-                Error::format(format, format!("{what}: zlib block {i} is corrupt ({e})"))
-            };
-            let mut decoder = flate2::read::ZlibDecoder::new(*block);
-            decoder.read_exact(target).map_err(|e| bad(&e))?;
-            let mut probe = [0u8; 1];
-            if decoder.read(&mut probe).map_err(|e| bad(&e))? != 0 {
-                return Err(bad(&"it inflates to more than its header says"));
-            }
-            Ok(())
+        .try_for_each_init(Vec::new, |buffer, (i, (target, block))| {
+            buffer.resize(target.len() * ty.size(), 0);
+            inflate_block(block, buffer, i, format, what)?;
+            convert_into(buffer, ty, layout.byte_order, target);
+            Ok::<(), Error>(())
         })?;
-    Ok(convert(&out, ty, layout.byte_order))
+    Ok(values)
+}
+
+/// Inflates zlib block `index` into exactly `target.len()` bytes.
+fn inflate_block(
+    block: &[u8],
+    target: &mut [u8],
+    index: usize,
+    format: &'static str,
+    what: &str,
+) -> Result<()> {
+    let bad = |e: &dyn std::fmt::Display| {
+        Error::format(
+            format,
+            format!("{what}: zlib block {index} is corrupt ({e})"),
+        )
+    };
+    let mut decoder = flate2::read::ZlibDecoder::new(block);
+    decoder.read_exact(target).map_err(|e| bad(&e))?;
+    let mut probe = [0u8; 1];
+    if decoder.read(&mut probe).map_err(|e| bad(&e))? != 0 {
+        return Err(bad(&"it inflates to more than its header says"));
+    }
+    Ok(())
+}
+
+/// [`convert`] into an existing slice of `data.len() / ty.size()` values.
+fn convert_into(data: &[u8], ty: ScalarType, order: ByteOrder, target: &mut [f64]) {
+    for (slot, value) in target.iter_mut().zip(convert_iter(data, ty, order)) {
+        *slot = value;
+    }
 }
 
 fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
+    convert_iter(data, ty, order).collect()
+}
+
+/// The values of `data`, stored as `ty` in byte order `order`, as f64.
+fn convert_iter(
+    data: &[u8],
+    ty: ScalarType,
+    order: ByteOrder,
+) -> Box<dyn Iterator<Item = f64> + '_> {
     macro_rules! each {
         ($t:ty, $n:expr) => {
-            data.chunks_exact($n)
-                .map(|c| {
-                    let mut b = [0u8; $n];
-                    b.copy_from_slice(c);
-                    (match order {
-                        ByteOrder::Little => <$t>::from_le_bytes(b),
-                        ByteOrder::Big => <$t>::from_be_bytes(b),
-                    }) as f64
-                })
-                .collect()
+            Box::new(data.chunks_exact($n).map(move |c| {
+                let mut b = [0u8; $n];
+                b.copy_from_slice(c);
+                (match order {
+                    ByteOrder::Little => <$t>::from_le_bytes(b),
+                    ByteOrder::Big => <$t>::from_be_bytes(b),
+                }) as f64
+            }))
         };
     }
     match ty {
-        ScalarType::Int8 => data.iter().map(|&b| b as i8 as f64).collect(),
-        ScalarType::UInt8 => data.iter().map(|&b| b as f64).collect(),
+        ScalarType::Int8 => Box::new(data.iter().map(|&b| b as i8 as f64)),
+        ScalarType::UInt8 => Box::new(data.iter().map(|&b| b as f64)),
         ScalarType::Int16 => each!(i16, 2),
         ScalarType::UInt16 => each!(u16, 2),
         ScalarType::Int32 => each!(i32, 4),

@@ -6,6 +6,7 @@ use std::path::Path;
 use super::data::{self, ByteOrder, HeaderType, Layout, ScalarType, Source, Values};
 use super::xml::{self, Document, Element};
 use super::{DataArray, Encoding, VtkWriteOptions};
+use crate::io::text::{excerpt, quote};
 use crate::{Error, Result};
 
 /// A parsed VTK XML file with the settings its binary data needs.
@@ -26,7 +27,7 @@ impl<'a> VtkFile<'a> {
         if root.name != "VTKFile" {
             return Err(Error::format(
                 format,
-                format!("root element is <{}>, not <VTKFile>", root.name),
+                format!("root element is {}, not <VTKFile>", quote(&root.name)),
             ));
         }
         match root.attribute("type") {
@@ -34,7 +35,7 @@ impl<'a> VtkFile<'a> {
             Some(t) => {
                 return Err(Error::format(
                     format,
-                    format!("file holds {t}, expected {data_type}"),
+                    format!("file holds {}, expected {data_type}", excerpt(t)),
                 ));
             }
             None => return Err(Error::format(format, "<VTKFile> has no `type`")),
@@ -45,7 +46,7 @@ impl<'a> VtkFile<'a> {
             other => {
                 return Err(Error::format(
                     format,
-                    format!("unknown byte_order `{other}`"),
+                    format!("unknown byte_order {}", quote(other)),
                 ));
             }
         };
@@ -55,7 +56,7 @@ impl<'a> VtkFile<'a> {
             other => {
                 return Err(Error::format(
                     format,
-                    format!("unknown header_type `{other}`"),
+                    format!("unknown header_type {}", quote(other)),
                 ));
             }
         };
@@ -64,8 +65,9 @@ impl<'a> VtkFile<'a> {
             Some("vtkZLibDataCompressor") => true,
             Some(other) => {
                 return Err(Error::Unsupported(format!(
-                    "compressor {other}; curvkit reads uncompressed and \
-                     vtkZLibDataCompressor data (re-save with zlib or no compression)"
+                    "compressor {}; curvkit reads uncompressed and \
+                     vtkZLibDataCompressor data (re-save with zlib or no compression)",
+                    quote(other)
                 )));
             }
         };
@@ -99,6 +101,20 @@ impl<'a> VtkFile<'a> {
         })
     }
 
+    /// The `NumberOfComponents` of a `<DataArray>` (1 when absent); `what` names it in errors.
+    pub fn components(&self, element: &Element, what: &str) -> Result<usize> {
+        match element.attribute("NumberOfComponents") {
+            None => Ok(1),
+            Some(c) => match c.trim().parse::<usize>() {
+                Ok(c) if c >= 1 => Ok(c),
+                _ => Err(Error::format(
+                    self.format,
+                    format!("{what} has an invalid NumberOfComponents {}", quote(c)),
+                )),
+            },
+        }
+    }
+
     /// The values of a `<DataArray>`, checked to hold `tuples` tuples. Returns the array with its
     /// name and component count.
     pub fn array(&self, element: &Element, tuples: usize) -> Result<DataArray> {
@@ -107,7 +123,7 @@ impl<'a> VtkFile<'a> {
         let what = if name.is_empty() {
             "unnamed DataArray".to_string()
         } else {
-            format!("DataArray `{name}`")
+            format!("DataArray {}", quote(&name))
         };
         let ty_name = element.attribute("type").ok_or_else(|| {
             Error::format_at(
@@ -116,23 +132,23 @@ impl<'a> VtkFile<'a> {
                 element.name.as_str(),
             )
         })?;
-        let ty = ScalarType::from_name(ty_name)
-            .ok_or_else(|| Error::format(format, format!("{what} has unknown type `{ty_name}`")))?;
-        let components = match element.attribute("NumberOfComponents") {
-            None => 1,
-            Some(c) => match c.trim().parse::<usize>() {
-                Ok(c) if c >= 1 => c,
-                _ => {
-                    return Err(Error::format(
-                        format,
-                        format!("{what} has an invalid NumberOfComponents `{c}`"),
-                    ));
-                }
-            },
-        };
+        let ty = ScalarType::from_name(ty_name).ok_or_else(|| {
+            Error::format(
+                format,
+                format!("{what} has unknown type {}", quote(ty_name)),
+            )
+        })?;
+        let components = self.components(element, &what)?;
         let count = tuples
             .checked_mul(components)
-            .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
+            .filter(|&c| c <= super::MAX_VTK_VALUES)
+            .ok_or_else(|| {
+                Error::Unsupported(format!(
+                    "{what} declares {tuples} tuples × {components} components, more than the {} \
+                     values curvkit reads from one VTK file",
+                    super::MAX_VTK_VALUES
+                ))
+            })?;
         let source = match element.attribute("format").unwrap_or("ascii") {
             "ascii" => Source::Ascii(&element.text),
             "binary" => Source::Base64(&element.text),
@@ -173,7 +189,7 @@ impl<'a> VtkFile<'a> {
                     other => {
                         return Err(Error::format(
                             format,
-                            format!("unknown AppendedData encoding `{other}`"),
+                            format!("unknown AppendedData encoding {}", quote(other)),
                         ));
                     }
                 }
@@ -181,7 +197,7 @@ impl<'a> VtkFile<'a> {
             other => {
                 return Err(Error::format(
                     format,
-                    format!("{what} has unknown format `{other}`"),
+                    format!("{what} has unknown format {}", quote(other)),
                 ));
             }
         };

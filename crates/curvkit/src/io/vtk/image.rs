@@ -4,6 +4,7 @@ use std::path::Path;
 
 use super::file::{VtkFile, Writer, read_bytes};
 use super::{DataArray, VtkWriteOptions};
+use crate::io::text::{excerpt, quote, quote_list};
 use crate::surface::level_set::{DenseGrid2, DenseGrid3};
 use crate::{Error, Result, Vec3};
 
@@ -39,6 +40,19 @@ impl ImageData {
     /// Number of points.
     pub fn point_count(&self) -> usize {
         self.dims().iter().product()
+    }
+
+    /// Number of points, an error when it overflows (extents reach 2⁴⁰ per axis).
+    fn checked_point_count(&self) -> Result<usize> {
+        self.dims()
+            .iter()
+            .try_fold(1usize, |acc, &n| acc.checked_mul(n))
+            .ok_or_else(|| {
+                let [nx, ny, nz] = self.dims();
+                Error::Unsupported(format!(
+                    "the image declares {nx}×{ny}×{nz} points, more than memory can address"
+                ))
+            })
     }
 
     /// World position of the first stored point (the extent's lower corner).
@@ -80,20 +94,15 @@ impl ImageData {
     /// else the only single-component array. Fails when it has several components or holds NaN
     /// (±∞ pass: some tools store the background of a narrow band that way).
     pub fn scalars(&self, name: Option<&str>) -> Result<&DataArray> {
-        let names = || {
-            self.point_data
-                .iter()
-                .map(|a| format!("`{}`", a.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+        let names = || quote_list(self.point_data.iter().map(|a| a.name.as_str()));
         let array = if let Some(name) = name {
             self.point_data
                 .iter()
                 .find(|a| a.name == name)
                 .ok_or_else(|| {
                     Error::InvalidInput(format!(
-                        "no point data array `{name}` (the file has {})",
+                        "no point data array {} (the file has {})",
+                        quote(name),
                         names()
                     ))
                 })?
@@ -126,17 +135,18 @@ impl ImageData {
         };
         if array.components != 1 {
             return Err(Error::InvalidInput(format!(
-                "point data array `{}` has {} components, a level set needs 1",
-                array.name, array.components
+                "point data array {} has {} components, a level set needs 1",
+                quote(&array.name),
+                array.components
             )));
         }
         if let Some(at) = array.values.iter().position(|v| v.is_nan()) {
             let [nx, ny, _] = self.dims();
             let (e, nx, ny) = (self.extent, nx.max(1), ny.max(1));
             return Err(Error::InvalidInput(format!(
-                "point data array `{}` holds NaN at point ({}, {}, {}); a level set needs a \
+                "point data array {} holds NaN at point ({}, {}, {}); a level set needs a \
                  value everywhere",
-                array.name,
+                quote(&array.name),
                 e[0] + (at % nx) as i64,
                 e[2] + (at / nx % ny) as i64,
                 e[4] + (at / (nx * ny)) as i64
@@ -162,19 +172,19 @@ fn numbers<const N: usize>(element: &super::xml::Element, name: &str) -> Result<
         .map_err(|_| {
             Error::format(
                 FORMAT,
-                format!("{name}=\"{text}\" is not a list of numbers"),
+                format!("{name}=\"{}\" is not a list of numbers", excerpt(text)),
             )
         })?;
     let array: [f64; N] = values.try_into().map_err(|_| {
         Error::format(
             FORMAT,
-            format!("{name}=\"{text}\" does not hold {N} numbers"),
+            format!("{name}=\"{}\" does not hold {N} numbers", excerpt(text)),
         )
     })?;
     if array.iter().any(|v| !v.is_finite()) {
         return Err(Error::format(
             FORMAT,
-            format!("{name}=\"{text}\" is not finite"),
+            format!("{name}=\"{}\" is not finite", excerpt(text)),
         ));
     }
     Ok(Some(array))
@@ -188,25 +198,89 @@ fn extent(element: &super::xml::Element, name: &str) -> Result<Option<[i64; 6]>>
         .split_ascii_whitespace()
         .map(|t| t.parse::<i64>())
         .collect::<std::result::Result<_, _>>()
-        .map_err(|_| Error::format(FORMAT, format!("{name}=\"{text}\" is not six integers")))?;
-    let e: [i64; 6] = values
-        .try_into()
-        .map_err(|_| Error::format(FORMAT, format!("{name}=\"{text}\" is not six integers")))?;
+        .map_err(|_| {
+            Error::format(
+                FORMAT,
+                format!("{name}=\"{}\" is not six integers", excerpt(text)),
+            )
+        })?;
+    let e: [i64; 6] = values.try_into().map_err(|_| {
+        Error::format(
+            FORMAT,
+            format!("{name}=\"{}\" is not six integers", excerpt(text)),
+        )
+    })?;
     for a in 0..3 {
         if e[2 * a + 1] < e[2 * a] {
             return Err(Error::format(
                 FORMAT,
-                format!("{name}=\"{text}\" holds no points"),
+                format!("{name}=\"{}\" holds no points", excerpt(text)),
             ));
         }
         if e[2 * a].abs() > 1 << 40 || e[2 * a + 1].abs() > 1 << 40 {
             return Err(Error::format(
                 FORMAT,
-                format!("{name}=\"{text}\" is out of range"),
+                format!("{name}=\"{}\" is out of range", excerpt(text)),
             ));
         }
     }
     Ok(Some(e))
+}
+
+/// Most values a VTK file may declare: over all point-data arrays of a `.vti` (points ×
+/// components), and in any one array of a `.vtp`. 2²⁸ values are 2 GiB as f64, a 645³ grid of
+/// one array.
+///
+/// Reading holds the file's bytes and one f64 per declared value (zlib blocks inflate through a
+/// one-block buffer per thread straight into the values, and the level-set grid takes the
+/// values without a copy), so peak memory is the file plus 8 bytes per value. Every array is
+/// also checked against what its stored bytes can decode to before anything is allocated (raw:
+/// exactly its size; zlib: at most 1032 bytes per compressed byte, the deflate limit; ascii: a
+/// value per two characters), but a small zlib file can legitimately inflate to ~8000 times its
+/// size in f64 (Int8 data at deflate's limit): this cap keeps a 1 MB file from asking for 8 GB.
+pub const MAX_VTK_VALUES: usize = 1 << 28;
+
+/// Refuses an image whose point data would decode to more than [`MAX_VTK_VALUES`], before any
+/// array is decoded.
+fn check_decoded_size(dims: [usize; 3], components: usize) -> Result<()> {
+    let values = dims
+        .iter()
+        .try_fold(components, |acc, &n| acc.checked_mul(n))
+        .unwrap_or(usize::MAX);
+    if values <= MAX_VTK_VALUES {
+        return Ok(());
+    }
+    let [nx, ny, nz] = dims;
+    Err(Error::Unsupported(format!(
+        "the image declares {nx}×{ny}×{nz} points × {components} components = {values} values \
+         ({:.1} GiB as f64), more than the {MAX_VTK_VALUES} values (2 GiB) curvkit reads from a \
+         VTK file",
+        values as f64 * 8.0 / f64::from(1u32 << 30)
+    )))
+}
+
+/// A level set is φ at the grid points; an image with cell data only (φ per voxel) would
+/// otherwise be reported as holding nothing, which hides that the data is there but attached to
+/// cells (resample it to points, e.g. ParaView's "Cell Data to Point Data").
+fn refuse_cell_data_only(piece: &super::xml::Element) -> Result<()> {
+    let cell_arrays: Vec<&str> = piece
+        .child("CellData")
+        .map(|c| {
+            c.children
+                .iter()
+                .filter(|a| a.name == "DataArray")
+                .map(|a| a.attribute("Name").unwrap_or(""))
+                .collect()
+        })
+        .unwrap_or_default();
+    if cell_arrays.is_empty() {
+        return Ok(());
+    }
+    Err(Error::InvalidInput(format!(
+        "the file holds cell data {} but no point data; curvkit needs point data (the level \
+         set at the grid points): convert the cell data to point data first",
+        quote_list(cell_arrays.into_iter())
+    )))
 }
 
 /// Parses the bytes of a `.vti` file.
@@ -223,7 +297,7 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
             return Err(Error::Unsupported(format!(
                 "Direction=\"{}\" is not the identity; curvkit needs axis-aligned \
                  images (resample or reset the direction first)",
-                image.attribute("Direction").unwrap_or_default()
+                excerpt(image.attribute("Direction").unwrap_or_default())
             )));
         }
     }
@@ -256,12 +330,25 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
         point_data: Vec::new(),
         active_scalars: None,
     };
-    let points = result.point_count();
+    let points = result.checked_point_count()?;
     if let Some(point_data) = piece.child("PointData") {
         result.active_scalars = point_data.attribute("Scalars").map(str::to_string);
-        for element in point_data.children.iter().filter(|c| c.name == "DataArray") {
+        let arrays: Vec<_> = point_data
+            .children
+            .iter()
+            .filter(|c| c.name == "DataArray")
+            .collect();
+        let mut components = 0usize;
+        for element in &arrays {
+            components = components.saturating_add(file.components(element, "a DataArray")?);
+        }
+        check_decoded_size(result.dims(), components)?;
+        for element in arrays {
             result.point_data.push(file.array(element, points)?);
         }
+    }
+    if result.point_data.is_empty() {
+        refuse_cell_data_only(piece)?;
     }
     Ok(result)
 }
@@ -365,13 +452,41 @@ impl ImageData {
         )
     }
 
+    /// [`ImageData::to_dense_grid3`], moving the array's values into the grid instead of
+    /// copying them (half the peak memory on a large image).
+    pub fn into_dense_grid3(mut self, name: Option<&str>) -> Result<DenseGrid3> {
+        let spacing = self.uniform_spacing()?;
+        let values = self.take_scalars(name)?;
+        DenseGrid3::new(self.dims(), self.first_point(), spacing, values)
+    }
+
+    /// [`ImageData::to_dense_grid2`], moving the array's values into the grid.
+    pub fn into_dense_grid2(mut self, name: Option<&str>) -> Result<DenseGrid2> {
+        let [nx, ny, nz] = self.dims();
+        if nz != 1 {
+            return Err(not_2d([nx, ny, nz]));
+        }
+        let spacing = self.uniform_spacing()?;
+        let values = self.take_scalars(name)?;
+        DenseGrid2::new([nx, ny], self.first_point().xy(), spacing, values)
+    }
+
+    /// The values of [`ImageData::scalars`], taken out of the image.
+    fn take_scalars(&mut self, name: Option<&str>) -> Result<Vec<f64>> {
+        let chosen = self.scalars(name)?.name.clone();
+        let array = self
+            .point_data
+            .iter_mut()
+            .find(|a| a.name == chosen)
+            .map(|a| std::mem::take(&mut a.values));
+        Ok(array.unwrap_or_default())
+    }
+
     /// The 2D level-set grid of a one-layer image (z extent of one point).
     pub fn to_dense_grid2(&self, name: Option<&str>) -> Result<DenseGrid2> {
         let [nx, ny, nz] = self.dims();
         if nz != 1 {
-            return Err(Error::InvalidInput(format!(
-                "image of {nx}×{ny}×{nz} points is not 2D (a 2D level set has one z layer)"
-            )));
+            return Err(not_2d([nx, ny, nz]));
         }
         let array = self.scalars(name)?;
         let spacing = self.uniform_spacing()?;
@@ -382,4 +497,10 @@ impl ImageData {
             array.values.clone(),
         )
     }
+}
+
+fn not_2d([nx, ny, nz]: [usize; 3]) -> Error {
+    Error::InvalidInput(format!(
+        "image of {nx}×{ny}×{nz} points is not 2D (a 2D level set has one z layer)"
+    ))
 }

@@ -18,7 +18,7 @@ mod unstructured;
 mod xml;
 
 pub use data::{HeaderType, ScalarType};
-pub use image::{ImageData, parse_image_data, read_image_data, write_image_data};
+pub use image::{ImageData, MAX_VTK_VALUES, parse_image_data, read_image_data, write_image_data};
 pub use poly::{
     PolyData, names, parse_poly_data, read_poly_data, write_normals_poly_data, write_poly_data,
 };

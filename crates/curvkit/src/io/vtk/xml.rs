@@ -6,10 +6,15 @@
 //! tag, recording where the binary section begins. It keeps no recursion (an explicit stack with
 //! a depth limit), so hostile nesting cannot overflow the call stack.
 
+use crate::io::text::quote;
 use crate::{Error, Result};
 
 /// Deeper nesting than any VTK file has; beyond it the input is rejected.
 const MAX_DEPTH: usize = 64;
+
+/// More attributes on one element than any VTK file has (its writers use fewer than 20); beyond
+/// it the input is rejected, so lookups by name stay cheap.
+const MAX_ATTRIBUTES: usize = 256;
 
 /// One XML element with its attributes, children and concatenated text.
 #[derive(Debug, Clone, Default)]
@@ -127,11 +132,16 @@ impl<'a> Parser<'a> {
             offset,
             ..Element::default()
         };
+        // A hash set keeps the duplicate check linear in the number of attributes.
+        let mut seen = std::collections::HashSet::new();
         loop {
             self.skip_whitespace();
             if self.pos >= self.bytes.len() {
                 return Err(self.error(
-                    format!("truncated: start tag <{}> is not closed", element.name),
+                    format!(
+                        "truncated: start tag {} is not closed",
+                        quote(&element.name)
+                    ),
                     offset,
                 ));
             }
@@ -148,40 +158,57 @@ impl<'a> Parser<'a> {
             self.skip_whitespace();
             if !self.starts_with("=") {
                 return Err(self.error(
-                    format!("malformed XML: attribute `{key}` has no value"),
+                    format!("malformed XML: attribute {} has no value", quote(&key)),
                     key_at,
                 ));
             }
             self.pos += 1;
             self.skip_whitespace();
-            let quote = match self.bytes.get(self.pos) {
+            let delimiter = match self.bytes.get(self.pos) {
                 Some(&q @ (b'"' | b'\'')) => q,
                 Some(_) => {
                     return Err(self.error(
-                        format!("malformed XML: value of attribute `{key}` is not quoted"),
+                        format!(
+                            "malformed XML: value of attribute {} is not quoted",
+                            quote(&key)
+                        ),
                         self.pos,
                     ));
                 }
                 None => {
-                    return Err(
-                        self.error(format!("truncated: attribute `{key}` has no value"), key_at)
-                    );
+                    return Err(self.error(
+                        format!("truncated: attribute {} has no value", quote(&key)),
+                        key_at,
+                    ));
                 }
             };
             self.pos += 1;
             let value_at = self.pos;
-            let Some(len) = self.bytes[self.pos..].iter().position(|&b| b == quote) else {
+            let Some(len) = self.bytes[self.pos..].iter().position(|&b| b == delimiter) else {
                 return Err(self.error(
-                    format!("truncated: value of attribute `{key}` is not closed"),
+                    format!(
+                        "truncated: value of attribute {} is not closed",
+                        quote(&key)
+                    ),
                     value_at,
                 ));
             };
             let raw = self.str_at(value_at, value_at + len)?;
             self.pos = value_at + len + 1;
             let value = unescape(raw).map_err(|m| self.error(m, value_at))?;
-            if element.attributes.iter().any(|(k, _)| *k == key) {
+            if element.attributes.len() >= MAX_ATTRIBUTES {
                 return Err(self.error(
-                    format!("malformed XML: attribute `{key}` appears twice"),
+                    format!(
+                        "element {} has more than {MAX_ATTRIBUTES} attributes (VTK writes fewer \
+                         than 20)",
+                        quote(&element.name)
+                    ),
+                    offset,
+                ));
+            }
+            if !seen.insert(key.clone()) {
+                return Err(self.error(
+                    format!("malformed XML: attribute {} appears twice", quote(&key)),
                     key_at,
                 ));
             }
@@ -216,20 +243,27 @@ impl<'a> Parser<'a> {
                 self.skip_whitespace();
                 if !self.starts_with(">") {
                     return Err(self.error(
-                        format!("malformed XML: end tag </{name}> is not closed"),
+                        format!("malformed XML: end tag {} is not closed", quote(&name)),
                         at,
                     ));
                 }
                 self.pos += 1;
                 let Some(element) = stack.pop() else {
                     return Err(self.error(
-                        format!("malformed XML: end tag </{name}> without a start tag"),
+                        format!(
+                            "malformed XML: end tag {} without a start tag",
+                            quote(&name)
+                        ),
                         at,
                     ));
                 };
                 if element.name != name {
                     return Err(self.error(
-                        format!("malformed XML: <{}> is closed by </{name}>", element.name),
+                        format!(
+                            "malformed XML: element {} is closed by end tag {}",
+                            quote(&element.name),
+                            quote(&name)
+                        ),
                         at,
                     ));
                 }
@@ -286,7 +320,7 @@ impl<'a> Parser<'a> {
         }
         if let Some(open) = stack.last() {
             return Err(self.error(
-                format!("truncated: element <{}> is not closed", open.name),
+                format!("truncated: element {} is not closed", quote(&open.name)),
                 open.offset,
             ));
         }
@@ -445,6 +479,22 @@ mod tests {
             let message = parse(input, "test").unwrap_err().to_string();
             assert!(message.contains(expected), "{message:?} lacks {expected:?}");
         }
+    }
+
+    #[test]
+    fn many_attributes_are_refused_quickly_and_duplicates_found() {
+        let attributes: String = (0..200_000).map(|i| format!(" a{i}=\"{i}\"")).collect();
+        let input = format!("<A{attributes}/>");
+        let message = parse(input.as_bytes(), "test").unwrap_err().to_string();
+        assert!(message.contains("more than 256 attributes"), "{message}");
+        let distinct: String = (0..MAX_ATTRIBUTES)
+            .map(|i| format!(" a{i}=\"{i}\""))
+            .collect();
+        let doc = parse(format!("<A{distinct}/>").as_bytes(), "test").unwrap();
+        assert_eq!(doc.root.attributes.len(), MAX_ATTRIBUTES);
+        let twice = format!("<A{} a7=\"x\"/>", &distinct[..distinct.len() / 2]);
+        let message = parse(twice.as_bytes(), "test").unwrap_err().to_string();
+        assert!(message.contains("`a7` appears twice"), "{message}");
     }
 
     #[test]
