@@ -67,6 +67,7 @@ pub fn parse_stl(bytes: &[u8], weld: WeldTolerance) -> Result<StlData> {
             u32::MAX / 3
         )));
     }
+    check_finite_corners(&corners)?;
     let tolerance = match weld {
         WeldTolerance::Exact => 0.0,
         WeldTolerance::Absolute(t) => t,
@@ -92,6 +93,32 @@ pub fn parse_stl(bytes: &[u8], weld: WeldTolerance) -> Result<StlData> {
         faces,
         corners: corners.len(),
     })
+}
+
+/// A non-finite corner (an f32 overflow in the exporter, a damaged record) is the file's fault;
+/// checked before the tolerance is derived from the bounding box, which it would make infinite.
+fn check_finite_corners(corners: &[Vec3]) -> Result<()> {
+    match corners
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        None => Ok(()),
+        Some(i) => {
+            let p = corners[i];
+            Err(Error::format_at(
+                FMT,
+                format!(
+                    "corner {} of facet {} has a non-finite coordinate ({}, {}, {})",
+                    i % 3 + 1,
+                    i / 3 + 1,
+                    p.x,
+                    p.y,
+                    p.z
+                ),
+                format!("facet {}", i / 3 + 1),
+            ))
+        }
+    }
 }
 
 fn raw_corners(bytes: &[u8]) -> Result<Vec<Vec3>> {

@@ -552,6 +552,16 @@ fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
     longest == 0.0 || twice_area <= DEGENERATE_RATIO * longest
 }
 
+/// Finest weld tolerance the hash grid resolves for `positions`: 2⁻⁴⁶ of the largest coordinate
+/// magnitude. Below it, cell indices (coordinate / (2·tolerance)) would exceed what an f64 holds
+/// exactly and saturate the i64 cell keys, putting every vertex in one cell and making the weld
+/// quadratic; distances that small are at the rounding level of the coordinates anyway, so such
+/// tolerances weld bit-identical positions only.
+fn resolvable_tolerance(positions: &[Vec3]) -> f64 {
+    let largest = positions.iter().map(|p| p.amax()).fold(0.0f64, f64::max);
+    largest * (64.0 * f64::EPSILON)
+}
+
 /// Merges vertices closer than `tolerance` (world units) and rewrites the triangles to use the
 /// merged indices. STL stores every triangle with its own three corners, so without welding there
 /// is no connectivity at all.
@@ -560,7 +570,9 @@ fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
 /// one neighbouring cell per axis, so it is compared with the representatives of 8 cells, and the
 /// work is linear for any input that is not pathologically clustered. The first vertex (in input
 /// order) of a cluster becomes its representative, so the result is deterministic.
-/// `tolerance == 0` merges only bit-identical positions. Returns the welded positions and
+/// `tolerance == 0`, and any tolerance below 2⁻⁴⁶ of the largest coordinate magnitude (finer
+/// than the coordinates resolve, where cell indices would overflow), merges only bit-identical
+/// positions, also in linear time. Returns the welded positions and
 /// triangles; faces that collapse (two corners merged) are kept and later reported as degenerate
 /// by [`TriMesh::new`].
 pub fn weld_vertices(
@@ -584,7 +596,7 @@ pub fn weld_vertices(
     }
     let mut remap = vec![0u32; positions.len()];
     let mut welded: Vec<Vec3> = Vec::new();
-    if tolerance == 0.0 {
+    if tolerance <= resolvable_tolerance(positions) {
         let mut seen: CellMap<[u64; 3], u32> =
             CellMap::with_capacity_and_hasher(positions.len() / 4, Default::default());
         for (i, p) in positions.iter().enumerate() {
