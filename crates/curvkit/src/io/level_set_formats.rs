@@ -90,9 +90,9 @@ pub fn parse_vti_grid(bytes: &[u8], options: &LevelSetReadOptions) -> Result<Lev
 fn grid_from_image(image: vtk::ImageData, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
     let array = options.array.as_deref();
     if image.dims()[2] == 1 {
-        image.to_dense_grid2(array).map(LevelSetGrid::D2)
+        image.into_dense_grid2(array).map(LevelSetGrid::D2)
     } else {
-        image.to_dense_grid3(array).map(LevelSetGrid::D3)
+        image.into_dense_grid3(array).map(LevelSetGrid::D3)
     }
 }
 
@@ -116,11 +116,8 @@ fn npy_spacing(options: &LevelSetReadOptions) -> Result<f64> {
             "a .npy array holds values only: give its grid spacing (and usually its origin)",
         )
     })?;
-    if !(spacing.is_finite() && spacing > 0.0) {
-        return Err(Error::parameter(
-            "npy_spacing",
-            format!("must be a positive number, got {spacing}"),
-        ));
+    if let Some(problem) = crate::surface::level_set::spacing_problem(spacing) {
+        return Err(Error::parameter("npy_spacing", problem));
     }
     Ok(spacing)
 }
