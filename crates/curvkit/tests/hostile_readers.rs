@@ -87,7 +87,7 @@ fn compressed_int8_vti_beyond_the_value_cap_is_refused_before_decoding() {
     let message = e.to_string();
     assert!(matches!(e, Error::Unsupported(_)), "{message}");
     assert!(
-        message.contains("700×700×700") && message.contains("GiB as f64"),
+        message.contains("343000000 values") && message.contains("GiB as f64"),
         "{message}"
     );
 }

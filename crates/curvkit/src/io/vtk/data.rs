@@ -13,6 +13,7 @@
 //! compressed array's header and its blocks as separate streams (each with its own padding), so
 //! the decoder below accepts padding in the middle of the text.
 
+use std::cell::Cell;
 use std::io::{Read, Write};
 
 use base64::Engine;
@@ -149,7 +150,33 @@ pub(crate) enum Source<'a> {
 }
 
 /// Decodes `count` values of type `ty` from `source`, converting to f64. `format` and `what`
-/// (e.g. ``DataArray `phi` ``) name the problem in errors.
+/// (e.g. ``DataArray `phi` ``) name the problem in errors. `budget` is how many values the file
+/// may still decode ([`MAX_VTK_VALUES`](super::MAX_VTK_VALUES) for a whole file): it is spent
+/// after the array is checked against what its stored bytes can hold and before its values are
+/// allocated, so a mismatch is reported as such and no file can ask for more memory than the cap.
+pub(crate) fn decode_within(
+    source: Source<'_>,
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    budget: &Cell<usize>,
+    format: &'static str,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let spend = || spend(budget, count, what);
+    match source {
+        Source::Ascii(text) => decode_ascii(text, ty, count, format, what, spend),
+        Source::Base64(text) => {
+            let bytes =
+                decode_base64(text).map_err(|m| Error::format(format, format!("{what}: {m}")))?;
+            decode_binary(&bytes, ty, count, layout, format, what, spend)
+        }
+        Source::Raw(bytes) => decode_binary(bytes, ty, count, layout, format, what, spend),
+    }
+}
+
+/// [`decode_within`] with the budget of a whole file.
+#[cfg(test)]
 pub(crate) fn decode(
     source: Source<'_>,
     ty: ScalarType,
@@ -158,15 +185,23 @@ pub(crate) fn decode(
     format: &'static str,
     what: &str,
 ) -> Result<Vec<f64>> {
-    match source {
-        Source::Ascii(text) => decode_ascii(text, ty, count, format, what),
-        Source::Base64(text) => {
-            let bytes =
-                decode_base64(text).map_err(|m| Error::format(format, format!("{what}: {m}")))?;
-            decode_binary(&bytes, ty, count, layout, format, what)
-        }
-        Source::Raw(bytes) => decode_binary(bytes, ty, count, layout, format, what),
+    let budget = Cell::new(super::MAX_VTK_VALUES);
+    decode_within(source, ty, count, layout, &budget, format, what)
+}
+
+/// Takes `count` values from `budget`, or fails saying the file holds more than curvkit reads.
+fn spend(budget: &Cell<usize>, count: usize, what: &str) -> Result<()> {
+    let left = budget.get();
+    if count > left {
+        let max = super::MAX_VTK_VALUES;
+        return Err(Error::Unsupported(format!(
+            "{what} declares {count} values ({:.1} GiB as f64), more than the {left} left of the \
+             {max} values (2 GiB as f64) curvkit reads from one VTK file",
+            count as f64 * 8.0 / f64::from(1u32 << 30)
+        )));
     }
+    budget.set(left - count);
+    Ok(())
 }
 
 fn decode_ascii(
@@ -175,6 +210,7 @@ fn decode_ascii(
     count: usize,
     format: &'static str,
     what: &str,
+    spend: impl Fn() -> Result<()>,
 ) -> Result<Vec<f64>> {
     let mut values = Vec::with_capacity(count.min(text.len() / 2 + 1));
     for (index, token) in text.split_ascii_whitespace().enumerate() {
@@ -202,6 +238,7 @@ fn decode_ascii(
     if values.len() != count {
         return Err(count_mismatch(format, what, values.len(), count));
     }
+    spend()?;
     Ok(values)
 }
 
@@ -254,6 +291,7 @@ fn decode_binary(
     layout: Layout,
     format: &'static str,
     what: &str,
+    spend: impl Fn() -> Result<()>,
 ) -> Result<Vec<f64>> {
     let truncated = |detail: &str| Error::format(format, format!("truncated: {what} {detail}"));
     let expected = count
@@ -273,6 +311,7 @@ fn decode_binary(
                 bytes.len().saturating_sub(h)
             ))
         })?;
+        spend()?;
         return Ok(convert(data, ty, layout.byte_order));
     }
     let word = |i: usize| read_word(bytes, i * h, layout).map(to_usize);
@@ -325,6 +364,7 @@ fn decode_binary(
             format!("{what}: {compressed_total} compressed bytes cannot inflate to {expected}"),
         ));
     }
+    spend()?;
     if expected == 0 {
         return Ok(Vec::new());
     }

@@ -17,6 +17,8 @@ pub(crate) struct VtkFile<'a> {
     pub format: &'static str,
     /// End of the base64 appended section (the `<` of `</AppendedData>`).
     appended_end: usize,
+    /// Values the file's arrays may still decode, out of [`MAX_VTK_VALUES`](super::MAX_VTK_VALUES).
+    budget: std::cell::Cell<usize>,
 }
 
 impl<'a> VtkFile<'a> {
@@ -88,6 +90,7 @@ impl<'a> VtkFile<'a> {
             doc,
             format,
             appended_end,
+            budget: std::cell::Cell::new(super::MAX_VTK_VALUES),
         })
     }
 
@@ -141,14 +144,7 @@ impl<'a> VtkFile<'a> {
         let components = self.components(element, &what)?;
         let count = tuples
             .checked_mul(components)
-            .filter(|&c| c <= super::MAX_VTK_VALUES)
-            .ok_or_else(|| {
-                Error::Unsupported(format!(
-                    "{what} declares {tuples} tuples × {components} components, more than the {} \
-                     values curvkit reads from one VTK file",
-                    super::MAX_VTK_VALUES
-                ))
-            })?;
+            .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
         let source = match element.attribute("format").unwrap_or("ascii") {
             "ascii" => Source::Ascii(&element.text),
             "binary" => Source::Base64(&element.text),
@@ -201,7 +197,8 @@ impl<'a> VtkFile<'a> {
                 ));
             }
         };
-        let values = data::decode(source, ty, count, self.layout, format, &what)?;
+        let values =
+            data::decode_within(source, ty, count, self.layout, &self.budget, format, &what)?;
         Ok(DataArray {
             name,
             components,

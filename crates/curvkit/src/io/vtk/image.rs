@@ -227,37 +227,18 @@ fn extent(element: &super::xml::Element, name: &str) -> Result<Option<[i64; 6]>>
     Ok(Some(e))
 }
 
-/// Most values a VTK file may declare: over all point-data arrays of a `.vti` (points ×
-/// components), and in any one array of a `.vtp`. 2²⁸ values are 2 GiB as f64, a 645³ grid of
-/// one array.
+/// Most values one VTK file may decode, over all its arrays (points × components each): 2²⁸,
+/// 2 GiB as f64, a 645³ grid of one array.
 ///
 /// Reading holds the file's bytes and one f64 per declared value (zlib blocks inflate through a
 /// one-block buffer per thread straight into the values, and the level-set grid takes the
 /// values without a copy), so peak memory is the file plus 8 bytes per value. Every array is
-/// also checked against what its stored bytes can decode to before anything is allocated (raw:
+/// first checked against what its stored bytes can decode to (raw:
 /// exactly its size; zlib: at most 1032 bytes per compressed byte, the deflate limit; ascii: a
 /// value per two characters), but a small zlib file can legitimately inflate to ~8000 times its
-/// size in f64 (Int8 data at deflate's limit): this cap keeps a 1 MB file from asking for 8 GB.
+/// size in f64 (Int8 data at deflate's limit): this cap, spent array by array before each is
+/// allocated, keeps a 1 MB file from asking for 8 GB.
 pub const MAX_VTK_VALUES: usize = 1 << 28;
-
-/// Refuses an image whose point data would decode to more than [`MAX_VTK_VALUES`], before any
-/// array is decoded.
-fn check_decoded_size(dims: [usize; 3], components: usize) -> Result<()> {
-    let values = dims
-        .iter()
-        .try_fold(components, |acc, &n| acc.checked_mul(n))
-        .unwrap_or(usize::MAX);
-    if values <= MAX_VTK_VALUES {
-        return Ok(());
-    }
-    let [nx, ny, nz] = dims;
-    Err(Error::Unsupported(format!(
-        "the image declares {nx}×{ny}×{nz} points × {components} components = {values} values \
-         ({:.1} GiB as f64), more than the {MAX_VTK_VALUES} values (2 GiB) curvkit reads from a \
-         VTK file",
-        values as f64 * 8.0 / f64::from(1u32 << 30)
-    )))
-}
 
 /// A level set is φ at the grid points; an image with cell data only (φ per voxel) would
 /// otherwise be reported as holding nothing, which hides that the data is there but attached to
@@ -333,17 +314,7 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
     let points = result.checked_point_count()?;
     if let Some(point_data) = piece.child("PointData") {
         result.active_scalars = point_data.attribute("Scalars").map(str::to_string);
-        let arrays: Vec<_> = point_data
-            .children
-            .iter()
-            .filter(|c| c.name == "DataArray")
-            .collect();
-        let mut components = 0usize;
-        for element in &arrays {
-            components = components.saturating_add(file.components(element, "a DataArray")?);
-        }
-        check_decoded_size(result.dims(), components)?;
-        for element in arrays {
+        for element in point_data.children.iter().filter(|c| c.name == "DataArray") {
             result.point_data.push(file.array(element, points)?);
         }
     }
