@@ -92,7 +92,7 @@ pub fn check_outputs(inputs: &[PathBuf], outputs: &[&Path]) -> Result<(), Failur
         }
         if seen.iter().any(|s| s.same(&identity)) {
             return Err(Failure::usage(format!(
-                "{} is the output of two results; give each its own file",
+                "{} is given for two outputs; give each its own file",
                 output.display()
             )));
         }

@@ -277,7 +277,9 @@ fn bad_input_exits_1_with_one_line_naming_the_file() {
     for (name, content, needle) in cases {
         let path = dir.join(name);
         std::fs::write(&path, content).unwrap();
-        let output = curvkit(&["curvature", s(&path), "--npy-spacing", "1", "-o", s(&out)]);
+        let npy = ["--npy-spacing", "1", "--npy-origin", "0,0,0"];
+        let options: &[&str] = if name.ends_with(".npy") { &npy } else { &[] };
+        let output = curvkit(&[&["curvature", s(&path), "-o", s(&out)], options].concat());
         fails(&output, &format!("curvkit: {}: ", path.display()), needle);
     }
     fails(
@@ -290,10 +292,12 @@ fn bad_input_exits_1_with_one_line_naming_the_file() {
         "curvkit: in.dae: ",
         "unknown input format `.dae`",
     );
-    fails(
-        &curvkit(&["curvature", s(&good), "-o", "out.csv"]),
-        "curvkit: out.csv: ",
-        "cannot write `.csv`",
+    let wrong_extension = curvkit(&["curvature", s(&good), "-o", "out.csv"]);
+    let stderr = String::from_utf8_lossy(&wrong_extension.stderr);
+    assert_eq!(wrong_extension.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("curvkit: out.csv: cannot write `.csv`") && stderr.lines().count() == 1,
+        "{stderr}"
     );
     fails(
         &curvkit(&[
@@ -303,7 +307,7 @@ fn bad_input_exits_1_with_one_line_naming_the_file() {
             s(&dir.join("no/such/dir/out.vtp")),
         ]),
         "curvkit: ",
-        "No such file",
+        "the folder",
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -562,6 +566,8 @@ fn formats_follow_the_library_table_in_help_messages_and_any_case() {
     ok(&curvkit(&[
         "curvature",
         s(&npy),
+        "--npy-origin",
+        "0,0,0",
         "--npy-spacing",
         "0.5",
         "-q",

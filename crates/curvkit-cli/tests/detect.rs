@@ -219,7 +219,7 @@ fn bad_outputs_and_inputs_leave_nothing_written() {
             "--boxes",
             s(&dir.join("b.vtp")),
         ]),
-        1,
+        2,
     );
     assert!(stderr.contains(".vtu"), "{stderr}");
     let same = dir.join("same.vtp");

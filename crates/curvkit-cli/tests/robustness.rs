@@ -101,7 +101,18 @@ fn npy_inputs_that_cannot_be_a_level_set() {
     let dir = temp_dir("npy");
     let out = dir.join("out.vtp");
     let good = npy("9, 9, 9", &sphere_values(9));
-    let run = |file: &Path| curvkit(&["curvature", s(file), "--npy-spacing", "0.4", "-o", s(&out)]);
+    let run = |file: &Path| {
+        curvkit(&[
+            "curvature",
+            s(file),
+            "--npy-spacing",
+            "0.4",
+            "--npy-origin",
+            "0,0,0",
+            "-o",
+            s(&out),
+        ])
+    };
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("empty.npy", Vec::new(), "not a .npy file"),
         ("cut.npy", good[..good.len() / 2].to_vec(), "truncated"),
@@ -173,6 +184,8 @@ fn npy_spacing_out_of_range_is_bad_usage() {
             s(&file),
             "--npy-spacing",
             spacing,
+            "--npy-origin",
+            "0,0,0",
             "-o",
             s(&out),
         ]);

@@ -253,7 +253,8 @@ fn bad_parameters_are_usage_errors_and_bad_outputs_name_the_file() {
         }
         let output = curvkit(&args);
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(1), "{stderr}");
+        // a wrong output extension is bad usage, found before any work
+        assert_eq!(output.status.code(), Some(2), "{stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         let prefix = format!("curvkit: {}", s(&path));
         assert!(

@@ -143,7 +143,7 @@ impl InputKind {
     /// What the input is, for messages and the summary table.
     pub fn name(self) -> &'static str {
         match self {
-            InputKind::LevelSet(_) => "level set",
+            InputKind::LevelSet(_) => "level-set grid",
             InputKind::Mesh(_) => "triangle mesh",
             InputKind::PointCloud(_) => "point cloud",
         }
