@@ -101,7 +101,7 @@ points, --box 5 for 5×5×5; meshes: the 1-ring; point clouds: the k neighbours)
 
 Examples:
   curvkit detect examples/data/trench.vti -o trench.vtp --regions trench.json --boxes trench.vtu
-  curvkit detect phi.npy --npy-spacing 0.25 --threshold 1 --no-offset-correction \\
+  curvkit detect phi.npy --npy-origin 0,0,0 --npy-spacing 0.25 --threshold 1 \\
       --sampling viennals -o phi.vtp --regions phi.json
   curvkit detect part.stl --detector normal-angle --angle 20 -o part.vtp --regions part.json";
 
