@@ -136,6 +136,23 @@ pub fn input_formats_block() -> String {
     block
 }
 
+/// The "Quality bits" block of `curvkit curvature --help`, from the library's table of bits:
+/// each name with its value and whether it makes the sample invalid (its values zeroed and left
+/// out of the statistics) or is a warning.
+pub fn quality_bits_block() -> String {
+    let mut block =
+        String::from("Quality bits (point data Quality, the sum of the set values; 0 = good):\n");
+    for (bit, name) in curvkit::Quality::NAMES {
+        let kind = if curvkit::Quality::INVALID.contains(bit) {
+            "invalid: values zeroed, left out of the statistics"
+        } else {
+            "warning: values kept"
+        };
+        block.push_str(&format!("  {:<26} {:>5}  {kind}\n", name, bit.bits()));
+    }
+    block
+}
+
 /// Widest line of the generated help, as the hand-wrapped parts are.
 const WIDTH: usize = 96;
 /// Indent of a wrapped entry's further lines.

@@ -76,6 +76,17 @@ Examples:
   curvkit curvature examples/data/bunny.xyz -k 20 --degree 2 -o bunny.vtp
   curvkit curvature scan.pts --radius 0.05 --viewpoint 0,0,2 -o scan.vtp";
 
+/// `curvkit curvature --help` on several inputs and safe writing.
+const BATCH_ABOUT: &str = "\
+Several inputs: `curvkit curvature a.vti b.ply c.xyz -O DIR` writes DIR/a.vti.vtp, DIR/b.ply.vtp,
+DIR/c.xyz.vtp (detect: also INPUT.regions.json and INPUT.boxes.vtu). Every input is tried; the
+failures are listed at the end (exit 1). An option applies to the inputs it fits and is refused
+(exit 2) only when it fits none; --summary FILE.csv or FILE.json gets one row per input.
+
+Outputs are written to .NAME.curvkit-PID.tmp beside them and renamed into place when complete;
+such a file left by a killed run is removed by the next run writing to that folder once its
+process is gone (or after 24 hours). An output that is one of the inputs is refused.";
+
 /// `curvkit detect --help`.
 const DETECT_ABOUT: &str = "\
 Find the parts of a surface that need a finer resolution. INPUT is read and its curvature
@@ -108,8 +119,9 @@ Examples:
 /// The long help of `curvkit curvature`, its input formats listed from the library's table.
 fn curvature_long_about() -> String {
     format!(
-        "{CURVATURE_ABOUT_HEAD}{}\n{CURVATURE_ABOUT_TAIL}",
-        formats::input_formats_block()
+        "{CURVATURE_ABOUT_HEAD}{}\n{CURVATURE_ABOUT_TAIL}\n\n{}\n{BATCH_ABOUT}",
+        formats::input_formats_block(),
+        formats::quality_bits_block()
     )
 }
 
