@@ -5,6 +5,7 @@
 #
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]      (docs/fuzzing.md)
 #
+# The reader targets take the format's keywords from fuzz/dicts/<target>.dict.
 # Needs cargo-fuzz (`cargo install cargo-fuzz --locked`); the stable toolchain is enough, through
 # RUSTC_BOOTSTRAP=1. One fuzzer runs at a time, in one process (-fork=1) on one thread
 # (RAYON_NUM_THREADS=1), so that it shares a small machine. A crash, hang (-timeout) or
@@ -38,9 +39,11 @@ for target in "${targets[@]}"; do
     mkdir -p "corpus/$target" "artifacts/$target"
     log="target/logs/$target.log"
     echo "== $target: ${seconds} s" >&2
+    dict=()
+    if [ -f "dicts/$target.dict" ]; then dict=(-dict="dicts/$target.dict"); fi
     before=$(find "artifacts/$target" -type f | wc -l)
     "${fuzz[@]}" run "${build[@]}" "$target" "corpus/$target" "$seeds/$target" -- \
-        -max_total_time="$seconds" "${limits[@]}" "${keep_going[@]}" >"$log" 2>&1 ||
+        -max_total_time="$seconds" "${limits[@]}" "${keep_going[@]}" "${dict[@]}" >"$log" 2>&1 ||
         echo "$target: libFuzzer failed, see fuzz/$log" >&2
     found=$(($(find "artifacts/$target" -type f | wc -l) - before))
     last=$(grep -E '^#[0-9]+' "$log" | tail -1 || true)
