@@ -367,9 +367,64 @@ impl CurvatureField {
         }
     }
 
-    /// Checks that every array has one entry per sample and that no curvature is NaN or infinite,
-    /// so writers and classifiers can rely on the shape. Fields filled through [`Rows::put`]
-    /// meet the second condition by construction.
+    /// Converts a field estimated on coordinates multiplied by `factor` (a power of two, see
+    /// `crate::scale`) back to the units of `positions`, the surface's own: curvatures times
+    /// `factor`, Gaussian curvature times `factor²`, sample positions divided by it, and each extra
+    /// column divided by `factor` to the power `length_dimension(name)` (2 for an area). All of it
+    /// exact, being a change of exponent; a sample whose value leaves the f64 range (a Gaussian
+    /// curvature beyond 1e308) is zeroed and flagged [`Quality::NON_FINITE_RESULT`], as
+    /// [`Rows::put`] does, and so is an extra value.
+    pub(crate) fn undo_working_scale(
+        &mut self,
+        factor: f64,
+        positions: &[Vec3],
+        length_dimension: impl Fn(&str) -> u32,
+    ) {
+        self.positions.clone_from_slice(positions);
+        if let Some(samples) = &mut self.sample_positions {
+            samples.par_iter_mut().for_each(|p| *p /= factor);
+        }
+        let len = self.len();
+        let mut directions = self.directions.as_mut();
+        for i in 0..len {
+            let mean = self.mean[i] * factor;
+            let gaussian = self.gaussian[i] * factor * factor;
+            let k1 = self.principal_first[i] * factor;
+            let k2 = self.principal_second[i] * factor;
+            if [mean, gaussian, k1, k2].iter().all(|v| v.is_finite()) {
+                (self.mean[i], self.gaussian[i]) = (mean, gaussian);
+                (self.principal_first[i], self.principal_second[i]) = (k1, k2);
+            } else {
+                (self.mean[i], self.gaussian[i]) = (0.0, 0.0);
+                (self.principal_first[i], self.principal_second[i]) = (0.0, 0.0);
+                self.normals[i] = Vec3::zeros();
+                if let Some(d) = directions.as_deref_mut() {
+                    d.first[i] = Vec3::zeros();
+                    d.second[i] = Vec3::zeros();
+                }
+                self.quality[i] |= Quality::NON_FINITE_RESULT;
+            }
+        }
+        for column in &mut self.extra {
+            let power = length_dimension(&column.name);
+            for (v, q) in column.values.iter_mut().zip(&mut self.quality) {
+                let unscaled = (0..power).fold(*v, |v, _| v / factor);
+                if unscaled.is_finite() {
+                    *v = unscaled;
+                } else {
+                    *v = 0.0;
+                    *q |= Quality::NON_FINITE_RESULT;
+                }
+            }
+        }
+    }
+
+    /// Checks that every array has one entry per sample and that no position, normal, curvature
+    /// or direction is NaN or infinite, so writers and classifiers can rely on the shape and on
+    /// finite numbers. Fields filled through [`Rows::put`] meet the second condition by
+    /// construction; an error here is an estimator's bug. Extra columns are not checked: those
+    /// an estimator computes pass through [`Rows::put_extra`], and those copied from the input
+    /// (a cloud's intensities) are the input's.
     pub fn validate(&self) -> Result<()> {
         let n = self.len();
         let lengths = [
@@ -414,17 +469,37 @@ impl CurvatureField {
             }
         }
         let scalars = [
-            &self.mean,
-            &self.gaussian,
-            &self.principal_first,
-            &self.principal_second,
+            ("mean", &self.mean),
+            ("gaussian", &self.gaussian),
+            ("principal_first", &self.principal_first),
+            ("principal_second", &self.principal_second),
         ];
-        if scalars.iter().any(|s| s.par_iter().any(|v| !v.is_finite())) {
-            return Err(Error::InvalidInput(
-                "curvature field holds a non-finite value; invalid samples must be flagged and \
-                 zeroed"
-                    .into(),
-            ));
+        let vectors = [
+            ("positions", Some(&self.positions)),
+            ("normals", Some(&self.normals)),
+            ("sample_positions", self.sample_positions.as_ref()),
+            (
+                "first directions",
+                self.directions.as_ref().map(|d| &d.first),
+            ),
+            (
+                "second directions",
+                self.directions.as_ref().map(|d| &d.second),
+            ),
+        ];
+        let first_non_finite = scalars
+            .iter()
+            .map(|(name, values)| (*name, values.par_iter().position_first(|v| !v.is_finite())))
+            .chain(vectors.iter().filter_map(|(name, values)| {
+                let finite = |p: &Vec3| p.iter().all(|c| c.is_finite());
+                values.map(|v| (*name, v.par_iter().position_first(|p| !finite(p))))
+            }))
+            .find_map(|(name, found)| found.map(|i| (name, i)));
+        if let Some((name, i)) = first_non_finite {
+            return Err(Error::InvalidInput(format!(
+                "curvature field holds a non-finite value (`{name}` of sample {i}); invalid \
+                 samples must be flagged and zeroed"
+            )));
         }
         Ok(())
     }
@@ -696,6 +771,40 @@ mod tests {
         assert!(field.validate().is_ok());
         field.mean[0] = f64::NAN;
         assert!(field.validate().is_err());
+        field.mean[0] = 1.0;
+        field.gaussian[0] = f64::INFINITY;
+        assert!(field.validate().is_err());
+        field.gaussian[0] = 1.0;
+        field.normals[0] = Vec3::new(0.0, f64::NEG_INFINITY, 0.0);
+        let e = field.validate().unwrap_err();
+        assert!(e.to_string().contains("`normals` of sample 0"), "{e}");
+        field.normals[0] = Vec3::z();
+        field.positions[0].x = f64::NAN;
+        assert!(field.validate().is_err());
+    }
+
+    #[test]
+    fn undoing_a_working_scale_is_exact_and_flags_what_leaves_the_range() {
+        let mut field = CurvatureField::with_layout(&layout(true, vec!["Area"]), 2);
+        let positions = [Vec3::new(1e300, 0.0, 0.0), Vec3::new(-1e300, 0.0, 0.0)];
+        field.mean = vec![3.0, 2f64.powi(800)];
+        field.gaussian = vec![9.0, 1.0];
+        field.principal_first = vec![3.0, 2f64.powi(800)];
+        field.principal_second = vec![3.0, 2f64.powi(800)];
+        field.normals = vec![Vec3::x(), Vec3::y()];
+        field.extra[0].values = vec![5.0, 6.0];
+        let factor = 2f64.powi(300);
+        field.undo_working_scale(factor, &positions, |_| 2);
+        assert_eq!(field.positions, positions);
+        assert_eq!(field.mean[0], 3.0 * factor);
+        assert_eq!(field.gaussian[0], 9.0 * 2f64.powi(600));
+        assert_eq!(field.extra[0].values[0], 5.0 / factor / factor);
+        assert!(field.quality[0].is_valid());
+        // 2^800 · 2^300 is past f64: zeroed and flagged, as Rows::put does.
+        assert_eq!(field.mean[1], 0.0);
+        assert_eq!(field.normals[1], Vec3::zeros());
+        assert!(field.quality[1].contains(Quality::NON_FINITE_RESULT));
+        field.validate().unwrap();
     }
 
     fn layout(directions: bool, extras: Vec<&'static str>) -> FieldLayout {

@@ -58,6 +58,7 @@ pub mod field;
 pub mod io;
 pub mod progress;
 pub mod regions;
+mod scale;
 pub mod shapes;
 pub mod spatial;
 pub mod surface;

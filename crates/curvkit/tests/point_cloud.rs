@@ -561,7 +561,11 @@ fn bad_input_gives_clear_errors() {
     let pts = uniform(&s, 500);
     // Fewer points than k.
     let err = estimate(&cloud(&pts[..10]), &params(20, 2), &NoProgress).unwrap_err();
-    assert!(err.to_string().contains("fewer than k = 20"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("below the cloud's 10 points, got k = 20"),
+        "{err}"
+    );
     // k below what the jet needs, degree out of range.
     assert!(estimate(&cloud(&pts), &params(5, 2), &NoProgress).is_err());
     assert!(estimate(&cloud(&pts), &params(20, 1), &NoProgress).is_err());

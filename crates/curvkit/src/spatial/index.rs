@@ -5,9 +5,10 @@ use std::sync::OnceLock;
 
 use kiddo::ImmutableKdTree;
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use super::grid::Grid;
-use super::neighbourhood::{Neighbourhood, Neighbours};
+use super::neighbourhood::{MAX_NEIGHBOURS, Neighbourhood, Neighbours};
 use super::tree::query_all;
 use crate::surface::point_cloud::PointCloud;
 use crate::{Error, Progress, Result};
@@ -18,21 +19,112 @@ const DEFAULT_SIZING_K: usize = 20;
 
 /// The points of one dimension with their search structures.
 struct Inner<const D: usize> {
+    /// The indexed points: all of them, or those [`Crowd`] keeps.
     pts: Vec<[f64; D]>,
     /// Answers `Nearest` queries where it fits the data.
     grid: Option<Grid<D>>,
     /// Built on first use: radius queries, and k-nearest queries where there is no grid.
     tree: OnceLock<ImmutableKdTree<f64, D>>,
+    /// Present where more than [`MAX_NEIGHBOURS`] points share one position.
+    crowd: Option<Crowd>,
+}
+
+/// Coincident points beyond the first [`MAX_NEIGHBOURS`] copies of a position, left out of the
+/// search structures. No neighbourhood holds more than `MAX_NEIGHBOURS` points and distance ties
+/// go to the lower index, so the first copies answer every query exactly as all of them would;
+/// and a left-out copy's neighbours are itself and the first copies. Without this, 200k
+/// identical points made every k-d tree query visit every point (no branch can be pruned at
+/// distance 0): quadratic time.
+struct Crowd {
+    /// The original index of every indexed point, ascending.
+    kept: Vec<u32>,
+    /// Per original point: its index among the kept points, or, for a left-out copy, the index
+    /// of the first copy of its position with [`LEFT_OUT`] set.
+    place: Vec<u32>,
+}
+
+/// Marks a left-out copy in [`Crowd::place`].
+const LEFT_OUT: u32 = 1 << 31;
+
+impl Crowd {
+    /// The crowd of `pts`, or `None` where no position has more than [`MAX_NEIGHBOURS`] copies.
+    fn find<const D: usize>(pts: &[[f64; D]]) -> Option<Crowd> {
+        if pts.len() <= MAX_NEIGHBOURS || pts.len() >= LEFT_OUT as usize {
+            return None;
+        }
+        // +0.0 and −0.0 are the same position.
+        let key = |p: &[f64; D]| p.map(|c| (c + 0.0).to_bits());
+        let mut copies: FxHashMap<[u64; D], (usize, u32)> = FxHashMap::default();
+        let mut kept = Vec::with_capacity(pts.len());
+        let mut place = Vec::with_capacity(pts.len());
+        for (i, p) in pts.iter().enumerate() {
+            let (count, first) = copies.entry(key(p)).or_insert((0, kept.len() as u32));
+            *count += 1;
+            if *count > MAX_NEIGHBOURS {
+                place.push(*first | LEFT_OUT);
+            } else {
+                place.push(kept.len() as u32);
+                kept.push(i as u32);
+            }
+        }
+        (kept.len() < pts.len()).then_some(Crowd { kept, place })
+    }
+
+    /// The lists of every original point from the lists of the kept points.
+    fn expand(&self, kept_lists: &Neighbours) -> Neighbours {
+        let original = |r: &u32| self.kept[*r as usize];
+        let mut offsets = Vec::with_capacity(self.place.len() + 1);
+        let mut indices = Vec::with_capacity(self.place.len() * kept_lists.max_len());
+        offsets.push(0);
+        for (i, &place) in self.place.iter().enumerate() {
+            if place & LEFT_OUT == 0 {
+                indices.extend(kept_lists.of(place as usize).iter().map(original));
+            } else {
+                // The first copy's list starts with itself and the next copies, by index.
+                let first = kept_lists.of((place & !LEFT_OUT) as usize);
+                indices.push(i as u32);
+                indices.extend(first[..first.len() - 1].iter().map(original));
+            }
+            offsets.push(indices.len());
+        }
+        match kept_lists.fixed_width() {
+            Some(k) => Neighbours::fixed(indices, self.place.len(), k),
+            None => Neighbours::compressed(offsets, indices),
+        }
+    }
 }
 
 impl<const D: usize> Inner<D> {
     fn new(pts: Vec<[f64; D]>, k: usize) -> Self {
         let grid = Grid::build(&pts, k);
+        // A grid bounds the points per cell, so only clouds without one can hold a crowd.
+        let crowd = if grid.is_none() {
+            Crowd::find(&pts)
+        } else {
+            None
+        };
+        let Some(crowd) = crowd else {
+            return Inner {
+                pts,
+                grid,
+                tree: OnceLock::new(),
+                crowd: None,
+            };
+        };
+        let pts: Vec<[f64; D]> = crowd.kept.iter().map(|&i| pts[i as usize]).collect();
         Inner {
+            grid: Grid::build(&pts, k),
             pts,
-            grid,
             tree: OnceLock::new(),
+            crowd: Some(crowd),
         }
+    }
+
+    /// Number of points, those left out of the search structures included.
+    fn len(&self) -> usize {
+        self.crowd
+            .as_ref()
+            .map_or(self.pts.len(), |c| c.place.len())
     }
 
     fn tree(&self) -> Result<&ImmutableKdTree<f64, D>> {
@@ -45,10 +137,14 @@ impl<const D: usize> Inner<D> {
     }
 
     fn query(&self, hood: &Neighbourhood, progress: &dyn Progress) -> Result<Neighbours> {
-        if let (Neighbourhood::Nearest { k }, Some(grid)) = (*hood, &self.grid) {
-            return Ok(grid.nearest_all(k, progress));
-        }
-        Ok(query_all(self.tree()?, &self.pts, hood, progress))
+        let lists = match (*hood, &self.grid) {
+            (Neighbourhood::Nearest { k }, Some(grid)) => grid.nearest_all(k, progress),
+            _ => query_all(self.tree()?, &self.pts, hood, progress),
+        };
+        Ok(match &self.crowd {
+            Some(crowd) => crowd.expand(&lists),
+            None => lists,
+        })
     }
 }
 
@@ -93,8 +189,8 @@ impl NeighbourIndex {
     /// Number of points in the index.
     pub fn len(&self) -> usize {
         match &self.index {
-            Index::Plane(i) => i.pts.len(),
-            Index::Space(i) => i.pts.len(),
+            Index::Plane(i) => i.len(),
+            Index::Space(i) => i.len(),
         }
     }
 
@@ -316,6 +412,76 @@ mod tests {
                 .query(&Neighbourhood::Nearest { k: 6 }, &NoProgress)
                 .unwrap();
             assert_eq!(nb.of(0).len(), 6, "scale {scale}");
+        }
+    }
+
+    /// Clouds for the grid-versus-tree property: uniform, on a lattice (many equal distances), or
+    /// with every point repeated (ties at zero), in 2D or 3D.
+    fn random_points(dim: usize, n: usize, seed: u64, kind: u8) -> Vec<Vec<f64>> {
+        let mut rng = SplitMix64(seed);
+        let mut pts: Vec<Vec<f64>> = (0..n)
+            .map(|_| (0..dim).map(|_| rng.unit()).collect())
+            .collect();
+        match kind {
+            1 => pts
+                .iter_mut()
+                .flatten()
+                .for_each(|c| *c = (*c * 5.0).floor()),
+            2 => pts = pts.iter().flat_map(|p| [p.clone(), p.clone()]).collect(),
+            _ => {}
+        }
+        pts
+    }
+
+    fn grid_against_tree<const D: usize>(pts: &[Vec<f64>], k: usize) {
+        let pts: Vec<[f64; D]> = pts.iter().map(|p| std::array::from_fn(|a| p[a])).collect();
+        let Some(grid) = Grid::build(&pts, k) else {
+            return;
+        };
+        let from_grid = grid.nearest_all(k, &NoProgress);
+        let tree = ImmutableKdTree::new_from_slice(&pts).unwrap();
+        let from_tree = query_all(&tree, &pts, &Neighbourhood::Nearest { k }, &NoProgress);
+        let distance = |i: usize, j: u32| -> f64 {
+            (0..D)
+                .map(|a| (pts[j as usize][a] - pts[i][a]).powi(2))
+                .sum::<f64>()
+        };
+        for i in 0..pts.len() {
+            let (g, t) = (from_grid.of(i), from_tree.of(i));
+            assert_eq!(g.len(), t.len(), "point {i}");
+            let gd: Vec<f64> = g.iter().map(|&j| distance(i, j)).collect();
+            let td: Vec<f64> = t.iter().map(|&j| distance(i, j)).collect();
+            assert_eq!(gd, td, "point {i}: same distances");
+            // The grid breaks ties by index: its row is the brute-force order.
+            let mut brute: Vec<(f64, u32)> = (0..pts.len() as u32)
+                .filter(|&j| j as usize != i)
+                .map(|j| (distance(i, j), j))
+                .collect();
+            brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let want: Vec<u32> = std::iter::once(i as u32)
+                .chain(brute.iter().map(|h| h.1))
+                .take(g.len())
+                .collect();
+            assert_eq!(g, &want[..], "point {i}: ties by index");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(48))]
+        #[test]
+        fn grid_rows_equal_the_tree_rows(
+            dim in 2usize..=3,
+            n in 20usize..300,
+            k in 1usize..30,
+            seed: u64,
+            kind in 0u8..3,
+        ) {
+            let pts = random_points(dim, n, seed, kind);
+            if dim == 2 {
+                grid_against_tree::<2>(&pts, k.min(pts.len()));
+            } else {
+                grid_against_tree::<3>(&pts, k.min(pts.len()));
+            }
         }
     }
 

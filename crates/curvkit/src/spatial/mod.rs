@@ -27,7 +27,7 @@ mod neighbourhood;
 mod tree;
 
 pub use index::NeighbourIndex;
-pub use neighbourhood::{Neighbourhood, Neighbours};
+pub use neighbourhood::{MAX_NEIGHBOURS, Neighbourhood, Neighbours};
 
 /// Points per parallel task: large enough to amortise scheduling, small enough to balance.
 const CHUNK: usize = 2048;

@@ -7,6 +7,15 @@ use rayon::prelude::*;
 
 use crate::{Error, Result};
 
+/// The most neighbours a neighbourhood may hold: `Nearest { k }` and `NearestWithin { k, .. }`
+/// with a larger `k` are refused, and a `Radius` neighbourhood keeps its nearest
+/// `MAX_NEIGHBOURS` points. The lists take 4 bytes per neighbour and point and every fit is
+/// linear in them, so the bound is what keeps a typo (`-k 100000`, a radius the size of the
+/// cloud) from asking for tens of gigabytes; it is the mesh fit's bound too
+/// ([`MAX_FIT_VERTICES`](crate::curvature::mesh::MAX_FIT_VERTICES)), and ample for the widest
+/// neighbourhood of a noisy scan (k = 500 in the noise tests).
+pub const MAX_NEIGHBOURS: usize = 1024;
+
 /// Which points count as the neighbourhood of a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Neighbourhood {
@@ -15,7 +24,8 @@ pub enum Neighbourhood {
         /// Neighbours per point.
         k: usize,
     },
-    /// Every point within `radius` (inclusive), the point itself included.
+    /// Every point within `radius` (inclusive), the point itself included, at most the nearest
+    /// [`MAX_NEIGHBOURS`].
     Radius {
         /// World units.
         radius: f64,
@@ -39,13 +49,16 @@ impl Default for Neighbourhood {
 }
 
 impl Neighbourhood {
-    /// Checks the parameters: `k ≥ 1`, `radius` finite and positive.
+    /// Checks the parameters: `1 ≤ k ≤ MAX_NEIGHBOURS`, `radius` finite and positive.
     pub fn validate(&self) -> Result<()> {
         let check_k = |k: usize| {
             if k == 0 {
                 Err(Error::parameter("k", "must be at least 1"))
-            } else if k > u32::MAX as usize {
-                Err(Error::parameter("k", "is too large"))
+            } else if k > MAX_NEIGHBOURS {
+                Err(Error::parameter(
+                    "k",
+                    format!("must be at most {MAX_NEIGHBOURS}, got {k}"),
+                ))
             } else {
                 Ok(())
             }
@@ -64,6 +77,14 @@ impl Neighbourhood {
             Neighbourhood::Nearest { k } => check_k(k),
             Neighbourhood::Radius { radius } => check_r(radius),
             Neighbourhood::NearestWithin { k, radius } => check_k(k).and(check_r(radius)),
+        }
+    }
+
+    /// The most neighbours a list of this neighbourhood holds.
+    pub fn max_len(&self) -> usize {
+        match *self {
+            Neighbourhood::Nearest { k } | Neighbourhood::NearestWithin { k, .. } => k,
+            Neighbourhood::Radius { .. } => MAX_NEIGHBOURS,
         }
     }
 
@@ -96,7 +117,7 @@ enum Rows {
 
 impl Neighbours {
     /// `n` rows of `k` each, back to back.
-    fn fixed(indices: Vec<u32>, n: usize, k: usize) -> Self {
+    pub(super) fn fixed(indices: Vec<u32>, n: usize, k: usize) -> Self {
         debug_assert_eq!(indices.len(), n * k);
         Neighbours {
             rows: Rows::Fixed { len: n, k },
@@ -109,6 +130,15 @@ impl Neighbours {
         Neighbours {
             rows: Rows::Compressed(offsets),
             indices,
+        }
+    }
+
+    /// The length of every row, when all rows have one length by construction (a k-nearest
+    /// query).
+    pub(super) fn fixed_width(&self) -> Option<usize> {
+        match self.rows {
+            Rows::Fixed { k, .. } => Some(k),
+            Rows::Compressed(_) => None,
         }
     }
 

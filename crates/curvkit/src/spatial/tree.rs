@@ -1,5 +1,6 @@
 //! Queries of every point against the k-d tree
-//! ([kiddo](https://docs.rs/kiddo) 6, immutable Eytzinger layout): radius queries, and
+//! ([kiddo](https://docs.rs/kiddo) 6, immutable Eytzinger layout): radius queries (at most the
+//! nearest [`MAX_NEIGHBOURS`]), and
 //! k-nearest queries of clouds the cell grid does not fit.
 
 use std::num::NonZeroUsize;
@@ -9,7 +10,7 @@ use rayon::prelude::*;
 
 use super::CHUNK;
 use super::key_sort::sort_by_key;
-use super::neighbourhood::{FixedRows, Neighbourhood, Neighbours};
+use super::neighbourhood::{FixedRows, MAX_NEIGHBOURS, Neighbourhood, Neighbours};
 use crate::Progress;
 
 /// The neighbourhood of every point of `pts`, in point order.
@@ -49,6 +50,7 @@ pub(super) fn query_all<const K: usize>(
         return rows.into_neighbours();
     }
     // Variable length: every chunk fills its own buffer, concatenated in chunk order.
+    let radius_cap = NonZeroUsize::new(MAX_NEIGHBOURS.min(n)).unwrap_or(NonZeroUsize::MIN);
     let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -60,11 +62,16 @@ pub(super) fn query_all<const K: usize>(
                 let start = idx.len();
                 match *hood {
                     Neighbourhood::Radius { radius } => {
+                        // The nearest MAX_NEIGHBOURS at most, so that a radius spanning the
+                        // cloud costs a bounded heap per point instead of every pair; ties by
+                        // index, as the grid breaks them.
                         hits.clear();
-                        tree.query(&pts[i])
-                            .within::<SquaredEuclidean<f64>>(radius * radius)
-                            .unsorted()
-                            .visit(|hit| hits.push((hit.distance, hit.item)));
+                        let found = tree
+                            .query(&pts[i])
+                            .nearest_n::<SquaredEuclidean<f64>>(radius_cap)
+                            .within(radius * radius)
+                            .execute();
+                        hits.extend(found.iter().map(|hit| (hit.distance, hit.item)));
                         hits.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                         idx.extend(hits.iter().map(|h| h.1));
                     }

@@ -26,8 +26,10 @@
 //! [`OrientationReport`].
 
 mod orientation;
+mod stamps;
 
 pub use orientation::{NonOrientableComponent, OrientationReport};
+pub(crate) use stamps::StampSet;
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -216,7 +218,7 @@ impl TriMesh {
             .par_chunks_mut(CHUNK)
             .enumerate()
             .map_init(
-                || (Vec::new(), Vec::new()),
+                || (Vec::new(), NeighbourTable::default()),
                 |(link, neighbours), (chunk, flags)| {
                     let mut counts = VertexStats::default();
                     let mut vertices = [0usize; 3];
@@ -271,7 +273,7 @@ impl TriMesh {
         &self,
         v: u32,
         link: &mut Vec<LinkEdge>,
-        neighbours: &mut Vec<Neighbour>,
+        neighbours: &mut NeighbourTable,
     ) -> VertexStats {
         let mut s = VertexStats::default();
         let faces = self.faces_of(v as usize);
@@ -299,24 +301,19 @@ impl TriMesh {
             };
             // Duplicate faces: the same vertex set as an earlier face in this fan, counted at
             // the face's lowest vertex.
-            if v < a && v < b {
-                let dup = link
-                    .iter()
-                    .any(|e| (e.a == a && e.b == b) || (e.a == b && e.b == a));
-                if dup {
-                    s.duplicate_faces += 1;
-                }
+            if v < a && v < b && !neighbours.first_face_on((a.min(b), a.max(b))) {
+                s.duplicate_faces += 1;
             }
             let edge = link.len() as u32;
-            let ia = Neighbour::find_or_insert(neighbours, a);
-            let na = &mut neighbours[ia as usize];
+            let ia = neighbours.find_or_insert(a);
+            let na = &mut neighbours.entries[ia as usize];
             na.outgoing += 1;
             if na.outgoing == 1 {
                 na.first_out = edge;
             }
-            let ib = Neighbour::find_or_insert(neighbours, b);
-            neighbours[ib as usize].incoming += 1;
-            link.push(LinkEdge { a, b, ia, ib });
+            let ib = neighbours.find_or_insert(b);
+            neighbours.entries[ib as usize].incoming += 1;
+            link.push(LinkEdge { ia, ib });
         }
         if link.is_empty() {
             return s;
@@ -325,7 +322,7 @@ impl TriMesh {
         // Edge (v, w): `outgoing` counts half-edges v→w (w as `a`), `incoming` w→v (w as `b`).
         let mut manifold_edges = true;
         let mut boundary_here = false;
-        for x in neighbours.iter() {
+        for x in &neighbours.entries {
             let total = x.outgoing + x.incoming;
             let counted_here = v < x.w;
             if total == 1 {
@@ -360,12 +357,12 @@ impl TriMesh {
         // from any edge; the vertex is manifold when the walk covers the whole link.
         let start = link
             .iter()
-            .position(|e| neighbours[e.ia as usize].incoming == 0)
+            .position(|e| neighbours.entries[e.ia as usize].incoming == 0)
             .unwrap_or(0);
         let mut visited = 1usize;
         let mut current = start;
         while visited < link.len() {
-            let tail = &neighbours[link[current].ib as usize];
+            let tail = &neighbours.entries[link[current].ib as usize];
             if tail.outgoing == 0 || tail.first_out as usize == start {
                 break;
             }
@@ -376,6 +373,13 @@ impl TriMesh {
             s.flags.insert(Quality::NON_MANIFOLD);
         }
         s
+    }
+
+    /// The same mesh with every coordinate multiplied by `factor` (its connectivity and flags
+    /// rebuilt, which a power of two leaves as they are).
+    pub(crate) fn scaled(&self, factor: f64) -> Result<TriMesh> {
+        let positions = self.positions.par_iter().map(|p| p * factor).collect();
+        TriMesh::new(positions, self.triangles.to_vec())
     }
 
     /// Vertex positions.
@@ -473,12 +477,10 @@ impl Hasher for CellHasher {
     }
 }
 
-/// One edge of a vertex link: the face `(v, a, b)` seen from `v`, with the positions of `a` and
+/// One edge of a vertex link: the face `(v, a, b)` seen from `v`, as the positions of `a` and
 /// `b` in the neighbour table.
 #[derive(Debug, Clone, Copy)]
 struct LinkEdge {
-    a: u32,
-    b: u32,
     ia: u32,
     ib: u32,
 }
@@ -493,23 +495,80 @@ struct Neighbour {
     first_out: u32,
 }
 
-impl Neighbour {
-    /// Index of `w` in the table, appending it when new. A linear scan: a vertex has a handful of
-    /// neighbours, for which this beats any map.
+/// Links up to this long are searched by a scan (a vertex has a handful of neighbours, for which
+/// a scan beats any map); longer ones (the hub of a fan) through hash maps, so that the walk stays
+/// linear in the valence.
+const SCANNED_LINK: usize = 16;
+
+/// The neighbours of one vertex and the vertex pairs of its faces seen so far.
+#[derive(Debug, Default)]
+struct NeighbourTable {
+    entries: Vec<Neighbour>,
+    /// Position in `entries` of every neighbour, filled once the link outgrows [`SCANNED_LINK`].
+    positions: CellMap<u32, u32>,
+    /// The (sorted) opposite edge of every face seen whose lowest vertex is the link's centre.
+    faces: Vec<(u32, u32)>,
+    /// `faces` as a set, filled once it outgrows [`SCANNED_LINK`].
+    face_set: CellMap<(u32, u32), ()>,
+}
+
+impl NeighbourTable {
+    fn clear(&mut self) {
+        self.entries.clear();
+        self.positions.clear();
+        self.faces.clear();
+        self.face_set.clear();
+    }
+
+    /// Index of `w` in the table, appending it when new.
     #[inline]
-    fn find_or_insert(table: &mut Vec<Neighbour>, w: u32) -> u32 {
-        match table.iter().position(|x| x.w == w) {
-            Some(i) => i as u32,
-            None => {
-                table.push(Neighbour {
-                    w,
-                    outgoing: 0,
-                    incoming: 0,
-                    first_out: 0,
-                });
-                (table.len() - 1) as u32
+    fn find_or_insert(&mut self, w: u32) -> u32 {
+        let found = if self.entries.len() <= SCANNED_LINK {
+            self.entries.iter().position(|x| x.w == w).map(|i| i as u32)
+        } else {
+            if self.positions.is_empty() {
+                self.positions.extend(
+                    self.entries
+                        .iter()
+                        .enumerate()
+                        .map(|(i, x)| (x.w, i as u32)),
+                );
+            }
+            self.positions.get(&w).copied()
+        };
+        found.unwrap_or_else(|| {
+            let index = self.entries.len() as u32;
+            self.entries.push(Neighbour {
+                w,
+                outgoing: 0,
+                incoming: 0,
+                first_out: 0,
+            });
+            if !self.positions.is_empty() {
+                self.positions.insert(w, index);
+            }
+            index
+        })
+    }
+
+    /// Records a face by its sorted opposite edge; false when a face with the same vertices was
+    /// recorded before (a duplicate face).
+    #[inline]
+    fn first_face_on(&mut self, edge: (u32, u32)) -> bool {
+        if self.faces.len() <= SCANNED_LINK {
+            if self.faces.contains(&edge) {
+                return false;
+            }
+        } else {
+            if self.face_set.is_empty() {
+                self.face_set.extend(self.faces.iter().map(|&e| (e, ())));
+            }
+            if self.face_set.insert(edge, ()).is_some() {
+                return false;
             }
         }
+        self.faces.push(edge);
+        true
     }
 }
 
@@ -541,9 +600,20 @@ fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
     let p0 = positions[t[0] as usize];
     let p1 = positions[t[1] as usize];
     let p2 = positions[t[2] as usize];
-    let e0 = p1 - p0;
-    let e1 = p2 - p0;
-    let e2 = p2 - p1;
+    // The test compares squared lengths, which overflow for edges near 1e155 and underflow near
+    // 1e-155: the edges are first brought near 1 by a power of two, which leaves the outcome of
+    // every other face bitwise as it was.
+    let edge_scale = [p1 - p0, p2 - p0]
+        .iter()
+        .map(|e| e.amax())
+        .fold(0.0f64, f64::max);
+    if edge_scale == 0.0 {
+        return true;
+    }
+    let unit = crate::scale::normalising_power_of_two(edge_scale);
+    let e0 = (p1 - p0) * unit;
+    let e1 = (p2 - p0) * unit;
+    let e2 = (p2 - p1) * unit;
     let longest = e0
         .norm_squared()
         .max(e1.norm_squared())

@@ -81,10 +81,12 @@ pub struct PointCloudArgs {
 impl PointCloudArgs {
     /// The neighbourhood the options describe.
     pub fn neighbourhood(&self) -> Result<Neighbourhood, Failure> {
-        let hood = match (self.k, self.radius) {
-            (k, None) => Neighbourhood::Nearest { k: k.unwrap_or(20) },
-            (None, Some(radius)) => Neighbourhood::Radius { radius },
-            (Some(k), Some(radius)) => Neighbourhood::NearestWithin { k, radius },
+        // The k of -k, 20 by default, bounds a --radius neighbourhood too (nearest first), so
+        // that a radius spanning the cloud cannot ask for every pair of points.
+        let k = self.k.unwrap_or(20);
+        let hood = match self.radius {
+            None => Neighbourhood::Nearest { k },
+            Some(radius) => Neighbourhood::NearestWithin { k, radius },
         };
         hood.validate().map_err(Failure::usage)?;
         Ok(hood)

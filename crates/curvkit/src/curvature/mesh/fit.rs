@@ -14,7 +14,7 @@ use super::FitNeighbourhood;
 use crate::curvature::point_cloud::jet::{
     FitSettings, JetDiagnostics, Workspace, fit_point, fit_point_selecting_degree,
 };
-use crate::surface::mesh::TriMesh;
+use crate::surface::mesh::{StampSet, TriMesh};
 use crate::{Sample, Vec3};
 
 /// Vertices the default neighbourhood grows to, ring by ring: four rings of a regular mesh
@@ -46,21 +46,25 @@ pub(super) struct VertexLinks {
 }
 
 impl VertexLinks {
-    /// The links of every vertex of `mesh`, in parallel chunks concatenated in order.
+    /// The links of every vertex of `mesh`, in parallel chunks concatenated in order; visit
+    /// stamps keep each vertex's list free of repeats in time linear in its valence (a scan of
+    /// the list made the hub of a fan quadratic).
     pub(super) fn build(mesh: &TriMesh) -> VertexLinks {
         const CHUNK: usize = 8192;
         let n = mesh.vertex_count();
         let triangles = mesh.triangles();
         let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map(|c| {
+            .map_init(StampSet::default, |seen, c| {
                 let mut counts = Vec::with_capacity(CHUNK);
                 let mut list = Vec::with_capacity(CHUNK * 7);
                 for v in c * CHUNK..((c + 1) * CHUNK).min(n) {
                     let start = list.len();
+                    seen.next_generation(n);
+                    seen.insert(v as u32);
                     for &f in mesh.faces_of(v) {
                         for &w in &triangles[f as usize] {
-                            if w as usize != v && !list[start..].contains(&w) {
+                            if seen.insert(w) {
                                 list.push(w);
                             }
                         }
@@ -195,41 +199,6 @@ fn collect(
         if list.len() == MAX_FIT_VERTICES {
             break;
         }
-    }
-}
-
-/// The vertices seen by one neighbourhood's search: a stamp per vertex of the mesh, equal to the
-/// current generation when seen, so that starting a new neighbourhood is one increment instead
-/// of a clear, and a test is one load (a hash set of the neighbourhood measured slower: two
-/// loads and a hash per test). Allocated zeroed at the first search of a worker: the operating
-/// system maps the pages lazily, and a worker touches only those of the vertices it searches.
-#[derive(Debug, Default)]
-struct StampSet {
-    stamps: Vec<u32>,
-    generation: u32,
-}
-
-impl StampSet {
-    fn next_generation(&mut self, vertices: usize) {
-        if self.stamps.len() != vertices {
-            self.stamps = vec![0; vertices];
-            self.generation = 0;
-        }
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            // After 2³² neighbourhoods the stamps would repeat: start clean.
-            self.stamps.fill(0);
-            self.generation = 1;
-        }
-    }
-
-    /// Marks vertex `v` seen; true when it was not.
-    #[inline]
-    fn insert(&mut self, v: u32) -> bool {
-        let stamp = &mut self.stamps[v as usize];
-        let new = *stamp != self.generation;
-        *stamp = self.generation;
-        new
     }
 }
 

@@ -94,7 +94,7 @@ use crate::adjacency::SampleAdjacency;
 use crate::curvature::point_cloud::jet::MAX_DEGREE;
 pub use crate::surface::mesh::DEGENERATE_RATIO;
 use crate::surface::mesh::TriMesh;
-use crate::{CurvatureField, Error, FieldLayout, Progress, Result};
+use crate::{CurvatureField, Error, FieldLayout, Progress, Result, Vec3};
 
 /// Extra field: mixed Voronoi area of each vertex (world units²).
 pub const VERTEX_AREA: &str = "VertexArea";
@@ -293,6 +293,42 @@ const FIT_MAX_CONDITION: f64 = 1e6;
 /// # Ok::<(), curvkit::Error>(())
 /// ```
 pub fn estimate(
+    mesh: &TriMesh,
+    params: &MeshParams,
+    progress: &dyn Progress,
+) -> Result<CurvatureField> {
+    params.validated_cot_limit()?;
+    let factor = crate::scale::working_scale(extent(mesh.positions()));
+    if factor == 1.0 {
+        return estimate_in_units(mesh, params, progress);
+    }
+    // Areas, cotangents and the fit's moments square the coordinates: a mesh near 1e155 or
+    // 1e-155 units is estimated at unit size and its field scaled back exactly.
+    let scaled = mesh.scaled(factor)?;
+    let mut params = params.clone();
+    if let FitNeighbourhood::Radius(r) = &mut params.fit_neighbourhood {
+        *r *= factor;
+    }
+    let mut field = estimate_in_units(&scaled, &params, progress)?;
+    field.undo_working_scale(factor, mesh.positions(), |name| match name {
+        VERTEX_AREA => 2,
+        INTEGRATED_MEAN_CURVATURE => 1,
+        _ => 0,
+    });
+    Ok(field)
+}
+
+/// The largest side of the bounding box of `points`.
+fn extent(points: &[Vec3]) -> f64 {
+    let (lo, hi) = points.iter().fold(
+        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    (hi - lo).max()
+}
+
+/// [`estimate`] in the mesh's own units.
+fn estimate_in_units(
     mesh: &TriMesh,
     params: &MeshParams,
     progress: &dyn Progress,

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::mixed_area::{corner_terms, rotate_to};
 use super::normals::{VertexSums, gather};
 use super::{CHUNK, VERTEX_AREA, layout, with_triangles};
-use crate::surface::mesh::TriMesh;
+use crate::surface::mesh::{StampSet, TriMesh};
 use crate::{CurvatureField, Parts, Progress, Quality, Sample, Vec3};
 
 /// A face's second fundamental form in its own frame `(u, v)`, `n = u × v`.
@@ -151,16 +151,16 @@ pub(super) fn curvature_tensor(
     progress.start("mesh: curvature tensor", n as u64);
     field.par_fill(
         Parts::Chunks(CHUNK),
-        || (Vec::<u32>::new(), Vec::<u32>::new()),
-        |(ring_vertices, ring_faces), _, rows| {
+        RingSearch::default,
+        |search, _, rows| {
             let base = rows.start();
             for k in 0..rows.len() {
                 let v = base + k;
                 let faces: &[u32] = if rings == 1 {
                     mesh.faces_of(v)
                 } else {
-                    k_ring_faces(mesh, v, rings, ring_vertices, ring_faces);
-                    ring_faces
+                    k_ring_faces(mesh, v, rings, search);
+                    &search.faces
                 };
                 rows.put(k, &tensor_sample(mesh, &tensors, &sums[v], v, faces));
                 if integrated {
@@ -175,16 +175,18 @@ pub(super) fn curvature_tensor(
 }
 
 /// Faces touching a vertex within `rings − 1` edges of `v`, sorted and unique (deterministic).
-fn k_ring_faces(
-    mesh: &TriMesh,
-    v: usize,
-    rings: usize,
-    vertices: &mut Vec<u32>,
-    faces: &mut Vec<u32>,
-) {
+/// Visit stamps keep the search linear in the ring's size (a scan of the ring made it quadratic).
+fn k_ring_faces(mesh: &TriMesh, v: usize, rings: usize, search: &mut RingSearch) {
     let triangles = mesh.triangles();
+    let RingSearch {
+        seen,
+        vertices,
+        faces,
+    } = search;
+    seen.next_generation(mesh.vertex_count());
     vertices.clear();
     vertices.push(v as u32);
+    seen.insert(v as u32);
     let mut frontier = 0..1;
     for _ in 1..rings {
         let end = vertices.len();
@@ -192,7 +194,7 @@ fn k_ring_faces(
             let w = vertices[i] as usize;
             for &f in mesh.faces_of(w) {
                 for &x in &triangles[f as usize] {
-                    if !vertices.contains(&x) {
+                    if seen.insert(x) {
                         vertices.push(x);
                     }
                 }
@@ -206,6 +208,14 @@ fn k_ring_faces(
     }
     faces.sort_unstable();
     faces.dedup();
+}
+
+/// One worker's buffers for [`k_ring_faces`].
+#[derive(Debug, Default)]
+struct RingSearch {
+    seen: StampSet,
+    vertices: Vec<u32>,
+    faces: Vec<u32>,
 }
 
 /// Vertex `v`'s sample: the face tensors of `faces` averaged in its tangent frame.

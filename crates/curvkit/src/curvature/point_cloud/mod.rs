@@ -140,15 +140,21 @@ fn check_ambiguity(ratio: f64) -> Result<()> {
     }
 }
 
-/// `Nearest { k }` with more neighbours than points is bad input, not a per-point flag.
+/// A neighbourhood of `k` points on a cloud of no more than `k` points is every point, for every
+/// point: a parameter that cannot be served, refused before the `n × k` lists are allocated
+/// (the bound [`MAX_NEIGHBOURS`](crate::spatial::MAX_NEIGHBOURS) is checked by
+/// [`Neighbourhood::validate`]).
 fn check_size(cloud: &PointCloud, hood: &Neighbourhood) -> Result<()> {
     hood.validate()?;
-    if let Neighbourhood::Nearest { k } = *hood {
-        if k > cloud.len() {
-            return Err(Error::InvalidInput(format!(
-                "the cloud has {} points, fewer than k = {k} neighbours",
-                cloud.len()
-            )));
+    if let Neighbourhood::Nearest { k } | Neighbourhood::NearestWithin { k, .. } = *hood {
+        if k >= cloud.len() {
+            return Err(Error::parameter(
+                "k",
+                format!(
+                    "must be below the cloud's {} points, got k = {k}",
+                    cloud.len()
+                ),
+            ));
         }
     }
     Ok(())
@@ -219,7 +225,8 @@ pub fn estimate_normals(
 
 /// Curvature of every point of `cloud` from degree-`params.degree` jets.
 ///
-/// Errors: parameters out of range, `Nearest { k }` with `k` larger than the cloud, a `k` below
+/// Errors: parameters out of range, a `k` not below the cloud's number of points or above
+/// [`MAX_NEIGHBOURS`](crate::spatial::MAX_NEIGHBOURS), a `k` below
 /// the `(d+1)(d+2)/2` points a degree-`d` jet needs (`d + 1` in 2D), or orientation from input
 /// normals on a cloud without them. Points whose neighbourhood is too small (radius queries) or
 /// degenerate are flagged and zeroed, never NaN.

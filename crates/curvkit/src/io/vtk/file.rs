@@ -228,13 +228,23 @@ impl Writer {
         }
     }
 
-    /// Float values in the precision the options ask for.
-    pub fn floats<'v>(&self, values: &'v [f64]) -> Values<'v> {
-        if self.options.float32 {
-            Values::F32(values.iter().map(|&v| v as f32).collect())
-        } else {
-            Values::F64(values)
+    /// Float values of array `name` in the precision the options ask for. A finite value beyond
+    /// the Float32 range is an error naming the array, not a clamped or infinite value: clamping
+    /// would need a flag in every writer's own columns and would still write a number that was
+    /// never computed, while Float64, the default, holds it exactly. (Values below Float32's
+    /// smallest normal lose digits or become 0, as any rounding to fewer digits does.)
+    pub fn floats<'v>(&self, name: &str, values: &'v [f64]) -> Result<Values<'v>> {
+        if !self.options.float32 {
+            return Ok(Values::F64(values));
         }
+        let beyond = |v: &f64| v.is_finite() && v.abs() > f64::from(f32::MAX);
+        if let Some(v) = values.iter().find(|v| beyond(v)) {
+            return Err(Error::InvalidInput(format!(
+                "`{name}` holds {v:e}, beyond the Float32 range (±{:e}); write Float64 instead",
+                f32::MAX
+            )));
+        }
+        Ok(Values::F32(values.iter().map(|&v| v as f32).collect()))
     }
 
     /// Writes one `<DataArray>` (or `<Array>` for field data, via `tag`) at `indent`.

@@ -306,7 +306,7 @@ pub fn write_image_data(path: &Path, image: &ImageData, options: &VtkWriteOption
         .unwrap_or_default();
     w.xml.push_str(&format!("      <PointData{active}>\n"));
     for array in &image.point_data {
-        let values = w.floats(&array.values);
+        let values = w.floats(&array.name, &array.values)?;
         w.array("DataArray", 8, &array.name, array.components, &values, "")?;
     }
     w.xml.push_str(

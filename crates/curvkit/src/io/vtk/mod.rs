@@ -59,7 +59,8 @@ pub struct VtkWriteOptions {
     pub compress: bool,
     /// Width of the block-size headers of binary data.
     pub header_type: HeaderType,
-    /// Store floating-point arrays as Float32 (half the size, ~7 significant digits).
+    /// Store floating-point arrays as Float32 (half the size, ~7 significant digits). A value
+    /// beyond the Float32 range (±3.4e38) makes the write fail, naming the array.
     pub float32: bool,
 }
 

@@ -137,17 +137,17 @@ fn write_points(
         ));
     }
     let normals = flatten(&field.normals);
-    let values = w.floats(&normals);
+    let values = w.floats(names::NORMALS, &normals)?;
     w.array("DataArray", 8, names::NORMALS, 3, &values, "")?;
     let quality = Values::U32(field.quality.iter().map(|q| q.bits()).collect());
     w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
     if let Some(samples) = &field.sample_positions {
         let flat = flatten(samples);
-        let values = w.floats(&flat);
+        let values = w.floats(names::SAMPLE_POSITION, &flat)?;
         w.array("DataArray", 8, names::SAMPLE_POSITION, 3, &values, "")?;
     }
     for extra in &field.extra {
-        let values = w.floats(&extra.values);
+        let values = w.floats(&extra.name, &extra.values)?;
         w.array("DataArray", 8, &extra.name, 1, &values, "")?;
     }
     for label in &field.labels {
@@ -156,7 +156,7 @@ fn write_points(
     }
     w.xml.push_str("      </PointData>\n      <Points>\n");
     let positions = flatten(&field.positions);
-    let values = w.floats(&positions);
+    let values = w.floats("Points", &positions)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n");
     let (tag, connectivity, offsets): (&str, Vec<i64>, Vec<i64>) = match triangles {
@@ -191,7 +191,7 @@ fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> 
         (names::PRINCIPAL_2, &field.principal_second),
     ];
     for (name, values) in scalars {
-        let values = w.floats(values);
+        let values = w.floats(name, values)?;
         w.array("DataArray", 8, name, 1, &values, "")?;
     }
     if let Some(d) = &field.directions {
@@ -200,7 +200,7 @@ fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> 
             (names::DIRECTION_2, &d.second),
         ] {
             let flat = flatten(vectors);
-            let values = w.floats(&flat);
+            let values = w.floats(name, &flat)?;
             w.array("DataArray", 8, name, 3, &values, "")?;
         }
     }

@@ -83,12 +83,12 @@ pub fn boxes_vtu(regions: &Regions, options: &VtkWriteOptions) -> Result<Vec<u8>
         "",
     )?;
     let efficiency: Vec<f64> = boxes.iter().map(|b| b.efficiency).collect();
-    let values = w.floats(&efficiency);
+    let values = w.floats(box_names::EFFICIENCY, &efficiency)?;
     w.array("DataArray", 8, box_names::EFFICIENCY, 1, &values, "")?;
     let tagged = Values::I64(boxes.iter().map(|b| b.tagged_cells as i64).collect());
     w.array("DataArray", 8, box_names::TAGGED_CELLS, 1, &tagged, "")?;
     let cluster: Vec<f64> = boxes.iter().map(|b| b.cluster_efficiency).collect();
-    let values = w.floats(&cluster);
+    let values = w.floats(box_names::CLUSTER_EFFICIENCY, &cluster)?;
     w.array(
         "DataArray",
         8,
@@ -100,7 +100,7 @@ pub fn boxes_vtu(regions: &Regions, options: &VtkWriteOptions) -> Result<Vec<u8>
     let counts = u32s(&|i| boxes[i].regions.len() as u32);
     w.array("DataArray", 8, box_names::REGION_COUNT, 1, &counts, "")?;
     w.xml.push_str("      </CellData>\n      <Points>\n");
-    let values = w.floats(&points);
+    let values = w.floats("Points", &points)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n      <Cells>\n");
     let connectivity = Values::I64((0..(n * corners) as i64).collect());

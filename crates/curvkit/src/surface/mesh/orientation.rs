@@ -204,27 +204,28 @@ impl TriMesh {
 
     /// The face across edge `(a, b)` of face `f`, when the edge is manifold (exactly two faces
     /// without a repeated vertex index), and whether its input winding traverses the edge in the
-    /// same direction (`a → b`) as `f`'s. The common faces of `a` and `b` come from merging
-    /// their sorted face lists.
+    /// same direction (`a → b`) as `f`'s. The common faces of `a` and `b` are those of the shorter
+    /// of their sorted face lists found in the longer by binary search: linear in the shorter
+    /// list, so that the edges of a hub vertex (a fan of many faces) do not each walk its whole
+    /// list.
     fn across_edge(&self, f: usize, a: u32, b: u32) -> Option<(usize, bool)> {
         let (fa, fb) = (self.faces_of(a as usize), self.faces_of(b as usize));
-        let (mut i, mut j) = (0, 0);
+        let (short, long) = if fa.len() <= fb.len() {
+            (fa, fb)
+        } else {
+            (fb, fa)
+        };
         let mut other = None;
-        while i < fa.len() && j < fb.len() {
-            match fa[i].cmp(&fb[j]) {
-                Ordering::Less => i += 1,
-                Ordering::Greater => j += 1,
-                Ordering::Equal => {
-                    let g = fa[i] as usize;
-                    if g != f && !has_repeated_index(&self.triangles[g]) {
-                        if other.is_some() {
-                            return None;
-                        }
-                        other = Some(g);
-                    }
-                    i += 1;
-                    j += 1;
+        for &g in short {
+            let g = g as usize;
+            if g != f
+                && long.binary_search(&(g as u32)).is_ok()
+                && !has_repeated_index(&self.triangles[g])
+            {
+                if other.is_some() {
+                    return None;
                 }
+                other = Some(g);
             }
         }
         other.map(|g| {
@@ -233,8 +234,9 @@ impl TriMesh {
         })
     }
 
-    /// Signed volume of a closed component with the windings `reversed` gives its faces,
-    /// relative to the centroid of its vertices. `vertex_seen` marks the vertices already counted
+    /// Signed volume of a closed component, in units of a power of two of its size (only its sign
+    /// is used), with the windings `reversed` gives its faces, relative to the centroid of its
+    /// vertices. `vertex_seen` marks the vertices already counted
     /// for component `id`.
     fn signed_volume(
         &self,
@@ -256,11 +258,19 @@ impl TriMesh {
             }
         }
         let centroid = sum / count as f64;
+        // The determinants cube the coordinates: brought near 1 by a power of two, which keeps
+        // their signs exactly, they neither overflow (a mesh at 1e155) nor underflow.
+        let reach = members
+            .iter()
+            .flat_map(|&f| self.triangles[f as usize])
+            .map(|v| (self.positions[v as usize] - centroid).amax())
+            .fold(0.0f64, f64::max);
+        let unit = crate::scale::normalising_power_of_two(reach);
         let six_volume: f64 = members
             .iter()
             .map(|&f| {
-                let [p0, p1, p2] =
-                    self.triangles[f as usize].map(|v| self.positions[v as usize] - centroid);
+                let [p0, p1, p2] = self.triangles[f as usize]
+                    .map(|v| (self.positions[v as usize] - centroid) * unit);
                 let det = p0.dot(&p1.cross(&p2));
                 if reversed[f as usize] == Some(true) {
                     -det
