@@ -200,8 +200,8 @@ proptest! {
             assert_close(&back(&got.gaussian), &want.gaussian, 1e-9, &format!("{what} K"));
             assert_close(&back(&got.principal_first), &want.principal_first, 1e-9, &what);
             assert_close(&back(&got.principal_second), &want.principal_second, 1e-9, &what);
-            for v in 0..n {
-                prop_assert!((got.normals[order[v]] - want.normals[v]).norm() < 1e-9, "{what} normal {v}");
+            for (v, &new) in order.iter().enumerate() {
+                prop_assert!((got.normals[new] - want.normals[v]).norm() < 1e-9, "{what} normal {v}");
             }
         }
     }
