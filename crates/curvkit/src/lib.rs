@@ -60,6 +60,7 @@ pub mod fuzzing;
 pub mod io;
 pub mod progress;
 pub mod regions;
+mod scale;
 pub mod shapes;
 pub mod spatial;
 pub mod surface;
