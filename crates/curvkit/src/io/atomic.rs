@@ -59,7 +59,10 @@ impl AtomicFile {
             file.sync_all()?;
             std::fs::rename(&self.temporary, &self.target)
         })();
-        // on success there is nothing left to remove; on failure Drop removes the temporary
+        if result.is_err() {
+            // the file is closed already, so Drop would not remove it
+            let _ = std::fs::remove_file(&self.temporary);
+        }
         result.map_err(|e| Error::io(target, e))
     }
 
