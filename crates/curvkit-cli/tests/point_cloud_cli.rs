@@ -128,10 +128,16 @@ fn bad_point_cloud_input_and_usage() {
     );
     let few = dir.join("few.xyz");
     std::fs::write(&few, "0 0 0\n1 0 0\n0 1 0\n").unwrap();
-    // A k the cloud cannot serve is a usage error, as the library refuses it as a parameter.
+    // The default k the cloud cannot serve is a problem of the input (exit 1, naming it); a k
+    // the user gave is bad usage (exit 2).
     let o = curvkit(&["curvature", s(&few), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("few.xyz") && stderr.contains("below the cloud's 3 points, got k = 20")
+    );
+    let o = curvkit(&["curvature", s(&few), "-k", "5", "-o", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("below the cloud's 3 points, got k = 20"));
     for args in [
         &["curvature", s(&bunny()), "-k", "3", "-o", s(&out)][..],
         &["curvature", s(&bunny()), "--degree", "5", "-o", s(&out)],

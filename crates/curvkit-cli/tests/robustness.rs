@@ -435,7 +435,7 @@ fn point_cloud_inputs_and_options() {
     fails(
         &curvkit(&["curvature", s(&one), "-o", s(&out)]),
         1,
-        &["one.xyz", "fewer than k"],
+        &["one.xyz", "too few points for the default -k 20"],
     );
     let nan = write(&dir, "nan.xyz", sphere.replacen("\n", "\nnan 0 0\n", 1));
     fails(

@@ -82,10 +82,8 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
         jet_degree: args.jet_degree,
         ..NormalParams::default()
     };
-    let est = estimate_normals(&cloud, &params, &progress).map_err(|e| match e {
-        curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
-        other => Failure::file(&args.input, other),
-    })?;
+    let est = estimate_normals(&cloud, &params, &progress)
+        .map_err(|e| args.point_cloud.estimate_failure(&args.input, e))?;
     let points = cloud.points();
     let variation = ScalarField {
         name: "SurfaceVariation".into(),

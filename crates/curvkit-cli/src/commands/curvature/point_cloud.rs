@@ -122,6 +122,24 @@ impl PointCloudArgs {
     }
 }
 
+impl PointCloudArgs {
+    /// A failed estimate as the command reports it: a parameter the user gave out of range is bad
+    /// usage (exit 2); a cloud too small for the default k is a problem of the input (exit 1,
+    /// naming the file), since the user asked for nothing it cannot serve.
+    pub fn estimate_failure(&self, path: &Path, error: curvkit::Error) -> Failure {
+        match error {
+            curvkit::Error::InvalidParameter { name: "k", .. } if self.k.is_none() => {
+                Failure::file(
+                    path,
+                    format!("too few points for the default -k 20: {error}"),
+                )
+            }
+            curvkit::Error::InvalidParameter { .. } => Failure::usage(error),
+            other => Failure::file(path, other),
+        }
+    }
+}
+
 /// Reads a point cloud as `format` (text, PLY vertices), or by its extension when `None`.
 pub fn read(path: &Path, format: Option<&Format>) -> Result<PointCloud, Failure> {
     match format.and_then(|f| f.reader).and_then(|r| r.points()) {
@@ -172,12 +190,8 @@ pub fn run(
         ..PointCloudCurvatureParams::default()
     };
     let start = Instant::now();
-    let field = curvkit::curvature::point_cloud::estimate(&cloud, &params, progress).map_err(
-        |e| match e {
-            curvkit::Error::InvalidParameter { .. } => Failure::usage(e),
-            other => Failure::file(path, other),
-        },
-    )?;
+    let field = curvkit::curvature::point_cloud::estimate(&cloud, &params, progress)
+        .map_err(|e| pc.estimate_failure(path, e))?;
     Ok(Outcome {
         field,
         input: describe(path, &cloud),
