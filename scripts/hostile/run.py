@@ -139,23 +139,28 @@ def non_finite_in_binary_ply(data):
     return None
 
 
-def judge(code, stderr, seconds, peak_kb, outputs):
+def judge(args, code, stderr, seconds, peak_kb, outputs):
     problems = []
     if code not in (0, 1, 2):
         problems.append(f"exit {code}")
-    if code != 0 and (len(stderr) != 1 or not stderr[0].startswith("curvkit:")):
+    # A batch lists each failed input on its own line; a single run has exactly one.
+    batch = "-O" in args
+    if (code != 0 and not stderr) or any(not line.startswith("curvkit:") for line in stderr):
+        problems.append("stderr not `curvkit:` lines")
+    if code != 0 and not batch and len(stderr) != 1:
         problems.append(f"{len(stderr)} stderr lines")
     if seconds > TIME_LIMIT_S:
         problems.append(f"{seconds:.2f} s")
     if peak_kb > MEMORY_LIMIT_KB:
         problems.append(f"{peak_kb / 1024:.0f} MB")
-    if code != 0 and outputs:
-        problems.append("left " + ", ".join(p.name for p in outputs))
-    if code == 0:
-        for path in outputs:
-            found = non_finite_in(path)
-            if found:
-                problems.append(f"{path.name}: {found}")
+    # A failed run leaves no temporary file, and a failed single run no output at all.
+    left = [p for p in outputs if p.name.endswith(".tmp") or (code != 0 and not batch)]
+    if left:
+        problems.append("left " + ", ".join(p.name for p in left))
+    for path in outputs:
+        found = non_finite_in(path)
+        if found:
+            problems.append(f"{path.name}: {found}")
     return problems
 
 
@@ -183,7 +188,7 @@ def main():
                 p for p in tmp.rglob("*")
                 if p.is_file() and p not in inputs and p.name != "time.txt"
             ]
-            problems = judge(code, stderr, seconds, peak_kb, outputs)
+            problems = judge(args, code, stderr, seconds, peak_kb, outputs)
         failures += bool(problems)
         message = stderr[0][:90] if stderr else "ok"
         verdict = "FAIL " + "; ".join(problems) if problems else message

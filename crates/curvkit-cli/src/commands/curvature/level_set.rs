@@ -123,7 +123,9 @@ fn read(args: &CurvatureArgs, format: &Format) -> Result<LevelSetGrid, Failure> 
             },
             Some(spacing),
         ) => Failure::usage(format!(
-            "--npy-spacing must be a positive number, got {spacing}"
+            "--npy-spacing must lie in [{:e}, {:e}], got {spacing:e}",
+            curvkit::surface::level_set::MIN_SPACING,
+            curvkit::surface::level_set::MAX_SPACING
         )),
         (other, _) => Failure::file(path, other),
     })

@@ -23,6 +23,11 @@ use crate::{Sample, Vec3};
 pub const DEFAULT_FIT_VERTICES: usize = 60;
 /// Rings the default neighbourhood grows to at most, however few vertices they hold.
 pub const MAX_FIT_RINGS: usize = 8;
+/// Most vertices the default neighbourhood's search collects; a last ring that takes the list
+/// beyond twice [`DEFAULT_FIT_VERTICES`] is cut to its nearest vertices. Why: around a vertex of
+/// very high valence (a fan, a cone's apex) the next ring is the whole fan, and a fit of a
+/// thousand vertices per rim vertex made a 300k-triangle fan take 70 s.
+const DEFAULT_SEARCH_VERTICES: usize = 4 * DEFAULT_FIT_VERTICES;
 /// Most vertices a fit takes (the nearest rings first): bounds the work and memory of a vertex
 /// whatever `--radius` says.
 pub const MAX_FIT_VERTICES: usize = 1024;
@@ -152,10 +157,15 @@ fn collect(
     let positions = mesh.positions();
     let triangles = mesh.triangles();
     let centre = positions[v];
-    let (rings, min_vertices, radius2) = match neighbourhood {
-        FitNeighbourhood::Default => (MAX_FIT_RINGS, DEFAULT_FIT_VERTICES, f64::INFINITY),
-        FitNeighbourhood::Rings(r) => (r, usize::MAX, f64::INFINITY),
-        FitNeighbourhood::Radius(r) => (usize::MAX, usize::MAX, r * r),
+    let (rings, min_vertices, radius2, cap) = match neighbourhood {
+        FitNeighbourhood::Default => (
+            MAX_FIT_RINGS,
+            DEFAULT_FIT_VERTICES,
+            f64::INFINITY,
+            DEFAULT_SEARCH_VERTICES,
+        ),
+        FitNeighbourhood::Rings(r) => (r, usize::MAX, f64::INFINITY, MAX_FIT_VERTICES),
+        FitNeighbourhood::Radius(r) => (usize::MAX, usize::MAX, r * r, MAX_FIT_VERTICES),
     };
     let mut frontier = 0..1;
     let mut ring = 0;
@@ -171,7 +181,7 @@ fn collect(
             {
                 list.push(w);
             }
-            list.len() == MAX_FIT_VERTICES
+            list.len() == cap
         };
         'ring: for i in frontier {
             let u = list[i] as usize;
@@ -196,10 +206,41 @@ fn collect(
         }
         frontier = end..list.len();
         ring += 1;
-        if list.len() == MAX_FIT_VERTICES {
+        if list.len() == cap {
             break;
         }
     }
+    if min_vertices != usize::MAX && list.len() > 2 * min_vertices {
+        keep_nearest_of_last_ring(list, frontier.start, min_vertices, positions, centre);
+    }
+}
+
+/// Cuts `list[start..]` (the last ring) to the vertices nearest `centre` (ties by index, kept
+/// in that order) so that `list` holds `target` vertices; the earlier rings stay whole.
+fn keep_nearest_of_last_ring(
+    list: &mut Vec<u32>,
+    start: usize,
+    target: usize,
+    positions: &[Vec3],
+    centre: Vec3,
+) {
+    let keep = target.saturating_sub(start).max(1);
+    let key = |w: &u32| ((positions[*w as usize] - centre).norm_squared(), *w);
+    let ring = &mut list[start..];
+    if keep < ring.len() {
+        ring.select_nth_unstable_by(keep - 1, |a, b| {
+            key(a)
+                .partial_cmp(&key(b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+    }
+    let end = start + keep.min(ring.len());
+    list.truncate(end);
+    list[start..].sort_unstable_by(|a, b| {
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
 }
 
 #[cfg(test)]
@@ -243,6 +284,37 @@ mod tests {
         let by_faces = ws.list.clone();
         collect(&mesh, Some(&links), v, FitNeighbourhood::Default, &mut ws);
         assert_eq!(ws.list, by_faces);
+    }
+
+    #[test]
+    fn a_high_valence_ring_is_cut_to_its_nearest_vertices() {
+        // A flat fan of 2,000 triangles: ring 2 of a rim vertex is the whole rim.
+        let n = 2000u32;
+        let mut positions = vec![Vec3::zeros()];
+        positions.extend((0..n).map(|i| {
+            let a = std::f64::consts::TAU * f64::from(i) / f64::from(n);
+            Vec3::new(a.cos(), a.sin(), 0.0)
+        }));
+        let triangles = (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
+        let mesh = TriMesh::new(positions, triangles).unwrap();
+        let mut ws = FitWorkspace::default();
+        collect(&mesh, None, 1, FitNeighbourhood::Default, &mut ws);
+        assert_eq!(ws.list.len(), DEFAULT_FIT_VERTICES);
+        assert_eq!(
+            &ws.list[..3],
+            &[1, 0, 2],
+            "ring 1 (centre and its rim neighbours) kept"
+        );
+        // The rest are the nearest rim vertices among those searched, nearest first.
+        let distance = |w: u32| (mesh.positions()[w as usize] - mesh.positions()[1]).norm();
+        assert!(
+            ws.list[3..]
+                .windows(2)
+                .all(|p| distance(p[0]) <= distance(p[1]))
+        );
+        // Rings and radii are taken whole, as asked.
+        collect(&mesh, None, 1, FitNeighbourhood::Rings(2), &mut ws);
+        assert_eq!(ws.list.len(), MAX_FIT_VERTICES);
     }
 
     #[test]

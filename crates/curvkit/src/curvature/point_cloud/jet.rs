@@ -176,11 +176,14 @@ pub fn fit_point_selecting_degree(
     } else {
         (None, None)
     };
+    // The quadric's normal matrix is the quartic's leading block: where it is not positive
+    // definite the quartic is not posed either, and its least-squares fallback is not tried.
+    let quadric_posed = low.is_some();
     let Some(low) = low.or_else(|| solve(ws, inv_h, &quadric)) else {
         let (sample, diagnostics) = frame.invalid(Quality::DEGENERATE);
         return (sample, diagnostics, 2);
     };
-    if quartic_possible {
+    if quartic_possible && quadric_posed {
         let high = high.or_else(|| solve(ws, inv_h, &quartic));
         if let Some(high) = high {
             if high.condition <= settings.max_condition
