@@ -15,23 +15,8 @@ use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
 use curvkit::{CurvatureField, Error, NoProgress, Quality, Vec3};
 
-/// A small seeded generator (SplitMix64), so that every input is regenerated the same way.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+// A small seeded generator, so that every input is regenerated the same way.
+use curvkit::shapes::sample::SplitMix64 as Rng;
 
 fn random_cloud(n: usize, seed: u64) -> PointCloud {
     let mut rng = Rng(seed);

@@ -17,23 +17,8 @@ const METHODS: [MeshMethod; 4] = [
     MeshMethod::Tensor,
 ];
 
-/// A small seeded generator (SplitMix64), so that every input is regenerated the same way.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+// A small seeded generator, so that every input is regenerated the same way.
+use curvkit::shapes::sample::SplitMix64 as Rng;
 
 /// An ellipsoid with semi-axes 1, 0.8 and 0.6 (curvatures that vary over the surface and
 /// distinct principal directions almost everywhere), its vertices jittered by up to `jitter`.

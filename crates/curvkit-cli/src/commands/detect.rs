@@ -331,16 +331,12 @@ pub fn run(args: &DetectArgs, quiet: bool) -> Result<(), Failure> {
         }
     }
     let jobs = plan::plan(&args.curvature, |input| outputs_of(args, input))?;
-    let mut table = batch::Table::new(jobs.len());
-    for job in &jobs {
-        let started = Instant::now();
-        let result = job
-            .kind
-            .clone()
-            .and_then(|kind| run_one(args, &params, job, kind, quiet));
-        table.record(job, result, started.elapsed());
-    }
-    table.finish(args.curvature.summary.as_deref(), quiet)
+    batch::run_all(
+        &jobs,
+        args.curvature.summary.as_deref(),
+        quiet,
+        |job, kind| run_one(args, &params, job, kind, quiet),
+    )
 }
 
 /// One input of `curvkit detect`: estimate, detect, write every output or none, print.

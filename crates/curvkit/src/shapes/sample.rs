@@ -256,9 +256,10 @@ pub fn add_noise(points: &mut [Vec3], sigma: f64, seed: u64) {
     }
 }
 
-/// SplitMix64 (Steele, Lea & Flood, OOPSLA 2014): tiny, fast and fully reproducible.
+/// SplitMix64 (Steele, Lea & Flood, OOPSLA 2014): tiny, fast and fully reproducible; public so
+/// that tests and examples regenerate their random inputs the same way.
 #[derive(Debug, Clone)]
-pub(crate) struct SplitMix64(pub u64);
+pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
     /// The next 64 random bits.

@@ -2,7 +2,7 @@
 //! at the end, and `--summary FILE` gets one row per run as CSV or JSON.
 
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use curvkit::CurvatureField;
 use curvkit::io::atomic::write_atomically;
@@ -71,20 +71,37 @@ const COLUMNS: [&str; 19] = [
     "error",
 ];
 
+/// Runs every job in order with `run` (a job whose input could not be planned records its
+/// failure without running), then writes the summary and reports as [`Table::finish`] does.
+pub fn run_all(
+    jobs: &[Job],
+    summary: Option<&Path>,
+    quiet: bool,
+    mut run: impl FnMut(&Job, InputKind) -> Result<RunStats, Failure>,
+) -> Result<(), Failure> {
+    let mut table = Table::new(jobs.len());
+    for job in jobs {
+        let started = Instant::now();
+        let result = job.kind.clone().and_then(|kind| run(job, kind));
+        table.record(job, result, started.elapsed());
+    }
+    table.finish(summary, quiet)
+}
+
 /// The runs of one call, in input order.
-pub struct Table {
+struct Table {
     rows: Vec<Row>,
 }
 
 impl Table {
-    pub fn new(inputs: usize) -> Table {
+    fn new(inputs: usize) -> Table {
         Table {
             rows: Vec::with_capacity(inputs),
         }
     }
 
     /// Records the run of `job`.
-    pub fn record(&mut self, job: &Job, result: Result<RunStats, Failure>, time: Duration) {
+    fn record(&mut self, job: &Job, result: Result<RunStats, Failure>, time: Duration) {
         self.rows.push(Row {
             input: job.input.display().to_string(),
             representation: job.kind.as_ref().ok().map(|k: &InputKind| k.name()),
@@ -96,7 +113,7 @@ impl Table {
     /// Writes the summary table if asked for, then reports: a single input's failure as it is;
     /// for several, each failure on its own stderr line and one failure that counts them (exit
     /// 2 if one of them was bad usage, 1 otherwise).
-    pub fn finish(self, summary: Option<&Path>, quiet: bool) -> Result<(), Failure> {
+    fn finish(self, summary: Option<&Path>, quiet: bool) -> Result<(), Failure> {
         if let Some(path) = summary {
             self.write(path)?;
             if !quiet {

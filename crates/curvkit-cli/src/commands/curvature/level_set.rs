@@ -123,9 +123,10 @@ fn read(args: &CurvatureArgs, format: &Format) -> Result<LevelSetGrid, Failure> 
             },
             Some(spacing),
         ) => Failure::usage(format!(
-            "--npy-spacing must lie in [{:e}, {:e}], got {spacing:e}",
-            curvkit::surface::level_set::MIN_SPACING,
-            curvkit::surface::level_set::MAX_SPACING
+            "--npy-spacing must be a positive number in [{}, {}], got {}",
+            short(curvkit::surface::level_set::MIN_SPACING),
+            short(curvkit::surface::level_set::MAX_SPACING),
+            short(spacing)
         )),
         (other, _) => Failure::file(path, other),
     })

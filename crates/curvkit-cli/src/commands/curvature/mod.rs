@@ -187,16 +187,9 @@ pub fn run(args: &CurvatureArgs, quiet: bool) -> Result<(), Failure> {
         (None, Some(folder)) => vec![named_after(folder, input, ".vtp")],
         (None, None) => Vec::new(),
     })?;
-    let mut table = batch::Table::new(jobs.len());
-    for job in &jobs {
-        let started = Instant::now();
-        let result = job
-            .kind
-            .clone()
-            .and_then(|kind| run_one(args, job, kind, quiet));
-        table.record(job, result, started.elapsed());
-    }
-    table.finish(args.summary.as_deref(), quiet)
+    batch::run_all(&jobs, args.summary.as_deref(), quiet, |job, kind| {
+        run_one(args, job, kind, quiet)
+    })
 }
 
 /// One input of `curvkit curvature`: estimate, write, print the summary.

@@ -36,6 +36,8 @@ pub const MAX_FIT_VERTICES: usize = 1024;
 #[derive(Debug, Default)]
 pub(super) struct FitWorkspace {
     list: Vec<u32>,
+    /// Distances and vertices of a last ring being cut to its nearest ([`collect`]).
+    ranked: Vec<(f64, u32)>,
     visited: StampSet,
     jet: Workspace,
 }
@@ -211,36 +213,44 @@ fn collect(
         }
     }
     if min_vertices != usize::MAX && list.len() > 2 * min_vertices {
-        keep_nearest_of_last_ring(list, frontier.start, min_vertices, positions, centre);
+        let ranked = &mut ws.ranked;
+        keep_nearest_of_last_ring(
+            list,
+            ranked,
+            frontier.start,
+            min_vertices,
+            positions,
+            centre,
+        );
     }
 }
 
 /// Cuts `list[start..]` (the last ring) to the vertices nearest `centre` (ties by index, kept
-/// in that order) so that `list` holds `target` vertices; the earlier rings stay whole.
+/// in that order) so that `list` holds `target` vertices; the earlier rings stay whole. The
+/// distances are computed once into `ranked` (one position read per vertex, not per comparison).
 fn keep_nearest_of_last_ring(
     list: &mut Vec<u32>,
+    ranked: &mut Vec<(f64, u32)>,
     start: usize,
     target: usize,
     positions: &[Vec3],
     centre: Vec3,
 ) {
     let keep = target.saturating_sub(start).max(1);
-    let key = |w: &u32| ((positions[*w as usize] - centre).norm_squared(), *w);
-    let ring = &mut list[start..];
-    if keep < ring.len() {
-        ring.select_nth_unstable_by(keep - 1, |a, b| {
-            key(a)
-                .partial_cmp(&key(b))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
+    ranked.clear();
+    ranked.extend(
+        list[start..]
+            .iter()
+            .map(|&w| ((positions[w as usize] - centre).norm_squared(), w)),
+    );
+    let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    if keep < ranked.len() {
+        ranked.select_nth_unstable_by(keep - 1, order);
+        ranked.truncate(keep);
     }
-    let end = start + keep.min(ring.len());
-    list.truncate(end);
-    list[start..].sort_unstable_by(|a, b| {
-        key(a)
-            .partial_cmp(&key(b))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    ranked.sort_unstable_by(order);
+    list.truncate(start);
+    list.extend(ranked.iter().map(|&(_, w)| w));
 }
 
 #[cfg(test)]
