@@ -136,19 +136,23 @@ pub fn input_formats_block() -> String {
     block
 }
 
-/// The "Quality bits" block of `curvkit curvature --help`, from the library's table of bits:
-/// each name with its value and whether it makes the sample invalid (its values zeroed and left
-/// out of the statistics) or is a warning.
+/// The "Quality bits" block of `curvkit curvature --help`, from the library's tables of bits:
+/// each name with its value, whether it makes the sample invalid (its values zeroed and left out
+/// of the statistics) or is a warning, and what it means.
 pub fn quality_bits_block() -> String {
     let mut block =
         String::from("Quality bits (point data Quality, the sum of the set values; 0 = good):\n");
-    for (bit, name) in curvkit::Quality::NAMES {
-        let kind = if curvkit::Quality::INVALID.contains(bit) {
-            "invalid: values zeroed, left out of the statistics"
+    for ((bit, name), (_, meaning)) in curvkit::Quality::NAMES
+        .iter()
+        .zip(curvkit::Quality::MEANINGS)
+    {
+        let kind = if curvkit::Quality::INVALID.contains(*bit) {
+            "invalid (values zeroed, left out of the statistics)"
         } else {
-            "warning: values kept"
+            "warning (values kept)"
         };
-        block.push_str(&format!("  {:<26} {:>5}  {kind}\n", name, bit.bits()));
+        let head = format!("  {:<26} {:>5}  ", name, bit.bits());
+        block.push_str(&wrap(&head, &format!("{kind}: {meaning}.")));
     }
     block
 }
@@ -191,6 +195,20 @@ mod tests {
         let block = input_formats_block();
         for ext in extensions(readable) {
             assert!(block.contains(&format!(".{ext}")), "{block}");
+        }
+        assert!(block.lines().all(|l| l.chars().count() <= WIDTH), "{block}");
+    }
+
+    #[test]
+    fn the_quality_block_explains_every_bit_within_the_width() {
+        let block = quality_bits_block();
+        let flat = block.split_whitespace().collect::<Vec<_>>().join(" ");
+        for ((bit, name), (_, meaning)) in curvkit::Quality::NAMES
+            .iter()
+            .zip(curvkit::Quality::MEANINGS)
+        {
+            assert!(flat.contains(&format!("{name} {} ", bit.bits())), "{block}");
+            assert!(flat.contains(meaning), "{name}: {block}");
         }
         assert!(block.lines().all(|l| l.chars().count() <= WIDTH), "{block}");
     }

@@ -90,6 +90,80 @@ impl Quality {
         (Self::FITTED, "fitted"),
     ];
 
+    /// What each bit means for a reader of the output, in one sentence, in bit order (the
+    /// table `curvkit curvature --help` and docs/cli.md print beside [`Quality::NAMES`]).
+    pub const MEANINGS: [(Quality, &'static str); 14] = [
+        (
+            Self::BOUNDARY,
+            "on an open boundary of the surface (mesh boundary vertex); the values come from the \
+             one-sided fit and raise no features",
+        ),
+        (
+            Self::DEGENERATE,
+            "degenerate neighbourhood: zero-area faces, coincident points or a zero-length edge",
+        ),
+        (
+            Self::SMALL_GRADIENT,
+            "the gradient of phi is too small to define a normal (level sets)",
+        ),
+        (
+            Self::INCOMPLETE_STENCIL,
+            "the finite-difference stencil reaches outside the grid or the narrow band",
+        ),
+        (
+            Self::BEYOND_RESOLUTION,
+            "a curvature exceeded what the discretization can represent (1/dx on a grid)",
+        ),
+        (
+            Self::CLAMPED_DISCRIMINANT,
+            "H^2 - K was negative and clamped to zero, so k1 = k2 = H",
+        ),
+        (
+            Self::NON_MANIFOLD,
+            "a non-manifold edge or vertex in the neighbourhood",
+        ),
+        (
+            Self::TOO_FEW_NEIGHBOURS,
+            "fewer neighbours than the fit or operator needs",
+        ),
+        (
+            Self::AMBIGUOUS_NORMAL,
+            "the normal is ambiguous (flat or isotropic neighbourhood) or its orientation is \
+             uncertain",
+        ),
+        (
+            Self::ILL_CONDITIONED,
+            "the least-squares fit is ill-conditioned; values are computed but less certain",
+        ),
+        (
+            Self::NOT_CORRECTED_TO_SURFACE,
+            "the level-set sample is off the zero set and was not corrected to it (phi is not a \
+             distance there): values are the offset surface's",
+        ),
+        (
+            Self::NON_FINITE_INPUT,
+            "the input held NaN or infinity in this sample's neighbourhood",
+        ),
+        (
+            Self::NON_FINITE_RESULT,
+            "the computation overflowed from finite input (extreme coordinate scales)",
+        ),
+        (
+            Self::FITTED,
+            "mesh vertex whose values come from the local fit instead of the discrete operators \
+             (boundary, sliver 1-ring, irregular part); informational",
+        ),
+    ];
+
+    /// The one-sentence meaning of a single bit from [`Quality::MEANINGS`]; `None` for an
+    /// empty or combined value.
+    pub fn meaning(self) -> Option<&'static str> {
+        Self::MEANINGS
+            .into_iter()
+            .find(|(bit, _)| *bit == self)
+            .map(|(_, meaning)| meaning)
+    }
+
     /// True when no bit is set.
     pub fn is_good(self) -> bool {
         self.is_empty()
@@ -743,6 +817,51 @@ mod tests {
         );
         assert!(!(q | Quality::SMALL_GRADIENT).is_valid());
         assert_eq!(format!("{:?}", Quality::GOOD), "Quality(good)");
+    }
+
+    /// docs/cli.md's table of bits is the one users read: it must say what the code says.
+    #[test]
+    fn the_cli_docs_list_every_bit_as_the_code_does() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/cli.md");
+        let docs = std::fs::read_to_string(path).unwrap();
+        let rows: Vec<&str> = docs.lines().filter(|l| l.starts_with("| `")).collect();
+        let bit_rows: Vec<&str> = rows
+            .into_iter()
+            .filter(|l| {
+                Quality::NAMES
+                    .iter()
+                    .any(|(_, n)| l.starts_with(&format!("| `{n}` |")))
+            })
+            .collect();
+        assert_eq!(bit_rows.len(), Quality::NAMES.len());
+        for (row, ((bit, name), (_, meaning))) in bit_rows
+            .iter()
+            .zip(Quality::NAMES.iter().zip(Quality::MEANINGS))
+        {
+            let kind = if Quality::INVALID.contains(*bit) {
+                "invalid"
+            } else {
+                "warning"
+            };
+            let expected = format!("| `{name}` | {} | {kind} | {meaning} |", bit.bits());
+            assert_eq!(*row, expected);
+        }
+        let mask = format!("(quality & {}) == 0", Quality::INVALID.bits());
+        assert!(
+            docs.contains(&mask),
+            "docs/cli.md: the invalid mask is {mask}"
+        );
+    }
+
+    #[test]
+    fn every_bit_has_a_meaning_in_bit_order() {
+        for ((named, _), (described, meaning)) in Quality::NAMES.iter().zip(Quality::MEANINGS) {
+            assert_eq!(*named, described);
+            assert_eq!(named.meaning(), Some(meaning));
+            assert!(!meaning.is_empty() && !meaning.ends_with('.') && !meaning.contains('|'));
+        }
+        assert_eq!(Quality::GOOD.meaning(), None);
+        assert_eq!((Quality::BOUNDARY | Quality::FITTED).meaning(), None);
     }
 
     #[test]
