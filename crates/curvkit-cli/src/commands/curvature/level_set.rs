@@ -1,12 +1,14 @@
 //! The level-set arm of `curvkit curvature`: `.vti` and `.npy` grids, 2D and 3D.
 
+use std::path::Path;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, Sampling, estimate};
 use curvkit::io::npy::AxisOrder;
 use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions};
-use curvkit::{Progress, Vec3};
+use curvkit::surface::level_set::Grid;
+use curvkit::{CurvatureField, Progress, Vec3};
 
 use super::{CurvatureArgs, Method, Outcome};
 use crate::commands::parse_vec3;
@@ -34,9 +36,9 @@ pub enum SamplingArg {
     Viennals,
 }
 
-/// Level-set options.
+/// How a level-set file is read: the options of every command that reads one.
 #[derive(Debug, Clone, Args)]
-pub struct LevelSetArgs {
+pub struct LevelSetInputArgs {
     /// Level sets: the point-data array of a .vti file holding φ (default: the active scalars,
     /// else the only scalar array).
     #[arg(long, value_name = "NAME", help_heading = "Level-set options")]
@@ -57,6 +59,13 @@ pub struct LevelSetArgs {
         help_heading = "Level-set options"
     )]
     pub npy_axes: NpyAxes,
+}
+
+/// Level-set options.
+#[derive(Debug, Clone, Args)]
+pub struct LevelSetArgs {
+    #[command(flatten)]
+    pub input: LevelSetInputArgs,
     /// Level sets: clamp κ1, κ2 to ±1/Δx, the largest curvature the grid can represent (such
     /// samples are flagged beyond-resolution either way).
     #[arg(long, help_heading = "Level-set options")]
@@ -78,9 +87,7 @@ pub struct LevelSetArgs {
 
 /// Reads the grid through the library. A bad `--npy-spacing` is bad usage (exit 2), reported
 /// in the option's terms; everything else is a problem with the file.
-fn read(args: &CurvatureArgs, format: &Format) -> Result<LevelSetGrid, Failure> {
-    let path = &args.input;
-    let ls = &args.level_set;
+pub fn read(path: &Path, format: &Format, ls: &LevelSetInputArgs) -> Result<LevelSetGrid, Failure> {
     let is_npy = format.extensions.contains(&"npy");
     // A .npy array has no coordinates: a silent origin of 0,0,0 would put the surface wherever
     // the user did not mean it.
@@ -132,11 +139,8 @@ fn read(args: &CurvatureArgs, format: &Format) -> Result<LevelSetGrid, Failure> 
     })
 }
 
-pub fn run(
-    args: &CurvatureArgs,
-    format: &Format,
-    progress: &BarProgress,
-) -> Result<Outcome, Failure> {
+/// The level-set estimator's parameters from the options.
+fn params(args: &CurvatureArgs) -> Result<LevelSetParams, Failure> {
     let method = match args.method.unwrap_or_default() {
         Method::General => LevelSetMethod::General,
         Method::ShapeOperator => LevelSetMethod::ShapeOperator,
@@ -148,7 +152,7 @@ pub fn run(
             ));
         }
     };
-    let params = LevelSetParams {
+    Ok(LevelSetParams {
         method,
         clamp_to_resolution: args.level_set.clamp_to_resolution,
         correct_offset: !args.level_set.no_offset_correction,
@@ -157,43 +161,63 @@ pub fn run(
             SamplingArg::Viennals => Sampling::Band,
         },
         ..LevelSetParams::default()
-    };
-    let start = Instant::now();
-    progress.spinner("reading");
-    let grid = read(args, format)?;
-    progress.finish();
-    let read_time = start.elapsed();
-    let start = Instant::now();
-    let path = &args.input;
-    let (field, input) = match &grid {
+    })
+}
+
+/// Curvature of a level set made from the input by a conversion (`--as level-set`), with the
+/// level-set options of the command line.
+pub fn estimate_converted<const D: usize, G: Grid<D>>(
+    args: &CurvatureArgs,
+    grid: &G,
+    progress: &BarProgress,
+) -> Result<CurvatureField, Failure> {
+    let params = params(args)?;
+    estimate(grid, &params, progress).for_file(&args.input)
+}
+
+/// A one-line description of a dense grid for summaries.
+pub fn describe(path: &Path, grid: &LevelSetGrid) -> String {
+    match grid {
         LevelSetGrid::D3(g) => {
             let [nx, ny, nz] = g.dims();
-            let field = estimate(g, &params, progress).for_file(path)?;
-            (
-                field,
-                format!(
-                    "{} ({nx}×{ny}×{nz} grid, Δx = {})",
-                    path.display(),
-                    short(g.spacing())
-                ),
+            format!(
+                "{} ({nx}×{ny}×{nz} grid, Δx = {})",
+                path.display(),
+                short(g.spacing())
             )
         }
         LevelSetGrid::D2(g) => {
             let [nx, ny] = g.dims();
-            let field = estimate(g, &params, progress).for_file(path)?;
-            (
-                field,
-                format!(
-                    "{} ({nx}×{ny} 2D grid, Δx = {})",
-                    path.display(),
-                    short(g.spacing())
-                ),
+            format!(
+                "{} ({nx}×{ny} 2D grid, Δx = {})",
+                path.display(),
+                short(g.spacing())
             )
         }
-    };
+    }
+}
+
+pub fn run(
+    args: &CurvatureArgs,
+    format: &Format,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
+    let params = params(args)?;
+    let start = Instant::now();
+    progress.spinner("reading");
+    let grid = read(&args.input, format, &args.level_set.input)?;
+    progress.finish();
+    let read_time = start.elapsed();
+    let start = Instant::now();
+    let path = &args.input;
+    let field = match &grid {
+        LevelSetGrid::D3(g) => estimate(g, &params, progress),
+        LevelSetGrid::D2(g) => estimate(g, &params, progress),
+    }
+    .for_file(path)?;
     Ok(Outcome {
         field,
-        input,
+        input: describe(path, &grid),
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })
 }

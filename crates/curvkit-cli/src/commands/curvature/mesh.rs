@@ -3,7 +3,8 @@
 //! elsewhere (the default), the operators, the fit or the curvature tensor (Rusinkiewicz 2004)
 //! alone.
 
-use std::time::Instant;
+use std::path::Path;
+use std::time::{Duration, Instant};
 
 use clap::Args;
 use curvkit::Progress;
@@ -18,6 +19,24 @@ use crate::progress::BarProgress;
 
 /// The point-cloud options that meshes take too, for their fitted vertices.
 pub const FIT_OPTIONS: [&str; 2] = ["radius", "degree"];
+
+/// How a mesh file is read into a mesh: the options of every command that reads one.
+#[derive(Debug, Clone, Args)]
+pub struct MeshInputArgs {
+    /// Meshes: keep the faces' winding as given instead of reorienting them consistently
+    /// (each closed part outward, each open part as most of its faces).
+    #[arg(long, help_heading = "Mesh options")]
+    pub keep_orientation: bool,
+    /// Meshes, .stl: merge corners closer than this fraction of the bounding-box diagonal into
+    /// one vertex (0 = only identical coordinates).
+    #[arg(
+        long,
+        value_name = "FRACTION",
+        default_value_t = 1e-7,
+        help_heading = "Mesh options"
+    )]
+    pub weld_tolerance: f64,
+}
 
 /// Triangle-mesh options.
 #[derive(Debug, Clone, Args)]
@@ -38,25 +57,14 @@ pub struct MeshArgs {
     /// smooth patches.
     #[arg(long, value_name = "DEG", help_heading = "Mesh options")]
     pub min_angle: Option<f64>,
-    /// Meshes: keep the faces' winding as given instead of reorienting them consistently
-    /// (each closed part outward, each open part as most of its faces).
-    #[arg(long, help_heading = "Mesh options")]
-    pub keep_orientation: bool,
     /// Meshes: also write the integrated measures per vertex — VertexArea (mixed area),
     /// IntegratedMeanCurvature (H·A) and IntegratedGaussianCurvature (K·A; the angle deficit
     /// at the operators' vertices). MeanCurvature and GaussianCurvature are always per unit
     /// area.
     #[arg(long, help_heading = "Mesh options")]
     pub integrated: bool,
-    /// Meshes, .stl: merge corners closer than this fraction of the bounding-box diagonal into
-    /// one vertex (0 = only identical coordinates).
-    #[arg(
-        long,
-        value_name = "FRACTION",
-        default_value_t = 1e-7,
-        help_heading = "Mesh options"
-    )]
-    pub weld_tolerance: f64,
+    #[command(flatten)]
+    pub input: MeshInputArgs,
 }
 
 pub fn run(
@@ -65,7 +73,36 @@ pub fn run(
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
     let params = mesh_params(args)?;
-    let m = &args.mesh;
+    let (mesh, input, mut timings) = read(&args.input, format, &args.mesh.input, progress)?;
+    let start = Instant::now();
+    let field = estimate(&mesh, &params, progress).for_file(&args.input)?;
+    timings.push(("estimate", start.elapsed()));
+    Ok(Outcome {
+        field,
+        input,
+        timings,
+    })
+}
+
+/// Curvature of a mesh made from the input by a conversion (`--as mesh`), with the mesh
+/// options of the command line.
+pub fn estimate_converted(
+    args: &CurvatureArgs,
+    mesh: &TriMesh,
+    progress: &BarProgress,
+) -> Result<curvkit::CurvatureField, Failure> {
+    let params = mesh_params(args)?;
+    estimate(mesh, &params, progress).for_file(&args.input)
+}
+
+/// Reads the input mesh and builds its connectivity, reoriented unless `--keep-orientation`:
+/// the mesh, its one-line description for the summary, and the timed stages.
+pub fn read(
+    path: &Path,
+    format: &Format,
+    m: &MeshInputArgs,
+    progress: &BarProgress,
+) -> Result<(TriMesh, String, Vec<(&'static str, Duration)>), Failure> {
     if !(m.weld_tolerance.is_finite() && m.weld_tolerance >= 0.0) {
         return Err(Failure::usage(
             "--weld-tolerance must be a finite fraction ≥ 0",
@@ -76,7 +113,6 @@ pub fn run(
     } else {
         WeldTolerance::Relative(m.weld_tolerance)
     };
-    let path = &args.input;
     let start = Instant::now();
     progress.spinner("reading");
     let read = format
@@ -99,34 +135,13 @@ pub fn run(
     };
     progress.finish();
     let connectivity_time = start.elapsed();
-    let start = Instant::now();
-    let field = estimate(&mesh, &params, progress).for_file(path)?;
-    let estimate_time = start.elapsed();
-    let r = mesh.report();
-    let mut input = format!(
-        "{} ({} mesh: {} vertices, {} triangles",
-        path.display(),
-        format.name,
-        r.vertices,
-        r.faces
-    );
+    let mut input = describe(path, format.name, &mesh);
+    input.pop();
     if corners > 0 {
         input.push_str(&format!(", welded from {corners} corners"));
     }
     if polygons > 0 {
         input.push_str(&format!(", {polygons} polygons fan-triangulated"));
-    }
-    for (count, what) in [
-        (r.boundary_vertices, "boundary vertices"),
-        (r.non_manifold_vertices, "non-manifold vertices"),
-        (r.inconsistent_edges, "inconsistently oriented edges"),
-        (r.isolated_vertices, "isolated vertices"),
-        (r.duplicate_faces, "duplicate faces"),
-        (r.degenerate_faces, "degenerate faces"),
-    ] {
-        if count > 0 {
-            input.push_str(&format!(", {count} {what}"));
-        }
     }
     if let Some(o) = &orientation {
         if o.faces_flipped > 0 {
@@ -140,15 +155,36 @@ pub fn run(
         }
     }
     input.push(')');
-    Ok(Outcome {
-        field,
+    Ok((
+        mesh,
         input,
-        timings: vec![
-            ("read", read_time),
-            ("connectivity", connectivity_time),
-            ("estimate", estimate_time),
-        ],
-    })
+        vec![("read", read_time), ("connectivity", connectivity_time)],
+    ))
+}
+
+/// A one-line description of a mesh for summaries: its size and what is unusual about it.
+pub fn describe(path: &Path, kind: &str, mesh: &TriMesh) -> String {
+    let r = mesh.report();
+    let mut input = format!(
+        "{} ({kind} mesh: {} vertices, {} triangles",
+        path.display(),
+        r.vertices,
+        r.faces
+    );
+    for (count, what) in [
+        (r.boundary_vertices, "boundary vertices"),
+        (r.non_manifold_vertices, "non-manifold vertices"),
+        (r.inconsistent_edges, "inconsistently oriented edges"),
+        (r.isolated_vertices, "isolated vertices"),
+        (r.duplicate_faces, "duplicate faces"),
+        (r.degenerate_faces, "degenerate faces"),
+    ] {
+        if count > 0 {
+            input.push_str(&format!(", {count} {what}"));
+        }
+    }
+    input.push(')');
+    input
 }
 
 /// The estimator's parameters from the options, refusing those that do not fit the method.

@@ -169,7 +169,24 @@ pub fn run(
     format: &Format,
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
-    let pc = &args.point_cloud;
+    let params = params(&args.point_cloud)?;
+    let path = &args.input;
+    let start = Instant::now();
+    progress.spinner("reading");
+    let cloud = read(path, Some(format))?;
+    curvkit::Progress::finish(progress);
+    let read_time = start.elapsed();
+    let start = Instant::now();
+    let field = estimate_converted(args, &cloud, &params, progress)?;
+    Ok(Outcome {
+        field,
+        input: describe(path, &cloud),
+        timings: vec![("read", read_time), ("estimate", start.elapsed())],
+    })
+}
+
+/// The jet's parameters from the options, the orientation left to [`estimate_converted`].
+pub fn params(pc: &PointCloudArgs) -> Result<PointCloudCurvatureParams, Failure> {
     let hood = pc.neighbourhood()?;
     if !(2..=4).contains(&pc.degree) {
         return Err(Failure::usage(format!(
@@ -177,24 +194,26 @@ pub fn run(
             pc.degree
         )));
     }
-    let path = &args.input;
-    let start = Instant::now();
-    progress.spinner("reading");
-    let cloud = read(path, Some(format))?;
-    curvkit::Progress::finish(progress);
-    let read_time = start.elapsed();
-    let params = PointCloudCurvatureParams {
+    Ok(PointCloudCurvatureParams {
         neighbourhood: hood,
         degree: pc.degree,
-        orientation: pc.orientation(&cloud, path)?,
         ..PointCloudCurvatureParams::default()
-    };
-    let start = Instant::now();
-    let field = curvkit::curvature::point_cloud::estimate(&cloud, &params, progress)
-        .map_err(|e| pc.estimate_failure(path, e))?;
-    Ok(Outcome {
-        field,
-        input: describe(path, &cloud),
-        timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })
+}
+
+/// Curvature of `cloud`, the input or points made from it by a conversion (`--as points`),
+/// oriented as the options say.
+pub fn estimate_converted(
+    args: &CurvatureArgs,
+    cloud: &PointCloud,
+    params: &PointCloudCurvatureParams,
+    progress: &BarProgress,
+) -> Result<curvkit::CurvatureField, Failure> {
+    let pc = &args.point_cloud;
+    let params = PointCloudCurvatureParams {
+        orientation: pc.orientation(cloud, &args.input)?,
+        ..params.clone()
+    };
+    curvkit::curvature::point_cloud::estimate(cloud, &params, progress)
+        .map_err(|e| pc.estimate_failure(&args.input, e))
 }
