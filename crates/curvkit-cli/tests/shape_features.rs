@@ -244,7 +244,7 @@ fn bad_parameters_are_usage_errors_and_bad_outputs_name_the_file() {
     for (name, what, needle) in [
         ("x.vti", "mesh", "cannot write `.vti` meshes"),
         ("x.xyz", "level-set", "cannot write `.xyz` level sets"),
-        ("x.stl", "", "cannot write `.stl` files"),
+        ("x.pts", "", "cannot write `.pts` files"),
     ] {
         let path = dir.join(name);
         let mut args = vec!["shape", "trench", "--spacing", "0.1", "-o", s(&path)];
@@ -261,6 +261,37 @@ fn bad_parameters_are_usage_errors_and_bad_outputs_name_the_file() {
             stderr.starts_with(&prefix) && stderr.contains(needle),
             "{stderr}"
         );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn box_meshes_written_as_stl_obj_off_and_ply_read_back_alike() {
+    let dir = temp_dir("box-mesh-formats");
+    let mut meshes = Vec::new();
+    for ext in ["ply", "stl", "obj", "off"] {
+        let path = dir.join(format!("box.{ext}"));
+        ok(&curvkit(&[
+            "shape",
+            "box",
+            "--spacing",
+            "0.25",
+            "--as",
+            "mesh",
+            "-o",
+            s(&path),
+        ]));
+        let mesh = read_mesh(&path, WeldTolerance::default())
+            .unwrap()
+            .into_mesh()
+            .unwrap();
+        assert!(mesh.report().is_closed_manifold(), "{ext}");
+        meshes.push((ext, mesh));
+    }
+    let (_, reference) = &meshes[0];
+    for (ext, mesh) in &meshes[1..] {
+        assert_eq!(mesh.face_count(), reference.face_count(), "{ext}");
+        assert_eq!(mesh.vertex_count(), reference.vertex_count(), "{ext}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,8 +16,8 @@ use super::level_set_formats::{
     write_npy_grid, write_vti_grid,
 };
 use super::mesh_formats::{
-    MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_off_mesh,
-    write_ply_mesh,
+    MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_obj_mesh,
+    write_off_mesh, write_ply_mesh, write_stl_mesh,
 };
 use super::point_formats::{
     OrientedPoints, read_csv_points, read_ply_points, read_pts_points, read_xyz_points,
@@ -203,7 +203,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
-            mesh: None,
+            mesh: Some(write_obj_mesh),
         },
     },
     Format {
@@ -215,7 +215,7 @@ pub static FORMATS: &[Format] = &[
             field: None,
             points: None,
             level_set: None,
-            mesh: None,
+            mesh: Some(write_stl_mesh),
         },
     },
     Format {

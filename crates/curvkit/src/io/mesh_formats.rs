@@ -74,6 +74,14 @@ pub(super) fn write_off_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
     super::off::write_off(path, mesh.positions(), mesh.triangles())
 }
 
+pub(super) fn write_obj_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    super::obj::write_obj(path, mesh.positions(), mesh.triangles())
+}
+
+pub(super) fn write_stl_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    super::stl::write_stl(path, mesh.positions(), mesh.triangles())
+}
+
 pub(super) fn read_ply_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     parse_ply_mesh(&read_bytes(path)?)
 }

@@ -186,6 +186,35 @@ pub fn parse_obj(text: &str) -> Result<ObjData> {
     Ok(data)
 }
 
+/// OBJ text of a triangle mesh: `v x y z` lines (shortest round-trip decimals, so the positions
+/// read back bit-identical) and 1-based `f a b c` lines.
+pub fn encode_obj(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<String> {
+    use std::fmt::Write;
+    if let Some(f) = faces
+        .iter()
+        .position(|t| t.iter().any(|&v| v as usize >= positions.len()))
+    {
+        return Err(Error::InvalidInput(format!(
+            "face {f} refers to a vertex outside 0..{}",
+            positions.len()
+        )));
+    }
+    let mut s = String::with_capacity(32 * (positions.len() + faces.len()) + 32);
+    s.push_str("# written by curvkit\n");
+    for p in positions {
+        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+    }
+    for t in faces {
+        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    Ok(s)
+}
+
+/// Writes a triangle mesh as OBJ ([`encode_obj`]).
+pub fn write_obj(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<()> {
+    crate::io::atomic::write_atomically(path, encode_obj(positions, faces)?.as_bytes())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,5 +250,20 @@ g side\nusemtl x\nf 1/1/1 2/2/1 3//1 4\nf -4 -2 -1\n";
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 2") && !e.contains("stream"), "{e}");
+    }
+
+    #[test]
+    fn written_obj_reads_back_bit_identical() {
+        let positions = vec![
+            Vec3::new(0.1, 1.0 / 3.0, -2e-300),
+            Vec3::new(1e300, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let faces = vec![[0, 1, 2]];
+        let text = encode_obj(&positions, &faces).unwrap();
+        let back = parse_obj(&text).unwrap();
+        assert_eq!(back.positions, positions);
+        assert_eq!(back.faces, faces);
+        assert!(encode_obj(&positions, &[[0, 1, 3]]).is_err());
     }
 }

@@ -227,6 +227,68 @@ fn raw_corners(bytes: &[u8]) -> Result<Vec<Vec3>> {
     Ok(out)
 }
 
+/// Binary STL of a triangle mesh: an 80-byte header, the triangle count, then per triangle its
+/// unit normal (from the corners, counter-clockwise; zero for a degenerate triangle) and three
+/// corners as f32, each record closed by a zero attribute word.
+///
+/// Errors: a coordinate beyond the range of f32 (STL stores nothing wider), more than 2³²−1
+/// triangles, a face referring to a missing vertex.
+pub fn encode_binary_stl(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<Vec<u8>> {
+    check_faces(positions.len(), faces)?;
+    let count = u32::try_from(faces.len()).map_err(|_| {
+        Error::InvalidInput(format!(
+            "{} triangles do not fit the 32-bit count of a binary STL file",
+            faces.len()
+        ))
+    })?;
+    if let Some(v) = positions
+        .iter()
+        .position(|p| p.iter().any(|c| !(c.abs() <= f64::from(f32::MAX))))
+    {
+        return Err(Error::InvalidInput(format!(
+            "vertex {v} at {:?} is beyond the f32 range STL stores",
+            positions[v].as_slice()
+        )));
+    }
+    let mut bytes = Vec::with_capacity(84 + 50 * faces.len());
+    let mut header = [b' '; 80];
+    header[..24].copy_from_slice(b"binary STL from curvkit ");
+    bytes.extend_from_slice(&header);
+    bytes.extend_from_slice(&count.to_le_bytes());
+    for t in faces {
+        let [a, b, c] = t.map(|v| positions[v as usize]);
+        let normal = (b - a)
+            .cross(&(c - a))
+            .try_normalize(0.0)
+            .unwrap_or_default();
+        for v in std::iter::once(normal).chain([a, b, c]) {
+            for x in v.iter() {
+                bytes.extend_from_slice(&(*x as f32).to_le_bytes());
+            }
+        }
+        bytes.extend_from_slice(&[0, 0]);
+    }
+    Ok(bytes)
+}
+
+/// Writes a triangle mesh as binary STL ([`encode_binary_stl`]).
+pub fn write_stl(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<()> {
+    crate::io::atomic::write_atomically(path, &encode_binary_stl(positions, faces)?)
+}
+
+/// Refuses a face that refers to a vertex beyond `vertices`.
+fn check_faces(vertices: usize, faces: &[[u32; 3]]) -> Result<()> {
+    match faces
+        .iter()
+        .position(|t| t.iter().any(|&v| v as usize >= vertices))
+    {
+        Some(f) => Err(Error::InvalidInput(format!(
+            "face {f} refers to a vertex outside 0..{vertices}"
+        ))),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,5 +373,38 @@ mod tests {
         );
         text.push_str("endsolid t\n");
         assert!(parse_stl(text.as_bytes(), WeldTolerance::Exact).is_ok());
+    }
+
+    #[test]
+    fn binary_writing_round_trips_to_f32_and_refuses_what_stl_cannot_hold() {
+        let positions = vec![
+            Vec3::new(0.1, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ];
+        let faces = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+        let bytes = encode_binary_stl(&positions, &faces).unwrap();
+        assert_eq!(bytes.len(), 84 + 50 * faces.len());
+        assert!(!bytes.starts_with(b"solid"));
+        let back = parse_stl(&bytes, WeldTolerance::Exact).unwrap();
+        assert_eq!(back.faces.len(), faces.len());
+        assert_eq!(back.positions.len(), positions.len());
+        for (read, written) in back.faces.iter().zip(&faces) {
+            for (r, w) in read.iter().zip(written) {
+                let (a, b) = (back.positions[*r as usize], positions[*w as usize]);
+                assert!((a - b).norm() <= 1e-7, "{a} vs {b}");
+            }
+        }
+        // the first record's normal is the unit normal of 0, 2, 1: −z
+        let normal: Vec<f32> = (0..3)
+            .map(|i| f32::from_le_bytes(bytes[84 + 4 * i..88 + 4 * i].try_into().unwrap()))
+            .collect();
+        assert_eq!(normal, [0.0, 0.0, -1.0]);
+        let far = [Vec3::new(1e39, 0.0, 0.0), Vec3::x(), Vec3::y()];
+        let e = encode_binary_stl(&far, &[[0, 1, 2]]).unwrap_err();
+        assert!(e.to_string().contains("f32"), "{e}");
+        let e = encode_binary_stl(&positions, &[[0, 1, 4]]).unwrap_err();
+        assert!(e.to_string().contains("face 0"), "{e}");
     }
 }
