@@ -90,6 +90,7 @@ pub use fit::{DEFAULT_FIT_VERTICES, MAX_FIT_RINGS, MAX_FIT_VERTICES};
 pub use well_shaped::{IRREGULAR_COMPONENT_FRACTION, WELL_SHAPED_MIN_ANGLE_DEGREES};
 
 use self::fit::VertexFit;
+pub(crate) use self::normals::vertex_normal;
 use crate::adjacency::SampleAdjacency;
 use crate::curvature::point_cloud::jet::MAX_DEGREE;
 pub use crate::surface::mesh::DEGENERATE_RATIO;

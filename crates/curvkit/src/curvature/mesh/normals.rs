@@ -70,6 +70,14 @@ pub(super) fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
     s
 }
 
+/// The angle-weighted unit normal of vertex `v`, `None` where it is undefined (isolated vertex,
+/// zero-area faces, faces whose normals cancel): what mesh → point conversion attaches.
+pub(crate) fn vertex_normal(mesh: &TriMesh, v: usize) -> Option<Vec3> {
+    let sums = gather(mesh, v, f64::INFINITY);
+    (!sums.flags.contains(Quality::AMBIGUOUS_NORMAL) && mesh.faces_of(v).len() > 0)
+        .then_some(sums.normal)
+}
+
 /// The exact sum of a vertex's corner angles with one `atan2` per vertex instead of one per
 /// corner (`atan2` is costly; docs/performance.md): the angles are multiplied as complex
 /// numbers `a·b + i|a × b|`, each with argument in (0, π), and the full turns are counted as they
