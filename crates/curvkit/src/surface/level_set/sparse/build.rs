@@ -100,22 +100,20 @@ pub(super) fn key<const D: usize>(c: &[i32; D]) -> u64 {
     })
 }
 
-/// Fills the values `out` of the tile at tile coordinates `c` from `f`; its masks, or `None`
-/// when no point is active.
-fn fill_tile<const D: usize>(
+/// Stores the band values `band` of the tile at tile coordinates `c` into `out`; its masks, or
+/// `None` when no point is active.
+fn store_tile<const D: usize>(
     out: &mut [f32],
     c: &[i32; D],
-    f: &(impl Fn([i64; D]) -> BandValue + Sync),
+    band: &[BandValue],
 ) -> Result<Option<Masks>> {
     let mut masks = Masks::default();
-    let base = c.map(|t| t as i64 * TILE as i64);
-    for (l, value) in out.iter_mut().enumerate() {
+    for (l, (value, &b)) in out.iter_mut().zip(band).enumerate() {
         let p = local(l);
-        let index: [i64; D] = std::array::from_fn(|a| base[a] + p[a] as i64);
         let bit = 1u64 << (p[0] + TILE * p[1]);
-        match f(index) {
+        match b {
             BandValue::Active(v) => {
-                let v = to_f32(v, || format!("{index:?}"))?;
+                let v = to_f32(v, || format!("{:?}", tile_index(c, l)))?;
                 *value = v;
                 masks.active[p[2]] |= bit;
                 if v < 0.0 {
@@ -127,6 +125,12 @@ fn fill_tile<const D: usize>(
         }
     }
     Ok(masks.active.iter().any(|&w| w != 0).then_some(masks))
+}
+
+/// Grid index of point `l` (x fastest) of the tile at tile coordinates `c`.
+fn tile_index<const D: usize>(c: &[i32; D], l: usize) -> [i64; D] {
+    let p = local(l);
+    std::array::from_fn(|a| c[a] as i64 * TILE as i64 + p[a] as i64)
 }
 
 /// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the sorted
@@ -162,8 +166,32 @@ impl<const D: usize> SparseGrid<D> {
         origin: SVector<f64, D>,
         spacing: f64,
         background: f64,
-        mut candidates: Vec<[i32; D]>,
+        candidates: Vec<[i32; D]>,
         f: impl Fn([i64; D]) -> BandValue + Sync,
+    ) -> Result<Self> {
+        let fill = |_: &mut (), c: &[i32; D], band: &mut [BandValue]| {
+            for (l, b) in band.iter_mut().enumerate() {
+                *b = f(tile_index(c, l));
+            }
+        };
+        Self::from_tile_fn(origin, spacing, background, candidates, || (), fill)
+    }
+
+    /// Builds a grid like [`from_fn`](Self::from_fn), asking `f` about a whole tile at a time:
+    /// `f(c, band)` fills the 8^D values of the tile at tile coordinates `c`, x fastest
+    /// (point `x + 8y + 64z`). For builders that share work between the points of a tile (one
+    /// spatial query per tile, a sign fill inside the tile). Every slot starts as
+    /// [`BandValue::Outside`]. `scratch` makes the working memory each thread hands to `f`, so
+    /// that filling a tile need not allocate.
+    ///
+    /// Errors: as [`from_fn`](Self::from_fn).
+    pub fn from_tile_fn<S: Send>(
+        origin: SVector<f64, D>,
+        spacing: f64,
+        background: f64,
+        mut candidates: Vec<[i32; D]>,
+        scratch: impl Fn() -> S + Sync + Send,
+        f: impl Fn(&mut S, &[i32; D], &mut [BandValue]) + Sync,
     ) -> Result<Self> {
         check_spacing(spacing)?;
         check_background(background)?;
@@ -173,16 +201,23 @@ impl<const D: usize> SparseGrid<D> {
         candidates.dedup();
         let len = tile_len(D);
         let (mut coords, mut values, mut masks) = (Vec::new(), Vec::new(), Vec::new());
-        let mut scratch = Vec::new();
+        let mut staged = Vec::new();
         for batch in candidates.chunks(BUILD_BATCH) {
-            scratch.clear();
-            scratch.resize(batch.len() * len, f32::NAN);
-            let filled: Vec<Result<Option<Masks>>> = scratch
+            staged.clear();
+            staged.resize(batch.len() * len, f32::NAN);
+            let filled: Vec<Result<Option<Masks>>> = staged
                 .par_chunks_mut(len)
                 .zip(batch.par_iter())
-                .map(|(out, c)| fill_tile(out, c, &f))
+                .map_init(
+                    || (vec![BandValue::Outside; len], scratch()),
+                    |(band, s), (out, c)| {
+                        band.fill(BandValue::Outside);
+                        f(s, c, band);
+                        store_tile(out, c, band)
+                    },
+                )
                 .collect();
-            for ((c, tile), out) in batch.iter().zip(filled).zip(scratch.chunks(len)) {
+            for ((c, tile), out) in batch.iter().zip(filled).zip(staged.chunks(len)) {
                 if let Some(tile) = tile? {
                     coords.push(*c);
                     values.extend_from_slice(out);
