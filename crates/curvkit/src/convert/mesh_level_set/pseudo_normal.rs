@@ -27,8 +27,20 @@ pub(crate) struct PseudoNormals {
     vertices: Vec<Vec3>,
 }
 
+impl PseudoNormals {
+    /// The normals of the faces across the three edges of face `f`: what stands in for the
+    /// normal of a degenerate face, whose "interior" is a segment or a point shared with them.
+    fn around(&self, f: usize) -> Vec3 {
+        self.across[f]
+            .iter()
+            .filter_map(|&g| self.faces.get(g as usize))
+            .sum()
+    }
+}
+
 /// The unit normal of triangle `t`, zero for a degenerate one (it then adds nothing to the
-/// edge and vertex pseudo-normals it takes part in).
+/// edge and vertex pseudo-normals it takes part in; see [`PseudoNormals::around`] for its
+/// own interior).
 fn unit_normal(p: &[Vec3], t: &[u32; 3]) -> Vec3 {
     let [a, b, c] = t.map(|v| p[v as usize]);
     let n = (b - a).cross(&(c - a));
@@ -52,7 +64,12 @@ impl PseudoNormals {
     pub(crate) fn new(mesh: &TriMesh) -> PseudoNormals {
         let p = mesh.positions();
         let triangles = mesh.triangles().to_vec();
-        let faces: Vec<Vec3> = triangles.par_iter().map(|t| unit_normal(p, t)).collect();
+        let degenerate = mesh.degenerate_faces();
+        let faces: Vec<Vec3> = triangles
+            .par_iter()
+            .zip(degenerate)
+            .map(|(t, &d)| if d { Vec3::zeros() } else { unit_normal(p, t) })
+            .collect();
         let across = (0..triangles.len())
             .into_par_iter()
             .map(|f| {
@@ -94,7 +111,14 @@ impl PseudoNormals {
     pub(crate) fn at(&self, face: u32, feature: Feature) -> Vec3 {
         let f = face as usize;
         match feature {
-            Feature::Face => self.faces[f],
+            Feature::Face => {
+                let n = self.faces[f];
+                if n == Vec3::zeros() {
+                    self.around(f)
+                } else {
+                    n
+                }
+            }
             Feature::Edge(k) => {
                 let other = self.across[f][k as usize];
                 let n = self.faces[f];
