@@ -1,0 +1,125 @@
+//! Mesh → narrow-band signed distance, timed: the curvkit side of
+//! `scripts/compare/mesh_sdf_openvdb.py` (until the command line has a `convert` command).
+//!
+//! ```text
+//! cargo run --release -p curvkit --example mesh_sdf -- MESH SPACING BAND OUT_DIR
+//! ```
+//!
+//! `MESH` is a mesh file (`.ply`, `.obj`, `.off`, `.stl`) or `icosphere:F` (unit geodesic
+//! sphere of frequency F, 20·F² triangles). Writes to `OUT_DIR`: `vertices.npy` (n × 3),
+//! `triangles.npy` (m × 3, as f64), `band.npy` (rows i, j, k, φ for up to 200 000 band points,
+//! evenly strided) and `timing.json` (seconds, band points, band points per second).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use curvkit::convert::{MeshLevelSetParams, mesh_to_level_set};
+use curvkit::io::mesh_formats::read_mesh;
+use curvkit::io::npy::write_npy;
+use curvkit::io::stl::WeldTolerance;
+use curvkit::shapes::mesh::icosphere;
+use curvkit::surface::mesh::TriMesh;
+use curvkit::{Error, Result, Vec3};
+
+/// Band rows written for the comparison.
+const SAMPLE: usize = 200_000;
+
+fn load(spec: &str) -> Result<TriMesh> {
+    match spec.strip_prefix("icosphere:") {
+        Some(f) => {
+            let frequency = f
+                .parse()
+                .map_err(|_| Error::parameter("frequency", format!("not a count: {f}")))?;
+            icosphere(Vec3::zeros(), 1.0, frequency)
+        }
+        None => read_mesh(Path::new(spec), WeldTolerance::Exact)?.into_mesh(),
+    }
+}
+
+fn number(s: &str, name: &'static str) -> Result<f64> {
+    s.parse()
+        .map_err(|_| Error::parameter(name, format!("not a number: {s}")))
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [mesh, spacing, band, out] = args.as_slice() else {
+        return Err(Error::InvalidInput(
+            "usage: mesh_sdf MESH SPACING BAND OUT_DIR".into(),
+        ));
+    };
+    let mesh = load(mesh)?;
+    let params = MeshLevelSetParams {
+        spacing: Some(number(spacing, "spacing")?),
+        band_half_width: number(band, "band")?,
+        ..Default::default()
+    };
+    // one untimed run warms the allocator and the thread pool, as the criterion benchmark does
+    mesh_to_level_set(&mesh, &params)?;
+    let start = Instant::now();
+    let result = mesh_to_level_set(&mesh, &params)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let points = result.report.band_points;
+    println!(
+        "{} triangles, spacing {}, band {}: {points} band points in {seconds:.3} s = {:.3e} \
+         points/s ({} tiles, sign {})",
+        mesh.face_count(),
+        result.report.spacing,
+        params.band_half_width,
+        points as f64 / seconds,
+        result.report.tiles,
+        result.report.sign.name()
+    );
+    let out = PathBuf::from(out);
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let vertices: Vec<f64> = mesh
+        .positions()
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .collect();
+    write_npy(
+        &out.join("vertices.npy"),
+        &[mesh.vertex_count(), 3],
+        &vertices,
+    )?;
+    let triangles: Vec<f64> = mesh
+        .triangles()
+        .iter()
+        .flat_map(|t| t.map(f64::from))
+        .collect();
+    write_npy(
+        &out.join("triangles.npy"),
+        &[mesh.face_count(), 3],
+        &triangles,
+    )?;
+    let rows = band_sample(&result.grid, points.div_ceil(SAMPLE).max(1));
+    write_npy(&out.join("band.npy"), &[rows.len() / 4, 4], &rows)?;
+    let timing = format!(
+        "{{\"seconds\": {seconds}, \"band_points\": {points}, \"points_per_second\": {}}}\n",
+        points as f64 / seconds
+    );
+    let path = out.join("timing.json");
+    std::fs::write(&path, timing).map_err(|e| Error::io(&path, e))
+}
+
+/// Every `stride`-th band point as rows (i, j, k, φ).
+fn band_sample(grid: &curvkit::surface::level_set::SparseGrid3, stride: usize) -> Vec<f64> {
+    let mut rows = Vec::new();
+    let mut seen = 0usize;
+    for t in grid.tile_coords() {
+        for l in 0..512i64 {
+            let index = [
+                t[0] as i64 * 8 + l % 8,
+                t[1] as i64 * 8 + (l / 8) % 8,
+                t[2] as i64 * 8 + l / 64,
+            ];
+            if let Some(v) = grid.probe(index) {
+                if seen % stride == 0 {
+                    rows.extend([index[0] as f64, index[1] as f64, index[2] as f64, v]);
+                }
+                seen += 1;
+            }
+        }
+    }
+    rows
+}
