@@ -225,13 +225,24 @@ fn scatter_triangle(
         return;
     }
     let [a, b, c] = *t;
-    // the distance to the triangle's plane bounds the distance to the triangle from below,
-    // so most points are rejected with one dot product
+    // two lower bounds of the distance to the triangle, the distance to its box and to its
+    // plane, reject most points with a few flops: a point is near about 10² triangles' widened
+    // boxes but only a few triangles are nearly as near as its nearest
     let n = (b - a).cross(&(c - a));
     let len = n.norm();
     let unit = if len > 0.0 { n / len } else { Vec3::zeros() };
+    let box_lo = a.inf(&b).inf(&c);
+    let box_hi = a.sup(&b).sup(&c);
+    let gap = |v: f64, axis: usize| (box_lo[axis] - v).max(v - box_hi[axis]).max(0.0);
+    let w2 = lattice.width * lattice.width;
     for z in lo[2]..=hi[2] {
+        let gz = gap(z as f64 * lattice.spacing, 2);
         for y in lo[1]..=hi[1] {
+            let gy = gap(y as f64 * lattice.spacing, 1);
+            let row = gy * gy + gz * gz;
+            if row >= w2 {
+                continue;
+            }
             for x in lo[0]..=hi[0] {
                 let l = local_index(
                     (x - base[0]) as usize,
@@ -239,8 +250,9 @@ fn scatter_triangle(
                     (z - base[2]) as usize,
                 );
                 let p = lattice.point([x, y, z]);
+                let gx = gap(p.x, 0);
                 let plane = unit.dot(&(p - a));
-                if plane * plane >= s.best[l] {
+                if (gx * gx + row).max(plane * plane) >= s.best[l] {
                     continue;
                 }
                 let d2 = (p - closest_point(p, a, b, c).0).norm_squared();
