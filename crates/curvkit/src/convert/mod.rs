@@ -1,10 +1,12 @@
-//! Conversions between representations: level-set grids from analytic shapes, redistancing of
-//! a level-set band, level set → triangle mesh (marching cubes) and → polylines (marching
-//! squares), level set and mesh → oriented point samples (docs/conversions.md).
+//! Conversions between representations: level-set grids from analytic shapes and from triangle
+//! meshes, reinitialization and redistancing of a level-set band, level set → triangle mesh
+//! (marching cubes) and → polylines (marching squares), level set and mesh → oriented point
+//! samples (docs/conversions.md).
 
 mod cube_table;
 mod dense_band;
 mod marching_cubes;
+mod mesh_level_set;
 mod redistance;
 mod shape_level_set;
 mod surface_points;
@@ -13,6 +15,11 @@ pub use dense_band::dense_band;
 pub use marching_cubes::{
     EdgeVertex, IsoSurface, MarchingCubesParams, VertexSource, VertexValues, marching_cubes,
     marching_cubes_with,
+};
+pub use mesh_level_set::{
+    MAX_CANDIDATE_POINTS, MAX_TILE_ENTRIES, MeshDistance, MeshLevelSet, MeshLevelSetParams,
+    MeshLevelSetReport, SignMethod, SignPolicy, distances_to_mesh, mesh_to_level_set,
+    signed_distances_to_mesh,
 };
 pub use redistance::redistance;
 pub use shape_level_set::{
