@@ -11,32 +11,33 @@
 //! curvature stencils read. Far from the surface, where normal lines cross, a fast-marching or
 //! fast-sweeping solve would be needed instead.
 
-use crate::curvature::level_set::stencil::{Hessian, Plane, Star, norm_squared};
-use crate::surface::level_set::{Block, SparseGrid3};
+use crate::curvature::level_set::stencil::{Hessian, PAIRS, Plane, Star, norm_squared};
+use crate::surface::level_set::{Block, SparseGrid};
 use crate::{Error, Result};
 
-/// The local distance estimate at block index `c`, `None` where the stencil is incomplete or
-/// the gradient vanishes.
-fn distance_at(b: &Block, c: usize, h: f64) -> Option<f64> {
-    let star = Star::read::<3>(b, c);
+/// The local distance estimate at block index `c` of a `D`-dimensional block (see the module
+/// docs), `None` where the stencil is incomplete or the gradient vanishes.
+pub(crate) fn distance_at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
+    let star = Star::read::<D>(b, c);
     let v = star.centre;
-    let g = star.gradient::<3>(0.5 / h);
-    let norm = norm_squared::<3>(&g).sqrt();
+    let g = star.gradient::<D>(0.5 / h);
+    let norm = norm_squared::<D>(&g).sqrt();
     if !(norm.is_finite() && norm > 1e-12) {
         return None;
     }
     let n = g.map(|c| c / norm);
-    let plane = Plane::read::<3>(b, c);
-    let hess = Hessian::of::<3>(&star, &plane, 1.0 / (h * h));
-    let [hxx, hyy, hzz] = hess.diagonal;
-    let [hxy, hxz, hyz] = hess.mixed;
-    if !(hxy + hxz + hyz).is_finite() {
+    let plane = Plane::read::<D>(b, c);
+    let hess = Hessian::of::<D>(&star, &plane, 1.0 / (h * h));
+    let mut nhn = 0.0;
+    for a in 0..D {
+        nhn += n[a] * n[a] * hess.diagonal[a];
+    }
+    for (p, &(a, t)) in PAIRS.iter().enumerate().take(if D == 3 { 3 } else { 1 }) {
+        nhn += 2.0 * n[a] * n[t] * hess.mixed[p];
+    }
+    if !nhn.is_finite() {
         return None;
     }
-    let nhn = n[0] * n[0] * hxx
-        + n[1] * n[1] * hyy
-        + n[2] * n[2] * hzz
-        + 2.0 * (n[0] * n[1] * hxy + n[0] * n[2] * hxz + n[1] * n[2] * hyz);
     // a t² − norm t + v = 0 with a = ½ nᵀHn; the root nearest zero in the cancellation-free
     // form, falling back to the first-order v/|∇φ| where the parabola misses zero
     let a = 0.5 * nhn;
@@ -49,15 +50,15 @@ fn distance_at(b: &Block, c: usize, h: f64) -> Option<f64> {
     t.is_finite().then_some(t)
 }
 
-/// Redistances the active band of `grid` (see the module docs). Points whose 19-point stencil
-/// leaves the band or whose gradient vanishes become inactive, so the band loses about one and a
-/// half layers (build it a layer wider than the curvature stencils need); the sign of every
-/// point is kept.
+/// Redistances the active band of a 2D or 3D `grid` (see the module docs). Points whose 19-point
+/// (9-point in 2D) stencil leaves the band or whose gradient vanishes become inactive, so the
+/// band loses about one and a half layers (build it a layer wider than the curvature stencils
+/// need); the sign of every point is kept.
 ///
 /// Errors: [`Error::Empty`] when no point of the band could be redistanced.
-pub fn redistance(grid: &SparseGrid3) -> Result<SparseGrid3> {
+pub fn redistance<const D: usize>(grid: &SparseGrid<D>) -> Result<SparseGrid<D>> {
     let h = grid.spacing();
-    let out = grid.map_active(|b, c| distance_at(b, c, h));
+    let out = grid.map_active(|b, c| distance_at::<D>(b, c, h));
     if out.active_count() == 0 {
         return Err(Error::Empty(
             "no band point has a complete stencil to redistance".into(),
@@ -83,7 +84,7 @@ mod tests {
         }
     }
 
-    fn shape_operator_errors(shape: &dyn Shape3, grid: &SparseGrid3) -> (f64, usize) {
+    fn shape_operator_errors(shape: &dyn Shape3, grid: &crate::surface::level_set::SparseGrid3) -> (f64, usize) {
         let f = estimate(
             grid,
             &LevelSetParams {

@@ -14,7 +14,7 @@ use crate::surface::level_set::{Block, STRIDE};
 use crate::{Quality, Sample, Vec3};
 
 /// The axis pairs of the mixed second derivatives: xy, xz, yz (xy only in 2D).
-const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+pub(crate) const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
 /// Number of axis pairs in `D` dimensions.
 const fn pairs(d: usize) -> usize {

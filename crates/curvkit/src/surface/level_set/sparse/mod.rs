@@ -37,6 +37,12 @@ struct Masks {
     negative: TileMask,
 }
 
+/// The Morton key that orders a sparse grid's tiles: algorithms that keep their own tile lists
+/// sort them the same way, for the same memory locality.
+pub(crate) fn tile_key<const D: usize>(coords: &[i32; D]) -> u64 {
+    build::key(coords)
+}
+
 /// A `D`-dimensional block-sparse narrow-band level-set grid with 8^D tiles.
 ///
 /// Grid index `(i, j, k)` (any sign) sits at `origin + (i, j, k)·spacing`; tile `(ti, tj, tk)`
@@ -160,6 +166,32 @@ impl<const D: usize> SparseGrid<D> {
             + self.masks.capacity() * std::mem::size_of::<Masks>()
             + self.neighbours.capacity() * std::mem::size_of::<u32>()
             + self.cache.memory_bytes()
+    }
+
+    /// Index of the stored tile at tile coordinates `coords`, `None` where there is none.
+    pub(crate) fn tile_index(&self, coords: &[i32; D]) -> Option<usize> {
+        if !build::in_range(coords) {
+            return None;
+        }
+        self.coords
+            .binary_search_by_key(&build::key(coords), build::key)
+            .ok()
+    }
+
+    /// What the grid knows about local point `l` (x fastest) of stored tile `tile`: its value,
+    /// or the side it lies on when it is outside the band; `None` for a tile that is not stored.
+    pub(crate) fn band_value(&self, tile: usize, l: usize) -> Option<BandValue> {
+        let v = *self.tile_values(tile)?.get(l)?;
+        if !v.is_nan() {
+            return Some(BandValue::Active(v as f64));
+        }
+        let p = super::local(l);
+        let inside = self.masks.get(tile)?.inside[p[2]] >> (p[0] + TILE * p[1]) & 1 == 1;
+        Some(if inside {
+            BandValue::Inside
+        } else {
+            BandValue::Outside
+        })
     }
 
     /// The values of tile `tile`.

@@ -1,0 +1,98 @@
+//! The distances of the interface points: the grid points next to a sign change, which fix the
+//! zero level set for the march.
+//!
+//! Each one gets the root of the second-order Taylor model of φ along its normal line
+//! ([`distance_at`], the local redistancing's estimate): with central differences its error is
+//! O(Δx³) where φ is smooth (exact where φ is quadratic along normal lines), against O(Δx²) for
+//! the distance to the linearly interpolated edge crossings. Where the 19-point stencil leaves
+//! the band the crossings are used: the distance to the plane through the crossing points
+//! θₐΔx along each crossed axis, Δx / √(Σ 1/θₐ²) (Chopp 2001, §3, first-order variant).
+
+use rayon::prelude::*;
+
+use crate::convert::redistance::distance_at;
+use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, SparseGrid, TILE, tile_len};
+
+/// One interface point: its grid index and signed distance.
+pub(super) type InterfacePoint<const D: usize> = ([i64; D], f64);
+
+/// Local coordinates of point `l` of a tile, x fastest.
+fn local<const D: usize>(l: usize) -> [usize; D] {
+    std::array::from_fn(|a| (l / TILE.pow(a as u32)) % TILE)
+}
+
+/// The interface points of `grid`, tile by tile in storage order.
+pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Vec<InterfacePoint<D>> {
+    let h = grid.spacing();
+    (0..grid.tile_count())
+        .into_par_iter()
+        .map_init(
+            || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
+            |block, t| {
+                grid.gather(t, block);
+                let origin = grid.tile_origin(t);
+                let mut out = Vec::new();
+                for l in 0..tile_len(D) {
+                    let p = local::<D>(l);
+                    let c: usize = (0..D).map(|a| (p[a] + 1) * STRIDE[a]).sum();
+                    if let Some(d) = interface_distance::<D>(block, c, h) {
+                        out.push((std::array::from_fn(|a| origin[a] + p[a] as i64), d));
+                    }
+                }
+                out
+            },
+        )
+        .flatten()
+        .collect()
+}
+
+/// The signed distance of block point `c` to the zero set when it is an interface point (φ = 0,
+/// or a star neighbour on the other side), else `None`.
+fn interface_distance<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
+    let v = b[c];
+    if v.is_nan() {
+        return None;
+    }
+    if v == 0.0 {
+        return Some(0.0);
+    }
+    let crossings = crossing_fractions::<D>(b, c);
+    if crossings.iter().take(D).all(|&f| f > 1.0) {
+        return None;
+    }
+    // a crossing within one spacing bounds the distance by Δx: a Taylor root past it (φ far
+    // from quadratic) is not trusted
+    let d = distance_at::<D>(b, c, h)
+        .filter(|d| d.signum() == v.signum() && d.abs() <= h)
+        .unwrap_or_else(|| v.signum() * plane_distance::<D>(&crossings, h));
+    Some(d)
+}
+
+/// Per axis, the fraction θ ∈ [0, 1] of the spacing at which the zero set crosses the nearer of
+/// the two star edges (linear interpolation), or 2 where neither edge crosses.
+fn crossing_fractions<const D: usize>(b: &Block, c: usize) -> [f64; 3] {
+    let v = b[c];
+    let mut out = [2.0f64; 3];
+    for (a, f) in out.iter_mut().enumerate().take(D) {
+        for q in [b[c + STRIDE[a]], b[c - STRIDE[a]]] {
+            if !q.is_nan() && (q < 0.0) != (v < 0.0) {
+                *f = f.min(v / (v - q));
+            }
+        }
+    }
+    out
+}
+
+/// Distance to the plane through the crossings: Δx / √(Σ 1/θₐ²) over the crossed axes.
+fn plane_distance<const D: usize>(crossings: &[f64; 3], h: f64) -> f64 {
+    let mut sum = 0.0;
+    for &f in crossings.iter().take(D) {
+        if f <= 1.0 {
+            if f <= 0.0 {
+                return 0.0;
+            }
+            sum += 1.0 / (f * f);
+        }
+    }
+    h / sum.sqrt()
+}
