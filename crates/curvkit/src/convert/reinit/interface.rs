@@ -1,27 +1,32 @@
-//! The distances of the interface points: the grid points next to a sign change, which fix the
-//! zero level set for the march.
+//! The distances near the interface, which fix the zero level set for the march: at the grid
+//! points next to a sign change (*interface points*) and at the points within [`NEAR`] spacings
+//! of the zero set, all that the curvature stencils of surface points read.
 //!
 //! Each one gets the root of the second-order Taylor model of φ along its normal line
 //! ([`distance_at`], the local redistancing's estimate): with central differences its error is
 //! O(Δx³) where φ is smooth (exact where φ is quadratic along normal lines), against O(Δx²) for
-//! the distance to the linearly interpolated edge crossings. Where the 19-point stencil leaves
-//! the band the crossings are used: the distance to the plane through the crossing points
-//! θₐΔx along each crossed axis, Δx / √(Σ 1/θₐ²) (Chopp 2001, §3, first-order variant).
+//! the distance to the linearly interpolated edge crossings. Just as important, its error is a
+//! smooth function of position, so second differences of it stay small; the march's O(Δx²)
+//! error is not smooth (it follows which neighbours were upwind), and curvature stencils reading
+//! marched values do not converge (docs/reinitialization.md). Where the 19-point stencil of an
+//! interface point leaves the band, the crossings are used: the distance to the plane through
+//! the crossing points θₐΔx along each crossed axis, Δx / √(Σ 1/θₐ²) (Chopp 2001, §3).
 
 use rayon::prelude::*;
 
 use crate::convert::redistance::distance_at;
 use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, SparseGrid, TILE, tile_len};
 
-/// One interface point: its grid index and signed distance.
-pub(super) type InterfacePoint<const D: usize> = ([i64; D], f64);
+/// One point near the interface: its grid index, signed distance, and whether it is an
+/// interface point.
+pub(super) type InterfacePoint<const D: usize> = ([i64; D], f64, bool);
 
 /// Local coordinates of point `l` of a tile, x fastest.
 fn local<const D: usize>(l: usize) -> [usize; D] {
     std::array::from_fn(|a| (l / TILE.pow(a as u32)) % TILE)
 }
 
-/// The interface points of `grid`, tile by tile in storage order.
+/// The points of `grid` near the interface, tile by tile in storage order.
 pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Vec<InterfacePoint<D>> {
     let h = grid.spacing();
     (0..grid.tile_count())
@@ -35,8 +40,9 @@ pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Vec<Inte
                 for l in 0..tile_len(D) {
                     let p = local::<D>(l);
                     let c: usize = (0..D).map(|a| (p[a] + 1) * STRIDE[a]).sum();
-                    if let Some(d) = interface_distance::<D>(block, c, h) {
-                        out.push((std::array::from_fn(|a| origin[a] + p[a] as i64), d));
+                    if let Some((d, interface)) = interface_distance::<D>(block, c, h) {
+                        let index = std::array::from_fn(|a| origin[a] + p[a] as i64);
+                        out.push((index, d, interface));
                     }
                 }
                 out
@@ -46,26 +52,33 @@ pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Vec<Inte
         .collect()
 }
 
+/// How far from the zero set, in spacings, points take their Taylor root rather than the march:
+/// surface points lie within Δx/2 of the zero set and their 19-point stencils reach √2·Δx
+/// farther (1.91Δx), with a margin.
+pub(super) const NEAR: f64 = 2.5;
+
 /// The signed distance of block point `c` to the zero set when it is an interface point (φ = 0,
-/// or a star neighbour on the other side), else `None`.
-fn interface_distance<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
+/// or a star neighbour on the other side) or its Taylor root puts it within [`NEAR`] spacings,
+/// with whether it is an interface point; else `None` (left to the march).
+fn interface_distance<const D: usize>(b: &Block, c: usize, h: f64) -> Option<(f64, bool)> {
     let v = b[c];
     if v.is_nan() {
         return None;
     }
     if v == 0.0 {
-        return Some(0.0);
+        return Some((0.0, true));
     }
     let crossings = crossing_fractions::<D>(b, c);
-    if crossings.iter().take(D).all(|&f| f > 1.0) {
-        return None;
+    let interface = crossings.iter().take(D).any(|&f| f <= 1.0);
+    // an interface point lies within Δx of the zero set: a Taylor root past that (φ far from
+    // quadratic) is not trusted
+    let bound = if interface { h } else { NEAR * h };
+    let taylor = distance_at::<D>(b, c, h).filter(|d| d.signum() == v.signum() && d.abs() <= bound);
+    match taylor {
+        Some(d) => Some((d, interface)),
+        None if interface => Some((v.signum() * plane_distance::<D>(&crossings, h), true)),
+        None => None,
     }
-    // a crossing within one spacing bounds the distance by Δx: a Taylor root past it (φ far
-    // from quadratic) is not trusted
-    let d = distance_at::<D>(b, c, h)
-        .filter(|d| d.signum() == v.signum() && d.abs() <= h)
-        .unwrap_or_else(|| v.signum() * plane_distance::<D>(&crossings, h));
-    Some(d)
 }
 
 /// Per axis, the fraction θ ∈ [0, 1] of the spacing at which the zero set crosses the nearer of

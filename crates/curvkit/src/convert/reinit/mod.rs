@@ -4,11 +4,12 @@
 //! §4.1.2; docs/reinitialization.md).
 //!
 //! [`reinitialize`] with [`ReinitMethod::FastMarching`] works in three steps:
-//! 1. *Interface.* Every band point next to a sign change (or with φ = 0) gets its distance to
-//!    the zero set from a local fit of φ: the root of the second-order Taylor model along the
-//!    normal line, as in [`redistance`](crate::convert::redistance); its error is O(Δx³), so
-//!    the zero level set stays where it was to a small fraction of a spacing. These points are
-//!    fixed.
+//! 1. *Interface.* Every band point next to a sign change (or with φ = 0), and every point
+//!    within 2.5Δx of the zero set, gets its distance from a local fit of φ: the root of the
+//!    second-order Taylor model along the normal line, as in
+//!    [`redistance`](crate::convert::redistance). Its error is O(Δx³), so the zero level set
+//!    stays where it was to a small fraction of a spacing, and smooth, so the curvature stencils
+//!    of the surface points, which read only these points, converge. These points are fixed.
 //! 2. *March.* Fast marching (Sethian 1996; Sethian 1999, ch. 8; Chopp 2001), first- or
 //!    second-order upwind, carries the distance outwards on each side separately until it passes
 //!    the new band's half-width. It runs on the tiles within reach of the interface tiles, so
@@ -217,7 +218,7 @@ fn fast_marching<const D: usize>(
 ) -> Result<SparseGrid<D>> {
     let h = grid.spacing();
     let interface = interface::interface_points(grid);
-    if interface.is_empty() {
+    if !interface.iter().any(|p| p.2) {
         return Err(Error::Empty(
             "the level set has no sign change in its band: no zero level set to measure \
              distances from"
@@ -226,14 +227,14 @@ fn fast_marching<const D: usize>(
     }
     let mut seed_tiles: Vec<[i32; D]> = interface
         .iter()
-        .map(|(index, _)| index.map(|i| i.div_euclid(TILE as i64) as i32))
+        .map(|(index, ..)| index.map(|i| i.div_euclid(TILE as i64) as i32))
         .collect();
     seed_tiles.dedup();
     // every point within `limit` of an interface point lies within this many tiles of its tile
     let reach = ((limit / h + 1.0) / TILE as f64).ceil() as i32;
     let mut domain = Domain::around(grid, &seed_tiles, reach);
     let mut seeds = Vec::with_capacity(interface.len());
-    for (index, d) in &interface {
+    for (index, d, _) in &interface {
         if let Some(p) = domain.point_at(*index) {
             if *d != 0.0 {
                 domain.side[p] = if *d < 0.0 { INSIDE } else { OUTSIDE };
