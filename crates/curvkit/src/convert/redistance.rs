@@ -15,39 +15,60 @@ use crate::curvature::level_set::stencil::{Hessian, PAIRS, Plane, Star, norm_squ
 use crate::surface::level_set::{Block, SparseGrid};
 use crate::{Error, Result};
 
+/// φ along the normal line of a point: `φ(p − t n) ≈ value − t·slope + ½ t²·curvature`, with
+/// slope |∇φ| and curvature nᵀ Hess(φ) n from central differences.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NormalLine {
+    pub value: f64,
+    pub slope: f64,
+    pub curvature: f64,
+}
+
+impl NormalLine {
+    /// The model at block index `c` of a `D`-dimensional block, `None` where the 19-point (9-point)
+    /// stencil is incomplete or the gradient vanishes.
+    pub fn at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<NormalLine> {
+        let star = Star::read::<D>(b, c);
+        let g = star.gradient::<D>(0.5 / h);
+        let slope = norm_squared::<D>(&g).sqrt();
+        if !(slope.is_finite() && slope > 1e-12) {
+            return None;
+        }
+        let n = g.map(|c| c / slope);
+        let plane = Plane::read::<D>(b, c);
+        let hess = Hessian::of::<D>(&star, &plane, 1.0 / (h * h));
+        let mut curvature = 0.0;
+        for a in 0..D {
+            curvature += n[a] * n[a] * hess.diagonal[a];
+        }
+        for (p, &(a, t)) in PAIRS.iter().enumerate().take(if D == 3 { 3 } else { 1 }) {
+            curvature += 2.0 * n[a] * n[t] * hess.mixed[p];
+        }
+        (curvature.is_finite() && star.centre.is_finite()).then_some(NormalLine {
+            value: star.centre,
+            slope,
+            curvature,
+        })
+    }
+
+    /// The root nearest zero, in the cancellation-free form, falling back to the first-order
+    /// value/slope where the parabola misses zero.
+    pub fn root(&self) -> Option<f64> {
+        let a = 0.5 * self.curvature;
+        let disc = self.slope * self.slope - 4.0 * a * self.value;
+        let t = if disc >= 0.0 {
+            2.0 * self.value / (self.slope + disc.sqrt())
+        } else {
+            self.value / self.slope
+        };
+        t.is_finite().then_some(t)
+    }
+}
+
 /// The local distance estimate at block index `c` of a `D`-dimensional block (see the module
 /// docs), `None` where the stencil is incomplete or the gradient vanishes.
-pub(crate) fn distance_at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
-    let star = Star::read::<D>(b, c);
-    let v = star.centre;
-    let g = star.gradient::<D>(0.5 / h);
-    let norm = norm_squared::<D>(&g).sqrt();
-    if !(norm.is_finite() && norm > 1e-12) {
-        return None;
-    }
-    let n = g.map(|c| c / norm);
-    let plane = Plane::read::<D>(b, c);
-    let hess = Hessian::of::<D>(&star, &plane, 1.0 / (h * h));
-    let mut nhn = 0.0;
-    for a in 0..D {
-        nhn += n[a] * n[a] * hess.diagonal[a];
-    }
-    for (p, &(a, t)) in PAIRS.iter().enumerate().take(if D == 3 { 3 } else { 1 }) {
-        nhn += 2.0 * n[a] * n[t] * hess.mixed[p];
-    }
-    if !nhn.is_finite() {
-        return None;
-    }
-    // a t² − norm t + v = 0 with a = ½ nᵀHn; the root nearest zero in the cancellation-free
-    // form, falling back to the first-order v/|∇φ| where the parabola misses zero
-    let a = 0.5 * nhn;
-    let disc = norm * norm - 4.0 * a * v;
-    let t = if disc >= 0.0 {
-        2.0 * v / (norm + disc.sqrt())
-    } else {
-        v / norm
-    };
-    t.is_finite().then_some(t)
+fn distance_at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
+    NormalLine::at::<D>(b, c, h)?.root()
 }
 
 /// Redistances the active band of a 2D or 3D `grid` (see the module docs). Points whose 19-point

@@ -3,7 +3,7 @@
 //! of the zero set, all that the curvature stencils of surface points read.
 //!
 //! Each one gets the root of the second-order Taylor model of φ along its normal line
-//! ([`distance_at`], the local redistancing's estimate): with central differences its error is
+//! ([`NormalLine`], the local redistancing's estimate): with central differences its error is
 //! O(Δx³) where φ is smooth (exact where φ is quadratic along normal lines), against O(Δx²) for
 //! the distance to the linearly interpolated edge crossings. Just as important, its error is a
 //! smooth function of position, so second differences of it stay small; the march's O(Δx²)
@@ -14,7 +14,7 @@
 
 use rayon::prelude::*;
 
-use crate::convert::redistance::distance_at;
+use crate::convert::redistance::NormalLine;
 use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, SparseGrid, TILE, tile_len};
 
 /// One point near the interface: its grid index, signed distance, and whether it is an
@@ -70,10 +70,14 @@ fn interface_distance<const D: usize>(b: &Block, c: usize, h: f64) -> Option<(f6
     }
     let crossings = crossing_fractions::<D>(b, c);
     let interface = crossings.iter().take(D).any(|&f| f <= 1.0);
-    // an interface point lies within Δx of the zero set: a Taylor root past that (φ far from
-    // quadratic) is not trusted
+    // the quadratic model is not trusted where the slope changes by more than half over one
+    // spacing (a kink in the stencil, as on the mid-plane of a thin plate) nor where it puts an
+    // interface point, which lies within Δx of the zero set, farther away
     let bound = if interface { h } else { NEAR * h };
-    let taylor = distance_at::<D>(b, c, h).filter(|d| d.signum() == v.signum() && d.abs() <= bound);
+    let taylor = NormalLine::at::<D>(b, c, h)
+        .filter(|line| line.curvature.abs() * h <= 0.2 * line.slope)
+        .and_then(|line| line.root())
+        .filter(|d| d.signum() == v.signum() && d.abs() <= bound);
     match taylor {
         Some(d) => Some((d, interface)),
         None if interface => Some((v.signum() * plane_distance::<D>(&crossings, h), true)),

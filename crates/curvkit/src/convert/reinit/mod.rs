@@ -29,7 +29,7 @@ use std::collections::VecDeque;
 
 use rayon::prelude::*;
 
-use crate::convert::redistance::distance_at;
+use crate::convert::redistance::NormalLine;
 use crate::curvature::level_set::stencil::{Star, norm_squared};
 use crate::surface::level_set::{BLOCK, BandValue, Grid, STRIDE, SparseGrid, TILE, tile_len};
 use crate::{Error, Result};
@@ -202,7 +202,11 @@ pub fn reinitialize<const D: usize>(
 /// The local redistancing, keeping the points within `limit`.
 fn local<const D: usize>(grid: &SparseGrid<D>, limit: f64) -> Result<SparseGrid<D>> {
     let h = grid.spacing();
-    let out = grid.map_active(|b, c| distance_at::<D>(b, c, h).filter(|d| d.abs() <= limit));
+    let out = grid.map_active(|b, c| {
+        NormalLine::at::<D>(b, c, h)
+            .and_then(|line| line.root())
+            .filter(|d| d.abs() <= limit)
+    });
     if out.active_count() == 0 {
         return Err(Error::Empty(
             "no band point has a complete stencil to redistance".into(),
