@@ -8,6 +8,7 @@ mod dense_band;
 mod marching_cubes;
 mod mesh_level_set;
 mod redistance;
+mod reinit;
 mod shape_level_set;
 mod surface_points;
 
@@ -22,6 +23,9 @@ pub use mesh_level_set::{
     signed_distances_to_mesh,
 };
 pub use redistance::redistance;
+pub use reinit::{
+    EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, eikonal_error, reinitialize,
+};
 pub use shape_level_set::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,
     sparse_grid_from_curve, sparse_grid_from_shape,

@@ -11,53 +11,75 @@
 //! curvature stencils read. Far from the surface, where normal lines cross, a fast-marching or
 //! fast-sweeping solve would be needed instead.
 
-use crate::curvature::level_set::stencil::{Hessian, Plane, Star, norm_squared};
-use crate::surface::level_set::{Block, SparseGrid3};
+use crate::curvature::level_set::stencil::{Hessian, PAIRS, Plane, Star, norm_squared};
+use crate::surface::level_set::{Block, SparseGrid};
 use crate::{Error, Result};
 
-/// The local distance estimate at block index `c`, `None` where the stencil is incomplete or
-/// the gradient vanishes.
-fn distance_at(b: &Block, c: usize, h: f64) -> Option<f64> {
-    let star = Star::read::<3>(b, c);
-    let v = star.centre;
-    let g = star.gradient::<3>(0.5 / h);
-    let norm = norm_squared::<3>(&g).sqrt();
-    if !(norm.is_finite() && norm > 1e-12) {
-        return None;
-    }
-    let n = g.map(|c| c / norm);
-    let plane = Plane::read::<3>(b, c);
-    let hess = Hessian::of::<3>(&star, &plane, 1.0 / (h * h));
-    let [hxx, hyy, hzz] = hess.diagonal;
-    let [hxy, hxz, hyz] = hess.mixed;
-    if !(hxy + hxz + hyz).is_finite() {
-        return None;
-    }
-    let nhn = n[0] * n[0] * hxx
-        + n[1] * n[1] * hyy
-        + n[2] * n[2] * hzz
-        + 2.0 * (n[0] * n[1] * hxy + n[0] * n[2] * hxz + n[1] * n[2] * hyz);
-    // a t² − norm t + v = 0 with a = ½ nᵀHn; the root nearest zero in the cancellation-free
-    // form, falling back to the first-order v/|∇φ| where the parabola misses zero
-    let a = 0.5 * nhn;
-    let disc = norm * norm - 4.0 * a * v;
-    let t = if disc >= 0.0 {
-        2.0 * v / (norm + disc.sqrt())
-    } else {
-        v / norm
-    };
-    t.is_finite().then_some(t)
+/// φ along the normal line of a point: `φ(p − t n) ≈ value − t·slope + ½ t²·curvature`, with
+/// slope |∇φ| and curvature nᵀ Hess(φ) n from central differences.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NormalLine {
+    pub value: f64,
+    pub slope: f64,
+    pub curvature: f64,
 }
 
-/// Redistances the active band of `grid` (see the module docs). Points whose 19-point stencil
-/// leaves the band or whose gradient vanishes become inactive, so the band loses about one and a
-/// half layers (build it a layer wider than the curvature stencils need); the sign of every
-/// point is kept.
+impl NormalLine {
+    /// The model at block index `c` of a `D`-dimensional block, `None` where the 19-point (9-point)
+    /// stencil is incomplete or the gradient vanishes.
+    pub fn at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<NormalLine> {
+        let star = Star::read::<D>(b, c);
+        let g = star.gradient::<D>(0.5 / h);
+        let slope = norm_squared::<D>(&g).sqrt();
+        if !(slope.is_finite() && slope > 1e-12) {
+            return None;
+        }
+        let n = g.map(|c| c / slope);
+        let plane = Plane::read::<D>(b, c);
+        let hess = Hessian::of::<D>(&star, &plane, 1.0 / (h * h));
+        let mut curvature = 0.0;
+        for a in 0..D {
+            curvature += n[a] * n[a] * hess.diagonal[a];
+        }
+        for (p, &(a, t)) in PAIRS.iter().enumerate().take(if D == 3 { 3 } else { 1 }) {
+            curvature += 2.0 * n[a] * n[t] * hess.mixed[p];
+        }
+        (curvature.is_finite() && star.centre.is_finite()).then_some(NormalLine {
+            value: star.centre,
+            slope,
+            curvature,
+        })
+    }
+
+    /// The root nearest zero, in the cancellation-free form, falling back to the first-order
+    /// value/slope where the parabola misses zero.
+    pub fn root(&self) -> Option<f64> {
+        let a = 0.5 * self.curvature;
+        let disc = self.slope * self.slope - 4.0 * a * self.value;
+        let t = if disc >= 0.0 {
+            2.0 * self.value / (self.slope + disc.sqrt())
+        } else {
+            self.value / self.slope
+        };
+        t.is_finite().then_some(t)
+    }
+}
+
+/// The local distance estimate at block index `c` of a `D`-dimensional block (see the module
+/// docs), `None` where the stencil is incomplete or the gradient vanishes.
+fn distance_at<const D: usize>(b: &Block, c: usize, h: f64) -> Option<f64> {
+    NormalLine::at::<D>(b, c, h)?.root()
+}
+
+/// Redistances the active band of a 2D or 3D `grid` (see the module docs). Points whose 19-point
+/// (9-point in 2D) stencil leaves the band or whose gradient vanishes become inactive, so the
+/// band loses about one and a half layers (build it a layer wider than the curvature stencils
+/// need); the sign of every point is kept.
 ///
 /// Errors: [`Error::Empty`] when no point of the band could be redistanced.
-pub fn redistance(grid: &SparseGrid3) -> Result<SparseGrid3> {
+pub fn redistance<const D: usize>(grid: &SparseGrid<D>) -> Result<SparseGrid<D>> {
     let h = grid.spacing();
-    let out = grid.map_active(|b, c| distance_at(b, c, h));
+    let out = grid.map_active(|b, c| distance_at::<D>(b, c, h));
     if out.active_count() == 0 {
         return Err(Error::Empty(
             "no band point has a complete stencil to redistance".into(),
@@ -83,7 +105,7 @@ mod tests {
         }
     }
 
-    fn shape_operator_errors(shape: &dyn Shape3, grid: &SparseGrid3) -> (f64, usize) {
+    fn shape_operator_errors(shape: &dyn Shape3, grid: &crate::surface::level_set::SparseGrid3) -> (f64, usize) {
         let f = estimate(
             grid,
             &LevelSetParams {
