@@ -167,3 +167,57 @@ fn bad_iso_and_empty_surfaces_are_errors() {
     .unwrap();
     assert!(matches!(marching_cubes(&thin), Err(Error::Empty(_))));
 }
+
+#[test]
+fn level_set_points_lie_on_the_sphere_with_its_normals() {
+    use curvkit::convert::level_set_points;
+    let (radius, spacing) = (1.0, 0.05);
+    let centre = Vec3::new(0.31, -0.17, 0.23) * spacing;
+    let grid = sphere_grid(radius, spacing);
+    let cloud = level_set_points(&grid).unwrap();
+    let normals = cloud.normals().unwrap();
+    assert!(cloud.len() > 1000);
+    let (mut worst_distance, mut worst_angle) = (0.0f64, 0.0f64);
+    for (p, n) in cloud.points().iter().zip(&normals) {
+        let r = p - centre;
+        worst_distance = worst_distance.max((r.norm() - radius).abs());
+        worst_angle = worst_angle.max(n.angle(&r));
+    }
+    eprintln!(
+        "points: worst distance {:.2e} Δx, worst normal angle {worst_angle:.2e} rad",
+        worst_distance / spacing
+    );
+    // one Newton step on a signed distance: error of order Δx³κ², far below Δx
+    assert!(worst_distance < 1e-2 * spacing, "{worst_distance}");
+    assert!(worst_angle < 1e-2, "{worst_angle}");
+}
+
+#[test]
+fn level_set_points_in_2d_lie_on_the_circle() {
+    use curvkit::convert::{level_set_points, sparse_grid_from_curve};
+    use curvkit::shapes::Circle;
+    let circle = Circle::new(curvkit::Vec2::new(0.013, -0.021), 1.0).unwrap();
+    let grid = sparse_grid_from_curve(&circle, 0.05, &ShapeGridParams::default()).unwrap();
+    let cloud = level_set_points(&grid).unwrap();
+    assert_eq!(cloud.dimension(), 2);
+    let worst = cloud
+        .points()
+        .iter()
+        .map(|p| ((p.xy() - curvkit::Vec2::new(0.013, -0.021)).norm() - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 5e-4, "{worst}");
+}
+
+#[test]
+fn mesh_points_carry_outward_vertex_normals() {
+    use curvkit::convert::{SOURCE_VERTEX, mesh_points};
+    let mesh = curvkit::shapes::mesh::icosphere(Vec3::zeros(), 2.0, 8).unwrap();
+    let cloud = mesh_points(&mesh).unwrap();
+    assert_eq!(cloud.len(), mesh.vertex_count());
+    let normals = cloud.normals().unwrap();
+    for (p, n) in cloud.points().iter().zip(&normals) {
+        assert!(n.angle(p) < 0.05, "{p} {n}");
+    }
+    let source = cloud.field(SOURCE_VERTEX).unwrap();
+    assert!(source.iter().enumerate().all(|(i, &v)| v == i as f64));
+}

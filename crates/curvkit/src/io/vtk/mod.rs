@@ -1,5 +1,6 @@
 //! VTK XML: ImageData (`.vti`) read and write, PolyData (`.vtp`) write and read,
-//! UnstructuredGrid (`.vtu`) write for refinement boxes.
+//! UnstructuredGrid (`.vtu`) write for refinement boxes and for the band points of a sparse level
+//! set.
 //!
 //! curvkit reads what VTK and ParaView write by default (appended raw or base64 binary,
 //! zlib-compressed or not, UInt32 or UInt64 headers, either byte order) as well as ascii and
@@ -10,6 +11,7 @@
 //!
 //! All values are converted to `f64` on reading, whatever their stored type.
 
+mod band;
 mod data;
 mod file;
 mod image;
@@ -17,6 +19,7 @@ mod poly;
 mod unstructured;
 mod xml;
 
+pub use band::{BAND_ARRAY, BAND_INDEX_ARRAY, band_vtu, write_band_vtu};
 pub use data::{HeaderType, ScalarType};
 pub(crate) use file::read_bytes;
 pub use image::{ImageData, MAX_VTK_VALUES, parse_image_data, read_image_data, write_image_data};
