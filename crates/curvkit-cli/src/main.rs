@@ -16,7 +16,7 @@ mod summary;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand, error::ErrorKind};
 
-use commands::{curvature, detect, normals, shape};
+use commands::{convert, curvature, detect, normals, reinit, shape};
 
 const LONG_ABOUT: &str = "\
 curvkit measures the curvature of discretized surfaces and writes one result type for all of
@@ -192,6 +192,41 @@ Examples:
   curvkit normals cloud.csv -k 30 --jet-degree 2 -o cloud-normals.vtp"
     )]
     Normals(normals::NormalsArgs),
+    /// Convert a surface to another representation: a level set to a mesh or points, a mesh
+    /// to a level set or points, or to another file format.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = "\
+Convert a surface to another representation, so that every method runs on every input:
+  level set → mesh     marching cubes with the asymptotic decider (closed, welded, outward)
+  level set → points   surface samples projected onto the zero crossing, with normals
+  mesh → level set     narrow-band signed distance (--spacing, --band; --winding-number for
+                       open or cracked meshes)
+  mesh → points        the vertices with their normals
+What to make follows the output's extension (.vti .npy .vtu: level set; .stl .obj .off: mesh;
+.xyz .csv: points; .ply .vtp: a mesh, or points from points) or --to. Converting within one
+representation changes the file format. Point clouds become no mesh or level set: that is a
+surface reconstruction (docs/conversions.md).
+
+Examples:
+  curvkit convert sphere.vti -o sphere.ply
+  curvkit convert examples/data/bunny.ply --spacing 0.002 -o bunny.vti
+  curvkit convert sphere.vti --to points -o sphere.xyz"
+    )]
+    Convert(convert::ConvertArgs),
+    /// Reinitialize a level set to a signed-distance function in a narrow band.
+    #[command(long_about = "\
+Make a level set a signed-distance function (|∇φ| = 1) in a narrow band of --band voxels,
+keeping its zero level set where it is: fast marching (second order by default) from sub-cell
+distances at the interface (docs/reinitialization.md). The Shape Operator needs a distance
+function, and level sets from simulators or implicit functions often are not one. Prints
+||∇φ| − 1| over the band before and after.
+
+Examples:
+  curvkit shape sphere --radius 10 --spacing 0.25 --implicit -o implicit.vti
+  curvkit reinit implicit.vti -o sphere.vti
+  curvkit reinit big.vti --band 5 -o big-band.vtu")]
+    Reinit(reinit::ReinitArgs),
 }
 
 fn main() {
@@ -212,6 +247,8 @@ fn main() {
         Command::Curvature(args) => curvature::run(args, cli.quiet),
         Command::Detect(args) => detect::run(args, cli.quiet),
         Command::Normals(args) => normals::run(args, cli.quiet),
+        Command::Convert(args) => convert::run(args, cli.quiet),
+        Command::Reinit(args) => reinit::run(args, cli.quiet),
     };
     if let Err(failure) = result {
         if failure.is_usage() {

@@ -106,7 +106,12 @@ fn implicit_and_scaled_spheres_become_distances() {
     let s = sphere();
     let h = 0.04;
     let implicit = band_grid(h, 3.0, |p| s.signed_distance(p), |p| s.implicit(p));
-    let scaled = band_grid(h, 3.0, |p| s.signed_distance(p), |p| 3.0 * s.signed_distance(p));
+    let scaled = band_grid(
+        h,
+        3.0,
+        |p| s.signed_distance(p),
+        |p| 3.0 * s.signed_distance(p),
+    );
     for (name, grid) in [("implicit", implicit), ("3·sdf", scaled)] {
         for order in [ReinitOrder::First, ReinitOrder::Second] {
             let params = ReinitParams {
@@ -189,7 +194,6 @@ fn a_thin_shell_survives_ten_reinitializations() {
         eprintln!("pass {pass}: volume change {change:.5}");
         assert!(change.abs() < 0.02, "pass {pass}: {change}");
     }
-
 }
 
 #[test]
@@ -218,7 +222,10 @@ fn shape_operator_converges_after_reinitialization() {
             before.max_h, before.mean_h, after.max_h, after.mean_h, after.samples, after.invalid
         );
         assert_eq!(after.invalid, 0);
-        assert!(after.max_h * 10.0 <= before.max_h, "{after:?} vs {before:?}");
+        assert!(
+            after.max_h * 10.0 <= before.max_h,
+            "{after:?} vs {before:?}"
+        );
         errors.push(after);
     }
     for pair in errors.windows(2) {
@@ -268,12 +275,20 @@ fn relative_errors(grid: &SparseGrid<3>, params: &LevelSetParams) -> (f64, f64) 
 fn a_grid_line_distance_sphere_reaches_the_exact_distance_accuracy() {
     let s = sphere();
     let h = 0.04;
-    let viennals = band_grid(h, 3.0, |p| s.signed_distance(p), |p| grid_line_distance(&s, p));
+    let viennals = band_grid(
+        h,
+        3.0,
+        |p| s.signed_distance(p),
+        |p| grid_line_distance(&s, p),
+    );
     let exact = sparse_grid_from_shape(&s, h, &ShapeGridParams::default()).unwrap();
     let (fixed, report) = reinitialize(&viennals, &ReinitParams::default()).unwrap();
     eprintln!("{report:?}");
     let twice = reinitialize(&fixed, &ReinitParams::default()).unwrap().0;
-    eprintln!("twice: {:?}", relative_errors(&twice, &LevelSetParams::default()));
+    eprintln!(
+        "twice: {:?}",
+        relative_errors(&twice, &LevelSetParams::default())
+    );
     let mut nc = LevelSetParams::default();
     nc.correct_offset = false;
     eprintln!("raw no correction: {:?}", relative_errors(&viennals, &nc));
@@ -288,7 +303,10 @@ fn a_grid_line_distance_sphere_reaches_the_exact_distance_accuracy() {
     );
     assert!(worst_fixed < 0.01 && worst_exact < 0.01);
     assert!(off_fixed <= off_exact);
-    assert!(worst_fixed < 3.0 * worst_exact, "{worst_fixed} vs {worst_exact}");
+    assert!(
+        worst_fixed < 3.0 * worst_exact,
+        "{worst_fixed} vs {worst_exact}"
+    );
     assert!(worst_raw > 2.0 * worst_fixed);
 }
 
@@ -305,7 +323,10 @@ fn an_implicit_circle_becomes_a_distance_in_2d() {
         let before = compare2(&estimate(&raw, &shape_operator(), &NoProgress).unwrap(), &c);
         let (fixed, report) = reinitialize(&raw, &ReinitParams::default()).unwrap();
         assert!(report.after.max <= 0.05, "{report:?}");
-        let after = compare2(&estimate(&fixed, &shape_operator(), &NoProgress).unwrap(), &c);
+        let after = compare2(
+            &estimate(&fixed, &shape_operator(), &NoProgress).unwrap(),
+            &c,
+        );
         eprintln!(
             "2D h = {h}: before {:.3e}, after max {:.3e} mean {:.3e}",
             before.max_h, after.max_h, after.mean_h

@@ -1,9 +1,11 @@
 //! One module per subcommand. Each exposes an `Args` struct (clap derive) and a `run` function
 //! returning `Result<(), Failure>`.
 
+pub mod convert;
 pub mod curvature;
 pub mod detect;
 pub mod normals;
+pub mod reinit;
 pub mod shape;
 
 use curvkit::Vec3;

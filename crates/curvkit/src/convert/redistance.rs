@@ -105,7 +105,10 @@ mod tests {
         }
     }
 
-    fn shape_operator_errors(shape: &dyn Shape3, grid: &crate::surface::level_set::SparseGrid3) -> (f64, usize) {
+    fn shape_operator_errors(
+        shape: &dyn Shape3,
+        grid: &crate::surface::level_set::SparseGrid3,
+    ) -> (f64, usize) {
         let f = estimate(
             grid,
             &LevelSetParams {

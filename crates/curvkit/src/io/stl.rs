@@ -241,10 +241,10 @@ pub fn encode_binary_stl(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<Vec<u
             faces.len()
         ))
     })?;
-    if let Some(v) = positions
-        .iter()
-        .position(|p| p.iter().any(|c| !(c.abs() <= f64::from(f32::MAX))))
-    {
+    if let Some(v) = positions.iter().position(|p| {
+        p.iter()
+            .any(|c| c.is_nan() || c.abs() > f64::from(f32::MAX))
+    }) {
         return Err(Error::InvalidInput(format!(
             "vertex {v} at {:?} is beyond the f32 range STL stores",
             positions[v].as_slice()

@@ -9,8 +9,8 @@
 
 pub mod batch;
 mod hints;
-mod level_set;
-mod mesh;
+pub mod level_set;
+pub mod mesh;
 pub mod plan;
 pub mod point_cloud;
 
@@ -21,6 +21,7 @@ use clap::{Args, ValueEnum};
 use curvkit::io::{Format, Representation};
 use curvkit::{CurvatureField, Progress};
 
+use crate::commands::convert::{self, ConversionArgs, Surface, Target};
 use crate::failure::Failure;
 use crate::formats;
 use crate::output::{self, VtkArgs};
@@ -52,6 +53,14 @@ pub struct CurvatureArgs {
     /// one, the jet fit].
     #[arg(long, value_enum, value_name = "METHOD")]
     pub method: Option<Method>,
+    /// Convert the input before estimating and write the curvature of the converted surface:
+    /// `level-set` (a mesh's narrow-band signed distance; --spacing, --band), `mesh` (marching
+    /// cubes of a level set), `points` (a level set's surface samples or a mesh's vertices,
+    /// with normals). Point clouds become nothing else.
+    #[arg(long = "as", value_enum, value_name = "WHAT")]
+    pub as_: Option<Target>,
+    #[command(flatten)]
+    pub conversion: ConversionArgs,
     #[command(flatten)]
     pub level_set: level_set::LevelSetArgs,
     #[command(flatten)]
@@ -166,11 +175,66 @@ pub fn estimate(
     kind: InputKind,
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
-    match kind {
-        InputKind::LevelSet(format) => level_set::run(args, format, progress),
-        InputKind::Mesh(format) => mesh::run(args, format, progress),
-        InputKind::PointCloud(format) => point_cloud::run(args, format, progress),
+    match args.as_ {
+        Some(target) if target != Target::of(kind) => estimate_as(args, kind, target, progress),
+        _ => match kind {
+            InputKind::LevelSet(format) => level_set::run(args, format, progress),
+            InputKind::Mesh(format) => mesh::run(args, format, progress),
+            InputKind::PointCloud(format) => point_cloud::run(args, format, progress),
+        },
     }
+}
+
+/// `--as`: reads the input, converts it to `target` and runs the estimator of the converted
+/// surface with the options of its representation.
+fn estimate_as(
+    args: &CurvatureArgs,
+    kind: InputKind,
+    target: Target,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
+    let path = &args.input;
+    let start = Instant::now();
+    progress.spinner("reading");
+    let (surface, input) = convert::read(
+        path,
+        kind,
+        &args.level_set.input,
+        &args.mesh.input,
+        progress,
+    )?;
+    progress.finish();
+    let read_time = start.elapsed();
+    let start = Instant::now();
+    progress.spinner("converting");
+    let surface = convert::convert(surface, target, &args.conversion, path)?;
+    progress.finish();
+    let convert_time = start.elapsed();
+    let start = Instant::now();
+    let field = match &surface {
+        Surface::Sparse3(g) => level_set::estimate_converted(args, g, progress)?,
+        Surface::Sparse2(g) => level_set::estimate_converted(args, g, progress)?,
+        Surface::Dense(curvkit::io::LevelSetGrid::D3(g)) => {
+            level_set::estimate_converted(args, g, progress)?
+        }
+        Surface::Dense(curvkit::io::LevelSetGrid::D2(g)) => {
+            level_set::estimate_converted(args, g, progress)?
+        }
+        Surface::Mesh(m) => mesh::estimate_converted(args, m, progress)?,
+        Surface::Points(c) => {
+            let params = point_cloud::params(&args.point_cloud)?;
+            point_cloud::estimate_converted(args, c, &params, progress)?
+        }
+    };
+    Ok(Outcome {
+        field,
+        input: format!("{input}, as {}", surface.describe()),
+        timings: vec![
+            ("read", read_time),
+            ("convert", convert_time),
+            ("estimate", start.elapsed()),
+        ],
+    })
 }
 
 /// The output of `input` in the folder `-O`: its full file name plus `suffix`, so that

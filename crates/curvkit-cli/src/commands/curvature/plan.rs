@@ -13,6 +13,7 @@ use clap::{Args, Command};
 use curvkit::io::{FORMATS, Format, Representation, format_for};
 
 use super::{CurvatureArgs, InputKind, Method, level_set, mesh, point_cloud};
+use crate::commands::convert::{LEVEL_SET_OPTIONS, Target};
 use crate::failure::Failure;
 use crate::{formats, output};
 
@@ -100,6 +101,17 @@ fn format_named(extension: &str) -> Result<&'static Format, Failure> {
         })
 }
 
+/// The representation of one input file of any command: read as the format `--input-format`
+/// names when given, else by its extension; PLY files as points with `--points`.
+pub fn kind_of(
+    input: &Path,
+    input_format: Option<&str>,
+    points: bool,
+) -> Result<InputKind, Failure> {
+    let forced = input_format.map(format_named).transpose()?;
+    input_kind(input, forced, points)
+}
+
 /// The representation of `input`: read as `forced` when given, else by its extension.
 fn input_kind(
     input: &Path,
@@ -175,16 +187,25 @@ fn is_level_set_method(method: Method) -> bool {
 }
 
 /// Whether the option with clap id `id` takes effect for an input of `kind`.
+///
+/// With `--as`, the options that read the file fit the input's representation and those of
+/// the estimator fit the representation it is converted to.
 fn option_fits(args: &CurvatureArgs, id: &str, kind: InputKind) -> bool {
     let format = kind.format();
     let is = |extension: &str| format.extensions.contains(&extension);
+    let estimated = args.as_.unwrap_or(Target::of(kind));
     match (id, kind) {
-        ("method", _) => match (args.method, kind) {
+        ("method", _) => match (args.method, estimated) {
             (None, _) => true,
-            (Some(m), InputKind::LevelSet(_)) => is_level_set_method(m),
-            (Some(m), InputKind::Mesh(_)) => !is_level_set_method(m),
-            (Some(_), InputKind::PointCloud(_)) => false,
+            (Some(m), Target::LevelSet) => is_level_set_method(m),
+            (Some(m), Target::Mesh) => !is_level_set_method(m),
+            (Some(_), Target::Points) => false,
         },
+        ("as_", _) => true,
+        (id, _) if LEVEL_SET_OPTIONS.contains(&id) => {
+            estimated == Target::LevelSet && Target::of(kind) == Target::Mesh
+        }
+        ("keep_orientation", _) => matches!(kind, InputKind::Mesh(_)),
         ("npy_origin" | "npy_spacing" | "npy_axes", _) => {
             matches!(kind, InputKind::LevelSet(_)) && is("npy")
         }
@@ -194,15 +215,15 @@ fn option_fits(args: &CurvatureArgs, id: &str, kind: InputKind) -> bool {
             matches!(kind, InputKind::PointCloud(_))
                 && format.representation() == Some(Representation::MeshOrPoints)
         }
-        (id, InputKind::Mesh(_)) if mesh::FIT_OPTIONS.contains(&id) => true,
+        (id, _) if estimated == Target::Mesh && mesh::FIT_OPTIONS.contains(&id) => true,
         (id, _) => match group_of(id) {
             None => true,
             Some(group) => {
                 group
-                    == match kind {
-                        InputKind::LevelSet(_) => Group::LevelSet,
-                        InputKind::Mesh(_) => Group::Mesh,
-                        InputKind::PointCloud(_) => Group::PointCloud,
+                    == match estimated {
+                        Target::LevelSet => Group::LevelSet,
+                        Target::Mesh => Group::Mesh,
+                        Target::Points => Group::PointCloud,
                     }
             }
         },
@@ -217,6 +238,8 @@ fn scope(args: &CurvatureArgs, id: &str) -> &'static str {
         "npy_origin" | "npy_spacing" | "npy_axes" => ".npy level sets",
         "array" => ".vti level sets",
         "weld_tolerance" => ".stl meshes",
+        "keep_orientation" => "triangle meshes",
+        id if LEVEL_SET_OPTIONS.contains(&id) => "meshes converted with --as level-set",
         "points" => ".ply files",
         id if mesh::FIT_OPTIONS.contains(&id) => "point clouds and triangle meshes",
         id => match group_of(id) {

@@ -1,0 +1,268 @@
+//! `curvkit convert`, `curvkit reinit` and `--as` on `curvkit curvature`: every representation
+//! into every other one it can honestly become, checked against the analytic sphere.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use curvkit::io::mesh_formats::read_mesh;
+use curvkit::io::point_formats::read_point_cloud;
+use curvkit::io::stl::WeldTolerance;
+use curvkit::io::vtk::{self, names};
+
+mod common;
+use common::{curvkit, example, ok, s, temp_dir};
+
+const R: f64 = 5.0;
+
+/// A signed-distance sphere of radius 5 at spacing 0.25 (20 voxels per radius), or its
+/// implicit function |x|² − R².
+fn sphere(dir: &Path, name: &str, implicit: bool) -> std::path::PathBuf {
+    let path = dir.join(name);
+    let mut args = vec!["shape", "sphere", "--radius", "5", "--spacing", "0.25"];
+    if implicit {
+        args.push("--implicit");
+    }
+    args.extend(["-o", s(&path)]);
+    ok(&curvkit(&args));
+    path
+}
+
+/// The mean curvature of the valid samples of a `.vtp` curvature file.
+fn valid_mean_curvature(path: &Path) -> Vec<f64> {
+    let poly = vtk::read_poly_data(path).unwrap();
+    let h = &poly.array(names::MEAN).unwrap().values;
+    let q = &poly.array(names::QUALITY).unwrap().values;
+    let invalid = curvkit::Quality::INVALID.bits();
+    h.iter()
+        .zip(q)
+        .filter(|&(_, &q)| (q as u32) & invalid == 0)
+        .map(|(&h, _)| h)
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn failure(args: &[&str]) -> (Option<i32>, String) {
+    let output = curvkit(args);
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_level_set_becomes_a_closed_outward_mesh_and_points_on_the_sphere() {
+    let dir = temp_dir("level-set-out");
+    let vti = sphere(&dir, "sphere.vti", false);
+    for ext in ["ply", "stl", "obj", "off"] {
+        let out = dir.join(format!("sphere.{ext}"));
+        let stdout = ok(&curvkit(&["convert", s(&vti), "-o", s(&out)]));
+        assert!(stdout.contains("mesh of"), "{stdout}");
+        let mesh = read_mesh(&out, WeldTolerance::Exact)
+            .unwrap()
+            .into_mesh()
+            .unwrap();
+        assert!(mesh.report().is_closed_manifold(), "{ext}");
+        let (mut area, mut volume) = (0.0, 0.0);
+        for t in mesh.triangles() {
+            let [a, b, c] = t.map(|v| mesh.positions()[v as usize]);
+            area += 0.5 * (b - a).cross(&(c - a)).norm();
+            volume += a.dot(&b.cross(&c)) / 6.0;
+        }
+        assert!(
+            (area / (4.0 * PI * R * R) - 1.0).abs() < 0.01,
+            "{ext}: area {area}"
+        );
+        assert!(
+            (volume / (4.0 / 3.0 * PI * R.powi(3)) - 1.0).abs() < 0.01,
+            "{ext}: volume {volume} (negative: inward)"
+        );
+    }
+    let xyz = dir.join("sphere.xyz");
+    ok(&curvkit(&[
+        "convert",
+        s(&vti),
+        "--to",
+        "points",
+        "-o",
+        s(&xyz),
+    ]));
+    let cloud = read_point_cloud(&xyz).unwrap();
+    let normals = cloud.normals().unwrap();
+    assert!(cloud.len() > 1000);
+    for (p, n) in cloud.points().iter().zip(&normals) {
+        assert!((p.norm() - R).abs() < 0.01 * 0.25, "{p}");
+        assert!(n.dot(&(p / p.norm())) > 0.99, "{n} at {p}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The distance to a polyhedron is smooth only at scales above its facets: at a spacing equal to
+/// the edge length the level sets near its vertices are spheres of radius |φ| and bias H high
+/// (8% here at Δx = 0.25), at twice the edge length the median is within 1%.
+#[test]
+fn a_mesh_becomes_a_level_set_whose_curvature_matches_the_mesh() {
+    let dir = temp_dir("mesh-in");
+    let vti = sphere(&dir, "sphere.vti", false);
+    let ply = dir.join("sphere.ply");
+    ok(&curvkit(&["convert", s(&vti), "-o", s(&ply)]));
+    let back = dir.join("back.vti");
+    ok(&curvkit(&[
+        "convert",
+        s(&ply),
+        "--spacing",
+        "0.5",
+        "-o",
+        s(&back),
+    ]));
+    let from_mesh_grid = dir.join("back.vtp");
+    ok(&curvkit(&["curvature", s(&back), "-o", s(&from_mesh_grid)]));
+    let converted_first = valid_mean_curvature(&from_mesh_grid);
+    let h = median(converted_first.clone());
+    assert!((h * R - 1.0).abs() < 0.02, "median H {h}");
+    // --as converts in memory what convert writes: the same curvature, to the f32 of the band
+    let on_the_fly = dir.join("as-level-set.vtp");
+    let stdout = ok(&curvkit(&[
+        "curvature",
+        s(&ply),
+        "--as",
+        "level-set",
+        "--spacing",
+        "0.5",
+        "-o",
+        s(&on_the_fly),
+    ]));
+    assert!(stdout.contains("narrow-band level set"), "{stdout}");
+    // the samples come in tile order from the band and in raster order from the dense file
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let (in_memory, converted_first) = (
+        sorted(valid_mean_curvature(&on_the_fly)),
+        sorted(converted_first),
+    );
+    assert_eq!(in_memory.len(), converted_first.len());
+    for (a, b) in in_memory.iter().zip(&converted_first) {
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "{a} vs {b}");
+    }
+    // the bundled scan converts with the defaults
+    let bunny = dir.join("bunny.vti");
+    ok(&curvkit(&[
+        "convert",
+        s(&example("bunny.ply")),
+        "-o",
+        s(&bunny),
+    ]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn curvature_as_mesh_and_as_points_agree_with_the_level_set() {
+    let dir = temp_dir("as");
+    let vti = sphere(&dir, "sphere.vti", false);
+    for (what, extra) in [("mesh", vec![]), ("points", vec!["-k", "30"])] {
+        let out = dir.join(format!("as-{what}.vtp"));
+        let mut args = vec!["curvature", s(&vti), "--as", what, "-o", s(&out)];
+        args.extend(extra);
+        ok(&curvkit(&args));
+        let h = median(valid_mean_curvature(&out));
+        assert!((h * R - 1.0).abs() < 0.02, "--as {what}: median H {h}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn reinitialization_makes_an_implicit_sphere_a_distance_for_the_shape_operator() {
+    let dir = temp_dir("reinit");
+    let implicit = sphere(&dir, "implicit.vti", true);
+    let vti = dir.join("distance.vti");
+    let stdout = ok(&curvkit(&["reinit", s(&implicit), "-o", s(&vti)]));
+    assert!(
+        stdout.contains("before") && stdout.contains("after"),
+        "{stdout}"
+    );
+    let curvature = |input: &Path, name: &str| {
+        let out = dir.join(name);
+        ok(&curvkit(&[
+            "curvature",
+            s(input),
+            "--method",
+            "shape-operator",
+            "-o",
+            s(&out),
+        ]));
+        valid_mean_curvature(&out)
+            .into_iter()
+            .map(|h| (h * R - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    let before = curvature(&implicit, "implicit.vtp");
+    let after = curvature(&vti, "distance.vtp");
+    assert!(after < 0.02 && after * 10.0 < before, "{before} → {after}");
+    let band = dir.join("band.vtu");
+    ok(&curvkit(&[
+        "reinit",
+        s(&implicit),
+        "--band",
+        "4",
+        "-o",
+        s(&band),
+    ]));
+    assert!(band.metadata().unwrap().len() > 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn conversions_that_cannot_be_done_honestly_are_refused_before_any_work() {
+    let dir = temp_dir("refused");
+    let vti = sphere(&dir, "sphere.vti", false);
+    let xyz = dir.join("sphere.xyz");
+    ok(&curvkit(&["convert", s(&vti), "-o", s(&xyz)]));
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    for (args, needle) in [
+        (vec!["convert", s(&xyz), "-o", &out("x.stl")], "point cloud"),
+        (
+            vec!["convert", s(&xyz), "--to", "level-set", "-o", &out("x.vti")],
+            "point cloud",
+        ),
+        (vec!["convert", s(&vti), "-o", &out("x.pts")], "`.pts`"),
+        (
+            vec!["convert", s(&vti), "--to", "mesh", "-o", &out("x.xyz")],
+            "`.xyz`",
+        ),
+        (
+            vec!["convert", s(&vti), "--spacing", "0.1", "-o", &out("x.ply")],
+            "--spacing",
+        ),
+        (
+            vec![
+                "curvature",
+                s(&vti),
+                "--spacing",
+                "0.1",
+                "-o",
+                &out("x.vtp"),
+            ],
+            "--spacing",
+        ),
+        (vec!["reinit", s(&xyz), "-o", &out("x.vti")], "level set"),
+        (
+            vec!["reinit", s(&vti), "--band", "0", "-o", &out("x.vti")],
+            "--band",
+        ),
+        (vec!["reinit", s(&vti), "-o", &out("x.ply")], "`.ply`"),
+    ] {
+        let (code, stderr) = failure(&args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+    for name in ["x.stl", "x.vti", "x.pts", "x.xyz", "x.ply", "x.vtp"] {
+        assert!(!dir.join(name).exists(), "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

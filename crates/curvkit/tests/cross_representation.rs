@@ -1,0 +1,92 @@
+//! The same analytic surface as a level set, as the mesh marching cubes makes of it and as the
+//! points projected from it: the three estimators must agree with the exact mean curvature, and
+//! so with each other, within 2% at R = 40 Δx (issue 10; docs/conversions.md).
+//!
+//! The comparison is the median over each representation's valid samples of |H − H_exact| / |H|
+//! scale, H_exact taken at the sample's closest surface point. The median, because a few
+//! samples of every method sit where its discretization is worst (marching-cubes slivers, the
+//! jets' least regular neighbourhoods); the means are reported too.
+
+use curvkit::convert::{ShapeGridParams, level_set_points, marching_cubes, sparse_grid_from_shape};
+use curvkit::curvature::level_set::{self, LevelSetParams};
+use curvkit::curvature::mesh::{self, MeshParams};
+use curvkit::curvature::point_cloud::{self, PointCloudCurvatureParams};
+use curvkit::shapes::{Ellipsoid, Shape3, Sphere, Torus};
+use curvkit::spatial::Neighbourhood;
+use curvkit::{CurvatureField, NoProgress, Vec3};
+
+/// Median and mean of |H − H_exact| over the valid samples, relative to `scale` (a typical |H|
+/// of the shape).
+fn relative_error(field: &CurvatureField, shape: &dyn Shape3, scale: f64) -> (f64, f64, usize) {
+    let mut errors: Vec<f64> = (0..field.len())
+        .filter(|&i| field.quality[i].is_valid())
+        .map(|i| {
+            let q = shape.closest_point(field.positions[i]);
+            (field.mean[i] - shape.curvature_at(q).mean).abs() / scale
+        })
+        .collect();
+    assert!(errors.len() > 100, "{} valid samples", errors.len());
+    errors.sort_by(f64::total_cmp);
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    (errors[errors.len() / 2], mean, errors.len())
+}
+
+/// The three estimates of one shape, on a grid of spacing `h`.
+fn compare(shape: &dyn Shape3, h: f64, scale: f64) {
+    let params = ShapeGridParams {
+        band_half_width: 4.0,
+        ..ShapeGridParams::default()
+    };
+    let grid = sparse_grid_from_shape(shape, h, &params).unwrap();
+    let from_grid = level_set::estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
+    let mesh = marching_cubes(&grid).unwrap();
+    let from_mesh = mesh::estimate(&mesh, &MeshParams::default(), &NoProgress).unwrap();
+    let cloud = level_set_points(&grid).unwrap();
+    let jets = PointCloudCurvatureParams {
+        neighbourhood: Neighbourhood::Nearest { k: 30 },
+        ..PointCloudCurvatureParams::default()
+    };
+    let from_points = point_cloud::estimate(&cloud, &jets, &NoProgress).unwrap();
+    let mut medians = Vec::new();
+    for (what, field) in [
+        ("level set", &from_grid),
+        ("mesh", &from_mesh),
+        ("points", &from_points),
+    ] {
+        let (median, mean, n) = relative_error(field, shape, scale);
+        eprintln!(
+            "{} {what}: median {:.3}% mean {:.3}% over {n} samples",
+            shape.name(),
+            100.0 * median,
+            100.0 * mean
+        );
+        assert!(
+            median < 0.02,
+            "{} {what}: median error {median}",
+            shape.name()
+        );
+        medians.push(median);
+    }
+}
+
+#[test]
+fn a_sphere_agrees_across_representations_at_40_voxels_per_radius() {
+    let r = 10.0;
+    let shape = Sphere::new(Vec3::zeros(), r).unwrap();
+    compare(&shape, r / 40.0, 1.0 / r);
+}
+
+#[test]
+fn a_torus_agrees_across_representations() {
+    // tube radius 40 Δx: the smallest radius of curvature the grid resolves
+    let shape = Torus::new(20.0, 10.0).unwrap();
+    compare(&shape, 10.0 / 40.0, 1.0 / 10.0);
+}
+
+#[test]
+fn an_ellipsoid_agrees_across_representations() {
+    // 40 Δx along the shortest semi-axis; the smallest radius of curvature, c²/a ≈ 5.3 at the
+    // ends of the longest, is then 27 Δx
+    let shape = Ellipsoid::new(Vec3::new(12.0, 10.0, 8.0)).unwrap();
+    compare(&shape, 8.0 / 40.0, 1.0 / 8.0);
+}
