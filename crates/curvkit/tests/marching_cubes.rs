@@ -221,3 +221,122 @@ fn mesh_points_carry_outward_vertex_normals() {
     let source = cloud.field(SOURCE_VERTEX).unwrap();
     assert!(source.iter().enumerate().all(|(i, &v)| v == i as f64));
 }
+
+fn length_and_area(lines: &curvkit::convert::Polylines) -> (f64, f64) {
+    let mut length = 0.0;
+    let mut area = 0.0;
+    for line in &lines.lines {
+        let v = &line.vertices;
+        let n = if line.closed { v.len() } else { v.len() - 1 };
+        for k in 0..n {
+            let (p, q) = (
+                lines.points[v[k] as usize],
+                lines.points[v[(k + 1) % v.len()] as usize],
+            );
+            length += (q - p).norm();
+            area += (p.x * q.y - p.y * q.x) / 2.0;
+        }
+    }
+    (length, area)
+}
+
+#[test]
+fn circle_polyline_is_closed_counter_clockwise_and_converges() {
+    use curvkit::convert::{marching_squares, sparse_grid_from_curve};
+    use curvkit::shapes::Circle;
+    let radius = 1.0;
+    let mut errors = Vec::new();
+    for cells in [10.0, 20.0, 40.0] {
+        let spacing = radius / cells;
+        let centre = curvkit::Vec2::new(0.31, -0.17) * spacing;
+        let circle = Circle::new(centre, radius).unwrap();
+        let grid = sparse_grid_from_curve(&circle, spacing, &ShapeGridParams::default()).unwrap();
+        let lines = marching_squares(&grid).unwrap();
+        assert_eq!(lines.lines.len(), 1);
+        assert!(lines.lines[0].closed);
+        let translated = curvkit::convert::Polylines {
+            points: lines.points.iter().map(|p| p - centre).collect(),
+            lines: lines.lines.clone(),
+        };
+        let (length, area) = length_and_area(&translated);
+        assert!(area > 0.0, "counter-clockwise around the inside");
+        let e = (
+            (length / (2.0 * PI * radius) - 1.0).abs(),
+            (area / (PI * radius * radius) - 1.0).abs(),
+        );
+        eprintln!(
+            "circle R = {cells} Δx: length error {:.2e}, area error {:.2e}",
+            e.0, e.1
+        );
+        errors.push(e);
+    }
+    for k in 0..2 {
+        let orders = (
+            (errors[k].0 / errors[k + 1].0).log2(),
+            (errors[k].1 / errors[k + 1].1).log2(),
+        );
+        eprintln!(
+            "circle orders: length {:.2}, area {:.2}",
+            orders.0, orders.1
+        );
+        assert!(orders.0 > 1.5 && orders.1 > 1.5, "{errors:?}");
+    }
+    assert!(errors[2].0 < 1e-3 && errors[2].1 < 1e-3, "{errors:?}");
+}
+
+#[test]
+fn a_line_in_a_bounded_band_is_one_open_chain_with_the_inside_on_its_left() {
+    use curvkit::convert::marching_squares;
+    use curvkit::surface::level_set::SparseGrid2;
+    let grid = SparseGrid2::from_fn(
+        curvkit::Vec2::zeros(),
+        1.0,
+        5.0,
+        vec![[0, 0], [1, 0]],
+        |p| BandValue::Active(p[1] as f64 - 3.3 + 0.01 * p[0] as f64),
+    )
+    .unwrap();
+    let lines = marching_squares(&grid).unwrap();
+    assert_eq!(lines.lines.len(), 1);
+    let line = &lines.lines[0];
+    assert!(!line.closed);
+    assert_eq!(line.vertices.len(), 16);
+    let first = lines.points[line.vertices[0] as usize];
+    let last = lines.points[*line.vertices.last().unwrap() as usize];
+    // φ < 0 below the line: walking with it on the left runs toward −x
+    assert!(first.x > last.x, "{first} → {last}");
+}
+
+#[test]
+fn saddles_in_random_2d_fields_give_closed_loops() {
+    use curvkit::convert::marching_squares;
+    use curvkit::surface::level_set::SparseGrid2;
+    for seed in 0..200 {
+        let mut rng = SplitMix64(seed);
+        let n = 12i64;
+        let values: Vec<f64> = (0..n * n).map(|_| rng.unit() * 2.0 - 1.0).collect();
+        let tiles = vec![[0, 0], [1, 0], [0, 1], [1, 1]];
+        let grid = SparseGrid2::from_fn(curvkit::Vec2::zeros(), 1.0, 5.0, tiles, |p| {
+            if p.iter().any(|&c| c >= n) {
+                return BandValue::Outside;
+            }
+            let v = values[(p[0] + n * p[1]) as usize];
+            let boundary = p.iter().any(|&c| c == 0 || c == n - 1);
+            BandValue::Active(if boundary { v.abs() + 0.01 } else { v })
+        })
+        .unwrap();
+        match marching_squares(&grid) {
+            Ok(lines) => {
+                assert!(
+                    lines
+                        .lines
+                        .iter()
+                        .all(|l| l.closed && l.vertices.len() >= 3),
+                    "seed {seed}"
+                );
+            }
+            Err(Error::Empty(_)) => {}
+            Err(e) => panic!("seed {seed}: {e}"),
+        }
+    }
+}

@@ -137,10 +137,10 @@ fn build() -> CubeTable {
     let mut ambiguous = [0u8; 256];
     let mut offsets = Vec::with_capacity(256 * 64 + 1);
     let mut triangles = Vec::new();
-    for case in 0..256 {
+    for (case, ambiguous) in ambiguous.iter_mut().enumerate() {
         for f in 0..FACES {
             if face_segments(case, f, true).len() == 2 {
-                ambiguous[case] |= 1 << f;
+                *ambiguous |= 1 << f;
             }
         }
         for connected in 0..64u8 {

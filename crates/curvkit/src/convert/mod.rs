@@ -4,6 +4,7 @@
 
 mod cube_table;
 mod marching_cubes;
+mod marching_squares;
 mod redistance;
 mod shape_level_set;
 mod surface_points;
@@ -12,6 +13,7 @@ pub use marching_cubes::{
     EdgeVertex, IsoSurface, MarchingCubesParams, VertexSource, VertexValues, marching_cubes,
     marching_cubes_with,
 };
+pub use marching_squares::{Polyline, Polylines, marching_squares};
 pub use redistance::redistance;
 pub use shape_level_set::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,

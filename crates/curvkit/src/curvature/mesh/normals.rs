@@ -74,7 +74,7 @@ pub(super) fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
 /// zero-area faces, faces whose normals cancel): what mesh → point conversion attaches.
 pub(crate) fn vertex_normal(mesh: &TriMesh, v: usize) -> Option<Vec3> {
     let sums = gather(mesh, v, f64::INFINITY);
-    (!sums.flags.contains(Quality::AMBIGUOUS_NORMAL) && mesh.faces_of(v).len() > 0)
+    (!sums.flags.contains(Quality::AMBIGUOUS_NORMAL) && !mesh.faces_of(v).is_empty())
         .then_some(sums.normal)
 }
 

@@ -156,8 +156,8 @@ mod tests {
             for i in 0..n {
                 let index: [i64; 3] = std::array::from_fn(|a| arrays[1].values[3 * i + a] as i64);
                 assert_eq!(grid.probe(index), Some(arrays[0].values[i]));
-                for a in 0..3 {
-                    let expected = index[a] as f64 * 0.2;
+                for (a, &at) in index.iter().enumerate() {
+                    let expected = at as f64 * 0.2;
                     assert!((points.values[3 * i + a] - expected).abs() < 1e-12);
                 }
             }
