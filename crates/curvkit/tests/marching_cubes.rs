@@ -340,3 +340,33 @@ fn saddles_in_random_2d_fields_give_closed_loops() {
         }
     }
 }
+
+#[test]
+fn level_set_curvature_interpolates_to_the_vertices() {
+    use curvkit::curvature::level_set;
+    let grid = sphere_grid(1.0, 0.05);
+    let field = level_set::estimate(&grid, &Default::default(), &curvkit::NoProgress).unwrap();
+    let surface = marching_cubes_with(&grid, &MarchingCubesParams::default()).unwrap();
+    let mean = surface.interpolate_field(&field, &field.mean).unwrap();
+    assert_eq!(mean.values.len(), surface.mesh.vertex_count());
+    let n = mean.values.len();
+    let defined = mean.defined.iter().filter(|&&d| d).count();
+    let interpolated = (0..n)
+        .filter(|&i| mean.defined[i] && !mean.one_sided[i])
+        .count();
+    eprintln!("curvature at vertices: {defined} of {n} defined, {interpolated} from both ends");
+    assert!(defined * 100 >= 99 * n, "{defined} of {n}");
+    assert!(interpolated > 0);
+    for (i, v) in mean.values.iter().enumerate() {
+        if mean.defined[i] {
+            assert!((v - 1.0).abs() < 0.02, "H = {v}");
+        } else {
+            assert_eq!(*v, 0.0);
+        }
+    }
+    // φ is defined at every grid point of the band: every vertex interpolates from both ends
+    let phi = surface.interpolate(|index| grid.probe(index));
+    assert!(phi.one_sided.iter().all(|&o| !o));
+    // a column of the wrong length is an error
+    assert!(surface.interpolate_field(&field, &field.mean[1..]).is_err());
+}

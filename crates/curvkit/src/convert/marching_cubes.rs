@@ -98,44 +98,62 @@ pub struct IsoSurface {
 pub struct VertexValues {
     /// One value per vertex (0 where undefined).
     pub values: Vec<f64>,
-    /// Whether both ends of the vertex's edge had a value.
+    /// Whether the value is defined: both ends of the vertex's edge (all eight corners of a
+    /// centre vertex's cell) had a value, or, where `one_sided` is set, one end had.
     pub defined: Vec<bool>,
+    /// The value is that of the edge's only end with a value (nearest-sample, first-order
+    /// accurate), not an interpolation: level-set estimators evaluate only the grid points
+    /// within about half a cell of the surface, so often just one end of a crossing edge.
+    pub one_sided: Vec<bool>,
 }
 
 impl IsoSurface {
     /// Interpolates a per-grid-point scalar to the vertices: linearly along each vertex's edge,
     /// `(1 − t)·value(lower) + t·value(upper)`, and trilinearly over the cell for a centre
     /// vertex. `value_at` returns `None` (or a non-finite value) where a grid point has none;
-    /// vertices that need such a point are left undefined.
+    /// an edge with one such end takes the other end's value (flagged `one_sided`), and
+    /// vertices with no usable point are left undefined.
     pub fn interpolate(&self, value_at: impl Fn([i64; 3]) -> Option<f64> + Sync) -> VertexValues {
         let finite = |index| value_at(index).filter(|v: &f64| v.is_finite());
-        let (values, defined) = self
+        let (values, flags): (Vec<f64>, Vec<(bool, bool)>) = self
             .sources
             .par_iter()
             .map(|source| {
                 let value = match source {
-                    VertexSource::Edge(e) => finite(e.lower)
-                        .zip(finite(e.upper()))
-                        .map(|(a, b)| (1.0 - e.t) * a + e.t * b),
-                    VertexSource::CellCentre { lower, offset } => (0..8).try_fold(0.0, |sum, c| {
-                        let corner = [0, 1, 2].map(|a| (c >> a) & 1);
-                        let index = [0, 1, 2].map(|a| lower[a] + corner[a] as i64);
-                        let weight: f64 = (0..3)
-                            .map(|a| {
-                                if corner[a] == 1 {
-                                    offset[a]
-                                } else {
-                                    1.0 - offset[a]
-                                }
-                            })
-                            .product();
-                        finite(index).map(|v| sum + weight * v)
-                    }),
+                    VertexSource::Edge(e) => match (finite(e.lower), finite(e.upper())) {
+                        (Some(a), Some(b)) => Some(((1.0 - e.t) * a + e.t * b, false)),
+                        (Some(a), None) => Some((a, true)),
+                        (None, Some(b)) => Some((b, true)),
+                        (None, None) => None,
+                    },
+                    VertexSource::CellCentre { lower, offset } => (0..8)
+                        .try_fold(0.0, |sum, c| {
+                            let corner = [0, 1, 2].map(|a| (c >> a) & 1);
+                            let index = [0, 1, 2].map(|a| lower[a] + corner[a] as i64);
+                            let weight: f64 = (0..3)
+                                .map(|a| {
+                                    if corner[a] == 1 {
+                                        offset[a]
+                                    } else {
+                                        1.0 - offset[a]
+                                    }
+                                })
+                                .product();
+                            finite(index).map(|v| sum + weight * v)
+                        })
+                        .map(|v| (v, false)),
                 };
-                value.map_or((0.0, false), |v| (v, true))
+                value.map_or((0.0, (false, false)), |(v, one_sided)| {
+                    (v, (true, one_sided))
+                })
             })
             .unzip();
-        VertexValues { values, defined }
+        let (defined, one_sided) = flags.into_iter().unzip();
+        VertexValues {
+            values,
+            defined,
+            one_sided,
+        }
     }
 
     /// Interpolates one column of a level-set [`CurvatureField`](crate::CurvatureField) (its
@@ -179,8 +197,9 @@ pub fn marching_cubes(grid: &SparseGrid3) -> Result<TriMesh> {
 /// ends straddle `iso` (linear interpolation of φ along the edge), shared by every cell around
 /// that edge, triangles counter-clockwise seen from φ > iso. Only cells whose eight corners are
 /// all active produce triangles: where the band is narrower than a cell the surface has a hole
-/// (the mesh's [`MeshReport`](crate::surface::mesh::MeshReport) counts boundary edges). Within a
-/// band of half-width ≥ Δx around a closed surface the mesh is closed and manifold.
+/// (the mesh's [`MeshReport`](crate::surface::mesh::MeshReport) counts boundary edges). With a
+/// signed distance and a band half-width above √3·Δx (the default is 3·Δx) every cell crossing a
+/// closed surface is complete, and the mesh is closed and manifold.
 ///
 /// Errors: `iso` not finite, no cell crossing `iso` ([`Error::Empty`]), more than `u32::MAX`
 /// vertices.

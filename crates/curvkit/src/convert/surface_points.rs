@@ -10,7 +10,7 @@ use crate::surface::point_cloud::PointCloud;
 use crate::{Error, Result};
 
 /// Name of the [`mesh_points`] field holding each point's vertex number in the mesh.
-pub const SOURCE_VERTEX: &str = "source_vertex";
+pub const SOURCE_VERTEX: &str = "SourceVertex";
 
 /// The surface of a sparse level set as oriented points, 2D or 3D: every active grid point with
 /// an active axis neighbour of the other sign (the two rows of points around the zero crossing)
