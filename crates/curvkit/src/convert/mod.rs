@@ -6,6 +6,7 @@
 mod cube_table;
 mod dense_band;
 mod marching_cubes;
+mod marching_squares;
 mod mesh_level_set;
 mod redistance;
 mod reinit;
@@ -22,6 +23,7 @@ pub use mesh_level_set::{
     MeshLevelSetReport, SignMethod, SignPolicy, distances_to_mesh, mesh_to_level_set,
     signed_distances_to_mesh,
 };
+pub use marching_squares::{Polyline, Polylines, marching_squares};
 pub use redistance::redistance;
 pub use reinit::{
     EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, eikonal_error,
