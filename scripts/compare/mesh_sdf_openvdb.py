@@ -11,7 +11,8 @@ conversion and writes the mesh and a sample of its band:
 The script converts the same mesh (vertices.npy, triangles.npy) with OpenVDB at the same voxel
 size and half-width (index (i, j, k) at world (i, j, k) * voxel size in both), takes the best
 of REPEATS runs, and prints both throughputs in band points per second (curvkit's from
-timing.json) and how the distances differ at curvkit's sampled band points (band.npy), where
+timing.json), also as CPU seconds (all threads), which a shared machine distorts less, and
+how the distances differ at curvkit's sampled band points (band.npy), where
 OpenVDB's narrow band holds them. OpenVDB stores float32 and, outside the first voxel shell,
 distances to the primitive its band dilation carried along, not always to the nearest one.
 """
@@ -34,25 +35,29 @@ def main() -> None:
     points = np.load(out / "vertices.npy").astype(np.float32)
     triangles = np.load(out / "triangles.npy").astype(np.int32)
     transform = vdb.createLinearTransform(voxelSize=voxel)
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(REPEATS):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         grid = vdb.FloatGrid.createLevelSetFromPolygons(
             points, triangles=triangles, transform=transform, halfWidth=half_width
         )
         best = min(best, time.perf_counter() - start)
+        best_cpu = min(best_cpu, time.process_time() - cpu)
     active = grid.activeVoxelCount()
     curvkit = json.loads((out / "timing.json").read_text())
     print(f"mesh: {len(points)} vertices, {len(triangles)} triangles; voxel {voxel}, band {half_width}")
     print(
-        f"OpenVDB: {active} active voxels in {best:.3f} s = {active / best:.3e} points/s "
-        f"(threads: all cores)"
+        f"OpenVDB: {active} active voxels in {best:.3f} s = {active / best:.3e} points/s, "
+        f"{best_cpu:.2f} CPU s"
     )
     print(
         f"curvkit: {curvkit['band_points']} band points in {curvkit['seconds']:.3f} s = "
-        f"{curvkit['points_per_second']:.3e} points/s"
+        f"{curvkit['points_per_second']:.3e} points/s, {curvkit['cpu_seconds']:.2f} CPU s"
     )
-    print(f"speed-up curvkit / OpenVDB: {curvkit['points_per_second'] / (active / best):.2f}")
+    print(
+        f"speed-up curvkit / OpenVDB: wall {curvkit['points_per_second'] / (active / best):.2f}, "
+        f"CPU per band point {(best_cpu / active) / (curvkit['cpu_seconds'] / curvkit['band_points']):.2f}"
+    )
 
     band = np.load(out / "band.npy")
     accessor = grid.getConstAccessor()

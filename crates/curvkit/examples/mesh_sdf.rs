@@ -56,17 +56,19 @@ fn main() -> Result<()> {
     };
     // one untimed run warms the allocator and the thread pool, as the criterion benchmark does
     mesh_to_level_set(&mesh, &params)?;
-    let start = Instant::now();
+    let (start, cpu_start) = (Instant::now(), cpu_seconds());
     let result = mesh_to_level_set(&mesh, &params)?;
     let seconds = start.elapsed().as_secs_f64();
+    let cpu = cpu_seconds().map(|end| end - cpu_start.unwrap_or(end));
     let points = result.report.band_points;
     println!(
         "{} triangles, spacing {}, band {}: {points} band points in {seconds:.3} s = {:.3e} \
-         points/s ({} tiles, sign {})",
+         points/s, {:.2} CPU s ({} tiles, sign {})",
         mesh.face_count(),
         result.report.spacing,
         params.band_half_width,
         points as f64 / seconds,
+        cpu.unwrap_or(f64::NAN),
         result.report.tiles,
         result.report.sign.name()
     );
@@ -95,11 +97,25 @@ fn main() -> Result<()> {
     let rows = band_sample(&result.grid, points.div_ceil(SAMPLE).max(1));
     write_npy(&out.join("band.npy"), &[rows.len() / 4, 4], &rows)?;
     let timing = format!(
-        "{{\"seconds\": {seconds}, \"band_points\": {points}, \"points_per_second\": {}}}\n",
+        "{{\"seconds\": {seconds}, \"cpu_seconds\": {}, \"band_points\": {points}, \
+         \"points_per_second\": {}}}\n",
+        cpu.unwrap_or(f64::NAN),
         points as f64 / seconds
     );
     let path = out.join("timing.json");
     std::fs::write(&path, timing).map_err(|e| Error::io(&path, e))
+}
+
+/// CPU time of this process so far (all threads, user + system), from `/proc/self/stat` at
+/// the usual 100 ticks per second; `None` off Linux. On a shared machine it says more than the
+/// wall time.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after_name = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = after_name.split(' ').collect();
+    let ticks = |i: usize| fields.get(i)?.parse::<f64>().ok();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name
+    Some((ticks(11)? + ticks(12)?) / 100.0)
 }
 
 /// Every `stride`-th band point as rows (i, j, k, φ).

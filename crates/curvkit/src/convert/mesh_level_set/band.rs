@@ -235,15 +235,20 @@ fn scatter_triangle(
     let box_hi = a.sup(&b).sup(&c);
     let gap = |v: f64, axis: usize| (box_lo[axis] - v).max(v - box_hi[axis]).max(0.0);
     let w2 = lattice.width * lattice.width;
+    let h = lattice.spacing;
     for z in lo[2]..=hi[2] {
-        let gz = gap(z as f64 * lattice.spacing, 2);
+        let gz = gap(z as f64 * h, 2);
         for y in lo[1]..=hi[1] {
-            let gy = gap(y as f64 * lattice.spacing, 1);
+            let gy = gap(y as f64 * h, 1);
             let row = gy * gy + gz * gz;
             if row >= w2 {
                 continue;
             }
-            for x in lo[0]..=hi[0] {
+            let Some((x0, x1)) = row_span(lattice, &unit, &a, (box_lo.x, box_hi.x), y, z, w2 - row)
+            else {
+                continue;
+            };
+            for x in x0.max(lo[0])..=x1.min(hi[0]) {
                 let l = local_index(
                     (x - base[0]) as usize,
                     (y - base[1]) as usize,
@@ -263,6 +268,34 @@ fn scatter_triangle(
             }
         }
     }
+}
+
+/// The x indices of row `(y, z)` that can be within the band of a triangle: within
+/// `sqrt(room)` of its x extent `box_x` (`room` = W²Δx² less the row's squared distance to the
+/// box in y and z) and within W·Δx of its plane (unit normal `unit` through `a`). `None` when
+/// the span is empty.
+fn row_span(
+    lattice: &Lattice,
+    unit: &Vec3,
+    a: &Vec3,
+    box_x: (f64, f64),
+    y: i64,
+    z: i64,
+    room: f64,
+) -> Option<(i64, i64)> {
+    let h = lattice.spacing;
+    let r = room.sqrt();
+    let (mut lo, mut hi) = (box_x.0 - r, box_x.1 + r);
+    // unit·(p − a) = unit.x·(x − a.x) + rest, |·| < W·Δx
+    if unit.x.abs() > 1e-6 {
+        let rest = unit.y * (y as f64 * h - a.y) + unit.z * (z as f64 * h - a.z);
+        let w = lattice.width;
+        let (s0, s1) = ((-w - rest) / unit.x + a.x, (w - rest) / unit.x + a.x);
+        lo = lo.max(s0.min(s1));
+        hi = hi.min(s0.max(s1));
+    }
+    let (x0, x1) = ((lo / h).ceil() as i64, (hi / h).floor() as i64);
+    (x0 <= x1).then_some((x0, x1))
 }
 
 /// Fills one candidate tile: distances and signs of its band points, sides of the others.
