@@ -10,14 +10,15 @@ conversion and writes the mesh and a sample of its band:
 
 The script converts the same mesh (vertices.npy, triangles.npy) with OpenVDB at the same voxel
 size and half-width (index (i, j, k) at world (i, j, k) * voxel size in both), takes the best
-of REPEATS runs, and prints both throughputs in band points per second (curvkit's from
-timing.json), also as CPU seconds (all threads), which a shared machine distorts less, and
-how the distances differ at curvkit's sampled band points (band.npy), where
-OpenVDB's narrow band holds them. OpenVDB stores float32 and, outside the first voxel shell,
+of REPEATS runs (environment variable, default 3), and prints both throughputs in band points
+per second (curvkit's from timing.json) and in CPU seconds (all threads; a shared machine
+distorts them less than wall time), and how the distances differ at curvkit's sampled band
+points (band.npy) where OpenVDB's narrow band holds them. OpenVDB stores float32 and, outside the first voxel shell,
 distances to the primitive its band dilation carried along, not always to the nearest one.
 """
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pyopenvdb as vdb
 
-REPEATS = 3
+REPEATS = int(os.environ.get("REPEATS", "3"))
 
 
 def main() -> None:
