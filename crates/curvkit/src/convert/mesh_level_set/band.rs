@@ -48,8 +48,8 @@ impl Lattice {
     #[inline]
     fn index_range(&self, lo: f64, hi: f64) -> (i64, i64) {
         (
-            ((lo - self.width) / self.spacing).ceil() as i64,
-            ((hi + self.width) / self.spacing).floor() as i64,
+            ceil_index((lo - self.width) / self.spacing),
+            floor_index((hi + self.width) / self.spacing),
         )
     }
 
@@ -159,18 +159,20 @@ fn candidate_tiles(distance: &MeshDistance, lattice: &Lattice) -> Result<Vec<[i3
              {MAX_TILE_ENTRIES}"
         )));
     }
-    let mut tiles: Vec<[i32; 3]> = (0..triangles as u32)
+    // tile coordinates packed in 21 bits each (|tile| < 2²⁰ after `check_extent`): integer
+    // keys sort faster than arrays
+    let mut keys: Vec<u64> = (0..triangles as u32)
         .into_par_iter()
         .flat_map_iter(|i| {
             let [x, y, z] = tile_range(i);
             (z.0..=z.1).flat_map(move |k| {
-                (y.0..=y.1)
-                    .flat_map(move |j| (x.0..=x.1).map(move |i| [i as i32, j as i32, k as i32]))
+                (y.0..=y.1).flat_map(move |j| (x.0..=x.1).map(move |i| pack([i, j, k])))
             })
         })
         .collect();
-    tiles.par_sort_unstable();
-    tiles.dedup();
+    keys.par_sort_unstable();
+    keys.dedup();
+    let tiles: Vec<[i32; 3]> = keys.par_iter().map(|&k| unpack(k)).collect();
     let points = tiles.len() as u64 * TILE_POINTS as u64;
     if points > MAX_CANDIDATE_POINTS {
         return Err(too_large(format!(
@@ -180,6 +182,19 @@ fn candidate_tiles(distance: &MeshDistance, lattice: &Lattice) -> Result<Vec<[i3
         )));
     }
     Ok(tiles)
+}
+
+const PACK_BIAS: i64 = 1 << 20;
+const PACK_MASK: u64 = (1 << 21) - 1;
+
+fn pack(t: [i64; 3]) -> u64 {
+    t.iter().enumerate().fold(0, |k, (a, &c)| {
+        k | ((c + PACK_BIAS) as u64 & PACK_MASK) << (21 * a)
+    })
+}
+
+fn unpack(k: u64) -> [i32; 3] {
+    std::array::from_fn(|a| (((k >> (21 * a)) & PACK_MASK) as i64 - PACK_BIAS) as i32)
 }
 
 /// Working memory of one thread: the triangles near the tile, the nearest squared distance
@@ -236,6 +251,7 @@ fn scatter_triangle(
     let gap = |v: f64, axis: usize| (box_lo[axis] - v).max(v - box_hi[axis]).max(0.0);
     let w2 = lattice.width * lattice.width;
     let h = lattice.spacing;
+    let slab = Slab::new(&unit, &a, (box_lo.x, box_hi.x), lattice);
     for z in lo[2]..=hi[2] {
         let gz = gap(z as f64 * h, 2);
         for y in lo[1]..=hi[1] {
@@ -244,8 +260,7 @@ fn scatter_triangle(
             if row >= w2 {
                 continue;
             }
-            let Some((x0, x1)) = row_span(lattice, &unit, &a, (box_lo.x, box_hi.x), y, z, w2 - row)
-            else {
+            let Some((x0, x1)) = slab.span(y as f64 * h, z as f64 * h, w2 - row) else {
                 continue;
             };
             for x in x0.max(lo[0])..=x1.min(hi[0]) {
@@ -270,32 +285,64 @@ fn scatter_triangle(
     }
 }
 
-/// The x indices of row `(y, z)` that can be within the band of a triangle: within
-/// `sqrt(room)` of its x extent `box_x` (`room` = W²Δx² less the row's squared distance to the
-/// box in y and z) and within W·Δx of its plane (unit normal `unit` through `a`). `None` when
-/// the span is empty.
-fn row_span(
-    lattice: &Lattice,
-    unit: &Vec3,
-    a: &Vec3,
+/// What [`Slab::span`] needs of one triangle: its x extent, and its plane as x as a function of
+/// the offset from the plane (`None` for planes nearly parallel to the x axis).
+struct Slab {
     box_x: (f64, f64),
-    y: i64,
-    z: i64,
-    room: f64,
-) -> Option<(i64, i64)> {
-    let h = lattice.spacing;
-    let r = room.sqrt();
-    let (mut lo, mut hi) = (box_x.0 - r, box_x.1 + r);
-    // unit·(p − a) = unit.x·(x − a.x) + rest, |·| < W·Δx
-    if unit.x.abs() > 1e-6 {
-        let rest = unit.y * (y as f64 * h - a.y) + unit.z * (z as f64 * h - a.z);
-        let w = lattice.width;
-        let (s0, s1) = ((-w - rest) / unit.x + a.x, (w - rest) / unit.x + a.x);
-        lo = lo.max(s0.min(s1));
-        hi = hi.min(s0.max(s1));
+    /// (1/n.x, n.y/n.x, n.z/n.x, a) for the unit normal n through corner a.
+    plane: Option<(f64, f64, f64, Vec3)>,
+    inverse_spacing: f64,
+    width: f64,
+}
+
+impl Slab {
+    fn new(unit: &Vec3, a: &Vec3, box_x: (f64, f64), lattice: &Lattice) -> Slab {
+        Slab {
+            box_x,
+            plane: (unit.x.abs() > 1e-6).then(|| {
+                let inv = 1.0 / unit.x;
+                (inv, unit.y * inv, unit.z * inv, *a)
+            }),
+            inverse_spacing: 1.0 / lattice.spacing,
+            width: lattice.width,
+        }
     }
-    let (x0, x1) = ((lo / h).ceil() as i64, (hi / h).floor() as i64);
-    (x0 <= x1).then_some((x0, x1))
+
+    /// The x indices of the row at world `(y, z)` that can be within the band: within
+    /// `sqrt(room)` of the x extent (`room` = W²Δx² less the row's squared distance to the box
+    /// in y and z) and within W·Δx of the plane. `None` when the span is empty.
+    #[inline]
+    fn span(&self, y: f64, z: f64, room: f64) -> Option<(i64, i64)> {
+        let r = room.sqrt();
+        let (mut lo, mut hi) = (self.box_x.0 - r, self.box_x.1 + r);
+        if let Some((inv, ky, kz, a)) = self.plane {
+            // n·(p − a) = ±W·Δx solved for x
+            let centre = a.x - ky * (y - a.y) - kz * (z - a.z);
+            let half = (self.width * inv).abs();
+            lo = lo.max(centre - half);
+            hi = hi.min(centre + half);
+        }
+        let (x0, x1) = (
+            ceil_index(lo * self.inverse_spacing),
+            floor_index(hi * self.inverse_spacing),
+        );
+        (x0 <= x1).then_some((x0, x1))
+    }
+}
+
+/// ⌈v⌉ as an index, inlined (`f64::ceil` is a library call on baseline x86-64); `v` is within
+/// the grid's index range, checked before.
+#[inline]
+fn ceil_index(v: f64) -> i64 {
+    let t = v as i64;
+    t + i64::from((t as f64) < v)
+}
+
+/// ⌊v⌋ as an index; see [`ceil_index`].
+#[inline]
+fn floor_index(v: f64) -> i64 {
+    let t = v as i64;
+    t - i64::from((t as f64) > v)
 }
 
 /// Fills one candidate tile: distances and signs of its band points, sides of the others.
