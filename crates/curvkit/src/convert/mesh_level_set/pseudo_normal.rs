@@ -27,17 +27,6 @@ pub(crate) struct PseudoNormals {
     vertices: Vec<Vec3>,
 }
 
-impl PseudoNormals {
-    /// The normals of the faces across the three edges of face `f`: what stands in for the
-    /// normal of a degenerate face, whose "interior" is a segment or a point shared with them.
-    fn around(&self, f: usize) -> Vec3 {
-        self.across[f]
-            .iter()
-            .filter_map(|&g| self.faces.get(g as usize))
-            .sum()
-    }
-}
-
 /// The unit normal of triangle `t`, zero for a degenerate one (it then adds nothing to the
 /// edge and vertex pseudo-normals it takes part in; see [`PseudoNormals::around`] for its
 /// own interior).
@@ -129,5 +118,14 @@ impl PseudoNormals {
             }
             Feature::Vertex(k) => self.vertices[self.triangles[f][k as usize] as usize],
         }
+    }
+
+    /// The normals of the faces across the three edges of face `f`: what stands in for the
+    /// normal of a degenerate face, whose "interior" is a segment or a point shared with them.
+    fn around(&self, f: usize) -> Vec3 {
+        self.across[f]
+            .iter()
+            .filter_map(|&g| self.faces.get(g as usize))
+            .sum()
     }
 }
