@@ -348,3 +348,41 @@ fn local_redistancing_is_the_fast_option() {
         assert!((v - s.signed_distance(position(ijk, h))).abs() < 1e-3 * h);
     }
 }
+
+/// The offset correction on a grid-line-distance sphere: per sample, the General Formula's
+/// relative error with and without it, and whether it was applied.
+fn correction_effect(h: f64) -> Vec<(f64, f64, bool)> {
+    let s = sphere();
+    let grid = band_grid(h, 3.0, |p| s.signed_distance(p), |p| grid_line_distance(&s, p));
+    let with = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
+    let without = LevelSetParams {
+        correct_offset: false,
+        ..Default::default()
+    };
+    let without = estimate(&grid, &without, &NoProgress).unwrap();
+    assert_eq!(with.len(), without.len());
+    (0..with.len())
+        .map(|i| {
+            let applied = !with.quality[i].contains(curvkit::Quality::NOT_CORRECTED_TO_SURFACE);
+            ((with.mean[i] - 1.0).abs(), (without.mean[i] - 1.0).abs(), applied)
+        })
+        .collect()
+}
+
+#[test]
+fn the_offset_correction_never_worsens_grid_line_distances() {
+    for h in [0.04, 0.03] {
+        let samples = correction_effect(h);
+        let applied = samples.iter().filter(|s| s.2 && s.0 != s.1).count();
+        let worse = samples.iter().filter(|s| s.2 && s.0 > s.1 + 1e-4).count();
+        let off_with = samples.iter().filter(|s| s.0 > 0.01).count();
+        let off_without = samples.iter().filter(|s| s.1 > 0.01).count();
+        eprintln!(
+            "h = {h}: {} samples, corrected {applied}, worse {worse}; >1 % off: {off_with} with, \
+             {off_without} without",
+            samples.len()
+        );
+        assert_eq!(worse, 0);
+        assert!(off_with <= off_without);
+    }
+}

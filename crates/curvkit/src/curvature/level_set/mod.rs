@@ -413,14 +413,14 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
 }
 
 /// Offset correction and resolution bound of a surface: takes H and K of the level set through
-/// the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero level set
+/// the grid point (φ = `d` there; `distance`: φ passed the distance-function test) and returns
+/// those of the zero level set
 /// with κ1, κ2 and the flags (position and normal left for the stencil).
 #[inline]
-fn finish_surface(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish_surface(mean: f64, gaussian: f64, d: f64, distance: bool, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let (mut h, mut k) = (mean, gaussian);
     if d != 0.0 {
-        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
         // |dκ1|, |dκ2| ≤ ½ without the square root: dκ1,2 are the roots of t² − st + p with
         // s = 2dH, p = d²K; both lie in [−½, ½] iff |s| ≤ 1, p ≤ ¼ and t² − st + p ≥ 0 at ±½
         // (for complex roots, p ≤ ¼ bounds their modulus)
@@ -460,11 +460,10 @@ fn finish_surface(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &
 
 /// 2D version of [`finish_surface`]: κ₀ = κ/(1 − dκ).
 #[inline]
-fn finish_curve(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish_curve(kappa: f64, d: f64, distance: bool, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let mut kappa = kappa;
     if d != 0.0 {
-        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
         if setup.correct && distance && (d * kappa).abs() <= 0.5 {
             kappa /= 1.0 - d * kappa;
         } else {

@@ -239,10 +239,14 @@ pub(crate) fn evaluate<const D: usize>(b: &Block, c: usize, setup: &Setup, at: V
         }
         Some(sum)
     };
+    let distance = (gn - 1.0).abs() <= setup.tolerance
+        && parallel_level_sets::<D>(&star, &plane, &hess, &g, gn, setup.ih);
     let values = if D == 3 {
-        surface(&g, &hess, gn, setup, divergence).map(|(h, k)| finish_surface(h, k, v, gn, setup))
+        surface(&g, &hess, gn, setup, divergence)
+            .map(|(h, k)| finish_surface(h, k, v, distance, setup))
     } else {
-        curve(&g, &hess, g2, gn, setup, divergence).map(|kappa| finish_curve(kappa, v, gn, setup))
+        curve(&g, &hess, g2, gn, setup, divergence)
+            .map(|kappa| finish_curve(kappa, v, distance, setup))
     };
     match values {
         Some(s) => Sample {
@@ -252,6 +256,89 @@ pub(crate) fn evaluate<const D: usize>(b: &Block, c: usize, setup: &Setup, at: V
         },
         None => invalid(Quality::SMALL_GRADIENT, normal, displacement),
     }
+}
+
+/// Largest n² of an axis that the parallel-level-set test reads (see [`parallel_level_sets`]).
+const TANGENTIAL_AXIS: f64 = 0.0025;
+
+/// Largest Riccati residual, as a fraction of tr(Hess²)/|∇φ|, of a function whose level sets
+/// are parallel.
+const RICCATI_TOLERANCE: f64 = 0.25;
+
+/// Largest |Hess·n| as a fraction of |Hess| (Frobenius) of a distance function: its
+/// central-difference error is about (κΔx)², against the |∇|∇φ|| a grid-line distance has off
+/// the axes (0.15|Hess| where the normal is 0.2 rad from one).
+const GRADIENT_TOLERANCE: f64 = 0.05;
+
+/// Residuals always accepted, in units of 1/Δx (|Hess·n|) and 1/Δx² (Riccati): the `f32`
+/// rounding of the values (≈ 2·10⁻⁷ of 3Δx) in second and third differences, with a margin.
+/// Nearly flat surfaces, whose correction is nil anyway, pass.
+const RICCATI_FLOOR: f64 = 1e-5;
+
+/// Whether the level sets of φ near the point are parallel surfaces, as the offset correction
+/// assumes — |∇φ| ≈ 1 at the point alone does not tell: ViennaLS's distances along grid lines,
+/// φ = d/maxₐ|nₐ|, have |∇φ| → 1 where the normal nears an axis, yet their level sets are not
+/// parallel (|∇φ| varies along them to second order) and correcting them doubles the offset
+/// bias. Along the normal lines of a distance function the Hessian obeys the Riccati equation
+/// ∂ₙ Hess = −Hess² (the shape operator of parallel surfaces; Gray, *Tubes*, ch. 3); for φ = s·d
+/// with constant s, ∂ₙ Hess(φ) = −Hess(φ)²/s. Its diagonal entry for axis a,
+/// Σ_c n_c ∂ₐ∂ₐ∂_c φ, is available from the 19-point stencil except the term n_a ∂ₐ³φ, which is
+/// small where n_a is: the test checks the residual on every axis with n_a² ≤ 1/12 against a
+/// quarter of tr(Hess²)/|∇φ| (a distance function's residual there is about 1.5 n_a² of it, a
+/// grid-line distance's near an axis about a half). Where no axis is that tangential (normals
+/// far from every axis) it passes; `ih` = 1/Δx.
+#[inline(always)]
+fn parallel_level_sets<const D: usize>(
+    star: &Star,
+    plane: &Plane,
+    hess: &Hessian,
+    g: &[f64; 3],
+    gn: f64,
+    ih: f64,
+) -> bool {
+    let ih3 = 0.5 * ih * ih * ih;
+    // H as a full symmetric matrix, and the third derivatives ∂ₐ∂ₐ∂ₜ φ (a ≠ t)
+    let mut m = [[0.0; 3]; 3];
+    let mut third = [[0.0; 3]; 3];
+    for a in 0..D {
+        m[a][a] = hess.diagonal[a];
+    }
+    for (p, &(a, t)) in PAIRS.iter().enumerate().take(pairs(D)) {
+        m[a][t] = hess.mixed[p];
+        m[t][a] = hess.mixed[p];
+        let [pp, pm, mp, mm] = plane.diagonals[p];
+        third[a][t] = ((pp - 2.0 * star.plus[t] + mp) - (pm - 2.0 * star.minus[t] + mm)) * ih3;
+        third[t][a] = ((pp - 2.0 * star.plus[a] + pm) - (mp - 2.0 * star.minus[a] + mm)) * ih3;
+    }
+    let mut trace2 = 0.0;
+    for row in m.iter().take(D) {
+        for v in row.iter().take(D) {
+            trace2 += v * v;
+        }
+    }
+    // first order: ∇|∇φ|² = 2 Hess ∇φ vanishes along a distance function's level sets
+    let mut hn2 = 0.0;
+    for row in m.iter().take(D) {
+        let hn: f64 = (0..D).map(|b| row[b] * g[b]).sum::<f64>() / gn;
+        hn2 += hn * hn;
+    }
+    let floor = RICCATI_FLOOR * ih;
+    if hn2 > GRADIENT_TOLERANCE * GRADIENT_TOLERANCE * trace2 + floor * floor {
+        return false;
+    }
+    let bound = RICCATI_TOLERANCE * trace2 / gn + RICCATI_FLOOR * ih * ih;
+    (0..D).all(|a| {
+        let na = g[a] / gn;
+        if na * na > TANGENTIAL_AXIS {
+            return true;
+        }
+        let mut residual = 0.0;
+        for c in (0..D).filter(|&c| c != a) {
+            residual += g[c] / gn * third[a][c];
+        }
+        let square: f64 = (0..D).map(|b| m[a][b] * m[a][b]).sum();
+        (residual + square / gn).abs() <= bound
+    })
 }
 
 /// H and K of the level set through the point of a 3D grid; `None` where they are not finite or
