@@ -7,7 +7,8 @@ mod shape_level_set;
 
 pub use redistance::redistance;
 pub use reinit::{
-    EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, eikonal_error, reinitialize,
+    EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, eikonal_error,
+    reinitialize,
 };
 pub use shape_level_set::{
     ShapeGridParams, ShapeValues, dense_grid_from_curve, dense_grid_from_shape,

@@ -38,8 +38,8 @@ impl NormalLine {
         let plane = Plane::read::<D>(b, c);
         let hess = Hessian::of::<D>(&star, &plane, 1.0 / (h * h));
         let mut curvature = 0.0;
-        for a in 0..D {
-            curvature += n[a] * n[a] * hess.diagonal[a];
+        for (na, haa) in n.iter().zip(&hess.diagonal).take(D) {
+            curvature += na * na * haa;
         }
         for (p, &(a, t)) in PAIRS.iter().enumerate().take(if D == 3 { 3 } else { 1 }) {
             curvature += 2.0 * n[a] * n[t] * hess.mixed[p];
@@ -105,7 +105,10 @@ mod tests {
         }
     }
 
-    fn shape_operator_errors(shape: &dyn Shape3, grid: &crate::surface::level_set::SparseGrid3) -> (f64, usize) {
+    fn shape_operator_errors(
+        shape: &dyn Shape3,
+        grid: &crate::surface::level_set::SparseGrid3,
+    ) -> (f64, usize) {
         let f = estimate(
             grid,
             &LevelSetParams {

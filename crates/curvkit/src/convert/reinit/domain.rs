@@ -113,7 +113,11 @@ impl<const D: usize> Domain<D> {
                 if n == NONE {
                     return None;
                 }
-                let wrapped = if forward { l - (TILE - 1) * s } else { l + (TILE - 1) * s };
+                let wrapped = if forward {
+                    l - (TILE - 1) * s
+                } else {
+                    l + (TILE - 1) * s
+                };
                 Some(n as usize * len + wrapped)
             }
         }

@@ -66,24 +66,3 @@ fn empty_and_one_signed_grids_are_typed_errors() {
         ));
     }
 }
-
-#[test]
-fn debug_errors() {
-    let h = 0.02;
-    let (c, grid) = implicit_circle(h);
-    let (out, _) = reinitialize(&grid, &ReinitParams::default()).unwrap();
-    let mut hist = [0usize; 8];
-    for i in -60..=60i64 {
-        for j in -60..=60i64 {
-            if let Some(v) = out.probe([i, j]) {
-                let p = Vec2::new(i as f64, j as f64) * h;
-                let d = c.signed_distance(p);
-                let e = (v - d).abs() / h;
-                if e > 1e-4 {
-                    hist[((d.abs() / h) * 2.0) as usize] += 1;
-                }
-            }
-        }
-    }
-    eprintln!("bad by |d|/h in halves: {hist:?}");
-}

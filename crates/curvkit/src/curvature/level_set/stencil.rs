@@ -300,8 +300,8 @@ fn parallel_level_sets<const D: usize>(
     // H as a full symmetric matrix, and the third derivatives ∂ₐ∂ₐ∂ₜ φ (a ≠ t)
     let mut m = [[0.0; 3]; 3];
     let mut third = [[0.0; 3]; 3];
-    for a in 0..D {
-        m[a][a] = hess.diagonal[a];
+    for (a, row) in m.iter_mut().enumerate().take(D) {
+        row[a] = hess.diagonal[a];
     }
     for (p, &(a, t)) in PAIRS.iter().enumerate().take(pairs(D)) {
         m[a][t] = hess.mixed[p];

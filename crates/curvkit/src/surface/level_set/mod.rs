@@ -22,8 +22,8 @@ mod dense;
 mod sparse;
 
 pub use dense::{DenseGrid, DenseGrid2, DenseGrid3, MIN_POINTS_PER_AXIS};
-pub use sparse::{BandValue, SparseGrid, SparseGrid2, SparseGrid3};
 pub(crate) use sparse::tile_key;
+pub use sparse::{BandValue, SparseGrid, SparseGrid2, SparseGrid3};
 
 use std::ops::Range;
 use std::sync::OnceLock;
