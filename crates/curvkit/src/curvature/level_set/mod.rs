@@ -20,7 +20,10 @@
 //! *through the grid point*, which biases every result by O(Δx/R). The estimators therefore
 //! 1. project the sample onto the zero set, `x₀ = x − φ ∇φ/|∇φ|²` (one Newton step, exact for a
 //!    plane; `positions` holds x₀, `sample_positions` the grid point), and
-//! 2. where φ is a distance function — checked as `| |∇φ| − 1 | ≤ distance_tolerance` — carry
+//! 2. where φ is a distance function — checked as `| |∇φ| − 1 | ≤ distance_tolerance` and, since
+//!    that alone passes ViennaLS's distances along grid lines where the normal nears an axis,
+//!    that the level sets are parallel (|Hess·n| small, and the Riccati equation ∂ₙHess = −Hess²
+//!    of parallel surfaces on the axes nearly tangent to the surface; see `stencil`) — carry
 //!    the principal curvatures of the offset surface at distance d = φ_p back to the surface:
 //!    `κ₀ = κ/(1 − dκ)`. (With outward normals the parallel surface at distance d of a surface
 //!    with curvature κ₀ has κ = κ₀/(1 + dκ₀); on a sphere φ = r − R, κ = 1/(R + d) gives back
@@ -132,7 +135,8 @@ pub struct LevelSetParams {
     /// Correct the curvature of the level set through the grid point to the zero level set
     /// where φ is a distance function (see the module docs). Default `true`.
     pub correct_offset: bool,
-    /// φ counts as a distance function at a sample when `| |∇φ| − 1 | ≤ distance_tolerance`.
+    /// φ counts as a distance function at a sample when `| |∇φ| − 1 | ≤ distance_tolerance`
+    /// and its level sets are parallel there (see the module docs).
     /// Default `0.05`: a central-difference gradient of an exact distance is within 10⁻³ of 1
     /// where the surface is resolved (|κ|Δx ≤ ½), while any other function is off by far more.
     pub distance_tolerance: f64,
@@ -414,8 +418,8 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
 
 /// Offset correction and resolution bound of a surface: takes H and K of the level set through
 /// the grid point (φ = `d` there; `distance`: φ passed the distance-function test) and returns
-/// those of the zero level set
-/// with κ1, κ2 and the flags (position and normal left for the stencil).
+/// those of the zero level set with κ1, κ2 and the flags (position and normal left for the
+/// stencil).
 #[inline]
 fn finish_surface(mean: f64, gaussian: f64, d: f64, distance: bool, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
