@@ -1,7 +1,7 @@
 //! The working domain of a reinitialization: the tiles within reach of the new band, flat
 //! per-point arrays over them, and the star neighbours of a point across tile faces.
 
-use rustc_hash::FxHashSet;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::surface::level_set::{BandValue, SparseGrid, TILE, tile_key, tile_len};
 
@@ -17,6 +17,9 @@ pub(super) const OUTSIDE: i8 = 1;
 pub(super) struct Domain<const D: usize> {
     /// Tile coordinates, in the sparse grid's Morton order.
     pub coords: Vec<[i32; D]>,
+    /// Tile coordinates → position in `coords` (a hash lookup is several times cheaper than a
+    /// binary search over Morton keys, and the output build asks once per point).
+    lookup: FxHashMap<[i32; D], u32>,
     /// Per tile, the tiles at −x, +x, −y, +y (, −z, +z), or [`NONE`].
     faces: Vec<u32>,
     /// Per point (`tile · 8^D + local`), its side.
@@ -47,16 +50,19 @@ impl<const D: usize> Domain<D> {
         }
         let mut coords: Vec<[i32; D]> = set.into_iter().collect();
         coords.sort_unstable_by_key(tile_key);
+        let lookup: FxHashMap<[i32; D], u32> = coords
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (*c, i as u32))
+            .collect();
         let faces = coords
             .iter()
             .flat_map(|c| {
-                let coords = &coords;
+                let lookup = &lookup;
                 (0..2 * D).map(move |f| {
                     let mut q = *c;
                     q[f / 2] = q[f / 2].saturating_add(if f % 2 == 0 { -1 } else { 1 });
-                    coords
-                        .binary_search_by_key(&tile_key(&q), tile_key)
-                        .map_or(NONE, |i| i as u32)
+                    lookup.get(&q).copied().unwrap_or(NONE)
                 })
             })
             .collect();
@@ -74,6 +80,7 @@ impl<const D: usize> Domain<D> {
             .collect();
         Domain {
             coords,
+            lookup,
             faces,
             side,
         }
@@ -87,10 +94,7 @@ impl<const D: usize> Domain<D> {
     /// The point of the domain at grid index `index`, if the domain holds its tile.
     pub fn point_at(&self, index: [i64; D]) -> Option<usize> {
         let t = index.map(|i| i.div_euclid(TILE as i64) as i32);
-        let tile = self
-            .coords
-            .binary_search_by_key(&tile_key(&t), tile_key)
-            .ok()?;
+        let tile = *self.lookup.get(&t)? as usize;
         let l = (0..D).rev().fold(0, |acc, a| {
             acc * TILE + index[a].rem_euclid(TILE as i64) as usize
         });
