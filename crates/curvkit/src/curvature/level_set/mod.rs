@@ -20,7 +20,10 @@
 //! *through the grid point*, which biases every result by O(Δx/R). The estimators therefore
 //! 1. project the sample onto the zero set, `x₀ = x − φ ∇φ/|∇φ|²` (one Newton step, exact for a
 //!    plane; `positions` holds x₀, `sample_positions` the grid point), and
-//! 2. where φ is a distance function — checked as `| |∇φ| − 1 | ≤ distance_tolerance` — carry
+//! 2. where φ is a distance function — checked as `| |∇φ| − 1 | ≤ distance_tolerance` and, since
+//!    that alone passes ViennaLS's distances along grid lines where the normal nears an axis,
+//!    that the level sets are parallel (|Hess·n| small, and the Riccati equation ∂ₙHess = −Hess²
+//!    of parallel surfaces on the axes nearly tangent to the surface; see `stencil`) — carry
 //!    the principal curvatures of the offset surface at distance d = φ_p back to the surface:
 //!    `κ₀ = κ/(1 − dκ)`. (With outward normals the parallel surface at distance d of a surface
 //!    with curvature κ₀ has κ = κ₀/(1 + dκ₀); on a sphere φ = r − R, κ = 1/(R + d) gives back
@@ -132,7 +135,8 @@ pub struct LevelSetParams {
     /// Correct the curvature of the level set through the grid point to the zero level set
     /// where φ is a distance function (see the module docs). Default `true`.
     pub correct_offset: bool,
-    /// φ counts as a distance function at a sample when `| |∇φ| − 1 | ≤ distance_tolerance`.
+    /// φ counts as a distance function at a sample when `| |∇φ| − 1 | ≤ distance_tolerance`
+    /// and its level sets are parallel there (see the module docs).
     /// Default `0.05`: a central-difference gradient of an exact distance is within 10⁻³ of 1
     /// where the surface is resolved (|κ|Δx ≤ ½), while any other function is off by far more.
     pub distance_tolerance: f64,
@@ -413,14 +417,14 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
 }
 
 /// Offset correction and resolution bound of a surface: takes H and K of the level set through
-/// the grid point (φ = `d` there, `gradient_norm` = |∇φ|) and returns those of the zero level set
-/// with κ1, κ2 and the flags (position and normal left for the stencil).
+/// the grid point (φ = `d` there; `distance`: φ passed the distance-function test) and returns
+/// those of the zero level set with κ1, κ2 and the flags (position and normal left for the
+/// stencil).
 #[inline]
-fn finish_surface(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish_surface(mean: f64, gaussian: f64, d: f64, distance: bool, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let (mut h, mut k) = (mean, gaussian);
     if d != 0.0 {
-        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
         // |dκ1|, |dκ2| ≤ ½ without the square root: dκ1,2 are the roots of t² − st + p with
         // s = 2dH, p = d²K; both lie in [−½, ½] iff |s| ≤ 1, p ≤ ¼ and t² − st + p ≥ 0 at ±½
         // (for complex roots, p ≤ ¼ bounds their modulus)
@@ -460,11 +464,10 @@ fn finish_surface(mean: f64, gaussian: f64, d: f64, gradient_norm: f64, setup: &
 
 /// 2D version of [`finish_surface`]: κ₀ = κ/(1 − dκ).
 #[inline]
-fn finish_curve(kappa: f64, d: f64, gradient_norm: f64, setup: &Setup) -> Sample {
+fn finish_curve(kappa: f64, d: f64, distance: bool, setup: &Setup) -> Sample {
     let mut quality = Quality::GOOD;
     let mut kappa = kappa;
     if d != 0.0 {
-        let distance = (gradient_norm - 1.0).abs() <= setup.tolerance;
         if setup.correct && distance && (d * kappa).abs() <= 0.5 {
             kappa /= 1.0 - d * kappa;
         } else {
