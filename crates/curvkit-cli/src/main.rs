@@ -229,7 +229,18 @@ Examples:
     Reinit(reinit::ReinitArgs),
 }
 
+/// Lets a closed stdout end the process as Unix tools end (`curvkit … | head`): Rust ignores
+/// SIGPIPE, so the next summary line would fail to print and panic instead.
+fn die_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of one signal before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    die_quietly_on_closed_pipe();
     let matches = Cli::command()
         .try_get_matches()
         .unwrap_or_else(|error| usage_exit(error));

@@ -266,3 +266,22 @@ fn conversions_that_cannot_be_done_honestly_are_refused_before_any_work() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_closed_stdout_ends_the_run_without_a_panic() {
+    use std::process::{Command, Stdio};
+    let dir = temp_dir("pipe");
+    let vti = sphere(&dir, "sphere.vti", false);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_curvkit"))
+        .args(["curvature", s(&vti), "-o", s(&dir.join("out.vtp"))])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_ne!(output.status.code(), Some(101), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -253,12 +253,14 @@ fn mesh_level_set_params(options: &ConversionArgs) -> Result<MeshLevelSetParams,
 
 /// Writes `surface` to `path` by its extension; the caller checked the extension fits.
 pub fn write(surface: &Surface, path: &Path, vtk: &VtkArgs) -> Result<(), Failure> {
-    let format = curvkit::io::format_for(path).map_err(|e| Failure::usage(e.to_string()))?;
     match surface {
         Surface::Dense(grid) => write_dense(grid, path, vtk),
         Surface::Sparse3(g) => write_band(g, path, vtk, |d| LevelSetGrid::D3(d)),
         Surface::Sparse2(g) => write_band(g, path, vtk, |d| LevelSetGrid::D2(d)),
-        Surface::Mesh(m) => match format.writers.mesh {
+        Surface::Mesh(m) => match curvkit::io::format_for(path)
+            .ok()
+            .and_then(|f| f.writers.mesh)
+        {
             Some(write) => write(path, m).for_file(path),
             None => Err(unwritable(path, Target::Mesh)),
         },

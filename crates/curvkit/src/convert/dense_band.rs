@@ -5,14 +5,19 @@ use rayon::prelude::*;
 use crate::surface::level_set::{DenseGrid, SparseGrid};
 use crate::{Error, Result};
 
-/// The band of `dense` around its zero crossings: the points at the ends of every grid edge
-/// the surface crosses, and every point whose |φ| is at most twice the largest |φ| found there.
+/// The band of `dense` around its zero crossings: every point whose |φ| is below three times
+/// the largest |φ| at the ends of a grid edge the surface crosses, and below the largest |φ| of
+/// the grid.
 ///
 /// A dense file may hold a signed distance clipped to a band, or an implicit function whose
-/// values grow far from the surface (|x|² − R²), so no fixed width in world units fits both;
-/// twice the largest value at a crossed edge covers every corner of every crossed cell in
-/// both cases (a corner of a crossed cell is at most √3 Δx from the crossing, where a distance
-/// is below 2 Δx) and the layer of points that one-sided differences reach.
+/// values grow far from the surface (|x|² − R²), so no fixed width in world units fits both.
+/// The largest value at a crossed edge is about |∇φ|·Δx, so three times it is a band of about
+/// three voxels whatever the scale of φ: it holds every corner of every crossed cell (at most
+/// √3 Δx from the crossing) for marching cubes, and the 2.5 Δx in which reinitialization takes
+/// its sub-cell distances from the 19-point stencil (docs/reinitialization.md; with a band of
+/// one or two voxels the eikonal error after reinitializing a sphere rose from 0.003 to 0.15 and
+/// 0.24). A clipped file's plateau (|φ| equal to its largest value, where ∇φ = 0) is left out:
+/// its values carry no distance.
 ///
 /// Errors: [`Error::Empty`] when no grid edge changes sign.
 pub fn dense_band<const D: usize>(dense: &DenseGrid<D>) -> Result<SparseGrid<D>> {
@@ -22,7 +27,13 @@ pub fn dense_band<const D: usize>(dense: &DenseGrid<D>) -> Result<SparseGrid<D>>
             "the level set has no zero crossing: no grid edge changes sign".into(),
         ));
     }
-    SparseGrid::from_dense(dense, 2.0 * largest)
+    let plateau = dense
+        .values()
+        .par_iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.abs())
+        .reduce(|| 0.0, f64::max);
+    SparseGrid::from_dense(dense, (3.0 * largest).min(plateau))
 }
 
 /// The largest |φ| at the ends of a grid edge whose values differ in sign (0 when none does).
@@ -100,6 +111,29 @@ mod tests {
                 "implicit {implicit}"
             );
         }
+    }
+
+    #[test]
+    fn a_clipped_distance_keeps_its_plateau_out_of_the_band() {
+        let h = 0.25;
+        let dense = DenseGrid3::from_fn([41, 41, 41], Vec3::repeat(-5.0), h, |p| {
+            (p.norm() - 3.0).clamp(-2.0 * h, 2.0 * h)
+        })
+        .unwrap();
+        let band = dense_band(&dense).unwrap();
+        let [nx, ny, nz] = dense.dims();
+        let mut active = 0;
+        for k in 0..nz as i64 {
+            for j in 0..ny as i64 {
+                for i in 0..nx as i64 {
+                    if let Some(v) = band.probe([i, j, k]) {
+                        assert!(v.abs() < 2.0 * h, "plateau value {v} at {i} {j} {k}");
+                        active += 1;
+                    }
+                }
+            }
+        }
+        assert!(active > 1000);
     }
 
     #[test]

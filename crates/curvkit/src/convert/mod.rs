@@ -18,12 +18,12 @@ pub use marching_cubes::{
     EdgeVertex, IsoSurface, MarchingCubesParams, VertexSource, VertexValues, marching_cubes,
     marching_cubes_with,
 };
+pub use marching_squares::{Polyline, Polylines, marching_squares};
 pub use mesh_level_set::{
     MAX_CANDIDATE_POINTS, MAX_TILE_ENTRIES, MeshDistance, MeshLevelSet, MeshLevelSetParams,
     MeshLevelSetReport, SignMethod, SignPolicy, distances_to_mesh, mesh_to_level_set,
     signed_distances_to_mesh,
 };
-pub use marching_squares::{Polyline, Polylines, marching_squares};
 pub use redistance::redistance;
 pub use reinit::{
     EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, eikonal_error,
