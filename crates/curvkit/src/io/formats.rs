@@ -25,6 +25,10 @@ use super::point_formats::{
 };
 use super::stl::WeldTolerance;
 use super::vtk::{VtkWriteOptions, write_poly_data};
+use super::vtk_inputs::{
+    read_legacy_grid, read_legacy_mesh, read_legacy_points, read_vtp_mesh, read_vtp_points,
+    read_vtu_mesh, read_vtu_points,
+};
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
 use crate::{CurvatureField, Error, Result};
@@ -73,6 +77,10 @@ pub enum Reader {
         mesh: MeshReader,
         /// The file's vertices alone.
         points: PointCloudReader,
+        /// For a format whose files hold either a surface or a grid (legacy `.vtk`), the grid's
+        /// reader; which one a file holds is in its header
+        /// ([`legacy_holds_grid`](super::vtk_inputs::legacy_holds_grid)).
+        level_set: Option<LevelSetReader>,
     },
     /// A level-set grid, 2D or 3D as the file says.
     LevelSet(LevelSetReader),
@@ -109,6 +117,7 @@ impl Reader {
     pub fn level_set(&self) -> Option<LevelSetReader> {
         match *self {
             Reader::LevelSet(read) => Some(read),
+            Reader::MeshOrPoints { level_set, .. } => level_set,
             _ => None,
         }
     }
@@ -149,6 +158,14 @@ impl Format {
     }
 }
 
+/// What an input-only format is written with: nothing.
+const NO_WRITERS: Writers = Writers {
+    field: None,
+    points: None,
+    level_set: None,
+    mesh: None,
+};
+
 /// Every format curvkit reads or writes, in the order help texts list them.
 pub static FORMATS: &[Format] = &[
     Format {
@@ -186,6 +203,7 @@ pub static FORMATS: &[Format] = &[
         reader: Some(Reader::MeshOrPoints {
             mesh: read_ply_mesh,
             points: read_ply_points,
+            level_set: None,
         }),
         writers: Writers {
             field: Some(write_ply_field),
@@ -271,15 +289,48 @@ pub static FORMATS: &[Format] = &[
     Format {
         name: "VTK PolyData",
         extensions: &["vtp"],
-        description: "VTK XML PolyData for ParaView: one point per sample with every field as \
-                      point data, and the triangles of meshes",
-        reader: None,
+        description: "VTK XML PolyData (ascii, base64 or appended binary, optionally \
+                      zlib-compressed): polygons and strips triangulated, or as points every \
+                      point with its Normals and other point data; written for ParaView with \
+                      every field as point data, and the triangles of meshes",
+        reader: Some(Reader::MeshOrPoints {
+            mesh: read_vtp_mesh,
+            points: read_vtp_points,
+            level_set: None,
+        }),
         writers: Writers {
             field: Some(write_poly_data),
             points: Some(write_vtp_points),
             level_set: None,
             mesh: None,
         },
+    },
+    Format {
+        name: "VTK UnstructuredGrid",
+        extensions: &["vtu"],
+        description: "VTK XML UnstructuredGrid of surface cells (triangles, polygons, quads, \
+                      strips) or, as points, every point with its point data; lines and volume \
+                      cells are refused",
+        reader: Some(Reader::MeshOrPoints {
+            mesh: read_vtu_mesh,
+            points: read_vtu_points,
+            level_set: None,
+        }),
+        writers: NO_WRITERS,
+    },
+    Format {
+        name: "legacy VTK",
+        extensions: &["vtk"],
+        description: "legacy VTK, ASCII or binary (big-endian), versions to 5.1: \
+                      STRUCTURED_POINTS as a level-set grid, POLYDATA and UNSTRUCTURED_GRID \
+                      surfaces (polygons triangulated) or, as points, every point with its \
+                      point data",
+        reader: Some(Reader::MeshOrPoints {
+            mesh: read_legacy_mesh,
+            points: read_legacy_points,
+            level_set: Some(read_legacy_grid),
+        }),
+        writers: NO_WRITERS,
     },
 ];
 

@@ -87,7 +87,10 @@ pub fn parse_vti_grid(bytes: &[u8], options: &LevelSetReadOptions) -> Result<Lev
     grid_from_image(vtk::parse_image_data(bytes)?, options)
 }
 
-fn grid_from_image(image: vtk::ImageData, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
+pub(super) fn grid_from_image(
+    image: vtk::ImageData,
+    options: &LevelSetReadOptions,
+) -> Result<LevelSetGrid> {
     let array = options.array.as_deref();
     if image.dims()[2] == 1 {
         image.into_dense_grid2(array).map(LevelSetGrid::D2)

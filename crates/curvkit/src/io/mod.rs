@@ -16,6 +16,7 @@ pub mod regions;
 pub mod stl;
 mod text;
 pub mod vtk;
+pub mod vtk_inputs;
 
 pub use formats::{
     FORMATS, Format, Reader, Representation, UnknownFormat, Writers, extension, extension_list,

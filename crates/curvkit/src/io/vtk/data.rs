@@ -425,7 +425,7 @@ fn convert_into(data: &[u8], ty: ScalarType, order: ByteOrder, target: &mut [f64
     }
 }
 
-fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
+pub(crate) fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
     convert_iter(data, ty, order).collect()
 }
 

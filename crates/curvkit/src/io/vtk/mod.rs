@@ -10,9 +10,11 @@
 //!
 //! All values are converted to `f64` on reading, whatever their stored type.
 
+mod cells;
 mod data;
 mod file;
 mod image;
+mod legacy;
 mod poly;
 mod unstructured;
 mod xml;
@@ -20,10 +22,13 @@ mod xml;
 pub use data::{HeaderType, ScalarType};
 pub(crate) use file::read_bytes;
 pub use image::{ImageData, MAX_VTK_VALUES, parse_image_data, read_image_data, write_image_data};
+pub use legacy::{LegacyVtk, legacy_dataset, parse_legacy_vtk, read_legacy_vtk};
 pub use poly::{
     PolyData, names, parse_poly_data, read_poly_data, write_normals_poly_data, write_poly_data,
 };
-pub use unstructured::{box_names, boxes_vtu, write_boxes_vtu};
+pub use unstructured::{
+    box_names, boxes_vtu, parse_unstructured_grid, read_unstructured_grid, write_boxes_vtu,
+};
 
 /// One named point-data array: `components` values per point, point after point.
 #[derive(Debug, Clone, PartialEq)]

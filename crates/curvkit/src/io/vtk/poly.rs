@@ -1,7 +1,10 @@
-//! VTK XML PolyData (`.vtp`): curvature fields as points (or a triangle mesh) with point data.
+//! VTK XML PolyData (`.vtp`): curvature fields as points (or a triangle mesh) with point data
+//! written; points, point and cell data, and surface cells read (VTK's XML file format:
+//! <https://docs.vtk.org/en/latest/design_documents/VTKFileFormats.html#xml-file-formats>).
 
 use std::path::Path;
 
+use super::cells::{self, Surface};
 use super::data::Values;
 use super::file::{VtkFile, Writer, read_bytes};
 use super::{DataArray, VtkWriteOptions};
@@ -208,18 +211,27 @@ fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> 
     Ok(())
 }
 
-/// The contents of a `.vtp` file as curvkit reads it back: points, point data, vertex and
-/// triangle cells (other cell kinds are rejected).
+/// The contents of a `.vtp` or `.vtu` file: points, their data, and the surface cells.
+///
+/// Polygons, quads and pixels are fan-triangulated and triangle strips unrolled into
+/// `triangles`; vertex cells are counted only, since every point is a sample of a point cloud
+/// anyway. Lines and volume cells are refused (see the formats page, `docs/formats.md`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolyData {
     /// Point positions.
     pub points: Vec<Vec3>,
     /// Point-data arrays by name, as stored.
     pub point_data: Vec<DataArray>,
-    /// Number of vertex cells.
+    /// The point-data array marked as normals (`<PointData Normals="…">`), if any.
+    pub active_normals: Option<String>,
+    /// Cell-data arrays, one tuple per cell in file order (vertex cells included).
+    pub cell_data: Vec<DataArray>,
+    /// Number of vertex (and poly-vertex) cells.
     pub vertex_count: usize,
-    /// Triangle cells over point indices.
+    /// Triangles over point indices.
     pub triangles: Vec<[u32; 3]>,
+    /// Polygons of more than three corners that were fan-triangulated.
+    pub triangulated_polygons: usize,
 }
 
 impl PolyData {
@@ -227,116 +239,177 @@ impl PolyData {
     pub fn array(&self, name: &str) -> Option<&DataArray> {
         self.point_data.iter().find(|a| a.name == name)
     }
+
+    /// The per-point normals: the array marked active, else a 3-component array called
+    /// `Normals` (VTK's `vtkPolyDataNormals` and ViennaLS name theirs so).
+    pub fn normals(&self) -> Option<&DataArray> {
+        let name = self.active_normals.as_deref().unwrap_or(names::NORMALS);
+        self.array(name).filter(|a| a.components == 3)
+    }
 }
 
-/// Reads a `.vtp` file (single piece; points, point data, vertices and triangles).
+/// Reads a `.vtp` file (single piece; points, point and cell data, vertex, polygon and strip
+/// cells).
 pub fn read_poly_data(path: &Path) -> Result<PolyData> {
     parse_poly_data(&read_bytes(path)?)
 }
 
-fn count(piece: &super::xml::Element, name: &str) -> Result<usize> {
+/// A count attribute of `<Piece>`, 0 when absent.
+pub(super) fn count(
+    piece: &super::xml::Element,
+    name: &str,
+    format: &'static str,
+) -> Result<usize> {
     match piece.attribute(name) {
         None => Ok(0),
         Some(v) => v.trim().parse().map_err(|_| {
-            Error::format(FORMAT, format!("{name}=\"{}\" is not a count", excerpt(v)))
+            Error::format(format, format!("{name}=\"{}\" is not a count", excerpt(v)))
         }),
     }
 }
 
-/// Parses the bytes of a `.vtp` file.
-pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
-    let file = VtkFile::parse(bytes, FORMAT, "PolyData")?;
-    let poly = file.dataset("PolyData")?;
-    let pieces: Vec<_> = poly.children.iter().filter(|c| c.name == "Piece").collect();
-    let [piece] = pieces.as_slice() else {
-        return Err(Error::Unsupported(format!(
+/// The one `<Piece>` of a dataset element: curvkit reads single-piece files, which is what
+/// VTK's serial writers produce.
+pub(super) fn single_piece(dataset: &super::xml::Element) -> Result<&super::xml::Element> {
+    let pieces: Vec<_> = dataset
+        .children
+        .iter()
+        .filter(|c| c.name == "Piece")
+        .collect();
+    match pieces.as_slice() {
+        [piece] => Ok(piece),
+        _ => Err(Error::Unsupported(format!(
             "{} pieces; curvkit reads single-piece files",
             pieces.len()
-        )));
-    };
-    let n = count(piece, "NumberOfPoints")?;
-    if count(piece, "NumberOfLines")? + count(piece, "NumberOfStrips")? > 0 {
-        return Err(Error::Unsupported("vtp line and strip cells".into()));
+        ))),
     }
+}
+
+/// The points of a `<Piece>` and its point data, with the name of the active normals.
+pub(super) fn points_and_data(
+    file: &VtkFile<'_>,
+    piece: &super::xml::Element,
+    n: usize,
+) -> Result<(Vec<Vec3>, Vec<DataArray>, Option<String>)> {
+    let format = file.format;
     let points_array = piece
         .child("Points")
         .and_then(|p| p.child("DataArray"))
-        .ok_or_else(|| Error::format(FORMAT, "<Piece> has no <Points><DataArray>"))?;
+        .ok_or_else(|| Error::format(format, "<Piece> has no <Points><DataArray>"))?;
     let points = file.array(points_array, n)?;
     if points.components != 3 {
-        return Err(Error::format(FORMAT, "Points must have 3 components"));
+        return Err(Error::format(format, "Points must have 3 components"));
     }
     let points = points
         .values
         .chunks_exact(3)
         .map(|c| Vec3::new(c[0], c[1], c[2]))
         .collect();
-    let mut point_data = Vec::new();
-    if let Some(pd) = piece.child("PointData") {
-        for element in pd.children.iter().filter(|c| c.name == "DataArray") {
-            point_data.push(file.array(element, n)?);
-        }
-    }
-    let cells = |tag: &str, cells: usize| -> Result<(Vec<f64>, Vec<f64>)> {
-        let Some(group) = piece.child(tag) else {
-            return Ok((Vec::new(), Vec::new()));
-        };
-        let find = |name: &str| {
-            group
-                .children
-                .iter()
-                .find(|c| c.attribute("Name") == Some(name))
-                .ok_or_else(|| Error::format(FORMAT, format!("<{tag}> has no `{name}` array")))
-        };
-        let offsets = file.array(find("offsets")?, cells)?.values;
-        let total = offsets.last().copied().unwrap_or(0.0);
-        if !(0.0..=1e15).contains(&total) {
-            return Err(Error::format(
-                FORMAT,
-                format!("<{tag}> offsets are invalid"),
-            ));
-        }
-        let connectivity = file.array(find("connectivity")?, total as usize)?.values;
-        Ok((connectivity, offsets))
+    let (point_data, normals) = match piece.child("PointData") {
+        Some(pd) => (
+            arrays(file, pd, n)?,
+            pd.attribute("Normals").map(str::to_string),
+        ),
+        None => (Vec::new(), None),
     };
-    let verts = count(piece, "NumberOfVerts")?;
-    cells("Verts", verts)?;
-    let polys = count(piece, "NumberOfPolys")?;
-    let (connectivity, offsets) = cells("Polys", polys)?;
-    // Sized by the offsets read, not by NumberOfPolys: a file may declare 10¹² polygons and
-    // hold no <Polys> at all.
-    let mut triangles = Vec::with_capacity(offsets.len());
-    let mut start = 0.0;
-    for &end in &offsets {
-        if end - start != 3.0 {
-            return Err(Error::Unsupported(format!(
-                "a polygon with {} corners; only triangles are read",
-                end - start
-            )));
-        }
-        let s = start as usize;
-        let Some(&[a, b, c]) = connectivity.get(s..s + 3) else {
-            return Err(Error::format(
-                FORMAT,
-                "<Polys> offsets run past the connectivity",
-            ));
-        };
-        let tri = [a, b, c];
-        if tri
-            .iter()
-            .any(|&i| !(0.0..n as f64).contains(&i) || i.fract() != 0.0)
-        {
-            return Err(Error::format(FORMAT, "triangle index out of range"));
-        }
-        triangles.push(tri.map(|i| i as u32));
-        start = end;
+    Ok((points, point_data, normals))
+}
+
+/// Every `<DataArray>` of a `<PointData>` or `<CellData>` element, `tuples` tuples each.
+pub(super) fn arrays(
+    file: &VtkFile<'_>,
+    group: &super::xml::Element,
+    tuples: usize,
+) -> Result<Vec<DataArray>> {
+    group
+        .children
+        .iter()
+        .filter(|c| c.name == "DataArray")
+        .map(|element| file.array(element, tuples))
+        .collect()
+}
+
+/// Parses the bytes of a `.vtp` file.
+pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
+    let file = VtkFile::parse(bytes, FORMAT, "PolyData")?;
+    let piece = single_piece(file.dataset("PolyData")?)?;
+    let n = count(piece, "NumberOfPoints", FORMAT)?;
+    if count(piece, "NumberOfLines", FORMAT)? > 0 {
+        return Err(Error::Unsupported(
+            "vtp line cells: a curve is not a surface curvkit measures".into(),
+        ));
     }
+    let (points, point_data, active_normals) = points_and_data(&file, piece, n)?;
+    let mut surface = Surface::new(n, FORMAT);
+    let mut cells = 0;
+    // VTK orders cell data verts, lines, polys, strips
+    for (tag, count_name, kind) in [
+        ("Verts", "NumberOfVerts", cells::POLY_VERTEX),
+        ("Polys", "NumberOfPolys", cells::POLYGON),
+        ("Strips", "NumberOfStrips", cells::TRIANGLE_STRIP),
+    ] {
+        cells += read_cells(&file, piece, tag, count(piece, count_name, FORMAT)?, |c| {
+            surface.add(kind, c)
+        })?;
+    }
+    let cell_data = match piece.child("CellData") {
+        Some(cd) => arrays(&file, cd, cells)?,
+        None => Vec::new(),
+    };
     Ok(PolyData {
         points,
         point_data,
-        vertex_count: verts,
-        triangles,
+        active_normals,
+        cell_data,
+        vertex_count: surface.vertex_cells,
+        triangles: surface.triangles,
+        triangulated_polygons: surface.triangulated_polygons,
     })
+}
+
+/// Reads the `connectivity` and `offsets` of cell group `tag` (`Polys`, …) holding `cells`
+/// cells and passes each cell's corners to `each`; returns the number of cells read. Nothing is
+/// sized by `cells` before the offsets are decoded, so a file declaring 10¹² polygons and
+/// holding none costs nothing.
+fn read_cells(
+    file: &VtkFile<'_>,
+    piece: &super::xml::Element,
+    tag: &str,
+    cells: usize,
+    each: impl FnMut(&[f64]) -> Result<()>,
+) -> Result<usize> {
+    let Some(group) = piece.child(tag) else {
+        return Ok(0);
+    };
+    let find = |name: &str| {
+        group
+            .children
+            .iter()
+            .find(|c| c.attribute("Name") == Some(name))
+            .ok_or_else(|| Error::format(FORMAT, format!("<{tag}> has no `{name}` array")))
+    };
+    let offsets = file.array(find("offsets")?, cells)?.values;
+    let connectivity = connectivity(file, find("connectivity")?, &offsets, tag)?;
+    let mut each = each;
+    cells::for_each_cell(&connectivity, &offsets, file.format, |_, c| each(c))?;
+    Ok(cells)
+}
+
+/// The connectivity array, as long as the last offset says.
+pub(super) fn connectivity(
+    file: &VtkFile<'_>,
+    element: &super::xml::Element,
+    offsets: &[f64],
+    tag: &str,
+) -> Result<Vec<f64>> {
+    let total = offsets.last().copied().unwrap_or(0.0);
+    if !(0.0..=1e15).contains(&total) || total.fract() != 0.0 {
+        return Err(Error::format(
+            file.format,
+            format!("<{tag}> offsets are invalid"),
+        ));
+    }
+    Ok(file.array(element, total as usize)?.values)
 }
 
 #[cfg(test)]
@@ -377,6 +450,6 @@ mod tests {
     fn fractional_triangle_indices_are_refused() {
         let text = vtp("NumberOfPolys=\"1\"", &polys("0 1.5 2", "3"));
         let message = parse_poly_data(text.as_bytes()).unwrap_err().to_string();
-        assert!(message.contains("triangle index"), "{message}");
+        assert!(message.contains("not a point index"), "{message}");
     }
 }

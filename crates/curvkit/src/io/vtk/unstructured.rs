@@ -1,13 +1,19 @@
-//! VTK XML UnstructuredGrid (`.vtu`) of refinement boxes: one hexahedron (a quad in 2D) per
-//! box, in world coordinates, with the box's numbers as cell data.
+//! VTK XML UnstructuredGrid (`.vtu`): refinement boxes written (one hexahedron, a quad in 2D,
+//! per box, in world coordinates, with the box's numbers as cell data); surfaces and point sets
+//! read (VTK's XML file format:
+//! <https://docs.vtk.org/en/latest/design_documents/VTKFileFormats.html#xml-file-formats>).
 
 use std::path::Path;
 
 use super::VtkWriteOptions;
+use super::cells::{self, Surface};
 use super::data::Values;
-use super::file::Writer;
-use crate::Result;
+use super::file::{VtkFile, Writer, read_bytes};
+use super::poly::{PolyData, arrays, connectivity, count, points_and_data, single_piece};
 use crate::regions::Regions;
+use crate::{Error, Result};
+
+const FORMAT: &str = "vtu";
 
 /// VTK's cell type of a hexahedron.
 const VTK_HEXAHEDRON: u8 = 12;
@@ -122,4 +128,64 @@ pub fn boxes_vtu(regions: &Regions, options: &VtkWriteOptions) -> Result<Vec<u8>
 pub fn write_boxes_vtu(path: &Path, regions: &Regions, options: &VtkWriteOptions) -> Result<()> {
     let bytes = boxes_vtu(regions, options)?;
     crate::io::atomic::write_atomically(path, &bytes)
+}
+
+/// Reads a `.vtu` file's points, point and cell data and surface cells, as
+/// [`parse_unstructured_grid`] does.
+pub fn read_unstructured_grid(path: &Path) -> Result<PolyData> {
+    parse_unstructured_grid(&read_bytes(path)?)
+}
+
+/// Parses the bytes of a `.vtu` file into the [`PolyData`] a `.vtp` would hold: vertex cells
+/// counted, triangles, polygons, quads, pixels and strips triangulated. Any other cell (lines,
+/// tetrahedra, hexahedra, quadratic cells) is refused naming its type, since a volume mesh's
+/// curvature is not that of its boundary and picking out the surface cells would silently drop
+/// the rest.
+pub fn parse_unstructured_grid(bytes: &[u8]) -> Result<PolyData> {
+    let file = VtkFile::parse(bytes, FORMAT, "UnstructuredGrid")?;
+    let piece = single_piece(file.dataset("UnstructuredGrid")?)?;
+    let n = count(piece, "NumberOfPoints", FORMAT)?;
+    let cell_count = count(piece, "NumberOfCells", FORMAT)?;
+    let (points, point_data, active_normals) = points_and_data(&file, piece, n)?;
+    let mut surface = Surface::new(n, FORMAT);
+    if let Some(group) = piece.child("Cells") {
+        let find = |name: &str| {
+            group
+                .children
+                .iter()
+                .find(|c| c.attribute("Name") == Some(name))
+                .ok_or_else(|| Error::format(FORMAT, format!("<Cells> has no `{name}` array")))
+        };
+        let offsets = file.array(find("offsets")?, cell_count)?.values;
+        let types = file.array(find("types")?, cell_count)?.values;
+        let connectivity = connectivity(&file, find("connectivity")?, &offsets, "Cells")?;
+        cells::for_each_cell(&connectivity, &offsets, FORMAT, |cell, corners| {
+            let kind = types[cell];
+            if !(0.0..=255.0).contains(&kind) || kind.fract() != 0.0 {
+                return Err(Error::format(
+                    FORMAT,
+                    format!("cell type {kind} is not VTK's"),
+                ));
+            }
+            surface.add(kind as u8, corners)
+        })?;
+    } else if cell_count > 0 {
+        return Err(Error::format(
+            FORMAT,
+            format!("NumberOfCells=\"{cell_count}\" but the piece has no <Cells>"),
+        ));
+    }
+    let cell_data = match piece.child("CellData") {
+        Some(cd) => arrays(&file, cd, cell_count)?,
+        None => Vec::new(),
+    };
+    Ok(PolyData {
+        points,
+        point_data,
+        active_normals,
+        cell_data,
+        vertex_count: surface.vertex_cells,
+        triangles: surface.triangles,
+        triangulated_polygons: surface.triangulated_polygons,
+    })
 }
