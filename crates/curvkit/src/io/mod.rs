@@ -6,6 +6,7 @@
 pub mod atomic;
 pub mod formats;
 pub mod level_set_formats;
+pub mod lvst;
 pub mod mesh_formats;
 pub mod npy;
 pub mod obj;

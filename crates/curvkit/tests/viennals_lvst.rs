@@ -1,0 +1,249 @@
+//! curvkit reads ViennaLS's native `.lvst` level sets, written by viennals 5.10 itself in the
+//! test setup (`tests/python/viennals_inputs.py`): a sphere (3D, infinite boundaries) and a
+//! circle (2D, reflective in x). Only ViennaLS's defined points are active; the General Formula
+//! on the `.lvst` agrees with curvkit on the same level set exported as a dense `.npy`, and with
+//! ViennaLS's own `CalculateCurvatures`. On ViennaLS's default narrow band every sample whose
+//! stencil leaves the band is flagged `INCOMPLETE_STENCIL`, never computed from background.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use curvkit::curvature::level_set::{LevelSetParams, Sampling, estimate};
+use curvkit::io::lvst::{Boundary, Lvst, LvstLevelSet, read_lvst};
+use curvkit::io::npy::read_npy;
+use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
+use curvkit::surface::level_set::SparseGrid;
+use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
+
+mod python_common;
+use python_common::{python_modules_available, run_script, temp_dir};
+
+/// ViennaLS's sampling and formula: active points (|φ| ≤ Δx/2), no offset correction.
+fn params() -> LevelSetParams {
+    LevelSetParams {
+        correct_offset: false,
+        sampling: Sampling::Band,
+        ..LevelSetParams::default()
+    }
+}
+
+/// The samples of a field by their global grid index.
+fn by_index(field: &CurvatureField) -> HashMap<[i64; 3], usize> {
+    let samples = field.adjacency.grid().expect("grid samples");
+    let offset = samples.frame.origin / samples.frame.spacing;
+    let shift = [offset.x, offset.y, offset.z].map(|o| o.round() as i64);
+    samples
+        .indices
+        .iter()
+        .enumerate()
+        .map(|(s, i)| ([0, 1, 2].map(|a| i[a] + shift[a]), s))
+        .collect()
+}
+
+fn json_numbers(json: &str, key: &str) -> Vec<f64> {
+    let at = json.find(&format!("\"{key}\": ")).unwrap() + key.len() + 4;
+    let rest = &json[at..];
+    let text = match rest.strip_prefix('[') {
+        Some(list) => &list[..list.find(']').unwrap()],
+        None => &rest[..rest.find([',', '}']).unwrap()],
+    };
+    text.split(',').map(|s| s.trim().parse().unwrap()).collect()
+}
+
+/// The `.npy` export as curvkit's dense grid.
+fn dense(dir: &Path, name: &str) -> LevelSetGrid {
+    let json = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
+    let spacing = json_numbers(&json, "spacing")[0];
+    let first = json_numbers(&json, "first_index");
+    let origin = Vec3::new(first[0], first[1], first.get(2).copied().unwrap_or(0.0)) * spacing;
+    let options = LevelSetReadOptions {
+        npy_origin: origin,
+        npy_spacing: Some(spacing),
+        ..LevelSetReadOptions::default()
+    };
+    read_level_set(&dir.join(format!("{name}.npy")), &options).unwrap()
+}
+
+/// ViennaLS's H, K at its active points, by index.
+fn viennals(dir: &Path, name: &str, dim: usize) -> HashMap<[i64; 3], (f64, f64)> {
+    let rows = read_npy(&dir.join(format!("{name}_viennals.npy"))).unwrap();
+    rows.values
+        .chunks(dim + 2)
+        .map(|r| {
+            let index = [0, 1, 2].map(|a| if a < dim { r[a] as i64 } else { 0 });
+            (index, (r[dim], r[dim + 1]))
+        })
+        .collect()
+}
+
+struct Agreement {
+    samples: usize,
+    /// Largest |H_lvst − H_npy| over samples valid in both.
+    dense: f64,
+    /// Largest |H_curvkit − H_ViennaLS|·Δx over ViennaLS's active points.
+    viennals: f64,
+    missing: usize,
+}
+
+fn compare<const D: usize>(
+    grid: &SparseGrid<D>,
+    dense: &CurvatureField,
+    theirs: &HashMap<[i64; 3], (f64, f64)>,
+    spacing: f64,
+) -> Agreement {
+    let field = estimate(grid, &params(), &NoProgress).unwrap();
+    let (ours, reference) = (by_index(&field), by_index(dense));
+    let mut agreement = Agreement {
+        samples: ours.len(),
+        dense: 0.0,
+        viennals: 0.0,
+        missing: 0,
+    };
+    for (index, &s) in &ours {
+        let Some(&t) = reference.get(index) else {
+            agreement.missing += 1;
+            continue;
+        };
+        if field.quality[s].is_valid() && dense.quality[t].is_valid() {
+            agreement.dense = agreement.dense.max((field.mean[s] - dense.mean[t]).abs());
+        }
+    }
+    for (index, &(h, _)) in theirs {
+        match ours.get(index) {
+            Some(&s) if field.quality[s].is_valid() => {
+                agreement.viennals = agreement.viennals.max((field.mean[s] - h).abs() * spacing);
+            }
+            _ => agreement.missing += 1,
+        }
+    }
+    agreement
+}
+
+/// On the narrow band: every sample whose 19-point (9-point) stencil reaches a point that is not
+/// active is flagged, and every flagged one does.
+fn check_narrow_band<const D: usize>(level_set: &LvstLevelSet<D>, name: &str) {
+    let grid = &level_set.grid;
+    assert_eq!(grid.active_count(), level_set.defined_points, "{name}");
+    let field = estimate(grid, &params(), &NoProgress).unwrap();
+    let samples = field.adjacency.grid().unwrap();
+    let mut flagged = 0;
+    for (s, index) in samples.indices.iter().enumerate() {
+        let mut complete = true;
+        for offset in stencil(D) {
+            let at = std::array::from_fn(|a| index[a] + offset[a]);
+            complete &= grid.probe(at).is_some();
+        }
+        let incomplete = field.quality[s].contains(Quality::INCOMPLETE_STENCIL);
+        assert_eq!(incomplete, !complete, "{name}: sample {index:?}");
+        flagged += usize::from(incomplete);
+    }
+    println!(
+        "{name}: width {}, {} defined points, {} samples, {flagged} flagged INCOMPLETE_STENCIL",
+        level_set.width,
+        level_set.defined_points,
+        samples.indices.len()
+    );
+    assert!(flagged > 0, "{name}: the default band should be too narrow");
+}
+
+/// The offsets of the plane stencil: the centre, faces and edges.
+fn stencil(dim: usize) -> Vec<[i64; 3]> {
+    let range = |a: usize| if a < dim { -1..=1 } else { 0..=0 };
+    let mut out = Vec::new();
+    for k in range(2) {
+        for j in range(1) {
+            for i in range(0) {
+                let o = [i, j, k];
+                if o.iter().map(|v: &i64| v.abs()).sum::<i64>() <= 2 {
+                    out.push(o);
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn lvst_level_sets_read_as_viennals_wrote_them() {
+    if !python_modules_available("viennals, numpy", "viennals==5.10.0 numpy") {
+        return;
+    }
+    let dir = temp_dir("viennals-lvst");
+    run_script("viennals_inputs.py", &[dir.to_str().unwrap()]);
+    let spacing = 0.25;
+
+    let Lvst::D3(narrow) = read_lvst(&dir.join("sphere_narrow.lvst")).unwrap() else {
+        panic!("sphere_narrow.lvst is not 3D");
+    };
+    assert_eq!(narrow.boundaries, [Boundary::Infinite; 3]);
+    check_narrow_band(&narrow, "sphere_narrow");
+    let Lvst::D3(sphere) = read_lvst(&dir.join("sphere.lvst")).unwrap() else {
+        panic!("sphere.lvst is not 3D");
+    };
+    assert_eq!(sphere.width, 7);
+    let LevelSetGrid::D3(dense_sphere) = dense(&dir, "sphere") else {
+        panic!("sphere.npy is not 3D");
+    };
+    let reference = estimate(&dense_sphere, &params(), &NoProgress).unwrap();
+    let a = compare(
+        &sphere.grid,
+        &reference,
+        &viennals(&dir, "sphere", 3),
+        spacing,
+    );
+    println!(
+        "sphere: {} samples; |H(.lvst) − H(.npy)| ≤ {:.1e}; |H − H_ViennaLS|·Δx ≤ {:.1e}",
+        a.samples, a.dense, a.viennals
+    );
+    assert_eq!(a.missing, 0);
+    // the sparse grid stores f32: φ to 6·10⁻⁸ relative, H to about that over Δx
+    assert!(
+        a.dense < 1e-5,
+        "sphere: .lvst and .npy differ by {}",
+        a.dense
+    );
+    assert!(
+        a.viennals < 1e-5,
+        "sphere: curvkit and ViennaLS differ by {}",
+        a.viennals
+    );
+
+    let Lvst::D2(narrow) = read_lvst(&dir.join("circle_narrow.lvst")).unwrap() else {
+        panic!("circle_narrow.lvst is not 2D");
+    };
+    assert_eq!(
+        narrow.boundaries,
+        [Boundary::Reflective, Boundary::Infinite]
+    );
+    assert_eq!(narrow.index_bounds[0], (Some(-12), Some(12)));
+    check_narrow_band(&narrow, "circle_narrow");
+    let Lvst::D2(circle) = read_lvst(&dir.join("circle.lvst")).unwrap() else {
+        panic!("circle.lvst is not 2D");
+    };
+    let LevelSetGrid::D2(dense_circle) = dense(&dir, "circle") else {
+        panic!("circle.npy is not 2D");
+    };
+    let reference = estimate(&dense_circle, &params(), &NoProgress).unwrap();
+    let a = compare(
+        &circle.grid,
+        &reference,
+        &viennals(&dir, "circle", 2),
+        spacing,
+    );
+    println!(
+        "circle: {} samples; |κ(.lvst) − κ(.npy)| ≤ {:.1e}; |κ − H_ViennaLS|·Δx ≤ {:.1e}",
+        a.samples, a.dense, a.viennals
+    );
+    assert_eq!(a.missing, 0);
+    assert!(
+        a.dense < 1e-5,
+        "circle: .lvst and .npy differ by {}",
+        a.dense
+    );
+    assert!(
+        a.viennals < 1e-5,
+        "circle: curvkit and ViennaLS differ by {}",
+        a.viennals
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
