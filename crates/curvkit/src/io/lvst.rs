@@ -17,14 +17,15 @@
 //!   they take 4 bits or fewer: 0 a defined run, *k* the (*k*−1)-th undefined value), the first
 //!   point of each defined run (delta encoded) and the run breaks (sign-extended);
 //! - the u32 counts of defined and undefined values, the defined values (φ in grid units, one
-//!   per defined point in x-fastest order) and the undefined values (ViennaLS stores ±max for
-//!   the outside and the inside);
+//!   per defined point in x-fastest order) and the undefined values (ViennaLS stores ±max of
+//!   the value type for the outside and the inside);
 //! - the u32 level-set width and a point-data flag (point data, which curvkit does not read,
 //!   follows when it is 1).
 //!
 //! The file does not say its dimension or its value type: the dimension is the one whose grid
 //! section is followed by `hrleDomain`, and the value type (f64 for viennals' Python domains,
-//! f32 for a C++ `Domain<float, D>`) the one whose values end where the width and flag fit.
+//! f32 for a C++ `Domain<float, D>`) the one whose values end where the width and flag fit and
+//! whose undefined values are ±max of the type.
 //!
 //! φ is multiplied by Δx on reading: curvkit's grids hold world units. Grid index *i* sits at
 //! *i*·Δx, as in ViennaLS. ViennaLS keeps a band about two points wide by default, so the
@@ -380,21 +381,32 @@ fn read_values(r: &mut Bytes<'_>) -> Result<(Vec<f64>, Vec<bool>, u32)> {
     let undefined = r.u32("value counts")?;
     let total = defined.saturating_add(undefined);
     let left = r.bytes.len() - r.at;
-    // the width (u32) and the point-data flag follow the values; flag 0 ends the file
+    // The width (u32) and the point-data flag follow the values, and flag 0 ends the file;
+    // ViennaLS's undefined values are ±the largest value of the type (its POS_VALUE and
+    // NEG_VALUE), which no truncated or mistyped reading reproduces by chance.
     let fits = |size: usize| {
         let end = total.checked_mul(size)?.checked_add(4)?;
-        match r.bytes.get(r.at + end) {
-            Some(0) => (end + 1 == left).then_some(size),
-            Some(1) => Some(size),
-            _ => None,
-        }
+        let ends = match r.bytes.get(r.at + end) {
+            Some(0) => end + 1 == left,
+            Some(1) => true,
+            _ => false,
+        };
+        let tail = r.bytes.get(r.at + defined * size..r.at + total * size)?;
+        let extreme = |b: &[u8]| {
+            if size == 8 {
+                <[u8; 8]>::try_from(b).is_ok_and(|w| f64::from_le_bytes(w).abs() == f64::MAX)
+            } else {
+                <[u8; 4]>::try_from(b).is_ok_and(|w| f32::from_le_bytes(w).abs() == f32::MAX)
+            }
+        };
+        (ends && tail.chunks_exact(size).all(extreme)).then_some(size)
     };
     let size = fits(8).or_else(|| fits(4)).ok_or_else(|| {
         Error::format(
             FORMAT,
             format!(
-                "truncated or corrupt: {defined} defined and {undefined} undefined values do \
-                 not fit the {left} bytes left as f64 or f32"
+                "truncated or corrupt: {defined} defined and {undefined} undefined values (±max) \
+                 do not fit the {left} bytes left as f64 or f32"
             ),
         )
     })?;
@@ -544,5 +556,91 @@ impl<const D: usize> Hrle<D> {
                 _ => BandValue::Outside,
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2D level set by hand: defined points x, y ∈ {−1, 0}, infinite boundaries, Δx = 0.5.
+    fn square() -> Vec<u8> {
+        let mut b = b"lsDomain\0hrleGrid\0".to_vec();
+        b.extend_from_slice(&[1, 1]); // y then x: no bound bytes, infinite
+        b.extend_from_slice(&0.5f64.to_le_bytes());
+        b.extend_from_slice(b"hrleDomain");
+        let header = |b: &mut Vec<u8>, counts: [u32; 3]| {
+            b.extend_from_slice(&[1, 4, 1]);
+            for c in counts {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        };
+        // y: one line of runs outside, defined from −1, outside from 1
+        header(&mut b, [1, 3, 2]);
+        b.extend_from_slice(&[0x10, 0x10, 0, 0xff, 0x01]);
+        // x: two lines, each outside, defined from −1, outside from 1
+        header(&mut b, [2, 6, 4]);
+        b.extend_from_slice(&[3, 0x10, 0x11, 0x01, 0, 2, 0xff, 0x01, 0xff, 0x01]);
+        b.extend_from_slice(&4u32.to_le_bytes());
+        b.extend_from_slice(&2u32.to_le_bytes());
+        for v in [-1.0, 0.25, 0.25, 1.0, f64::MAX, f64::MIN] {
+            b.extend_from_slice(&f64::to_le_bytes(v));
+        }
+        b.extend_from_slice(&2u32.to_le_bytes());
+        b.push(0);
+        b
+    }
+
+    #[test]
+    fn a_hand_made_file_reads_with_its_points_and_units() {
+        let Ok(Lvst::D2(ls)) = parse_lvst(&square()) else {
+            panic!("not read as 2D");
+        };
+        assert_eq!((ls.defined_points, ls.width), (4, 2));
+        assert_eq!(ls.boundaries, [Boundary::Infinite; 2]);
+        assert_eq!(ls.grid.probe([-1, -1]), Some(-0.5));
+        assert_eq!(ls.grid.probe([0, 0]), Some(0.5));
+        assert_eq!(ls.grid.probe([1, 0]), None);
+    }
+
+    #[test]
+    fn hostile_files_are_one_line_errors() {
+        let good = square();
+        for end in 0..good.len() {
+            let message = parse_lvst(&good[..end]).unwrap_err().to_string();
+            assert!(!message.contains('\n'), "{message}");
+        }
+        let mut wrong = good.clone();
+        wrong[0] = b'x';
+        assert!(
+            parse_lvst(&wrong)
+                .unwrap_err()
+                .to_string()
+                .contains("lsDomain")
+        );
+        let mut version = good.clone();
+        version[8] = 3;
+        assert!(
+            parse_lvst(&version)
+                .unwrap_err()
+                .to_string()
+                .contains("version 3")
+        );
+        // run types of y claim 2³² − 1 entries
+        let mut lying = good.clone();
+        let at = good.windows(10).position(|w| w == b"hrleDomain").unwrap() + 10 + 7;
+        lying[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(
+            parse_lvst(&lying)
+                .unwrap_err()
+                .to_string()
+                .contains("truncated")
+        );
+        // the first x line's defined run points past the values
+        let mut past = good.clone();
+        let ids = good.len() - 6 * 8 - 8 - 5 - 4 - 2;
+        past[ids] = 9;
+        let message = parse_lvst(&past).unwrap_err().to_string();
+        assert!(message.contains("corrupt"), "{message}");
     }
 }

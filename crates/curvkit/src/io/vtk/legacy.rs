@@ -660,3 +660,80 @@ fn unescape(name: &str) -> String {
     }
     String::from_utf8_lossy(&out).into_owned()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str = "# vtk DataFile Version 5.1\ntitle\nASCII\nDATASET POLYDATA\n";
+
+    fn poly(body: &str) -> Result<LegacyVtk> {
+        parse_legacy_vtk(format!("{HEADER}{body}").as_bytes())
+    }
+
+    fn message(result: Result<LegacyVtk>) -> String {
+        result.map(|_| ()).unwrap_err().to_string()
+    }
+
+    const TRIANGLE: &str = "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 2 3\nOFFSETS vtktypeint64\n\
+                            0 3\nCONNECTIVITY vtktypeint64\n0 1 2\n";
+
+    #[test]
+    fn both_cell_layouts_read() {
+        let Ok(LegacyVtk::Poly(p)) = poly(TRIANGLE) else {
+            panic!("not read");
+        };
+        assert_eq!(p.triangles, [[0, 1, 2]]);
+        let old = "POINTS 4 float\n0 0 0 1 0 0 1 1 0 0 1 0\nPOLYGONS 1 5\n4 0 1 2 3\n";
+        let Ok(LegacyVtk::Poly(p)) = poly(old) else {
+            panic!("not read");
+        };
+        assert_eq!((p.triangles.len(), p.triangulated_polygons), (2, 1));
+    }
+
+    #[test]
+    fn hostile_files_are_one_line_errors() {
+        let wrong = parse_legacy_vtk(b"<?xml version=\"1.0\"?>\n<VTKFile>");
+        assert!(message(wrong).contains("not a legacy VTK file"));
+        assert!(message(poly("POINTS 1000000000 float\n0 0 0\n")).contains("truncated"));
+        assert!(message(poly("POINTS 2 float\n0 0 0 1 0\n")).contains("truncated"));
+        let out_of_range = TRIANGLE.replace("0 1 2\n", "0 1 7\n");
+        assert!(message(poly(&out_of_range)).contains("not a point index"));
+        let falling = TRIANGLE.replace("\n0 3\n", "\n0 4\n");
+        assert!(message(poly(&falling)).contains("offset"));
+        assert!(message(poly("POINTS 1 bit\n0\n")).contains("bit"));
+        let lines = "POINTS 2 float\n0 0 0 1 0 0\nLINES 1 3\n2 0 1\n";
+        assert!(message(poly(lines)).contains("line"));
+        let grid = HEADER.replace("POLYDATA", "STRUCTURED_GRID");
+        assert!(message(parse_legacy_vtk(grid.as_bytes())).contains("STRUCTURED_GRID"));
+        let tetra = "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\n\
+                     CELL_TYPES 1\n10\n";
+        assert!(message(poly(tetra)).contains("tetrahedron"));
+        let types = "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nCELLS 1 4\n3 0 1 2\nCELL_TYPES 2\n5 5\n";
+        assert!(message(poly(types)).contains("CELL_TYPES"));
+        let data =
+            format!("{TRIANGLE}POINT_DATA 4\nSCALARS s float\nLOOKUP_TABLE default\n1 2 3 4\n");
+        assert!(message(poly(&data)).contains("POINT_DATA 4 for 3 points"));
+    }
+
+    #[test]
+    fn every_truncation_of_a_binary_file_is_an_error_or_a_shorter_file() {
+        let mut bytes = b"# vtk DataFile Version 5.1\nt\nBINARY\nDATASET STRUCTURED_POINTS\n\
+                          DIMENSIONS 2 2 1\nSPACING 1 1 1\nORIGIN 0 0 0\nPOINT_DATA 4\n\
+                          SCALARS phi double\nLOOKUP_TABLE default\n"
+            .to_vec();
+        for v in [-1.0f64, 0.5, 0.5, 2.0] {
+            bytes.extend_from_slice(&v.to_be_bytes());
+        }
+        let Ok(LegacyVtk::Image(image)) = parse_legacy_vtk(&bytes) else {
+            panic!("not read");
+        };
+        assert_eq!(image.point_data[0].values, [-1.0, 0.5, 0.5, 2.0]);
+        for end in 0..bytes.len() {
+            // a cut inside the header may leave a valid file without data, never a panic
+            let _ = parse_legacy_vtk(&bytes[..end]);
+        }
+        let cut = message(parse_legacy_vtk(&bytes[..bytes.len() - 3]));
+        assert!(cut.contains("truncated"), "{cut}");
+    }
+}

@@ -189,3 +189,40 @@ pub fn parse_unstructured_grid(bytes: &[u8]) -> Result<PolyData> {
         triangulated_polygons: surface.triangulated_polygons,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vtu(cells: &str, types: &str, offsets: &str, count: usize) -> String {
+        format!(
+            "<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid><Piece NumberOfPoints=\"4\" \
+             NumberOfCells=\"{count}\"><Points><DataArray type=\"Float32\" \
+             NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0 0 0 1</DataArray>\
+             </Points><Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\
+             {cells}</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\
+             {offsets}</DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\
+             {types}</DataArray></Cells></Piece></UnstructuredGrid></VTKFile>"
+        )
+    }
+
+    #[test]
+    fn surface_cells_read_and_others_are_refused() {
+        let quad_and_vertex = vtu("0 1 2 3 3", "9 1", "4 5", 2);
+        let grid = parse_unstructured_grid(quad_and_vertex.as_bytes()).unwrap();
+        assert_eq!(grid.triangles, [[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(grid.vertex_count, 1);
+        let tetra = vtu("0 1 2 3", "10", "4", 1);
+        let message = parse_unstructured_grid(tetra.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("tetrahedron"), "{message}");
+        let lying = vtu("0 1 2", "5", "3", 1_000_000_000);
+        let message = parse_unstructured_grid(lying.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("holds 1 values"), "{message}");
+        let past = vtu("0 1 2", "5", "9", 1);
+        assert!(parse_unstructured_grid(past.as_bytes()).is_err());
+    }
+}
