@@ -22,7 +22,7 @@ use crate::io::mesh_formats::{
 };
 use crate::io::point_formats::{TextFormat, parse_ply_points, parse_points_text};
 use crate::io::stl::WeldTolerance;
-use crate::io::{LevelSetGrid, LevelSetReadOptions, level_set_formats, vtk};
+use crate::io::{LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vtk, vtk_inputs};
 use crate::spatial::Neighbourhood;
 use crate::surface::level_set::{DenseGrid, SparseGrid};
 use crate::surface::mesh::TriMesh;
@@ -37,6 +37,9 @@ pub type Body = fn(&[u8]);
 pub const TARGETS: &[(&str, Body)] = &[
     ("vti", vti),
     ("vtp", vtp),
+    ("vtu", vtu),
+    ("vtk_legacy", vtk_legacy),
+    ("lvst", lvst),
     ("npy", npy),
     ("ply", ply),
     ("obj", obj),
@@ -132,6 +135,42 @@ pub fn vtp(data: &[u8]) {
             poly.triangles.iter().flatten().all(|&v| (v as usize) < n),
             "a triangle refers to a point the file does not have"
         );
+    }
+}
+
+/// `.vtu` bytes read both ways: as a mesh and as a point cloud.
+pub fn vtu(data: &[u8]) {
+    check_mesh_data(vtk_inputs::parse_vtu_mesh(data));
+    if let Ok(cloud) = vtk_inputs::parse_vtu_points(data) {
+        assert_finite_cloud(&cloud);
+    }
+}
+
+/// Legacy `.vtk` bytes read every way: as a grid, a mesh and a point cloud.
+pub fn vtk_legacy(data: &[u8]) {
+    if let Ok(grid) = vtk_inputs::parse_legacy_grid(data, &LevelSetReadOptions::default()) {
+        assert_finite_grid(&grid);
+    }
+    check_mesh_data(vtk_inputs::parse_legacy_mesh(data));
+    if let Ok(cloud) = vtk_inputs::parse_legacy_points(data) {
+        assert_finite_cloud(&cloud);
+    }
+}
+
+/// `.lvst` bytes to a sparse grid: every defined point active and finite.
+pub fn lvst(data: &[u8]) {
+    fn check<const D: usize>(ls: &lvst::LvstLevelSet<D>) {
+        assert_eq!(
+            ls.grid.active_count(),
+            ls.defined_points,
+            "defined points lost"
+        );
+        assert!(ls.grid.background().is_finite(), "background not finite");
+    }
+    match lvst::parse_lvst(data) {
+        Ok(lvst::Lvst::D2(ls)) => check(&ls),
+        Ok(lvst::Lvst::D3(ls)) => check(&ls),
+        Err(_) => {}
     }
 }
 
