@@ -156,6 +156,19 @@ impl Format {
     pub fn representation(&self) -> Option<Representation> {
         self.reader.as_ref().map(Reader::representation)
     }
+
+    /// Whether the file at `path`, of this format, is a level-set grid: always for a
+    /// [`Representation::LevelSet`] format, and for a legacy `.vtk` file when its header says
+    /// `STRUCTURED_POINTS`, since the extension alone does not tell a grid from a surface.
+    pub fn holds_level_set(&self, path: &Path) -> bool {
+        match self.reader {
+            Some(Reader::LevelSet(_)) => true,
+            Some(Reader::MeshOrPoints {
+                level_set: Some(_), ..
+            }) => super::vtk_inputs::legacy_holds_grid(path),
+            _ => false,
+        }
+    }
 }
 
 /// What an input-only format is written with: nothing.

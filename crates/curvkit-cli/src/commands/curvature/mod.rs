@@ -114,6 +114,9 @@ impl InputKind {
     /// The representation of `path` read as `format` (its extension's, or `--input-format`'s),
     /// PLY's chosen by `--points`.
     pub fn of(path: &Path, format: &'static Format, points: bool) -> Result<InputKind, Failure> {
+        if format.holds_level_set(path) {
+            return Ok(InputKind::LevelSet(format));
+        }
         match format.representation() {
             Some(Representation::LevelSet) => Ok(InputKind::LevelSet(format)),
             Some(Representation::MeshOrPoints) if points => Ok(InputKind::PointCloud(format)),
