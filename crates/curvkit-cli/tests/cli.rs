@@ -551,12 +551,6 @@ fn formats_follow_the_library_table_in_help_messages_and_any_case() {
         assert!(stderr.contains(&format!(".{ext}")), "{stderr} lacks .{ext}");
         assert!(help.contains(&format!(".{ext}")), "help lacks .{ext}");
     }
-    // An output-only format is refused as input, by name.
-    fails(
-        &curvkit(&["curvature", "in.vtp", "-o", s(&out)]),
-        "curvkit: in.vtp: ",
-        "cannot read `.vtp` (VTK PolyData)",
-    );
 
     // Upper-case extensions, for level sets, point clouds and every output kind.
     let npy = dir.join("SPHERE.NPY");

@@ -71,8 +71,59 @@ fn sample(format: &Format) -> Vec<u8> {
         "XYZ" => b"0 0 0\n1 0 0\n0 1 0\n0 0 1\n".to_vec(),
         "CSV" => b"x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n".to_vec(),
         "PTS" => b"4\n0 0 0 1\n1 0 0 2\n0 1 0 3\n0 0 1 4\n".to_vec(),
+        "VTK PolyData" | "VTK UnstructuredGrid" => vtk_xml_sample(format.name, &p, &f),
+        "legacy VTK" => {
+            let mut s = String::from("# vtk DataFile Version 4.2\nt\nASCII\nDATASET POLYDATA\n");
+            s.push_str(&format!("POINTS 4 double\n{}\n", coordinates(&p)));
+            s.push_str("POLYGONS 4 16\n");
+            for t in &f {
+                s.push_str(&format!("3 {} {} {}\n", t[0], t[1], t[2]));
+            }
+            s.into_bytes()
+        }
         other => panic!("no sample file for the {other} format"),
     }
+}
+
+fn coordinates(p: &[Vec3]) -> String {
+    p.iter()
+        .map(|v| format!("{} {} {}", v.x, v.y, v.z))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The tetrahedron as ascii `.vtp` (polygons) or `.vtu` (triangle cells).
+fn vtk_xml_sample(name: &str, p: &[Vec3], f: &[[u32; 3]]) -> Vec<u8> {
+    let connectivity: Vec<String> = f.iter().flatten().map(u32::to_string).collect();
+    let array = |name: &str, ty: &str, values: &str| {
+        format!("<DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">{values}</DataArray>")
+    };
+    let cells = format!(
+        "{}{}",
+        array("connectivity", "Int64", &connectivity.join(" ")),
+        array("offsets", "Int64", "3 6 9 12")
+    );
+    let (kind, piece, cells) = if name == "VTK PolyData" {
+        (
+            "PolyData",
+            "NumberOfPolys",
+            format!("<Polys>{cells}</Polys>"),
+        )
+    } else {
+        let types = array("types", "UInt8", "5 5 5 5");
+        (
+            "UnstructuredGrid",
+            "NumberOfCells",
+            format!("<Cells>{cells}{types}</Cells>"),
+        )
+    };
+    format!(
+        "<VTKFile type=\"{kind}\" version=\"1.0\"><{kind}><Piece NumberOfPoints=\"4\" \
+         {piece}=\"4\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" \
+         format=\"ascii\">{}</DataArray></Points>{cells}</Piece></{kind}></VTKFile>",
+        coordinates(p)
+    )
+    .into_bytes()
 }
 
 /// A 4×4×4 grid of a plane φ = x − 1.5.
