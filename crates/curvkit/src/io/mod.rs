@@ -6,6 +6,7 @@
 pub mod atomic;
 pub mod formats;
 pub mod level_set_formats;
+pub mod lvst;
 pub mod mesh_formats;
 pub mod npy;
 pub mod obj;
@@ -16,6 +17,7 @@ pub mod regions;
 pub mod stl;
 mod text;
 pub mod vtk;
+pub mod vtk_inputs;
 
 pub use formats::{
     FORMATS, Format, Reader, Representation, UnknownFormat, Writers, extension, extension_list,
