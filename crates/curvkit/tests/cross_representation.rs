@@ -61,11 +61,10 @@ fn compare(shape: &dyn Shape3, h: f64, scale: f64) {
             100.0 * mean
         );
         assert!(
-            median < 0.02,
-            "{} {what}: median error {median}",
+            median < 0.02 && mean < 0.02,
+            "{} {what}: median error {median}, mean {mean}",
             shape.name()
         );
-        medians.push(median);
     }
 }
 
