@@ -285,3 +285,56 @@ fn a_closed_stdout_ends_the_run_without_a_panic() {
     assert_ne!(output.status.code(), Some(101), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// ViennaLS's own files: curvature on its band where the band allows it, every sample flagged
+/// where it does not, and `reinit` widening the band so that the estimator can run.
+#[test]
+fn viennals_files_run_from_the_command_line_and_reinit_widens_their_band() {
+    if !common::python_modules_available("viennals", "viennals==5.10.0") {
+        return;
+    }
+    let dir = temp_dir("lvst");
+    let script =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../curvkit/tests/python/viennals_inputs.py");
+    let made = std::process::Command::new(common::python())
+        .arg(&script)
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    // the sphere of the script: R = 2 at Δx = 0.25, its band expanded by ViennaLS
+    let out = dir.join("sphere.vtp");
+    let stdout = ok(&curvkit(&[
+        "curvature",
+        s(&dir.join("sphere.lvst")),
+        "-o",
+        s(&out),
+    ]));
+    assert!(stdout.contains("narrow band of"), "{stdout}");
+    let h = median(valid_mean_curvature(&out));
+    assert!((h * 2.0 - 1.0).abs() < 0.03, "median H {h}");
+    // ViennaLS's default band is too narrow for any stencil: nothing valid, nothing invented
+    let narrow = dir.join("narrow.vtp");
+    ok(&curvkit(&[
+        "curvature",
+        s(&dir.join("sphere_narrow.lvst")),
+        "-o",
+        s(&narrow),
+    ]));
+    assert!(valid_mean_curvature(&narrow).is_empty());
+    let widened = dir.join("widened.vti");
+    ok(&curvkit(&[
+        "reinit",
+        s(&dir.join("sphere_narrow.lvst")),
+        "-o",
+        s(&widened),
+    ]));
+    let out = dir.join("widened.vtp");
+    ok(&curvkit(&["curvature", s(&widened), "-o", s(&out)]));
+    assert!(valid_mean_curvature(&out).len() > 600);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

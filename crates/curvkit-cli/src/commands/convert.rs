@@ -15,7 +15,7 @@ use curvkit::convert::{
     MeshLevelSetParams, SignPolicy, dense_band, level_set_points, marching_cubes, mesh_points,
     mesh_to_level_set,
 };
-use curvkit::io::LevelSetGrid;
+use curvkit::io::{LevelSetGrid, SparseLevelSet};
 use curvkit::surface::level_set::{DenseGrid, SparseGrid, SparseGrid2, SparseGrid3};
 use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
@@ -147,6 +147,15 @@ pub fn read(
 ) -> Result<(Surface, String), Failure> {
     match kind {
         InputKind::LevelSet(format) => {
+            if let Some(read_band) = format.reader.and_then(|r| r.sparse_level_set()) {
+                let band = read_band(path).for_file(path)?;
+                let description = level_set::describe_band(path, &band);
+                let surface = match band {
+                    SparseLevelSet::D3(g) => Surface::Sparse3(g),
+                    SparseLevelSet::D2(g) => Surface::Sparse2(g),
+                };
+                return Ok((surface, description));
+            }
             let grid = level_set::read(path, format, level_set_input)?;
             let description = level_set::describe(path, &grid);
             Ok((Surface::Dense(grid), description))
@@ -255,8 +264,8 @@ fn mesh_level_set_params(options: &ConversionArgs) -> Result<MeshLevelSetParams,
 pub fn write(surface: &Surface, path: &Path, vtk: &VtkArgs) -> Result<(), Failure> {
     match surface {
         Surface::Dense(grid) => write_dense(grid, path, vtk),
-        Surface::Sparse3(g) => write_band(g, path, vtk, |d| LevelSetGrid::D3(d)),
-        Surface::Sparse2(g) => write_band(g, path, vtk, |d| LevelSetGrid::D2(d)),
+        Surface::Sparse3(g) => write_band(g, path, vtk, LevelSetGrid::D3),
+        Surface::Sparse2(g) => write_band(g, path, vtk, LevelSetGrid::D2),
         Surface::Mesh(m) => match curvkit::io::format_for(path)
             .ok()
             .and_then(|f| f.writers.mesh)

@@ -10,10 +10,12 @@ use curvkit::convert::{
     EikonalError, ReinitMethod, ReinitOrder, ReinitParams, ReinitReport, dense_band, reinitialize,
 };
 use curvkit::io::LevelSetGrid;
+use curvkit::surface::level_set::SparseGrid;
 
 use crate::commands::convert::{self, Surface};
 use crate::commands::curvature::InputKind;
-use crate::commands::curvature::level_set::{self, LevelSetInputArgs};
+use crate::commands::curvature::level_set::LevelSetInputArgs;
+use crate::commands::curvature::mesh::MeshInputArgs;
 use crate::failure::{Failure, ForFile};
 use crate::formats;
 use crate::output::{self, VtkArgs};
@@ -63,7 +65,7 @@ pub fn run(args: &ReinitArgs, quiet: bool) -> Result<(), Failure> {
         args.input_format.as_deref(),
         false,
     )?;
-    let InputKind::LevelSet(format) = kind else {
+    let InputKind::LevelSet(_) = kind else {
         return Err(Failure::usage(format!(
             "{} is a {}; curvkit reinit takes a level set ({})",
             args.input.display(),
@@ -99,26 +101,40 @@ pub fn run(args: &ReinitArgs, quiet: bool) -> Result<(), Failure> {
     let progress = BarProgress::new(!quiet);
     let start = Instant::now();
     progress.spinner("reading");
-    let grid = level_set::read(&args.input, format, &args.level_set)?;
-    let input = level_set::describe(&args.input, &grid);
+    let no_mesh_options = MeshInputArgs {
+        keep_orientation: false,
+        weld_tolerance: 0.0,
+    };
+    let (input_surface, input) = convert::read(
+        &args.input,
+        kind,
+        &args.level_set,
+        &no_mesh_options,
+        &progress,
+    )?;
     curvkit::Progress::finish(&progress);
     let read_time = start.elapsed();
     let start = Instant::now();
     progress.spinner("reinitializing");
     let path = &args.input;
-    let (surface, report) = match &grid {
-        LevelSetGrid::D3(g) => {
-            let (out, report) = reinitialize(&dense_band(g).for_file(path)?, &params)
-                .map_err(|e| reinit_failure(path, e))?;
-            (Surface::Sparse3(out), report)
+    let (surface, report) = match input_surface {
+        Surface::Dense(LevelSetGrid::D3(g)) => {
+            let band = dense_band(&g).for_file(path)?;
+            reinit(&band, &params, path, Surface::Sparse3)?
         }
-        LevelSetGrid::D2(g) => {
-            let (out, report) = reinitialize(&dense_band(g).for_file(path)?, &params)
-                .map_err(|e| reinit_failure(path, e))?;
-            (Surface::Sparse2(out), report)
+        Surface::Dense(LevelSetGrid::D2(g)) => {
+            let band = dense_band(&g).for_file(path)?;
+            reinit(&band, &params, path, Surface::Sparse2)?
+        }
+        Surface::Sparse3(band) => reinit(&band, &params, path, Surface::Sparse3)?,
+        Surface::Sparse2(band) => reinit(&band, &params, path, Surface::Sparse2)?,
+        Surface::Mesh(_) | Surface::Points(_) => {
+            return Err(Failure::usage(format!(
+                "{} holds no level set",
+                path.display()
+            )));
         }
     };
-    drop(grid);
     curvkit::Progress::finish(&progress);
     let reinit_time = start.elapsed();
     let start = Instant::now();
@@ -141,6 +157,17 @@ pub fn run(args: &ReinitArgs, quiet: bool) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// Reinitializes `band` and wraps the result as a surface.
+fn reinit<const D: usize>(
+    band: &SparseGrid<D>,
+    params: &ReinitParams,
+    path: &std::path::Path,
+    wrap: impl Fn(SparseGrid<D>) -> Surface,
+) -> Result<(Surface, ReinitReport), Failure> {
+    let (out, report) = reinitialize(band, params).map_err(|e| reinit_failure(path, e))?;
+    Ok((wrap(out), report))
 }
 
 /// A parameter the library refuses is bad usage; anything else is the input's problem.

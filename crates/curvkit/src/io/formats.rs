@@ -12,8 +12,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::level_set_formats::{
-    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_npy_grid, read_vti_grid,
-    write_npy_grid, write_vti_grid,
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_lvst_grid,
+    read_npy_grid, read_vti_grid, write_npy_grid, write_vti_grid,
 };
 use super::mesh_formats::{
     MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_obj_mesh,
@@ -39,6 +39,8 @@ pub type PointCloudReader = fn(&Path) -> Result<PointCloud>;
 pub type MeshReader = fn(&Path, WeldTolerance) -> Result<MeshData>;
 /// Reads a level-set grid, 2D or 3D as the file says.
 pub type LevelSetReader = fn(&Path, &LevelSetReadOptions) -> Result<LevelSetGrid>;
+/// Reads a narrow-band level set stored as its defined points only, 2D or 3D as the file says.
+pub type SparseLevelSetReader = fn(&Path) -> Result<SparseLevelSet>;
 /// Writes a curvature field: one point per sample, and the triangles when the samples are mesh
 /// vertices ([`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles) in the field's
 /// adjacency). The VTK options apply to VTK files only.
@@ -84,6 +86,9 @@ pub enum Reader {
     },
     /// A level-set grid, 2D or 3D as the file says.
     LevelSet(LevelSetReader),
+    /// A narrow band of defined points (ViennaLS `.lvst`): read into a sparse grid, since the
+    /// values outside the band are not in the file and a dense grid would invent them.
+    SparseLevelSet(SparseLevelSetReader),
 }
 
 impl Reader {
@@ -93,7 +98,7 @@ impl Reader {
             Reader::PointCloud(_) => Representation::PointCloud,
             Reader::Mesh(_) => Representation::TriangleMesh,
             Reader::MeshOrPoints { .. } => Representation::MeshOrPoints,
-            Reader::LevelSet(_) => Representation::LevelSet,
+            Reader::LevelSet(_) | Reader::SparseLevelSet(_) => Representation::LevelSet,
         }
     }
 
@@ -118,6 +123,14 @@ impl Reader {
         match *self {
             Reader::LevelSet(read) => Some(read),
             Reader::MeshOrPoints { level_set, .. } => level_set,
+            _ => None,
+        }
+    }
+
+    /// The sparse level-set reader, if the format stores a band of defined points.
+    pub fn sparse_level_set(&self) -> Option<SparseLevelSetReader> {
+        match *self {
+            Reader::SparseLevelSet(read) => Some(read),
             _ => None,
         }
     }
@@ -162,7 +175,7 @@ impl Format {
     /// `STRUCTURED_POINTS`, since the extension alone does not tell a grid from a surface.
     pub fn holds_level_set(&self, path: &Path) -> bool {
         match self.reader {
-            Some(Reader::LevelSet(_)) => true,
+            Some(Reader::LevelSet(_) | Reader::SparseLevelSet(_)) => true,
             Some(Reader::MeshOrPoints {
                 level_set: Some(_), ..
             }) => super::vtk_inputs::legacy_holds_grid(path),
@@ -343,6 +356,16 @@ pub static FORMATS: &[Format] = &[
             points: read_legacy_points,
             level_set: Some(read_legacy_grid),
         }),
+        writers: NO_WRITERS,
+    },
+    Format {
+        name: "ViennaLS level set",
+        extensions: &["lvst"],
+        description: "ViennaLS's native level-set file as viennals 5.10 writes it, 2D or 3D: \
+                      only its defined points hold values (φ in grid units, converted to world \
+                      units), so samples whose stencil leaves ViennaLS's narrow band are \
+                      flagged incomplete-stencil (curvkit reinit widens the band)",
+        reader: Some(Reader::SparseLevelSet(read_lvst_grid)),
         writers: NO_WRITERS,
     },
 ];

@@ -10,7 +10,7 @@ use std::path::Path;
 use super::formats::{format_for, not_a};
 use super::npy::{self, AxisOrder};
 use super::vtk::{self, VtkWriteOptions};
-use crate::surface::level_set::{DenseGrid2, DenseGrid3};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3};
 use crate::{Error, Result, Vec3};
 
 /// A level-set grid read from a file: the dimension is the file's, not the caller's choice.
@@ -20,6 +20,23 @@ pub enum LevelSetGrid {
     D2(DenseGrid2),
     /// A volume.
     D3(DenseGrid3),
+}
+
+/// A narrow-band level set read from a file that stores only its defined points.
+#[derive(Debug, Clone)]
+pub enum SparseLevelSet {
+    /// A curve in the z = 0 plane.
+    D2(SparseGrid2),
+    /// A surface.
+    D3(SparseGrid3),
+}
+
+/// Reads a ViennaLS `.lvst` file into its sparse grid ([`super::lvst`]).
+pub(super) fn read_lvst_grid(path: &Path) -> Result<SparseLevelSet> {
+    Ok(match super::lvst::read_lvst(path)? {
+        super::lvst::Lvst::D2(l) => SparseLevelSet::D2(l.grid),
+        super::lvst::Lvst::D3(l) => SparseLevelSet::D3(l.grid),
+    })
 }
 
 /// How to read a level-set file; each option applies to the formats its name says.

@@ -24,6 +24,7 @@ pub use formats::{
     extensions, format_for,
 };
 pub use level_set_formats::{
-    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_level_set, write_level_set,
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_level_set,
+    write_level_set,
 };
 pub use mesh_formats::write_mesh;

@@ -5,8 +5,9 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, Sampling, estimate};
+use curvkit::io::formats::SparseLevelSetReader;
 use curvkit::io::npy::AxisOrder;
-use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions};
+use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions, SparseLevelSet};
 use curvkit::surface::level_set::Grid;
 use curvkit::{CurvatureField, Progress, Vec3};
 
@@ -203,6 +204,9 @@ pub fn run(
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
     let params = params(args)?;
+    if let Some(read_band) = format.reader.and_then(|r| r.sparse_level_set()) {
+        return run_band(args, read_band, &params, progress);
+    }
     let start = Instant::now();
     progress.spinner("reading");
     let grid = read(&args.input, format, &args.level_set.input)?;
@@ -220,4 +224,45 @@ pub fn run(
         input: describe(path, &grid),
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })
+}
+
+/// The level-set arm for files that store a narrow band of defined points (`.lvst`): the
+/// estimator runs on the band itself, so a sample whose stencil leaves it is flagged
+/// incomplete-stencil instead of reading invented values.
+fn run_band(
+    args: &CurvatureArgs,
+    read_band: SparseLevelSetReader,
+    params: &LevelSetParams,
+    progress: &BarProgress,
+) -> Result<Outcome, Failure> {
+    let path = &args.input;
+    let start = Instant::now();
+    progress.spinner("reading");
+    let band = read_band(path).for_file(path)?;
+    progress.finish();
+    let read_time = start.elapsed();
+    let start = Instant::now();
+    let field = match &band {
+        SparseLevelSet::D3(g) => estimate(g, params, progress),
+        SparseLevelSet::D2(g) => estimate(g, params, progress),
+    }
+    .for_file(path)?;
+    Ok(Outcome {
+        field,
+        input: describe_band(path, &band),
+        timings: vec![("read", read_time), ("estimate", start.elapsed())],
+    })
+}
+
+/// A one-line description of a band file for summaries.
+pub fn describe_band(path: &Path, band: &SparseLevelSet) -> String {
+    let (dimension, points, spacing) = match band {
+        SparseLevelSet::D3(g) => (3, g.active_count(), g.spacing()),
+        SparseLevelSet::D2(g) => (2, g.active_count(), g.spacing()),
+    };
+    format!(
+        "{} ({dimension}D narrow band of {points} defined points, Δx = {})",
+        path.display(),
+        short(spacing)
+    )
 }

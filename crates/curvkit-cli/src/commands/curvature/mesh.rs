@@ -95,6 +95,9 @@ pub fn estimate_converted(
     estimate(mesh, &params, progress).for_file(&args.input)
 }
 
+/// Named stages of a run and their times, as the summary prints them.
+pub type Timings = Vec<(&'static str, Duration)>;
+
 /// Reads the input mesh and builds its connectivity, reoriented unless `--keep-orientation`:
 /// the mesh, its one-line description for the summary, and the timed stages.
 pub fn read(
@@ -102,7 +105,7 @@ pub fn read(
     format: &Format,
     m: &MeshInputArgs,
     progress: &BarProgress,
-) -> Result<(TriMesh, String, Vec<(&'static str, Duration)>), Failure> {
+) -> Result<(TriMesh, String, Timings), Failure> {
     if !(m.weld_tolerance.is_finite() && m.weld_tolerance >= 0.0) {
         return Err(Failure::usage(
             "--weld-tolerance must be a finite fraction ≥ 0",

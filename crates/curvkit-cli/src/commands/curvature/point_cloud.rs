@@ -212,7 +212,7 @@ pub fn estimate_converted(
     let pc = &args.point_cloud;
     let params = PointCloudCurvatureParams {
         orientation: pc.orientation(cloud, &args.input)?,
-        ..params.clone()
+        ..*params
     };
     curvkit::curvature::point_cloud::estimate(cloud, &params, progress)
         .map_err(|e| pc.estimate_failure(&args.input, e))
