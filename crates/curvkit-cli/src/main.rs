@@ -210,7 +210,7 @@ surface reconstruction (docs/conversions.md).
 
 Examples:
   curvkit convert sphere.vti -o sphere.ply
-  curvkit convert examples/data/bunny.ply --spacing 0.002 -o bunny.vti
+  curvkit convert examples/data/bunny.ply --spacing 0.1 -o bunny.vti
   curvkit convert sphere.vti --to points -o sphere.xyz"
     )]
     Convert(convert::ConvertArgs),

@@ -207,7 +207,13 @@ pub fn convert(
         (Surface::Mesh(m), Target::Points) => Ok(Surface::Points(mesh_points(&m).for_file(path)?)),
         (Surface::Mesh(m), Target::LevelSet) => {
             let params = mesh_level_set_params(options)?;
-            let converted = mesh_to_level_set(&m, &params).for_file(path)?;
+            let converted = mesh_to_level_set(&m, &params).map_err(|e| match e {
+                // a --spacing or --band the conversion cannot serve is bad usage
+                curvkit::Error::InvalidParameter { .. } => {
+                    Failure::usage(format!("{}: {e}", path.display()))
+                }
+                other => Failure::file(path, other),
+            })?;
             for warning in &converted.report.warnings {
                 eprintln!("curvkit: {}: warning: {warning}", path.display());
             }
