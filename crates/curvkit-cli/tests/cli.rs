@@ -4,10 +4,10 @@
 use std::path::Path;
 use std::process::Output;
 
-use curvkit::io::vtk::{self, names};
+use curvkit::io::vtk;
 
 mod common;
-use common::{curvkit, ok, s, temp_dir};
+use common::{curvkit, ok, s, temp_dir, valid_mean_curvature};
 
 /// Exit code 1 and exactly one stderr line that starts with `prefix` and contains `needle`.
 fn fails(output: &Output, prefix: &str, needle: &str) {
@@ -19,19 +19,6 @@ fn fails(output: &Output, prefix: &str, needle: &str) {
         "{stderr:?} does not start with {prefix:?}"
     );
     assert!(stderr.contains(needle), "{stderr:?} lacks {needle:?}");
-}
-
-/// Valid samples' mean curvature, read back from a written .vtp.
-fn valid_mean_curvature(path: &Path) -> Vec<f64> {
-    let poly = vtk::read_poly_data(path).unwrap();
-    let h = &poly.array(names::MEAN).unwrap().values;
-    let q = &poly.array(names::QUALITY).unwrap().values;
-    let invalid = curvkit::Quality::INVALID.bits();
-    h.iter()
-        .zip(q)
-        .filter(|&(_, &q)| (q as u32) & invalid == 0)
-        .map(|(&h, _)| h)
-        .collect()
 }
 
 #[test]

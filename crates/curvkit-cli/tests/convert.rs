@@ -7,10 +7,9 @@ use std::path::Path;
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::point_formats::read_point_cloud;
 use curvkit::io::stl::WeldTolerance;
-use curvkit::io::vtk::{self, names};
 
 mod common;
-use common::{curvkit, example, ok, s, temp_dir};
+use common::{curvkit, example, ok, s, temp_dir, valid_mean_curvature};
 
 const R: f64 = 5.0;
 
@@ -25,19 +24,6 @@ fn sphere(dir: &Path, name: &str, implicit: bool) -> std::path::PathBuf {
     args.extend(["-o", s(&path)]);
     ok(&curvkit(&args));
     path
-}
-
-/// The mean curvature of the valid samples of a `.vtp` curvature file.
-fn valid_mean_curvature(path: &Path) -> Vec<f64> {
-    let poly = vtk::read_poly_data(path).unwrap();
-    let h = &poly.array(names::MEAN).unwrap().values;
-    let q = &poly.array(names::QUALITY).unwrap().values;
-    let invalid = curvkit::Quality::INVALID.bits();
-    h.iter()
-        .zip(q)
-        .filter(|&(_, &q)| (q as u32) & invalid == 0)
-        .map(|(&h, _)| h)
-        .collect()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

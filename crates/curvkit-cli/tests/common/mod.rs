@@ -76,3 +76,17 @@ pub fn python_modules_available(modules: &str, install: &str) -> bool {
     eprintln!("skipping a Python check: {reason} (pip install {install})");
     false
 }
+
+/// The mean curvature of the valid samples of a written `.vtp` curvature file.
+pub fn valid_mean_curvature(path: &Path) -> Vec<f64> {
+    use curvkit::io::vtk::names;
+    let poly = curvkit::io::vtk::read_poly_data(path).unwrap();
+    let h = &poly.array(names::MEAN).unwrap().values;
+    let q = &poly.array(names::QUALITY).unwrap().values;
+    let invalid = curvkit::Quality::INVALID.bits();
+    h.iter()
+        .zip(q)
+        .filter(|&(_, &q)| (q as u32) & invalid == 0)
+        .map(|(&h, _)| h)
+        .collect()
+}

@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use crate::surface::mesh::TriMesh;
-use crate::{Result, ScalarField, Vec3};
+use crate::{Error, Result, ScalarField, Vec3};
 
 use super::formats::{format_for, not_a};
 use super::stl::WeldTolerance;
@@ -72,6 +72,20 @@ pub(super) fn write_ply_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 
 pub(super) fn write_off_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
     super::off::write_off(path, mesh.positions(), mesh.triangles())
+}
+
+/// Refuses a face that refers to a vertex beyond `vertices`: what every mesh writer checks
+/// before it writes anything.
+pub(super) fn check_face_indices(vertices: usize, faces: &[[u32; 3]]) -> Result<()> {
+    match faces
+        .iter()
+        .position(|t| t.iter().any(|&v| v as usize >= vertices))
+    {
+        Some(f) => Err(Error::InvalidInput(format!(
+            "face {f} refers to a vertex outside 0..{vertices}"
+        ))),
+        None => Ok(()),
+    }
 }
 
 pub(super) fn write_obj_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {

@@ -190,15 +190,7 @@ pub fn parse_obj(text: &str) -> Result<ObjData> {
 /// read back bit-identical) and 1-based `f a b c` lines.
 pub fn encode_obj(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<String> {
     use std::fmt::Write;
-    if let Some(f) = faces
-        .iter()
-        .position(|t| t.iter().any(|&v| v as usize >= positions.len()))
-    {
-        return Err(Error::InvalidInput(format!(
-            "face {f} refers to a vertex outside 0..{}",
-            positions.len()
-        )));
-    }
+    super::mesh_formats::check_face_indices(positions.len(), faces)?;
     let mut s = String::with_capacity(32 * (positions.len() + faces.len()) + 32);
     s.push_str("# written by curvkit\n");
     for p in positions {

@@ -208,15 +208,7 @@ pub fn write_off(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<
 
 /// OFF text for positions and triangles.
 pub fn encode_off(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<String> {
-    if let Some(f) = faces
-        .iter()
-        .position(|t| t.iter().any(|&v| v as usize >= positions.len()))
-    {
-        return Err(Error::InvalidInput(format!(
-            "face {f} refers to a vertex outside 0..{}",
-            positions.len()
-        )));
-    }
+    super::mesh_formats::check_face_indices(positions.len(), faces)?;
     let mut s = String::with_capacity(32 * (positions.len() + faces.len()) + 32);
     let _ = writeln!(s, "OFF\n{} {} 0", positions.len(), faces.len());
     for p in positions {

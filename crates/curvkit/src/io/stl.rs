@@ -234,7 +234,7 @@ fn raw_corners(bytes: &[u8]) -> Result<Vec<Vec3>> {
 /// Errors: a coordinate beyond the range of f32 (STL stores nothing wider), more than 2³²−1
 /// triangles, a face referring to a missing vertex.
 pub fn encode_binary_stl(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<Vec<u8>> {
-    check_faces(positions.len(), faces)?;
+    super::mesh_formats::check_face_indices(positions.len(), faces)?;
     let count = u32::try_from(faces.len()).map_err(|_| {
         Error::InvalidInput(format!(
             "{} triangles do not fit the 32-bit count of a binary STL file",
@@ -274,19 +274,6 @@ pub fn encode_binary_stl(positions: &[Vec3], faces: &[[u32; 3]]) -> Result<Vec<u
 /// Writes a triangle mesh as binary STL ([`encode_binary_stl`]).
 pub fn write_stl(path: &Path, positions: &[Vec3], faces: &[[u32; 3]]) -> Result<()> {
     crate::io::atomic::write_atomically(path, &encode_binary_stl(positions, faces)?)
-}
-
-/// Refuses a face that refers to a vertex beyond `vertices`.
-fn check_faces(vertices: usize, faces: &[[u32; 3]]) -> Result<()> {
-    match faces
-        .iter()
-        .position(|t| t.iter().any(|&v| v as usize >= vertices))
-    {
-        Some(f) => Err(Error::InvalidInput(format!(
-            "face {f} refers to a vertex outside 0..{vertices}"
-        ))),
-        None => Ok(()),
-    }
 }
 
 #[cfg(test)]
