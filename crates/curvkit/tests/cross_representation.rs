@@ -8,7 +8,10 @@
 //! General Formula, 0.14–0.24% for the mesh (auto) on the marching-cubes mesh, 0.06–0.09% for
 //! the d = 2 jets (k = 30) on the projected points; means at most 0.33%.
 
-use curvkit::convert::{ShapeGridParams, level_set_points, marching_cubes, sparse_grid_from_shape};
+use curvkit::convert::{
+    MeshLevelSetParams, ShapeGridParams, level_set_points, marching_cubes, mesh_to_level_set,
+    sparse_grid_from_shape,
+};
 use curvkit::curvature::level_set::{self, LevelSetParams};
 use curvkit::curvature::mesh::{self, MeshParams};
 use curvkit::curvature::point_cloud::{self, PointCloudCurvatureParams};
@@ -88,4 +91,38 @@ fn an_ellipsoid_agrees_across_representations() {
     // ends of the longest, is then 27 Δx
     let shape = Ellipsoid::new(Vec3::new(12.0, 10.0, 8.0)).unwrap();
     compare(&shape, 8.0 / 40.0, 1.0 / 8.0);
+}
+
+/// Level set → mesh → level set: marching cubes of a signed-distance sphere, then the mesh's
+/// narrow-band signed distance on the same grid, gives back the starting values within 0.05 Δx
+/// wherever both bands hold a value (both grids are anchored at the world origin).
+#[test]
+fn a_level_set_survives_the_round_trip_through_its_mesh() {
+    let (r, h) = (10.0, 0.25);
+    let shape = Sphere::new(Vec3::new(0.3, -0.2, 0.1), r).unwrap();
+    let start = sparse_grid_from_shape(&shape, h, &ShapeGridParams::default()).unwrap();
+    let mesh = marching_cubes(&start).unwrap();
+    let params = MeshLevelSetParams {
+        spacing: Some(h),
+        ..MeshLevelSetParams::default()
+    };
+    let back = mesh_to_level_set(&mesh, &params).unwrap().grid;
+    let (lo, hi) = start.index_bounds().unwrap();
+    let (mut compared, mut worst) = (0usize, 0.0f64);
+    for k in lo[2]..=hi[2] {
+        for j in lo[1]..=hi[1] {
+            for i in lo[0]..=hi[0] {
+                if let (Some(a), Some(b)) = (start.probe([i, j, k]), back.probe([i, j, k])) {
+                    compared += 1;
+                    worst = worst.max((a - b).abs());
+                }
+            }
+        }
+    }
+    eprintln!(
+        "round trip: {compared} points, worst |Δφ| = {:.4} Δx",
+        worst / h
+    );
+    assert!(compared > 10_000, "{compared} points compared");
+    assert!(worst < 0.05 * h, "worst |Δφ| = {} Δx", worst / h);
 }
