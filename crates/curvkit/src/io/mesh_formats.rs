@@ -34,7 +34,7 @@ pub struct MeshData {
 
 impl MeshData {
     /// Builds the [`TriMesh`] (validating indices and coordinates). Fails with
-    /// [`Error::Empty`](crate::Error::Empty) when the file has no faces.
+    /// [`Error::Empty`] when the file has no faces.
     pub fn into_mesh(self) -> Result<TriMesh> {
         TriMesh::new(self.positions, self.faces)
     }
