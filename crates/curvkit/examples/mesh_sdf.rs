@@ -120,22 +120,8 @@ fn cpu_seconds() -> Option<f64> {
 
 /// Every `stride`-th band point as rows (i, j, k, φ).
 fn band_sample(grid: &curvkit::surface::level_set::SparseGrid3, stride: usize) -> Vec<f64> {
-    let mut rows = Vec::new();
-    let mut seen = 0usize;
-    for t in grid.tile_coords() {
-        for l in 0..512i64 {
-            let index = [
-                t[0] as i64 * 8 + l % 8,
-                t[1] as i64 * 8 + (l / 8) % 8,
-                t[2] as i64 * 8 + l / 64,
-            ];
-            if let Some(v) = grid.probe(index) {
-                if seen % stride == 0 {
-                    rows.extend([index[0] as f64, index[1] as f64, index[2] as f64, v]);
-                }
-                seen += 1;
-            }
-        }
-    }
-    rows
+    grid.active_points()
+        .step_by(stride)
+        .flat_map(|(index, v)| [index[0] as f64, index[1] as f64, index[2] as f64, v])
+        .collect()
 }

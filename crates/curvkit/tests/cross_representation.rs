@@ -107,16 +107,11 @@ fn a_level_set_survives_the_round_trip_through_its_mesh() {
         ..MeshLevelSetParams::default()
     };
     let back = mesh_to_level_set(&mesh, &params).unwrap().grid;
-    let (lo, hi) = start.index_bounds().unwrap();
     let (mut compared, mut worst) = (0usize, 0.0f64);
-    for k in lo[2]..=hi[2] {
-        for j in lo[1]..=hi[1] {
-            for i in lo[0]..=hi[0] {
-                if let (Some(a), Some(b)) = (start.probe([i, j, k]), back.probe([i, j, k])) {
-                    compared += 1;
-                    worst = worst.max((a - b).abs());
-                }
-            }
+    for (index, a) in start.active_points() {
+        if let Some(b) = back.probe(index) {
+            compared += 1;
+            worst = worst.max((a - b).abs());
         }
     }
     eprintln!(

@@ -66,21 +66,12 @@ fn diagonal(mesh: &TriMesh) -> f64 {
 /// Every active point of `grid`: grid index, world position, stored value.
 fn active_points(grid: &SparseGrid3) -> Vec<([i64; 3], Vec3, f64)> {
     let h = grid.spacing();
-    let mut out = Vec::new();
-    for t in grid.tile_coords() {
-        for l in 0..512i64 {
-            let index = [
-                t[0] as i64 * 8 + l % 8,
-                t[1] as i64 * 8 + (l / 8) % 8,
-                t[2] as i64 * 8 + l / 64,
-            ];
-            if let Some(v) = grid.probe(index) {
-                let p = Vec3::new(index[0] as f64, index[1] as f64, index[2] as f64) * h;
-                out.push((index, p, v));
-            }
-        }
-    }
-    out
+    grid.active_points()
+        .map(|(index, v)| {
+            let p = Vec3::new(index[0] as f64, index[1] as f64, index[2] as f64) * h;
+            (index, p, v)
+        })
+        .collect()
 }
 
 fn bunny() -> TriMesh {

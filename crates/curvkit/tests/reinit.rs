@@ -56,20 +56,7 @@ fn band_grid(
 
 /// Every active point of a 3D grid: index and value.
 fn active_points(grid: &SparseGrid<3>) -> Vec<([i64; 3], f64)> {
-    let mut out = Vec::new();
-    for t in grid.tile_coords() {
-        for l in 0..TILE * TILE * TILE {
-            let ijk = [
-                t[0] as i64 * 8 + (l % 8) as i64,
-                t[1] as i64 * 8 + (l / 8 % 8) as i64,
-                t[2] as i64 * 8 + (l / 64) as i64,
-            ];
-            if let Some(v) = grid.probe(ijk) {
-                out.push((ijk, v));
-            }
-        }
-    }
-    out
+    grid.active_points().collect()
 }
 
 fn position(ijk: [i64; 3], h: f64) -> Vec3 {

@@ -9,7 +9,7 @@ use std::path::Path;
 use super::VtkWriteOptions;
 use super::data::Values;
 use super::file::Writer;
-use crate::surface::level_set::{Grid, SparseGrid, TILE, tile_len};
+use crate::surface::level_set::{Grid, SparseGrid};
 use crate::{Error, Result};
 
 /// VTK's cell type of a single vertex.
@@ -35,24 +35,13 @@ pub fn band_vtu<const D: usize>(
     let mut points = Vec::new();
     let mut phi = Vec::new();
     let mut indices = Vec::new();
-    for tile in 0..grid.tile_count() {
-        let Some(signs) = grid.tile_signs(tile) else {
-            continue;
-        };
-        let origin = grid.tile_origin(tile);
-        for (l, &v) in signs.values.iter().enumerate().take(tile_len(D)) {
-            if v.is_nan() {
-                continue;
-            }
-            let local = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
-            let index: [i64; D] = std::array::from_fn(|a| origin[a] + local[a] as i64);
-            let world = grid.world(index);
-            for a in 0..3 {
-                points.push(if a < D { world[a] } else { 0.0 });
-                indices.push(if a < D { index[a] } else { 0 });
-            }
-            phi.push(f64::from(v));
+    for (index, v) in grid.active_points() {
+        let world = grid.world(index);
+        for a in 0..3 {
+            points.push(if a < D { world[a] } else { 0.0 });
+            indices.push(if a < D { index[a] } else { 0 });
         }
+        phi.push(v);
     }
     let n = phi.len();
     if n == 0 {

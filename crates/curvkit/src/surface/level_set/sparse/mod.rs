@@ -20,7 +20,7 @@ mod to_dense;
 
 use nalgebra::SVector;
 
-use super::{Grid, MaskCache, TILE, TileMask, TileSigns, tile_len};
+use super::{Grid, MaskCache, TILE, TileMask, TileSigns, local, tile_len};
 
 pub use build::BandValue;
 
@@ -111,6 +111,27 @@ impl<const D: usize> SparseGrid<D> {
     /// Number of active (in-band) points.
     pub fn active_count(&self) -> usize {
         self.values.iter().filter(|v| !v.is_nan()).count()
+    }
+
+    /// Every active point with its grid index and value: tile by tile in storage (Morton)
+    /// order, x fastest within a tile. The one walk over the band that writers, conversions and
+    /// tests share.
+    pub fn active_points(&self) -> impl Iterator<Item = ([i64; D], f64)> + '_ {
+        let len = tile_len(D);
+        self.coords
+            .iter()
+            .zip(self.values.chunks_exact(len))
+            .flat_map(|(c, tile)| {
+                tile.iter()
+                    .enumerate()
+                    .filter(|(_, v)| !v.is_nan())
+                    .map(move |(l, &v)| {
+                        let p = local(l);
+                        let index =
+                            std::array::from_fn(|a| i64::from(c[a]) * TILE as i64 + p[a] as i64);
+                        (index, f64::from(v))
+                    })
+            })
     }
 
     /// Tile coordinates of every stored tile, in Morton order.

@@ -48,6 +48,20 @@ fn sparse3_from_dense_keeps_the_band_and_round_trips() {
 }
 
 #[test]
+fn active_points_walk_exactly_the_band_with_the_dense_values() {
+    let dense = sphere_dense(30, 0.1, 0.9);
+    let sparse = SparseGrid3::from_dense(&dense, 0.3).unwrap();
+    let mut seen = std::collections::HashSet::new();
+    for (index, v) in sparse.active_points() {
+        assert!(seen.insert(index), "{index:?} twice");
+        assert_eq!(sparse.probe(index), Some(v));
+        let at = index.map(|i| i as usize);
+        assert_eq!(v, f64::from(dense.value(at).unwrap() as f32));
+    }
+    assert_eq!(seen.len(), sparse.active_count());
+}
+
+#[test]
 fn sparse_grids_reject_bad_parameters_and_nan() {
     let f = |_: [i64; 3]| BandValue::Active(0.0);
     assert!(SparseGrid3::from_fn(Vec3::zeros(), 0.0, 1.0, vec![[0; 3]], f).is_err());
