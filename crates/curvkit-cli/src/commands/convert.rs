@@ -302,6 +302,17 @@ fn write_dense(grid: &LevelSetGrid, path: &Path, vtk: &VtkArgs) -> Result<(), Fa
     curvkit::io::write_level_set(path, grid, &options).for_file(path)
 }
 
+/// Whether a level set is written to `path` as its band points (`.vtu`) rather than dense.
+fn is_band_file(path: &Path) -> bool {
+    curvkit::io::extension(path) == "vtu"
+}
+
+/// Whether `path`'s extension takes a level set: a dense level-set format, or `.vtu` for the
+/// band's points.
+pub fn writes_level_set(path: &Path) -> bool {
+    is_band_file(path) || curvkit::io::format_for(path).is_ok_and(|f| f.writers.level_set.is_some())
+}
+
 /// The most points of a dense file written from a narrow band: 2²⁸, 2 GiB of f64 in memory; a
 /// larger grid is written as its band (`.vtu`).
 const MAX_DENSE_POINTS: u64 = 1 << 28;
@@ -312,7 +323,7 @@ fn write_band<const D: usize>(
     vtk: &VtkArgs,
     wrap: impl Fn(DenseGrid<D>) -> LevelSetGrid,
 ) -> Result<(), Failure> {
-    if curvkit::io::extension(path) == "vtu" {
+    if is_band_file(path) {
         return curvkit::io::vtk::write_band_vtu(path, grid, "phi", &vtk.options()).for_file(path);
     }
     let points = grid
@@ -387,9 +398,8 @@ fn target_of(args: &ConvertArgs, input: Target) -> Result<Target, Failure> {
             curvkit::io::extension(path)
         ))
     })?;
-    let band_file = curvkit::io::extension(path) == "vtu";
     let can = |t: Target| match t {
-        Target::LevelSet => format.writers.level_set.is_some() || band_file,
+        Target::LevelSet => writes_level_set(path),
         Target::Mesh => format.writers.mesh.is_some(),
         Target::Points => format.writers.points.is_some(),
     };

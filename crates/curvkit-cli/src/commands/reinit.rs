@@ -73,9 +73,7 @@ pub fn run(args: &ReinitArgs, quiet: bool) -> Result<(), Failure> {
             formats::list(formats::reads_as(curvkit::io::Representation::LevelSet))
         )));
     };
-    let out_ok = matches!(curvkit::io::extension(&args.output).as_str(), "vtu")
-        || curvkit::io::format_for(&args.output).is_ok_and(|f| f.writers.level_set.is_some());
-    if !out_ok {
+    if !convert::writes_level_set(&args.output) {
         return Err(Failure::usage(format!(
             "{}: cannot write `.{}` level sets; use {} or .vtu",
             args.output.display(),
