@@ -312,6 +312,33 @@ fn viennals_files_run_from_the_command_line_and_reinit_widens_their_band() {
         s(&narrow),
     ]));
     assert!(valid_mean_curvature(&narrow).is_empty());
+    let hint = ok(&curvkit(&[
+        "curvature",
+        s(&dir.join("sphere_narrow.lvst")),
+        "-o",
+        s(&narrow),
+    ]));
+    assert!(hint.contains("curvkit reinit"), "{hint}");
+    // ViennaLS's ParaView export of the same level set: the same curvature, ViennaLS's own beside it
+    let exported = dir.join("exported.vtp");
+    let stdout = ok(&curvkit(&[
+        "curvature",
+        s(&dir.join("sphere.vtu")),
+        "-o",
+        s(&exported),
+    ]));
+    assert!(stdout.contains("narrow band of"), "{stdout}");
+    let (from_lvst, from_vtu) = (valid_mean_curvature(&out), valid_mean_curvature(&exported));
+    assert_eq!(from_lvst.len(), from_vtu.len());
+    for (a, b) in from_lvst.iter().zip(&from_vtu) {
+        assert!((a - b).abs() < 1e-4, "{a} {b}");
+    }
+    let cloud = read_point_cloud(&exported).unwrap();
+    assert!(
+        cloud.field("ViennaLS:MeanCurvatures").is_some(),
+        "{:?}",
+        cloud.fields().iter().map(|f| &f.name).collect::<Vec<_>>()
+    );
     let widened = dir.join("widened.vti");
     ok(&curvkit(&[
         "reinit",

@@ -22,7 +22,10 @@ use crate::io::mesh_formats::{
 };
 use crate::io::point_formats::{TextFormat, parse_ply_points, parse_points_text};
 use crate::io::stl::WeldTolerance;
-use crate::io::{LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vtk, vtk_inputs};
+use crate::io::{
+    LevelSetGrid, LevelSetReadOptions, SparseLevelSet, level_set_formats, lvst, vtk, vtk_band,
+    vtk_inputs,
+};
 use crate::spatial::Neighbourhood;
 use crate::surface::level_set::{DenseGrid, SparseGrid};
 use crate::surface::mesh::TriMesh;
@@ -138,11 +141,22 @@ pub fn vtp(data: &[u8]) {
     }
 }
 
-/// `.vtu` bytes read both ways: as a mesh and as a point cloud.
+/// `.vtu` bytes read every way: as a mesh, as a point cloud and as a band of grid points, whose
+/// listed points must all become active with one row of fields each.
 pub fn vtu(data: &[u8]) {
     check_mesh_data(vtk_inputs::parse_vtu_mesh(data));
     if let Ok(cloud) = vtk_inputs::parse_vtu_points(data) {
         assert_finite_cloud(&cloud);
+    }
+    if let Ok(band) = vtk_band::parse_vtu_band(data) {
+        let active = match &band.level_set {
+            SparseLevelSet::D2(g) => g.active_count(),
+            SparseLevelSet::D3(g) => g.active_count(),
+        };
+        assert_eq!(active, band.fields.indices.len(), "listed points lost");
+        for column in &band.fields.columns {
+            assert_eq!(column.values.len(), active, "a field lost its rows");
+        }
     }
 }
 

@@ -11,7 +11,8 @@ use std::path::Path;
 use curvkit::curvature::level_set::{LevelSetParams, Sampling, estimate};
 use curvkit::io::lvst::{Boundary, Lvst, LvstLevelSet, read_lvst};
 use curvkit::io::npy::read_npy;
-use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
+use curvkit::io::vtk_band::BandFile;
+use curvkit::io::{LevelSetGrid, LevelSetReadOptions, SparseLevelSet, format_for, read_level_set};
 use curvkit::surface::level_set::SparseGrid;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
@@ -246,4 +247,89 @@ fn lvst_level_sets_read_as_viennals_wrote_them() {
         a.viennals
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The band a VTK export lists, read through the format table as the command line reads it.
+fn band_file(path: &Path) -> BandFile {
+    let format = format_for(path).unwrap();
+    assert!(format.holds_level_set(path), "{}", path.display());
+    let read = format.band_reader(path).expect("a band reader");
+    read(path).unwrap()
+}
+
+/// ViennaLS's VTK exports of the same level sets (`ToMesh` + `VTKWriter`, `.vtu` and
+/// `VTK_LEGACY` `.vtk`) are the `.lvst`'s band: the same defined points and values (ViennaLS
+/// writes them as Float32), the same curvature, and ViennaLS's own arrays beside it under the
+/// `ViennaLS:` prefix, its MeanCurvatures equal to curvkit's H where ViennaLS's formula applies.
+#[test]
+fn viennals_vtk_exports_read_as_their_band() {
+    if !python_modules_available("viennals, numpy", "viennals==5.10.0 numpy") {
+        return;
+    }
+    let dir = temp_dir("viennals-vtk");
+    run_script("viennals_inputs.py", &[dir.to_str().unwrap()]);
+    let spacing = 0.25;
+    for name in ["sphere", "circle"] {
+        let lvst = read_lvst(&dir.join(format!("{name}.lvst"))).unwrap();
+        let theirs = viennals(&dir, name, if name == "sphere" { 3 } else { 2 });
+        // XML stores Float32 (7 digits), VTK_LEGACY prints 6
+        for (ext, digits) in [("vtu", 6), ("vtk", 5)] {
+            let label = format!("{name}.{ext}");
+            let band = band_file(&dir.join(&label));
+            let (field, active) = match (&lvst, &band.level_set) {
+                (Lvst::D3(l), SparseLevelSet::D3(g)) => (
+                    estimate(g, &params(), &NoProgress).unwrap(),
+                    same_points(&l.grid, g, digits, &label),
+                ),
+                (Lvst::D2(l), SparseLevelSet::D2(g)) => (
+                    estimate(g, &params(), &NoProgress).unwrap(),
+                    same_points(&l.grid, g, digits, &label),
+                ),
+                _ => panic!("{label}: not the dimension of the .lvst"),
+            };
+            let mut field = field;
+            band.fields.attach(&mut field);
+            let column = |n: &str| {
+                field
+                    .extra
+                    .iter()
+                    .find(|c| c.name == n)
+                    .unwrap_or_else(|| panic!("{label}: no {n}"))
+            };
+            let mean = column("ViennaLS:MeanCurvatures");
+            let mut largest: f64 = 0.0;
+            for (index, &s) in &by_index(&field) {
+                if let Some(&(h, _)) = theirs.get(index) {
+                    let tolerance = 10f64.powi(-digits) * h.abs().max(1.0);
+                    assert!((mean.values[s] - h).abs() < tolerance, "{label}: {index:?}");
+                    if field.quality[s].is_valid() {
+                        largest = largest.max((field.mean[s] - h).abs() * spacing);
+                    }
+                }
+            }
+            println!("{label}: {active} points; |H − ViennaLS:MeanCurvatures|·Δx ≤ {largest:.1e}");
+            assert!(largest < 10f64.powi(1 - digits), "{label}: {largest}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Asserts two grids have the same active points with values equal to `digits` significant
+/// digits, and returns how many there are.
+fn same_points<const D: usize>(
+    a: &SparseGrid<D>,
+    b: &SparseGrid<D>,
+    digits: i32,
+    label: &str,
+) -> usize {
+    assert_eq!(a.active_count(), b.active_count(), "{label}");
+    assert_eq!(a.spacing(), b.spacing(), "{label}");
+    for (index, v) in a.active_points() {
+        let w = b
+            .probe(index)
+            .unwrap_or_else(|| panic!("{label}: {index:?} missing"));
+        let tolerance = 10f64.powi(-digits) * v.abs().max(a.spacing());
+        assert!((v - w).abs() <= tolerance, "{label}: {index:?} {v} {w}");
+    }
+    a.active_count()
 }

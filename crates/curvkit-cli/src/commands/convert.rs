@@ -147,8 +147,8 @@ pub fn read(
 ) -> Result<(Surface, String), Failure> {
     match kind {
         InputKind::LevelSet(format) => {
-            if let Some(read_band) = format.reader.and_then(|r| r.sparse_level_set()) {
-                let band = read_band(path).for_file(path)?;
+            if let Some(read_band) = format.band_reader(path) {
+                let band = read_band(path).for_file(path)?.level_set;
                 let description = level_set::describe_band(path, &band);
                 let surface = match band {
                     SparseLevelSet::D3(g) => Surface::Sparse3(g),

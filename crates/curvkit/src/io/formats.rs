@@ -12,8 +12,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::level_set_formats::{
-    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_lvst_grid,
-    read_npy_grid, read_vti_grid, write_npy_grid, write_vti_grid,
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, read_lvst_grid, read_npy_grid,
+    read_vti_grid, write_npy_grid, write_vti_grid,
 };
 use super::mesh_formats::{
     MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_obj_mesh,
@@ -25,6 +25,9 @@ use super::point_formats::{
 };
 use super::stl::WeldTolerance;
 use super::vtk::{VtkWriteOptions, write_poly_data};
+use super::vtk_band::{
+    BandFile, legacy_holds_band, read_legacy_band, read_vtu_band, vtu_holds_band,
+};
 use super::vtk_inputs::{
     read_legacy_grid, read_legacy_mesh, read_legacy_points, read_vtp_mesh, read_vtp_points,
     read_vtu_mesh, read_vtu_points,
@@ -39,8 +42,11 @@ pub type PointCloudReader = fn(&Path) -> Result<PointCloud>;
 pub type MeshReader = fn(&Path, WeldTolerance) -> Result<MeshData>;
 /// Reads a level-set grid, 2D or 3D as the file says.
 pub type LevelSetReader = fn(&Path, &LevelSetReadOptions) -> Result<LevelSetGrid>;
-/// Reads a narrow-band level set stored as its defined points only, 2D or 3D as the file says.
-pub type SparseLevelSetReader = fn(&Path) -> Result<SparseLevelSet>;
+/// Reads a narrow-band level set stored as its defined points only, 2D or 3D as the file says,
+/// with the other per-point values the file stores.
+pub type SparseLevelSetReader = fn(&Path) -> Result<BandFile>;
+/// Tells from a file's contents whether it lists a narrow band (see [`Reader::MeshOrPoints`]).
+pub type BandProbe = fn(&Path) -> bool;
 /// Writes a curvature field: one point per sample, and the triangles when the samples are mesh
 /// vertices ([`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles) in the field's
 /// adjacency). The VTK options apply to VTK files only.
@@ -83,6 +89,10 @@ pub enum Reader {
         /// reader; which one a file holds is in its header
         /// ([`legacy_holds_grid`](super::vtk_inputs::legacy_holds_grid)).
         level_set: Option<LevelSetReader>,
+        /// For a format whose files may also list a narrow band point by point (`.vtu`, legacy
+        /// `.vtk`: ViennaLS's exports and curvkit's band files), the band's reader and the test
+        /// that tells such a file from a surface ([`super::vtk_band`]).
+        band: Option<(SparseLevelSetReader, BandProbe)>,
     },
     /// A level-set grid, 2D or 3D as the file says.
     LevelSet(LevelSetReader),
@@ -170,16 +180,33 @@ impl Format {
         self.reader.as_ref().map(Reader::representation)
     }
 
-    /// Whether the file at `path`, of this format, is a level-set grid: always for a
+    /// Whether the file at `path`, of this format, is a level set: always for a
     /// [`Representation::LevelSet`] format, and for a legacy `.vtk` file when its header says
-    /// `STRUCTURED_POINTS`, since the extension alone does not tell a grid from a surface.
+    /// `STRUCTURED_POINTS` or a `.vtu` or `.vtk` file lists a band
+    /// ([`band_reader`](Self::band_reader)), since the extension alone does not tell a level
+    /// set from a surface.
     pub fn holds_level_set(&self, path: &Path) -> bool {
         match self.reader {
             Some(Reader::LevelSet(_) | Reader::SparseLevelSet(_)) => true,
-            Some(Reader::MeshOrPoints {
-                level_set: Some(_), ..
-            }) => super::vtk_inputs::legacy_holds_grid(path),
+            Some(Reader::MeshOrPoints { level_set, .. }) => {
+                self.band_reader(path).is_some()
+                    || (level_set.is_some() && super::vtk_inputs::legacy_holds_grid(path))
+            }
             _ => false,
+        }
+    }
+
+    /// The reader of the file at `path` as a narrow band of defined points: always for a
+    /// [`Reader::SparseLevelSet`] format (`.lvst`), and for a `.vtu` or legacy `.vtk` file
+    /// whose contents list a band; `None` otherwise.
+    pub fn band_reader(&self, path: &Path) -> Option<SparseLevelSetReader> {
+        match self.reader? {
+            Reader::SparseLevelSet(read) => Some(read),
+            Reader::MeshOrPoints {
+                band: Some((read, holds)),
+                ..
+            } if holds(path) => Some(read),
+            _ => None,
         }
     }
 }
@@ -230,6 +257,7 @@ pub static FORMATS: &[Format] = &[
             mesh: read_ply_mesh,
             points: read_ply_points,
             level_set: None,
+            band: None,
         }),
         writers: Writers {
             field: Some(write_ply_field),
@@ -323,6 +351,7 @@ pub static FORMATS: &[Format] = &[
             mesh: read_vtp_mesh,
             points: read_vtp_points,
             level_set: None,
+            band: None,
         }),
         writers: Writers {
             field: Some(write_poly_data),
@@ -336,11 +365,14 @@ pub static FORMATS: &[Format] = &[
         extensions: &["vtu"],
         description: "VTK XML UnstructuredGrid of surface cells (triangles, polygons, quads, \
                       strips) or, as points, every point with its point data; lines and volume \
-                      cells are refused",
+                      cells are refused; a narrow band of vertex cells (ViennaLS's ToMesh \
+                      export, curvkit's band files) is read as a level set, ViennaLS's arrays \
+                      kept as ViennaLS:<name>",
         reader: Some(Reader::MeshOrPoints {
             mesh: read_vtu_mesh,
             points: read_vtu_points,
             level_set: None,
+            band: Some((read_vtu_band, vtu_holds_band)),
         }),
         writers: NO_WRITERS,
     },
@@ -350,11 +382,12 @@ pub static FORMATS: &[Format] = &[
         description: "legacy VTK, ASCII or binary (big-endian), versions to 5.1: \
                       STRUCTURED_POINTS as a level-set grid, POLYDATA and UNSTRUCTURED_GRID \
                       surfaces (polygons triangulated) or, as points, every point with its \
-                      point data",
+                      point data; ViennaLS's VTK_LEGACY band export as a level set",
         reader: Some(Reader::MeshOrPoints {
             mesh: read_legacy_mesh,
             points: read_legacy_points,
             level_set: Some(read_legacy_grid),
+            band: Some((read_legacy_band, legacy_holds_band)),
         }),
         writers: NO_WRITERS,
     },

@@ -10,6 +10,7 @@ use std::path::Path;
 use super::formats::{format_for, not_a};
 use super::npy::{self, AxisOrder};
 use super::vtk::{self, VtkWriteOptions};
+use super::vtk_band::BandFile;
 use crate::surface::level_set::{DenseGrid2, DenseGrid3, SparseGrid2, SparseGrid3};
 use crate::{Error, Result, Vec3};
 
@@ -31,12 +32,13 @@ pub enum SparseLevelSet {
     D3(SparseGrid3),
 }
 
-/// Reads a ViennaLS `.lvst` file into its sparse grid ([`super::lvst`]).
-pub(super) fn read_lvst_grid(path: &Path) -> Result<SparseLevelSet> {
-    Ok(match super::lvst::read_lvst(path)? {
+/// Reads a ViennaLS `.lvst` file into its sparse grid ([`super::lvst`]); it stores φ alone.
+pub(super) fn read_lvst_grid(path: &Path) -> Result<BandFile> {
+    let level_set = match super::lvst::read_lvst(path)? {
         super::lvst::Lvst::D2(l) => SparseLevelSet::D2(l.grid),
         super::lvst::Lvst::D3(l) => SparseLevelSet::D3(l.grid),
-    })
+    };
+    Ok(level_set.into())
 }
 
 /// How to read a level-set file; each option applies to the formats its name says.

@@ -17,6 +17,7 @@ pub mod regions;
 pub mod stl;
 mod text;
 pub mod vtk;
+pub mod vtk_band;
 pub mod vtk_inputs;
 
 pub use formats::{

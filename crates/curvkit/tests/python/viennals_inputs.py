@@ -7,6 +7,9 @@ usage: viennals_inputs.py DIR
 For each case NAME:
 * NAME_narrow.lvst  the level set as MakeGeometry leaves it (ViennaLS's default width);
 * NAME.lvst         after Expand(WIDTH) and CalculateCurvatures (so it carries point data);
+* NAME.vtu, NAME.vtk the same level set as ViennaLS exports it for ParaView (ToMesh +
+                    VTKWriter, XML and VTK_LEGACY): every defined point as a vertex cell, φ in
+                    the cell data LSValues beside MeanCurvatures and GaussianCurvatures;
 * NAME.npy          φ·Δx of every defined point of NAME.lvst in a dense array (axis 0 = x)
                     spanning the defined points ±1, other points ±CLIP with the side of the
                     exact shape (they lie far outside the band);
@@ -48,6 +51,11 @@ def export(vls, domain, name, dx, exact):
     vls.Expand(domain, WIDTH).apply()
     vls.CalculateCurvatures(domain, viennals.CurvatureEnum.MEAN_AND_GAUSSIAN_CURVATURE).apply()
     vls.Writer(domain, os.path.join(out, f"{name}.lvst")).apply()
+    mesh = viennals.Mesh()
+    vls.ToMesh(domain, mesh).apply()
+    viennals.VTKWriter(mesh, os.path.join(out, f"{name}.vtu")).apply()
+    legacy = viennals.FileFormatEnum.VTK_LEGACY
+    viennals.VTKWriter(mesh, legacy, os.path.join(out, f"{name}.vtk")).apply()
     index, arrays = defined(vls, domain, dx, only_active=False)
     lo = index.min(axis=0) - 1
     hi = index.max(axis=0) + 1

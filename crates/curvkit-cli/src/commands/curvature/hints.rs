@@ -33,13 +33,23 @@ pub fn no_valid_samples(
             })
         }
         _ => {
-            let most = Quality::NAMES
+            let (bit, most) = Quality::NAMES
                 .iter()
                 .max_by_key(|(bit, _)| field.quality.iter().filter(|q| q.contains(*bit)).count())
-                .map_or("", |(_, name)| name);
-            Some(format!(
-                "no valid samples; most are flagged {most} (see the Quality bits in --help)"
-            ))
+                .map_or((Quality::empty(), ""), |&(bit, name)| (bit, name));
+            let band_too_narrow =
+                matches!(kind, InputKind::LevelSet(_)) && bit == Quality::INCOMPLETE_STENCIL;
+            Some(if band_too_narrow {
+                format!(
+                    "no valid samples; most are flagged {most}: the file's narrow band is thinner \
+                     than the stencil; widen it first with `curvkit reinit {} -o wide.vtu`",
+                    args.input.display()
+                )
+            } else {
+                format!(
+                    "no valid samples; most are flagged {most} (see the Quality bits in --help)"
+                )
+            })
         }
     }
 }

@@ -204,7 +204,7 @@ pub fn run(
     progress: &BarProgress,
 ) -> Result<Outcome, Failure> {
     let params = params(args)?;
-    if let Some(read_band) = format.reader.and_then(|r| r.sparse_level_set()) {
+    if let Some(read_band) = format.band_reader(&args.input) {
         return run_band(args, read_band, &params, progress);
     }
     let start = Instant::now();
@@ -226,9 +226,10 @@ pub fn run(
     })
 }
 
-/// The level-set arm for files that store a narrow band of defined points (`.lvst`): the
-/// estimator runs on the band itself, so a sample whose stencil leaves it is flagged
-/// incomplete-stencil instead of reading invented values.
+/// The level-set arm for files that store a narrow band of defined points (`.lvst`, ViennaLS's
+/// and curvkit's band `.vtu`): the estimator runs on the band itself, so a sample whose stencil
+/// leaves it is flagged incomplete-stencil instead of reading invented values. The file's other
+/// per-point arrays (ViennaLS's own curvatures) go to the output beside curvkit's.
 fn run_band(
     args: &CurvatureArgs,
     read_band: SparseLevelSetReader,
@@ -242,14 +243,15 @@ fn run_band(
     progress.finish();
     let read_time = start.elapsed();
     let start = Instant::now();
-    let field = match &band {
+    let mut field = match &band.level_set {
         SparseLevelSet::D3(g) => estimate(g, params, progress),
         SparseLevelSet::D2(g) => estimate(g, params, progress),
     }
     .for_file(path)?;
+    band.fields.attach(&mut field);
     Ok(Outcome {
         field,
-        input: describe_band(path, &band),
+        input: describe_band(path, &band.level_set),
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })
 }

@@ -59,8 +59,7 @@ pub fn band_vtu<const D: usize>(
          <PointData Scalars=\"{}\">\n",
         super::xml::escape(array)
     ));
-    let values = w.floats(array, &phi)?;
-    w.array("DataArray", 8, array, 1, &values, "")?;
+    // the index array first: readers tell a band from a point set by the first array's name
     w.array(
         "DataArray",
         8,
@@ -69,6 +68,8 @@ pub fn band_vtu<const D: usize>(
         &Values::I64(indices),
         "",
     )?;
+    let values = w.floats(array, &phi)?;
+    w.array("DataArray", 8, array, 1, &values, "")?;
     w.xml.push_str("      </PointData>\n      <Points>\n");
     let values = w.floats("Points", &points)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
@@ -134,8 +135,21 @@ mod tests {
                 .iter()
                 .map(|e| file.array(e, n).unwrap())
                 .collect();
-            assert_eq!(arrays[0].name, "LSValues");
-            assert_eq!(arrays[1].name, BAND_INDEX_ARRAY);
+            assert_eq!(arrays[0].name, BAND_INDEX_ARRAY);
+            assert_eq!(arrays[1].name, "LSValues");
+            let back = match crate::io::vtk_band::parse_vtu_band(&bytes)
+                .unwrap()
+                .level_set
+            {
+                crate::io::SparseLevelSet::D3(g) => g,
+                crate::io::SparseLevelSet::D2(_) => panic!("a sphere's band is 3D"),
+            };
+            assert_eq!(back.active_count(), grid.active_count());
+            assert!((back.spacing() - 0.2).abs() < 1e-12);
+            assert!((back.origin() - grid.origin()).amax() < 1e-12);
+            for (index, v) in grid.active_points() {
+                assert_eq!(back.probe(index), Some(v));
+            }
             let points = file
                 .array(
                     piece.child("Points").unwrap().child("DataArray").unwrap(),
@@ -143,8 +157,8 @@ mod tests {
                 )
                 .unwrap();
             for i in 0..n {
-                let index: [i64; 3] = std::array::from_fn(|a| arrays[1].values[3 * i + a] as i64);
-                assert_eq!(grid.probe(index), Some(arrays[0].values[i]));
+                let index: [i64; 3] = std::array::from_fn(|a| arrays[0].values[3 * i + a] as i64);
+                assert_eq!(grid.probe(index), Some(arrays[1].values[i]));
                 for (a, &at) in index.iter().enumerate() {
                     let expected = at as f64 * 0.2;
                     assert!((points.values[3 * i + a] - expected).abs() < 1e-12);

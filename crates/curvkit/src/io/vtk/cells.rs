@@ -31,6 +31,12 @@ pub(crate) struct Surface {
     pub triangulated_polygons: usize,
     /// Vertex and poly-vertex cells.
     pub vertex_cells: usize,
+    /// `[cell, point]` for every point of a vertex or poly-vertex cell, `cell` numbering all
+    /// cells added so far in order: how cell data of a file of vertex cells (ViennaLS's level-set
+    /// export) reaches its points.
+    pub vertex_points: Vec<[u32; 2]>,
+    /// Cells added so far.
+    cells: u32,
     points: usize,
     format: &'static str,
 }
@@ -50,8 +56,16 @@ impl Surface {
     /// taking only some cells of a file would measure a different shape than it holds.
     pub fn add(&mut self, kind: u8, corners: &[f64]) -> Result<()> {
         let corners = self.indices(corners)?;
+        let cell = self.cells;
+        self.cells = cell
+            .checked_add(1)
+            .ok_or_else(|| Error::format(self.format, "more than 2³² cells"))?;
         match kind {
-            VERTEX | POLY_VERTEX => self.vertex_cells += 1,
+            VERTEX | POLY_VERTEX => {
+                self.vertex_cells += 1;
+                self.vertex_points
+                    .extend(corners.iter().map(|&p| [cell, p]));
+            }
             TRIANGLE | POLYGON | QUAD => self.polygon(&corners)?,
             PIXEL => match corners.as_slice() {
                 &[a, b, c, d] => self.polygon(&[a, b, d, c])?,
@@ -193,6 +207,7 @@ mod tests {
             ]
         );
         assert_eq!((s.triangulated_polygons, s.vertex_cells), (2, 1));
+        assert_eq!(s.vertex_points, [[3, 4]]);
     }
 
     #[test]

@@ -559,6 +559,7 @@ impl State {
             active_normals: self.active_normals,
             cell_data: self.cell_data,
             vertex_count: surface.vertex_cells,
+            vertex_points: surface.vertex_points,
             triangles: surface.triangles,
             triangulated_polygons: surface.triangulated_polygons,
         }))

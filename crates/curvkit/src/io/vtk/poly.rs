@@ -228,6 +228,9 @@ pub struct PolyData {
     pub cell_data: Vec<DataArray>,
     /// Number of vertex (and poly-vertex) cells.
     pub vertex_count: usize,
+    /// `[cell, point]` for each point of a vertex or poly-vertex cell, cells numbered in
+    /// cell-data order.
+    pub vertex_points: Vec<[u32; 2]>,
     /// Triangles over point indices.
     pub triangles: Vec<[u32; 3]>,
     /// Polygons of more than three corners that were fan-triangulated.
@@ -362,6 +365,7 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
         active_normals,
         cell_data,
         vertex_count: surface.vertex_cells,
+        vertex_points: surface.vertex_points,
         triangles: surface.triangles,
         triangulated_polygons: surface.triangulated_polygons,
     })

@@ -185,6 +185,7 @@ pub fn parse_unstructured_grid(bytes: &[u8]) -> Result<PolyData> {
         active_normals,
         cell_data,
         vertex_count: surface.vertex_cells,
+        vertex_points: surface.vertex_points,
         triangles: surface.triangles,
         triangulated_polygons: surface.triangulated_polygons,
     })

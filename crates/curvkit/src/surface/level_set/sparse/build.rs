@@ -127,6 +127,27 @@ fn store_tile<const D: usize>(
     Ok(masks.active.iter().any(|&w| w != 0).then_some(masks))
 }
 
+/// Breadth-first spread of the signs in `side` (−1, +1; 0 for unknown) from the slots in
+/// `queue` to every slot of a tile, one axis step at a time, so each unknown slot takes the
+/// sign of its nearest known one.
+fn spread_sides<const D: usize>(queue: &mut Vec<usize>, side: &mut [i8]) {
+    let mut head = 0;
+    while let Some(&l) = queue.get(head) {
+        head += 1;
+        for (a, &at) in local(l).iter().enumerate().take(D) {
+            let stride = TILE.pow(a as u32);
+            let below = (at > 0).then(|| l - stride);
+            let above = (at + 1 < TILE).then(|| l + stride);
+            for n in [below, above].into_iter().flatten() {
+                if side[n] == 0 {
+                    side[n] = side[l];
+                    queue.push(n);
+                }
+            }
+        }
+    }
+}
+
 /// Grid index of point `l` (x fastest) of the tile at tile coordinates `c`.
 fn tile_index<const D: usize>(c: &[i32; D], l: usize) -> [i64; D] {
     let p = local(l);
@@ -239,6 +260,75 @@ impl<const D: usize> SparseGrid<D> {
             neighbours,
             cache: MaskCache::default(),
         })
+    }
+
+    /// Builds a grid from its active points alone, as files that list a band point by point
+    /// store it (VTK exports of a narrow band): `points` are grid indices with world-unit values,
+    /// in any order. An inactive point of a tile takes the side of the active point nearest to
+    /// it inside the tile (in axis steps; ties go to the lower slot), which is its true side
+    /// wherever the band is at least two points thick across the surface, as every narrow band
+    /// is. `background` as in [`from_fn`](Self::from_fn).
+    ///
+    /// Errors: as [`from_fn`](Self::from_fn), an index beyond the tile range, an index given
+    /// twice, no points ([`Error::Empty`]).
+    pub fn from_points(
+        origin: SVector<f64, D>,
+        spacing: f64,
+        background: f64,
+        points: &[([i64; D], f64)],
+    ) -> Result<Self> {
+        if points.is_empty() {
+            return Err(Error::Empty("the band has no points".into()));
+        }
+        let slot_of = |index: &[i64; D]| -> Result<([i32; D], usize)> {
+            let mut tile = [0i32; D];
+            let mut slot = 0;
+            for a in (0..D).rev() {
+                tile[a] = i32::try_from(index[a].div_euclid(TILE as i64)).map_err(|_| {
+                    Error::InvalidInput(format!("grid index {index:?} is out of range"))
+                })?;
+                slot = slot * TILE + index[a].rem_euclid(TILE as i64) as usize;
+            }
+            Ok((tile, slot))
+        };
+        let mut placed = points
+            .iter()
+            .map(|(index, v)| slot_of(index).map(|(tile, slot)| (key(&tile), slot, tile, *v)))
+            .collect::<Result<Vec<_>>>()?;
+        check_coords(&placed.iter().map(|p| p.2).collect::<Vec<_>>())?;
+        placed.par_sort_unstable_by_key(|p| (p.0, p.1));
+        if let Some(pair) = placed
+            .windows(2)
+            .find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+        {
+            return Err(Error::InvalidInput(format!(
+                "grid index {:?} is given twice",
+                tile_index(&pair[0].2, pair[0].1)
+            )));
+        }
+        let candidates = placed.iter().map(|p| p.2).collect();
+        let fill =
+            |(queue, side): &mut (Vec<usize>, Vec<i8>), c: &[i32; D], band: &mut [BandValue]| {
+                let k = key(c);
+                let start = placed.partition_point(|p| p.0 < k);
+                let end = placed.partition_point(|p| p.0 <= k);
+                side.clear();
+                side.resize(band.len(), 0);
+                queue.clear();
+                for &(_, slot, _, v) in &placed[start..end] {
+                    band[slot] = BandValue::Active(v);
+                    side[slot] = if v < 0.0 { -1 } else { 1 };
+                    queue.push(slot);
+                }
+                spread_sides::<D>(queue, side);
+                for (b, &s) in band.iter_mut().zip(side.iter()) {
+                    if s < 0 && !matches!(b, BandValue::Active(_)) {
+                        *b = BandValue::Inside;
+                    }
+                }
+            };
+        let scratch = || (Vec::new(), Vec::new());
+        Self::from_tile_fn(origin, spacing, background, candidates, scratch, fill)
     }
 
     /// The narrow band of a dense grid: points with |φ| < `band_half_width` (world units) are

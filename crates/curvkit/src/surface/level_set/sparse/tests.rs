@@ -94,3 +94,28 @@ fn sparse3_sign_fill_handles_open_surfaces() {
     let (lo, hi) = sparse.index_bounds().unwrap();
     assert_eq!((lo, hi), ([0, 0, 8], [7, 7, 15]));
 }
+
+#[test]
+fn from_points_rebuilds_a_band_with_its_sides() {
+    let dense = sphere_dense(30, 0.1, 0.9);
+    let banded = SparseGrid3::from_dense(&dense, 0.25).unwrap();
+    let mut points: Vec<([i64; 3], f64)> = banded.active_points().collect();
+    points.reverse();
+    let listed = SparseGrid3::from_points(Vec3::zeros(), 0.1, 0.25, &points).unwrap();
+    assert_eq!(listed.active_count(), banded.active_count());
+    assert_eq!(listed.tile_coords(), banded.tile_coords());
+    let (a, b) = (banded.to_dense().unwrap(), listed.to_dense().unwrap());
+    assert_eq!(a.dims(), b.dims());
+    for (x, y) in a.values().iter().zip(b.values()) {
+        assert_eq!(x.signum(), y.signum());
+        assert!((x - y).abs() < 1e-6 || x.abs() == 0.25);
+    }
+    let twice = [points[0], points[0]];
+    let message = SparseGrid3::from_points(Vec3::zeros(), 0.1, 0.25, &twice)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("twice"), "{message}");
+    assert!(SparseGrid3::from_points(Vec3::zeros(), 0.1, 0.25, &[]).is_err());
+    let far = [([i64::MAX, 0, 0], 0.0)];
+    assert!(SparseGrid3::from_points(Vec3::zeros(), 0.1, 0.25, &far).is_err());
+}
