@@ -333,3 +333,70 @@ fn same_points<const D: usize>(
     }
     a.active_count()
 }
+
+/// A ViennaLS trench (a plane minus a box, reflective in x and y, touching both): curvkit on
+/// the `.lvst` agrees with curvkit on the dense `.npy` and with ViennaLS's `CalculateCurvatures`
+/// wherever its stencil lies in the band; the only ViennaLS points it leaves flagged are on the
+/// reflective walls, where ViennaLS mirrors ghost values that the file does not hold.
+#[test]
+fn a_viennals_trench_agrees_away_from_its_reflective_walls() {
+    if !python_modules_available("viennals, numpy", "viennals==5.10.0 numpy") {
+        return;
+    }
+    let dir = temp_dir("viennals-trench");
+    run_script("viennals_inputs.py", &[dir.to_str().unwrap()]);
+    let spacing = 0.25;
+    let Lvst::D3(trench) = read_lvst(&dir.join("trench.lvst")).unwrap() else {
+        panic!("trench.lvst is not 3D");
+    };
+    assert_eq!(trench.boundaries[..2], [Boundary::Reflective; 2]);
+    let walls: Vec<(i64, i64)> = trench.index_bounds[..2]
+        .iter()
+        .map(|&(lo, hi)| (lo.unwrap(), hi.unwrap()))
+        .collect();
+    let LevelSetGrid::D3(dense_trench) = dense(&dir, "trench") else {
+        panic!("trench.npy is not 3D");
+    };
+    let field = estimate(&trench.grid, &params(), &NoProgress).unwrap();
+    let reference = estimate(&dense_trench, &params(), &NoProgress).unwrap();
+    let (ours, theirs) = (by_index(&field), by_index(&reference));
+    let mut dense_gap: f64 = 0.0;
+    for (index, &s) in &ours {
+        if let Some(&t) = theirs.get(index) {
+            if field.quality[s].is_valid() && reference.quality[t].is_valid() {
+                dense_gap = dense_gap.max((field.mean[s] - reference.mean[t]).abs());
+            }
+        }
+    }
+    let (mut compared, mut on_walls, mut viennals_gap): (usize, usize, f64) = (0, 0, 0.0);
+    for (index, &(h, _)) in &viennals(&dir, "trench", 3) {
+        match ours.get(index) {
+            Some(&s) if field.quality[s].is_valid() => {
+                compared += 1;
+                viennals_gap = viennals_gap.max((field.mean[s] - h).abs() * spacing);
+            }
+            _ => {
+                let on_a_wall = (0..2).any(|a| index[a] == walls[a].0 || index[a] == walls[a].1);
+                assert!(on_a_wall, "{index:?} is flagged away from the walls");
+                on_walls += 1;
+            }
+        }
+    }
+    println!(
+        "trench: {compared} ViennaLS points compared, {on_walls} flagged on the reflective walls; \
+         |H(.lvst) − H(.npy)| ≤ {dense_gap:.1e}; |H − H_ViennaLS|·Δx ≤ {viennals_gap:.1e}"
+    );
+    assert!(
+        compared > 4 * on_walls,
+        "{compared} compared, {on_walls} on walls"
+    );
+    assert!(
+        dense_gap < 1e-5,
+        "trench: .lvst and .npy differ by {dense_gap}"
+    );
+    assert!(
+        viennals_gap < 1e-5,
+        "trench: curvkit and ViennaLS differ by {viennals_gap}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

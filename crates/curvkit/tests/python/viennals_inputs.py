@@ -4,7 +4,8 @@ curvatures.
 
 usage: viennals_inputs.py DIR
 
-For each case NAME:
+Cases: a sphere (3D, infinite boundaries), a circle (2D, reflective in x) and a trench (3D,
+reflective in x and y, which the surface touches). For each case NAME:
 * NAME_narrow.lvst  the level set as MakeGeometry leaves it (ViennaLS's default width);
 * NAME.lvst         after Expand(WIDTH) and CalculateCurvatures (so it carries point data);
 * NAME.vtu, NAME.vtk the same level set as ViennaLS exports it for ParaView (ToMesh +
@@ -86,4 +87,17 @@ export(d3, sphere, "sphere", dx,
 circle = d2.Domain([-3.0, 3.0, -3.0, 3.0], [BC.REFLECTIVE_BOUNDARY, BC.INFINITE_BOUNDARY], dx)
 d2.MakeGeometry(circle, d2.Sphere((0.0, 0.1), 1.5)).apply()
 export(d2, circle, "circle", dx, lambda x, y: np.sqrt(x * x + (y - 0.1) ** 2) - 1.5)
+# a trench as process simulation makes one: a plane at z = 0 minus a box 2.1 wide and 1.55
+# deep, running through the domain in y; reflective in x and y (the trench and the plane touch
+# both), infinite in z
+bounds = [-3.0, 3.0, -2.0, 2.0, -3.0, 3.0]
+walls = [BC.REFLECTIVE_BOUNDARY, BC.REFLECTIVE_BOUNDARY, BC.INFINITE_BOUNDARY]
+half_width, depth = 1.05, 1.55
+substrate = d3.Domain(bounds, walls, dx)
+d3.MakeGeometry(substrate, d3.Plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])).apply()
+cut = d3.Domain(bounds, walls, dx)
+d3.MakeGeometry(cut, d3.Box([-half_width, -4.0, -depth], [half_width, 4.0, 1.0])).apply()
+d3.BooleanOperation(substrate, cut, viennals.BooleanOperationEnum.RELATIVE_COMPLEMENT).apply()
+export(d3, substrate, "trench", dx,
+       lambda x, y, z: np.where((z > 0) | ((np.abs(x) < half_width) & (z > -depth)), 1.0, -1.0))
 print("ok: wrote", len(os.listdir(out)), "files")
