@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use super::level_set_formats::{
     LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_lvst_grid,
-    read_npy_grid, read_vti_grid, write_npy_grid, write_vti_grid,
+    read_npy_grid, read_vdb_grid, read_vti_grid, write_npy_grid, write_vti_grid,
 };
 use super::mesh_formats::{
     MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_obj_mesh,
@@ -86,7 +86,7 @@ pub enum Reader {
     },
     /// A level-set grid, 2D or 3D as the file says.
     LevelSet(LevelSetReader),
-    /// A narrow band of defined points (ViennaLS `.lvst`): read into a sparse grid, since the
+    /// A narrow band of defined points (ViennaLS `.lvst`, OpenVDB `.vdb`): read into a sparse grid, since the
     /// values outside the band are not in the file and a dense grid would invent them.
     SparseLevelSet(SparseLevelSetReader),
 }
@@ -366,6 +366,17 @@ pub static FORMATS: &[Format] = &[
                       units), so samples whose stencil leaves ViennaLS's narrow band are \
                       flagged incomplete-stencil (curvkit reinit widens the band)",
         reader: Some(Reader::SparseLevelSet(read_lvst_grid)),
+        writers: NO_WRITERS,
+    },
+    Format {
+        name: "OpenVDB",
+        extensions: &["vdb"],
+        description: "OpenVDB file (format 222 to 224, as OpenVDB 10 writes it): the first float \
+                      or double level-set grid, zlib or Blosc compressed, half floats, active \
+                      tiles expanded; only its active voxels hold values, so samples whose \
+                      stencil leaves the band are flagged incomplete-stencil; the transform \
+                      must be a uniform scale and a translation",
+        reader: Some(Reader::SparseLevelSet(read_vdb_grid)),
         writers: NO_WRITERS,
     },
 ];

@@ -39,6 +39,12 @@ pub(super) fn read_lvst_grid(path: &Path) -> Result<SparseLevelSet> {
     })
 }
 
+/// Reads the first level-set grid of an OpenVDB `.vdb` file into its sparse grid
+/// ([`super::vdb`]).
+pub(super) fn read_vdb_grid(path: &Path) -> Result<SparseLevelSet> {
+    Ok(SparseLevelSet::D3(super::vdb::read_vdb(path, None)?.grid))
+}
+
 /// How to read a level-set file; each option applies to the formats its name says.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LevelSetReadOptions {

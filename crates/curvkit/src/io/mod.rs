@@ -16,6 +16,7 @@ pub mod point_formats;
 pub mod regions;
 pub mod stl;
 mod text;
+pub mod vdb;
 pub mod vtk;
 pub mod vtk_inputs;
 
