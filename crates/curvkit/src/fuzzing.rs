@@ -22,7 +22,9 @@ use crate::io::mesh_formats::{
 };
 use crate::io::point_formats::{TextFormat, parse_ply_points, parse_points_text};
 use crate::io::stl::WeldTolerance;
-use crate::io::{LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vtk, vtk_inputs};
+use crate::io::{
+    LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vdb, vtk, vtk_inputs,
+};
 use crate::spatial::Neighbourhood;
 use crate::surface::level_set::{DenseGrid, SparseGrid};
 use crate::surface::mesh::TriMesh;
@@ -40,6 +42,7 @@ pub const TARGETS: &[(&str, Body)] = &[
     ("vtu", vtu),
     ("vtk_legacy", vtk_legacy),
     ("lvst", lvst),
+    ("vdb", vdb),
     ("npy", npy),
     ("ply", ply),
     ("obj", obj),
@@ -171,6 +174,23 @@ pub fn lvst(data: &[u8]) {
         Ok(lvst::Lvst::D2(ls)) => check(&ls),
         Ok(lvst::Lvst::D3(ls)) => check(&ls),
         Err(_) => {}
+    }
+}
+
+/// `.vdb` bytes to a sparse grid: every active voxel (and expanded tile voxel) active, their
+/// values and the background finite.
+pub fn vdb(data: &[u8]) {
+    if let Ok(level_set) = vdb::parse_vdb(data, None) {
+        assert_eq!(
+            level_set.grid.active_count(),
+            level_set.active_voxels,
+            "active voxels lost"
+        );
+        assert!(
+            level_set.grid.background().is_finite(),
+            "background not finite"
+        );
+        assert_finite("vdb values", level_set.grid.active_points().map(|(_, v)| v));
     }
 }
 

@@ -59,7 +59,17 @@ fn curvkit_active(grid: &SparseGrid3) -> HashMap<[i64; 3], f64> {
 #[test]
 fn every_compression_reads_the_voxels_openvdb_reads() {
     let Some(dir) = inputs() else { return };
-    let names = ["blosc", "half", "zip", "none", "tool", "translated", "narrow", "two_grids"];
+    let names = [
+        "blosc",
+        "half",
+        "zip",
+        "none",
+        "tool",
+        "translated",
+        "narrow",
+        "tiles",
+        "two_grids",
+    ];
     for name in names {
         let vdb = read_vdb(&dir.join(format!("{name}.vdb")), None).unwrap();
         assert_eq!(vdb.name, "sphere", "{name}");
@@ -73,9 +83,13 @@ fn every_compression_reads_the_voxels_openvdb_reads() {
         for (index, value) in &theirs {
             assert_eq!(ours.get(index), Some(value), "{name}: voxel {index:?}");
         }
+        let tiles = if name == "tiles" { 8 } else { 0 };
+        assert_eq!(vdb.active_tiles, tiles, "{name}");
         println!(
-            "{name}: {} active voxels as pyopenvdb reads them, {:?}, half {}",
+            "{name}: {} active voxels as pyopenvdb reads them ({} active tiles), {:?}, \
+             half {}",
             ours.len(),
+            vdb.active_tiles,
             vdb.compression,
             vdb.half_float
         );

@@ -15,6 +15,8 @@ Level sets of a sphere (createLevelSetSphere: radius 3, centre (0.3, -0.2, 0.1),
 * translated.vdb  the sphere's values under an affine transform of scale 0.125 and a
                 translation;
 * narrow.vdb    the sphere with a band half width of 1.5 voxels, too narrow for the stencils;
+* tiles.vdb     the sphere and an active cube of 16³ voxels of value 0.25, which OpenVDB stores
+                as eight active tiles of 8³ voxels;
 * two_grids.vdb a fog volume `density`, then the level set `sphere`;
 * rotated.vdb, stretched.vdb  the sphere under a rotated and a non-uniform transform;
 * vectors.vdb   a vector grid alone.
@@ -113,6 +115,10 @@ transformed(
 
 vdb.write(path("narrow.vdb"), grids=[sphere(half_width=1.5)])
 
+tiles = sphere()
+tiles.fill((64, 64, 64), (79, 79, 79), 0.25, True)
+vdb.write(path("tiles.vdb"), grids=[tiles])
+
 density = vdb.FloatGrid()
 density.name = "density"
 density.gridClass = vdb.GridClass.FOG_VOLUME
@@ -124,6 +130,7 @@ vectors.name = "velocity"
 vectors.fill((0, 0, 0), (7, 7, 7), (1, 0, 0))
 vdb.write(path("vectors.vdb"), grids=[vectors])
 
-for name in ["blosc", "half", "zip", "none", "tool", "translated", "narrow", "two_grids"]:
+for name in ["blosc", "half", "zip", "none", "tool", "translated", "narrow", "tiles",
+             "two_grids"]:
     dump_active(name)
 print("ok:", out)

@@ -226,8 +226,8 @@ pub fn run(
     })
 }
 
-/// The level-set arm for files that store a narrow band of defined points (`.lvst`): the
-/// estimator runs on the band itself, so a sample whose stencil leaves it is flagged
+/// The level-set arm for files that store a narrow band of defined points (`.lvst`, `.vdb`):
+/// the estimator runs on the band itself, so a sample whose stencil leaves it is flagged
 /// incomplete-stencil instead of reading invented values.
 fn run_band(
     args: &CurvatureArgs,

@@ -30,11 +30,12 @@
 //! voxels of the tile's value, up to [`TILE_VOXEL_LIMIT`] voxels.
 //!
 //! Memory: every count the file declares is checked against the bytes left before anything is
-//! allocated for it, and every node costs at least 1/16 of its decoded size in file bytes
-//! (a leaf's 2 KB of f32 values at least its two 64-byte masks and a flag byte), so the decoded
-//! values take at most 16 bytes per byte of the file, plus the tiles' at most
-//! [`TILE_VOXEL_LIMIT`] voxels; building the sparse grid from them holds both at once, about
-//! twice the grid's own size, with the file's bytes.
+//! allocated for it, and every node costs file bytes in proportion to what it decodes to: a
+//! leaf's 2 KB of f32 values (with its 64-byte mask and where its values lie, about 2.2 KB)
+//! at least its two 64-byte masks and a flag byte, an internal node's values at least its two
+//! masks, so the decoded tree takes at most about 17 bytes per byte of the file, plus the
+//! tiles' at most [`TILE_VOXEL_LIMIT`] voxels. Building the sparse grid holds the decoded
+//! leaves and the grid (about as large) at once, with the file's bytes.
 
 mod blosc;
 mod cursor;
