@@ -13,7 +13,10 @@ active voxels at OpenVDB's half width of 3 voxels) with pyopenvdb, as Blosc (pyo
 default), half floats, zlib (vdb_tool; class `unknown`, since OpenVDB does not zlib-compress
 level sets) and uncompressed (vdb_tool), then times, per file, the best of REPEATS reads
 (environment variable, default 5) by pyopenvdb.read and by curvkit's example (file read and
-parse into the sparse grid), and prints both and their ratio.
+parse into the sparse grid), and prints both and their ratio. pyopenvdb.read loads leaf
+buffers lazily (OpenVDB's delayed loading), so it is also timed followed by grid.evalMinMax(),
+which touches every value and so loads every leaf, less the time evalMinMax takes on a loaded
+grid: that is the time to have the values in memory, as curvkit has them.
 """
 
 import json
@@ -48,12 +51,19 @@ def write_inputs(out, radius):
 
 
 def pyopenvdb_seconds(path):
-    best = float("inf")
+    """Best read time, best time to have every value loaded, the active voxel count."""
+    read = loaded = float("inf")
     for _ in range(REPEATS):
         start = time.perf_counter()
         grid = vdb.read(str(path), "sphere")
-        best = min(best, time.perf_counter() - start)
-    return best, grid.activeVoxelCount()
+        opened = time.perf_counter()
+        grid.evalMinMax()
+        touched = time.perf_counter()
+        grid.evalMinMax()
+        again = time.perf_counter()
+        read = min(read, opened - start)
+        loaded = min(loaded, (touched - start) - (again - touched))
+    return read, loaded, grid.activeVoxelCount()
 
 
 def main():
@@ -66,7 +76,7 @@ def main():
     example = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release/examples/vdb_read"
     for name in names:
         path = out / f"{name}.vdb"
-        theirs, active = pyopenvdb_seconds(path)
+        read, theirs, active = pyopenvdb_seconds(path)
         ours = json.loads(
             subprocess.run([str(example), str(path)], check=True, capture_output=True, text=True)
             .stdout
@@ -74,7 +84,8 @@ def main():
         assert ours["active_voxels"] == active, (ours, active)
         print(
             f"{name}: {active} active voxels, {path.stat().st_size / 1e6:.1f} MB; "
-            f"pyopenvdb.read {theirs:.3f} s, curvkit {ours['seconds']:.3f} s "
+            f"pyopenvdb.read {read:.3f} s, with every leaf loaded {theirs:.3f} s; "
+            f"curvkit {ours['seconds']:.3f} s "
             f"(parse {ours['parse_seconds']:.3f} s); pyopenvdb / curvkit = {theirs / ours['seconds']:.2f}"
         )
 

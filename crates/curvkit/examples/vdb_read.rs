@@ -29,7 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 level_set.compression
             );
         }
-        println!("{{\"file\": \"{path}\", {summary}, \"seconds\": {read:.3}, \"parse_seconds\": {parse:.3}}}");
+        println!(
+            "{{\"file\": \"{path}\", {summary}, \"seconds\": {read:.3}, \"parse_seconds\": {parse:.3}}}"
+        );
     }
     Ok(())
 }

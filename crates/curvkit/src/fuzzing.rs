@@ -22,9 +22,7 @@ use crate::io::mesh_formats::{
 };
 use crate::io::point_formats::{TextFormat, parse_ply_points, parse_points_text};
 use crate::io::stl::WeldTolerance;
-use crate::io::{
-    LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vdb, vtk, vtk_inputs,
-};
+use crate::io::{LevelSetGrid, LevelSetReadOptions, level_set_formats, lvst, vdb, vtk, vtk_inputs};
 use crate::spatial::Neighbourhood;
 use crate::surface::level_set::{DenseGrid, SparseGrid};
 use crate::surface::mesh::TriMesh;

@@ -172,10 +172,11 @@ fn every_entry_reads_and_writes_through_its_extensions_in_any_case() {
                 let path = dir.join(&name);
                 assert_eq!(format_for(&path).unwrap().name, format.name, "{name}");
                 if let Some(read_band) = format.reader.and_then(|r| r.sparse_level_set()) {
-                    // band files are read only (ViennaLS writes them): garbage is refused
+                    // band files are read only (ViennaLS and OpenVDB write them): garbage is
+                    // refused as not being one
                     std::fs::write(&path, b"not a level set").unwrap();
                     let e = read_band(&path).unwrap_err();
-                    assert!(e.to_string().contains("lsDomain"), "{name}: {e}");
+                    assert!(e.to_string().contains(": not a"), "{name}: {e}");
                     continue;
                 }
                 if let Some(write) = format.writers.level_set {

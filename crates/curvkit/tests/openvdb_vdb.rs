@@ -194,7 +194,10 @@ fn samples_whose_stencil_leaves_the_band_are_flagged() {
         assert_eq!(incomplete, !complete, "sample {index:?}");
         flagged += usize::from(incomplete);
     }
-    println!("{flagged} of {} band samples flagged", samples.indices.len());
+    println!(
+        "{flagged} of {} band samples flagged",
+        samples.indices.len()
+    );
     assert!(flagged > 0);
 }
 
@@ -315,7 +318,11 @@ fn damaged_files_are_one_line_errors_without_panics() {
                 && size == i64::from(u32_at(i + 12))
         })
         .unwrap();
-    let e = parse_error(&patched(&good, frame + 2, &[good[frame + 2] & 0x1f | 4 << 5]));
+    let e = parse_error(&patched(
+        &good,
+        frame + 2,
+        &[good[frame + 2] & 0x1f | 4 << 5],
+    ));
     assert!(e.contains("Zstd"), "{e}");
     let e = parse_error(&patched(&good, frame - 8, &i64::MAX.to_le_bytes()));
     assert!(e.contains("truncated"), "{e}");

@@ -53,10 +53,10 @@ use crate::{Error, Result};
 use cursor::Cursor;
 use header::{Descriptor, read_descriptor, read_header, read_metadata, string_metadata};
 pub use transform::VdbTransform;
-use tree::{ActiveTile, LEAF_VOXELS, Tree, read_tree};
 pub use tree::TILE_VOXEL_LIMIT;
-use values::{COMPRESS_ACTIVE_MASK, COMPRESS_BLOSC, COMPRESS_ZIP, Storage};
+use tree::{ActiveTile, LEAF_VOXELS, Tree, read_tree};
 pub use values::VdbValueType;
+use values::{COMPRESS_ACTIVE_MASK, COMPRESS_BLOSC, COMPRESS_ZIP, Storage};
 
 /// The grid class OpenVDB gives level sets (`GridBase::META_GRID_CLASS` = `class`).
 const LEVEL_SET: &str = "level set";
@@ -358,7 +358,11 @@ fn blocks(tile: &ActiveTile) -> impl Iterator<Item = [i32; 3]> + '_ {
     let per_axis = (tile.edge as usize / TILE).max(1) as i32;
     let first = tile_of(&tile.origin);
     (0..per_axis.pow(3)).map(move |b| {
-        let local = [b / (per_axis * per_axis), (b / per_axis) % per_axis, b % per_axis];
+        let local = [
+            b / (per_axis * per_axis),
+            (b / per_axis) % per_axis,
+            b % per_axis,
+        ];
         std::array::from_fn(|a| first[a] + local[a])
     })
 }

@@ -134,9 +134,7 @@ mod tests {
         (rotated[1], rotated[4]) = (0.3, -0.3);
         let message = affine_scale_translation(&rotated).unwrap_err().to_string();
         assert!(message.contains("rotation"), "{message}");
-        let message = uniform([0.5, 0.5, 0.25], [0.0; 3])
-            .unwrap_err()
-            .to_string();
+        let message = uniform([0.5, 0.5, 0.25], [0.0; 3]).unwrap_err().to_string();
         assert!(message.contains("differs between axes"), "{message}");
         assert!(uniform([-0.5; 3], [0.0; 3]).is_err());
     }

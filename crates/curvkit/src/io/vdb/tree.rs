@@ -81,7 +81,11 @@ pub(super) fn read_tree(c: &mut Cursor<'_>, storage: &mut Storage) -> Result<Tre
         }
     }
     // each child: its origin and two masks of 32³ bits
-    c.room(children, 12 + 2 * (1 << (3 * UPPER_LOG2)) / 8, "root children")?;
+    c.room(
+        children,
+        12 + 2 * (1 << (3 * UPPER_LOG2)) / 8,
+        "root children",
+    )?;
     let mut roots = Vec::with_capacity(children);
     for _ in 0..children {
         let origin = read_origin(c, "root child origin")?;

@@ -101,8 +101,7 @@ impl Storage {
 
     fn stored_value(&self, bytes: &[u8]) -> f32 {
         if self.half_float {
-            <[u8; 2]>::try_from(bytes)
-                .map_or(f32::NAN, |w| half::f16::from_le_bytes(w).to_f32())
+            <[u8; 2]>::try_from(bytes).map_or(f32::NAN, |w| half::f16::from_le_bytes(w).to_f32())
         } else {
             self.value_type.value(bytes)
         }
@@ -157,9 +156,9 @@ pub(super) fn locate<'a>(
         }
     }
     let selection = match flag {
-        MASK_AND_NO_INACTIVE_VALUES | MASK_AND_ONE_INACTIVE_VALUE | MASK_AND_TWO_INACTIVE_VALUES => {
-            Some(c.take(points / 8, "selection mask")?)
-        }
+        MASK_AND_NO_INACTIVE_VALUES
+        | MASK_AND_ONE_INACTIVE_VALUE
+        | MASK_AND_TWO_INACTIVE_VALUES => Some(c.take(points / 8, "selection mask")?),
         _ => None,
     };
     let stored = if storage.compression & COMPRESS_ACTIVE_MASK != 0 && flag != ALL_VALUES {
