@@ -69,7 +69,7 @@ fn affine_scale_translation(m: &[f64; 16]) -> Result<([f64; 3], [f64; 3])> {
     let off_diagonal = [m[1], m[2], m[4], m[6], m[8], m[9]];
     let rotated = off_diagonal
         .iter()
-        .any(|v| !(v.abs() <= UNIFORM_TOLERANCE * largest));
+        .any(|v| v.is_nan() || v.abs() > UNIFORM_TOLERANCE * largest);
     if rotated || m[3] != 0.0 || m[7] != 0.0 || m[11] != 0.0 || m[15] != 1.0 {
         return Err(refused(
             "an AffineMap with rotation, shear or projection; resample the grid to an \
