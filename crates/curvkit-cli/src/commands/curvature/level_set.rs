@@ -226,10 +226,11 @@ pub fn run(
     })
 }
 
-/// The level-set arm for files that store a narrow band of defined points (`.lvst`, ViennaLS's
-/// and curvkit's band `.vtu`): the estimator runs on the band itself, so a sample whose stencil
-/// leaves it is flagged incomplete-stencil instead of reading invented values. The file's other
-/// per-point arrays (ViennaLS's own curvatures) go to the output beside curvkit's.
+/// The level-set arm for files that store a narrow band of defined points (`.lvst`, `.vdb`,
+/// ViennaLS's and curvkit's band `.vtu`): the estimator runs on the band itself, so a sample
+/// whose stencil leaves it is flagged incomplete-stencil instead of reading invented values.
+/// The file's other per-point arrays (ViennaLS's own curvatures) go to the output beside
+/// curvkit's.
 fn run_band(
     args: &CurvatureArgs,
     read_band: SparseLevelSetReader,
