@@ -3,8 +3,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::curvature::point_cloud::{
-    Orientation, PointCloudCurvatureParams, estimate, fit_jets, jet::FitSettings, orient_normals,
-    pca_normals,
+    Orientation, OrientationInputs, PointCloudCurvatureParams, estimate, fit_jets,
+    jet::FitSettings, orient_normals, pca_normals,
 };
 use curvkit::shapes::Sphere;
 use curvkit::shapes::sample::uniform;
@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
         &mut quality,
         &nb,
         mst,
-        None,
+        OrientationInputs::default(),
         &NoProgress,
     )
     .unwrap();
@@ -59,7 +59,16 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut normals = pca.normals.clone();
             let mut q = pca.quality.clone();
-            orient_normals(&points, &mut normals, &mut q, &nb, mst, None, &NoProgress).unwrap();
+            orient_normals(
+                &points,
+                &mut normals,
+                &mut q,
+                &nb,
+                mst,
+                OrientationInputs::default(),
+                &NoProgress,
+            )
+            .unwrap();
             normals
         })
     });

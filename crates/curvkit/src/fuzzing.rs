@@ -46,6 +46,9 @@ pub const TARGETS: &[(&str, Body)] = &[
     ("off", off),
     ("stl", stl),
     ("points_text", points_text),
+    ("las", las),
+    ("e57", e57),
+    ("pcd", pcd),
     ("mesh_estimators", mesh_estimators),
     ("point_cloud_estimators", point_cloud_estimators),
     ("level_set_estimators", level_set_estimators),
@@ -226,6 +229,27 @@ pub fn points_text(data: &[u8]) {
     let format = [TextFormat::Xyz, TextFormat::Csv, TextFormat::Pts][usize::from(pick % 3)];
     if let Ok(cloud) = parse_points_text(file, format) {
         assert_finite_cloud(&cloud);
+    }
+}
+
+/// `.las` / `.laz` bytes to a point cloud.
+pub fn las(data: &[u8]) {
+    if let Ok(cloud) = crate::io::las::parse_las_points(data, &NoProgress) {
+        assert_finite_cloud(&cloud);
+    }
+}
+
+/// `.e57` bytes to the merged cloud of their scans.
+pub fn e57(data: &[u8]) {
+    if let Ok(cloud) = crate::io::e57::parse_e57_points(data, &NoProgress) {
+        assert_finite_cloud(&cloud);
+    }
+}
+
+/// `.pcd` bytes to a point cloud.
+pub fn pcd(data: &[u8]) {
+    if let Ok(pcd) = crate::io::pcd::parse_pcd(data, &NoProgress) {
+        assert_finite_cloud(&pcd.cloud);
     }
 }
 

@@ -11,6 +11,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use super::e57::read_e57_points;
+use super::las::read_las_points;
 use super::level_set_formats::{
     LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_lvst_grid,
     read_npy_grid, read_vti_grid, write_npy_grid, write_vti_grid,
@@ -19,6 +21,7 @@ use super::mesh_formats::{
     MeshData, read_obj_mesh, read_off_mesh, read_ply_mesh, read_stl_mesh, write_obj_mesh,
     write_off_mesh, write_ply_mesh, write_stl_mesh,
 };
+use super::pcd::read_pcd_points;
 use super::point_formats::{
     OrientedPoints, read_csv_points, read_ply_points, read_pts_points, read_xyz_points,
     write_csv_points, write_ply_points, write_vtp_points, write_xyz_points,
@@ -31,10 +34,10 @@ use super::vtk_inputs::{
 };
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
-use crate::{CurvatureField, Error, Result};
+use crate::{CurvatureField, Error, Progress, Result};
 
-/// Reads a point cloud.
-pub type PointCloudReader = fn(&Path) -> Result<PointCloud>;
+/// Reads a point cloud, advancing the progress as it goes where the format is read in chunks.
+pub type PointCloudReader = fn(&Path, &dyn Progress) -> Result<PointCloud>;
 /// Reads a triangle mesh; STL corners are welded with the tolerance, the others ignore it.
 pub type MeshReader = fn(&Path, WeldTolerance) -> Result<MeshData>;
 /// Reads a level-set grid, 2D or 3D as the file says.
@@ -311,6 +314,33 @@ pub static FORMATS: &[Format] = &[
             level_set: None,
             mesh: None,
         },
+    },
+    Format {
+        name: "LAS",
+        extensions: &["las", "laz"],
+        description: "ASPRS LAS 1.0–1.4 lidar points, point formats 0–10, and LAZ (LASzip) \
+                      compressed: positions with the header's scale and offset applied in f64; \
+                      the other per-point attributes are not read",
+        reader: Some(Reader::PointCloud(read_las_points)),
+        writers: NO_WRITERS,
+    },
+    Format {
+        name: "E57",
+        extensions: &["e57"],
+        description: "ASTM E57 scans, Cartesian or spherical, merged into one cloud with each \
+                      scan's pose applied; each point remembers its scanner (the pose's \
+                      translation) for orienting normals; invalid points left out",
+        reader: Some(Reader::PointCloud(read_e57_points)),
+        writers: NO_WRITERS,
+    },
+    Format {
+        name: "PCD",
+        extensions: &["pcd"],
+        description: "Point Cloud Library PCD 0.6/0.7, ascii, binary or binary_compressed (LZF): \
+                      x y z, normal_x normal_y normal_z as normals, other one-element fields \
+                      kept; points with NaN coordinates (organised clouds) left out",
+        reader: Some(Reader::PointCloud(read_pcd_points)),
+        writers: NO_WRITERS,
     },
     Format {
         name: "VTK PolyData",

@@ -4,13 +4,16 @@
 //! [`FORMATS`]; look a path up with [`format_for`].
 
 pub mod atomic;
+pub mod e57;
 pub mod formats;
+pub mod las;
 pub mod level_set_formats;
 pub mod lvst;
 pub mod mesh_formats;
 pub mod npy;
 pub mod obj;
 pub mod off;
+pub mod pcd;
 pub mod ply;
 pub mod point_formats;
 pub mod regions;

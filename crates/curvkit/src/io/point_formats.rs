@@ -32,7 +32,7 @@ use super::formats::format_for;
 use super::text::quote;
 use super::vtk::VtkWriteOptions;
 use crate::surface::point_cloud::PointCloud;
-use crate::{CurvatureField, Error, Quality, Result, ScalarField, Vec3};
+use crate::{CurvatureField, Error, NoProgress, Progress, Quality, Result, ScalarField, Vec3};
 
 /// The text dialect, which only changes how header-less columns are named.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,15 +61,24 @@ impl TextFormat {
 /// dialects (`.xyz`, `.csv`, `.pts` and their aliases), and XYZ text for any other extension, so
 /// that a cloud under an unusual name still reads.
 pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
+    read_point_cloud_with_progress(path, &NoProgress)
+}
+
+/// [`read_point_cloud`] reporting its progress: the scan readers (LAS, LAZ, E57, PCD) stream
+/// their points in chunks and advance `progress` per chunk; the others read in one go.
+pub fn read_point_cloud_with_progress(
+    path: impl AsRef<Path>,
+    progress: &dyn Progress,
+) -> Result<PointCloud> {
     let path = path.as_ref();
     let reader = format_for(path).ok().and_then(|f| f.reader);
     match reader.and_then(|r| r.points()) {
-        Some(read) => read(path),
+        Some(read) => read(path, progress),
         None => read_points_text(path, TextFormat::Xyz),
     }
 }
 
-pub(super) fn read_ply_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_ply_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     cloud_from_ply(crate::io::ply::read_ply(path)?, &path.display())
 }
 
@@ -99,15 +108,15 @@ fn cloud_from_ply(
     Ok(cloud)
 }
 
-pub(super) fn read_xyz_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_xyz_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     read_points_text(path, TextFormat::Xyz)
 }
 
-pub(super) fn read_csv_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_csv_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     read_points_text(path, TextFormat::Csv)
 }
 
-pub(super) fn read_pts_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_pts_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     read_points_text(path, TextFormat::Pts)
 }
 

@@ -15,7 +15,7 @@ use super::mesh_formats::MeshData;
 use super::stl::WeldTolerance;
 use super::vtk::{self, DataArray, LegacyVtk, PolyData};
 use crate::surface::point_cloud::PointCloud;
-use crate::{Error, Result, ScalarField, Vec3};
+use crate::{Error, Progress, Result, ScalarField, Vec3};
 
 pub(super) fn read_vtp_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     mesh_from_poly(vtk::read_poly_data(path)?, "vtp")
@@ -25,11 +25,11 @@ pub(super) fn read_vtu_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData> {
     mesh_from_poly(vtk::read_unstructured_grid(path)?, "vtu")
 }
 
-pub(super) fn read_vtp_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_vtp_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     cloud_from_poly(vtk::read_poly_data(path)?, "vtp")
 }
 
-pub(super) fn read_vtu_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_vtu_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     cloud_from_poly(vtk::read_unstructured_grid(path)?, "vtu")
 }
 
@@ -37,7 +37,7 @@ pub(super) fn read_legacy_mesh(path: &Path, _: WeldTolerance) -> Result<MeshData
     mesh_from_poly(legacy_poly(vtk::read_legacy_vtk(path)?)?, "vtk")
 }
 
-pub(super) fn read_legacy_points(path: &Path) -> Result<PointCloud> {
+pub(super) fn read_legacy_points(path: &Path, _: &dyn Progress) -> Result<PointCloud> {
     cloud_from_poly(legacy_poly(vtk::read_legacy_vtk(path)?)?, "vtk")
 }
 

@@ -22,6 +22,74 @@ pub struct PointCloud {
     positions: Vec<f64>,
     normals: Option<Vec<f64>>,
     fields: Vec<ScalarField>,
+    viewpoints: Option<Viewpoints>,
+}
+
+/// Where each point of a cloud was seen from: the scanner position of every scan a cloud
+/// merges, and the scan of every point. A scanner sees the outside of what it scans, so a
+/// normal turned toward the scanner that saw its point is oriented whatever the surface's shape
+/// ([`Orientation::TowardScanners`](crate::curvature::point_cloud::Orientation::TowardScanners)),
+/// where one viewpoint for a cloud merged from scans all around an object would turn half of
+/// the normals inward. E57 scans carry their scanner position as their pose's translation
+/// (ASTM E2807 §8.4.12, `pose`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Viewpoints {
+    origins: Vec<Vec3>,
+    scan_of_point: Vec<u32>,
+}
+
+impl Viewpoints {
+    /// `origins[s]` is scan s's scanner position; `scan_of_point[i]` the scan of point i.
+    ///
+    /// Errors: no origins, a non-finite origin, a scan index without an origin.
+    pub fn new(origins: Vec<Vec3>, scan_of_point: Vec<u32>) -> Result<Self> {
+        if origins.is_empty() {
+            return Err(Error::InvalidInput("viewpoints without any origin".into()));
+        }
+        check_finite(
+            "viewpoint",
+            3,
+            &origins
+                .iter()
+                .flat_map(|o| [o.x, o.y, o.z])
+                .collect::<Vec<_>>(),
+        )?;
+        if let Some(i) = scan_of_point
+            .iter()
+            .position(|&s| s as usize >= origins.len())
+        {
+            return Err(Error::InvalidInput(format!(
+                "point {i} is of scan {}, but there are {} viewpoints",
+                scan_of_point[i],
+                origins.len()
+            )));
+        }
+        Ok(Viewpoints {
+            origins,
+            scan_of_point,
+        })
+    }
+
+    /// One viewpoint for every point of a cloud of `len` points.
+    pub fn single(origin: Vec3, len: usize) -> Result<Self> {
+        Self::new(vec![origin], vec![0; len])
+    }
+
+    /// The scanner positions, one per scan.
+    pub fn origins(&self) -> &[Vec3] {
+        &self.origins
+    }
+
+    /// The scan of every point.
+    pub fn scan_of_point(&self) -> &[u32] {
+        &self.scan_of_point
+    }
+
+    /// The position point `i` was seen from. Panics when `i` is out of range, like slice
+    /// indexing.
+    pub fn of_point(&self, i: usize) -> Vec3 {
+        self.origins[self.scan_of_point[i] as usize]
+    }
 }
 
 impl PointCloud {
@@ -59,6 +127,7 @@ impl PointCloud {
             positions,
             normals: None,
             fields: Vec::new(),
+            viewpoints: None,
         })
     }
 
@@ -125,6 +194,27 @@ impl PointCloud {
         }
         self.fields.push(ScalarField { name, values });
         Ok(self)
+    }
+
+    /// Attaches where each point was seen from (see [`Viewpoints`]); 3D clouds only.
+    pub fn with_viewpoints(mut self, viewpoints: Viewpoints) -> Result<Self> {
+        if viewpoints.scan_of_point.len() != self.len() {
+            return Err(Error::InvalidInput(format!(
+                "viewpoints for {} points given to a cloud of {}",
+                viewpoints.scan_of_point.len(),
+                self.len()
+            )));
+        }
+        if self.dimension != 3 {
+            return Err(Error::InvalidInput("viewpoints are for 3D clouds".into()));
+        }
+        self.viewpoints = Some(viewpoints);
+        Ok(self)
+    }
+
+    /// Where each point was seen from, when the file said (E57 scans).
+    pub fn viewpoints(&self) -> Option<&Viewpoints> {
+        self.viewpoints.as_ref()
     }
 
     /// 2 or 3.
@@ -244,6 +334,10 @@ impl PointCloud {
                     values: pick(&f.values, 1),
                 })
                 .collect(),
+            viewpoints: self.viewpoints.as_ref().map(|v| Viewpoints {
+                origins: v.origins.clone(),
+                scan_of_point: keep.iter().map(|&i| v.scan_of_point[i]).collect(),
+            }),
         };
         (cloud, map)
     }

@@ -43,7 +43,7 @@ use rayon::prelude::*;
 
 pub use normals::Orientation;
 #[doc(hidden)]
-pub use normals::{PcaNormals, orient_normals, pca_normals};
+pub use normals::{OrientationInputs, PcaNormals, orient_normals, pca_normals};
 
 use crate::spatial::{NeighbourIndex, Neighbourhood, Neighbours};
 use crate::surface::point_cloud::PointCloud;
@@ -207,13 +207,17 @@ pub fn estimate_normals(
         }
     }
     let input = cloud.normals();
+    let inputs = OrientationInputs {
+        normals: input.as_deref(),
+        viewpoints: cloud.viewpoints(),
+    };
     orient_normals(
         &points,
         &mut pca.normals,
         &mut pca.quality,
         &nb,
         params.orientation,
-        input.as_deref(),
+        inputs,
         progress,
     )?;
     Ok(NormalEstimate {
@@ -282,7 +286,9 @@ pub fn estimate_multi_scale(
         ));
     }
     check_ambiguity(params.ambiguity_ratio)?;
-    params.orientation.check(cloud.normals_flat().is_some())?;
+    params
+        .orientation
+        .check(cloud.normals_flat().is_some(), cloud.viewpoints().is_some())?;
     if params.max_condition.is_nan() || params.max_condition <= 1.0 {
         return Err(Error::parameter("max_condition", "must be above 1"));
     }
@@ -337,7 +343,10 @@ pub fn estimate_multi_scale(
                 &mut oriented_quality,
                 &base,
                 params.orientation,
-                input.as_deref(),
+                OrientationInputs {
+                    normals: input.as_deref(),
+                    viewpoints: cloud.viewpoints(),
+                },
                 &crate::NoProgress,
             )
         },

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use super::eigen::{sym2_smallest, sym3_eigenvalues, sym3_eigenvector};
 use crate::spatial::Neighbours;
+use crate::surface::point_cloud::Viewpoints;
 use crate::{Error, Progress, Quality, Result, Vec3};
 
 /// How PCA normals get a consistent sign.
@@ -21,6 +22,10 @@ pub enum Orientation {
     AlignWithInput,
     /// Flip each normal to point toward a viewpoint (the scanner position for a single scan).
     TowardViewpoint(Vec3),
+    /// Flip each normal to point toward the scanner that saw its point, from the cloud's
+    /// [`Viewpoints`] (an E57 file's scans, each at its pose's translation). Errors when the
+    /// cloud has none.
+    TowardScanners,
     /// Propagate one sign over a minimum spanning tree of the neighbour graph weighted by
     /// `1 − |nᵢ·nⱼ|`, so that orientation crosses between nearly parallel normals first
     /// (Hoppe et al. 1992, §3.3). Each connected part then gets the sign that makes the flux
@@ -41,13 +46,17 @@ pub enum Orientation {
 
 impl Orientation {
     /// Errors when this orientation cannot run: no input normals to align with
-    /// (`has_input_normals` false), a non-finite viewpoint, or a spanning-tree graph of fewer
-    /// than 2 neighbours. [`orient_normals`] checks it first; callers that do other work before
-    /// orienting check it up front.
-    pub fn check(&self, has_input_normals: bool) -> Result<()> {
+    /// (`has_input_normals` false), no scanner positions to turn toward (`has_viewpoints`
+    /// false), a non-finite viewpoint, or a spanning-tree graph of fewer than 2 neighbours.
+    /// [`orient_normals`] checks it first; callers that do other work before orienting check it
+    /// up front.
+    pub fn check(&self, has_input_normals: bool, has_viewpoints: bool) -> Result<()> {
         match *self {
             Orientation::AlignWithInput if !has_input_normals => Err(Error::InvalidInput(
                 "orientation from input normals needs a cloud that carries normals".into(),
+            )),
+            Orientation::TowardScanners if !has_viewpoints => Err(Error::InvalidInput(
+                "orientation toward the scanners needs a cloud that knows them (E57 scans)".into(),
             )),
             Orientation::TowardViewpoint(view) if !view.iter().all(|v| v.is_finite()) => {
                 Err(Error::parameter("viewpoint", "must be finite"))
@@ -212,6 +221,15 @@ pub(crate) fn pca_one(
     (normal, q, variation)
 }
 
+/// What the input cloud tells [`orient_normals`] besides its points.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OrientationInputs<'a> {
+    /// The normals given with the cloud, for [`Orientation::AlignWithInput`].
+    pub normals: Option<&'a [Vec3]>,
+    /// Where each point was seen from, for [`Orientation::TowardScanners`].
+    pub viewpoints: Option<&'a Viewpoints>,
+}
+
 /// Gives `normals` consistent signs in place (zero normals stay zero). With
 /// [`Orientation::MinimumSpanningTree`] points reached only across a nearly perpendicular edge
 /// (|nᵢ·nⱼ| < cos 80°) get [`Quality::AMBIGUOUS_NORMAL`]: their sign is a guess.
@@ -221,14 +239,14 @@ pub fn orient_normals(
     quality: &mut [Quality],
     neighbours: &Neighbours,
     orientation: Orientation,
-    input_normals: Option<&[Vec3]>,
+    input: OrientationInputs<'_>,
     progress: &dyn Progress,
 ) -> Result<()> {
-    orientation.check(input_normals.is_some())?;
+    orientation.check(input.normals.is_some(), input.viewpoints.is_some())?;
     match orientation {
         Orientation::Unoriented => Ok(()),
         Orientation::AlignWithInput => {
-            if let Some(given) = input_normals {
+            if let Some(given) = input.normals {
                 normals.par_iter_mut().zip(given).for_each(|(n, g)| {
                     if n.dot(g) < 0.0 {
                         *n = -*n;
@@ -243,6 +261,20 @@ pub fn orient_normals(
                     *n = -*n;
                 }
             });
+            Ok(())
+        }
+        Orientation::TowardScanners => {
+            if let Some(views) = input.viewpoints {
+                normals
+                    .par_iter_mut()
+                    .zip(points)
+                    .enumerate()
+                    .for_each(|(i, (n, p))| {
+                        if n.dot(&(views.of_point(i) - p)) < 0.0 {
+                            *n = -*n;
+                        }
+                    });
+            }
             Ok(())
         }
         Orientation::MinimumSpanningTree { graph_k } => {
@@ -674,11 +706,30 @@ mod tests {
         let mut normals = vec![Vec3::z(); 3];
         let mut q = vec![Quality::GOOD; 3];
         let p = &crate::NoProgress;
+        let none = OrientationInputs::default();
         let mst = Orientation::MinimumSpanningTree { graph_k: 1 };
-        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, mst, None, p).is_err());
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, mst, none, p).is_err());
         let view = Orientation::TowardViewpoint(Vec3::repeat(f64::NAN));
-        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, view, None, p).is_err());
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, view, none, p).is_err());
         let input = Orientation::AlignWithInput;
-        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, input, None, p).is_err());
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, input, none, p).is_err());
+        let scanners = Orientation::TowardScanners;
+        assert!(orient_normals(&pts, &mut normals, &mut q, &nb, scanners, none, p).is_err());
+        let views = Viewpoints::new(
+            vec![Vec3::zeros(), Vec3::new(0.0, 0.0, 10.0)],
+            vec![0, 1, 1],
+        )
+        .unwrap();
+        let given = OrientationInputs {
+            normals: None,
+            viewpoints: Some(&views),
+        };
+        orient_normals(&pts, &mut normals, &mut q, &nb, scanners, given, p).unwrap();
+        for (i, n) in normals.iter().enumerate() {
+            assert!(
+                n.dot(&(views.of_point(i) - pts[i])) >= 0.0,
+                "normal {i} is {n}"
+            );
+        }
     }
 }

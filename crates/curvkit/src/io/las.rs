@@ -1,0 +1,144 @@
+//! ASPRS LAS 1.0–1.4 and LAZ point clouds, read through the `las` crate (LAZ through its `laz`
+//! feature, laz-rs, a port of LASzip).
+//!
+//! Every point record stores its coordinates as 32-bit integers `X Y Z`; the world coordinate is
+//! `X · scale + offset` with the scale and offset of the public header block (LAS 1.4 R15, §2.4,
+//! "X, Y, and Z scale factors" and "offsets"). The `las` crate applies them in f64, and the cloud
+//! keeps f64, so a georeferenced coordinate such as 500000.123 with scale 0.001 survives to every
+//! output exactly as it was quantised. Point formats 0–10 (R15 §2.6–2.16) all start with the
+//! coordinates; everything else a record holds (intensity, returns, classification, GPS time,
+//! colour, waveforms) is not read, so a cloud costs 24 bytes a point whatever the format.
+//!
+//! The points are decoded in chunks of [`CHUNK_POINTS`] records, with [`Progress`] advanced per
+//! chunk: memory is the output arrays plus one chunk of raw records, never a copy of the file.
+//! An uncompressed file must hold the records its header counts (checked against the file size
+//! before anything is allocated); a LAZ file's count cannot be checked that way, since the
+//! compressed size says little about the point count, so its output grows as points decode, to
+//! at most twice their decoded size.
+
+use std::fs::File;
+use std::io::{BufReader, Read, Seek};
+use std::path::Path;
+
+use las::{PointData, PointDataBuilder, Reader};
+
+use crate::surface::point_cloud::PointCloud;
+use crate::{Error, Progress, Result};
+
+/// Records decoded per chunk: big enough that the per-chunk overhead vanishes, small enough
+/// (about 2 MiB of the largest records, format 10's 67 bytes) to keep the raw buffer small.
+pub const CHUNK_POINTS: u64 = 1 << 15;
+
+const FORMAT: &str = "las";
+
+/// Reads a `.las` or `.laz` file's points (see the module docs).
+///
+/// Errors: not a LAS file (no `LASF` signature), a version or point format the `las` crate does
+/// not read, a truncated file, a count of points the file cannot hold, non-finite coordinates.
+pub fn read_las_points(path: &Path, progress: &dyn Progress) -> Result<PointCloud> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    read_las(BufReader::new(file), file_len, progress)
+}
+
+/// The points of LAS or LAZ bytes, as [`read_las_points`] reads a file.
+pub fn parse_las_points(bytes: &[u8], progress: &dyn Progress) -> Result<PointCloud> {
+    read_las(
+        std::io::Cursor::new(bytes.to_vec()),
+        bytes.len() as u64,
+        progress,
+    )
+}
+
+fn read_las<R: Read + Seek + Send + Sync + 'static>(
+    source: R,
+    file_len: u64,
+    progress: &dyn Progress,
+) -> Result<PointCloud> {
+    let mut reader = Reader::new(source).map_err(las_error)?;
+    let header = reader.header();
+    let declared = header.number_of_points();
+    let record_len = u64::from(header.point_format().len());
+    let compressed = header.point_format().is_compressed;
+    if declared == 0 {
+        return Err(Error::Empty(format!(
+            "{FORMAT}: the header counts no points"
+        )));
+    }
+    if !compressed && declared.saturating_mul(record_len) > file_len {
+        return Err(Error::format(
+            FORMAT,
+            format!(
+                "the header counts {declared} points of {record_len} bytes, more than the \
+                 file's {file_len} bytes hold"
+            ),
+        ));
+    }
+    let reserve = if compressed {
+        declared.min(CHUNK_POINTS)
+    } else {
+        declared
+    };
+    let mut positions = Vec::with_capacity(usize_of(reserve)? * 3);
+    let mut chunk = PointDataBuilder::new().for_header(reader.header()).build();
+    progress.start("reading points", declared);
+    let mut read = 0u64;
+    while read < declared {
+        let want = (declared - read).min(CHUNK_POINTS);
+        let got = reader.fill_points(want, &mut chunk).map_err(|e| {
+            Error::format_at(
+                FORMAT,
+                format!("the header counts {declared} points: {}", las_message(e)),
+                format!("point {read}"),
+            )
+        })?;
+        if got == 0 {
+            break;
+        }
+        append_positions(&chunk, &mut positions);
+        read += got;
+        progress.advance(got);
+    }
+    progress.finish();
+    if read != declared {
+        return Err(Error::format(
+            FORMAT,
+            format!("the header counts {declared} points, the file holds {read}"),
+        ));
+    }
+    PointCloud::from_flat(3, positions)
+}
+
+/// Appends the chunk's world coordinates, scale and offset applied, as `x y z` triples.
+fn append_positions(chunk: &PointData, positions: &mut Vec<f64>) {
+    for ((x, y), z) in chunk.x().zip(chunk.y()).zip(chunk.z()) {
+        positions.extend_from_slice(&[x, y, z]);
+    }
+}
+
+fn usize_of(count: u64) -> Result<usize> {
+    usize::try_from(count).map_err(|_| {
+        Error::format(
+            FORMAT,
+            format!("{count} points do not fit this machine's memory"),
+        )
+    })
+}
+
+fn las_message(error: las::Error) -> String {
+    match error {
+        las::Error::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "the file ends inside its point records (truncated)".into()
+        }
+        other => other.to_string(),
+    }
+}
+
+fn las_error(error: las::Error) -> Error {
+    match error {
+        las::Error::InvalidFileSignature(_) => {
+            Error::format(FORMAT, "not a LAS file (no `LASF` signature)")
+        }
+        other => Error::format(FORMAT, las_message(other)),
+    }
+}
