@@ -165,7 +165,7 @@ pub fn read(
             Ok((Surface::Mesh(mesh), description))
         }
         InputKind::PointCloud(format) => {
-            let cloud = point_cloud::read(path, Some(format))?;
+            let cloud = point_cloud::read(path, Some(format), progress)?;
             let description = point_cloud::describe(path, &cloud);
             Ok((Surface::Points(cloud), description))
         }

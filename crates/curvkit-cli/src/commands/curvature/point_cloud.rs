@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use curvkit::Vec3;
 use curvkit::curvature::point_cloud::{Orientation, PointCloudCurvatureParams};
 use curvkit::io::Format;
-use curvkit::io::point_formats::read_point_cloud;
+use curvkit::io::point_formats::read_point_cloud_with_progress;
 use curvkit::spatial::Neighbourhood;
 use curvkit::surface::point_cloud::PointCloud;
 
@@ -20,7 +20,8 @@ use crate::progress::BarProgress;
 /// How normals get their sign.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum Orient {
-    /// The input's normals when the file has them, otherwise `mst`.
+    /// The input's normals when the file has them, else `scanners` when it knows them (E57),
+    /// otherwise `mst`.
     #[default]
     Auto,
     /// Propagate over a minimum spanning tree of the neighbour graph (Hoppe 1992): outward on
@@ -30,6 +31,8 @@ pub enum Orient {
     Viewpoint,
     /// Agree with the normals in the input file.
     Input,
+    /// Toward the scanner that saw each point: an E57 scan's pose translation.
+    Scanners,
     /// Leave PCA's arbitrary signs (the sign of H and κ is then arbitrary too).
     None,
 }
@@ -107,6 +110,16 @@ impl PointCloudArgs {
                 ));
             }
             (Orient::Auto, None) if cloud.normals_flat().is_some() => Orientation::AlignWithInput,
+            (Orient::Auto, None) if cloud.viewpoints().is_some() => Orientation::TowardScanners,
+            (Orient::Scanners, None) => {
+                if cloud.viewpoints().is_none() {
+                    return Err(Failure::file(
+                        file,
+                        "--orient scanners needs scanner positions in the file (E57 scans)",
+                    ));
+                }
+                Orientation::TowardScanners
+            }
             (Orient::Auto | Orient::Mst, None) => mst,
             (Orient::Input, None) => {
                 if cloud.normals_flat().is_none() {
@@ -140,11 +153,16 @@ impl PointCloudArgs {
     }
 }
 
-/// Reads a point cloud as `format` (text, PLY vertices), or by its extension when `None`.
-pub fn read(path: &Path, format: Option<&Format>) -> Result<PointCloud, Failure> {
+/// Reads a point cloud as `format` (text, PLY vertices, scans), or by its extension when `None`;
+/// the scan readers show their progress in chunks of points.
+pub fn read(
+    path: &Path,
+    format: Option<&Format>,
+    progress: &BarProgress,
+) -> Result<PointCloud, Failure> {
     match format.and_then(|f| f.reader).and_then(|r| r.points()) {
-        Some(read) => read(path),
-        None => read_point_cloud(path),
+        Some(read) => read(path, progress),
+        None => read_point_cloud_with_progress(path, progress),
     }
     .for_file(path)
 }
@@ -173,7 +191,7 @@ pub fn run(
     let path = &args.input;
     let start = Instant::now();
     progress.spinner("reading");
-    let cloud = read(path, Some(format))?;
+    let cloud = read(path, Some(format), progress)?;
     curvkit::Progress::finish(progress);
     let read_time = start.elapsed();
     let start = Instant::now();
