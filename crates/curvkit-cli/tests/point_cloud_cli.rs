@@ -158,3 +158,70 @@ fn bad_point_cloud_input_and_usage() {
     assert_eq!(o.status.code(), Some(1));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An E57 file of two posed scans written by pye57 (the library's `scan_inputs.py`), or `None`
+/// (the reason printed) without pye57.
+fn two_scan_e57(dir: &std::path::Path) -> Option<PathBuf> {
+    if !common::python_modules_available("pye57", "pye57") {
+        return None;
+    }
+    let path = dir.join("two.e57");
+    let script =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../curvkit/tests/python/scan_inputs.py");
+    let out = std::process::Command::new(common::python())
+        .arg(script)
+        .args(["e57", s(&path), "3000"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Some(path)
+}
+
+#[test]
+fn e57_normals_per_scan_face_their_scanners() {
+    let dir = temp_dir("e57");
+    let Some(input) = two_scan_e57(&dir) else {
+        return;
+    };
+    let out = dir.join("normals.vtp");
+    ok(&curvkit(&[
+        "normals",
+        s(&input),
+        "--per-scan",
+        "-o",
+        s(&out),
+    ]));
+    assert!(!out.exists(), "--per-scan writes the scans only");
+    let views = read_point_cloud(PathBuf::from(format!("{}.views.xyz", s(&input)))).unwrap();
+    let mut first = 0;
+    for scan in 0..2 {
+        let file = dir.join(format!("normals-scan{scan}.vtp"));
+        let poly = vtk::read_poly_data(&file).unwrap();
+        let normals = &poly.normals().expect("normals").values;
+        for (i, (p, n)) in poly.points.iter().zip(normals.chunks_exact(3)).enumerate() {
+            let scanner = views.position(first + i);
+            let n = Vec3::new(n[0], n[1], n[2]);
+            assert!(n.dot(&(scanner - p)) >= 0.0, "scan {scan} point {i}");
+        }
+        first += poly.points.len();
+    }
+    assert_eq!(first, views.len());
+    // The merged cloud orients toward each point's scanner by default: H = +1/R, R = 10.
+    let merged = dir.join("merged.vtp");
+    ok(&curvkit(&["curvature", s(&input), "-o", s(&merged)]));
+    let h = common::valid_mean_curvature(&merged);
+    let outward = h.iter().filter(|h| (**h - 0.1).abs() < 0.02).count();
+    assert!(
+        outward * 10 > h.len() * 9,
+        "{outward} of {} near 1/R",
+        h.len()
+    );
+    let text = PathBuf::from(format!("{}.xyz", s(&input)));
+    let o = curvkit(&["normals", s(&text), "--per-scan", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

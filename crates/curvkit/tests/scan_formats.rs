@@ -57,8 +57,14 @@ fn median_mean_curvature(field: &CurvatureField) -> f64 {
 }
 
 /// The file's cloud against the XYZ text of the points its writer stored: the same coordinates
-/// to `tolerance`, the same curvature with the same orientation, and H within 2 % of `1 / radius`.
-fn same_as_text(file: &Path, orientation: Orientation, radius: f64, tolerance: f64) -> PointCloud {
+/// to `tolerance`, the same curvature with the orientations given (the text knows no scanners),
+/// and H within 2 % of `1 / radius`.
+fn same_as_text(
+    file: &Path,
+    [orientation, text_orientation]: [Orientation; 2],
+    radius: f64,
+    tolerance: f64,
+) -> PointCloud {
     let scan = cloud(file);
     let text = cloud(&PathBuf::from(format!("{}.xyz", file.display())));
     let moved = max_difference(scan.positions_flat(), text.positions_flat());
@@ -67,7 +73,8 @@ fn same_as_text(file: &Path, orientation: Orientation, radius: f64, tolerance: f
         "{}: points moved by {moved}",
         file.display()
     );
-    let (a, b) = (curvature(&scan, orientation), curvature(&text, orientation));
+    let a = curvature(&scan, orientation);
+    let b = curvature(&text, text_orientation);
     let dh = max_difference(&a.mean, &b.mean);
     assert!(
         dh <= 1e-6,
@@ -108,7 +115,7 @@ fn las_and_laz_written_by_laspy() {
         let path = write_las(&dir, name, version, format);
         // Georeferenced: the centre is (500000, 4000000, 300), the scale 0.001, and the text
         // holds laspy's f64 of each quantised coordinate, which curvkit must match exactly.
-        let scan = same_as_text(&path, Orientation::default(), 10.0, 0.0);
+        let scan = same_as_text(&path, [Orientation::default(); 2], 10.0, 0.0);
         assert_eq!(scan.len(), 8000, "{name}");
         let (lo, _) = scan.bounds();
         assert!(lo.x > 499_989.0 && lo.y > 3_999_989.0, "{name}: {lo}");
@@ -177,7 +184,12 @@ fn e57_with_two_posed_scans_written_by_pye57() {
     run_script("scan_inputs.py", &["e57", path.to_str().unwrap()]);
     // The merged cloud, normals toward each point's own scanner, against the text's points with
     // the spanning tree's outward normals: the same sphere, the same H.
-    let merged = same_as_text(&path, Orientation::TowardScanners, 10.0, 1e-9);
+    let merged = same_as_text(
+        &path,
+        [Orientation::TowardScanners, Orientation::default()],
+        10.0,
+        1e-9,
+    );
     let views = read_vec3s(&PathBuf::from(format!("{}.views.xyz", path.display())));
     let viewpoints = merged.viewpoints().expect("scanner positions");
     assert_eq!(viewpoints.origins().len(), 2);
@@ -215,7 +227,7 @@ fn pcd_ascii_binary_and_compressed() {
         let path = dir.join(format!("sphere_{encoding}.pcd"));
         run_script("scan_inputs.py", &["pcd", path.to_str().unwrap(), encoding]);
         // The file's normals, like the text's, orient the fits.
-        let scan = same_as_text(&path, Orientation::AlignWithInput, 2.0, 0.0);
+        let scan = same_as_text(&path, [Orientation::AlignWithInput; 2], 2.0, 0.0);
         let text = cloud(&PathBuf::from(format!("{}.xyz", path.display())));
         let normals = max_difference(scan.normals_flat().unwrap(), text.normals_flat().unwrap());
         assert_eq!(normals, 0.0, "{encoding}");
@@ -336,8 +348,9 @@ fn bad_pcd_files() {
     let binary = write("binary");
     let compressed = write("binary_compressed");
     let text = |bytes: &[u8], from: &str, to: &str| {
-        let header_end = bytes.windows(5).position(|w| w == b"DATA ").unwrap();
-        let (head, body) = bytes.split_at(header_end);
+        let data = bytes.windows(5).position(|w| w == b"DATA ").unwrap();
+        let line_end = data + bytes[data..].iter().position(|&b| b == b'\n').unwrap();
+        let (head, body) = bytes.split_at(line_end);
         let head = String::from_utf8(head.to_vec()).unwrap().replace(from, to);
         [head.as_bytes(), body].concat()
     };

@@ -17,7 +17,7 @@
 //! at most twice their decoded size.
 
 use std::fs::File;
-use std::io::{BufReader, Read, Seek};
+use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use las::{PointData, PointDataBuilder, Reader};
@@ -51,10 +51,11 @@ pub fn parse_las_points(bytes: &[u8], progress: &dyn Progress) -> Result<PointCl
 }
 
 fn read_las<R: Read + Seek + Send + Sync + 'static>(
-    source: R,
+    mut source: R,
     file_len: u64,
     progress: &dyn Progress,
 ) -> Result<PointCloud> {
+    check_end_of_points(&mut source)?;
     let mut reader = Reader::new(source).map_err(las_error)?;
     let header = reader.header();
     let declared = header.number_of_points();
@@ -107,6 +108,37 @@ fn read_las<R: Read + Seek + Send + Sync + 'static>(
         ));
     }
     PointCloud::from_flat(3, positions)
+}
+
+/// Refuses a point count whose records would end beyond 2⁶⁴ bytes. The `las` crate computes
+/// where the records end as offset + count × record length in u64
+/// (`las::raw::Header::offset_to_end_of_points`), which a forged count overflows; both counts of
+/// a LAS 1.4 header (the legacy 32-bit one and the 64-bit one, R15 Table 2) are checked, since
+/// either may be the one used.
+fn check_end_of_points<R: Read + Seek>(source: &mut R) -> Result<()> {
+    let raw = las::raw::Header::read_from(&mut *source).map_err(las_error)?;
+    source
+        .seek(SeekFrom::Start(0))
+        .map_err(|e| Error::format(FORMAT, e.to_string()))?;
+    let record = u64::from(raw.point_data_record_length);
+    let offset = u64::from(raw.offset_to_point_data);
+    let large = raw.large_file.map(|l| l.number_of_point_records);
+    for count in std::iter::once(u64::from(raw.number_of_point_records)).chain(large) {
+        if count
+            .checked_mul(record)
+            .and_then(|bytes| bytes.checked_add(offset))
+            .is_none()
+        {
+            return Err(Error::format(
+                FORMAT,
+                format!(
+                    "the header counts {count} points of {record} bytes, more than any file \
+                     holds (a lying count)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Appends the chunk's world coordinates, scale and offset applied, as `x y z` triples.
