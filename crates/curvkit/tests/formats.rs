@@ -12,7 +12,7 @@ use curvkit::io::{
     extensions, format_for, read_level_set, write_level_set,
 };
 use curvkit::surface::level_set::DenseGrid3;
-use curvkit::{CurvatureField, Error, Quality, SampleAdjacency, Vec3};
+use curvkit::{CurvatureField, Error, NoProgress, Quality, SampleAdjacency, Vec3};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("curvkit-formats-{name}-{}", std::process::id()));
@@ -81,7 +81,29 @@ fn sample(format: &Format) -> Vec<u8> {
             }
             s.into_bytes()
         }
+        // The scan formats' samples are the fuzz seeds laspy and pye57 wrote
+        // (tests/python/scan_inputs.py), of `sample_points` points.
+        "LAS" => std::fs::read(fuzz_seed("las/l12.las")).unwrap(),
+        "E57" => std::fs::read(fuzz_seed("e57/two.e57")).unwrap(),
+        "PCD" => b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 4\n\
+                   HEIGHT 1\nPOINTS 4\nDATA ascii\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+            .to_vec(),
         other => panic!("no sample file for the {other} format"),
+    }
+}
+
+fn fuzz_seed(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus")
+        .join(name)
+}
+
+/// The points of `sample(format)`: the tetrahedron's 4, or a scan seed's.
+fn sample_points(format: &Format) -> usize {
+    match format.name {
+        "LAS" => 40,
+        "E57" => 42,
+        _ => 4,
     }
 }
 
@@ -149,7 +171,7 @@ fn field() -> CurvatureField {
 /// readable and as VTK PolyData otherwise.
 fn points_in(path: &Path, format: &Format) -> usize {
     match format.reader.and_then(|r| r.points()) {
-        Some(read) => read(path).unwrap().len(),
+        Some(read) => read(path, &NoProgress).unwrap().len(),
         None => read_poly_data(path).unwrap().points.len(),
     }
 }
@@ -201,7 +223,8 @@ fn every_entry_reads_and_writes_through_its_extensions_in_any_case() {
                             assert_eq!((mesh.positions.len(), mesh.faces.len()), (4, 4), "{name}");
                         }
                         if representation != Representation::TriangleMesh {
-                            assert_eq!(read_point_cloud(&path).unwrap().len(), 4, "{name}");
+                            let points = read_point_cloud(&path).unwrap().len();
+                            assert_eq!(points, sample_points(format), "{name}");
                         }
                     }
                     None => {}
