@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 use curvkit::CurvatureField;
 use curvkit::io::atomic::check_writable;
 use curvkit::io::formats::FieldWriter;
-use curvkit::io::vtk::{Encoding, HeaderType, VtkWriteOptions};
+use curvkit::io::vtk::{Compressor, Encoding, HeaderType, PointArrays, VtkWriteOptions};
 
 use crate::failure::{Failure, ForFile};
 use crate::formats;
@@ -24,18 +24,77 @@ pub enum EncodingArg {
     Ascii,
 }
 
+/// How VTK files compress their binary data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum CompressArg {
+    /// zlib at level 1 (`vtkZLibDataCompressor`): what every VTK reader takes.
+    #[default]
+    Zlib,
+    /// LZ4 (`vtkLZ4DataCompressor`, read by VTK 8.1 and ParaView 5.5 on): faster to write and
+    /// read, files about a third larger.
+    Lz4,
+    /// No compression: the largest files, the fastest on a fast disk.
+    None,
+}
+
+/// The point-data arrays `--fields` picks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FieldArg {
+    /// MeanCurvature.
+    Mean,
+    /// GaussianCurvature.
+    Gaussian,
+    /// PrincipalCurvature1 and PrincipalCurvature2.
+    Principal,
+    /// PrincipalDirection1 and PrincipalDirection2 (where the estimator gives them).
+    Directions,
+    /// Normals.
+    Normals,
+    /// Quality.
+    Quality,
+    /// SamplePosition (level sets: the grid point of each sample).
+    SamplePosition,
+    /// The estimator's extra columns (VertexArea, LevelSetValue, …).
+    Extra,
+    /// Classification columns (FeatureMarkers, RegionId, SurfaceType).
+    Labels,
+}
+
+impl FieldArg {
+    fn arrays(self) -> PointArrays {
+        match self {
+            FieldArg::Mean => PointArrays::MEAN,
+            FieldArg::Gaussian => PointArrays::GAUSSIAN,
+            FieldArg::Principal => PointArrays::PRINCIPAL,
+            FieldArg::Directions => PointArrays::DIRECTIONS,
+            FieldArg::Normals => PointArrays::NORMALS,
+            FieldArg::Quality => PointArrays::QUALITY,
+            FieldArg::SamplePosition => PointArrays::SAMPLE_POSITION,
+            FieldArg::Extra => PointArrays::EXTRA,
+            FieldArg::Labels => PointArrays::LABELS,
+        }
+    }
+}
+
 /// Options of every VTK file curvkit writes.
 #[derive(Debug, Clone, Args)]
 pub struct VtkArgs {
     /// How arrays are stored in the written VTK file.
     #[arg(long, value_enum, default_value_t, value_name = "HOW")]
     pub encoding: EncodingArg,
-    /// Do not zlib-compress binary data (compression is on by default; ascii is never compressed).
-    #[arg(long)]
+    /// How binary data is compressed (ascii is never compressed).
+    #[arg(long, value_enum, default_value_t, value_name = "HOW")]
+    pub compress: CompressArg,
+    /// Do not compress binary data: the same as --compress none.
+    #[arg(long, conflicts_with = "compress")]
     pub no_compress: bool,
     /// Store floating-point arrays as Float32 instead of Float64 (half the size, ~7 digits).
     #[arg(long)]
     pub float32: bool,
+    /// Write only these point-data arrays of a .vtp (comma-separated; default all): less to
+    /// convert, compress and store. Points and cells are always written.
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
+    pub fields: Vec<FieldArg>,
 }
 
 impl VtkArgs {
@@ -46,9 +105,18 @@ impl VtkArgs {
                 EncodingArg::Base64 => Encoding::Base64,
                 EncodingArg::Ascii => Encoding::Ascii,
             },
-            compress: !self.no_compress,
+            compression: match (self.no_compress, self.compress) {
+                (true, _) | (false, CompressArg::None) => Compressor::None,
+                (false, CompressArg::Zlib) => Compressor::Zlib,
+                (false, CompressArg::Lz4) => Compressor::Lz4,
+            },
             header_type: HeaderType::UInt64,
             float32: self.float32,
+            arrays: if self.fields.is_empty() {
+                PointArrays::all()
+            } else {
+                self.fields.iter().map(|f| f.arrays()).collect()
+            },
         }
     }
 }
@@ -143,13 +211,13 @@ fn inode(_: &Path) -> Option<(u64, u64)> {
     None
 }
 
-/// `--encoding`, `--no-compress` and `--float32` shape VTK files only: refused when no output
-/// is one.
+/// `--encoding`, `--compress`, `--no-compress`, `--float32` and `--fields` shape VTK files only:
+/// refused when no output is one.
 pub fn check_vtk_options<'a>(
     given: &[String],
     outputs: impl IntoIterator<Item = &'a PathBuf>,
 ) -> Result<(), Failure> {
-    let vtk_option = ["encoding", "no_compress", "float32"]
+    let vtk_option = ["encoding", "compress", "no_compress", "float32", "fields"]
         .into_iter()
         .find(|id| given.iter().any(|g| g == id));
     let Some(id) = vtk_option else {

@@ -100,6 +100,17 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
         "-o",
         &p("torus-ascii.vtp"),
     ]);
+    // Every compression decodes in VTK to the same arrays, LZ4 included, for points (Verts)
+    // and for a mesh (Polys, whose connectivity is Int32).
+    let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/bunny.ply");
+    let bunny = bunny.to_str().unwrap();
+    for compress in ["lz4", "none"] {
+        let torus = p(&format!("torus-{compress}.vtp"));
+        curvkit(&["curvature", example, "--compress", compress, "-o", &torus]);
+        let mesh = p(&format!("bunny-{compress}.vtp"));
+        curvkit(&["curvature", bunny, "--compress", compress, "-o", &mesh]);
+    }
+    curvkit(&["curvature", bunny, "-o", &p("bunny-zlib.vtp")]);
     // VTK → curvkit: files written with VTK's defaults and ParaView's; numpy → curvkit.
     let dir_name = dir.to_str().unwrap();
     let (vti, npy, sphere, torus, torus_ascii) = (
@@ -109,12 +120,19 @@ fn python_vtk_reads_what_curvkit_writes_and_curvkit_reads_what_vtk_writes() {
         p("torus.vtp"),
         p("torus-ascii.vtp"),
     );
-    let commands: [&[&str]; 6] = [
+    let (torus_lz4, torus_none) = (p("torus-lz4.vtp"), p("torus-none.vtp"));
+    let (bunny_zlib, bunny_lz4, bunny_none) =
+        (p("bunny-zlib.vtp"), p("bunny-lz4.vtp"), p("bunny-none.vtp"));
+    let commands: [&[&str]; 10] = [
         &["check-vti", &vti, "4", "0.2", "3"],
         &["check-npy", &npy, &vti],
         &["check-sphere", &sphere, "4"],
         &["check-torus", &torus, "6", "2"],
         &["check-torus", &torus_ascii, "6", "2"],
+        &["same-arrays", &torus, &torus_lz4],
+        &["same-arrays", &torus, &torus_none],
+        &["same-arrays", &bunny_zlib, &bunny_lz4],
+        &["same-arrays", &bunny_zlib, &bunny_none],
         &["write", dir_name],
     ];
     script(&commands.join(&"+"));

@@ -4,7 +4,7 @@
 
 use curvkit::io::ply::{self, PlyData, PlyFormat};
 use curvkit::io::vtk::{
-    DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, read_image_data, write_image_data,
+    Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, read_image_data, write_image_data,
 };
 use curvkit::surface::level_set::{DenseGrid3, SparseGrid3, TILE};
 use curvkit::{CurvatureField, Quality, ScalarField, Vec3};
@@ -34,12 +34,16 @@ fn encodings() -> impl Strategy<Value = VtkWriteOptions> {
             Just(Encoding::Base64),
             Just(Encoding::Appended)
         ],
-        any::<bool>(),
+        prop_oneof![
+            Just(Compressor::None),
+            Just(Compressor::Zlib),
+            Just(Compressor::Lz4)
+        ],
         prop_oneof![Just(HeaderType::UInt32), Just(HeaderType::UInt64)],
     )
-        .prop_map(|(encoding, compress, header_type)| VtkWriteOptions {
+        .prop_map(|(encoding, compression, header_type)| VtkWriteOptions {
             encoding,
-            compress,
+            compression,
             header_type,
             float32: false,
         })

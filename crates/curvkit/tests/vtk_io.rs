@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use curvkit::io::vtk::{self, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names};
+use curvkit::io::vtk::{self, Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names};
 use curvkit::{CurvatureField, PrincipalDirections, Quality, SampleAdjacency, ScalarField, Vec3};
 
 fn fixture(name: &str) -> PathBuf {
@@ -126,11 +126,11 @@ fn image_data_round_trips_in_every_encoding() {
     let image = sample_image();
     for encoding in [Encoding::Ascii, Encoding::Base64, Encoding::Appended] {
         for header_type in [HeaderType::UInt32, HeaderType::UInt64] {
-            for compress in [false, true] {
+            for compression in [Compressor::None, Compressor::Zlib, Compressor::Lz4] {
                 for float32 in [false, true] {
                     let options = VtkWriteOptions {
                         encoding,
-                        compress,
+                        compression,
                         header_type,
                         float32,
                     };

@@ -7,6 +7,8 @@ so one interpreter runs them all):
   check-torus FILE MAJOR MINOR         `curvkit curvature` of the bundled torus
   check-npy NPY VTI                    `curvkit shape` .npy equals its .vti, phi[i, j, k] at x, y, z
   write DIR                            .vti files written with VTK's writers and .npy with numpy
+  same-arrays A B                      two .vtp files decode to the same arrays, points and cells
+                                       (whatever their compression and integer widths)
 Prints one line per check; exits non-zero with a reason on the first failure.
 """
 import sys
@@ -183,7 +185,30 @@ def write(directory):
     print("ok: numpy wrote xyz-f4.npy, xyz-fortran-be.npy, zyx-f8.npy")
 
 
+def arrays_of(data):
+    """Every array of a PolyData as numpy, by a name that says where it lives."""
+    out = {"Points": vtk_to_numpy(data.GetPoints().GetData())}
+    for where, attributes in (("point", data.GetPointData()), ("field", data.GetFieldData())):
+        for i in range(attributes.GetNumberOfArrays()):
+            array = attributes.GetAbstractArray(i)
+            out[f"{where}:{array.GetName()}"] = vtk_to_numpy(array)
+    for name, cells in (("Verts", data.GetVerts()), ("Polys", data.GetPolys())):
+        out[f"{name}:connectivity"] = vtk_to_numpy(cells.GetConnectivityArray())
+        out[f"{name}:offsets"] = vtk_to_numpy(cells.GetOffsetsArray())
+    return out
+
+
+def same_arrays(path_a, path_b):
+    a = arrays_of(read(vtkXMLPolyDataReader, path_a))
+    b = arrays_of(read(vtkXMLPolyDataReader, path_b))
+    expect(sorted(a) == sorted(b), f"{path_a} and {path_b} hold the same arrays: {sorted(a)}")
+    for name in sorted(a):
+        expect(a[name].shape == b[name].shape and np.array_equal(a[name], b[name]),
+               f"{name} decodes to the same {a[name].shape} values")
+
+
 COMMANDS = {
+    "same-arrays": same_arrays,
     "check-vti": lambda f, r, h, b: check_vti(f, float(r), float(h), float(b)),
     "check-sphere": lambda f, r: check_sphere(f, float(r)),
     "check-torus": lambda f, major, minor: check_torus(f, float(major), float(minor)),

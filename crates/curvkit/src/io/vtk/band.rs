@@ -73,9 +73,9 @@ pub fn band_vtu<const D: usize>(
     let values = w.floats("Points", &points)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n      <Cells>\n");
-    let connectivity = Values::I64((0..n as i64).collect());
+    let connectivity = Values::steps(0, 1, n);
     w.array("DataArray", 8, "connectivity", 1, &connectivity, "")?;
-    let offsets = Values::I64((1..=n as i64).collect());
+    let offsets = Values::steps(1, 1, n);
     w.array("DataArray", 8, "offsets", 1, &offsets, "")?;
     w.array(
         "DataArray",

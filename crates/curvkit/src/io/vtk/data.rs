@@ -7,14 +7,16 @@
 //! - `format="appended"`: bytes at `offset` after the `_` of `<AppendedData>`, raw or base64.
 //!
 //! Binary data starts with a header of `header_type` words (UInt32 or UInt64). Uncompressed, the
-//! header is one word, the byte count. Compressed with `vtkZLibDataCompressor`, it is
-//! `[blocks, block size, last block size, compressed size of each block…]` followed by the zlib
-//! streams of the blocks; a last block size of 0 means the last block is full. VTK base64-encodes a
+//! header is one word, the byte count. Compressed with `vtkZLibDataCompressor` or
+//! `vtkLZ4DataCompressor`, it is `[blocks, block size, last block size, compressed size of each
+//! block…]` followed by the zlib streams (or raw LZ4 blocks) of the blocks; a last block size of
+//! 0 means the last block is full. VTK base64-encodes a
 //! compressed array's header and its blocks as separate streams (each with its own padding), so
 //! the decoder below accepts padding in the middle of the text.
 
 use std::cell::Cell;
 use std::io::{Read, Write};
+use std::ops::Range;
 
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
@@ -22,7 +24,7 @@ use flate2::Compression;
 use rayon::prelude::*;
 
 use crate::io::text::quote;
-use crate::{Error, Result};
+use crate::{Error, Quality, Result, Vec3};
 
 /// Uncompressed block size VTK uses; our writer uses the same so files look like VTK's.
 pub(crate) const BLOCK_SIZE: usize = 1 << 15;
@@ -136,7 +138,7 @@ impl HeaderType {
 pub(crate) struct Layout {
     pub byte_order: ByteOrder,
     pub header: HeaderType,
-    pub compressed: bool,
+    pub compressor: Compressor,
 }
 
 /// Where one array's data lives.
@@ -299,7 +301,7 @@ fn decode_binary(
         .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
     let h = layout.header.size();
     let to_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
-    if !layout.compressed {
+    if layout.compressor == Compressor::None {
         let nbytes =
             to_usize(read_word(bytes, 0, layout).ok_or_else(|| truncated("has no size header"))?);
         if nbytes != expected {
@@ -374,7 +376,9 @@ fn decode_binary(
         out.par_chunks_mut(block_size.max(1))
             .zip(slices.par_iter())
             .enumerate()
-            .try_for_each(|(i, (target, block))| inflate_block(block, target, i, format, what))?;
+            .try_for_each(|(i, (target, block))| {
+                inflate_block(block, target, layout.compressor, i, format, what)
+            })?;
         return Ok(convert(&out, ty, layout.byte_order));
     }
     // Blocks inflate independently, in parallel, each through a buffer of one block straight
@@ -388,27 +392,39 @@ fn decode_binary(
         .enumerate()
         .try_for_each_init(Vec::new, |buffer, (i, (target, block))| {
             buffer.resize(target.len() * ty.size(), 0);
-            inflate_block(block, buffer, i, format, what)?;
+            inflate_block(block, buffer, layout.compressor, i, format, what)?;
             convert_into(buffer, ty, layout.byte_order, target);
             Ok::<(), Error>(())
         })?;
     Ok(values)
 }
 
-/// Inflates zlib block `index` into exactly `target.len()` bytes.
+/// Inflates block `index`, compressed by `compressor`, into exactly `target.len()` bytes.
 fn inflate_block(
     block: &[u8],
     target: &mut [u8],
+    compressor: Compressor,
     index: usize,
     format: &'static str,
     what: &str,
 ) -> Result<()> {
+    let name = match compressor {
+        Compressor::Lz4 => "LZ4",
+        Compressor::Zlib | Compressor::None => "zlib",
+    };
     let bad = |e: &dyn std::fmt::Display| {
         Error::format(
             format,
-            format!("{what}: zlib block {index} is corrupt ({e})"),
+            format!("{what}: {name} block {index} is corrupt ({e})"),
         )
     };
+    if compressor == Compressor::Lz4 {
+        let written = lz4_flex::block::decompress_into(block, target).map_err(|e| bad(&e))?;
+        if written != target.len() {
+            return Err(bad(&"it inflates to less than its header says"));
+        }
+        return Ok(());
+    }
     let mut decoder = flate2::read::ZlibDecoder::new(block);
     decoder.read_exact(target).map_err(|e| bad(&e))?;
     let mut probe = [0u8; 1];
@@ -461,94 +477,285 @@ fn convert_iter(
     }
 }
 
-/// Values to write, in the type they are written as.
+/// Values to write, in the type they are written as, borrowed from the field where they live:
+/// the writer converts them block by block inside the parallel compression, so no serial pass
+/// copies, flattens or narrows a whole column before it is compressed.
 pub(crate) enum Values<'a> {
+    /// Float64 values.
     F64(&'a [f64]),
-    F32(Vec<f32>),
+    /// Values stored as Float32 (checked to fit by [`Writer::floats`](super::file::Writer::floats)).
+    F32(&'a [f64]),
+    /// Vectors, three Float64 components each.
+    Vectors(&'a [Vec3]),
+    /// Vectors stored as three Float32 components each.
+    Vectors32(&'a [Vec3]),
+    /// UInt32 values.
     U32(Vec<u32>),
+    /// Quality bits as UInt32.
+    Quality(&'a [Quality]),
+    /// Label values as UInt32.
+    Labels(&'a [u32]),
+    /// Triangle corners, three per triangle, as Int32 when `wide` is false, else Int64.
+    Triangles { triangles: &'a [[u32; 3]], wide: bool },
+    /// `first + step · i` for `i` in `0..count`: the connectivity and offsets of cells with a
+    /// fixed number of corners, never materialised; Int32 when `wide` is false, else Int64.
+    Steps {
+        first: u64,
+        step: u64,
+        count: usize,
+        wide: bool,
+    },
+    /// Int64 values.
     I64(Vec<i64>),
+    /// UInt8 values.
     U8(Vec<u8>),
 }
 
-impl Values<'_> {
+/// One value on its way to a file: its stored type decides the variant.
+#[derive(Clone, Copy)]
+enum Number {
+    Double(f64),
+    Single(f32),
+    Int(i64),
+    Int32(i32),
+    Unsigned(u32),
+    Byte(u8),
+}
+
+/// Whether integers up to `max` need Int64: VTK reads either width for connectivity and offsets,
+/// and Int32 halves those arrays (the largest of a mesh's `.vtp`) wherever the counts fit.
+fn needs_wide(max: u64) -> bool {
+    max > i32::MAX as u64
+}
+
+impl<'a> Values<'a> {
+    /// The corners of `triangles` over `points` points (every index below it), as Int32
+    /// where every index fits.
+    pub fn triangles(triangles: &'a [[u32; 3]], points: usize) -> Values<'a> {
+        let wide = needs_wide(points.saturating_sub(1) as u64);
+        Values::Triangles { triangles, wide }
+    }
+
+    /// `first, first + step, …` (`count` values), as Int32 where the last one fits.
+    pub fn steps(first: u64, step: u64, count: usize) -> Values<'a> {
+        let last = first.saturating_add(step.saturating_mul(count as u64));
+        Values::Steps {
+            first,
+            step,
+            count,
+            wide: needs_wide(last),
+        }
+    }
+
     pub fn scalar_type(&self) -> ScalarType {
         match self {
-            Values::F64(_) => ScalarType::Float64,
-            Values::F32(_) => ScalarType::Float32,
-            Values::U32(_) => ScalarType::UInt32,
+            Values::F64(_) | Values::Vectors(_) => ScalarType::Float64,
+            Values::F32(_) | Values::Vectors32(_) => ScalarType::Float32,
+            Values::U32(_) | Values::Quality(_) | Values::Labels(_) => ScalarType::UInt32,
+            Values::Triangles { wide, .. } | Values::Steps { wide, .. } => {
+                if *wide {
+                    ScalarType::Int64
+                } else {
+                    ScalarType::Int32
+                }
+            }
             Values::I64(_) => ScalarType::Int64,
             Values::U8(_) => ScalarType::UInt8,
         }
     }
 
+    /// Number of stored values (components count one each).
     fn len(&self) -> usize {
         match self {
-            Values::F64(v) => v.len(),
-            Values::F32(v) => v.len(),
+            Values::F64(v) | Values::F32(v) => v.len(),
+            Values::Vectors(v) | Values::Vectors32(v) => 3 * v.len(),
             Values::U32(v) => v.len(),
+            Values::Quality(v) => v.len(),
+            Values::Labels(v) => v.len(),
+            Values::Triangles { triangles, .. } => 3 * triangles.len(),
+            Values::Steps { count, .. } => *count,
             Values::I64(v) => v.len(),
             Values::U8(v) => v.len(),
         }
     }
 
-    /// Little-endian bytes.
-    fn bytes(&self) -> Vec<u8> {
-        match self {
-            Values::F64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::U32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-            Values::U8(v) => v.clone(),
+    /// Calls `f` with stored values `range` in order. Each arm is one loop of one kind of
+    /// number, so once `f` is inlined the per-value match folds away.
+    #[inline(always)]
+    fn for_each(&self, range: Range<usize>, mut f: impl FnMut(Number)) {
+        fn components(v: &[Vec3], range: Range<usize>) -> impl Iterator<Item = f64> + '_ {
+            let (skip, take) = (range.start % 3, range.len());
+            v[range.start / 3..range.end.div_ceil(3)]
+                .iter()
+                .flat_map(|p| [p.x, p.y, p.z])
+                .skip(skip)
+                .take(take)
         }
-    }
-
-    /// The `RangeMin`/`RangeMax` VTK puts on arrays so ParaView can colour without a pass.
-    pub fn range(&self) -> Option<(f64, f64)> {
-        let fold = |it: &mut dyn Iterator<Item = f64>| {
-            it.filter(|v| v.is_finite())
-                .fold(None, |acc: Option<(f64, f64)>, v| {
-                    Some(acc.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
-                })
+        // `Values::triangles` and `Values::steps` chose Int32 only where every value fits.
+        let int = |wide: bool, i: u64| {
+            if wide {
+                Number::Int(i as i64)
+            } else {
+                Number::Int32(i as i32)
+            }
         };
         match self {
-            Values::F64(v) => fold(&mut v.iter().copied()),
-            Values::F32(v) => fold(&mut v.iter().map(|&x| x as f64)),
-            Values::U32(v) => fold(&mut v.iter().map(|&x| x as f64)),
-            Values::I64(v) => fold(&mut v.iter().map(|&x| x as f64)),
-            Values::U8(v) => fold(&mut v.iter().map(|&x| f64::from(x))),
+            Values::F64(v) => v[range].iter().for_each(|&x| f(Number::Double(x))),
+            Values::F32(v) => v[range]
+                .iter()
+                .for_each(|&x| f(Number::Single(x as f32))),
+            Values::Vectors(v) => components(v, range).for_each(|x| f(Number::Double(x))),
+            Values::Vectors32(v) => {
+                components(v, range).for_each(|x| f(Number::Single(x as f32)));
+            }
+            Values::U32(v) => v[range].iter().for_each(|&x| f(Number::Unsigned(x))),
+            Values::Quality(v) => v[range]
+                .iter()
+                .for_each(|q| f(Number::Unsigned(q.bits()))),
+            Values::Labels(v) => v[range].iter().for_each(|&x| f(Number::Unsigned(x))),
+            Values::Triangles { triangles, wide } => triangles.as_flattened()[range]
+                .iter()
+                .for_each(|&i| f(int(*wide, u64::from(i)))),
+            Values::Steps {
+                first, step, wide, ..
+            } => range.for_each(|i| f(int(*wide, first + step * i as u64))),
+            Values::I64(v) => v[range].iter().for_each(|&x| f(Number::Int(x))),
+            Values::U8(v) => v[range].iter().for_each(|&x| f(Number::Byte(x))),
         }
     }
 
+    /// Appends the little-endian bytes of stored values `range` to `out`.
+    fn write_le(&self, range: Range<usize>, out: &mut Vec<u8>) {
+        out.reserve(range.len() * self.scalar_type().size());
+        self.for_each(range, |n| match n {
+            Number::Double(x) => out.extend_from_slice(&x.to_le_bytes()),
+            Number::Single(x) => out.extend_from_slice(&x.to_le_bytes()),
+            Number::Int(x) => out.extend_from_slice(&x.to_le_bytes()),
+            Number::Int32(x) => out.extend_from_slice(&x.to_le_bytes()),
+            Number::Unsigned(x) => out.extend_from_slice(&x.to_le_bytes()),
+            Number::Byte(x) => out.push(x),
+        });
+    }
+
+    /// The `RangeMin`/`RangeMax` VTK puts on arrays so ParaView can colour without a pass;
+    /// folded over blocks in parallel.
+    pub fn range(&self) -> Option<(f64, f64)> {
+        let (lo, hi) = self
+            .blocks(RANGE_CHUNK)
+            .into_par_iter()
+            .map(|range| {
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                self.for_each(range, |n| {
+                    let v = n.as_f64();
+                    if v.is_finite() {
+                        (lo, hi) = (lo.min(v), hi.max(v));
+                    }
+                });
+                (lo, hi)
+            })
+            .reduce(
+                || (f64::INFINITY, f64::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        (lo <= hi).then_some((lo, hi))
+    }
+
+    /// The stored values cut into consecutive runs of `per` values (the last one shorter).
+    fn blocks(&self, per: usize) -> Vec<Range<usize>> {
+        let n = self.len();
+        (0..n.div_ceil(per))
+            .map(|b| b * per..((b + 1) * per).min(n))
+            .collect()
+    }
+
+    /// Numbers as text, six to a line; runs of lines are formatted in parallel.
     fn ascii(&self) -> String {
         use std::fmt::Write as _;
-        let mut out = String::with_capacity(self.len() * 8);
-        let mut push = |i: usize, v: &dyn std::fmt::Display| {
-            let sep = if i == 0 {
-                ""
-            } else if i % 6 == 0 {
-                "\n"
-            } else {
-                " "
-            };
-            // Writing to a String cannot fail.
-            let _ = write!(out, "{sep}{v}");
-        };
-        match self {
-            Values::F64(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
-            Values::F32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
-            Values::U32(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
-            Values::I64(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
-            Values::U8(v) => v.iter().enumerate().for_each(|(i, x)| push(i, x)),
-        }
-        out
+        self.blocks(6 * RANGE_CHUNK)
+            .into_par_iter()
+            .map(|range| {
+                let mut out = String::with_capacity(range.len() * 8);
+                let start = range.start;
+                let mut i = start;
+                self.for_each(range, |n| {
+                    let sep = if i == 0 {
+                        ""
+                    } else if i % 6 == 0 {
+                        "\n"
+                    } else {
+                        " "
+                    };
+                    i += 1;
+                    // Writing to a String cannot fail.
+                    let _ = match n {
+                        Number::Double(x) => write!(out, "{sep}{x}"),
+                        Number::Single(x) => write!(out, "{sep}{x}"),
+                        Number::Int(x) => write!(out, "{sep}{x}"),
+                        Number::Int32(x) => write!(out, "{sep}{x}"),
+                        Number::Unsigned(x) => write!(out, "{sep}{x}"),
+                        Number::Byte(x) => write!(out, "{sep}{x}"),
+                    };
+                });
+                out
+            })
+            .collect::<Vec<String>>()
+            .concat()
     }
 }
 
-/// The binary form of an array: header plus (maybe compressed) data, as separate byte strings so
-/// inline base64 can encode them as separate streams like VTK does.
+/// Values per parallel work item of the range and ascii passes.
+const RANGE_CHUNK: usize = 1 << 14;
+
+impl Number {
+    fn as_f64(self) -> f64 {
+        match self {
+            Number::Double(x) => x,
+            Number::Single(x) => f64::from(x),
+            Number::Int(x) => x as f64,
+            Number::Int32(x) => f64::from(x),
+            Number::Unsigned(x) => f64::from(x),
+            Number::Byte(x) => f64::from(x),
+        }
+    }
+}
+
+/// The compressors of VTK's XML formats that curvkit reads and writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compressor {
+    /// No compression.
+    None,
+    /// `vtkZLibDataCompressor`, written at level 1.
+    #[default]
+    Zlib,
+    /// `vtkLZ4DataCompressor`: LZ4 blocks, which VTK and ParaView read; several times faster
+    /// to write and read than zlib for files about a third larger.
+    Lz4,
+}
+
+impl Compressor {
+    /// The `compressor` attribute of `<VTKFile>`, `None` for uncompressed data.
+    pub(crate) fn attribute(self) -> Option<&'static str> {
+        match self {
+            Compressor::None => None,
+            Compressor::Zlib => Some("vtkZLibDataCompressor"),
+            Compressor::Lz4 => Some("vtkLZ4DataCompressor"),
+        }
+    }
+}
+
+/// The binary form of an array: header plus its data in blocks (compressed ones when the
+/// layout compresses), kept as separate byte strings so that the writer streams them to the
+/// file without joining them, and inline base64 encodes the header as its own stream like VTK.
 pub(crate) struct Encoded {
     pub header: Vec<u8>,
-    pub data: Vec<u8>,
+    pub blocks: Vec<Vec<u8>>,
+}
+
+impl Encoded {
+    /// Bytes of the header and the blocks together.
+    pub fn len(&self) -> usize {
+        self.header.len() + self.blocks.iter().map(Vec::len).sum::<usize>()
+    }
 }
 
 fn push_word(out: &mut Vec<u8>, header: HeaderType, value: usize) -> Result<()> {
@@ -564,63 +771,91 @@ fn push_word(out: &mut Vec<u8>, header: HeaderType, value: usize) -> Result<()> 
     Ok(())
 }
 
-/// Header and data of `values` in VTK's binary layout, zlib-compressed in 32 KiB blocks when
-/// `compress` (blocks compress in parallel; the output does not depend on the thread count).
+/// Header and data of `values` in VTK's binary layout, compressed in 32 KiB blocks by
+/// `compressor`. Each block converts its values to bytes in a per-thread buffer and compresses
+/// them there, all blocks in parallel (the output does not depend on the thread count).
 ///
 /// zlib level 1: on curvature output it is several times faster than the default level 6 for
 /// files a few percent larger, and writing is the slowest stage of `curvkit curvature`.
 pub(crate) fn encode_binary(
     values: &Values<'_>,
     header: HeaderType,
-    compress: bool,
+    compressor: Compressor,
 ) -> Result<Encoded> {
-    let raw = values.bytes();
+    let size = values.scalar_type().size();
+    let bytes = values.len() * size;
+    let blocks = values.blocks(BLOCK_SIZE / size);
     let mut head = Vec::new();
-    if !compress {
-        push_word(&mut head, header, raw.len())?;
+    if compressor == Compressor::None {
+        push_word(&mut head, header, bytes)?;
+        let blocks = blocks
+            .into_par_iter()
+            .map(|range| {
+                let mut out = Vec::new();
+                values.write_le(range, &mut out);
+                out
+            })
+            .collect();
         return Ok(Encoded {
             header: head,
-            data: raw,
+            blocks,
         });
     }
-    let blocks: Vec<Vec<u8>> = raw
-        .par_chunks(BLOCK_SIZE)
-        .map(|chunk| {
-            let mut encoder = flate2::write::ZlibEncoder::new(Vec::new(), Compression::fast());
-            encoder.write_all(chunk).and_then(|_| encoder.finish())
+    let blocks: Vec<Vec<u8>> = blocks
+        .into_par_iter()
+        .map_init(Vec::new, |raw, range| {
+            raw.clear();
+            values.write_le(range, raw);
+            compress_block(raw, compressor)
         })
-        .collect::<std::io::Result<_>>()
-        .map_err(|e| Error::Unsupported(format!("zlib compression failed: {e}")))?;
-    let last = raw.len() % BLOCK_SIZE;
+        .collect::<Result<_>>()?;
     push_word(&mut head, header, blocks.len())?;
     push_word(&mut head, header, BLOCK_SIZE)?;
-    push_word(&mut head, header, last)?;
+    push_word(&mut head, header, bytes % BLOCK_SIZE)?;
     for block in &blocks {
         push_word(&mut head, header, block.len())?;
     }
     Ok(Encoded {
         header: head,
-        data: blocks.concat(),
+        blocks,
     })
+}
+
+/// One block compressed by `compressor` (not [`Compressor::None`]).
+fn compress_block(raw: &[u8], compressor: Compressor) -> Result<Vec<u8>> {
+    match compressor {
+        Compressor::Lz4 => Ok(lz4_flex::block::compress(raw)),
+        Compressor::Zlib | Compressor::None => {
+            let mut encoder = flate2::write::ZlibEncoder::new(
+                Vec::with_capacity(raw.len() / 2),
+                Compression::fast(),
+            );
+            encoder
+                .write_all(raw)
+                .and_then(|_| encoder.finish())
+                .map_err(|e| Error::Unsupported(format!("zlib compression failed: {e}")))
+        }
+    }
 }
 
 /// The element text of an inline array: numbers for ascii, base64 otherwise.
 pub(crate) fn inline_text(
     values: &Values<'_>,
-    binary: Option<(HeaderType, bool)>,
+    binary: Option<(HeaderType, Compressor)>,
 ) -> Result<String> {
     match binary {
         None => Ok(values.ascii()),
-        Some((header, compress)) => {
-            let encoded = encode_binary(values, header, compress)?;
-            Ok(if compress {
-                let mut text = STANDARD.encode(&encoded.header);
-                text.push_str(&STANDARD.encode(&encoded.data));
-                text
-            } else {
+        Some((header, compressor)) => {
+            let encoded = encode_binary(values, header, compressor)?;
+            let data = encoded.blocks.concat();
+            Ok(if compressor == Compressor::None {
                 let mut all = encoded.header;
-                all.extend_from_slice(&encoded.data);
+                all.extend_from_slice(&data);
                 STANDARD.encode(all)
+            } else {
+                let mut text = STANDARD.encode(&encoded.header);
+                text.push_str(&STANDARD.encode(&data));
+                text
             })
         }
     }
@@ -630,11 +865,11 @@ pub(crate) fn inline_text(
 mod tests {
     use super::*;
 
-    fn layout(header: HeaderType, compressed: bool) -> Layout {
+    fn layout(header: HeaderType, compressor: Compressor) -> Layout {
         Layout {
             byte_order: ByteOrder::Little,
             header,
-            compressed,
+            compressor,
         }
     }
 
@@ -642,10 +877,10 @@ mod tests {
     fn binary_round_trips_every_header_and_compression() {
         let values: Vec<f64> = (0..20_000).map(|i| (i as f64 * 0.37).sin()).collect();
         for header in [HeaderType::UInt32, HeaderType::UInt64] {
-            for compress in [false, true] {
+            for compress in [Compressor::None, Compressor::Zlib, Compressor::Lz4] {
                 let e = encode_binary(&Values::F64(&values), header, compress).unwrap();
                 let mut bytes = e.header;
-                bytes.extend_from_slice(&e.data);
+                bytes.extend_from_slice(&e.blocks.concat());
                 let back = decode(
                     Source::Raw(&bytes),
                     ScalarType::Float64,
@@ -673,12 +908,12 @@ mod tests {
 
     #[test]
     fn empty_arrays_round_trip_compressed() {
-        let e = encode_binary(&Values::F64(&[]), HeaderType::UInt64, true).unwrap();
+        let e = encode_binary(&Values::F64(&[]), HeaderType::UInt64, Compressor::Zlib).unwrap();
         let back = decode(
             Source::Raw(&e.header),
             ScalarType::Float64,
             0,
-            layout(HeaderType::UInt64, true),
+            layout(HeaderType::UInt64, Compressor::Zlib),
             "t",
             "a",
         )
@@ -694,7 +929,7 @@ mod tests {
         let big = Layout {
             byte_order: ByteOrder::Big,
             header: HeaderType::UInt32,
-            compressed: false,
+            compressor: Compressor::None,
         };
         assert_eq!(
             decode(Source::Raw(&bytes), ScalarType::Int32, 2, big, "t", "a").unwrap(),
@@ -716,7 +951,7 @@ mod tests {
 
     #[test]
     fn bad_data_gives_reasons() {
-        let l = layout(HeaderType::UInt32, false);
+        let l = layout(HeaderType::UInt32, Compressor::None);
         let err = |s: Source<'_>, ty, n, l| {
             decode(s, ty, n, l, "t", "DataArray `a`")
                 .unwrap_err()
@@ -736,14 +971,50 @@ mod tests {
         short.extend_from_slice(&[0; 8]);
         assert!(err(Source::Raw(&short), ScalarType::Float64, 2, l).contains("truncated"));
         let values = [1.0, 2.0];
-        let e = encode_binary(&Values::F64(&values), HeaderType::UInt32, true).unwrap();
+        let e = encode_binary(&Values::F64(&values), HeaderType::UInt32, Compressor::Zlib).unwrap();
+        let data = e.blocks.concat();
         let mut bytes = e.header.clone();
-        bytes.extend_from_slice(&e.data[..e.data.len() - 3]);
-        let lz = layout(HeaderType::UInt32, true);
+        bytes.extend_from_slice(&data[..data.len() - 3]);
+        let lz = layout(HeaderType::UInt32, Compressor::Zlib);
         assert!(err(Source::Raw(&bytes), ScalarType::Float64, 2, lz).contains("truncated"));
         let mut corrupt = e.header.clone();
-        corrupt.extend(e.data.iter().map(|b| b ^ 0x5a));
+        corrupt.extend(data.iter().map(|b| b ^ 0x5a));
         assert!(err(Source::Raw(&corrupt), ScalarType::Float64, 2, lz).contains("corrupt"));
         assert!(err(Source::Raw(&bytes), ScalarType::Float64, 3, lz).contains("need 3"));
+        let e = encode_binary(&Values::F64(&values), HeaderType::UInt32, Compressor::Lz4).unwrap();
+        let mut corrupt = e.header.clone();
+        corrupt.extend(e.blocks.concat().iter().map(|b| b ^ 0x5a));
+        let l4 = layout(HeaderType::UInt32, Compressor::Lz4);
+        assert!(err(Source::Raw(&corrupt), ScalarType::Float64, 2, l4).contains("LZ4 block 0"));
+    }
+
+    /// The lazily converted columns write what the old copies did: vectors flattened across
+    /// block boundaries, Float32 narrowed, connectivity as Int32 where it fits.
+    #[test]
+    fn borrowed_columns_write_their_values() {
+        let vectors: Vec<Vec3> = (0..5000)
+            .map(|i| Vec3::new(i as f64, 0.5 * i as f64, -(i as f64)))
+            .collect();
+        let flat: Vec<f64> = vectors.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        for compress in [Compressor::None, Compressor::Zlib] {
+            let e = encode_binary(&Values::Vectors(&vectors), HeaderType::UInt64, compress).unwrap();
+            let mut bytes = e.header;
+            bytes.extend_from_slice(&e.blocks.concat());
+            let l = layout(HeaderType::UInt64, compress);
+            let back = decode(Source::Raw(&bytes), ScalarType::Float64, flat.len(), l, "t", "a");
+            assert_eq!(back.unwrap(), flat);
+        }
+        let steps = Values::steps(3, 3, 4);
+        assert_eq!(steps.scalar_type(), ScalarType::Int32);
+        assert_eq!(steps.ascii(), "3 6 9 12");
+        assert_eq!(Values::steps(0, 1 << 31, 2).scalar_type(), ScalarType::Int64);
+        let triangles = [[0, 1, 2], [2, 1, u32::MAX]];
+        let wide = Values::triangles(&triangles, u32::MAX as usize + 1);
+        assert_eq!(wide.scalar_type(), ScalarType::Int64);
+        let narrow = Values::triangles(&triangles[..1], 3);
+        assert_eq!(narrow.scalar_type(), ScalarType::Int32);
+        assert_eq!(narrow.range(), Some((0.0, 2.0)));
+        let text = Values::F32(&flat[..8]).ascii();
+        assert_eq!(text, "0 0 -0 1 0.5 -1\n2 1");
     }
 }

@@ -3,11 +3,25 @@
 
 use std::path::Path;
 
-use super::data::{self, ByteOrder, HeaderType, Layout, ScalarType, Source, Values};
+use rayon::prelude::*;
+
+use super::data::{self, ByteOrder, Compressor, HeaderType, Layout, ScalarType, Source, Values};
 use super::xml::{self, Document, Element};
 use super::{DataArray, Encoding, VtkWriteOptions};
 use crate::io::text::{excerpt, quote};
-use crate::{Error, Result};
+use crate::{Error, Result, Vec3};
+
+/// Fails naming array `name` when a finite value of `values` is beyond the Float32 range.
+fn check_float32(name: &str, values: impl ParallelIterator<Item = f64>) -> Result<()> {
+    let beyond = |v: &f64| v.is_finite() && v.abs() > f64::from(f32::MAX);
+    match values.find_first(beyond) {
+        Some(v) => Err(Error::InvalidInput(format!(
+            "`{name}` holds {v:e}, beyond the Float32 range (±{:e}); write Float64 instead",
+            f32::MAX
+        ))),
+        None => Ok(()),
+    }
+}
 
 /// A parsed VTK XML file with the settings its binary data needs.
 pub(crate) struct VtkFile<'a> {
@@ -62,13 +76,14 @@ impl<'a> VtkFile<'a> {
                 ));
             }
         };
-        let compressed = match root.attribute("compressor") {
-            None | Some("") => false,
-            Some("vtkZLibDataCompressor") => true,
+        let compressor = match root.attribute("compressor") {
+            None | Some("") => Compressor::None,
+            Some("vtkZLibDataCompressor") => Compressor::Zlib,
+            Some("vtkLZ4DataCompressor") => Compressor::Lz4,
             Some(other) => {
                 return Err(Error::Unsupported(format!(
-                    "compressor {}; curvkit reads uncompressed and \
-                     vtkZLibDataCompressor data (re-save with zlib or no compression)",
+                    "compressor {}; curvkit reads uncompressed, vtkZLibDataCompressor and \
+                     vtkLZ4DataCompressor data (re-save with zlib, LZ4 or no compression)",
                     quote(other)
                 )));
             }
@@ -85,7 +100,7 @@ impl<'a> VtkFile<'a> {
             layout: Layout {
                 byte_order,
                 header,
-                compressed,
+                compressor,
             },
             doc,
             format,
@@ -216,17 +231,20 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 /// `DataArray` inline or into the appended section.
 pub(crate) struct Writer {
     pub xml: String,
-    appended: Vec<u8>,
+    /// The appended section's pieces (each array's header and blocks), written to the file one
+    /// after the other: joining them would copy every byte once more.
+    appended: Vec<Vec<u8>>,
+    /// Bytes in `appended`, the offset of the next array.
+    appended_len: usize,
     options: VtkWriteOptions,
 }
 
 impl Writer {
     /// Starts `<VTKFile type=data_type>`; `comment` goes in an XML comment after the prolog.
     pub fn new(data_type: &str, options: &VtkWriteOptions, comment: &str) -> Self {
-        let compressor = if options.compress && options.encoding != Encoding::Ascii {
-            " compressor=\"vtkZLibDataCompressor\""
-        } else {
-            ""
+        let compressor = match options.compressor().attribute() {
+            Some(name) => format!(" compressor=\"{name}\""),
+            None => String::new(),
         };
         let xml = format!(
             "<?xml version=\"1.0\"?>\n<!-- {} -->\n<VTKFile type=\"{data_type}\" version=\"1.0\" \
@@ -237,6 +255,7 @@ impl Writer {
         Writer {
             xml,
             appended: Vec::new(),
+            appended_len: 0,
             options: *options,
         }
     }
@@ -250,14 +269,17 @@ impl Writer {
         if !self.options.float32 {
             return Ok(Values::F64(values));
         }
-        let beyond = |v: &f64| v.is_finite() && v.abs() > f64::from(f32::MAX);
-        if let Some(v) = values.iter().find(|v| beyond(v)) {
-            return Err(Error::InvalidInput(format!(
-                "`{name}` holds {v:e}, beyond the Float32 range (±{:e}); write Float64 instead",
-                f32::MAX
-            )));
+        check_float32(name, values.par_iter().copied())?;
+        Ok(Values::F32(values))
+    }
+
+    /// [`Writer::floats`] for vectors, stored as three components each.
+    pub fn vectors<'v>(&self, name: &str, values: &'v [Vec3]) -> Result<Values<'v>> {
+        if !self.options.float32 {
+            return Ok(Values::Vectors(values));
         }
-        Ok(Values::F32(values.iter().map(|&v| v as f32).collect()))
+        check_float32(name, values.par_iter().flat_map_iter(|v| [v.x, v.y, v.z]))?;
+        Ok(Values::Vectors32(values))
     }
 
     /// Writes one `<DataArray>` (or `<Array>` for field data, via `tag`) at `indent`.
@@ -285,23 +307,24 @@ impl Writer {
                 attrs.push_str(&format!(" RangeMin=\"{lo}\" RangeMax=\"{hi}\""));
             }
         }
-        let compress = self.options.compress;
+        let compressor = self.options.compressor();
         let header = self.options.header_type;
         match self.options.encoding {
             Encoding::Appended => {
-                let encoded = data::encode_binary(values, header, compress)?;
+                let encoded = data::encode_binary(values, header, compressor)?;
                 self.xml.push_str(&format!(
                     "{pad}<{tag} {attrs} format=\"appended\" offset=\"{}\"/>\n",
-                    self.appended.len()
+                    self.appended_len
                 ));
-                self.appended.extend_from_slice(&encoded.header);
-                self.appended.extend_from_slice(&encoded.data);
+                self.appended_len += encoded.len();
+                self.appended.push(encoded.header);
+                self.appended.extend(encoded.blocks);
             }
             Encoding::Base64 | Encoding::Ascii => {
                 let (format, binary) = if self.options.encoding == Encoding::Ascii {
                     ("ascii", None)
                 } else {
-                    ("binary", Some((header, compress)))
+                    ("binary", Some((header, compressor)))
                 };
                 let text = data::inline_text(values, binary)?;
                 self.xml.push_str(&format!(
@@ -321,7 +344,7 @@ impl Writer {
 
     /// Closes the file and returns its bytes.
     pub fn into_bytes(self) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(self.xml.len() + self.appended.len() + 64);
+        let mut bytes = Vec::with_capacity(self.xml.len() + self.appended_len + 64);
         // writing to a Vec cannot fail
         let _ = self.write_to(&mut bytes);
         bytes
@@ -335,7 +358,9 @@ impl Writer {
         } else {
             self.xml.push_str("  <AppendedData encoding=\"raw\">\n   _");
             out.write_all(self.xml.as_bytes())?;
-            out.write_all(&self.appended)?;
+            for piece in &self.appended {
+                out.write_all(piece)?;
+            }
             out.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
         }
     }

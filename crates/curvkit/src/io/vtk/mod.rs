@@ -5,7 +5,8 @@
 //! curvkit reads what VTK and ParaView write by default (appended raw or base64 binary,
 //! zlib-compressed or not, UInt32 or UInt64 headers, either byte order) as well as ascii and
 //! inline base64, and writes appended raw zlib-compressed data with UInt64 headers unless told
-//! otherwise ([`VtkWriteOptions`]). The XML part is read by a small parser of our own
+//! otherwise ([`VtkWriteOptions`]); LZ4-compressed data (`vtkLZ4DataCompressor`) is read and
+//! written too. The XML part is read by a small parser of our own
 //! (`xml.rs`): VTK files are not XML past the `_` that opens the appended binary section, so a
 //! general XML crate would need the file split first anyway, and no dependency is needed.
 //!
@@ -22,7 +23,7 @@ mod unstructured;
 mod xml;
 
 pub use band::{BAND_ARRAY, BAND_INDEX_ARRAY, band_vtu, write_band_vtu};
-pub use data::{HeaderType, ScalarType};
+pub use data::{Compressor, HeaderType, ScalarType};
 pub(crate) use file::read_bytes;
 pub use image::{ImageData, MAX_VTK_VALUES, parse_image_data, read_image_data, write_image_data};
 pub use legacy::{LegacyVtk, legacy_dataset, parse_legacy_vtk, read_legacy_vtk};
@@ -32,6 +33,16 @@ pub use poly::{
 pub use unstructured::{
     box_names, boxes_vtu, parse_unstructured_grid, read_unstructured_grid, write_boxes_vtu,
 };
+
+impl VtkWriteOptions {
+    /// The compressor binary data is written with: none for ascii.
+    pub(crate) fn compressor(&self) -> Compressor {
+        match self.encoding {
+            Encoding::Ascii => Compressor::None,
+            Encoding::Base64 | Encoding::Appended => self.compression,
+        }
+    }
+}
 
 /// One named point-data array: `components` values per point, point after point.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,23 +74,58 @@ pub enum Encoding {
 pub struct VtkWriteOptions {
     /// Where and how the array data is stored.
     pub encoding: Encoding,
-    /// zlib-compress binary data (`vtkZLibDataCompressor`, 32 KiB blocks, zlib level 1);
-    /// ignored for ascii.
-    pub compress: bool,
+    /// How binary data is compressed (32 KiB blocks; zlib at level 1); ignored for ascii.
+    pub compression: Compressor,
     /// Width of the block-size headers of binary data.
     pub header_type: HeaderType,
     /// Store floating-point arrays as Float32 (half the size, ~7 significant digits). A value
     /// beyond the Float32 range (±3.4e38) makes the write fail, naming the array.
     pub float32: bool,
+    /// Which point-data arrays of a curvature field the `.vtp` writers write (all by default):
+    /// leaving out what a user does not need saves its conversion, compression and disk space.
+    pub arrays: PointArrays,
+}
+
+bitflags::bitflags! {
+    /// The point-data arrays of a curvature `.vtp` file, for [`VtkWriteOptions::arrays`]; the
+    /// points and cells are always written.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct PointArrays: u32 {
+        /// `MeanCurvature`.
+        const MEAN = 1 << 0;
+        /// `GaussianCurvature`.
+        const GAUSSIAN = 1 << 1;
+        /// `PrincipalCurvature1` and `PrincipalCurvature2`.
+        const PRINCIPAL = 1 << 2;
+        /// `PrincipalDirection1` and `PrincipalDirection2`, where the field has them.
+        const DIRECTIONS = 1 << 3;
+        /// `Normals`.
+        const NORMALS = 1 << 4;
+        /// `Quality`.
+        const QUALITY = 1 << 5;
+        /// `SamplePosition`, where the field has it.
+        const SAMPLE_POSITION = 1 << 6;
+        /// The field's extra columns (`VertexArea`, `LevelSetValue`, …).
+        const EXTRA = 1 << 7;
+        /// The field's label columns (`FeatureMarkers`, `RegionId`, …).
+        const LABELS = 1 << 8;
+    }
+}
+
+impl Default for PointArrays {
+    fn default() -> Self {
+        PointArrays::all()
+    }
 }
 
 impl Default for VtkWriteOptions {
     fn default() -> Self {
         VtkWriteOptions {
             encoding: Encoding::Appended,
-            compress: true,
+            compression: Compressor::Zlib,
             header_type: HeaderType::UInt64,
             float32: false,
+            arrays: PointArrays::all(),
         }
     }
 }

@@ -7,7 +7,9 @@ use std::path::Path;
 use super::cells::{self, Surface};
 use super::data::Values;
 use super::file::{VtkFile, Writer, read_bytes};
-use super::{DataArray, VtkWriteOptions};
+use rayon::prelude::*;
+
+use super::{DataArray, PointArrays, VtkWriteOptions};
 use crate::io::text::excerpt;
 use crate::{CurvatureField, Error, Quality, Result, Vec3};
 
@@ -32,10 +34,6 @@ pub mod names {
     pub const QUALITY_BIT_PREFIX: &str = "Quality:";
     /// Field-data array holding the estimator name, as the bytes of the string.
     pub const METHOD: &str = "CurvatureMethod";
-}
-
-fn flatten(vectors: &[Vec3]) -> Vec<f64> {
-    vectors.iter().flat_map(|v| [v.x, v.y, v.z]).collect()
 }
 
 /// Writes `field` as a `.vtp` file: one point per sample at `field.positions`, every array of the
@@ -81,12 +79,14 @@ fn write_points(
     field.validate()?;
     let n = field.len();
     if let Some(tris) = triangles {
-        if let Some(bad) = tris.iter().flatten().find(|&&i| i as usize >= n) {
+        let largest = tris.par_iter().flatten().copied().max().unwrap_or(0);
+        if largest as usize >= n {
             return Err(Error::InvalidInput(format!(
-                "triangle index {bad} is out of range for {n} points"
+                "triangle index {largest} is out of range for {n} points"
             )));
         }
     }
+    let wanted = |a: PointArrays| options.arrays.contains(a);
     let bits: Vec<String> = Quality::NAMES
         .iter()
         .map(|(bit, name)| format!("{}={name}", bit.bits()))
@@ -127,84 +127,77 @@ fn write_points(
         "    </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{verts}\" \
          NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{polys}\">\n"
     ));
-    if arrays == Arrays::WithCurvature {
-        w.xml.push_str(&format!(
-            "      <PointData Scalars=\"{}\" Normals=\"{}\">\n",
-            names::MEAN,
-            names::NORMALS
-        ));
-        write_curvature_arrays(&mut w, field)?;
-    } else {
-        w.xml.push_str(&format!(
-            "      <PointData Normals=\"{}\">\n",
-            names::NORMALS
-        ));
+    let curvature = arrays == Arrays::WithCurvature;
+    let mut active = String::new();
+    if curvature && wanted(PointArrays::MEAN) {
+        active.push_str(&format!(" Scalars=\"{}\"", names::MEAN));
     }
-    let normals = flatten(&field.normals);
-    let values = w.floats(names::NORMALS, &normals)?;
-    w.array("DataArray", 8, names::NORMALS, 3, &values, "")?;
-    let quality = Values::U32(field.quality.iter().map(|q| q.bits()).collect());
-    w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
-    if let Some(samples) = &field.sample_positions {
-        let flat = flatten(samples);
-        let values = w.floats(names::SAMPLE_POSITION, &flat)?;
+    if wanted(PointArrays::NORMALS) {
+        active.push_str(&format!(" Normals=\"{}\"", names::NORMALS));
+    }
+    w.xml.push_str(&format!("      <PointData{active}>\n"));
+    if curvature {
+        write_curvature_arrays(&mut w, field, options.arrays)?;
+    }
+    if wanted(PointArrays::NORMALS) {
+        let values = w.vectors(names::NORMALS, &field.normals)?;
+        w.array("DataArray", 8, names::NORMALS, 3, &values, "")?;
+    }
+    if wanted(PointArrays::QUALITY) {
+        let quality = Values::Quality(&field.quality);
+        w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
+    }
+    if let Some(samples) = field.sample_positions.as_ref().filter(|_| wanted(PointArrays::SAMPLE_POSITION)) {
+        let values = w.vectors(names::SAMPLE_POSITION, samples)?;
         w.array("DataArray", 8, names::SAMPLE_POSITION, 3, &values, "")?;
     }
-    for extra in &field.extra {
+    for extra in field.extra.iter().filter(|_| wanted(PointArrays::EXTRA)) {
         let values = w.floats(&extra.name, &extra.values)?;
         w.array("DataArray", 8, &extra.name, 1, &values, "")?;
     }
-    for label in &field.labels {
-        let values = Values::U32(label.values.clone());
+    for label in field.labels.iter().filter(|_| wanted(PointArrays::LABELS)) {
+        let values = Values::Labels(&label.values);
         w.array("DataArray", 8, &label.name, 1, &values, "")?;
     }
     w.xml.push_str("      </PointData>\n      <Points>\n");
-    let positions = flatten(&field.positions);
-    let values = w.floats("Points", &positions)?;
+    let values = w.vectors("Points", &field.positions)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n");
-    let (tag, connectivity, offsets): (&str, Vec<i64>, Vec<i64>) = match triangles {
-        None => ("Verts", (0..n as i64).collect(), (1..=n as i64).collect()),
-        Some(t) => (
-            "Polys",
-            t.iter().flatten().map(|&i| i64::from(i)).collect(),
-            (1..=t.len() as i64).map(|c| 3 * c).collect(),
-        ),
+    let (tag, connectivity, offsets) = match triangles {
+        None => ("Verts", Values::steps(0, 1, n), Values::steps(1, 1, n)),
+        Some(t) => ("Polys", Values::triangles(t, n), Values::steps(3, 3, t.len())),
     };
     w.xml.push_str(&format!("      <{tag}>\n"));
-    w.array(
-        "DataArray",
-        8,
-        "connectivity",
-        1,
-        &Values::I64(connectivity),
-        "",
-    )?;
-    w.array("DataArray", 8, "offsets", 1, &Values::I64(offsets), "")?;
+    w.array("DataArray", 8, "connectivity", 1, &connectivity, "")?;
+    w.array("DataArray", 8, "offsets", 1, &offsets, "")?;
     w.xml
         .push_str(&format!("      </{tag}>\n    </Piece>\n  </PolyData>\n"));
     w.finish(path)
 }
 
-/// H, K, κ1, κ2 and, when the field has them, the principal directions.
-fn write_curvature_arrays(w: &mut Writer, field: &CurvatureField) -> Result<()> {
+/// H, K, κ1, κ2 and, when the field has them, the principal directions: those of `wanted`.
+fn write_curvature_arrays(
+    w: &mut Writer,
+    field: &CurvatureField,
+    wanted: PointArrays,
+) -> Result<()> {
     let scalars = [
-        (names::MEAN, &field.mean),
-        (names::GAUSSIAN, &field.gaussian),
-        (names::PRINCIPAL_1, &field.principal_first),
-        (names::PRINCIPAL_2, &field.principal_second),
+        (names::MEAN, &field.mean, PointArrays::MEAN),
+        (names::GAUSSIAN, &field.gaussian, PointArrays::GAUSSIAN),
+        (names::PRINCIPAL_1, &field.principal_first, PointArrays::PRINCIPAL),
+        (names::PRINCIPAL_2, &field.principal_second, PointArrays::PRINCIPAL),
     ];
-    for (name, values) in scalars {
+    for (name, values, _) in scalars.iter().filter(|s| wanted.contains(s.2)) {
         let values = w.floats(name, values)?;
         w.array("DataArray", 8, name, 1, &values, "")?;
     }
-    if let Some(d) = &field.directions {
+    let directions = field.directions.as_ref();
+    if let Some(d) = directions.filter(|_| wanted.contains(PointArrays::DIRECTIONS)) {
         for (name, vectors) in [
             (names::DIRECTION_1, &d.first),
             (names::DIRECTION_2, &d.second),
         ] {
-            let flat = flatten(vectors);
-            let values = w.floats(name, &flat)?;
+            let values = w.vectors(name, vectors)?;
             w.array("DataArray", 8, name, 3, &values, "")?;
         }
     }

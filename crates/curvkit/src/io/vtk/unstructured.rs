@@ -109,9 +109,10 @@ pub fn boxes_vtu(regions: &Regions, options: &VtkWriteOptions) -> Result<Vec<u8>
     let values = w.floats("Points", &points)?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n      <Cells>\n");
-    let connectivity = Values::I64((0..(n * corners) as i64).collect());
+    let connectivity = Values::steps(0, 1, n * corners);
     w.array("DataArray", 8, "connectivity", 1, &connectivity, "")?;
-    let offsets = Values::I64((1..=n as i64).map(|c| c * corners as i64).collect());
+    let corners = corners as u64;
+    let offsets = Values::steps(corners, corners, n);
     w.array("DataArray", 8, "offsets", 1, &offsets, "")?;
     let kind = if flat { VTK_QUAD } else { VTK_HEXAHEDRON };
     w.array("DataArray", 8, "types", 1, &Values::U8(vec![kind; n]), "")?;
