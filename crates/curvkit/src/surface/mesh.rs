@@ -162,34 +162,7 @@ impl TriMesh {
             )));
         }
 
-        // Vertex → face CSR by counting sort: linear, and faces come out in ascending order. A
-        // face with a repeated index lists itself once per distinct vertex.
-        let mut face_offsets = vec![0u32; n + 1];
-        for t in &triangles {
-            for (c, &v) in t.iter().enumerate() {
-                if !t[..c].contains(&v) {
-                    face_offsets[v as usize + 1] += 1;
-                }
-            }
-        }
-        for i in 0..n {
-            face_offsets[i + 1] += face_offsets[i];
-        }
-        // Scatter with `face_offsets[v + 1]` as the cursor of vertex v after shifting the
-        // offsets down by one: no cursor array, and each cursor ends at its list's end, which is
-        // the offset it had before the shift.
-        let mut vertex_faces = vec![0u32; face_offsets[n] as usize];
-        face_offsets.copy_within(0..n, 1);
-        for (f, t) in triangles.iter().enumerate() {
-            for (c, &v) in t.iter().enumerate() {
-                if t[..c].contains(&v) {
-                    continue;
-                }
-                let slot = &mut face_offsets[v as usize + 1];
-                vertex_faces[*slot as usize] = f as u32;
-                *slot += 1;
-            }
-        }
+        let (face_offsets, vertex_faces) = vertex_face_lists(n, &triangles);
 
         let face_degenerate: Vec<bool> = triangles
             .par_iter()
@@ -737,6 +710,74 @@ pub fn weld_vertices(
         out.push(w);
     }
     Ok((welded, out))
+}
+
+/// The vertex → face lists (CSR offsets and entries) of `triangles` over `n` vertices, faces in
+/// ascending order in every list; a face with a repeated index lists itself once per distinct
+/// vertex. A counting sort made parallel: the counts and the scatter go through relaxed atomics
+/// (each face claims a slot of its vertices' lists; the threads are joined before the entries are
+/// read), which leaves each list in an order that depends on the threads, so every list is then
+/// sorted, in parallel chunks of vertices. On a 1M-vertex mesh whose faces visit the vertices
+/// out of order the serial version's two passes were cache misses on one core.
+fn vertex_face_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+    const CHUNK: usize = 1 << 14;
+    let distinct = |t: &[u32; 3], c: usize| !t[..c].contains(&t[c]);
+    let counts: Vec<AtomicU32> = (0..=n).into_par_iter().map(|_| AtomicU32::new(0)).collect();
+    triangles.par_chunks(CHUNK).for_each(|chunk| {
+        for t in chunk {
+            for c in 0..3 {
+                if distinct(t, c) {
+                    counts[t[c] as usize + 1].fetch_add(1, Relaxed);
+                }
+            }
+        }
+    });
+    let mut face_offsets: Vec<u32> = counts.into_iter().map(AtomicU32::into_inner).collect();
+    for i in 0..n {
+        face_offsets[i + 1] += face_offsets[i];
+    }
+    let cursors: Vec<AtomicU32> = face_offsets[..n]
+        .par_iter()
+        .map(|&o| AtomicU32::new(o))
+        .collect();
+    let slots: Vec<AtomicU32> = (0..face_offsets[n])
+        .into_par_iter()
+        .map(|_| AtomicU32::new(0))
+        .collect();
+    triangles
+        .par_chunks(CHUNK)
+        .enumerate()
+        .for_each(|(chunk, faces)| {
+            for (k, t) in faces.iter().enumerate() {
+                let f = (chunk * CHUNK + k) as u32;
+                for c in 0..3 {
+                    if distinct(t, c) {
+                        let slot = cursors[t[c] as usize].fetch_add(1, Relaxed);
+                        slots[slot as usize].store(f, Relaxed);
+                    }
+                }
+            }
+        });
+    let mut vertex_faces: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
+    // Cut the entries at vertex boundaries, CHUNK vertices a piece, and sort each list.
+    let mut pieces = Vec::with_capacity(n.div_ceil(CHUNK));
+    let mut rest = &mut vertex_faces[..];
+    for first in (0..n).step_by(CHUNK) {
+        let last = (first + CHUNK).min(n);
+        let len = (face_offsets[last] - face_offsets[first]) as usize;
+        let (piece, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        pieces.push((first..last, piece));
+        rest = tail;
+    }
+    pieces.into_par_iter().for_each(|(vertices, piece)| {
+        let base = face_offsets[vertices.start];
+        for v in vertices {
+            let list = (face_offsets[v] - base) as usize..(face_offsets[v + 1] - base) as usize;
+            piece[list].sort_unstable();
+        }
+    });
+    (face_offsets, vertex_faces)
 }
 
 #[cfg(test)]
