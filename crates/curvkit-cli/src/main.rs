@@ -136,6 +136,10 @@ struct Cli {
     /// Print nothing but errors: no progress bars, no summary.
     #[arg(short, long, global = true)]
     quiet: bool,
+    /// Print the process's peak resident memory on stderr when the command ends (Linux: the
+    /// kernel's high-water mark, VmHWM), to size machines for big inputs.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -261,6 +265,15 @@ fn main() {
         Command::Convert(args) => convert::run(args, cli.quiet),
         Command::Reinit(args) => reinit::run(args, cli.quiet),
     };
+    if cli.verbose {
+        match peak_memory() {
+            Some(bytes) => eprintln!(
+                "curvkit: peak resident memory {:.1} MiB",
+                bytes as f64 / f64::from(1u32 << 20)
+            ),
+            None => eprintln!("curvkit: peak resident memory not known on this system"),
+        }
+    }
     if let Err(failure) = result {
         if failure.is_usage() {
             eprintln!("curvkit: {failure} (see --help)");
@@ -269,6 +282,15 @@ fn main() {
         eprintln!("curvkit: {failure}");
         std::process::exit(1);
     }
+}
+
+/// The process's peak resident set size in bytes, from the `VmHWM` line of
+/// `/proc/self/status` (Linux); `None` where there is no such file.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
+    let kib: u64 = line.trim().strip_suffix("kB")?.trim().parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// The ids of the options the user typed (not those left at their defaults), so that a command
