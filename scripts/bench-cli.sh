@@ -8,7 +8,7 @@
 #
 # Usage: scripts/bench-cli.sh NEW_BINARY [BASE_BINARY] [-- extra hyperfine options]
 #   INPUTS=DIR   where the inputs are made once and kept (default /tmp/curvkit-bench-cli)
-#   RUNS=N       timed runs of each command (default 5)
+#   RUNS=N       timed runs of each command (default 5); WARMUP=N untimed runs first (default 1)
 #   EXTRA="…"    options added to every curvkit command of the NEW binary (e.g. --compress lz4)
 # Both binaries run in the same hyperfine call, so the before/after numbers share the machine's
 # state (the development machine is shared; absolute times vary by up to a quarter).
@@ -20,6 +20,7 @@ shift $(($# < 2 ? $# : 2))
 [[ ${1:-} == -- ]] && shift
 inputs=${INPUTS:-/tmp/curvkit-bench-cli}
 runs=${RUNS:-5}
+warmup=${WARMUP:-1}
 extra=${EXTRA:-}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -40,7 +41,7 @@ for entry in "${commands[@]}"; do
     name=${entry%%|*}
     args=${entry#*|}
     echo "== $name: curvkit $args"
-    set -- -N --warmup 1 --runs "$runs" --export-markdown "$out/$name.md" \
+    set -- -N --warmup "$warmup" --runs "$runs" --export-markdown "$out/$name.md" \
         -n "after" "$new $args $extra --quiet" "$@"
     if [[ -n $base ]]; then
         set -- "$@" -n "before" "$base $args --quiet"

@@ -4,7 +4,8 @@
 
 use curvkit::io::ply::{self, PlyData, PlyFormat};
 use curvkit::io::vtk::{
-    Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, read_image_data, write_image_data,
+    Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, read_image_data,
+    write_image_data,
 };
 use curvkit::surface::level_set::{DenseGrid3, SparseGrid3, TILE};
 use curvkit::{CurvatureField, Quality, ScalarField, Vec3};

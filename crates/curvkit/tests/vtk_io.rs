@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use curvkit::io::vtk::{self, Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names};
+use curvkit::io::vtk::{
+    self, Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names,
+};
 use curvkit::{CurvatureField, PrincipalDirections, Quality, SampleAdjacency, ScalarField, Vec3};
 
 fn fixture(name: &str) -> PathBuf {

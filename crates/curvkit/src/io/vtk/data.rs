@@ -496,7 +496,10 @@ pub(crate) enum Values<'a> {
     /// Label values as UInt32.
     Labels(&'a [u32]),
     /// Triangle corners, three per triangle, as Int32 when `wide` is false, else Int64.
-    Triangles { triangles: &'a [[u32; 3]], wide: bool },
+    Triangles {
+        triangles: &'a [[u32; 3]],
+        wide: bool,
+    },
     /// `first + step · i` for `i` in `0..count`: the connectivity and offsets of cells with a
     /// fixed number of corners, never materialised; Int32 when `wide` is false, else Int64.
     Steps {
@@ -601,17 +604,13 @@ impl<'a> Values<'a> {
         };
         match self {
             Values::F64(v) => v[range].iter().for_each(|&x| f(Number::Double(x))),
-            Values::F32(v) => v[range]
-                .iter()
-                .for_each(|&x| f(Number::Single(x as f32))),
+            Values::F32(v) => v[range].iter().for_each(|&x| f(Number::Single(x as f32))),
             Values::Vectors(v) => components(v, range).for_each(|x| f(Number::Double(x))),
             Values::Vectors32(v) => {
                 components(v, range).for_each(|x| f(Number::Single(x as f32)));
             }
             Values::U32(v) => v[range].iter().for_each(|&x| f(Number::Unsigned(x))),
-            Values::Quality(v) => v[range]
-                .iter()
-                .for_each(|q| f(Number::Unsigned(q.bits()))),
+            Values::Quality(v) => v[range].iter().for_each(|q| f(Number::Unsigned(q.bits()))),
             Values::Labels(v) => v[range].iter().for_each(|&x| f(Number::Unsigned(x))),
             Values::Triangles { triangles, wide } => triangles.as_flattened()[range]
                 .iter()
@@ -997,17 +996,28 @@ mod tests {
             .collect();
         let flat: Vec<f64> = vectors.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
         for compress in [Compressor::None, Compressor::Zlib] {
-            let e = encode_binary(&Values::Vectors(&vectors), HeaderType::UInt64, compress).unwrap();
+            let e =
+                encode_binary(&Values::Vectors(&vectors), HeaderType::UInt64, compress).unwrap();
             let mut bytes = e.header;
             bytes.extend_from_slice(&e.blocks.concat());
             let l = layout(HeaderType::UInt64, compress);
-            let back = decode(Source::Raw(&bytes), ScalarType::Float64, flat.len(), l, "t", "a");
+            let back = decode(
+                Source::Raw(&bytes),
+                ScalarType::Float64,
+                flat.len(),
+                l,
+                "t",
+                "a",
+            );
             assert_eq!(back.unwrap(), flat);
         }
         let steps = Values::steps(3, 3, 4);
         assert_eq!(steps.scalar_type(), ScalarType::Int32);
         assert_eq!(steps.ascii(), "3 6 9 12");
-        assert_eq!(Values::steps(0, 1 << 31, 2).scalar_type(), ScalarType::Int64);
+        assert_eq!(
+            Values::steps(0, 1 << 31, 2).scalar_type(),
+            ScalarType::Int64
+        );
         let triangles = [[0, 1, 2], [2, 1, u32::MAX]];
         let wide = Values::triangles(&triangles, u32::MAX as usize + 1);
         assert_eq!(wide.scalar_type(), ScalarType::Int64);

@@ -147,7 +147,11 @@ fn write_points(
         let quality = Values::Quality(&field.quality);
         w.array("DataArray", 8, names::QUALITY, 1, &quality, "")?;
     }
-    if let Some(samples) = field.sample_positions.as_ref().filter(|_| wanted(PointArrays::SAMPLE_POSITION)) {
+    if let Some(samples) = field
+        .sample_positions
+        .as_ref()
+        .filter(|_| wanted(PointArrays::SAMPLE_POSITION))
+    {
         let values = w.vectors(names::SAMPLE_POSITION, samples)?;
         w.array("DataArray", 8, names::SAMPLE_POSITION, 3, &values, "")?;
     }
@@ -165,7 +169,11 @@ fn write_points(
     w.xml.push_str("      </Points>\n");
     let (tag, connectivity, offsets) = match triangles {
         None => ("Verts", Values::steps(0, 1, n), Values::steps(1, 1, n)),
-        Some(t) => ("Polys", Values::triangles(t, n), Values::steps(3, 3, t.len())),
+        Some(t) => (
+            "Polys",
+            Values::triangles(t, n),
+            Values::steps(3, 3, t.len()),
+        ),
     };
     w.xml.push_str(&format!("      <{tag}>\n"));
     w.array("DataArray", 8, "connectivity", 1, &connectivity, "")?;
@@ -184,8 +192,16 @@ fn write_curvature_arrays(
     let scalars = [
         (names::MEAN, &field.mean, PointArrays::MEAN),
         (names::GAUSSIAN, &field.gaussian, PointArrays::GAUSSIAN),
-        (names::PRINCIPAL_1, &field.principal_first, PointArrays::PRINCIPAL),
-        (names::PRINCIPAL_2, &field.principal_second, PointArrays::PRINCIPAL),
+        (
+            names::PRINCIPAL_1,
+            &field.principal_first,
+            PointArrays::PRINCIPAL,
+        ),
+        (
+            names::PRINCIPAL_2,
+            &field.principal_second,
+            PointArrays::PRINCIPAL,
+        ),
     ];
     for (name, values, _) in scalars.iter().filter(|s| wanted.contains(s.2)) {
         let values = w.floats(name, values)?;
