@@ -31,7 +31,7 @@ pub enum CompressArg {
     #[default]
     Zlib,
     /// LZ4 (`vtkLZ4DataCompressor`, read by VTK 8.1 and ParaView 5.5 on): faster to write and
-    /// read, files about a third larger.
+    /// read, files somewhat larger (12 % on the bundled torus example).
     Lz4,
     /// No compression: the largest files, the fastest on a fast disk.
     None,

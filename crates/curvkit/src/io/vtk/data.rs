@@ -726,8 +726,8 @@ pub enum Compressor {
     /// `vtkZLibDataCompressor`, written at level 1.
     #[default]
     Zlib,
-    /// `vtkLZ4DataCompressor`: LZ4 blocks, which VTK and ParaView read; several times faster
-    /// to write and read than zlib for files about a third larger.
+    /// `vtkLZ4DataCompressor`: LZ4 blocks, which VTK and ParaView read; LZ4 is built for
+    /// speed over ratio, so files are somewhat larger than zlib's.
     Lz4,
 }
 
