@@ -47,6 +47,7 @@ fn encodings() -> impl Strategy<Value = VtkWriteOptions> {
             compression,
             header_type,
             float32: false,
+            ..VtkWriteOptions::default()
         })
 }
 

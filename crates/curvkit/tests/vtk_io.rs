@@ -135,6 +135,7 @@ fn image_data_round_trips_in_every_encoding() {
                         compression,
                         header_type,
                         float32,
+                        ..VtkWriteOptions::default()
                     };
                     let path = dir.join("round.vti");
                     vtk::write_image_data(&path, &image, &options).unwrap();
@@ -370,11 +371,11 @@ fn poly_data_carries_every_field_in_every_encoding() {
     let field = sample_field(50);
     let triangles = [[0u32, 1, 2], [2, 3, 4]];
     for encoding in [Encoding::Ascii, Encoding::Base64, Encoding::Appended] {
-        for compress in [false, true] {
+        for compression in [Compressor::None, Compressor::Zlib, Compressor::Lz4] {
             for tris in [None, Some(&triangles[..])] {
                 let options = VtkWriteOptions {
                     encoding,
-                    compress,
+                    compression,
                     ..VtkWriteOptions::default()
                 };
                 let path = dir.join("f.vtp");
