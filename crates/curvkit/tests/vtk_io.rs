@@ -258,9 +258,9 @@ fn malformed_image_data_gives_a_reason_never_a_panic() {
             "unknown format `hex`",
         ),
         (
-            "lz4",
-            replace(&raw, "vtkZLibDataCompressor", "vtkLZ4DataCompressor"),
-            "vtkLZ4DataCompressor",
+            "lzma",
+            replace(&raw, "vtkZLibDataCompressor", "vtkLZMADataCompressor"),
+            "vtkLZMADataCompressor",
         ),
         (
             "wrong type",
