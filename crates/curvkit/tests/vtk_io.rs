@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use curvkit::io::vtk::{self, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names};
+use curvkit::io::vtk::{
+    self, Compressor, DataArray, Encoding, HeaderType, ImageData, VtkWriteOptions, names,
+};
 use curvkit::{CurvatureField, PrincipalDirections, Quality, SampleAdjacency, ScalarField, Vec3};
 
 fn fixture(name: &str) -> PathBuf {
@@ -126,13 +128,14 @@ fn image_data_round_trips_in_every_encoding() {
     let image = sample_image();
     for encoding in [Encoding::Ascii, Encoding::Base64, Encoding::Appended] {
         for header_type in [HeaderType::UInt32, HeaderType::UInt64] {
-            for compress in [false, true] {
+            for compression in [Compressor::None, Compressor::Zlib, Compressor::Lz4] {
                 for float32 in [false, true] {
                     let options = VtkWriteOptions {
                         encoding,
-                        compress,
+                        compression,
                         header_type,
                         float32,
+                        ..VtkWriteOptions::default()
                     };
                     let path = dir.join("round.vti");
                     vtk::write_image_data(&path, &image, &options).unwrap();
@@ -255,9 +258,9 @@ fn malformed_image_data_gives_a_reason_never_a_panic() {
             "unknown format `hex`",
         ),
         (
-            "lz4",
-            replace(&raw, "vtkZLibDataCompressor", "vtkLZ4DataCompressor"),
-            "vtkLZ4DataCompressor",
+            "lzma",
+            replace(&raw, "vtkZLibDataCompressor", "vtkLZMADataCompressor"),
+            "vtkLZMADataCompressor",
         ),
         (
             "wrong type",
@@ -368,11 +371,11 @@ fn poly_data_carries_every_field_in_every_encoding() {
     let field = sample_field(50);
     let triangles = [[0u32, 1, 2], [2, 3, 4]];
     for encoding in [Encoding::Ascii, Encoding::Base64, Encoding::Appended] {
-        for compress in [false, true] {
+        for compression in [Compressor::None, Compressor::Zlib, Compressor::Lz4] {
             for tris in [None, Some(&triangles[..])] {
                 let options = VtkWriteOptions {
                     encoding,
-                    compress,
+                    compression,
                     ..VtkWriteOptions::default()
                 };
                 let path = dir.join("f.vtp");
