@@ -48,19 +48,8 @@ impl Failure {
 
 impl fmt::Display for Failure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // One line, whatever the message holds.
-        let message = self
-            .message
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ");
-        match &self.file {
-            // An I/O error of the library already starts with the path.
-            Some(file) if !message.starts_with(&file.display().to_string()) => {
-                write!(f, "{}: {message}", file.display())
-            }
-            _ => write!(f, "{message}"),
-        }
+        let line = curvkit::error::one_line(self.file.as_deref(), &self.message);
+        write!(f, "{line}")
     }
 }
 

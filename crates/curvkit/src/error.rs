@@ -44,6 +44,25 @@ pub enum Error {
     /// A format feature that curvkit does not read or write.
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// The caller's [`Progress`](crate::Progress) asked to stop
+    /// ([`Progress::cancelled`](crate::Progress::cancelled)); no result was made.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// The one line a failure concerning `file` (when there is one) is reported as, by the command
+/// line on stderr and by the Python module in its exceptions, so both faces word a failure
+/// alike: the message's whitespace collapsed to single spaces (a message quoting a file never
+/// spans lines), prefixed with the file unless it starts with it already (an [`Error::Io`]
+/// does).
+pub fn one_line(file: Option<&std::path::Path>, message: &str) -> String {
+    let message = message.split_whitespace().collect::<Vec<_>>().join(" ");
+    match file {
+        Some(file) if !message.starts_with(&file.display().to_string()) => {
+            format!("{}: {message}", file.display())
+        }
+        _ => message,
+    }
 }
 
 /// Shorthand for results carrying [`Error`].

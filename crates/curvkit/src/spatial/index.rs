@@ -209,6 +209,7 @@ impl NeighbourIndex {
             Index::Space(i) => i.query(hood, progress),
         };
         progress.finish();
+        crate::progress::checkpoint(progress)?;
         result
     }
 }

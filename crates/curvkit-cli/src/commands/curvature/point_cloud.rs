@@ -106,8 +106,8 @@ impl PointCloudArgs {
                     "--viewpoint only goes with --orient viewpoint (or auto)",
                 ));
             }
-            (Orient::Auto, None) if cloud.normals_flat().is_some() => Orientation::AlignWithInput,
-            (Orient::Auto | Orient::Mst, None) => mst,
+            (Orient::Auto, None) => Orientation::automatic(cloud.normals_flat().is_some()),
+            (Orient::Mst, None) => mst,
             (Orient::Input, None) => {
                 if cloud.normals_flat().is_none() {
                     return Err(Failure::file(

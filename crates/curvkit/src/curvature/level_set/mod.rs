@@ -350,6 +350,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
     let masks = surface_masks(grid, params.sampling);
     progress.advance(masks.len() as u64);
     progress.finish();
+    crate::progress::checkpoint(progress)?;
     let counts: Vec<usize> = masks
         .iter()
         .map(|m| m.iter().map(|w| w.count_ones() as usize).sum())
@@ -372,6 +373,9 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         Parts::Sizes(&sizes),
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
         |block: &mut Box<Block>, g, rows| {
+            if progress.cancelled() {
+                return;
+            }
             let tiles = group_tiles(g, counts.len());
             let mut n = 0;
             // the regions of the tile prefetched last, which is the next one gathered
@@ -412,6 +416,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         },
     );
     progress.finish();
+    crate::progress::checkpoint(progress)?;
     debug_assert!(field.validate().is_ok());
     Ok(())
 }

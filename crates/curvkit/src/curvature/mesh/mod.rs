@@ -359,6 +359,7 @@ fn estimate_in_units(
         MeshMethod::Fit => operators::fit_everywhere(mesh, fit, integrated, progress),
         MeshMethod::Tensor => tensor::curvature_tensor(mesh, params.rings, integrated, progress),
     };
+    crate::progress::checkpoint(progress)?;
     Ok(field)
 }
 

@@ -130,6 +130,9 @@ fn fill(
         Parts::Chunks(CHUNK),
         FitWorkspace::default,
         |ws, _, rows| {
+            if progress.cancelled() {
+                return;
+            }
             let base = rows.start();
             for k in 0..rows.len() {
                 put(rows, k, sample(base + k, ws), integrated);

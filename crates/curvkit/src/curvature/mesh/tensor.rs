@@ -153,6 +153,9 @@ pub(super) fn curvature_tensor(
         Parts::Chunks(CHUNK),
         RingSearch::default,
         |search, _, rows| {
+            if progress.cancelled() {
+                return;
+            }
             let base = rows.start();
             for k in 0..rows.len() {
                 let v = base + k;

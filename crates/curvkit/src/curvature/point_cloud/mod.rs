@@ -186,6 +186,7 @@ pub fn estimate_normals(
         params.ambiguity_ratio,
         progress,
     );
+    crate::progress::checkpoint(progress)?;
     if let Some(degree) = params.jet_degree {
         let settings = jet::FitSettings {
             degree,
@@ -205,6 +206,7 @@ pub fn estimate_normals(
                 pca.normals[i] = jc.normal;
             }
         }
+        crate::progress::checkpoint(progress)?;
     }
     let input = cloud.normals();
     orient_normals(
@@ -321,6 +323,7 @@ pub fn estimate_multi_scale(
         params.ambiguity_ratio,
         progress,
     );
+    crate::progress::checkpoint(progress)?;
     let input = cloud.normals();
     // A jet does not depend on the sign of its frame's normal (flipping it flips the heights,
     // so H, κ1, κ2 and the normal change sign and K does not), so the jets are fitted in the
@@ -349,6 +352,7 @@ pub fn estimate_multi_scale(
     );
     orientation?;
     let mut fields = fitted?;
+    crate::progress::checkpoint(progress)?;
     let flipped: Vec<bool> = pca
         .normals
         .par_iter()
@@ -509,6 +513,9 @@ pub fn fit_jets(
     out.par_chunks_mut(CHUNK).enumerate().for_each_init(
         jet::Workspace::default,
         |ws, (c, chunk)| {
+            if progress.cancelled() {
+                return;
+            }
             for (j, slot) in chunk.iter_mut().enumerate() {
                 let i = c * CHUNK + j;
                 *slot = fit_or_skip(points, nb, normals, normal_quality, i, settings, ws).0;
@@ -578,6 +585,9 @@ fn fit_into_field(
         Parts::Chunks(CHUNK),
         jet::Workspace::default,
         |ws, _, rows| {
+            if progress.cancelled() {
+                return;
+            }
             for j in 0..rows.len() {
                 let i = rows.start() + j;
                 let (jet, diagnostics) =

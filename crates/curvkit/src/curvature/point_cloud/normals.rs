@@ -40,6 +40,18 @@ pub enum Orientation {
 }
 
 impl Orientation {
+    /// The orientation a caller who asked for none in particular gets: along the input's
+    /// normals when the cloud carries them (a scanner's or a mesh's normals know the outside
+    /// better than any propagation), otherwise the spanning tree ([`Orientation::default`]).
+    /// The command line's `--orient auto` and the Python module's `orient="auto"` are this.
+    pub fn automatic(has_input_normals: bool) -> Orientation {
+        if has_input_normals {
+            Orientation::AlignWithInput
+        } else {
+            Orientation::default()
+        }
+    }
+
     /// Errors when this orientation cannot run: no input normals to align with
     /// (`has_input_normals` false), a non-finite viewpoint, or a spanning-tree graph of fewer
     /// than 2 neighbours. [`orient_normals`] checks it first; callers that do other work before
@@ -109,6 +121,9 @@ pub fn pca_normals(
         .zip(variation.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(c, ((nrm, q), var))| {
+            if progress.cancelled() {
+                return;
+            }
             for j in 0..nrm.len() {
                 let i = c * CHUNK + j;
                 let (normal, quality, v) =
