@@ -70,6 +70,14 @@ use surface::{stencil_regions, surface_masks};
 /// distance to the surface when φ is a distance function).
 pub const LEVEL_SET_VALUE: &str = "LevelSetValue";
 
+/// How many grid points along each axis the estimate of a sample reads around it, whatever the
+/// method: the surface-point rule compares star neighbours, the stencils of all three methods
+/// and the distance test read the 3×3(×3) cube, and the offset correction reads φ at the point
+/// itself — the one-point halo every tile's block is gathered with. A grid split into pieces
+/// that overlap by this many points gives each piece's interior samples exactly the values the
+/// whole grid gives them (the Python module's Dask face relies on it).
+pub const STENCIL_HALO: usize = (BLOCK - TILE) / 2;
+
 /// Which formula gives the mean curvature (chapter §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LevelSetMethod {

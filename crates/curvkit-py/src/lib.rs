@@ -1,0 +1,320 @@
+//! The compiled half of the `curvkit` Python package (`curvkit._curvkit`): a thin face over the
+//! library, as the command line is one. Every function here takes arrays the package's Python
+//! half has already made C-contiguous with the right dtype, builds the library's input, runs the
+//! library with the GIL released, and hands the result back without copying it.
+//!
+//! The Python half (`python/curvkit/__init__.py`) holds the signatures users see, the docstrings
+//! and the dtype and shape conversions; it calls the functions below with keyword arguments only.
+
+mod arrays;
+mod errors;
+mod field;
+mod files;
+mod run;
+
+use curvkit::Vec3;
+use curvkit::curvature::level_set::{self, LevelSetMethod, LevelSetParams, Sampling};
+use curvkit::curvature::mesh::{self, FitNeighbourhood, MeshMethod, MeshParams};
+use curvkit::curvature::point_cloud::{
+    self, NormalParams, Orientation, PointCloudCurvatureParams,
+};
+use curvkit::io::LevelSetGrid;
+use curvkit::io::npy::NpyArray;
+use curvkit::spatial::Neighbourhood;
+use curvkit::surface::mesh::TriMesh;
+use curvkit::surface::point_cloud::PointCloud;
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::arrays::{contiguous, faces_u32, vec3s};
+use crate::errors::to_py;
+use crate::field::{Field, Normals};
+use crate::run::run;
+
+/// A neighbourhood as `curvkit curvature` builds it from `-k` and `--radius`: `k` bounds a
+/// radius neighbourhood too, so a radius spanning the cloud cannot ask for every pair.
+fn neighbourhood(k: usize, radius: Option<f64>) -> Neighbourhood {
+    match radius {
+        None => Neighbourhood::Nearest { k },
+        Some(radius) => Neighbourhood::NearestWithin { k, radius },
+    }
+}
+
+/// The orientation `orient` names, as `--orient` does.
+fn orientation(orient: &str, viewpoint: Option<[f64; 3]>, has_normals: bool) -> PyResult<Orientation> {
+    let viewpoint = viewpoint.map(Vec3::from);
+    Ok(match (orient, viewpoint) {
+        ("auto" | "viewpoint", Some(v)) => Orientation::TowardViewpoint(v),
+        ("viewpoint", None) => {
+            return Err(PyValueError::new_err(
+                "orient=\"viewpoint\" needs viewpoint=(x, y, z)",
+            ));
+        }
+        (_, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "viewpoint only goes with orient=\"viewpoint\" (or \"auto\")",
+            ));
+        }
+        ("auto", None) => Orientation::automatic(has_normals),
+        ("mst", None) => Orientation::default(),
+        ("input", None) => Orientation::AlignWithInput,
+        ("none", None) => Orientation::Unoriented,
+        (other, None) => {
+            return Err(PyValueError::new_err(format!(
+                "orient must be \"auto\", \"mst\", \"viewpoint\", \"input\" or \"none\", got {other:?}"
+            )));
+        }
+    })
+}
+
+/// The cloud of an `(n, 3)` or `(n, 2)` array, with normals when given.
+fn cloud(
+    positions: &PyReadonlyArray2<'_, f64>,
+    normals: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<PointCloud> {
+    let dimension = positions.shape()[1] as u8;
+    let cloud = PointCloud::from_flat(dimension, contiguous(positions)?.to_vec()).map_err(to_py)?;
+    match normals {
+        None => Ok(cloud),
+        Some(n) => cloud
+            .with_normals_flat(contiguous(n)?.to_vec())
+            .map_err(to_py),
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (*, positions, normals, k, radius, degree, orient, viewpoint, progress))]
+#[allow(clippy::too_many_arguments)]
+fn curvature_points(
+    py: Python<'_>,
+    positions: PyReadonlyArray2<'_, f64>,
+    normals: Option<PyReadonlyArray2<'_, f64>>,
+    k: usize,
+    radius: Option<f64>,
+    degree: usize,
+    orient: &str,
+    viewpoint: Option<[f64; 3]>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<Field> {
+    let cloud = cloud(&positions, normals.as_ref())?;
+    let params = PointCloudCurvatureParams {
+        neighbourhood: neighbourhood(k, radius),
+        degree,
+        orientation: orientation(orient, viewpoint, normals.is_some())?,
+        ..PointCloudCurvatureParams::default()
+    };
+    run(py, progress, |p| point_cloud::estimate(&cloud, &params, p)).map(Field::new)
+}
+
+#[pyfunction]
+#[pyo3(signature = (*, positions, normals, k, radius, orient, viewpoint, jet_degree, progress))]
+#[allow(clippy::too_many_arguments)]
+fn normals(
+    py: Python<'_>,
+    positions: PyReadonlyArray2<'_, f64>,
+    normals: Option<PyReadonlyArray2<'_, f64>>,
+    k: usize,
+    radius: Option<f64>,
+    orient: &str,
+    viewpoint: Option<[f64; 3]>,
+    jet_degree: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<Normals> {
+    let cloud = cloud(&positions, normals.as_ref())?;
+    let params = NormalParams {
+        neighbourhood: neighbourhood(k, radius),
+        orientation: orientation(orient, viewpoint, normals.is_some())?,
+        jet_degree,
+        ..NormalParams::default()
+    };
+    let estimate = run(py, progress, |p| {
+        point_cloud::estimate_normals(&cloud, &params, p)
+    })?;
+    Ok(Normals::new(cloud.points(), cloud.dimension(), estimate))
+}
+
+#[pyfunction]
+#[pyo3(signature = (*, vertices, faces, method, rings, radius, degree, min_angle, integrated,
+                    keep_orientation, progress))]
+#[allow(clippy::too_many_arguments)]
+fn curvature_mesh(
+    py: Python<'_>,
+    vertices: PyReadonlyArray2<'_, f64>,
+    faces: PyReadonlyArray2<'_, i64>,
+    method: &str,
+    rings: Option<usize>,
+    radius: Option<f64>,
+    degree: Option<usize>,
+    min_angle: Option<f64>,
+    integrated: bool,
+    keep_orientation: bool,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<Field> {
+    let method = match method {
+        "auto" => MeshMethod::Auto,
+        "operators" => MeshMethod::Operators,
+        "fit" => MeshMethod::Fit,
+        "tensor" => MeshMethod::Tensor,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "method must be \"auto\", \"operators\", \"fit\" or \"tensor\" for meshes, got \
+                 {other:?}"
+            )));
+        }
+    };
+    if radius.is_some() && rings.is_some() {
+        return Err(PyValueError::new_err(
+            "give the fit's neighbourhood as rings or radius, not both",
+        ));
+    }
+    let positions = vec3s(&vertices)?;
+    let triangles = faces_u32(&faces, positions.len())?;
+    let fit_neighbourhood = match (rings, radius) {
+        (_, Some(r)) => FitNeighbourhood::Radius(r),
+        (Some(r), None) if method != MeshMethod::Tensor => FitNeighbourhood::Rings(r),
+        _ => FitNeighbourhood::Default,
+    };
+    let params = MeshParams {
+        method,
+        min_angle_degrees: min_angle,
+        rings: match (method, rings) {
+            (MeshMethod::Tensor, Some(r)) => r,
+            _ => 1,
+        },
+        fit_neighbourhood,
+        degree,
+        integrated_measures: integrated,
+    };
+    run(py, progress, move |p| {
+        let mesh = TriMesh::new(positions, triangles)?;
+        let mesh = if keep_orientation {
+            mesh
+        } else {
+            mesh.orient_consistently()?.0
+        };
+        mesh::estimate(&mesh, &params, p)
+    })
+    .map(Field::new)
+}
+
+/// The grid of a 2D or 3D array whose axes are `axes`, through the library's `.npy` reader, so
+/// that an array in memory and the same array in a file give the same grid.
+fn grid(
+    phi: &PyReadonlyArrayDyn<'_, f64>,
+    spacing: f64,
+    origin: &[f64],
+    axes: &str,
+) -> PyResult<LevelSetGrid> {
+    let axes = files::axis_order(axes)?;
+    let d = phi.ndim();
+    if origin.len() != d {
+        return Err(PyValueError::new_err(format!(
+            "origin must have {d} coordinates for a {d}D array, got {}",
+            origin.len()
+        )));
+    }
+    let array = NpyArray {
+        shape: phi.shape().to_vec(),
+        fortran_order: false,
+        values: phi
+            .as_slice()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .to_vec(),
+    };
+    let result = if d == 2 {
+        array
+            .to_dense_grid2(curvkit::Vec2::new(origin[0], origin[1]), spacing, axes)
+            .map(LevelSetGrid::D2)
+    } else {
+        array
+            .to_dense_grid3(Vec3::new(origin[0], origin[1], origin[2]), spacing, axes)
+            .map(LevelSetGrid::D3)
+    };
+    result.map_err(to_py)
+}
+
+/// The level-set estimator's parameters from the names `curvkit curvature` gives them.
+pub(crate) fn level_set_params(
+    method: &str,
+    clamp_to_resolution: bool,
+    offset_correction: bool,
+    sampling: &str,
+) -> PyResult<LevelSetParams> {
+    let method = match method {
+        "general" => LevelSetMethod::General,
+        "shape-operator" => LevelSetMethod::ShapeOperator,
+        "variation-of-normal" => LevelSetMethod::VariationOfNormal,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "method must be \"general\", \"shape-operator\" or \"variation-of-normal\" for \
+                 level sets, got {other:?}"
+            )));
+        }
+    };
+    let sampling = match sampling {
+        "crossing" => Sampling::Crossing,
+        "viennals" => Sampling::Band,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "sampling must be \"crossing\" or \"viennals\", got {other:?}"
+            )));
+        }
+    };
+    Ok(LevelSetParams {
+        method,
+        clamp_to_resolution,
+        correct_offset: offset_correction,
+        sampling,
+        ..LevelSetParams::default()
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (*, phi, spacing, origin, axes, method, clamp_to_resolution,
+                    offset_correction, sampling, progress, empty_ok = false))]
+#[allow(clippy::too_many_arguments)]
+fn curvature_grid(
+    py: Python<'_>,
+    phi: PyReadonlyArrayDyn<'_, f64>,
+    spacing: f64,
+    origin: PyReadonlyArray1<'_, f64>,
+    axes: &str,
+    method: &str,
+    clamp_to_resolution: bool,
+    offset_correction: bool,
+    sampling: &str,
+    progress: Option<Bound<'_, PyAny>>,
+    empty_ok: bool,
+) -> PyResult<Option<Field>> {
+    let params = level_set_params(method, clamp_to_resolution, offset_correction, sampling)?;
+    let grid = grid(&phi, spacing, contiguous(&origin)?, axes)?;
+    let field = run(py, progress, move |p| {
+        let field = match &grid {
+            LevelSetGrid::D2(g) => level_set::estimate(g, &params, p),
+            LevelSetGrid::D3(g) => level_set::estimate(g, &params, p),
+        };
+        match field {
+            // A piece of a grid split for Dask may hold no surface; the whole grid decides.
+            Err(curvkit::Error::Empty(_)) if empty_ok => Ok(None),
+            other => other.map(Some),
+        }
+    })?;
+    Ok(field.map(Field::new))
+}
+
+/// The compiled module; `curvkit/__init__.py` re-exports it with signatures and docstrings.
+#[pymodule]
+fn _curvkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Field>()?;
+    m.add_class::<Normals>()?;
+    m.add_function(wrap_pyfunction!(curvature_points, m)?)?;
+    m.add_function(wrap_pyfunction!(curvature_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(curvature_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(normals, m)?)?;
+    files::register(m)?;
+    m.add("QUALITY_INVALID", curvkit::Quality::INVALID.bits())?;
+    m.add("STENCIL_HALO", level_set::STENCIL_HALO)?;
+    m.add("TILE", curvkit::surface::level_set::TILE)?;
+    Ok(())
+}
