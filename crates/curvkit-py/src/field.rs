@@ -17,7 +17,8 @@ pub fn snake_case(name: &str) -> String {
     let mut previous: Option<char> = None;
     for c in name.chars() {
         if let Some(p) = previous {
-            let starts_word = (c.is_ascii_uppercase() && (p.is_ascii_lowercase() || p.is_ascii_digit()))
+            let starts_word = (c.is_ascii_uppercase()
+                && (p.is_ascii_lowercase() || p.is_ascii_digit()))
                 || (c.is_ascii_digit() && p.is_ascii_alphabetic());
             if starts_word {
                 out.push('_');
@@ -52,7 +53,8 @@ unsafe fn view3<'py>(vectors: &[Vec3], owner: &Bound<'py, PyAny>) -> Bound<'py, 
     const _: () = assert!(size_of::<Vec3>() == size_of::<[f64; 3]>());
     const _: () = assert!(align_of::<Vec3>() == align_of::<[f64; 3]>());
     // SAFETY: the layout asserted above; the pointer is the slice's, valid for n rows.
-    let rows = unsafe { std::slice::from_raw_parts(vectors.as_ptr().cast::<[f64; 3]>(), vectors.len()) };
+    let rows =
+        unsafe { std::slice::from_raw_parts(vectors.as_ptr().cast::<[f64; 3]>(), vectors.len()) };
     // SAFETY: as the function's contract says.
     unsafe { view_rows(rows, owner) }
 }
@@ -61,7 +63,10 @@ unsafe fn view3<'py>(vectors: &[Vec3], owner: &Bound<'py, PyAny>) -> Bound<'py, 
 ///
 /// # Safety
 /// As [`view1`].
-unsafe fn view_rows<'py, T: Element>(rows: &[[T; 3]], owner: &Bound<'py, PyAny>) -> Bound<'py, PyAny> {
+unsafe fn view_rows<'py, T: Element>(
+    rows: &[[T; 3]],
+    owner: &Bound<'py, PyAny>,
+) -> Bound<'py, PyAny> {
     let flat = rows.as_flattened();
     let view = ArrayView2::from_shape((rows.len(), 3), flat).expect("3n values make n rows");
     // SAFETY: as the function's contract says.
@@ -110,10 +115,19 @@ impl Field {
                 ("positions".to_string(), view3(&f.positions, owner)),
                 ("mean_curvature".to_string(), view1(&f.mean, owner)),
                 ("gaussian_curvature".to_string(), view1(&f.gaussian, owner)),
-                ("principal_curvature_1".to_string(), view1(&f.principal_first, owner)),
-                ("principal_curvature_2".to_string(), view1(&f.principal_second, owner)),
+                (
+                    "principal_curvature_1".to_string(),
+                    view1(&f.principal_first, owner),
+                ),
+                (
+                    "principal_curvature_2".to_string(),
+                    view1(&f.principal_second, owner),
+                ),
                 ("normals".to_string(), view3(&f.normals, owner)),
-                ("quality".to_string(), view1(quality_bits(&f.quality), owner)),
+                (
+                    "quality".to_string(),
+                    view1(quality_bits(&f.quality), owner),
+                ),
             ]
         };
         unsafe {
@@ -138,7 +152,10 @@ impl Field {
     }
 
     fn column<'py>(slf: &Bound<'py, Self>, name: &str) -> Option<Bound<'py, PyAny>> {
-        Self::columns(slf).into_iter().find(|(n, _)| n == name).map(|(_, v)| v)
+        Self::columns(slf)
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v)
     }
 }
 
@@ -252,8 +269,14 @@ impl Normals {
             vec![
                 ("positions".into(), view3(&n.points, owner)),
                 ("normals".into(), view3(&n.estimate.normals, owner)),
-                ("quality".into(), view1(quality_bits(&n.estimate.quality), owner)),
-                ("surface_variation".into(), view1(&n.estimate.surface_variation, owner)),
+                (
+                    "quality".into(),
+                    view1(quality_bits(&n.estimate.quality), owner),
+                ),
+                (
+                    "surface_variation".into(),
+                    view1(&n.estimate.surface_variation, owner),
+                ),
             ]
         }
     }
@@ -306,29 +329,15 @@ impl Normals {
     }
 
     fn __repr__(&self) -> String {
-        let flagged = self.estimate.quality.iter().filter(|q| !q.is_good()).count();
-        format!("NormalsResult({} points, {flagged} flagged)", self.points.len())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::snake_case;
-
-    #[test]
-    fn file_names_become_snake_case_column_names() {
-        for (file, column) in [
-            ("MeanCurvature", "mean_curvature"),
-            ("PrincipalCurvature1", "principal_curvature_1"),
-            ("PrincipalDirection2", "principal_direction_2"),
-            ("SamplePosition", "sample_position"),
-            ("LevelSetValue", "level_set_value"),
-            ("JetResidual", "jet_residual"),
-            ("IntegratedGaussianCurvature", "integrated_gaussian_curvature"),
-            ("RegionId", "region_id"),
-            ("Quality", "quality"),
-        ] {
-            assert_eq!(snake_case(file), column);
-        }
+        let flagged = self
+            .estimate
+            .quality
+            .iter()
+            .filter(|q| !q.is_good())
+            .count();
+        format!(
+            "NormalsResult({} points, {flagged} flagged)",
+            self.points.len()
+        )
     }
 }

@@ -41,7 +41,11 @@ fn points_array(py: Python<'_>, points: Vec<Vec3>) -> PyResult<Bound<'_, PyAny>>
 
 /// A dense grid's values as `phi[i, j, k]` (axis 0 is x): the library's x-fastest vector,
 /// moved into NumPy as a C-order `[k, j, i]` array and transposed, which is a view, not a copy.
-fn grid_array<'py, const D: usize>(py: Python<'py>, dims: [usize; D], values: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+fn grid_array<'py, const D: usize>(
+    py: Python<'py>,
+    dims: [usize; D],
+    values: Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
     let reversed: Vec<usize> = dims.iter().rev().copied().collect();
     let array = values.into_pyarray(py).reshape(reversed)?;
     array.call_method0("transpose")
@@ -65,19 +69,33 @@ fn read<'py>(
 ) -> PyResult<Bound<'py, PyTuple>> {
     let format = format(&path)?;
     let reader = format.reader.ok_or_else(|| {
-        PyValueError::new_err(format!("{}: {} files are written, not read", path.display(), format.name))
+        PyValueError::new_err(format!(
+            "{}: {} files are written, not read",
+            path.display(),
+            format.name
+        ))
     })?;
     if let Some(read) = reader.sparse_level_set() {
         let band = py.detach(|| for_file(&path, read(&path)))?;
         return match band {
-            SparseLevelSet::D3(g) => band_tuple(py, g.active_points().collect(), g.spacing(), g.origin().as_slice()),
-            SparseLevelSet::D2(g) => band_tuple(py, g.active_points().collect(), g.spacing(), g.origin().as_slice()),
+            SparseLevelSet::D3(g) => band_tuple(
+                py,
+                g.active_points().collect(),
+                g.spacing(),
+                g.origin().as_slice(),
+            ),
+            SparseLevelSet::D2(g) => band_tuple(
+                py,
+                g.active_points().collect(),
+                g.spacing(),
+                g.origin().as_slice(),
+            ),
         };
     }
     if format.holds_level_set(&path) && !points {
-        let read = reader
-            .level_set()
-            .ok_or_else(|| PyValueError::new_err(format!("{}: holds no level set", path.display())))?;
+        let read = reader.level_set().ok_or_else(|| {
+            PyValueError::new_err(format!("{}: holds no level set", path.display()))
+        })?;
         let is_npy = format.extensions.contains(&"npy");
         let npy_origin = match (origin, is_npy) {
             (Some(o), _) => Vec3::new(o[0], o[1], *o.get(2).unwrap_or(&0.0)),
@@ -134,9 +152,20 @@ fn read<'py>(
             }
             let normals = cloud.normals().map(|n| points_array(py, n)).transpose()?;
             let dimension = cloud.dimension();
-            ("points", points_array(py, cloud.points())?, normals, fields, dimension).into_pyobject(py)
+            (
+                "points",
+                points_array(py, cloud.points())?,
+                normals,
+                fields,
+                dimension,
+            )
+                .into_pyobject(py)
         }
-        _ => Err(PyValueError::new_err(format!("{}: {} holds no surface", path.display(), format.name))),
+        _ => Err(PyValueError::new_err(format!(
+            "{}: {} holds no surface",
+            path.display(),
+            format.name
+        ))),
     }
 }
 
@@ -150,7 +179,14 @@ fn band_tuple<'py, const D: usize>(
     let indices: Vec<i64> = active.iter().flat_map(|(i, _)| *i).collect();
     let values: Vec<f64> = active.iter().map(|(_, v)| *v).collect();
     let indices = indices.into_pyarray(py).reshape([n, D])?;
-    ("band", indices, values.into_pyarray(py), spacing, origin.to_vec()).into_pyobject(py)
+    (
+        "band",
+        indices,
+        values.into_pyarray(py),
+        spacing,
+        origin.to_vec(),
+    )
+        .into_pyobject(py)
 }
 
 pub fn axis_order(axes: &str) -> PyResult<AxisOrder> {
@@ -167,7 +203,9 @@ pub fn axis_order(axes: &str) -> PyResult<AxisOrder> {
 /// identical coordinates only.
 fn weld(tolerance: f64) -> PyResult<WeldTolerance> {
     if !(tolerance.is_finite() && tolerance >= 0.0) {
-        return Err(PyValueError::new_err("weld_tolerance must be a finite fraction ≥ 0"));
+        return Err(PyValueError::new_err(
+            "weld_tolerance must be a finite fraction ≥ 0",
+        ));
     }
     Ok(if tolerance == 0.0 {
         WeldTolerance::Exact
@@ -208,14 +246,20 @@ fn cannot_write(path: &Path, what: &str, keep: impl Fn(&Format) -> bool) -> PyEr
 
 #[pyfunction]
 #[pyo3(signature = (*, path, result, encoding, compress, float32))]
-fn write_result(py: Python<'_>, path: PathBuf, result: &Bound<'_, PyAny>, encoding: &str, compress: bool, float32: bool) -> PyResult<()> {
+fn write_result(
+    py: Python<'_>,
+    path: PathBuf,
+    result: &Bound<'_, PyAny>,
+    encoding: &str,
+    compress: bool,
+    float32: bool,
+) -> PyResult<()> {
     let options = vtk_options(encoding, compress, float32)?;
     let format = format(&path)?;
     if let Ok(field) = result.cast::<Field>() {
-        let write = format
-            .writers
-            .field
-            .ok_or_else(|| cannot_write(&path, "curvature results", |f| f.writers.field.is_some()))?;
+        let write = format.writers.field.ok_or_else(|| {
+            cannot_write(&path, "curvature results", |f| f.writers.field.is_some())
+        })?;
         let field = &field.get().field;
         return py.detach(|| for_file(&path, write(&path, field, &options)));
     }
@@ -258,13 +302,20 @@ fn write_points(
         .points
         .ok_or_else(|| cannot_write(&path, "point clouds", |f| f.writers.points.is_some()))?;
     let dimension = positions.shape()[1] as u8;
-    let mut cloud = curvkit::surface::point_cloud::PointCloud::from_flat(dimension, contiguous(&positions)?.to_vec())
-        .map_err(crate::errors::to_py)?;
+    let mut cloud = curvkit::surface::point_cloud::PointCloud::from_flat(
+        dimension,
+        contiguous(&positions)?.to_vec(),
+    )
+    .map_err(crate::errors::to_py)?;
     if let Some(n) = &normals {
-        cloud = cloud.with_normals_flat(contiguous(n)?.to_vec()).map_err(crate::errors::to_py)?;
+        cloud = cloud
+            .with_normals_flat(contiguous(n)?.to_vec())
+            .map_err(crate::errors::to_py)?;
     }
     for (name, values) in &fields {
-        cloud = cloud.with_field(name.clone(), contiguous(values)?.to_vec()).map_err(crate::errors::to_py)?;
+        cloud = cloud
+            .with_field(name.clone(), contiguous(values)?.to_vec())
+            .map_err(crate::errors::to_py)?;
     }
     let points = cloud.points();
     let normals = cloud.normals();
@@ -280,7 +331,12 @@ fn write_points(
 
 #[pyfunction]
 #[pyo3(signature = (*, path, vertices, faces))]
-fn write_mesh(py: Python<'_>, path: PathBuf, vertices: PyReadonlyArray2<'_, f64>, faces: PyReadonlyArray2<'_, i64>) -> PyResult<()> {
+fn write_mesh(
+    py: Python<'_>,
+    path: PathBuf,
+    vertices: PyReadonlyArray2<'_, f64>,
+    faces: PyReadonlyArray2<'_, i64>,
+) -> PyResult<()> {
     let write = format(&path)?
         .writers
         .mesh

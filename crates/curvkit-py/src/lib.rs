@@ -15,9 +15,7 @@ mod run;
 use curvkit::Vec3;
 use curvkit::curvature::level_set::{self, LevelSetMethod, LevelSetParams, Sampling};
 use curvkit::curvature::mesh::{self, FitNeighbourhood, MeshMethod, MeshParams};
-use curvkit::curvature::point_cloud::{
-    self, NormalParams, Orientation, PointCloudCurvatureParams,
-};
+use curvkit::curvature::point_cloud::{self, NormalParams, Orientation, PointCloudCurvatureParams};
 use curvkit::io::LevelSetGrid;
 use curvkit::io::npy::NpyArray;
 use curvkit::spatial::Neighbourhood;
@@ -42,7 +40,11 @@ fn neighbourhood(k: usize, radius: Option<f64>) -> Neighbourhood {
 }
 
 /// The orientation `orient` names, as `--orient` does.
-fn orientation(orient: &str, viewpoint: Option<[f64; 3]>, has_normals: bool) -> PyResult<Orientation> {
+fn orientation(
+    orient: &str,
+    viewpoint: Option<[f64; 3]>,
+    has_normals: bool,
+) -> PyResult<Orientation> {
     let viewpoint = viewpoint.map(Vec3::from);
     Ok(match (orient, viewpoint) {
         ("auto" | "viewpoint", Some(v)) => Orientation::TowardViewpoint(v),

@@ -25,29 +25,40 @@ use crate::errors::exception;
 /// library is in.
 const TICK: Duration = Duration::from_millis(100);
 
+/// One report for the callback: `(stage, done, total)`.
+type Event = (String, u64, u64);
+
+/// What the waiting thread has yet to hand to Python.
+#[derive(Default)]
+struct Reports {
+    /// Stage starts and ends not yet reported, so that a callback sees every stage begin and
+    /// end however short it was.
+    queued: Vec<Event>,
+    /// The current stage and its total.
+    current: Option<(String, u64)>,
+}
+
 /// What the library reports, kept for the waiting thread to hand to Python.
 #[derive(Default)]
 struct Watch {
     cancel: AtomicBool,
     done: AtomicU64,
-    /// Stage starts and ends not yet reported, as `(stage, done, total)`, so that a callback
-    /// sees every stage begin and end however short it was; and the current stage.
-    events: Mutex<(Vec<(String, u64, u64)>, Option<(String, u64)>)>,
+    reports: Mutex<Reports>,
 }
 
 impl Watch {
-    fn lock(&self) -> std::sync::MutexGuard<'_, (Vec<(String, u64, u64)>, Option<(String, u64)>)> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Reports> {
         // A poisoned lock only means a worker panicked mid-report; the panic is reported by
         // the join, and the reports stay usable.
-        self.events.lock().unwrap_or_else(|e| e.into_inner())
+        self.reports.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The reports since the last call: the queued starts and ends, then the current stage's
     /// position when it moved.
-    fn drain(&self, last: &mut Option<(String, u64)>) -> Vec<(String, u64, u64)> {
+    fn drain(&self, last: &mut Option<(String, u64)>) -> Vec<Event> {
         let mut guard = self.lock();
-        let mut out = std::mem::take(&mut guard.0);
-        if let Some((stage, total)) = &guard.1 {
+        let mut out = std::mem::take(&mut guard.queued);
+        if let Some((stage, total)) = &guard.current {
             let done = self.done.load(Ordering::Relaxed).min(*total);
             let now = Some((stage.clone(), done));
             if *last != now && out.last().is_none_or(|e| (&e.0, e.1) != (stage, done)) {
@@ -63,8 +74,8 @@ impl Progress for Watch {
     fn start(&self, stage: &str, total: u64) {
         self.done.store(0, Ordering::Relaxed);
         let mut guard = self.lock();
-        guard.0.push((stage.to_string(), 0, total));
-        guard.1 = Some((stage.to_string(), total));
+        guard.queued.push((stage.to_string(), 0, total));
+        guard.current = Some((stage.to_string(), total));
     }
 
     fn advance(&self, done: u64) {
@@ -73,8 +84,8 @@ impl Progress for Watch {
 
     fn finish(&self) {
         let mut guard = self.lock();
-        if let Some((stage, total)) = guard.1.take() {
-            guard.0.push((stage, total, total));
+        if let Some((stage, total)) = guard.current.take() {
+            guard.queued.push((stage, total, total));
         }
     }
 

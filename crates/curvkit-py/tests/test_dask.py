@@ -25,7 +25,12 @@ def assert_same(lazy, whole):
     result = lazy.compute()
     assert len(result) == len(whole) and result.names == whole.names
     for name in whole.names:
-        np.testing.assert_array_equal(result[name], whole[name], err_msg=name)
+        if whole[name].dtype.kind == "f":
+            # positions are origin + index·Δx summed from each block's own origin: equal to
+            # rounding; every curvature reads the same values
+            np.testing.assert_allclose(result[name], whole[name], rtol=0, atol=1e-12, err_msg=name)
+        else:
+            np.testing.assert_array_equal(result[name], whole[name], err_msg=name)
 
 
 @pytest.mark.parametrize("chunks", [(16, 16, 16), (13, 20, 9), (30, 31, 61), (1, 61, 61), (61, 2, 7)])

@@ -65,7 +65,7 @@ def test_missing_unknown_and_malformed_files(tmp_path):
     with pytest.raises(ValueError, match=r"unknown file format `\.dae` \(curvkit knows \.vti"):
         curvkit.read(tmp_path / "mesh.dae")
     (tmp_path / "bad.ply").write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 9\n")
-    with pytest.raises(ValueError, match=r"^.*bad\.ply: ply: "):
+    with pytest.raises(ValueError, match=r"bad\.ply: PLY: header has no `end_header` line"):
         curvkit.read(tmp_path / "bad.ply")
     with pytest.raises(ValueError, match="give the world position of element"):
         np.save(tmp_path / "phi.npy", np.zeros((4, 4, 4)))
@@ -251,3 +251,20 @@ def curvkit_root():
 def test_docstring_examples_run():
     failures, tried = doctest.testmod(curvkit, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert tried > 5 and failures == 0
+
+
+def test_column_names_are_the_file_names_in_snake_case():
+    t = (1 + 5**0.5) / 2
+    v = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+                  [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]])
+    f = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
+         [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
+         [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]]
+    mesh = curvkit.curvature_mesh(v, f, method="tensor", integrated=True)
+    assert {"principal_direction_1", "principal_direction_2", "vertex_area"} <= set(mesh.names)
+    fitted = curvkit.curvature_mesh(v, f, method="fit", integrated=True)
+    assert {"integrated_mean_curvature", "integrated_gaussian_curvature"} <= set(fitted.names)
+    phi, origin = sphere_grid(spacing=0.25)
+    grid = curvkit.curvature_grid(phi, 0.25, origin)
+    assert {"sample_position", "grid_index", "level_set_value"} <= set(grid.names)
+    assert grid.grid_index.dtype == np.int64

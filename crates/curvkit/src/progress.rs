@@ -33,6 +33,19 @@ pub fn checkpoint(progress: &dyn Progress) -> Result<()> {
     }
 }
 
+/// Passes on [`Progress::cancelled`] alone: for work that runs beside a stage that reports (the
+/// orientation beside the jet fits), so that one stage shows at a time and both still stop.
+pub(crate) struct CancelOnly<'a>(pub(crate) &'a dyn Progress);
+
+impl Progress for CancelOnly<'_> {
+    fn start(&self, _stage: &str, _total: u64) {}
+    fn advance(&self, _done: u64) {}
+    fn finish(&self) {}
+    fn cancelled(&self) -> bool {
+        self.0.cancelled()
+    }
+}
+
 /// Ignores all progress.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct NoProgress;

@@ -13,7 +13,7 @@ returns a result whose columns are NumPy arrays named as the files name them, in
 >>> round(float(np.median(result.mean_curvature[valid])), 3)      # H = 1/R
 0.5
 >>> sorted(result.to_dict())[:3]
-['gaussian_curvature', 'level_set_value', 'mean_curvature']
+['gaussian_curvature', 'grid_index', 'level_set_value']
 
 Conventions are the library's: normals point outward, a sphere of radius R has H = +1/R and
 K = 1/R², curvatures are in inverse world units, and a sample whose values cannot be trusted
@@ -51,8 +51,9 @@ Progress = Optional[Callable[[str, int, int], Any]]
 
 
 def _floats(array: Any, name: str, ndim: Optional[int] = None, columns: Sequence[int] = ()) -> np.ndarray:
-    """``array`` as a C-contiguous float64 array: the array itself when it is one already (no
-    copy), otherwise a converted copy. Refuses what is not a real number array, and shapes
+    """``array`` as an aligned C-contiguous float64 array: the array itself when it is one
+    already (no copy), otherwise a converted copy (an unaligned buffer, as a pickled array can
+    arrive in a Dask worker, included). Refuses what is not a real number array, and shapes
     other than ``ndim`` axes with ``columns`` entries on the last, with a ValueError naming
     ``name``."""
     a = np.asarray(array)
@@ -63,7 +64,7 @@ def _floats(array: Any, name: str, ndim: Optional[int] = None, columns: Sequence
         raise ValueError(f"{name} must have shape {want}, got {a.shape}")
     if columns and a.shape[-1] not in columns:
         raise ValueError(f"{name} must have shape (n, {' or '.join(map(str, columns))}), got {a.shape}")
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return np.require(a, np.float64, ["C_CONTIGUOUS", "ALIGNED"])
 
 
 def _indices(array: Any, name: str) -> np.ndarray:
@@ -74,7 +75,7 @@ def _indices(array: Any, name: str) -> np.ndarray:
         raise ValueError(f"{name} must have shape (m, 3), triangles over vertex indices, got {a.shape}")
     if a.dtype.kind == "u" and a.size and int(a.max()) > np.iinfo(np.int64).max:
         raise ValueError(f"{name} holds vertex index {int(a.max())}, beyond any mesh")
-    return np.ascontiguousarray(a, dtype=np.int64)
+    return np.require(a, np.int64, ["C_CONTIGUOUS", "ALIGNED"])
 
 
 def _origin(origin: Any, ndim: int) -> np.ndarray:
@@ -95,9 +96,10 @@ def _grid(phi: Any, axes: str) -> Tuple[np.ndarray, str]:
         raise ValueError(f"phi must hold real numbers, got dtype {a.dtype}")
     if a.ndim not in (2, 3):
         raise ValueError(f"phi must be a 2D or 3D array, got shape {a.shape}")
-    if a.dtype == np.float64 and not a.flags.c_contiguous and a.flags.f_contiguous and axes in ("xyz", "zyx"):
+    if (a.dtype == np.float64 and a.flags.aligned and not a.flags.c_contiguous and a.flags.f_contiguous
+            and axes in ("xyz", "zyx")):
         return a.T, {"xyz": "zyx", "zyx": "xyz"}[axes]
-    return np.ascontiguousarray(a, dtype=np.float64), axes
+    return np.require(a, np.float64, ["C_CONTIGUOUS", "ALIGNED"]), axes
 
 
 def curvature_points(

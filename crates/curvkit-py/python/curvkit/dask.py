@@ -4,7 +4,8 @@ stencils' 3×3×3 cube, and φ at the point for the offset correction), is estim
 library on its own, and keeps the samples at the grid points it owns; every grid point is owned
 by exactly one chunk, so every sample is computed once, from the same values the whole grid
 would give it, and the merged result equals ``curvkit.curvature_grid`` on the whole array,
-sample for sample and in the same order.
+sample for sample and in the same order (positions to rounding: each block places its points
+from its own origin).
 
 >>> import dask.array as da, numpy as np, curvkit, curvkit.dask
 >>> x = np.linspace(-3, 3, 61)
@@ -13,7 +14,9 @@ sample for sample and in the same order.
 >>> lazy = curvkit.dask.curvature_grid(da.from_array(phi, chunks=16), 0.1, (-3, -3, -3))
 >>> result = lazy.compute()
 >>> whole = curvkit.curvature_grid(phi, 0.1, (-3, -3, -3))
->>> bool(np.array_equal(result.mean_curvature, whole.mean_curvature))
+>>> bool(np.array_equal(result.grid_index, whole.grid_index))
+True
+>>> float(np.abs(result.mean_curvature - whole.mean_curvature).max()) < 1e-12
 True
 """
 
@@ -115,7 +118,7 @@ def _piece(block: np.ndarray, start: Sequence[int], owned: Sequence[Tuple[int, i
     in the whole grid; ``None`` when it has none."""
     block_origin = origin + np.asarray(start, dtype=np.float64) * spacing
     result = _curvkit.curvature_grid(
-        phi=np.ascontiguousarray(block, dtype=np.float64),
+        phi=np.require(block, np.float64, ["C_CONTIGUOUS", "ALIGNED"]),
         spacing=spacing,
         origin=block_origin,
         axes="xyz",

@@ -337,6 +337,11 @@ impl<const D: usize> Grid<D> {
         bounds.par_windows(2).for_each_init(
             || Scratch::new(k),
             |scratch, w| {
+                // A cancelled query's rows are never read: `NeighbourIndex::query` returns
+                // `Error::Cancelled` instead of them.
+                if progress.cancelled() {
+                    return;
+                }
                 self.nearest_cells(w[0]..w[1], k, &rows, scratch);
                 progress.advance(u64::from(self.cell_start[w[1]] - self.cell_start[w[0]]));
             },

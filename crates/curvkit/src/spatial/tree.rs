@@ -32,6 +32,10 @@ pub(super) fn query_all<const K: usize>(
         order.par_chunks(CHUNK).for_each_init(
             || Vec::with_capacity(k),
             |row, ids| {
+                // A cancelled query's rows are never read (see `NeighbourIndex::query`).
+                if progress.cancelled() {
+                    return;
+                }
                 for &i in ids {
                     let found = tree
                         .query(&pts[i as usize])
@@ -55,6 +59,9 @@ pub(super) fn query_all<const K: usize>(
         .into_par_iter()
         .map(|c| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            if progress.cancelled() {
+                return (vec![0; range.len()], Vec::new());
+            }
             let mut lens = Vec::with_capacity(range.len());
             let mut idx = Vec::with_capacity(range.len() * 24);
             let mut hits: Vec<(f64, u32)> = Vec::with_capacity(64);

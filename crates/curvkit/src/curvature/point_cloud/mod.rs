@@ -329,7 +329,7 @@ pub fn estimate_multi_scale(
     // so H, κ1, κ2 and the normal change sign and K does not), so the jets are fitted in the
     // frames of the unoriented PCA normals while the orientation — sequential for a spanning
     // tree — runs beside them, and each field is re-signed afterwards. The orientation reports
-    // no progress: one bar at a time, and the fits take longer.
+    // no progress (one bar at a time, and the fits take longer) but stops when cancelled.
     let mut oriented = pca.normals.clone();
     let mut oriented_quality = pca.quality.clone();
     let (orientation, fitted) = rayon::join(
@@ -341,7 +341,7 @@ pub fn estimate_multi_scale(
                 &base,
                 params.orientation,
                 input.as_deref(),
-                &crate::NoProgress,
+                &crate::progress::CancelOnly(progress),
             )
         },
         || {

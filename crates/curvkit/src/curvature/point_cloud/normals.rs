@@ -265,7 +265,7 @@ pub fn orient_normals(
             let graph = Graph::symmetric(neighbours, graph_k);
             propagate(points, normals, quality, &graph, progress);
             progress.finish();
-            Ok(())
+            crate::progress::checkpoint(progress)
         }
     }
 }
@@ -414,6 +414,9 @@ fn propagate(
     if let Some((_, first)) = farthest {
         grow(&mut prim, first as usize, normals);
     }
+    if progress.cancelled() {
+        return;
+    }
     if prim.reached < n {
         let mut rest: Vec<(f64, u32)> = (0..n)
             .filter(|&i| prim.state[i] != IN_TREE)
@@ -520,6 +523,9 @@ impl Prim {
             }
             if self.reached as u64 % PROGRESS_STEP == 0 {
                 progress.advance(PROGRESS_STEP);
+                if progress.cancelled() {
+                    break;
+                }
             }
             let Some((v, from)) = self.pop() else { break };
             self.take(v);
