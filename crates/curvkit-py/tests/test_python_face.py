@@ -178,23 +178,21 @@ def test_the_gil_is_released_while_rust_works():
 
 
 def test_ctrl_c_stops_the_work_within_half_a_second():
+    # The interrupt comes once the estimate is inside its parallel stages (the neighbour index
+    # that precedes them is built in one piece and is not interruptible; docs/python.md).
     points = sphere_points(3_000_000)
     sent = []
 
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
+    def progress(stage, done, total):
+        if not sent and stage in ("normals", "jets"):
+            sent.append(time.perf_counter())
+            os.kill(os.getpid(), signal.SIGINT)
 
-    timer = threading.Timer(0.5, interrupt)
-    timer.start()
-    start = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        curvkit.curvature_points(points)
+        curvkit.curvature_points(points, progress=progress)
     stopped = time.perf_counter()
-    timer.join()
     assert sent, "the work ended before the interrupt"
     assert stopped - sent[0] < 0.5, stopped - sent[0]
-    assert stopped - start > 0.4
 
 
 # -- files --------------------------------------------------------------------------------------
