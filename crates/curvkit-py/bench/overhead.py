@@ -54,9 +54,10 @@ def main():
     p /= np.linalg.norm(p, axis=1, keepdims=True)
     curvkit.write(folder / "cloud.ply", curvkit.PointCloud(p))
     cloud = curvkit.read(folder / "cloud.ply", points=True).positions
-    # a sphere of about 1M vertices: marching cubes of a level set, as `curvkit shape` makes it
-    subprocess.run([binary, "shape", "sphere", "--radius", "1", "--spacing", "0.00445", "--as", "mesh",
-                    "-o", folder / "mesh.ply"], check=True, capture_output=True)
+    # a sphere of about 1M vertices: marching cubes of a level set, as `curvkit convert` makes it
+    subprocess.run([binary, "shape", "sphere", "--radius", "1", "--spacing", "0.00445", "-o", folder / "mesh.vti"],
+                   check=True, capture_output=True)
+    subprocess.run([binary, "convert", folder / "mesh.vti", "-o", folder / "mesh.ply"], check=True, capture_output=True)
     mesh = curvkit.read(folder / "mesh.ply")
     print(f"cloud {len(cloud)} points, mesh {len(mesh.vertices)} vertices")
     out = folder / "out.vtp"
