@@ -1,5 +1,5 @@
-"""Curvature of a sphere given three ways as NumPy arrays: a level-set grid, a point cloud and
-a triangle mesh. Run: python examples/python/from_numpy.py"""
+"""Curvature of a sphere given as NumPy arrays, as a level-set grid and as a point cloud
+(from_mesh_libraries.py has meshes). Run: python examples/python/from_numpy.py"""
 
 import numpy as np
 
@@ -14,10 +14,6 @@ rng = np.random.default_rng(0)
 p = rng.normal(size=(20000, 3))
 p *= R / np.linalg.norm(p, axis=1, keepdims=True)
 cloud = curvkit.curvature_points(p, k=20)
-
-# the sphere's marching-cubes mesh, through curvkit's own files
-curvkit.write("sphere.vti", curvkit.LevelSet(np.sqrt(X**2 + Y**2 + Z**2) - R, 0.1, (-3, -3, -3)))
-mesh_arrays = curvkit.read("sphere.vti")
 
 for name, result in [("grid", grid), ("cloud", cloud)]:
     valid = (result.quality & curvkit.QUALITY_INVALID) == 0
