@@ -109,8 +109,9 @@ impl PointCloudArgs {
                     "--viewpoint only goes with --orient viewpoint (or auto)",
                 ));
             }
-            (Orient::Auto, None) if cloud.normals_flat().is_some() => Orientation::AlignWithInput,
-            (Orient::Auto, None) if cloud.viewpoints().is_some() => Orientation::TowardScanners,
+            (Orient::Auto, None) => {
+                Orientation::automatic(cloud.normals_flat().is_some(), cloud.viewpoints().is_some())
+            }
             (Orient::Scanners, None) => {
                 if cloud.viewpoints().is_none() {
                     return Err(Failure::file(
@@ -120,7 +121,7 @@ impl PointCloudArgs {
                 }
                 Orientation::TowardScanners
             }
-            (Orient::Auto | Orient::Mst, None) => mst,
+            (Orient::Mst, None) => mst,
             (Orient::Input, None) => {
                 if cloud.normals_flat().is_none() {
                     return Err(Failure::file(

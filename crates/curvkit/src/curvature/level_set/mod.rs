@@ -70,6 +70,14 @@ use surface::{stencil_regions, surface_masks};
 /// distance to the surface when φ is a distance function).
 pub const LEVEL_SET_VALUE: &str = "LevelSetValue";
 
+/// How many grid points along each axis the estimate of a sample reads around it, whatever the
+/// method: the surface-point rule compares star neighbours, the stencils of all three methods
+/// and the distance test read the 3×3(×3) cube, and the offset correction reads φ at the point
+/// itself — the one-point halo every tile's block is gathered with. A grid split into pieces
+/// that overlap by this many points gives each piece's interior samples exactly the values the
+/// whole grid gives them (the Python module's Dask face relies on it).
+pub const STENCIL_HALO: usize = (BLOCK - TILE) / 2;
+
 /// Which formula gives the mean curvature (chapter §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LevelSetMethod {
@@ -350,6 +358,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
     let masks = surface_masks(grid, params.sampling);
     progress.advance(masks.len() as u64);
     progress.finish();
+    crate::progress::checkpoint(progress)?;
     let counts: Vec<usize> = masks
         .iter()
         .map(|m| m.iter().map(|w| w.count_ones() as usize).sum())
@@ -372,6 +381,9 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         Parts::Sizes(&sizes),
         || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
         |block: &mut Box<Block>, g, rows| {
+            if progress.cancelled() {
+                return;
+            }
             let tiles = group_tiles(g, counts.len());
             let mut n = 0;
             // the regions of the tile prefetched last, which is the next one gathered
@@ -412,6 +424,7 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
         },
     );
     progress.finish();
+    crate::progress::checkpoint(progress)?;
     debug_assert!(field.validate().is_ok());
     Ok(())
 }

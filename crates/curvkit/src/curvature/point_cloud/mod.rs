@@ -186,6 +186,7 @@ pub fn estimate_normals(
         params.ambiguity_ratio,
         progress,
     );
+    crate::progress::checkpoint(progress)?;
     if let Some(degree) = params.jet_degree {
         let settings = jet::FitSettings {
             degree,
@@ -205,6 +206,7 @@ pub fn estimate_normals(
                 pca.normals[i] = jc.normal;
             }
         }
+        crate::progress::checkpoint(progress)?;
     }
     let input = cloud.normals();
     let inputs = OrientationInputs {
@@ -327,12 +329,13 @@ pub fn estimate_multi_scale(
         params.ambiguity_ratio,
         progress,
     );
+    crate::progress::checkpoint(progress)?;
     let input = cloud.normals();
     // A jet does not depend on the sign of its frame's normal (flipping it flips the heights,
     // so H, κ1, κ2 and the normal change sign and K does not), so the jets are fitted in the
     // frames of the unoriented PCA normals while the orientation — sequential for a spanning
     // tree — runs beside them, and each field is re-signed afterwards. The orientation reports
-    // no progress: one bar at a time, and the fits take longer.
+    // no progress (one bar at a time, and the fits take longer) but stops when cancelled.
     let mut oriented = pca.normals.clone();
     let mut oriented_quality = pca.quality.clone();
     let (orientation, fitted) = rayon::join(
@@ -347,7 +350,7 @@ pub fn estimate_multi_scale(
                     normals: input.as_deref(),
                     viewpoints: cloud.viewpoints(),
                 },
-                &crate::NoProgress,
+                &crate::progress::CancelOnly(progress),
             )
         },
         || {
@@ -358,6 +361,7 @@ pub fn estimate_multi_scale(
     );
     orientation?;
     let mut fields = fitted?;
+    crate::progress::checkpoint(progress)?;
     let flipped: Vec<bool> = pca
         .normals
         .par_iter()
@@ -518,6 +522,9 @@ pub fn fit_jets(
     out.par_chunks_mut(CHUNK).enumerate().for_each_init(
         jet::Workspace::default,
         |ws, (c, chunk)| {
+            if progress.cancelled() {
+                return;
+            }
             for (j, slot) in chunk.iter_mut().enumerate() {
                 let i = c * CHUNK + j;
                 *slot = fit_or_skip(points, nb, normals, normal_quality, i, settings, ws).0;
@@ -587,6 +594,9 @@ fn fit_into_field(
         Parts::Chunks(CHUNK),
         jet::Workspace::default,
         |ws, _, rows| {
+            if progress.cancelled() {
+                return;
+            }
             for j in 0..rows.len() {
                 let i = rows.start() + j;
                 let (jet, diagnostics) =

@@ -45,6 +45,21 @@ pub enum Orientation {
 }
 
 impl Orientation {
+    /// The orientation a caller who asked for none in particular gets: along the input's
+    /// normals when the cloud carries them (a scanner's or a mesh's normals know the outside
+    /// better than any propagation), else toward the scanners when the cloud knows them (E57
+    /// scans), otherwise the spanning tree ([`Orientation::default`]). The command line's
+    /// `--orient auto` and the Python module's `orient="auto"` are this.
+    pub fn automatic(has_input_normals: bool, has_viewpoints: bool) -> Orientation {
+        if has_input_normals {
+            Orientation::AlignWithInput
+        } else if has_viewpoints {
+            Orientation::TowardScanners
+        } else {
+            Orientation::default()
+        }
+    }
+
     /// Errors when this orientation cannot run: no input normals to align with
     /// (`has_input_normals` false), no scanner positions to turn toward (`has_viewpoints`
     /// false), a non-finite viewpoint, or a spanning-tree graph of fewer than 2 neighbours.
@@ -118,6 +133,9 @@ pub fn pca_normals(
         .zip(variation.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(c, ((nrm, q), var))| {
+            if progress.cancelled() {
+                return;
+            }
             for j in 0..nrm.len() {
                 let i = c * CHUNK + j;
                 let (normal, quality, v) =
@@ -282,7 +300,7 @@ pub fn orient_normals(
             let graph = Graph::symmetric(neighbours, graph_k);
             propagate(points, normals, quality, &graph, progress);
             progress.finish();
-            Ok(())
+            crate::progress::checkpoint(progress)
         }
     }
 }
@@ -431,6 +449,9 @@ fn propagate(
     if let Some((_, first)) = farthest {
         grow(&mut prim, first as usize, normals);
     }
+    if progress.cancelled() {
+        return;
+    }
     if prim.reached < n {
         let mut rest: Vec<(f64, u32)> = (0..n)
             .filter(|&i| prim.state[i] != IN_TREE)
@@ -537,6 +558,9 @@ impl Prim {
             }
             if self.reached as u64 % PROGRESS_STEP == 0 {
                 progress.advance(PROGRESS_STEP);
+                if progress.cancelled() {
+                    break;
+                }
             }
             let Some((v, from)) = self.pop() else { break };
             self.take(v);
