@@ -27,11 +27,12 @@ fn compressed_vti(dims: [usize; 3], ty: &str, data: &[u8], block_size: usize) ->
     compressed_vti_from_blocks(dims, ty, &blocks_of(&blocks), block_size, last)
 }
 
+/// zlib blocks of `blocks` at the best compression, as a hostile file's maker would choose.
 fn blocks_of(blocks: &[&[u8]]) -> Vec<Vec<u8>> {
     blocks
         .iter()
         .map(|b| {
-            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::best());
             z.write_all(b).unwrap();
             z.finish().unwrap()
         })
