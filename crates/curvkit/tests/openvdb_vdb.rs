@@ -17,7 +17,9 @@ use curvkit::io::{LevelSetGrid, LevelSetReadOptions, read_level_set};
 use curvkit::surface::level_set::SparseGrid3;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
+mod grid_samples;
 mod python_common;
+use grid_samples::by_index;
 use python_common::{
     debian_python, modules_available_in, program_available, run_script_with, temp_dir,
 };
@@ -120,19 +122,6 @@ fn dense_sphere(dir: &Path) -> LevelSetGrid {
         ..LevelSetReadOptions::default()
     };
     read_level_set(&dir.join("sphere_dense.npy"), &options).unwrap()
-}
-
-/// The samples of a field by their global grid index.
-fn by_index(field: &CurvatureField) -> HashMap<[i64; 3], usize> {
-    let samples = field.adjacency.grid().expect("grid samples");
-    let offset = samples.frame.origin / samples.frame.spacing;
-    let shift = [offset.x, offset.y, offset.z].map(|o| o.round() as i64);
-    samples
-        .indices
-        .iter()
-        .enumerate()
-        .map(|(s, i)| ([0, 1, 2].map(|a| i[a] + shift[a]), s))
-        .collect()
 }
 
 /// The largest |H − 1/R|·R over the valid samples.

@@ -16,7 +16,9 @@ use curvkit::io::{LevelSetGrid, LevelSetReadOptions, SparseLevelSet, format_for,
 use curvkit::surface::level_set::SparseGrid;
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
+mod grid_samples;
 mod python_common;
+use grid_samples::by_index;
 use python_common::{python_modules_available, run_script, temp_dir};
 
 /// ViennaLS's sampling and formula: active points (|φ| ≤ Δx/2), no offset correction.
@@ -26,19 +28,6 @@ fn params() -> LevelSetParams {
         sampling: Sampling::Band,
         ..LevelSetParams::default()
     }
-}
-
-/// The samples of a field by their global grid index.
-fn by_index(field: &CurvatureField) -> HashMap<[i64; 3], usize> {
-    let samples = field.adjacency.grid().expect("grid samples");
-    let offset = samples.frame.origin / samples.frame.spacing;
-    let shift = [offset.x, offset.y, offset.z].map(|o| o.round() as i64);
-    samples
-        .indices
-        .iter()
-        .enumerate()
-        .map(|(s, i)| ([0, 1, 2].map(|a| i[a] + shift[a]), s))
-        .collect()
 }
 
 fn json_numbers(json: &str, key: &str) -> Vec<f64> {

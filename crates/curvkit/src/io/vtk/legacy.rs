@@ -553,16 +553,13 @@ impl State {
             .points
             .ok_or_else(|| Error::format(FORMAT, "the file has no POINTS"))?;
         let surface = self.surface.unwrap_or_default();
-        Ok(LegacyVtk::Poly(PolyData {
+        Ok(LegacyVtk::Poly(PolyData::from_cells(
             points,
-            point_data: self.point_data,
-            active_normals: self.active_normals,
-            cell_data: self.cell_data,
-            vertex_count: surface.vertex_cells,
-            vertex_points: surface.vertex_points,
-            triangles: surface.triangles,
-            triangulated_polygons: surface.triangulated_polygons,
-        }))
+            self.point_data,
+            self.active_normals,
+            self.cell_data,
+            surface,
+        )))
     }
 }
 

@@ -247,6 +247,27 @@ pub struct PolyData {
 }
 
 impl PolyData {
+    /// A file's points and data with what its cells made: the one assembly the `.vtp`, `.vtu`
+    /// and legacy readers share.
+    pub(crate) fn from_cells(
+        points: Vec<Vec3>,
+        point_data: Vec<DataArray>,
+        active_normals: Option<String>,
+        cell_data: Vec<DataArray>,
+        surface: Surface,
+    ) -> Self {
+        PolyData {
+            points,
+            point_data,
+            active_normals,
+            cell_data,
+            vertex_count: surface.vertex_cells,
+            vertex_points: surface.vertex_points,
+            triangles: surface.triangles,
+            triangulated_polygons: surface.triangulated_polygons,
+        }
+    }
+
     /// The point data array called `name`.
     pub fn array(&self, name: &str) -> Option<&DataArray> {
         self.point_data.iter().find(|a| a.name == name)
@@ -368,16 +389,13 @@ pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
         Some(cd) => arrays(&file, cd, cells)?,
         None => Vec::new(),
     };
-    Ok(PolyData {
+    Ok(PolyData::from_cells(
         points,
         point_data,
         active_normals,
         cell_data,
-        vertex_count: surface.vertex_cells,
-        vertex_points: surface.vertex_points,
-        triangles: surface.triangles,
-        triangulated_polygons: surface.triangulated_polygons,
-    })
+        surface,
+    ))
 }
 
 /// Reads the `connectivity` and `offsets` of cell group `tag` (`Polys`, …) holding `cells`

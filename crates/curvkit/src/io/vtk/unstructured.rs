@@ -180,16 +180,13 @@ pub fn parse_unstructured_grid(bytes: &[u8]) -> Result<PolyData> {
         Some(cd) => arrays(&file, cd, cell_count)?,
         None => Vec::new(),
     };
-    Ok(PolyData {
+    Ok(PolyData::from_cells(
         points,
         point_data,
         active_normals,
         cell_data,
-        vertex_count: surface.vertex_cells,
-        vertex_points: surface.vertex_points,
-        triangles: surface.triangles,
-        triangulated_polygons: surface.triangulated_polygons,
-    })
+        surface,
+    ))
 }
 
 #[cfg(test)]
