@@ -71,6 +71,8 @@ const NORMAL_EQUATIONS_LIMIT: f64 = 1e4;
 pub struct Workspace {
     /// `(u, v, z)` of each neighbour in the frame, unscaled.
     local: Vec<[f64; 3]>,
+    /// `local` scaled and regrouped for [`quartic_moments`].
+    groups: Vec<LaneGroup>,
     a: Vec<f64>,
     z: Vec<f64>,
 }
@@ -217,42 +219,221 @@ const QUARTIC_BASIS: [(usize, usize); 15] = [
     (0, 4),
 ];
 
+/// Neighbours [`quartic_moments`] takes at once, one per lane of its accumulators.
+const LANES: usize = 4;
+type Lanes = [f64; LANES];
+
+/// [`LANES`] neighbours in scaled coordinates, lane by lane: `u`, `v`, the height `z`, and `ua`,
+/// the weight (1, or 0 for padding) times `u^a` for the power `a` being accumulated.
+#[derive(Debug, Clone, Copy, Default)]
+struct LaneGroup {
+    u: Lanes,
+    v: Lanes,
+    z: Lanes,
+    ua: Lanes,
+}
+
+/// The lane arithmetic [`power_pass`] needs: elementwise sum and product of [`LANES`] values,
+/// and the sum of the lanes in a fixed order, so that every instruction set gives the same bits.
+trait LaneOps: Copy {
+    fn zero() -> Self;
+    fn load(lanes: &Lanes) -> Self;
+    fn store(self, lanes: &mut Lanes);
+    fn add(self, other: Self) -> Self;
+    fn mul(self, other: Self) -> Self;
+    fn sum(self) -> f64;
+}
+
+impl LaneOps for Lanes {
+    #[inline(always)]
+    fn zero() -> Self {
+        [0.0; LANES]
+    }
+    #[inline(always)]
+    fn load(lanes: &Lanes) -> Self {
+        *lanes
+    }
+    #[inline(always)]
+    fn store(self, lanes: &mut Lanes) {
+        *lanes = self;
+    }
+    #[inline(always)]
+    fn add(mut self, other: Self) -> Self {
+        for l in 0..LANES {
+            self[l] += other[l];
+        }
+        self
+    }
+    #[inline(always)]
+    fn mul(mut self, other: Self) -> Self {
+        for l in 0..LANES {
+            self[l] *= other[l];
+        }
+        self
+    }
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        (self[0] + self[1]) + (self[2] + self[3])
+    }
+}
+
+/// Four lanes in one AVX register. Made only inside [`moment_passes_avx2`], which runs only
+/// where the CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx(std::arch::x86_64::__m256d);
+
+#[cfg(target_arch = "x86_64")]
+impl LaneOps for Avx {
+    #[inline(always)]
+    fn zero() -> Self {
+        // SAFETY (here and below): an `Avx` exists only in code that checked for AVX2.
+        Avx(unsafe { std::arch::x86_64::_mm256_setzero_pd() })
+    }
+    #[inline(always)]
+    fn load(lanes: &Lanes) -> Self {
+        // SAFETY: see `zero`; the unaligned load reads the four values of `lanes`.
+        Avx(unsafe { std::arch::x86_64::_mm256_loadu_pd(lanes.as_ptr()) })
+    }
+    #[inline(always)]
+    fn store(self, lanes: &mut Lanes) {
+        // SAFETY: see `zero`; the unaligned store writes the four values of `lanes`.
+        unsafe { std::arch::x86_64::_mm256_storeu_pd(lanes.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        // SAFETY: see `zero`.
+        Avx(unsafe { std::arch::x86_64::_mm256_add_pd(self.0, other.0) })
+    }
+    #[inline(always)]
+    fn mul(self, other: Self) -> Self {
+        // SAFETY: see `zero`.
+        Avx(unsafe { std::arch::x86_64::_mm256_mul_pd(self.0, other.0) })
+    }
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        let mut lanes = [0.0; LANES];
+        self.store(&mut lanes);
+        lanes.sum()
+    }
+}
+
 /// The normal equations `AᵀA`, `Aᵀz` (and `zᵀz`) of the quartic jet from the 45 distinct moments
 /// `Σ u^a v^b`, `a + b ≤ 8`, instead of the 120 products of the upper triangle per neighbour (as
 /// [`quadric_moments`] does for the quadric). The basis is ordered by total degree, so the
-/// quadric's system is the leading 6 × 6 block. (Building the 45 monomials from the 15 basis
-/// functions, or degree by degree, measured slower than these power tables.)
-#[inline(always)]
-fn quartic_moments(ws: &Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15], f64) {
-    // Moment (a, b) at index a·9 + b of a 9 × 9 table (only a + b ≤ 8 filled).
-    let mut moments = [0.0f64; 81];
-    let mut rhs = [0.0f64; 15];
-    let mut zz = 0.0f64;
-    for &[u, v, z] in &ws.local {
-        zz += z * z;
-        let (u, v) = (u * inv_h, v * inv_h);
-        let mut upow = [1.0f64; 9];
-        let mut vpow = [1.0f64; 9];
-        for e in 1..9 {
-            upow[e] = upow[e - 1] * u;
-            vpow[e] = vpow[e - 1] * v;
-        }
-        for a in 0..9 {
-            for b in 0..9 - a {
-                moments[a * 9 + b] += upow[a] * vpow[b];
-            }
-        }
-        for (r, &(a, b)) in rhs.iter_mut().zip(&QUARTIC_BASIS) {
-            *r += upow[a] * vpow[b] * z;
-        }
-    }
+/// quadric's system is the leading 6 × 6 block.
+///
+/// Why this shape: the moments are this fit's hottest loop (a third of a mesh fit's time).
+/// Accumulated neighbour by neighbour, the 45 sums do not fit in registers and every update is
+/// a load and a store; here one pass per power `a` of `u` keeps its at most 9 + 5 sums (of
+/// `u^a v^b` and `u^a v^b z`) in registers, [`LANES`] neighbours at a time, so that the compiler
+/// vectorizes them. With AVX2 (detected at run time) the same lane operations run 4 wide; no
+/// fused multiply–add is used and the lanes are summed in a fixed order, so the result is
+/// bitwise the same with and without it.
+fn quartic_moments(ws: &mut Workspace, inv_h: f64) -> ([[f64; 15]; 15], [f64; 15], f64) {
+    let zz = fill_lane_groups(ws, inv_h);
+    let (moments, rhs) = moment_passes(&mut ws.groups);
     let g = std::array::from_fn(|i| {
         std::array::from_fn(|j| {
             let ((a1, b1), (a2, b2)) = (QUARTIC_BASIS[i], QUARTIC_BASIS[j]);
             moments[(a1 + a2) * 9 + b1 + b2]
         })
     });
+    let rhs = std::array::from_fn(|k| {
+        let (a, b) = QUARTIC_BASIS[k];
+        rhs[a * 5 + b]
+    });
     (g, rhs, zz)
+}
+
+/// Fills `ws.groups` with the neighbours of `ws.local`, scaled by `inv_h`, the last group padded
+/// with zero weights; returns `zᵀz`.
+fn fill_lane_groups(ws: &mut Workspace, inv_h: f64) -> f64 {
+    ws.groups.clear();
+    let mut zz = 0.0f64;
+    for chunk in ws.local.chunks(LANES) {
+        let mut group = LaneGroup::default();
+        for (l, &[u, v, z]) in chunk.iter().enumerate() {
+            zz += z * z;
+            group.u[l] = u * inv_h;
+            group.v[l] = v * inv_h;
+            group.z[l] = z;
+            group.ua[l] = 1.0;
+        }
+        ws.groups.push(group);
+    }
+    zz
+}
+
+/// The moments `Σ u^a v^b` (at `a·9 + b`) and `Σ u^a v^b z` (at `a·5 + b`, `a + b ≤ 4`) of
+/// `groups`, through AVX2 where the CPU has it (see [`quartic_moments`]).
+fn moment_passes(groups: &mut [LaneGroup]) -> ([f64; 81], [f64; 25]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU was just found to support AVX2, all the function requires.
+        return unsafe { moment_passes_avx2(groups) };
+    }
+    all_power_passes::<Lanes>(groups)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn moment_passes_avx2(groups: &mut [LaneGroup]) -> ([f64; 81], [f64; 25]) {
+    all_power_passes::<Avx>(groups)
+}
+
+#[inline(always)]
+fn all_power_passes<V: LaneOps>(groups: &mut [LaneGroup]) -> ([f64; 81], [f64; 25]) {
+    let mut moments = [0.0f64; 81];
+    let mut rhs = [0.0f64; 25];
+    power_pass::<V, 0>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 1>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 2>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 3>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 4>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 5>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 6>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 7>(groups, &mut moments, &mut rhs);
+    power_pass::<V, 8>(groups, &mut moments, &mut rhs);
+    (moments, rhs)
+}
+
+/// One power `A` of `u`: the moments `Σ u^A v^b`, `b ≤ 8 − A`, and `Σ u^A v^b z`, `b ≤ 4 − A`;
+/// then each group's `ua` advances to `u^(A+1)`. `A` is a constant so that the loops over `b`
+/// unroll and their sums stay in registers.
+#[inline(always)]
+fn power_pass<V: LaneOps, const A: usize>(
+    groups: &mut [LaneGroup],
+    moments: &mut [f64; 81],
+    rhs: &mut [f64; 25],
+) {
+    let mut sums = [V::zero(); 9];
+    let mut z_sums = [V::zero(); 5];
+    for group in groups.iter_mut() {
+        let ua = V::load(&group.ua);
+        let v = V::load(&group.v);
+        if A <= 4 {
+            let mut tz = ua.mul(V::load(&group.z));
+            for z_sum in z_sums.iter_mut().take(5 - A) {
+                *z_sum = z_sum.add(tz);
+                tz = tz.mul(v);
+            }
+        }
+        let mut t = ua;
+        for sum in sums.iter_mut().take(9 - A) {
+            *sum = sum.add(t);
+            t = t.mul(v);
+        }
+        ua.mul(V::load(&group.u)).store(&mut group.ua);
+    }
+    for (b, sum) in sums.iter().enumerate().take(9 - A) {
+        moments[A * 9 + b] = sum.sum();
+    }
+    if A <= 4 {
+        for (b, z_sum) in z_sums.iter().enumerate().take(5 - A) {
+            rhs[A * 5 + b] = z_sum.sum();
+        }
+    }
 }
 
 /// The least-squares jet of `settings`' degree over the neighbours in `ws`: the normal equations
@@ -908,6 +1089,50 @@ mod tests {
         assert!(jc.mean.abs() < 1e-9 && jc.gaussian.abs() < 1e-9, "{jc:?}");
         let n = Vec3::new(-0.3, -0.2, 1.0).normalize();
         assert!((jc.normal - n).norm() < 1e-12);
+    }
+
+    #[test]
+    fn moments_are_the_sums_they_name_and_the_same_bits_with_or_without_avx2() {
+        let mut rng = crate::shapes::sample::SplitMix64(11);
+        // 61 neighbours: the last group is padded.
+        let local: Vec<[f64; 3]> = (0..61)
+            .map(|_| [rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5])
+            .collect();
+        let inv_h = 1.7;
+        let mut ws = Workspace {
+            local: local.clone(),
+            ..Default::default()
+        };
+        let (g, rhs, zz) = quartic_moments(&mut ws, inv_h);
+        let moment = |a: i32, b: i32, with_z: bool| -> f64 {
+            local
+                .iter()
+                .map(|&[u, v, z]| {
+                    (u * inv_h).powi(a) * (v * inv_h).powi(b) * if with_z { z } else { 1.0 }
+                })
+                .sum()
+        };
+        for (i, &(a1, b1)) in QUARTIC_BASIS.iter().enumerate() {
+            let expected = moment(a1 as i32, b1 as i32, true);
+            assert!((rhs[i] - expected).abs() < 1e-12 * (1.0 + expected.abs()));
+            for (j, &(a2, b2)) in QUARTIC_BASIS.iter().enumerate() {
+                let expected = moment((a1 + a2) as i32, (b1 + b2) as i32, false);
+                assert!((g[i][j] - expected).abs() < 1e-12 * (1.0 + expected.abs()));
+            }
+        }
+        assert!((zz - local.iter().map(|l| l[2] * l[2]).sum::<f64>()).abs() < 1e-12);
+        // The portable lanes and the dispatched (AVX2 where the CPU has it) give the same bits.
+        fill_lane_groups(&mut ws, inv_h);
+        let mut again = ws.groups.clone();
+        let portable = all_power_passes::<Lanes>(&mut ws.groups);
+        let dispatched = moment_passes(&mut again);
+        let bits = |m: &([f64; 81], [f64; 25])| {
+            m.0.iter()
+                .chain(&m.1)
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&portable), bits(&dispatched));
     }
 
     #[test]
