@@ -42,7 +42,10 @@ for target in "${targets[@]}"; do
     dict=()
     if [ -f "dicts/$target.dict" ]; then dict=(-dict="dicts/$target.dict"); fi
     before=$(find "artifacts/$target" -type f | wc -l)
-    "${fuzz[@]}" run "${build[@]}" "$target" "corpus/$target" "$seeds/$target" -- \
+    # seeds.py writes seeds for the formats it can make; the others start from their corpus
+    inputs=("corpus/$target")
+    if [ -d "$seeds/$target" ]; then inputs+=("$seeds/$target"); fi
+    "${fuzz[@]}" run "${build[@]}" "$target" "${inputs[@]}" -- \
         -max_total_time="$seconds" "${limits[@]}" "${keep_going[@]}" "${dict[@]}" >"$log" 2>&1 ||
         echo "$target: libFuzzer failed, see fuzz/$log" >&2
     found=$(($(find "artifacts/$target" -type f | wc -l) - before))
