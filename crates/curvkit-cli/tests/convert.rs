@@ -339,6 +339,24 @@ fn viennals_files_run_from_the_command_line_and_reinit_widens_their_band() {
         "{:?}",
         cloud.fields().iter().map(|f| &f.name).collect::<Vec<_>>()
     );
+    // a sphere through a periodic side (x = ±3 at Δx = 0.25): samples on both sides of the
+    // domain, all valid, none at the ghost points beyond it (index −13 or 12: more than Δx/2
+    // past the sides, where no sample of the domain's points lies)
+    let wrapped = dir.join("periodic.vtp");
+    ok(&curvkit(&[
+        "curvature",
+        s(&dir.join("periodic_sphere.lvst")),
+        "-o",
+        s(&wrapped),
+    ]));
+    let samples = curvkit::io::vtk::read_poly_data(&wrapped).unwrap().points;
+    let x = samples.iter().map(|p| p.x);
+    let (low, high) = x.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    assert!(low < -2.5 && high > 2.5, "x from {low} to {high}");
+    assert!(low > -3.125 && high < 2.875, "x from {low} to {high}");
+    assert_eq!(valid_mean_curvature(&wrapped).len(), samples.len());
     let widened = dir.join("widened.vti");
     ok(&curvkit(&[
         "reinit",

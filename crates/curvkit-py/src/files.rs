@@ -77,16 +77,22 @@ fn read<'py>(
     })?;
     if let Some(read) = format.band_reader(&path).filter(|_| !points) {
         let band = py.detach(|| for_file(&path, read(&path)))?;
+        // the file's own points, without the ghosts beyond reflective and periodic sides
+        let domain = band.sample_box;
         return match band.level_set {
             SparseLevelSet::D3(g) => band_tuple(
                 py,
-                g.active_points().collect(),
+                g.active_points()
+                    .filter(|(i, _)| domain.contains(i))
+                    .collect(),
                 g.spacing(),
                 g.origin().as_slice(),
             ),
             SparseLevelSet::D2(g) => band_tuple(
                 py,
-                g.active_points().collect(),
+                g.active_points()
+                    .filter(|(i, _)| domain.contains(i))
+                    .collect(),
                 g.spacing(),
                 g.origin().as_slice(),
             ),

@@ -27,7 +27,7 @@ use crate::io::{
     vtk_inputs,
 };
 use crate::spatial::Neighbourhood;
-use crate::surface::level_set::{DenseGrid, SparseGrid};
+use crate::surface::level_set::{DenseGrid, IndexBox, SparseGrid};
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
 use crate::{CurvatureField, NoProgress, Vec3};
@@ -180,8 +180,17 @@ pub fn lvst(data: &[u8]) {
     fn check<const D: usize>(ls: &lvst::LvstLevelSet<D>) {
         assert_eq!(
             ls.grid.active_count(),
-            ls.defined_points,
-            "defined points lost"
+            ls.defined_points + ls.ghost_points,
+            "active points miscounted"
+        );
+        let in_domain = ls
+            .grid
+            .active_points()
+            .filter(|(index, _)| ls.domain.contains(index))
+            .count();
+        assert_eq!(
+            in_domain, ls.defined_points,
+            "defined points lost, or ghosts in the domain"
         );
         assert!(ls.grid.background().is_finite(), "background not finite");
     }
@@ -488,6 +497,15 @@ fn level_set_params(u: &mut Unstructured<'_>) -> Draw<LevelSetParams> {
         distance_tolerance: *u.choose(&[0.0, 0.05, 0.5])?,
         level_set_value: u.arbitrary()?,
         sampling: *u.choose(&[Sampling::Crossing, Sampling::Band])?,
+        sample_box: if u.arbitrary()? {
+            let mut corner = || u.int_in_range(-2i64..=14);
+            IndexBox {
+                lower: [corner()?, corner()?, corner()?],
+                upper: [corner()?, corner()?, corner()?],
+            }
+        } else {
+            IndexBox::ALL
+        },
     })
 }
 

@@ -13,7 +13,7 @@ use curvkit::io::lvst::{Boundary, Lvst, LvstLevelSet, read_lvst};
 use curvkit::io::npy::read_npy;
 use curvkit::io::vtk_band::BandFile;
 use curvkit::io::{LevelSetGrid, LevelSetReadOptions, SparseLevelSet, format_for, read_level_set};
-use curvkit::surface::level_set::SparseGrid;
+use curvkit::surface::level_set::{IndexBox, SparseGrid};
 use curvkit::{CurvatureField, NoProgress, Quality, Vec3};
 
 mod grid_samples;
@@ -268,11 +268,11 @@ fn viennals_vtk_exports_read_as_their_band() {
             let (field, active) = match (&lvst, &band.level_set) {
                 (Lvst::D3(l), SparseLevelSet::D3(g)) => (
                     estimate(g, &params(), &NoProgress).unwrap(),
-                    same_points(&l.grid, g, digits, &label),
+                    same_points(&l.grid, &l.domain, g, digits, &label),
                 ),
                 (Lvst::D2(l), SparseLevelSet::D2(g)) => (
                     estimate(g, &params(), &NoProgress).unwrap(),
-                    same_points(&l.grid, g, digits, &label),
+                    same_points(&l.grid, &l.domain, g, digits, &label),
                 ),
                 _ => panic!("{label}: not the dimension of the .lvst"),
             };
@@ -303,89 +303,103 @@ fn viennals_vtk_exports_read_as_their_band() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Asserts two grids have the same active points with values equal to `digits` significant
-/// digits, and returns how many there are.
+/// Asserts that the active points of `a` in `domain` (a `.lvst`'s, without its ghosts) are
+/// those of `b`, with values equal to `digits` significant digits, and returns how many there
+/// are.
 fn same_points<const D: usize>(
     a: &SparseGrid<D>,
+    domain: &IndexBox,
     b: &SparseGrid<D>,
     digits: i32,
     label: &str,
 ) -> usize {
-    assert_eq!(a.active_count(), b.active_count(), "{label}");
+    let own: Vec<_> = a
+        .active_points()
+        .filter(|(i, _)| domain.contains(i))
+        .collect();
+    assert_eq!(own.len(), b.active_count(), "{label}");
     assert_eq!(a.spacing(), b.spacing(), "{label}");
-    for (index, v) in a.active_points() {
+    let count = own.len();
+    for (index, v) in own {
         let w = b
             .probe(index)
             .unwrap_or_else(|| panic!("{label}: {index:?} missing"));
         let tolerance = 10f64.powi(-digits) * v.abs().max(a.spacing());
         assert!((v - w).abs() <= tolerance, "{label}: {index:?} {v} {w}");
     }
-    a.active_count()
+    count
 }
 
-/// A ViennaLS trench (a plane minus a box, reflective in x and y, touching both): curvkit on
-/// the `.lvst` agrees with curvkit on the dense `.npy` and with ViennaLS's `CalculateCurvatures`
-/// wherever its stencil lies in the band; the only ViennaLS points it leaves flagged are on the
-/// reflective walls, where ViennaLS mirrors ghost values that the file does not hold.
+/// Level sets whose surface crosses reflective or periodic sides, as ViennaLS made and evaluated
+/// them: a trench (a plane minus a box, reflective in x and y, touching both), a sphere through
+/// the side of a domain reflective in x, and the same sphere in a domain periodic in x. Read with
+/// the ghost points ViennaLS's stencils read beyond those sides (mirrored, wrapped) and sampled
+/// in the domain only, curvkit gives ViennaLS's `CalculateCurvatures` at every one of its active
+/// points, those on the sides included, and no sample beyond the domain.
 #[test]
-fn a_viennals_trench_agrees_away_from_its_reflective_walls() {
+fn reflective_and_periodic_sides_read_the_ghosts_viennals_reads() {
     if !python_modules_available("viennals, numpy", "viennals==5.10.0 numpy") {
         return;
     }
-    let dir = temp_dir("viennals-trench");
+    let dir = temp_dir("viennals-sides");
     run_script("viennals_inputs.py", &[dir.to_str().unwrap()]);
     let spacing = 0.25;
-    let Lvst::D3(trench) = read_lvst(&dir.join("trench.lvst")).unwrap() else {
-        panic!("trench.lvst is not 3D");
-    };
-    assert_eq!(trench.boundaries[..2], [Boundary::Reflective; 2]);
-    let walls: Vec<(i64, i64)> = trench.index_bounds[..2]
-        .iter()
-        .map(|&(lo, hi)| (lo.unwrap(), hi.unwrap()))
-        .collect();
-    let LevelSetGrid::D3(dense_trench) = dense(&dir, "trench") else {
-        panic!("trench.npy is not 3D");
-    };
-    let field = estimate(&trench.grid, &params(), &NoProgress).unwrap();
-    let reference = estimate(&dense_trench, &params(), &NoProgress).unwrap();
-    let (ours, theirs) = (by_index(&field), by_index(&reference));
-    let mut dense_gap: f64 = 0.0;
-    for (index, &s) in &ours {
-        if let Some(&t) = theirs.get(index) {
-            if field.quality[s].is_valid() && reference.quality[t].is_valid() {
-                dense_gap = dense_gap.max((field.mean[s] - reference.mean[t]).abs());
-            }
+    let cases = [
+        ("trench", [Boundary::Reflective, Boundary::Reflective]),
+        ("mirror_sphere", [Boundary::Reflective, Boundary::Infinite]),
+        ("periodic_sphere", [Boundary::Periodic, Boundary::Infinite]),
+    ];
+    for (name, sides) in cases {
+        let Lvst::D3(ls) = read_lvst(&dir.join(format!("{name}.lvst"))).unwrap() else {
+            panic!("{name}.lvst is not 3D");
+        };
+        assert_eq!(ls.boundaries[..2], sides, "{name}");
+        assert!(ls.ghost_points > 0, "{name}: no ghost points");
+        let in_domain = LevelSetParams {
+            sample_box: ls.domain,
+            ..params()
+        };
+        let field = estimate(&ls.grid, &in_domain, &NoProgress).unwrap();
+        let everywhere = estimate(&ls.grid, &params(), &NoProgress).unwrap();
+        assert!(
+            everywhere.len() > field.len(),
+            "{name}: the ghosts hold surface points, which must not be samples"
+        );
+        let ours = by_index(&field);
+        assert!(ours.keys().all(|i| ls.domain.contains(i)), "{name}");
+        let theirs = viennals(&dir, name, 3);
+        let on_sides = |index: &[i64; 3]| {
+            (0..2).any(|a| {
+                let (lo, hi) = ls.index_bounds[a];
+                lo.is_some_and(|l| index[a] <= l + 1) || hi.is_some_and(|h| index[a] >= h - 2)
+            })
+        };
+        let (mut h_gap, mut k_gap, mut beside_sides): (f64, f64, usize) = (0.0, 0.0, 0);
+        for (index, &(h, k)) in &theirs {
+            let s = *ours
+                .get(index)
+                .unwrap_or_else(|| panic!("{name}: ViennaLS point {index:?} is no sample"));
+            assert!(
+                field.quality[s].is_valid(),
+                "{name}: {index:?} flagged {:?}",
+                field.quality[s]
+            );
+            beside_sides += usize::from(on_sides(index));
+            h_gap = h_gap.max((field.mean[s] - h).abs() * spacing);
+            k_gap = k_gap.max((field.gaussian[s] - k).abs() * spacing * spacing);
         }
+        println!(
+            "{name}: {} samples, {} ViennaLS points ({beside_sides} next to a reflective or \
+             periodic side), {} ghost points; |H − H_ViennaLS|·Δx ≤ {h_gap:.1e}, \
+             |K − K_ViennaLS|·Δx² ≤ {k_gap:.1e}",
+            field.len(),
+            theirs.len(),
+            ls.ghost_points
+        );
+        assert_eq!(field.len(), theirs.len(), "{name}: the same active points");
+        assert!(beside_sides > 0, "{name}: nothing next to the sides");
+        assert!(h_gap < 1e-5, "{name}: H differs from ViennaLS's by {h_gap}");
+        assert!(k_gap < 1e-5, "{name}: K differs from ViennaLS's by {k_gap}");
     }
-    let (mut compared, mut on_walls, mut viennals_gap): (usize, usize, f64) = (0, 0, 0.0);
-    for (index, &(h, _)) in &viennals(&dir, "trench", 3) {
-        match ours.get(index) {
-            Some(&s) if field.quality[s].is_valid() => {
-                compared += 1;
-                viennals_gap = viennals_gap.max((field.mean[s] - h).abs() * spacing);
-            }
-            _ => {
-                let on_a_wall = (0..2).any(|a| index[a] == walls[a].0 || index[a] == walls[a].1);
-                assert!(on_a_wall, "{index:?} is flagged away from the walls");
-                on_walls += 1;
-            }
-        }
-    }
-    println!(
-        "trench: {compared} ViennaLS points compared, {on_walls} flagged on the reflective walls; \
-         |H(.lvst) − H(.npy)| ≤ {dense_gap:.1e}; |H − H_ViennaLS|·Δx ≤ {viennals_gap:.1e}"
-    );
-    assert!(
-        compared > 4 * on_walls,
-        "{compared} compared, {on_walls} on walls"
-    );
-    assert!(
-        dense_gap < 1e-5,
-        "trench: .lvst and .npy differ by {dense_gap}"
-    );
-    assert!(
-        viennals_gap < 1e-5,
-        "trench: curvkit and ViennaLS differ by {viennals_gap}"
-    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,7 +16,7 @@ use curvkit::convert::{
     mesh_to_level_set,
 };
 use curvkit::io::{LevelSetGrid, SparseLevelSet};
-use curvkit::surface::level_set::{DenseGrid, SparseGrid, SparseGrid2, SparseGrid3};
+use curvkit::surface::level_set::{DenseGrid, IndexBox, SparseGrid, SparseGrid2, SparseGrid3};
 use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
 
@@ -148,11 +148,12 @@ pub fn read(
     match kind {
         InputKind::LevelSet(format) => {
             if let Some(read_band) = format.band_reader(path) {
-                let band = read_band(path).for_file(path)?.level_set;
-                let description = level_set::describe_band(path, &band);
-                let surface = match band {
-                    SparseLevelSet::D3(g) => Surface::Sparse3(g),
-                    SparseLevelSet::D2(g) => Surface::Sparse2(g),
+                let band = read_band(path).for_file(path)?;
+                let description = level_set::describe_band(path, &band.level_set);
+                let domain = band.sample_box;
+                let surface = match band.level_set {
+                    SparseLevelSet::D3(g) => Surface::Sparse3(within(g, &domain).for_file(path)?),
+                    SparseLevelSet::D2(g) => Surface::Sparse2(within(g, &domain).for_file(path)?),
                 };
                 return Ok((surface, description));
             }
@@ -170,6 +171,23 @@ pub fn read(
             Ok((Surface::Points(cloud), description))
         }
     }
+}
+
+/// `grid` without its active points outside `domain`: a ViennaLS level set's ghost points
+/// beyond reflective and periodic sides, which serve its stencils and would add a layer of
+/// surface beyond the domain to every conversion.
+fn within<const D: usize>(
+    grid: SparseGrid<D>,
+    domain: &IndexBox,
+) -> curvkit::Result<SparseGrid<D>> {
+    if domain.is_all() {
+        return Ok(grid);
+    }
+    let points: Vec<_> = grid
+        .active_points()
+        .filter(|(index, _)| domain.contains(index))
+        .collect();
+    SparseGrid::from_points(grid.origin(), grid.spacing(), grid.background(), &points)
 }
 
 /// The surface as `target`; `path` names the input in messages.

@@ -33,12 +33,17 @@ pub enum SparseLevelSet {
 }
 
 /// Reads a ViennaLS `.lvst` file into its sparse grid ([`super::lvst`]); it stores φ alone.
+/// Its ghost points beyond reflective and periodic sides are in the grid, and its domain is the
+/// band's sample box.
 pub(super) fn read_lvst_grid(path: &Path) -> Result<BandFile> {
-    let level_set = match super::lvst::read_lvst(path)? {
-        super::lvst::Lvst::D2(l) => SparseLevelSet::D2(l.grid),
-        super::lvst::Lvst::D3(l) => SparseLevelSet::D3(l.grid),
+    let (level_set, domain) = match super::lvst::read_lvst(path)? {
+        super::lvst::Lvst::D2(l) => (SparseLevelSet::D2(l.grid), l.domain),
+        super::lvst::Lvst::D3(l) => (SparseLevelSet::D3(l.grid), l.domain),
     };
-    Ok(level_set.into())
+    Ok(BandFile {
+        sample_box: domain,
+        ..level_set.into()
+    })
 }
 
 /// Reads the first level-set grid of an OpenVDB `.vdb` file into its sparse grid

@@ -31,16 +31,25 @@
 //! *i*·Δx, as in ViennaLS. ViennaLS keeps a band about two points wide by default, so the
 //! 19-point stencils reach past it; the sparse grid flags such samples
 //! (`Quality::INCOMPLETE_STENCIL`) and never reads background values as data. Widen the band in
-//! ViennaLS (`Expand(domain, width)`) before writing to measure everywhere. Reflective and
-//! periodic boundaries are reported in [`LvstLevelSet::boundaries`] but not mirrored or wrapped:
-//! ghost points would have to be active, and so sampled, outside the domain; samples whose
-//! stencil crosses such a boundary are flagged like any other that leaves the band.
+//! ViennaLS (`Expand(domain, width)`) before writing to measure everywhere.
+//!
+//! Reflective and periodic boundaries are applied as ViennaHRLE applies them
+//! (`Grid::globalIndex2LocalIndex`): beyond a reflective side, index `min − k` reads `min + k`
+//! and `max + k` reads `max − k` (mirrored about the side's grid point); a periodic axis stores
+//! `min..max` (its highest index is its lowest again) and index `max + k` reads `min + k`. The
+//! grid gets these values as active ghost points, one stencil reach ([`STENCIL_HALO`]) deep, so
+//! that a sample on a side reads what ViennaLS's stencils read there; [`LvstLevelSet::domain`]
+//! is the box of the file's own points, which estimators sample in
+//! (`LevelSetParams::sample_box`) so that no ghost is ever a sample. Tested against ViennaLS's
+//! `CalculateCurvatures` on a trench touching two reflective sides and on a sphere through a
+//! reflective and a periodic side (`tests/viennals_lvst.rs`).
 
 use std::path::Path;
 
 use nalgebra::SVector;
 
-use crate::surface::level_set::{BandValue, SparseGrid};
+use crate::curvature::level_set::STENCIL_HALO;
+use crate::surface::level_set::{BandValue, IndexBox, SparseGrid};
 use crate::{Error, Result};
 
 const FORMAT: &str = "lvst";
@@ -72,6 +81,15 @@ pub struct LvstLevelSet<const D: usize> {
     pub boundaries: [Boundary; D],
     /// The lowest and highest grid index of each axis (`None` on an infinite side).
     pub index_bounds: [(Option<i64>, Option<i64>); D],
+    /// The domain's grid points (a periodic axis without its highest index, which is its lowest
+    /// again): the box to sample in ([`LevelSetParams::sample_box`]), since `grid` also holds
+    /// the ghost points beyond reflective and periodic sides.
+    ///
+    /// [`LevelSetParams::sample_box`]: crate::curvature::level_set::LevelSetParams::sample_box
+    pub domain: IndexBox,
+    /// Active points of `grid` beyond the domain: mirrored (reflective) or wrapped (periodic)
+    /// copies of defined points, [`STENCIL_HALO`] layers deep, which the stencils read.
+    pub ghost_points: usize,
     /// ViennaLS's level-set width (the band it maintains, in grid points).
     pub width: u32,
     /// Number of defined points (all active in `grid`).
@@ -214,6 +232,20 @@ impl Level {
             r.u32("run type count")?,
             r.u32("run break count")?,
         );
+        // Every line has a run and a line's breaks are one fewer than its runs, so neither the
+        // starts nor the breaks outnumber the run types, which take at least a bit each. Why:
+        // indices and breaks may be stored in 0 bytes, and a 341-byte file declaring 2³² of
+        // them took 15 GB and 38 s before its truncation showed.
+        if n_starts > n_types || n_breaks > n_types {
+            return Err(Error::format(
+                FORMAT,
+                format!(
+                    "corrupt run-length header: {n_starts} lines and {n_breaks} run breaks for \
+                     {n_types} runs"
+                ),
+            ));
+        }
+        r.room(n_types.div_ceil(8), 1, "run types")?;
         let starts = read_starts(r, n_starts, index_bytes)?;
         let packed = read_run_types(r, n_types, type_bits)?;
         let mut run_types = Vec::with_capacity(n_types);
@@ -296,6 +328,8 @@ fn read_run_types(r: &mut Bytes<'_>, n: usize, bits: usize) -> Result<Vec<usize>
 struct Hrle<const D: usize> {
     min: [i64; D],
     max: [i64; D],
+    /// What lies beyond each axis's sides (see [`Beyond`]).
+    beyond: [Beyond; D],
     levels: Vec<Level>,
     defined: Vec<f64>,
     /// Whether each undefined value is negative (inside).
@@ -347,23 +381,91 @@ fn parse_dimension<const D: usize>(
         .map(|_| Level::read(&mut r))
         .collect::<Result<Vec<_>>>()?;
     let (defined, undefined_inside, width) = read_values(&mut r)?;
+    let beyond = boundaries.map(|b| match b {
+        Boundary::Reflective => Beyond::Mirror,
+        Boundary::Periodic => Beyond::Wrap,
+        _ => Beyond::Side,
+    });
     let hrle = Hrle {
         min,
         max,
+        beyond,
         // stored from the last dimension to the first
         levels: levels.into_iter().rev().collect(),
         defined,
         undefined_inside,
     };
     let points = hrle.defined_points()?;
+    let domain = hrle.domain();
     let grid = hrle.into_grid(delta, &points)?;
     Ok(LvstLevelSet {
+        ghost_points: grid.active_count() - points.len(),
         grid,
         boundaries,
         index_bounds,
+        domain,
         width,
         defined_points: points.len(),
     })
+}
+
+/// What a grid point beyond one side of an axis reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Beyond {
+    /// The side of the nearest domain point (infinite sides never end).
+    Side,
+    /// The value at its mirror image about the side's grid point (reflective): ViennaHRLE's
+    /// `globalIndex2LocalIndex` maps index `min − k` to `min + k` and `max + k` to `max − k`.
+    Mirror,
+    /// The value one period away (periodic): index `max + 1` is index `min` again.
+    Wrap,
+}
+
+/// Ghost layers mirrored or wrapped beyond a reflective or periodic side: what the stencils read
+/// beyond a sample ([`STENCIL_HALO`]).
+const GHOST_LAYERS: i64 = STENCIL_HALO as i64;
+
+/// The image of coordinate `c` inside `min..=max` under `beyond` (`Side`: `c` itself), in
+/// 128-bit arithmetic, since a file's bounds may be any 64-bit value.
+fn image(c: i64, min: i64, max: i64, beyond: Beyond) -> i64 {
+    let (x, lo, hi) = (i128::from(c), i128::from(min), i128::from(max));
+    let extent = hi - lo;
+    let inside = match beyond {
+        Beyond::Side => x,
+        // a side past the other (a corrupt file) mirrors and wraps nothing
+        _ if extent < 0 => x,
+        Beyond::Mirror if extent == 0 => lo,
+        Beyond::Mirror => {
+            let r = (x - lo).rem_euclid(2 * extent);
+            lo + if r <= extent { r } else { 2 * extent - r }
+        }
+        Beyond::Wrap => lo + (x - lo).rem_euclid(extent + 1),
+    };
+    // inside `min..=max`, or `c` itself, so always an i64
+    i64::try_from(inside).unwrap_or(c)
+}
+
+/// The ghost coordinates of domain coordinate `c` on one axis: its images within
+/// [`GHOST_LAYERS`] beyond a mirrored or wrapped side.
+fn ghosts(c: i64, min: i64, max: i64, beyond: Beyond) -> impl Iterator<Item = i64> {
+    let (c, lo, hi) = (i128::from(c), i128::from(min), i128::from(max));
+    let layers = i128::from(GHOST_LAYERS);
+    let candidates = match beyond {
+        _ if hi < lo => [None, None],
+        Beyond::Side => [None, None],
+        Beyond::Mirror => [
+            (c > lo && c - lo <= layers).then(|| 2 * lo - c),
+            (c < hi && hi - c <= layers).then(|| 2 * hi - c),
+        ],
+        Beyond::Wrap => [
+            (c - lo < layers).then(|| c + (hi - lo + 1)),
+            (hi - c < layers).then(|| c - (hi - lo + 1)),
+        ],
+    };
+    candidates
+        .into_iter()
+        .flatten()
+        .filter_map(|g| i64::try_from(g).ok())
 }
 
 fn side_bounds(boundary: Boundary, min: i64, max: i64) -> (Option<i64>, Option<i64>) {
@@ -535,21 +637,76 @@ impl<const D: usize> Hrle<D> {
 
     /// The sparse grid of the defined points: their tiles, φ·Δx where defined, the side of the
     /// undefined runs elsewhere (outside the grid: the side of the nearest grid point).
+    /// The domain's grid points: the samples' box.
+    fn domain(&self) -> IndexBox {
+        let mut domain = IndexBox::ALL;
+        for d in 0..D {
+            if self.min[d] > -INFINITE {
+                domain.lower[d] = self.min[d];
+            }
+            if self.max[d] < INFINITE {
+                domain.upper[d] = self.max[d];
+            }
+        }
+        domain
+    }
+
+    /// The tiles of the defined points and of their ghosts beyond mirrored and wrapped sides.
+    fn tiles(&self, points: &[([i64; D], f64)]) -> Vec<[i32; D]> {
+        let tile = |i: i64| i32::try_from(i.div_euclid(8)).unwrap_or(i32::MAX);
+        let mut tiles: Vec<[i32; D]> = points.iter().map(|(i, _)| i.map(tile)).collect();
+        if self.beyond.iter().all(|&b| b == Beyond::Side) {
+            return tiles;
+        }
+        for (index, _) in points {
+            // every combination of the point's coordinate and its ghosts on each axis
+            let options: [Vec<i64>; D] = std::array::from_fn(|d| {
+                let mut axis = vec![index[d]];
+                axis.extend(ghosts(index[d], self.min[d], self.max[d], self.beyond[d]));
+                axis
+            });
+            if options.iter().all(|o| o.len() == 1) {
+                continue;
+            }
+            let count: usize = options.iter().map(Vec::len).product();
+            for combination in 1..count {
+                let mut rest = combination;
+                let ghost: [i64; D] = std::array::from_fn(|d| {
+                    let pick = options[d][rest % options[d].len()];
+                    rest /= options[d].len();
+                    pick
+                });
+                tiles.push(ghost.map(tile));
+            }
+        }
+        tiles
+    }
+
     fn into_grid(self, delta: f64, points: &[([i64; D], f64)]) -> Result<SparseGrid<D>> {
         if points.is_empty() {
             return Err(Error::Empty(
                 "the ViennaLS level set has no defined points".into(),
             ));
         }
-        let tile = |i: i64| i32::try_from(i.div_euclid(8)).unwrap_or(i32::MAX);
-        let tiles = points.iter().map(|(i, _)| i.map(tile)).collect();
+        let tiles = self.tiles(points);
         let largest = points.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
         // one spacing past the largest defined |φ|: no background point reads nearer the
         // surface than a defined one
         let background = (largest + 1.0) * delta;
         SparseGrid::from_fn(SVector::zeros(), delta, background, tiles, |index| {
-            let clamped = std::array::from_fn(|d| index[d].clamp(self.min[d], self.max[d]));
-            match (self.lookup(clamped), clamped == index) {
+            // mirrored and wrapped into the domain, then clamped to it on the other sides
+            let image: [i64; D] =
+                std::array::from_fn(|d| image(index[d], self.min[d], self.max[d], self.beyond[d]));
+            let clamped = std::array::from_fn(|d| image[d].clamp(self.min[d], self.max[d]));
+            // ghosts [`GHOST_LAYERS`] deep hold values; points further out only their side
+            let ghost_depth = (0..D)
+                .map(|d| (self.min[d] - index[d]).max(index[d] - self.max[d]))
+                .max()
+                .unwrap_or(0);
+            match (
+                self.lookup(clamped),
+                clamped == image && ghost_depth <= GHOST_LAYERS,
+            ) {
                 (Some(Point::Defined(v)), true) => BandValue::Active(v * delta),
                 (Some(Point::Defined(v)), false) if v < 0.0 => BandValue::Inside,
                 (Some(Point::Undefined(true)), _) => BandValue::Inside,
@@ -601,6 +758,39 @@ mod tests {
         assert_eq!(ls.grid.probe([-1, -1]), Some(-0.5));
         assert_eq!(ls.grid.probe([0, 0]), Some(0.5));
         assert_eq!(ls.grid.probe([1, 0]), None);
+    }
+
+    #[test]
+    fn images_mirror_about_the_side_points_and_wrap_by_the_period() {
+        // reflective on 0..=10: ViennaHRLE's −k ↦ k and 10 + k ↦ 10 − k
+        let mirror = |c| image(c, 0, 10, Beyond::Mirror);
+        assert_eq!(
+            [mirror(-1), mirror(-3), mirror(0), mirror(11), mirror(10)],
+            [1, 3, 0, 9, 10]
+        );
+        assert_eq!([mirror(21), mirror(-20), mirror(5)], [1, 0, 5]);
+        // periodic with stored indices 0..=9 (the file's highest index 10 is 0 again)
+        let wrap = |c| image(c, 0, 9, Beyond::Wrap);
+        assert_eq!([wrap(10), wrap(-1), wrap(-10), wrap(25)], [0, 9, 0, 5]);
+        assert_eq!(image(-7, 0, 9, Beyond::Side), -7);
+        // a corrupt file's sides: no panic, nothing mirrored, and far bounds do not overflow
+        assert_eq!(image(4, 5, 3, Beyond::Mirror), 4);
+        assert_eq!(image(4, 5, 3, Beyond::Wrap), 4);
+        assert_eq!(
+            image(i64::MAX, i64::MIN, i64::MAX, Beyond::Mirror),
+            i64::MAX
+        );
+        assert_eq!(image(i64::MIN, 0, i64::MAX, Beyond::Wrap), 0);
+        // ghosts: one layer beyond each side, none where the point is the side itself
+        let g = |c, beyond| ghosts(c, 0, 10, beyond).collect::<Vec<_>>();
+        assert_eq!(g(1, Beyond::Mirror), vec![-1]);
+        assert_eq!(g(0, Beyond::Mirror), Vec::<i64>::new());
+        assert_eq!(g(9, Beyond::Mirror), vec![11]);
+        assert_eq!(g(0, Beyond::Wrap), vec![11]);
+        assert_eq!(g(10, Beyond::Wrap), vec![-1]);
+        assert_eq!(g(5, Beyond::Wrap), Vec::<i64>::new());
+        assert_eq!(g(1, Beyond::Side), Vec::<i64>::new());
+        assert_eq!(ghosts(4, 5, 3, Beyond::Mirror).count(), 0);
     }
 
     #[test]

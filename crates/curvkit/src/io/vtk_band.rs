@@ -26,7 +26,7 @@ use rustc_hash::FxHashMap;
 use super::level_set_formats::SparseLevelSet;
 use super::vtk::{self, BAND_INDEX_ARRAY, DataArray, PolyData};
 use super::vtk_inputs::components;
-use crate::surface::level_set::SparseGrid;
+use crate::surface::level_set::{IndexBox, SparseGrid};
 use crate::{CurvatureField, Error, Result, ScalarField};
 
 /// The cell-data array in which ViennaLS's `ToMesh` stores φ (grid units).
@@ -47,6 +47,10 @@ pub struct BandFile {
     pub level_set: SparseLevelSet,
     /// Other per-point arrays of the file.
     pub fields: BandFields,
+    /// The grid points that may be samples: the domain of a ViennaLS level set whose grid also
+    /// holds ghost points beyond reflective or periodic sides, every point otherwise. Pass it as
+    /// [`LevelSetParams::sample_box`](crate::curvature::level_set::LevelSetParams::sample_box).
+    pub sample_box: IndexBox,
 }
 
 impl From<SparseLevelSet> for BandFile {
@@ -54,6 +58,7 @@ impl From<SparseLevelSet> for BandFile {
         BandFile {
             level_set,
             fields: BandFields::default(),
+            sample_box: IndexBox::ALL,
         }
     }
 }
@@ -484,6 +489,7 @@ fn band_grid(
     Ok(BandFile {
         level_set,
         fields: BandFields { indices, columns },
+        sample_box: IndexBox::ALL,
     })
 }
 

@@ -4,8 +4,9 @@ curvatures.
 
 usage: viennals_inputs.py DIR
 
-Cases: a sphere (3D, infinite boundaries), a circle (2D, reflective in x) and a trench (3D,
-reflective in x and y, which the surface touches). For each case NAME:
+Cases: a sphere (3D, infinite boundaries), a circle (2D, reflective in x), a trench (3D,
+reflective in x and y, which the surface touches), and a sphere cut by the side of a domain
+reflective in x (mirror_sphere) and of one periodic in x (periodic_sphere). For each case NAME:
 * NAME_narrow.lvst  the level set as MakeGeometry leaves it (ViennaLS's default width);
 * NAME.lvst         after Expand(WIDTH) and CalculateCurvatures (so it carries point data);
 * NAME.vtu, NAME.vtk the same level set as ViennaLS exports it for ParaView (ToMesh +
@@ -100,4 +101,15 @@ d3.MakeGeometry(cut, d3.Box([-half_width, -4.0, -depth], [half_width, 4.0, 1.0])
 d3.BooleanOperation(substrate, cut, viennals.BooleanOperationEnum.RELATIVE_COMPLEMENT).apply()
 export(d3, substrate, "trench", dx,
        lambda x, y, z: np.where((z > 0) | ((np.abs(x) < half_width) & (z > -depth)), 1.0, -1.0))
+# a sphere through the side x = 3 of a domain reflective in x, and the same sphere in a domain
+# periodic in x: ViennaLS's stencils there read mirrored and wrapped ghost values
+ball_center, ball_radius = (2.35, 0.1, 0.05), 1.2
+for name, side in [("mirror_sphere", BC.REFLECTIVE_BOUNDARY),
+                   ("periodic_sphere", BC.PERIODIC_BOUNDARY)]:
+    ball = d3.Domain([-3.0, 3.0, -3.0, 3.0, -3.0, 3.0],
+                     [side, BC.INFINITE_BOUNDARY, BC.INFINITE_BOUNDARY], dx)
+    d3.MakeGeometry(ball, d3.Sphere(ball_center, ball_radius)).apply()
+    export(d3, ball, name, dx,
+           lambda x, y, z: np.sqrt((x - ball_center[0]) ** 2 + (y - ball_center[1]) ** 2
+                                   + (z - ball_center[2]) ** 2) - ball_radius)
 print("ok: wrote", len(os.listdir(out)), "files")

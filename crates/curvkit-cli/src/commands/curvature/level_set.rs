@@ -244,6 +244,10 @@ fn run_band(
     progress.finish();
     let read_time = start.elapsed();
     let start = Instant::now();
+    let params = &LevelSetParams {
+        sample_box: band.sample_box,
+        ..params.clone()
+    };
     let mut field = match &band.level_set {
         SparseLevelSet::D3(g) => estimate(g, params, progress),
         SparseLevelSet::D2(g) => estimate(g, params, progress),

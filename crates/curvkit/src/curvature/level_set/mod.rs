@@ -56,10 +56,15 @@
 pub(crate) mod stencil;
 mod surface;
 
+use std::borrow::Cow;
+
 use nalgebra::SVector;
+use rayon::prelude::*;
 
 use crate::curvature::principal_from_mean_gaussian;
-use crate::surface::level_set::{BLOCK, Block, Grid, STRIDE, TILE, TileMask, tile_planes, to_3d};
+use crate::surface::level_set::{
+    BLOCK, Block, Grid, IndexBox, STRIDE, TILE, TileMask, tile_planes, to_3d,
+};
 use crate::{
     CurvatureField, Error, FieldLayout, GridFrame, Parts, Progress, Quality, Result, Sample, Vec3,
 };
@@ -152,6 +157,11 @@ pub struct LevelSetParams {
     pub level_set_value: bool,
     /// Which grid points are samples. Default [`Sampling::Crossing`].
     pub sampling: Sampling,
+    /// Only grid points in this box are samples; the points beyond it are still read by the
+    /// stencils. Default [`IndexBox::ALL`]. A ViennaLS level set read with its reflective or
+    /// periodic boundaries carries mirrored ghost points beyond its domain, and its domain
+    /// here (`curvkit::io::lvst::LvstLevelSet::domain`).
+    pub sample_box: IndexBox,
 }
 
 impl Default for LevelSetParams {
@@ -164,6 +174,7 @@ impl Default for LevelSetParams {
             distance_tolerance: 0.05,
             level_set_value: true,
             sampling: Sampling::Crossing,
+            sample_box: IndexBox::ALL,
         }
     }
 }
@@ -293,6 +304,27 @@ fn grid_index<const D: usize>(origin: &[i64; D], l: [usize; 3]) -> [i64; 3] {
     std::array::from_fn(|a| if a < D { origin[a] + l[a] as i64 } else { 0 })
 }
 
+/// `masks` (one per tile of `grid`) without the points outside `sample_box`.
+fn within<'a, const D: usize, G: Grid<D> + ?Sized>(
+    grid: &G,
+    masks: Cow<'a, [TileMask]>,
+    sample_box: &IndexBox,
+) -> Cow<'a, [TileMask]> {
+    if sample_box.is_all() {
+        return masks;
+    }
+    let mut masks = masks.into_owned();
+    masks.par_iter_mut().enumerate().for_each(|(t, mask)| {
+        if mask.iter().any(|&w| w != 0) {
+            let inside = sample_box.tile_mask::<D>(&grid.tile_origin(t));
+            for (word, keep) in mask.iter_mut().zip(inside) {
+                *word &= keep;
+            }
+        }
+    });
+    Cow::Owned(masks)
+}
+
 /// Grid indices of the surface points of `grid` under `sampling` (see the module docs for the
 /// rules), in the order the estimators report them.
 pub fn surface_points<const D: usize, G: Grid<D> + ?Sized>(
@@ -355,7 +387,11 @@ pub fn estimate_into<const D: usize, G: Grid<D> + ?Sized>(
 ) -> Result<()> {
     let setup = Setup::new(params, grid.spacing())?;
     progress.start("finding surface points", grid.tile_count() as u64);
-    let masks = surface_masks(grid, params.sampling);
+    let masks = within(
+        grid,
+        surface_masks(grid, params.sampling),
+        &params.sample_box,
+    );
     progress.advance(masks.len() as u64);
     progress.finish();
     crate::progress::checkpoint(progress)?;

@@ -32,6 +32,60 @@ use nalgebra::SVector;
 
 use crate::Vec3;
 
+/// A box of grid indices, both ends included (unused axes of a 2D grid are ignored): the part
+/// of a grid whose points may be samples. Why: a level set with reflective or periodic
+/// boundaries (ViennaLS's) carries ghost points beyond its domain, mirrored or wrapped copies
+/// that the stencils at the domain's sides read; they must not be samples themselves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IndexBox {
+    /// The lowest index of each axis (`i64::MIN`: unbounded).
+    pub lower: [i64; 3],
+    /// The highest index of each axis (`i64::MAX`: unbounded).
+    pub upper: [i64; 3],
+}
+
+impl IndexBox {
+    /// Every index.
+    pub const ALL: IndexBox = IndexBox {
+        lower: [i64::MIN; 3],
+        upper: [i64::MAX; 3],
+    };
+
+    /// Whether the box holds every index.
+    pub fn is_all(&self) -> bool {
+        *self == IndexBox::ALL
+    }
+
+    /// Whether the first `D` coordinates of `index` lie in the box.
+    pub fn contains<const D: usize>(&self, index: &[i64; D]) -> bool {
+        (0..D).all(|a| (self.lower[a]..=self.upper[a]).contains(&index[a]))
+    }
+
+    /// The points of the tile whose first point is `origin` that lie in the box, as a
+    /// [`TileMask`] (bit `x + 8y` of word `z`).
+    pub(crate) fn tile_mask<const D: usize>(&self, origin: &[i64; D]) -> TileMask {
+        let mut mask = [0u64; TILE];
+        for (z, word) in mask.iter_mut().enumerate().take(tile_planes(D)) {
+            for y in 0..TILE {
+                for x in 0..TILE {
+                    let local = [x, y, z];
+                    let index: [i64; D] = std::array::from_fn(|a| origin[a] + local[a] as i64);
+                    if self.contains(&index) {
+                        *word |= 1 << (x + TILE * y);
+                    }
+                }
+            }
+        }
+        mask
+    }
+}
+
+impl Default for IndexBox {
+    fn default() -> Self {
+        IndexBox::ALL
+    }
+}
+
 /// Grid points per tile edge: tiles are 8³ in 3D and 8² in 2D, like OpenVDB's leaf nodes.
 pub const TILE: usize = 8;
 /// Points per block edge: a tile plus a one-point halo on each side.
