@@ -55,7 +55,7 @@ fn read_las<R: Read + Seek + Send + Sync + 'static>(
     file_len: u64,
     progress: &dyn Progress,
 ) -> Result<PointCloud> {
-    check_end_of_points(&mut source)?;
+    check_header(&mut source, file_len)?;
     let mut reader = Reader::new(source).map_err(las_error)?;
     let header = reader.header();
     let declared = header.number_of_points();
@@ -110,13 +110,19 @@ fn read_las<R: Read + Seek + Send + Sync + 'static>(
     PointCloud::from_flat(3, positions)
 }
 
-/// Refuses a point count whose records would end beyond 2⁶⁴ bytes. The `las` crate computes
-/// where the records end as offset + count × record length in u64
-/// (`las::raw::Header::offset_to_end_of_points`), which a forged count overflows; both counts of
-/// a LAS 1.4 header (the legacy 32-bit one and the 64-bit one, R15 Table 2) are checked, since
-/// either may be the one used.
-fn check_end_of_points<R: Read + Seek>(source: &mut R) -> Result<()> {
+/// Refuses what the `las` crate would trust from a forged header (`file_len` bytes in all):
+/// - a point count whose records would end beyond 2⁶⁴ bytes. The crate computes where the
+///   records end as offset + count × record length in u64
+///   (`las::raw::Header::offset_to_end_of_points`), which a forged count overflows; both counts
+///   of a LAS 1.4 header (the legacy 32-bit one and the 64-bit one, R15 Table 2) are checked,
+///   since either may be the one used;
+/// - a LAS 1.4 extended VLR longer than the file: the crate sizes its buffer from the record's
+///   64-bit length before reading it (a fuzzed file asked for 6.8 · 10¹⁸ bytes and aborted).
+fn check_header<R: Read + Seek>(source: &mut R, file_len: u64) -> Result<()> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(las_error)?;
+    if let Some(evlr) = raw.evlr.filter(|e| e.number_of_evlrs > 0) {
+        check_first_evlr(source, evlr.start_of_first_evlr, file_len)?;
+    }
     source
         .seek(SeekFrom::Start(0))
         .map_err(|e| Error::format(FORMAT, e.to_string()))?;
@@ -137,6 +143,40 @@ fn check_end_of_points<R: Read + Seek>(source: &mut R) -> Result<()> {
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// Bytes of an extended VLR's header (LAS 1.4 R15 Table 24); its 64-bit record length follows
+/// the reserved word, the user ID and the record ID, 20 bytes in.
+const EVLR_HEADER: u64 = 60;
+const EVLR_LENGTH_AT: u64 = 20;
+
+/// Refuses a first extended VLR at `start` whose record would end past the file's `file_len`
+/// bytes (one the file cuts short before its length is also left to the crate's own error).
+fn check_first_evlr<R: Read + Seek>(source: &mut R, start: u64, file_len: u64) -> Result<()> {
+    let Some(length_at) = start.checked_add(EVLR_LENGTH_AT) else {
+        return Ok(());
+    };
+    let mut word = [0u8; 8];
+    let read = source
+        .seek(SeekFrom::Start(length_at))
+        .and_then(|_| source.read_exact(&mut word));
+    if read.is_err() {
+        return Ok(());
+    }
+    let length = u64::from_le_bytes(word);
+    let end = start
+        .checked_add(EVLR_HEADER)
+        .and_then(|e| e.checked_add(length));
+    if end.is_none_or(|end| end > file_len) {
+        return Err(Error::format(
+            FORMAT,
+            format!(
+                "the extended VLR at byte {start} declares {length} bytes, more than the file's \
+                 {file_len} bytes hold"
+            ),
+        ));
     }
     Ok(())
 }

@@ -598,7 +598,13 @@ pub fn lzf_decompress(input: &[u8], length: usize) -> Result<Vec<u8>> {
 /// The cloud of the kept columns, non-finite points left out.
 fn assemble(header: &Header, mut columns: Columns) -> Result<PcdCloud> {
     let index = |name: &str| header.fields.iter().position(|f| f.name == name);
-    let column = |i: Option<usize>| i.and_then(|i| columns.get(i)).map(Vec::as_slice);
+    // a field that is not kept (a COUNT other than 1, a type not read) has no column: a
+    // normal_x of COUNT 0 once indexed an empty one
+    let column = |i: Option<usize>| {
+        i.and_then(|i| columns.get(i))
+            .filter(|c| c.len() == header.points)
+            .map(Vec::as_slice)
+    };
     let (x, y, z) = (index("x"), index("y"), index("z"));
     let normal = [index("normal_x"), index("normal_y"), index("normal_z")];
     let finite: Vec<bool> = match (column(x), column(y), column(z)) {
