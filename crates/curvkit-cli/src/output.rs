@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use curvkit::CurvatureField;
 use curvkit::io::atomic::check_writable;
 use curvkit::io::formats::FieldWriter;
 use curvkit::io::vtk::{Compressor, Encoding, HeaderType, PointArrays, VtkWriteOptions};
+use curvkit::{CurvatureField, Vec3};
 
 use crate::failure::{Failure, ForFile};
 use crate::formats;
@@ -95,6 +95,13 @@ pub struct VtkArgs {
     /// convert, compress and store. Points and cells are always written.
     #[arg(long, value_enum, value_delimiter = ',', value_name = "LIST")]
     pub fields: Vec<FieldArg>,
+    /// Subtract X,Y,Z from every point and sample position written to a .vtp, and store it in
+    /// the file's field data as PositionOffset (curvkit's readers add it back): with --float32,
+    /// georeferenced coordinates keep the data's own precision instead of ~7 digits of the
+    /// easting.
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::commands::parse_vec3,
+          allow_hyphen_values = true)]
+    pub offset: Option<Vec3>,
 }
 
 impl VtkArgs {
@@ -117,6 +124,7 @@ impl VtkArgs {
             } else {
                 self.fields.iter().map(|f| f.arrays()).collect()
             },
+            position_offset: self.offset.unwrap_or_else(Vec3::zeros),
         }
     }
 }
@@ -211,15 +219,22 @@ fn inode(_: &Path) -> Option<(u64, u64)> {
     None
 }
 
-/// `--encoding`, `--compress`, `--no-compress`, `--float32` and `--fields` shape VTK files only:
-/// refused when no output is one.
+/// `--encoding`, `--compress`, `--no-compress`, `--float32`, `--fields` and `--offset` shape VTK
+/// files only: refused when no output is one.
 pub fn check_vtk_options<'a>(
     given: &[String],
     outputs: impl IntoIterator<Item = &'a PathBuf>,
 ) -> Result<(), Failure> {
-    let vtk_option = ["encoding", "compress", "no_compress", "float32", "fields"]
-        .into_iter()
-        .find(|id| given.iter().any(|g| g == id));
+    let vtk_option = [
+        "encoding",
+        "compress",
+        "no_compress",
+        "float32",
+        "fields",
+        "offset",
+    ]
+    .into_iter()
+    .find(|id| given.iter().any(|g| g == id));
     let Some(id) = vtk_option else {
         return Ok(());
     };

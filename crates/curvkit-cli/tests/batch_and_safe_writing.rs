@@ -315,6 +315,21 @@ fn usage_errors_exit_2_with_one_line_before_any_work() {
             vec!["curvature", s(&cloud), "--float32", "-o", s(&ply_out)],
             "--float32",
         ),
+        (
+            vec![
+                "curvature",
+                s(&cloud),
+                "--offset",
+                "1,2,3",
+                "-o",
+                s(&ply_out),
+            ],
+            "--offset",
+        ),
+        (
+            vec!["curvature", s(&cloud), "--offset", "1,2", "-o", s(&out)],
+            "--offset",
+        ),
     ];
     for (args, needle) in &cases {
         usage_error(args, needle);

@@ -415,6 +415,71 @@ fn poly_data_carries_every_field_in_every_encoding() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Georeferenced samples (a UTM easting and northing, 1 mm apart) written as Float32: without
+/// an offset they collapse onto Float32's 3 cm and 25 cm steps there; relative to a stated
+/// offset they keep the millimetres, and reading adds the offset back (points and sample
+/// positions), in every encoding, including VTK's own reader's view of the stored numbers.
+#[test]
+fn float32_positions_relative_to_an_offset_keep_georeferenced_precision() {
+    let dir = temp_dir("poly-offset");
+    let origin = Vec3::new(500_000.0, 4_000_000.0, 300.0);
+    let mut field = sample_field(40);
+    for (i, p) in field.positions.iter_mut().enumerate() {
+        *p = origin + Vec3::new(1e-3 * i as f64, 2e-3 * i as f64, 0.5e-3 * i as f64);
+    }
+    field.sample_positions = Some(
+        field
+            .positions
+            .iter()
+            .map(|p| p + Vec3::z() * 1e-3)
+            .collect(),
+    );
+    let worst = |back: &vtk::PolyData| {
+        let samples = vec3s(back.array(names::SAMPLE_POSITION).unwrap());
+        let expected = field.sample_positions.as_ref().unwrap();
+        back.points
+            .iter()
+            .zip(&field.positions)
+            .chain(samples.iter().zip(expected))
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0f64, f64::max)
+    };
+    let path = dir.join("f.vtp");
+    let plain = VtkWriteOptions {
+        float32: true,
+        ..VtkWriteOptions::default()
+    };
+    vtk::write_poly_data(&path, &field, &plain).unwrap();
+    assert!(worst(&vtk::read_poly_data(&path).unwrap()) > 0.01);
+    for encoding in [Encoding::Ascii, Encoding::Base64, Encoding::Appended] {
+        let options = VtkWriteOptions {
+            encoding,
+            position_offset: Vec3::new(500_000.0, 4_000_000.0, 0.0),
+            ..plain
+        };
+        vtk::write_poly_data(&path, &field, &options).unwrap();
+        let back = vtk::read_poly_data(&path).unwrap();
+        let error = worst(&back);
+        assert!(error < 1e-4, "{encoding:?}: {error}");
+        let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).into_owned();
+        assert!(text.contains("Name=\"PositionOffset\""), "{encoding:?}");
+    }
+    // a corrupt offset is an error, not shifted garbage
+    let ascii = VtkWriteOptions {
+        encoding: Encoding::Ascii,
+        position_offset: Vec3::new(1.0, 2.0, 3.0),
+        ..VtkWriteOptions::default()
+    };
+    vtk::write_poly_data(&path, &field, &ascii).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let broken = text.replacen(" 1 2 3\n      </Array>", " 1 nan 3\n      </Array>", 1);
+    assert!(broken != text, "the offset's ascii values were not found");
+    std::fs::write(&path, broken).unwrap();
+    let message = vtk::read_poly_data(&path).unwrap_err().to_string();
+    assert!(message.contains("PositionOffset"), "{message}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn poly_data_without_optional_fields_has_only_the_standard_arrays() {
     let dir = temp_dir("poly-min");

@@ -34,6 +34,8 @@ pub use unstructured::{
     box_names, boxes_vtu, parse_unstructured_grid, read_unstructured_grid, write_boxes_vtu,
 };
 
+use crate::Vec3;
+
 impl VtkWriteOptions {
     /// The compressor binary data is written with: none for ascii.
     pub(crate) fn compressor(&self) -> Compressor {
@@ -70,7 +72,7 @@ pub enum Encoding {
 
 /// Settings for the VTK writers. The default is what ParaView writes: appended raw data,
 /// zlib-compressed, UInt64 headers, Float64 values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VtkWriteOptions {
     /// Where and how the array data is stored.
     pub encoding: Encoding,
@@ -84,6 +86,11 @@ pub struct VtkWriteOptions {
     /// Which point-data arrays of a curvature field the `.vtp` writers write (all by default):
     /// leaving out what a user does not need saves its conversion, compression and disk space.
     pub arrays: PointArrays,
+    /// Subtracted from every point and sample position a `.vtp` writer writes, and stored in its
+    /// field data as [`names::POSITION_OFFSET`], which curvkit's readers add back. Why:
+    /// georeferenced coordinates (a UTM easting of 500 000 m) keep only centimetres in Float32;
+    /// relative to an offset near the data they keep the scan's own precision. Zero by default.
+    pub position_offset: Vec3,
 }
 
 bitflags::bitflags! {
@@ -126,6 +133,7 @@ impl Default for VtkWriteOptions {
             header_type: HeaderType::UInt64,
             float32: false,
             arrays: PointArrays::all(),
+            position_offset: Vec3::zeros(),
         }
     }
 }

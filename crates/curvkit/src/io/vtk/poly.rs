@@ -34,6 +34,9 @@ pub mod names {
     pub const QUALITY_BIT_PREFIX: &str = "Quality:";
     /// Field-data array holding the estimator name, as the bytes of the string.
     pub const METHOD: &str = "CurvatureMethod";
+    /// Field-data array (Float64, one 3-component tuple) holding the offset subtracted from
+    /// the points and sample positions (`VtkWriteOptions::position_offset`); absent when zero.
+    pub const POSITION_OFFSET: &str = "PositionOffset";
 }
 
 /// Writes `field` as a `.vtp` file: one point per sample at `field.positions`, every array of the
@@ -119,6 +122,22 @@ fn write_points(
     let method: Vec<u32> = field.method.bytes().map(u32::from).collect();
     let tuples = format!(" NumberOfTuples=\"{}\"", method.len());
     w.array("Array", 6, names::METHOD, 1, &Values::U32(method), &tuples)?;
+    let offset = options.position_offset;
+    if offset != Vec3::zeros() {
+        let value = [offset.x, offset.y, offset.z];
+        let one = " NumberOfTuples=\"1\"";
+        w.array(
+            "Array",
+            6,
+            names::POSITION_OFFSET,
+            3,
+            &Values::F64(&value),
+            one,
+        )?;
+    }
+    let shifted = |points: &[Vec3]| -> Option<Vec<Vec3>> {
+        (offset != Vec3::zeros()).then(|| points.par_iter().map(|p| p - offset).collect())
+    };
     let (verts, polys) = match triangles {
         Some(t) => (0, t.len()),
         None => (n, 0),
@@ -152,7 +171,8 @@ fn write_points(
         .as_ref()
         .filter(|_| wanted(PointArrays::SAMPLE_POSITION))
     {
-        let values = w.vectors(names::SAMPLE_POSITION, samples)?;
+        let moved = shifted(samples);
+        let values = w.vectors(names::SAMPLE_POSITION, moved.as_deref().unwrap_or(samples))?;
         w.array("DataArray", 8, names::SAMPLE_POSITION, 3, &values, "")?;
     }
     for extra in field.extra.iter().filter(|_| wanted(PointArrays::EXTRA)) {
@@ -164,7 +184,8 @@ fn write_points(
         w.array("DataArray", 8, &label.name, 1, &values, "")?;
     }
     w.xml.push_str("      </PointData>\n      <Points>\n");
-    let values = w.vectors("Points", &field.positions)?;
+    let moved = shifted(&field.positions);
+    let values = w.vectors("Points", moved.as_deref().unwrap_or(&field.positions))?;
     w.array("DataArray", 8, "Points", 3, &values, "")?;
     w.xml.push_str("      </Points>\n");
     let (tag, connectivity, offsets) = match triangles {
@@ -318,8 +339,54 @@ pub(super) fn single_piece(dataset: &super::xml::Element) -> Result<&super::xml:
     }
 }
 
-/// The points of a `<Piece>` and its point data, with the name of the active normals.
+/// The points of a `<Piece>` of `dataset` and its point data, with the name of the active
+/// normals; the dataset's [`names::POSITION_OFFSET`], where curvkit wrote one, added back to
+/// the points and to the sample positions.
 pub(super) fn points_and_data(
+    file: &VtkFile<'_>,
+    dataset: &super::xml::Element,
+    piece: &super::xml::Element,
+    n: usize,
+) -> Result<(Vec<Vec3>, Vec<DataArray>, Option<String>)> {
+    let (mut points, mut point_data, normals) = stored_points_and_data(file, piece, n)?;
+    if let Some(offset) = position_offset(file, dataset)? {
+        points.par_iter_mut().for_each(|p| *p += offset);
+        if let Some(samples) = point_data
+            .iter_mut()
+            .find(|a| a.name == names::SAMPLE_POSITION && a.components == 3)
+        {
+            samples.values.par_chunks_exact_mut(3).for_each(|c| {
+                c[0] += offset.x;
+                c[1] += offset.y;
+                c[2] += offset.z;
+            });
+        }
+    }
+    Ok((points, point_data, normals))
+}
+
+/// The [`names::POSITION_OFFSET`] of `dataset`'s field data, if it has one.
+fn position_offset(file: &VtkFile<'_>, dataset: &super::xml::Element) -> Result<Option<Vec3>> {
+    let Some(array) = dataset.child("FieldData").and_then(|fd| {
+        fd.children
+            .iter()
+            .find(|c| c.name == "Array" && c.attribute("Name") == Some(names::POSITION_OFFSET))
+    }) else {
+        return Ok(None);
+    };
+    let offset = file.array(array, 1)?;
+    match offset.values.as_slice() {
+        [x, y, z] if offset.components == 3 && [x, y, z].iter().all(|v| v.is_finite()) => {
+            Ok(Some(Vec3::new(*x, *y, *z)))
+        }
+        _ => Err(Error::format(
+            file.format,
+            format!("{} is not one finite 3-vector", names::POSITION_OFFSET),
+        )),
+    }
+}
+
+fn stored_points_and_data(
     file: &VtkFile<'_>,
     piece: &super::xml::Element,
     n: usize,
@@ -365,14 +432,15 @@ pub(super) fn arrays(
 /// Parses the bytes of a `.vtp` file.
 pub fn parse_poly_data(bytes: &[u8]) -> Result<PolyData> {
     let file = VtkFile::parse(bytes, FORMAT, "PolyData")?;
-    let piece = single_piece(file.dataset("PolyData")?)?;
+    let dataset = file.dataset("PolyData")?;
+    let piece = single_piece(dataset)?;
     let n = count(piece, "NumberOfPoints", FORMAT)?;
     if count(piece, "NumberOfLines", FORMAT)? > 0 {
         return Err(Error::Unsupported(
             "vtp line cells: a curve is not a surface curvkit measures".into(),
         ));
     }
-    let (points, point_data, active_normals) = points_and_data(&file, piece, n)?;
+    let (points, point_data, active_normals) = points_and_data(&file, dataset, piece, n)?;
     let mut surface = Surface::new(n, FORMAT);
     let mut cells = 0;
     // VTK orders cell data verts, lines, polys, strips

@@ -144,10 +144,11 @@ pub fn read_unstructured_grid(path: &Path) -> Result<PolyData> {
 /// the rest.
 pub fn parse_unstructured_grid(bytes: &[u8]) -> Result<PolyData> {
     let file = VtkFile::parse(bytes, FORMAT, "UnstructuredGrid")?;
-    let piece = single_piece(file.dataset("UnstructuredGrid")?)?;
+    let dataset = file.dataset("UnstructuredGrid")?;
+    let piece = single_piece(dataset)?;
     let n = count(piece, "NumberOfPoints", FORMAT)?;
     let cell_count = count(piece, "NumberOfCells", FORMAT)?;
-    let (points, point_data, active_normals) = points_and_data(&file, piece, n)?;
+    let (points, point_data, active_normals) = points_and_data(&file, dataset, piece, n)?;
     let mut surface = Surface::new(n, FORMAT);
     if let Some(group) = piece.child("Cells") {
         let find = |name: &str| {
