@@ -50,7 +50,31 @@ pub fn parse_las_points(bytes: &[u8], progress: &dyn Progress) -> Result<PointCl
     )
 }
 
+/// [`decode_las`], a panic of the decoders turned into an error. Why: `las` and `laz` panic on
+/// some corrupt files (fuzzing found a LAZ item list without items, and arithmetic-decoder
+/// checks that fire in debug builds), and a corrupt input must end in a one-line error.
 fn read_las<R: Read + Seek + Send + Sync + 'static>(
+    source: R,
+    file_len: u64,
+    progress: &dyn Progress,
+) -> Result<PointCloud> {
+    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        decode_las(source, file_len, progress)
+    }));
+    decoded.unwrap_or_else(|panic| {
+        let reason = panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied())
+            .unwrap_or("the decoder failed");
+        Err(Error::format(
+            FORMAT,
+            format!("corrupt point data: {reason}"),
+        ))
+    })
+}
+
+fn decode_las<R: Read + Seek + Send + Sync + 'static>(
     mut source: R,
     file_len: u64,
     progress: &dyn Progress,
@@ -117,11 +141,17 @@ fn read_las<R: Read + Seek + Send + Sync + 'static>(
 ///   of a LAS 1.4 header (the legacy 32-bit one and the 64-bit one, R15 Table 2) are checked,
 ///   since either may be the one used;
 /// - a LAS 1.4 extended VLR longer than the file: the crate sizes its buffer from the record's
-///   64-bit length before reading it (a fuzzed file asked for 6.8 · 10¹⁸ bytes and aborted).
+///   64-bit length before reading it (a fuzzed file asked for 6.8 · 10¹⁸ bytes and aborted);
+/// - a LAZ chunk table counting more chunks than the file has bytes: `laz` reserves 16 bytes per
+///   counted chunk before decoding the table (a fuzzed file asked for 66 GB).
 fn check_header<R: Read + Seek>(source: &mut R, file_len: u64) -> Result<()> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(las_error)?;
     if let Some(evlr) = raw.evlr.filter(|e| e.number_of_evlrs > 0) {
         check_first_evlr(source, evlr.start_of_first_evlr, file_len)?;
+    }
+    // the compression bits of the point format (LAZ's convention, bit 7 or bit 6)
+    if raw.point_data_record_format & 0xc0 != 0 {
+        check_chunk_table(source, u64::from(raw.offset_to_point_data), file_len)?;
     }
     source
         .seek(SeekFrom::Start(0))
@@ -175,6 +205,42 @@ fn check_first_evlr<R: Read + Seek>(source: &mut R, start: u64, file_len: u64) -
             format!(
                 "the extended VLR at byte {start} declares {length} bytes, more than the file's \
                  {file_len} bytes hold"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a LAZ chunk table (LASzip: the i64 at the start of the point data gives its offset,
+/// or −1 when the last 8 bytes of the file give it; the table starts with a u32 version and
+/// the u32 number of chunks) that counts more chunks than the file's `file_len` bytes, each
+/// chunk taking at least one. A table the file does not hold is left to `laz`'s own error.
+fn check_chunk_table<R: Read + Seek>(source: &mut R, point_data: u64, file_len: u64) -> Result<()> {
+    let mut read_u64_at = |at: u64| -> Option<u64> {
+        let mut word = [0u8; 8];
+        source.seek(SeekFrom::Start(at)).ok()?;
+        source.read_exact(&mut word).ok()?;
+        Some(u64::from_le_bytes(word))
+    };
+    let Some(mut table) = read_u64_at(point_data) else {
+        return Ok(());
+    };
+    if table == u64::MAX {
+        match file_len.checked_sub(8).and_then(&mut read_u64_at) {
+            Some(at) => table = at,
+            None => return Ok(()),
+        }
+    }
+    let Some(header) = read_u64_at(table) else {
+        return Ok(());
+    };
+    let chunks = header >> 32;
+    if chunks > file_len {
+        return Err(Error::format(
+            FORMAT,
+            format!(
+                "the LAZ chunk table counts {chunks} chunks, more than the file's {file_len} \
+                 bytes hold"
             ),
         ));
     }

@@ -47,6 +47,7 @@
 use std::path::Path;
 
 use nalgebra::SVector;
+use rustc_hash::FxHashMap;
 
 use crate::curvature::level_set::STENCIL_HALO;
 use crate::surface::level_set::{BandValue, IndexBox, SparseGrid};
@@ -374,7 +375,16 @@ fn parse_dimension<const D: usize>(
         } else {
             0
         };
-        max[d] = hi.map_or(INFINITE, |h| h - top);
+        max[d] = hi.map_or(INFINITE, |h| h.saturating_sub(top));
+        if min[d] > max[d] {
+            return Err(Error::format(
+                FORMAT,
+                format!(
+                    "the grid bounds of axis {d} hold no point (lowest index {}, highest {})",
+                    min[d], max[d]
+                ),
+            ));
+        }
     }
     r.magic(b"hrleDomain", "no `hrleDomain` after the grid")?;
     let levels = (0..D)
@@ -399,7 +409,7 @@ fn parse_dimension<const D: usize>(
     let domain = hrle.domain();
     let grid = hrle.into_grid(delta, &points)?;
     Ok(LvstLevelSet {
-        ghost_points: grid.active_count() - points.len(),
+        ghost_points: grid.active_count().saturating_sub(points.len()),
         grid,
         boundaries,
         index_bounds,
@@ -420,6 +430,10 @@ enum Beyond {
     /// The value one period away (periodic): index `max + 1` is index `min` again.
     Wrap,
 }
+
+/// Largest |grid index| of a defined point: the sparse grid's tiles are counted in i32, and its
+/// ghost and neighbour tiles lie one further out.
+const MAX_INDEX: i64 = 8 * (i32::MAX as i64 / 2);
 
 /// Ghost layers mirrored or wrapped beyond a reflective or periodic side: what the stencils read
 /// beyond a sample ([`STENCIL_HALO`]).
@@ -584,6 +598,9 @@ impl<const D: usize> Hrle<D> {
             if start.abs() >= INFINITE || end.abs() >= INFINITE || end < start {
                 return Err(corrupt("a defined run reaches an infinite boundary"));
             }
+            if start < self.min[d] || end > self.max[d] {
+                return Err(corrupt("a defined run lies outside the grid bounds"));
+            }
             for (offset, c) in (start..=end).enumerate() {
                 index[d] = c;
                 let child = first.saturating_add(offset);
@@ -688,6 +705,24 @@ impl<const D: usize> Hrle<D> {
                 "the ViennaLS level set has no defined points".into(),
             ));
         }
+        // the walked points are the defined ones: the values come from them, not from a
+        // lookup, which a corrupt encoding (unsorted breaks) can make disagree with the walk
+        let values: FxHashMap<[i64; D], f64> = points.iter().copied().collect();
+        if values.len() != points.len() {
+            return Err(Error::format(
+                FORMAT,
+                "corrupt run-length data: a grid point is defined twice",
+            ));
+        }
+        if let Some((index, _)) = points
+            .iter()
+            .find(|(i, _)| i.iter().any(|c| c.abs() >= MAX_INDEX))
+        {
+            return Err(Error::format(
+                FORMAT,
+                format!("grid index {index:?} is beyond what curvkit's grids hold"),
+            ));
+        }
         let tiles = self.tiles(points);
         let largest = points.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
         // one spacing past the largest defined |φ|: no background point reads nearer the
@@ -700,16 +735,20 @@ impl<const D: usize> Hrle<D> {
             let clamped = std::array::from_fn(|d| image[d].clamp(self.min[d], self.max[d]));
             // ghosts [`GHOST_LAYERS`] deep hold values; points further out only their side
             let ghost_depth = (0..D)
-                .map(|d| (self.min[d] - index[d]).max(index[d] - self.max[d]))
+                .map(|d| {
+                    let below = self.min[d].saturating_sub(index[d]);
+                    below.max(index[d].saturating_sub(self.max[d]))
+                })
                 .max()
                 .unwrap_or(0);
-            match (
-                self.lookup(clamped),
-                clamped == image && ghost_depth <= GHOST_LAYERS,
-            ) {
-                (Some(Point::Defined(v)), true) => BandValue::Active(v * delta),
-                (Some(Point::Defined(v)), false) if v < 0.0 => BandValue::Inside,
-                (Some(Point::Undefined(true)), _) => BandValue::Inside,
+            if clamped == image && ghost_depth <= GHOST_LAYERS {
+                if let Some(&v) = values.get(&image) {
+                    return BandValue::Active(v * delta);
+                }
+            }
+            match self.lookup(clamped) {
+                Some(Point::Defined(v)) if v < 0.0 => BandValue::Inside,
+                Some(Point::Undefined(true)) => BandValue::Inside,
                 _ => BandValue::Outside,
             }
         })
