@@ -64,7 +64,7 @@ pub(super) fn decompress(frame: &[u8], out: &mut [u8]) -> Result<()> {
              (C-Blosc 1)"
         )));
     }
-    if size != out.len() || frame_size > frame.len() {
+    if size != out.len() || frame_size > frame.len() || frame_size < HEADER {
         return Err(corrupt(format!(
             "a frame of {size} bytes in {frame_size} where {} bytes in {} are expected",
             out.len(),
