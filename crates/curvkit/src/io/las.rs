@@ -29,6 +29,17 @@ use crate::{Error, Progress, Result};
 /// (about 2 MiB of the largest records, format 10's 67 bytes) to keep the raw buffer small.
 pub const CHUNK_POINTS: u64 = 1 << 15;
 
+/// Most bytes of decoded records one chunk holds.
+const CHUNK_BYTES: u64 = 1 << 26;
+
+/// Records per chunk for records of `record_len` bytes: [`CHUNK_POINTS`], fewer for records so
+/// long that the chunk's buffer would pass [`CHUNK_BYTES`]. Why: a record length is any u16,
+/// and 2¹⁵ records of 65,535 bytes, which a small forged LAZ header can declare, are a 2 GB
+/// buffer.
+fn chunk_points(record_len: u64) -> u64 {
+    CHUNK_POINTS.min((CHUNK_BYTES / record_len.max(1)).max(1))
+}
+
 const FORMAT: &str = "las";
 
 /// Reads a `.las` or `.laz` file's points (see the module docs).
@@ -109,7 +120,7 @@ fn decode_las<R: Read + Seek + Send + Sync + 'static>(
     progress.start("reading points", declared);
     let mut read = 0u64;
     while read < declared {
-        let want = (declared - read).min(CHUNK_POINTS);
+        let want = (declared - read).min(chunk_points(record_len));
         let got = reader.fill_points(want, &mut chunk).map_err(|e| {
             Error::format_at(
                 FORMAT,
