@@ -220,8 +220,45 @@ fn e57_normals_per_scan_face_their_scanners() {
         "{outward} of {} near 1/R",
         h.len()
     );
+    // Curvature per scan: one file each, from the scan's own points, oriented toward its
+    // scanner, the scans' points together those of the merged cloud.
+    let curvature = dir.join("curvature.vtp");
+    ok(&curvkit(&[
+        "curvature",
+        s(&input),
+        "--per-scan",
+        "-o",
+        s(&curvature),
+    ]));
+    assert!(!curvature.exists(), "--per-scan writes the scans only");
+    let mut points = 0;
+    for scan in 0..2 {
+        let file = dir.join(format!("curvature-scan{scan}.vtp"));
+        let h = common::valid_mean_curvature(&file);
+        let outward = h.iter().filter(|h| (**h - 0.1).abs() < 0.02).count();
+        assert!(
+            outward * 10 > h.len() * 9,
+            "scan {scan}: {outward} of {}",
+            h.len()
+        );
+        points += vtk::read_poly_data(&file).unwrap().points.len();
+    }
+    assert_eq!(points, views.len());
     let text = PathBuf::from(format!("{}.xyz", s(&input)));
     let o = curvkit(&["normals", s(&text), "--per-scan", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = curvkit(&["curvature", s(&text), "--per-scan", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let summary = dir.join("runs.csv");
+    let o = curvkit(&[
+        "curvature",
+        s(&input),
+        "--per-scan",
+        "-o",
+        s(&curvature),
+        "--summary",
+        s(&summary),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -69,6 +69,11 @@ pub struct CurvatureArgs {
     pub point_cloud: point_cloud::PointCloudArgs,
     #[command(flatten)]
     pub vtk: VtkArgs,
+    /// E57 input: one output per scan, each scan's curvature from its own points, instead of
+    /// the merged cloud's; named after -o with the scan's index before the extension
+    /// (`-o out.vtp` → out-scan0.vtp, out-scan1.vtp, …).
+    #[arg(long, requires = "output", conflicts_with = "summary")]
+    pub per_scan: bool,
     /// Ids of the options typed on the command line (filled in by `main` from clap's matches),
     /// to refuse those that fit no input rather than ignore them; narrowed to those that fit
     /// [`input`](Self::input) for its run.
@@ -268,6 +273,9 @@ fn run_one(
 ) -> Result<batch::RunStats, Failure> {
     let args = job.args(args, kind);
     let output = &job.outputs[0];
+    if args.per_scan {
+        return run_per_scan(&args, output, quiet);
+    }
     let progress = BarProgress::new(!quiet);
     let outcome = estimate(&args, kind, &progress)?;
     progress.spinner("writing");
@@ -282,4 +290,49 @@ fn run_one(
         print!("{}", summary.render());
     }
     Ok(batch::RunStats::of(&outcome.field))
+}
+
+/// `--per-scan`: every scan of the E57 input estimated on its own points and written to `out`
+/// with `-scanN` before the extension; every output path is checked before the first estimate.
+fn run_per_scan(args: &CurvatureArgs, out: &Path, quiet: bool) -> Result<batch::RunStats, Failure> {
+    use crate::failure::ForFile;
+    let progress = BarProgress::new(!quiet);
+    progress.spinner("reading");
+    let scans = curvkit::io::e57::read_e57_scans(&args.input, &progress).for_file(&args.input)?;
+    progress.finish();
+    let outputs: Vec<PathBuf> = (0..scans.len())
+        .map(|i| crate::commands::normals::scan_output(out, i))
+        .collect();
+    let refs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
+    output::check_outputs(std::slice::from_ref(&args.input), &refs)?;
+    let params = point_cloud::params(&args.point_cloud)?;
+    // the run's stats feed only `--summary`, which `--per-scan` refuses: the last scan's
+    let mut last = None;
+    for (i, (scan, output)) in scans.iter().zip(&outputs).enumerate() {
+        let start = Instant::now();
+        let field = point_cloud::estimate_converted(args, &scan.cloud, &params, &progress)?;
+        let estimate_time = start.elapsed();
+        progress.spinner("writing");
+        let start = Instant::now();
+        output::write_field(output, &field, &args.vtk)?;
+        progress.finish();
+        let name = format!(
+            "{} scan {i}{}",
+            args.input.display(),
+            scan.name
+                .as_ref()
+                .map(|n| format!(" ({n})"))
+                .unwrap_or_default()
+        );
+        let input = point_cloud::describe(Path::new(&name), &scan.cloud);
+        let mut summary = Summary::new(&field, input, output.display().to_string());
+        summary.timings = vec![("estimate", estimate_time), ("write", start.elapsed())];
+        if !quiet {
+            print!("{}", summary.render());
+        }
+        last = Some(batch::RunStats::of(&field));
+    }
+    last.ok_or_else(|| {
+        Failure::message(format!("{}: the file holds no scan", args.input.display()))
+    })
 }

@@ -206,6 +206,7 @@ fn option_fits(args: &CurvatureArgs, id: &str, kind: InputKind) -> bool {
             estimated == Target::LevelSet && Target::of(kind) == Target::Mesh
         }
         ("keep_orientation", _) => matches!(kind, InputKind::Mesh(_)),
+        ("per_scan", _) => is("e57") && estimated == Target::Points,
         ("npy_origin" | "npy_spacing" | "npy_axes", _) => {
             matches!(kind, InputKind::LevelSet(_)) && is("npy")
         }
@@ -239,6 +240,7 @@ fn scope(args: &CurvatureArgs, id: &str) -> &'static str {
         "array" => ".vti level sets",
         "weld_tolerance" => ".stl meshes",
         "keep_orientation" => "triangle meshes",
+        "per_scan" => ".e57 scans read as points",
         id if LEVEL_SET_OPTIONS.contains(&id) => "meshes converted with --as level-set",
         "points" => ".ply files",
         id if mesh::FIT_OPTIONS.contains(&id) => "point clouds and triangle meshes",
