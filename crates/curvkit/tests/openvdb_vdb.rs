@@ -6,6 +6,8 @@
 //! with curvkit on the same values as a dense `.npy` and with 1/R; samples whose stencil leaves
 //! the active voxels are flagged, never computed from background values. Rotated and
 //! non-uniform transforms, grids that are not level sets and damaged files are one-line errors.
+//! Double-precision grids, which neither Python nor vdb_tool writes, come from OpenVDB's C++
+//! library through `tests/cpp/openvdb_double.cpp`, compiled in the test setup.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -161,6 +163,100 @@ fn curvature_of_the_vdb_is_that_of_the_same_values_as_a_dense_npy() {
     let half_error = sphere_error(&estimate(&half.grid, &params, &NoProgress).unwrap());
     println!("half floats: |H·R − 1| ≤ {half_error:.1e}");
     assert!(half_error < 0.03, "half floats: H·R off by {half_error}");
+}
+
+const INSTALL_DEV: &str = "apt-get install libopenvdb-dev libboost-dev g++";
+
+/// `tests/cpp/openvdb_double.cpp` compiled against OpenVDB's own library, once per test binary
+/// run; `None` (after saying why) without the compiler or OpenVDB's headers.
+fn double_writer() -> Option<PathBuf> {
+    static WRITER: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+    WRITER
+        .get_or_init(|| {
+            if !program_available("c++", INSTALL_DEV) {
+                return None;
+            }
+            let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cpp/openvdb_double.cpp");
+            let binary = temp_dir("openvdb-double-writer").join("openvdb_double");
+            let built = std::process::Command::new("c++")
+                .args(["-std=c++17", "-O1"])
+                .arg(&source)
+                .args(["-lopenvdb", "-ltbb", "-lImath-3_1", "-o"])
+                .arg(&binary)
+                .output()
+                .unwrap();
+            if !built.status.success() {
+                let reason = String::from_utf8_lossy(&built.stderr);
+                let first = reason.lines().find(|l| l.contains("error")).unwrap_or("");
+                assert!(
+                    std::env::var_os("CI").is_none(),
+                    "CI is set but openvdb_double.cpp does not build ({first}); .ci/run does \
+                     `{INSTALL_DEV}`"
+                );
+                eprintln!("skipping the double-grid check: {first} ({INSTALL_DEV})");
+                return None;
+            }
+            Some(binary)
+        })
+        .clone()
+}
+
+/// Double-precision grids, which Debian's pyopenvdb and vdb_tool cannot write: a sphere made by
+/// OpenVDB's own C++ library (`createLevelSetSphere<DoubleGrid>`, `io::File`), uncompressed,
+/// zip and Blosc. Every active voxel is read with OpenVDB's value (to the f32 that curvkit's
+/// grids store), and H is 1/R as on the float files.
+#[test]
+fn double_grids_read_the_voxels_openvdb_wrote() {
+    let Some(writer) = double_writer() else {
+        return;
+    };
+    let dir = temp_dir("openvdb-double");
+    for codec in ["none", "zip", "blosc"] {
+        let path = dir.join(format!("double_{codec}.vdb"));
+        let made = std::process::Command::new(&writer)
+            .arg(&path)
+            .args([&RADIUS.to_string(), &VOXEL.to_string(), codec])
+            .output()
+            .unwrap();
+        assert!(
+            made.status.success(),
+            "{}",
+            String::from_utf8_lossy(&made.stderr)
+        );
+        let listed = std::fs::read_to_string(format!("{}.active.txt", path.display())).unwrap();
+        let theirs: HashMap<[i64; 3], f64> = listed
+            .lines()
+            .map(|line| {
+                let v: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+                ([v[0] as i64, v[1] as i64, v[2] as i64], v[3])
+            })
+            .collect();
+        let vdb = read_vdb(&path, None).unwrap();
+        assert_eq!(
+            vdb.value_type,
+            curvkit::io::vdb::VdbValueType::Double,
+            "{codec}"
+        );
+        let ours = curvkit_active(&vdb.grid);
+        assert_eq!(ours.len(), theirs.len(), "{codec}: active voxels");
+        for (index, v) in &theirs {
+            let w = ours
+                .get(index)
+                .unwrap_or_else(|| panic!("{codec}: voxel {index:?} missing"));
+            assert!(
+                (w - v).abs() <= 1e-7 * v.abs().max(VOXEL),
+                "{codec}: {index:?} {w} {v}"
+            );
+        }
+        let error =
+            sphere_error(&estimate(&vdb.grid, &LevelSetParams::default(), &NoProgress).unwrap());
+        println!(
+            "double, {codec}: {} active voxels; |H·R − 1| ≤ {error:.1e}",
+            ours.len()
+        );
+        assert!(error < 2e-3, "{codec}: H·R off by {error}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
