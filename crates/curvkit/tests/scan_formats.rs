@@ -91,6 +91,22 @@ fn same_as_text(
     scan
 }
 
+/// A LAS/LAZ file of `n` points on a sphere written by laspy.
+fn write_las_points(dir: &Path, name: &str, version: &str, format: &str, n: usize) -> PathBuf {
+    let path = dir.join(name);
+    run_script(
+        "scan_inputs.py",
+        &[
+            "las",
+            path.to_str().unwrap(),
+            version,
+            format,
+            &n.to_string(),
+        ],
+    );
+    path
+}
+
 fn write_las(dir: &Path, name: &str, version: &str, format: &str) -> PathBuf {
     let path = dir.join(name);
     run_script(
@@ -301,7 +317,31 @@ fn bad_las_and_laz_files() {
     // The compression bit (bit 7 of the point format id, byte 104) without a LASzip VLR.
     let e = refused(&dir, "compression.las", &patched(&las, 104, &[1 | 0x80]));
     expect(&e, &["las:"]);
+    // A LAS 1.4 LAZ of three chunks (120,000 points, LASzip's 50,000 per chunk) with the first
+    // layer of its second chunk stated as 2³¹ bytes: `laz` would allocate it before reading.
+    let layered =
+        std::fs::read(write_las_points(&dir, "layered.laz", "1.4", "6", 120_000)).unwrap();
+    let second = second_layered_chunk(&layered);
+    let e = refused(
+        &dir,
+        "layer.laz",
+        &patched(&layered, second, &(1u32 << 31).to_le_bytes()),
+    );
+    expect(&e, &["LAZ chunk", "layers", "more than the file"]);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Where the first layer size of the second chunk of a LAZ file of LAS point format 6 (nine
+/// layers, a 30-byte first point, no extra bytes) sits: chunk 0 starts after the chunk table's
+/// 8-byte offset at the start of the point data; a chunk is the raw first point, its point
+/// count, nine layer sizes and the layers.
+fn second_layered_chunk(bytes: &[u8]) -> usize {
+    let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    let point_data = u32_at(96);
+    let first_chunk = point_data + 8;
+    let sizes_at = |chunk: usize| chunk + 30 + 4;
+    let layers: usize = (0..9).map(|l| u32_at(sizes_at(first_chunk) + 4 * l)).sum();
+    sizes_at(first_chunk + 30 + 4 + 36 + layers)
 }
 
 #[test]

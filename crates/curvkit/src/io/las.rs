@@ -154,7 +154,10 @@ fn decode_las<R: Read + Seek + Send + Sync + 'static>(
 /// - a LAS 1.4 extended VLR longer than the file: the crate sizes its buffer from the record's
 ///   64-bit length before reading it (a fuzzed file asked for 6.8 · 10¹⁸ bytes and aborted);
 /// - a LAZ chunk table counting more chunks than the file has bytes: `laz` reserves 16 bytes per
-///   counted chunk before decoding the table (a fuzzed file asked for 66 GB).
+///   counted chunk before decoding the table (a fuzzed file asked for 66 GB);
+/// - a layered LAZ chunk (point formats 6–10) whose layers are longer than the file:
+///   `laz` allocates each layer's stated size before reading it (fuzzed files asked for
+///   2.5 GB).
 fn check_header<R: Read + Seek>(source: &mut R, file_len: u64) -> Result<()> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(las_error)?;
     if let Some(evlr) = raw.evlr.filter(|e| e.number_of_evlrs > 0) {
@@ -163,6 +166,7 @@ fn check_header<R: Read + Seek>(source: &mut R, file_len: u64) -> Result<()> {
     // the compression bits of the point format (LAZ's convention, bit 7 or bit 6)
     if raw.point_data_record_format & 0xc0 != 0 {
         check_chunk_table(source, u64::from(raw.offset_to_point_data), file_len)?;
+        check_layered_chunks(source, &raw, file_len)?;
     }
     source
         .seek(SeekFrom::Start(0))
@@ -254,6 +258,116 @@ fn check_chunk_table<R: Read + Seek>(source: &mut R, point_data: u64, file_len: 
                  bytes hold"
             ),
         ));
+    }
+    Ok(())
+}
+
+/// LASzip's VLR (user ID `laszip encoded`, record 22204) and where its item list starts in its
+/// data: after the compressor, coder, version, options, chunk size and the special EVLRs'
+/// count and offset (34 bytes).
+const LASZIP_USER: &[u8] = b"laszip encoded";
+const LASZIP_RECORD: u16 = 22204;
+const LASZIP_ITEMS_AT: usize = 32;
+/// A VLR's header: reserved, user ID, record ID, length after the header, description.
+const VLR_HEADER: u64 = 54;
+
+/// The layers per chunk of a LASzip item that is compressed in layers (LAS 1.4's point
+/// formats 6–10, item types 10–14: the point's nine, RGB's one, RGB and NIR's two, the wave
+/// packet's one, one per extra byte), `None` for the pointwise items of formats 0–5.
+fn layers_of_item(item_type: u16, size: u16) -> Option<u64> {
+    match item_type {
+        10 => Some(9),
+        11 | 13 => Some(1),
+        12 => Some(2),
+        14 => Some(u64::from(size)),
+        _ => None,
+    }
+}
+
+/// The item list of the file's LASzip VLR as (type, size) pairs, if the VLRs can be read.
+fn laszip_items<R: Read + Seek>(source: &mut R, raw: &las::raw::Header) -> Option<Vec<(u16, u16)>> {
+    let mut at = u64::from(raw.header_size);
+    for _ in 0..raw.number_of_variable_length_records.min(1 << 16) {
+        let mut header = [0u8; VLR_HEADER as usize];
+        source.seek(SeekFrom::Start(at)).ok()?;
+        source.read_exact(&mut header).ok()?;
+        let record = u16::from_le_bytes([header[18], header[19]]);
+        let length = u16::from_le_bytes([header[20], header[21]]);
+        if header[2..2 + LASZIP_USER.len()] == *LASZIP_USER && record == LASZIP_RECORD {
+            let mut data = vec![0u8; usize::from(length)];
+            source.read_exact(&mut data).ok()?;
+            let count = data.get(LASZIP_ITEMS_AT..LASZIP_ITEMS_AT + 2)?;
+            let count = usize::from(u16::from_le_bytes([count[0], count[1]]));
+            return (0..count)
+                .map(|i| {
+                    let item =
+                        data.get(LASZIP_ITEMS_AT + 2 + 6 * i..LASZIP_ITEMS_AT + 8 + 6 * i)?;
+                    Some((
+                        u16::from_le_bytes([item[0], item[1]]),
+                        u16::from_le_bytes([item[2], item[3]]),
+                    ))
+                })
+                .collect();
+        }
+        at += VLR_HEADER + u64::from(length);
+    }
+    None
+}
+
+/// Walks the chunks of a layered LAZ file (LASzip 3: each chunk holds its first point raw, the
+/// u32 count of its points, the u32 byte count of every layer, then the layers) and refuses a
+/// chunk whose layers end past the chunk table, or the file's end without one. A file this walk
+/// cannot follow (no LASzip VLR, pointwise items, a chunk header cut short) is left to `laz`.
+fn check_layered_chunks<R: Read + Seek>(
+    source: &mut R,
+    raw: &las::raw::Header,
+    file_len: u64,
+) -> Result<()> {
+    let Some(items) = laszip_items(source, raw) else {
+        return Ok(());
+    };
+    let layers: Option<Vec<u64>> = items
+        .iter()
+        .map(|&(t, size)| layers_of_item(t, size))
+        .collect();
+    let Some(layers) = layers.map(|l| l.iter().sum::<u64>()).filter(|&l| l > 0) else {
+        return Ok(());
+    };
+    let first_point: u64 = items.iter().map(|&(_, size)| u64::from(size)).sum();
+    let point_data = u64::from(raw.offset_to_point_data);
+    let mut word = [0u8; 8];
+    let table = source
+        .seek(SeekFrom::Start(point_data))
+        .and_then(|_| source.read_exact(&mut word))
+        .map(|_| u64::from_le_bytes(word))
+        .ok()
+        .filter(|&t| t > point_data && t <= file_len)
+        .unwrap_or(file_len);
+    let header = first_point + 4 + 4 * layers;
+    let mut sizes = vec![0u8; usize::try_from(4 * layers).unwrap_or(usize::MAX)];
+    let mut chunk = point_data + 8;
+    while chunk.saturating_add(header) <= table {
+        let read = source
+            .seek(SeekFrom::Start(chunk + first_point + 4))
+            .and_then(|_| source.read_exact(&mut sizes));
+        if read.is_err() {
+            return Ok(());
+        }
+        let bytes: u64 = sizes
+            .chunks_exact(4)
+            .map(|b| u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+            .sum();
+        let end = chunk + header + bytes;
+        if end > table {
+            return Err(Error::format(
+                FORMAT,
+                format!(
+                    "the LAZ chunk at byte {chunk} declares {bytes} bytes of layers, more than \
+                     the file holds there"
+                ),
+            ));
+        }
+        chunk = end;
     }
     Ok(())
 }
