@@ -200,17 +200,12 @@ const EVLR_LENGTH_AT: u64 = 20;
 /// Refuses a first extended VLR at `start` whose record would end past the file's `file_len`
 /// bytes (one the file cuts short before its length is also left to the crate's own error).
 fn check_first_evlr<R: Read + Seek>(source: &mut R, start: u64, file_len: u64) -> Result<()> {
-    let Some(length_at) = start.checked_add(EVLR_LENGTH_AT) else {
+    let Some(length) = start
+        .checked_add(EVLR_LENGTH_AT)
+        .and_then(|at| u64_at(source, at))
+    else {
         return Ok(());
     };
-    let mut word = [0u8; 8];
-    let read = source
-        .seek(SeekFrom::Start(length_at))
-        .and_then(|_| source.read_exact(&mut word));
-    if read.is_err() {
-        return Ok(());
-    }
-    let length = u64::from_le_bytes(word);
     let end = start
         .checked_add(EVLR_HEADER)
         .and_then(|e| e.checked_add(length));
@@ -231,22 +226,9 @@ fn check_first_evlr<R: Read + Seek>(source: &mut R, start: u64, file_len: u64) -
 /// the u32 number of chunks) that counts more chunks than the file's `file_len` bytes, each
 /// chunk taking at least one. A table the file does not hold is left to `laz`'s own error.
 fn check_chunk_table<R: Read + Seek>(source: &mut R, point_data: u64, file_len: u64) -> Result<()> {
-    let mut read_u64_at = |at: u64| -> Option<u64> {
-        let mut word = [0u8; 8];
-        source.seek(SeekFrom::Start(at)).ok()?;
-        source.read_exact(&mut word).ok()?;
-        Some(u64::from_le_bytes(word))
-    };
-    let Some(mut table) = read_u64_at(point_data) else {
-        return Ok(());
-    };
-    if table == u64::MAX {
-        match file_len.checked_sub(8).and_then(&mut read_u64_at) {
-            Some(at) => table = at,
-            None => return Ok(()),
-        }
-    }
-    let Some(header) = read_u64_at(table) else {
+    let Some(header) =
+        chunk_table_offset(source, point_data, file_len).and_then(|at| u64_at(source, at))
+    else {
         return Ok(());
     };
     let chunks = header >> 32;
@@ -335,12 +317,7 @@ fn check_layered_chunks<R: Read + Seek>(
     };
     let first_point: u64 = items.iter().map(|&(_, size)| u64::from(size)).sum();
     let point_data = u64::from(raw.offset_to_point_data);
-    let mut word = [0u8; 8];
-    let table = source
-        .seek(SeekFrom::Start(point_data))
-        .and_then(|_| source.read_exact(&mut word))
-        .map(|_| u64::from_le_bytes(word))
-        .ok()
+    let table = chunk_table_offset(source, point_data, file_len)
         .filter(|&t| t > point_data && t <= file_len)
         .unwrap_or(file_len);
     let header = first_point + 4 + 4 * layers;
@@ -370,6 +347,27 @@ fn check_layered_chunks<R: Read + Seek>(
         chunk = end;
     }
     Ok(())
+}
+
+/// The little-endian u64 at byte `at`, if the source holds it.
+fn u64_at<R: Read + Seek>(source: &mut R, at: u64) -> Option<u64> {
+    let mut word = [0u8; 8];
+    source.seek(SeekFrom::Start(at)).ok()?;
+    source.read_exact(&mut word).ok()?;
+    Some(u64::from_le_bytes(word))
+}
+
+/// Where a LAZ file's chunk table starts (LASzip: the i64 at the start of the point data, or
+/// −1 when the last 8 bytes of the file hold it), if the file says.
+fn chunk_table_offset<R: Read + Seek>(
+    source: &mut R,
+    point_data: u64,
+    file_len: u64,
+) -> Option<u64> {
+    match u64_at(source, point_data)? {
+        u64::MAX => u64_at(source, file_len.checked_sub(8)?),
+        at => Some(at),
+    }
 }
 
 /// Appends the chunk's world coordinates, scale and offset applied, as `x y z` triples.
