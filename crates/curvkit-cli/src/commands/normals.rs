@@ -87,7 +87,7 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
     let progress = BarProgress::new(!quiet);
     progress.spinner("reading");
     let clouds = if args.per_scan {
-        read_scans(args, &progress)?
+        read_scans(&args.input, &args.output, &progress)?
     } else {
         let cloud = point_cloud::read(&args.input, None, &progress)?;
         vec![(out.clone(), args.input.display().to_string(), cloud)]
@@ -106,18 +106,18 @@ pub fn run(args: &NormalsArgs, quiet: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Every scan of the E57 input with its output, `OUT` with `-scanN` before the extension, and
-/// its name in the summary.
-fn read_scans(
-    args: &NormalsArgs,
+/// Every scan of the E57 file `input` with its output, `out` with `-scanN` before the
+/// extension (every path checked before any is written), and its name in the summary: for
+/// `normals --per-scan` and `curvature --per-scan`.
+pub fn read_scans(
+    input: &std::path::Path,
+    out: &std::path::Path,
     progress: &BarProgress,
 ) -> Result<Vec<(PathBuf, String, PointCloud)>, Failure> {
-    let scans = read_e57_scans(&args.input, progress).for_file(&args.input)?;
-    let outputs: Vec<PathBuf> = (0..scans.len())
-        .map(|i| scan_output(&args.output, i))
-        .collect();
+    let scans = read_e57_scans(input, progress).for_file(input)?;
+    let outputs: Vec<PathBuf> = (0..scans.len()).map(|i| scan_output(out, i)).collect();
     let refs: Vec<&std::path::Path> = outputs.iter().map(PathBuf::as_path).collect();
-    output::check_outputs(std::slice::from_ref(&args.input), &refs)?;
+    output::check_outputs(&[input.to_path_buf()], &refs)?;
     Ok(scans
         .into_iter()
         .zip(outputs)
@@ -125,7 +125,7 @@ fn read_scans(
         .map(|(i, (scan, out))| {
             let name = format!(
                 "{} scan {i}{}",
-                args.input.display(),
+                input.display(),
                 scan.name.map(|n| format!(" ({n})")).unwrap_or_default()
             );
             (out, name, scan.cloud)

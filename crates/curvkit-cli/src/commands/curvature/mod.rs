@@ -295,36 +295,22 @@ fn run_one(
 /// `--per-scan`: every scan of the E57 input estimated on its own points and written to `out`
 /// with `-scanN` before the extension; every output path is checked before the first estimate.
 fn run_per_scan(args: &CurvatureArgs, out: &Path, quiet: bool) -> Result<batch::RunStats, Failure> {
-    use crate::failure::ForFile;
     let progress = BarProgress::new(!quiet);
     progress.spinner("reading");
-    let scans = curvkit::io::e57::read_e57_scans(&args.input, &progress).for_file(&args.input)?;
+    let scans = crate::commands::normals::read_scans(&args.input, out, &progress)?;
     progress.finish();
-    let outputs: Vec<PathBuf> = (0..scans.len())
-        .map(|i| crate::commands::normals::scan_output(out, i))
-        .collect();
-    let refs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
-    output::check_outputs(std::slice::from_ref(&args.input), &refs)?;
     let params = point_cloud::params(&args.point_cloud)?;
     // the run's stats feed only `--summary`, which `--per-scan` refuses: the last scan's
     let mut last = None;
-    for (i, (scan, output)) in scans.iter().zip(&outputs).enumerate() {
+    for (output, name, cloud) in &scans {
         let start = Instant::now();
-        let field = point_cloud::estimate_converted(args, &scan.cloud, &params, &progress)?;
+        let field = point_cloud::estimate_converted(args, cloud, &params, &progress)?;
         let estimate_time = start.elapsed();
         progress.spinner("writing");
         let start = Instant::now();
         output::write_field(output, &field, &args.vtk)?;
         progress.finish();
-        let name = format!(
-            "{} scan {i}{}",
-            args.input.display(),
-            scan.name
-                .as_ref()
-                .map(|n| format!(" ({n})"))
-                .unwrap_or_default()
-        );
-        let input = point_cloud::describe(Path::new(&name), &scan.cloud);
+        let input = point_cloud::describe(Path::new(name), cloud);
         let mut summary = Summary::new(&field, input, output.display().to_string());
         summary.timings = vec![("estimate", estimate_time), ("write", start.elapsed())];
         if !quiet {
