@@ -1,5 +1,5 @@
 //! Mesh curvature on a ~1M-vertex geodesic sphere (frequency 316: 998 562 vertices, 1 997 120
-//! faces): connectivity build, the discrete operators (H, K, κ1, κ2) with and without the
+//! faces): connectivity build, the orientation repair on a consistent mesh, the discrete operators (H, K, κ1, κ2) with and without the
 //! connectivity build, the default (auto: all well shaped here, so the operators plus the
 //! shape test), the fit at every vertex, the curvature tensor, and reading the mesh back from a
 //! binary PLY; then auto on a mesh where a third of the vertices take the fit.
@@ -25,6 +25,9 @@ fn mesh_benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n));
     g.bench_function("connectivity", |b| {
         b.iter(|| TriMesh::new(black_box(positions.clone()), black_box(triangles.clone())))
+    });
+    g.bench_function("orient_consistently_already_consistent", |b| {
+        b.iter(|| black_box(mesh.clone()).orient_consistently())
     });
     let params = MeshParams {
         method: MeshMethod::Operators,

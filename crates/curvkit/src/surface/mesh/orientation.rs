@@ -6,6 +6,7 @@
 //! estimated.
 
 use std::cmp::Ordering;
+use std::sync::atomic::{AtomicU32, Ordering as AtomicOrdering};
 
 use rayon::prelude::*;
 
@@ -58,9 +59,9 @@ impl TriMesh {
     /// 3. **Closed components point outward.** A component without boundary edges (every edge of
     ///    its faces has exactly two faces; an edge with three or more makes it open) encloses a
     ///    volume. Its signed volume, `Σ p0 · (p1 × p2) / 6` over its faces with the positions
-    ///    taken relative to the component's vertex centroid, must be positive: when negative,
-    ///    every face of the component is reversed. (On a closed surface the sum does not depend
-    ///    on the reference point; the centroid keeps the products small, and so the sum
+    ///    taken relative to a vertex of the component, must be positive: when negative, every
+    ///    face of the component is reversed. (On a closed surface the sum does not depend on the
+    ///    reference point; one on the component keeps the products small, and so the sum
     ///    accurate, far from the origin.) Faces then run counter-clockwise seen from outside,
     ///    which gives outward normals and H > 0 on a sphere. A closed component of zero volume
     ///    (flat) falls back to rule 4.
@@ -73,9 +74,12 @@ impl TriMesh {
     ///
     /// Time is linear in the number of faces times the vertex valence: the face across edge
     /// `(a, b)` is found by merging the sorted face lists of `a` and `b` (in parallel, one face
-    /// at a time, into a table of 12 bytes per face), and the search itself is sequential, so the
-    /// result does not depend on the thread count. When no face is reversed, `self` is returned
-    /// as it is; otherwise the mesh is rebuilt with [`TriMesh::new`], so its flags and
+    /// at a time, into a table of 4 bytes per face edge), and the search itself is sequential, so
+    /// the result does not depend on the thread count. A mesh that [`report`](TriMesh::report)
+    /// already shows closed, manifold and consistently wound skips the search: its components
+    /// come from a union–find over the faces' vertices, a few times faster on large meshes, and
+    /// only their volumes are checked. When no face is reversed, `self` is returned as it is;
+    /// otherwise the mesh is rebuilt with [`TriMesh::new`], so its flags and
     /// [`report`](TriMesh::report) describe the new winding.
     ///
     /// Errors: only those of [`TriMesh::new`] on the rebuilt mesh, which the valid input cannot
@@ -97,31 +101,151 @@ impl TriMesh {
     /// Applies rules 1–4 of [`orient_consistently`](TriMesh::orient_consistently): per face,
     /// whether its winding is to be reversed, and the report.
     fn plan_orientation(&self) -> (Vec<bool>, OrientationReport) {
+        let mut parts = if self.is_consistent_closed_manifold() {
+            self.vertex_components()
+        } else {
+            self.search_components()
+        };
+        let volumes = self.signed_volumes(&parts);
+        let mut report = OrientationReport {
+            components: parts.closed.len(),
+            closed_components: parts.closed.iter().filter(|&&c| c).count(),
+            ..OrientationReport::default()
+        };
+        // Per component: faces, and faces the propagation reversed.
+        let sizes = self.component_sizes(&parts);
+        let reverse_all: Vec<bool> = (0..parts.closed.len())
+            .map(|c| {
+                if !parts.orientable[c] {
+                    report.non_orientable.push(NonOrientableComponent {
+                        first_face: parts.seeds[c],
+                        faces: sizes[c].0,
+                    });
+                    return false;
+                }
+                let volume_sign = if parts.closed[c] {
+                    volumes[c].partial_cmp(&0.0)
+                } else {
+                    None
+                };
+                match volume_sign {
+                    Some(Ordering::Less) => true,
+                    Some(Ordering::Greater) => false,
+                    _ => 2 * sizes[c].1 > sizes[c].0,
+                }
+            })
+            .collect();
+        parts
+            .reversed
+            .par_iter_mut()
+            .zip(&parts.of_face)
+            .for_each(|(r, &c)| {
+                if c != NO_COMPONENT {
+                    let c = c as usize;
+                    // A non-orientable component is returned as given, not half-propagated.
+                    *r = parts.orientable[c] && (*r ^ reverse_all[c]);
+                }
+            });
+        report.faces_flipped = parts.reversed.par_iter().filter(|&&r| r).count();
+        (parts.reversed, report)
+    }
+
+    /// Per component: its number of faces, and how many of them the propagation reversed.
+    fn component_sizes(&self, parts: &Components) -> Vec<(usize, usize)> {
+        let count = parts.seeds.len();
+        let tally = |mut sizes: Vec<(usize, usize)>, (&c, &r): (&u32, &bool)| {
+            if c != NO_COMPONENT {
+                let size = &mut sizes[c as usize];
+                size.0 += 1;
+                size.1 += usize::from(r);
+            }
+            sizes
+        };
+        if count == 1 {
+            let (faces, reversed) = parts
+                .of_face
+                .par_iter()
+                .zip(&parts.reversed)
+                .filter(|(c, _)| **c != NO_COMPONENT)
+                .map(|(_, &r)| (1, usize::from(r)))
+                .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+            return vec![(faces, reversed)];
+        }
+        parts
+            .of_face
+            .iter()
+            .zip(&parts.reversed)
+            .fold(vec![(0, 0); count], tally)
+    }
+
+    /// Whether rule 1's search can be skipped: every edge has exactly two faces traversing it in
+    /// opposite directions, every vertex link is one cycle, and no face repeats a vertex. Then no
+    /// face is reversed relative to its neighbours, every component is closed and orientable, and
+    /// the components across edges are those across vertices (no bow tie joins two of them).
+    fn is_consistent_closed_manifold(&self) -> bool {
+        let r = &self.report;
+        r.boundary_edges == 0
+            && r.non_manifold_edges == 0
+            && r.inconsistent_edges == 0
+            && r.non_manifold_vertices == 0
+            && !self.triangles.par_iter().any(has_repeated_index)
+    }
+
+    /// Rule 1 on a consistent closed manifold ([`is_consistent_closed_manifold`]): the
+    /// components by a parallel union–find over the faces' vertices, numbered in the order of their lowest
+    /// face as the search numbers them; no face reversed.
+    ///
+    /// [`is_consistent_closed_manifold`]: TriMesh::is_consistent_closed_manifold
+    fn vertex_components(&self) -> Components {
+        let parent: Vec<AtomicU32> = (0..self.positions.len() as u32)
+            .into_par_iter()
+            .map(AtomicU32::new)
+            .collect();
+        self.triangles.par_iter().for_each(|t| {
+            unite(&parent, t[0], t[1]);
+            unite(&parent, t[0], t[2]);
+        });
+        let roots: Vec<u32> = self
+            .triangles
+            .par_iter()
+            .map(|t| find(&parent, t[0]))
+            .collect();
+        let mut number_of_root = vec![NO_COMPONENT; self.positions.len()];
+        let mut parts = Components::with_faces(self.triangles.len());
+        for (f, &root) in roots.iter().enumerate() {
+            let number = &mut number_of_root[root as usize];
+            if *number == NO_COMPONENT {
+                *number = parts.add(f as u32);
+            }
+            parts.of_face[f] = *number;
+        }
+        parts.closed.fill(true);
+        parts
+    }
+
+    /// Rule 1 and the detection of rule 2 in general: a breadth-first search across manifold
+    /// edges from each component's lowest face, which finds the components, whether each is
+    /// closed and orientable, and the winding every face needs relative to its seed.
+    fn search_components(&self) -> Components {
         let faces = self.triangles.len();
-        // Per face: None until the search reaches it, then whether it is reversed relative to
-        // the input.
-        let mut reversed: Vec<Option<bool>> = vec![None; faces];
-        // Faces in the order the search visits them; each component is a contiguous run, and
-        // the part after `head` is the queue.
+        let mut parts = Components::with_faces(faces);
+        // Faces in the order the search visits them; the part after `head` is the queue.
         let mut order: Vec<u32> = Vec::with_capacity(faces);
-        // The last component whose centroid counted the vertex (so each counts once).
-        let mut vertex_seen = vec![u32::MAX; self.positions.len()];
-        let mut report = OrientationReport::default();
         let across = self.face_adjacency();
         for seed in 0..faces {
-            if reversed[seed].is_some() || has_repeated_index(&self.triangles[seed]) {
+            if parts.of_face[seed] != NO_COMPONENT || has_repeated_index(&self.triangles[seed]) {
                 continue;
             }
-            let start = order.len();
-            reversed[seed] = Some(false);
+            let c = parts.add(seed as u32);
+            let (mut closed, mut orientable) = (true, true);
+            parts.of_face[seed] = c;
+            order.clear();
             order.push(seed as u32);
-            let mut closed = true;
-            let mut orientable = true;
-            let mut head = start;
+            let mut head = 0;
             while let Some(&f) = order.get(head) {
                 head += 1;
                 let f = f as usize;
-                let f_reversed = reversed[f] == Some(true);
+                let f_reversed = parts.reversed[f];
                 for edge in across[f] {
                     let Some((g, same_direction)) = edge.get() else {
                         closed = false;
@@ -131,56 +255,19 @@ impl TriMesh {
                     // opposite ways, g is reversed exactly when f is; when they run the same
                     // way, exactly when f is not.
                     let wanted = f_reversed ^ same_direction;
-                    match reversed[g] {
-                        None => {
-                            reversed[g] = Some(wanted);
-                            order.push(g as u32);
-                        }
-                        Some(r) => orientable &= r == wanted,
+                    if parts.of_face[g] == NO_COMPONENT {
+                        parts.of_face[g] = c;
+                        parts.reversed[g] = wanted;
+                        order.push(g as u32);
+                    } else {
+                        orientable &= parts.reversed[g] == wanted;
                     }
                 }
             }
-            let members = &order[start..];
-            report.components += 1;
-            report.closed_components += usize::from(closed);
-            if !orientable {
-                report.non_orientable.push(NonOrientableComponent {
-                    first_face: seed as u32,
-                    faces: members.len(),
-                });
-                for &f in members {
-                    reversed[f as usize] = Some(false);
-                }
-                continue;
-            }
-            let volume_sign = if closed {
-                let id = report.components as u32;
-                self.signed_volume(members, &reversed, &mut vertex_seen, id)
-                    .partial_cmp(&0.0)
-            } else {
-                None
-            };
-            let reverse_all = match volume_sign {
-                Some(Ordering::Less) => true,
-                Some(Ordering::Greater) => false,
-                _ => {
-                    let would_reverse = members
-                        .iter()
-                        .filter(|&&f| reversed[f as usize] == Some(true))
-                        .count();
-                    2 * would_reverse > members.len()
-                }
-            };
-            if reverse_all {
-                for &f in members {
-                    let r = &mut reversed[f as usize];
-                    *r = r.map(|x| !x);
-                }
-            }
+            parts.closed[c as usize] = closed;
+            parts.orientable[c as usize] = orientable;
         }
-        let reversed: Vec<bool> = reversed.into_iter().map(|r| r == Some(true)).collect();
-        report.faces_flipped = reversed.iter().filter(|&&r| r).count();
-        (reversed, report)
+        parts
     }
 
     /// Per face and edge (corner k to corner k + 1): the face across it, when the edge is
@@ -234,52 +321,76 @@ impl TriMesh {
         })
     }
 
-    /// Signed volume of a closed component, in units of a power of two of its size (only its sign
-    /// is used), with the windings `reversed` gives its faces, relative to the centroid of its
-    /// vertices. `vertex_seen` marks the vertices already counted
-    /// for component `id`.
-    fn signed_volume(
-        &self,
-        members: &[u32],
-        reversed: &[Option<bool>],
-        vertex_seen: &mut [u32],
-        id: u32,
-    ) -> f64 {
-        let mut sum = Vec3::zeros();
-        let mut count = 0usize;
-        for &f in members {
-            for &v in &self.triangles[f as usize] {
-                let seen = &mut vertex_seen[v as usize];
-                if *seen != id {
-                    *seen = id;
-                    sum += self.positions[v as usize];
-                    count += 1;
-                }
-            }
+    /// Rule 3's signed volume of every component, `Σ p0 · (p1 × p2)` over its faces with the
+    /// windings `parts` gives them (six times the volume; only the sign is used). Positions are
+    /// taken relative to the first vertex of the component's lowest face and scaled by a power
+    /// of two that brings the component's reach near 1: the determinants cube the coordinates,
+    /// and so neither overflow (a mesh at 1e155) nor underflow, and their signs stay exact; far
+    /// from the origin the products stay small, and so the sum accurate. A single component (the
+    /// usual case) is summed in parallel over fixed chunks of faces, several components in face
+    /// order; either way the sum does not depend on the thread count.
+    fn signed_volumes(&self, parts: &Components) -> Vec<f64> {
+        const CHUNK: usize = 1 << 14;
+        let reference: Vec<Vec3> = parts
+            .seeds
+            .iter()
+            .map(|&f| self.positions[self.triangles[f as usize][0] as usize])
+            .collect();
+        let reach_of = |t: &[u32; 3], c: usize| {
+            t.iter()
+                .map(|&v| (self.positions[v as usize] - reference[c]).amax())
+                .fold(0.0f64, f64::max)
+        };
+        let six_volume_of = |t: &[u32; 3], c: usize, unit: f64, reversed: bool| {
+            let [p0, p1, p2] = t.map(|v| (self.positions[v as usize] - reference[c]) * unit);
+            let det = p0.dot(&p1.cross(&p2));
+            if reversed { -det } else { det }
+        };
+        if reference.len() == 1 {
+            let reach = self
+                .triangles
+                .par_iter()
+                .map(|t| reach_of(t, 0))
+                .reduce(|| 0.0, f64::max);
+            let unit = crate::scale::normalising_power_of_two(reach);
+            let chunk_sums: Vec<f64> = self
+                .triangles
+                .par_chunks(CHUNK)
+                .zip(parts.reversed.par_chunks(CHUNK))
+                .zip(parts.of_face.par_chunks(CHUNK))
+                .map(|((triangles, reversed), of_face)| {
+                    triangles
+                        .iter()
+                        .zip(reversed)
+                        .zip(of_face)
+                        .filter(|(_, c)| **c != NO_COMPONENT)
+                        .map(|((t, &r), _)| six_volume_of(t, 0, unit, r))
+                        .sum()
+                })
+                .collect();
+            return vec![chunk_sums.iter().sum()];
         }
-        let centroid = sum / count as f64;
-        // The determinants cube the coordinates: brought near 1 by a power of two, which keeps
-        // their signs exactly, they neither overflow (a mesh at 1e155) nor underflow.
-        let reach = members
+        let owned = || {
+            self.triangles
+                .iter()
+                .zip(&parts.of_face)
+                .zip(&parts.reversed)
+                .filter(|((_, c), _)| **c != NO_COMPONENT)
+                .map(|((t, &c), &r)| (t, c as usize, r))
+        };
+        let mut reach = vec![0.0f64; reference.len()];
+        for (t, c, _) in owned() {
+            reach[c] = reach[c].max(reach_of(t, c));
+        }
+        let unit: Vec<f64> = reach
             .iter()
-            .flat_map(|&f| self.triangles[f as usize])
-            .map(|v| (self.positions[v as usize] - centroid).amax())
-            .fold(0.0f64, f64::max);
-        let unit = crate::scale::normalising_power_of_two(reach);
-        let six_volume: f64 = members
-            .iter()
-            .map(|&f| {
-                let [p0, p1, p2] = self.triangles[f as usize]
-                    .map(|v| (self.positions[v as usize] - centroid) * unit);
-                let det = p0.dot(&p1.cross(&p2));
-                if reversed[f as usize] == Some(true) {
-                    -det
-                } else {
-                    det
-                }
-            })
-            .sum();
-        six_volume / 6.0
+            .map(|&r| crate::scale::normalising_power_of_two(r))
+            .collect();
+        let mut six_volume = vec![0.0f64; reference.len()];
+        for (t, c, reversed) in owned() {
+            six_volume[c] += six_volume_of(t, c, unit[c], reversed);
+        }
+        six_volume
     }
 }
 
@@ -317,6 +428,87 @@ impl Across {
 /// A face with a repeated vertex index has no orientation.
 fn has_repeated_index(t: &[u32; 3]) -> bool {
     t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
+
+/// Marks a face that belongs to no component (it repeats a vertex index).
+const NO_COMPONENT: u32 = u32::MAX;
+
+/// Rule 1's result: the components of the faces and the winding each face needs relative to its
+/// component's seed.
+struct Components {
+    /// Per face: its component, or [`NO_COMPONENT`].
+    of_face: Vec<u32>,
+    /// Per face: whether its winding is reversed relative to the input to agree with its seed.
+    reversed: Vec<bool>,
+    /// Per component: its lowest face, which keeps its winding.
+    seeds: Vec<u32>,
+    /// Per component: no edge of it is a boundary or non-manifold edge.
+    closed: Vec<bool>,
+    /// Per component: the propagation never met a face from two disagreeing sides.
+    orientable: Vec<bool>,
+}
+
+impl Components {
+    fn with_faces(faces: usize) -> Components {
+        Components {
+            of_face: vec![NO_COMPONENT; faces],
+            reversed: vec![false; faces],
+            seeds: Vec::new(),
+            closed: Vec::new(),
+            orientable: Vec::new(),
+        }
+    }
+
+    /// A new component seeded at face `seed`; returns its number.
+    fn add(&mut self, seed: u32) -> u32 {
+        self.seeds.push(seed);
+        self.closed.push(false);
+        self.orientable.push(true);
+        (self.seeds.len() - 1) as u32
+    }
+}
+
+/// The root of `v`'s set in a union–find forest shared between threads, halving the path on
+/// the way. Every parent has a lower index than its child (see [`unite`]), and a parent is only
+/// ever replaced by one of its ancestors, so a stale read still leads to the root: relaxed
+/// ordering suffices, and the joins of the parallel loop publish the final forest.
+fn find(parent: &[AtomicU32], mut v: u32) -> u32 {
+    loop {
+        let p = parent[v as usize].load(AtomicOrdering::Relaxed);
+        if p == v {
+            return v;
+        }
+        let grandparent = parent[p as usize].load(AtomicOrdering::Relaxed);
+        if grandparent != p {
+            // A lost race only means the halving is left to a later find.
+            let _ = parent[v as usize].compare_exchange(
+                p,
+                grandparent,
+                AtomicOrdering::Relaxed,
+                AtomicOrdering::Relaxed,
+            );
+        }
+        v = grandparent;
+    }
+}
+
+/// Joins the sets of `a` and `b`: the higher root is linked below the lower one, by a
+/// compare-and-swap that fails (and is retried from the new roots) when another thread linked
+/// it first. A set's root is thus its lowest vertex, whatever the threads' interleaving.
+fn unite(parent: &[AtomicU32], a: u32, b: u32) {
+    loop {
+        let (ra, rb) = (find(parent, a), find(parent, b));
+        if ra == rb {
+            return;
+        }
+        let (low, high) = (ra.min(rb), ra.max(rb));
+        if parent[high as usize]
+            .compare_exchange(high, low, AtomicOrdering::Relaxed, AtomicOrdering::Relaxed)
+            .is_ok()
+        {
+            return;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -428,5 +620,40 @@ mod tests {
             .unwrap();
         assert_eq!(out.triangles(), &t[..]);
         assert_eq!(report.faces_flipped, 4);
+    }
+
+    #[test]
+    fn consistent_closed_manifold_skips_the_search_with_the_same_components() {
+        // Three tetrahedra: the second inside out, the third shifted and listed between them, so
+        // the components' numbering follows their lowest faces, not their vertices.
+        let (p, t) = tetrahedron();
+        let mut positions = Vec::new();
+        let mut faces = Vec::new();
+        for (k, shift) in [0.0, 3.0, 6.0].into_iter().enumerate() {
+            let base = positions.len() as u32;
+            positions.extend(p.iter().map(|q| q + Vec3::new(shift, 0.0, 0.0)));
+            faces.extend(t.iter().map(|f| {
+                let f = f.map(|v| v + base);
+                if k == 1 { reversed(f) } else { f }
+            }));
+        }
+        faces.swap(4, 8);
+        let mesh = TriMesh::new(positions, faces.clone()).unwrap();
+        assert!(mesh.is_consistent_closed_manifold());
+        let (fast, searched) = (mesh.vertex_components(), mesh.search_components());
+        assert_eq!(fast.of_face, searched.of_face);
+        assert_eq!(fast.reversed, searched.reversed);
+        assert_eq!(fast.seeds, searched.seeds);
+        assert_eq!(fast.closed, searched.closed);
+        assert_eq!(fast.orientable, searched.orientable);
+        assert_eq!(fast.seeds, [0, 4, 5]);
+        let (out, report) = mesh.orient_consistently().unwrap();
+        assert_eq!((report.components, report.closed_components), (3, 3));
+        assert_eq!(report.faces_flipped, 4);
+        for (f, (given, oriented)) in faces.iter().zip(out.triangles()).enumerate() {
+            let inverted = given.iter().all(|&v| (4..8).contains(&v));
+            let expected = if inverted { reversed(*given) } else { *given };
+            assert_eq!(*oriented, expected, "face {f}");
+        }
     }
 }
