@@ -2,10 +2,16 @@
 //!
 //! Every writer of the library streams into an [`AtomicFile`]: a temporary sibling of the target
 //! (same folder, so that the final rename stays on one file system) named
-//! `.NAME.curvkit-PID.tmp`, renamed over the target only once it is complete and synced. A
-//! failed write removes the temporary file; a killed process leaves it behind under that
-//! recognisable name, and the next [`AtomicFile::create`] in the same folder removes it
+//! `.NAME.curvkit-PID.tmp`, renamed over the target only once it is complete. A failed write
+//! removes the temporary file; a killed process leaves it behind under that recognisable name,
+//! and the next [`AtomicFile::create`] in the same folder removes it
 //! ([`remove_stale_temporaries`]).
+//!
+//! The file is not synced to the disk before the rename. A sync guards only against a power
+//! loss or kernel crash in the seconds after the write, which no reader of the file (ParaView,
+//! VTK, NumPy) guards against either, and it made every large output wait for the disk: 0.15 s
+//! of the 0.7 s the 1M-vertex mesh's 90 MB `.vtp` took to write. Readers and killed processes,
+//! which the rename is for, never see half a file either way.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -47,7 +53,7 @@ impl AtomicFile {
         })
     }
 
-    /// Flushes and syncs the temporary file and renames it over the target.
+    /// Flushes the temporary file and renames it over the target.
     pub fn commit(mut self) -> Result<()> {
         let target = self.target.clone();
         let result = (|| {
@@ -55,8 +61,7 @@ impl AtomicFile {
                 .file
                 .take()
                 .ok_or_else(|| std::io::Error::other("already committed"))?;
-            let file = file.into_inner().map_err(|e| e.into_error())?;
-            file.sync_all()?;
+            drop(file.into_inner().map_err(|e| e.into_error())?);
             std::fs::rename(&self.temporary, &self.target)
         })();
         if result.is_err() {

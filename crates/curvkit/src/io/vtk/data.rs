@@ -15,7 +15,7 @@
 //! the decoder below accepts padding in the middle of the text.
 
 use std::cell::Cell;
-use std::io::{Read, Write};
+use std::io::Read;
 use std::ops::Range;
 
 use base64::Engine;
@@ -802,11 +802,14 @@ pub(crate) fn encode_binary(
     }
     let blocks: Vec<Vec<u8>> = blocks
         .into_par_iter()
-        .map_init(Vec::new, |raw, range| {
-            raw.clear();
-            values.write_le(range, raw);
-            compress_block(raw, compressor)
-        })
+        .map_init(
+            || (Vec::new(), None),
+            |(raw, zlib), range| {
+                raw.clear();
+                values.write_le(range, raw);
+                compress_block(raw, compressor, zlib)
+            },
+        )
         .collect::<Result<_>>()?;
     push_word(&mut head, header, blocks.len())?;
     push_word(&mut head, header, BLOCK_SIZE)?;
@@ -820,19 +823,39 @@ pub(crate) fn encode_binary(
     })
 }
 
-/// One block compressed by `compressor` (not [`Compressor::None`]).
-fn compress_block(raw: &[u8], compressor: Compressor) -> Result<Vec<u8>> {
-    match compressor {
-        Compressor::Lz4 => Ok(lz4_flex::block::compress(raw)),
-        Compressor::Zlib | Compressor::None => {
-            let mut encoder = flate2::write::ZlibEncoder::new(
-                Vec::with_capacity(raw.len() / 2),
-                Compression::fast(),
-            );
-            encoder
-                .write_all(raw)
-                .and_then(|_| encoder.finish())
-                .map_err(|e| Error::Unsupported(format!("zlib compression failed: {e}")))
+/// One block compressed by `compressor` (not [`Compressor::None`]). A zlib block is one
+/// complete zlib stream, made by the thread's own compressor (`zlib`, created on first use),
+/// reset between blocks: a new compressor per block zeroed its state (hundreds of kilobytes)
+/// each time, a tenth of the compression's instructions.
+fn compress_block(
+    raw: &[u8],
+    compressor: Compressor,
+    zlib: &mut Option<flate2::Compress>,
+) -> Result<Vec<u8>> {
+    if compressor == Compressor::Lz4 {
+        return Ok(lz4_flex::block::compress(raw));
+    }
+    let zlib = zlib.get_or_insert_with(|| flate2::Compress::new(Compression::fast(), true));
+    zlib.reset();
+    let failed =
+        |e: &dyn std::fmt::Display| Error::Unsupported(format!("zlib compression failed: {e}"));
+    // Deflate's worst case is the input plus 5 bytes per 16 KiB stored block, plus the zlib
+    // header and checksum; the loop only grows the buffer should a backend need more.
+    let mut out = Vec::with_capacity(raw.len() + raw.len() / 1024 + 64);
+    loop {
+        let (consumed, produced) = (zlib.total_in() as usize, zlib.total_out());
+        let status = zlib
+            .compress_vec(&raw[consumed..], &mut out, flate2::FlushCompress::Finish)
+            .map_err(|e| failed(&e))?;
+        match status {
+            flate2::Status::StreamEnd => return Ok(out),
+            flate2::Status::Ok | flate2::Status::BufError => {
+                if out.len() == out.capacity() {
+                    out.reserve(out.capacity() / 2 + 64);
+                } else if zlib.total_in() as usize == consumed && zlib.total_out() == produced {
+                    return Err(failed(&"the compressor made no progress"));
+                }
+            }
         }
     }
 }
