@@ -145,8 +145,8 @@ pub(crate) struct Layout {
 pub(crate) enum Source<'a> {
     /// Element text holding numbers.
     Ascii(&'a str),
-    /// Element text holding base64.
-    Base64(&'a str),
+    /// Base64 text: an element's, or the appended section from the array's offset to its end.
+    Base64(&'a [u8]),
     /// Raw bytes from the array's offset to the end of the file.
     Raw(&'a [u8]),
 }
@@ -169,8 +169,11 @@ pub(crate) fn decode_within(
     match source {
         Source::Ascii(text) => decode_ascii(text, ty, count, format, what, spend),
         Source::Base64(text) => {
-            let bytes =
-                decode_base64(text).map_err(|m| Error::format(format, format!("{what}: {m}")))?;
+            let complete = |decoded: &[u8]| {
+                binary_length(decoded, layout).is_some_and(|needed| decoded.len() >= needed)
+            };
+            let bytes = decode_base64(text, complete)
+                .map_err(|m| Error::format(format, format!("{what}: {m}")))?;
             decode_binary(&bytes, ty, count, layout, format, what, spend)
         }
         Source::Raw(bytes) => decode_binary(bytes, ty, count, layout, format, what, spend),
@@ -251,28 +254,77 @@ fn count_mismatch(format: &'static str, what: &str, found: usize, expected: usiz
     )
 }
 
-/// Base64 that may be several padded streams back to back, as VTK writes compressed arrays.
-pub(crate) fn decode_base64(text: &str) -> std::result::Result<Vec<u8>, String> {
-    let clean: Vec<u8> = text.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
+/// Base64 that may be several padded streams back to back, as VTK writes compressed arrays
+/// (the header and the blocks are encoded separately), decoded stream by stream until
+/// `complete` says the bytes decoded so far hold the array: in an appended section the text runs
+/// on through every later array, and decoding those too made reading a file of n arrays cost n²/2
+/// arrays. Whitespace is skipped (copied out only where there is some); each stream is decoded in
+/// parallel, in chunks of whole quads.
+pub(crate) fn decode_base64(
+    text: &[u8],
+    complete: impl Fn(&[u8]) -> bool,
+) -> std::result::Result<Vec<u8>, String> {
+    const CHUNK_QUADS: usize = 1 << 14;
+    // The appended section ends in a line break and the closing tag's indentation.
+    let text = text.trim_ascii();
+    let spaced = text
+        .par_chunks(1 << 16)
+        .any(|c| c.iter().any(u8::is_ascii_whitespace));
+    let clean: std::borrow::Cow<'_, [u8]> = if spaced {
+        text.iter()
+            .copied()
+            .filter(|b| !b.is_ascii_whitespace())
+            .collect::<Vec<u8>>()
+            .into()
+    } else {
+        text.into()
+    };
+    let invalid = |e: &dyn std::fmt::Display| format!("invalid base64 data ({e})");
     let mut out = Vec::with_capacity(clean.len() / 4 * 3);
     let mut start = 0;
     while start < clean.len() {
         // A stream ends after the first quad that carries padding.
-        let mut end = start;
-        while end < clean.len() {
-            let quad_end = (end + 4).min(clean.len());
-            let padded = clean[end..quad_end].contains(&b'=');
-            end = quad_end;
-            if padded {
-                break;
-            }
-        }
+        let end = memchr::memchr(b'=', &clean[start..])
+            .map_or(clean.len(), |i| (start + (i / 4 + 1) * 4).min(clean.len()));
+        let stream = &clean[start..end];
+        // Every quad but the last is unpadded and decodes to exactly three bytes.
+        let body_quads = stream.len().saturating_sub(1) / 4;
+        let (body, tail) = stream.split_at(body_quads * 4);
+        let base = out.len();
+        out.resize(base + body_quads * 3, 0);
+        out[base..]
+            .par_chunks_mut(CHUNK_QUADS * 3)
+            .zip(body.par_chunks(CHUNK_QUADS * 4))
+            .try_for_each(|(decoded, quads)| STANDARD.decode_slice(quads, decoded).map(|_| ()))
+            .map_err(|e| invalid(&e))?;
         STANDARD
-            .decode_vec(&clean[start..end], &mut out)
-            .map_err(|e| format!("invalid base64 data ({e})"))?;
+            .decode_vec(tail, &mut out)
+            .map_err(|e| invalid(&e))?;
         start = end;
+        if complete(&out) {
+            break;
+        }
     }
     Ok(out)
+}
+
+/// The bytes an array's binary data takes (its header included), once `bytes` holds enough of
+/// the header to say: the byte count's word uncompressed, the block sizes compressed.
+fn binary_length(bytes: &[u8], layout: Layout) -> Option<usize> {
+    let h = layout.header.size();
+    let word = |i: usize| {
+        read_word(bytes, i.checked_mul(h)?, layout)
+            .map(|v| usize::try_from(v).unwrap_or(usize::MAX))
+    };
+    if layout.compressor == Compressor::None {
+        return Some(h.saturating_add(word(0)?));
+    }
+    let blocks = word(0)?;
+    let header = blocks.checked_add(3)?.checked_mul(h)?;
+    if bytes.len() < header {
+        return None;
+    }
+    (0..blocks).try_fold(header, |total, i| Some(total.saturating_add(word(3 + i)?)))
 }
 
 fn read_word(bytes: &[u8], at: usize, layout: Layout) -> Option<u64> {
@@ -915,7 +967,7 @@ mod tests {
                 assert_eq!(back, values);
                 let text = inline_text(&Values::F64(&values), Some((header, compress))).unwrap();
                 let back = decode(
-                    Source::Base64(&text),
+                    Source::Base64(text.as_bytes()),
                     ScalarType::Float64,
                     values.len(),
                     layout(header, compress),
@@ -924,6 +976,56 @@ mod tests {
                 )
                 .unwrap();
                 assert_eq!(back, values);
+            }
+        }
+    }
+
+    /// VTK's appended base64: each array's header and blocks are separate padded streams, and an
+    /// array's text runs on through the arrays after it. Long enough for several parallel chunks,
+    /// with line breaks in one copy.
+    #[test]
+    fn appended_base64_streams_decode_up_to_the_array_and_no_further() {
+        use base64::Engine;
+        let first: Vec<f64> = (0..150_000).map(|i| (i as f64 * 0.011).cos()).collect();
+        let second: Vec<f64> = (0..1_000).map(|i| i as f64).collect();
+        for compress in [Compressor::None, Compressor::Zlib] {
+            let streams = |values: &[f64]| {
+                let e = encode_binary(&Values::F64(values), HeaderType::UInt64, compress).unwrap();
+                let data = STANDARD.encode(e.blocks.concat());
+                let header = STANDARD.encode(&e.header);
+                assert!(header.ends_with('=') || compress == Compressor::None);
+                header + &data
+            };
+            let text = streams(&first) + &streams(&second);
+            let wrapped: String = text
+                .as_bytes()
+                .chunks(76)
+                .map(|line| format!("{}\n", std::str::from_utf8(line).unwrap()))
+                .collect();
+            for text in [text, wrapped] {
+                let complete = |decoded: &[u8]| {
+                    binary_length(decoded, layout(HeaderType::UInt64, compress))
+                        .is_some_and(|n| decoded.len() >= n)
+                };
+                let decoded = decode_base64(text.as_bytes(), complete).unwrap();
+                let needed = binary_length(&decoded, layout(HeaderType::UInt64, compress)).unwrap();
+                // An unpadded stream runs into the next one (nothing marks its end), so a few
+                // bytes of the next array's header may come along, but never its values.
+                assert!(
+                    (needed..needed + 64).contains(&decoded.len()),
+                    "{compress:?}: {} bytes decoded for {needed}",
+                    decoded.len()
+                );
+                let back = decode(
+                    Source::Base64(text.as_bytes()),
+                    ScalarType::Float64,
+                    first.len(),
+                    layout(HeaderType::UInt64, compress),
+                    "t",
+                    "a",
+                )
+                .unwrap();
+                assert_eq!(back, first);
             }
         }
     }
@@ -987,7 +1089,7 @@ mod tests {
             err(Source::Ascii("1 x 3"), ScalarType::Float64, 3, l).contains("`x` is not a Float64")
         );
         assert!(err(Source::Ascii("1.5"), ScalarType::Int32, 1, l).contains("not a Int32"));
-        assert!(err(Source::Base64("@@@@"), ScalarType::Float64, 1, l).contains("invalid base64"));
+        assert!(err(Source::Base64(b"@@@@"), ScalarType::Float64, 1, l).contains("invalid base64"));
         assert!(err(Source::Raw(&[1, 0]), ScalarType::Float64, 1, l).contains("truncated"));
         let mut short = 16u32.to_le_bytes().to_vec();
         short.extend_from_slice(&[0; 8]);

@@ -89,10 +89,7 @@ impl<'a> VtkFile<'a> {
             }
         };
         let appended_end = match &doc.appended {
-            Some(a) => bytes[a.start..]
-                .iter()
-                .position(|&b| b == b'<')
-                .map_or(bytes.len(), |i| a.start + i),
+            Some(a) => memchr::memchr(b'<', &bytes[a.start..]).map_or(bytes.len(), |i| a.start + i),
             None => bytes.len(),
         };
         Ok(VtkFile {
@@ -162,7 +159,7 @@ impl<'a> VtkFile<'a> {
             .ok_or_else(|| Error::format(format, format!("{what}: dimensions too large")))?;
         let source = match element.attribute("format").unwrap_or("ascii") {
             "ascii" => Source::Ascii(&element.text),
-            "binary" => Source::Base64(&element.text),
+            "binary" => Source::Base64(element.text.as_bytes()),
             "appended" => {
                 let Some(appended) = &self.doc.appended else {
                     return Err(Error::format(
@@ -192,10 +189,7 @@ impl<'a> VtkFile<'a> {
                     "raw" => Source::Raw(&self.bytes[start..]),
                     "base64" => {
                         let end = self.appended_end.max(start);
-                        let text = std::str::from_utf8(&self.bytes[start..end]).map_err(|_| {
-                            Error::format(format, format!("{what}: base64 data is not text"))
-                        })?;
-                        Source::Base64(text)
+                        Source::Base64(&self.bytes[start..end])
                     }
                     other => {
                         return Err(Error::format(
