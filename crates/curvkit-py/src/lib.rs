@@ -13,11 +13,14 @@ mod files;
 mod run;
 
 use curvkit::Vec3;
+use curvkit::classify::Threshold;
 use curvkit::curvature::level_set::{self, LevelSetMethod, LevelSetParams, Sampling};
 use curvkit::curvature::mesh::{self, FitNeighbourhood, MeshMethod, MeshParams};
 use curvkit::curvature::point_cloud::{self, NormalParams, Orientation, PointCloudCurvatureParams};
+use curvkit::detect::DetectOptions;
 use curvkit::io::LevelSetGrid;
 use curvkit::io::npy::NpyArray;
+use curvkit::io::regions::regions_json;
 use curvkit::spatial::Neighbourhood;
 use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
@@ -305,6 +308,73 @@ fn curvature_grid(
     Ok(field.map(Field::new))
 }
 
+/// `curvkit detect` on a curvature result: the feature flags, surface types and refinement
+/// regions, returned as a copy of the result with the detection's columns added and the regions
+/// as the JSON the command writes with `--regions`.
+#[pyfunction]
+#[pyo3(signature = (*, field, normal_angle, threshold, auto_threshold, cells, gaussian_test,
+                    angle, box_size, flat_tolerance, flat_cells, min_region, margin,
+                    box_efficiency, max_box_size, blocking_factor, ratio, base_spacing, progress))]
+#[allow(clippy::too_many_arguments)]
+fn detect(
+    py: Python<'_>,
+    field: &Bound<'_, Field>,
+    normal_angle: bool,
+    threshold: Option<f64>,
+    auto_threshold: bool,
+    cells: Option<f64>,
+    gaussian_test: bool,
+    angle: Option<f64>,
+    box_size: Option<usize>,
+    flat_tolerance: Option<f64>,
+    flat_cells: Option<f64>,
+    min_region: usize,
+    margin: f64,
+    box_efficiency: f64,
+    max_box_size: u32,
+    blocking_factor: u32,
+    ratio: u32,
+    base_spacing: Option<f64>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<(Field, String)> {
+    let threshold = match (threshold, auto_threshold) {
+        (Some(t), false) => Some(Threshold::Absolute(t)),
+        (None, true) => Some(Threshold::Auto),
+        (None, false) => None,
+        (Some(_), true) => {
+            return Err(PyValueError::new_err(
+                "threshold is a number or \"auto\", not both",
+            ));
+        }
+    };
+    let options = DetectOptions {
+        normal_angle,
+        threshold,
+        cells,
+        gaussian_test,
+        angle,
+        box_size,
+        flat_tolerance,
+        flat_cells,
+        min_region,
+        margin,
+        box_efficiency,
+        max_box_size,
+        blocking_factor,
+        ratio,
+        base_spacing,
+    };
+    let params = options.params().map_err(to_py)?;
+    let source = &field.get().field;
+    let (labelled, regions) = run(py, progress, |_| {
+        let detection = curvkit::detect::detect(source, &params)?;
+        let mut labelled = source.clone();
+        detection.label(&mut labelled);
+        Ok((labelled, regions_json(&detection.regions)?))
+    })?;
+    Ok((Field::new(labelled), regions))
+}
+
 /// The compiled module; `curvkit/__init__.py` re-exports it with signatures and docstrings.
 #[pymodule]
 fn _curvkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -314,6 +384,7 @@ fn _curvkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(curvature_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(curvature_grid, m)?)?;
     m.add_function(wrap_pyfunction!(normals, m)?)?;
+    m.add_function(wrap_pyfunction!(detect, m)?)?;
     files::register(m)?;
     m.add("QUALITY_INVALID", curvkit::Quality::INVALID.bits())?;
     m.add("STENCIL_HALO", level_set::STENCIL_HALO)?;

@@ -266,3 +266,26 @@ def test_column_names_are_the_file_names_in_snake_case():
     grid = curvkit.curvature_grid(phi, 0.25, origin)
     assert {"sample_position", "grid_index", "level_set_value"} <= set(grid.names)
     assert grid.grid_index.dtype == np.int64
+
+
+def test_detect_refuses_options_of_the_other_detector_and_bad_values():
+    phi, origin = sphere_grid(radius=1.5, spacing=0.125, half=2.5)
+    result = curvkit.curvature_grid(phi, 0.125, origin)
+    for keywords, words in [
+        ({"angle": 20}, "normal-angle detector"),
+        ({"detector": "normal-angle", "cells": 4}, "curvature detector"),
+        ({"threshold": 1.0, "cells": 4}, "not both"),
+        ({"threshold": -1.0}, "positive"),
+        ({"threshold": "high"}, "auto"),
+        ({"detector": "normal-angle", "angle": 200}, "between 0 and 180"),
+        ({"detector": "normal-angle", "box": 4}, "3 or 5"),
+        ({"gaussian_test": False}, "threshold"),
+        ({"detector": "sobel"}, "detector"),
+        ({"min_region": -1}, "negative"),
+    ]:
+        with pytest.raises(ValueError, match=words):
+            curvkit.detect(result, **keywords)
+    with pytest.raises(ValueError, match="CurvatureResult"):
+        curvkit.detect(phi)
+    # the source result is left as it was
+    assert "feature_markers" not in result.names

@@ -121,3 +121,42 @@ def test_written_results_are_the_commands_files(cli, tmp_path):
         cli("curvature", tmp_path / "phi.npy", "--npy-origin", "-3,-3,-3", "--npy-spacing", "0.2", "-o", tmp_path / f"ref.{ext}")
         curvkit.write(tmp_path / f"py.{ext}", curvkit.curvature_grid(phi, 0.2, origin))
         assert (tmp_path / f"py.{ext}").read_bytes() == (tmp_path / f"ref.{ext}").read_bytes()
+
+
+def cube_grid(spacing=0.1, half=3.0, edge=2.0):
+    x = np.arange(-half, half + spacing / 2, spacing)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    return np.maximum(np.maximum(abs(X), abs(Y)), abs(Z)) - edge, (-half, -half, -half)
+
+
+def test_detect_grid_and_points_as_the_command_detects(cli, tmp_path):
+    import json
+
+    phi, origin = cube_grid()
+    np.save(tmp_path / "cube.npy", phi)
+    grid = ["--npy-origin", "-3,-3,-3", "--npy-spacing", "0.1"]
+    cases = [
+        ([], {}),
+        (["--threshold", "auto"], {"threshold": "auto"}),
+        (["--threshold", "2", "--no-gaussian-test", "--margin", "0.2"],
+         {"threshold": 2.0, "gaussian_test": False, "margin": 0.2}),
+        (["--detector", "normal-angle", "--angle", "20", "--box", "5"],
+         {"detector": "normal-angle", "angle": 20, "box": 5}),
+    ]
+    for k, (flags, keywords) in enumerate(cases):
+        out, regions = tmp_path / f"ref{k}.vtp", tmp_path / f"ref{k}.json"
+        cli("detect", tmp_path / "cube.npy", *grid, *flags, "-o", out, "--regions", regions)
+        found = curvkit.detect(curvkit.curvature_grid(phi, 0.1, origin), **keywords)
+        assert_same_as_cli(found.field, out)
+        assert found.regions == json.loads(regions.read_text()), flags
+        assert {"feature_markers", "region_id", "surface_type", "shape_index", "curvedness"} <= set(found.field.names)
+
+    p = sphere_points()
+    np.savetxt(tmp_path / "cloud.xyz", p, fmt="%.17g")
+    cli("detect", tmp_path / "cloud.xyz", "--cells", "8", "-o", tmp_path / "cloud.vtp", "--regions", tmp_path / "cloud.json")
+    found = curvkit.detect(curvkit.curvature_points(p), cells=8)
+    assert_same_as_cli(found.field, tmp_path / "cloud.vtp")
+    assert found.regions == json.loads((tmp_path / "cloud.json").read_text())
+    # the written detection reads back as the command's file
+    curvkit.write(tmp_path / "again.vtp", found.field)
+    assert_same_as_cli(found.field, tmp_path / "again.vtp")

@@ -7,11 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
-use curvkit::classify::{
-    FeatureParams, NormalAngleParams, SurfaceType, SurfaceTypeParams, Threshold,
-};
-use curvkit::detect::{DetectParams, Detection, Detector, detect};
-use curvkit::regions::{BoxParams, DEFAULT_CELLS, RegionParams};
+use curvkit::classify::{SurfaceType, Threshold};
+use curvkit::detect::{DetectOptions, DetectParams, Detection, detect};
 use curvkit::{CurvatureField, Progress};
 
 use super::curvature::{self, CurvatureArgs, batch, plan};
@@ -177,86 +174,38 @@ fn parse_threshold(text: &str) -> Result<ThresholdArg, String> {
 }
 
 impl DetectArgs {
-    /// The library's parameters, refusing options of the other detector (silently ignoring
-    /// `--angle` with the curvature rule would let the user believe it took effect).
+    /// The library's parameters, checked by [`DetectOptions::params`] (which the Python module
+    /// shares); a refused combination is a usage error.
     fn params(&self) -> Result<DetectParams, Failure> {
-        let detector = match self.detector {
-            DetectorArg::Curvature => {
-                if self.angle.is_some() || self.box_size.is_some() {
-                    return Err(Failure::usage(
-                        "--angle and --box belong to --detector normal-angle",
-                    ));
-                }
-                if self.no_gaussian_test && self.threshold.is_none() {
-                    return Err(Failure::usage(
-                        "--no-gaussian-test needs --threshold (the --cells rule tests the largest \
-                         principal curvature, which has no separate Gaussian test)",
-                    ));
-                }
-                let threshold = match (self.threshold, self.cells) {
-                    (Some(ThresholdArg::Value(t)), _) => Threshold::Absolute(t),
-                    (Some(ThresholdArg::Auto), _) => Threshold::Auto,
-                    (None, Some(n)) if n.is_finite() && n > 0.0 => Threshold::Cells(n),
-                    (None, Some(n)) => {
-                        return Err(Failure::usage(format!(
-                            "--cells must be a positive number, got {n}"
-                        )));
-                    }
-                    (None, None) => Threshold::default(),
+        let options = DetectOptions {
+            normal_angle: self.detector == DetectorArg::NormalAngle,
+            threshold: self.threshold.map(|t| match t {
+                ThresholdArg::Value(t) => Threshold::Absolute(t),
+                ThresholdArg::Auto => Threshold::Auto,
+            }),
+            cells: self.cells,
+            gaussian_test: !self.no_gaussian_test,
+            angle: self.angle,
+            box_size: self.box_size,
+            flat_tolerance: self.flat_tolerance,
+            flat_cells: self.flat_cells,
+            min_region: self.min_region,
+            margin: self.margin,
+            box_efficiency: self.box_efficiency,
+            max_box_size: self.max_box_size,
+            blocking_factor: self.blocking_factor,
+            ratio: self.ratio,
+            base_spacing: self.base_spacing,
+        };
+        options.params().map_err(|e| match e {
+            curvkit::Error::InvalidParameter { name, message } => {
+                let flag = match name {
+                    "gaussian_test" => "no-gaussian-test".to_string(),
+                    other => other.replace('_', "-"),
                 };
-                Detector::Curvature(FeatureParams {
-                    threshold,
-                    gaussian_test: !self.no_gaussian_test,
-                    spacing: None,
-                })
+                Failure::usage(format!("--{flag}: {message}"))
             }
-            DetectorArg::NormalAngle => {
-                if self.threshold.is_some() || self.cells.is_some() || self.no_gaussian_test {
-                    return Err(Failure::usage(
-                        "--threshold, --cells and --no-gaussian-test belong to --detector \
-                         curvature",
-                    ));
-                }
-                let defaults = NormalAngleParams::default();
-                let angle = self.angle.unwrap_or(defaults.angle_degrees);
-                if !(angle > 0.0 && angle < 180.0) {
-                    return Err(Failure::usage(format!(
-                        "--angle must be strictly between 0 and 180 degrees, got {angle}"
-                    )));
-                }
-                let box_size = self.box_size.unwrap_or(defaults.box_size);
-                if !matches!(box_size, 3 | 5) {
-                    return Err(Failure::usage(format!(
-                        "--box must be 3 or 5, got {box_size}"
-                    )));
-                }
-                Detector::NormalAngle(NormalAngleParams {
-                    angle_degrees: angle,
-                    box_size,
-                })
-            }
-        };
-        let surface_types = match (self.flat_tolerance, self.flat_cells) {
-            (Some(e), _) => SurfaceTypeParams::Absolute(e),
-            (None, Some(n)) => SurfaceTypeParams::Cells(n),
-            (None, None) => SurfaceTypeParams::default(),
-        };
-        Ok(DetectParams {
-            detector,
-            surface_types,
-            regions: RegionParams {
-                min_region: self.min_region,
-                margin: self.margin,
-                // the suggested spacing follows the same resolution rule as the flags
-                cells: self.cells.unwrap_or(DEFAULT_CELLS),
-                base_spacing: self.base_spacing,
-                boxes: BoxParams {
-                    efficiency: self.box_efficiency,
-                    max_box_size: self.max_box_size,
-                    blocking_factor: self.blocking_factor,
-                    ratio: self.ratio,
-                },
-            },
+            other => Failure::usage(other),
         })
     }
 }

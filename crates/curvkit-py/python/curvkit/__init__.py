@@ -23,6 +23,7 @@ has zero values and a ``quality`` bit that says why (``result.quality_names``), 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple, Union
 
@@ -33,6 +34,7 @@ from ._curvkit import CurvatureResult, NormalsResult, QUALITY_INVALID
 
 __all__ = [
     "CurvatureResult",
+    "Detection",
     "LevelSet",
     "Mesh",
     "NarrowBand",
@@ -42,6 +44,7 @@ __all__ = [
     "curvature_grid",
     "curvature_mesh",
     "curvature_points",
+    "detect",
     "normals",
     "read",
     "write",
@@ -282,6 +285,88 @@ def curvature_grid(
         sampling=sampling,
         progress=progress,
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class Detection:
+    """What ``detect`` found: ``field``, the curvature result with the detection's columns
+    added (``feature_markers`` 0/1, ``region_id`` from 1, 0 for none, ``surface_type``,
+    ``shape_index``, ``curvedness``), which ``write`` writes as ``curvkit detect -o`` does; and
+    ``regions``, the refinement regions and boxes as the dict the command's ``--regions`` JSON
+    holds (schema: docs/regions.schema.json)."""
+
+    field: CurvatureResult
+    regions: Dict[str, Any]
+
+
+def detect(
+    result: CurvatureResult,
+    *,
+    detector: str = "curvature",
+    threshold: Union[float, str, None] = None,
+    cells: Optional[float] = None,
+    gaussian_test: bool = True,
+    angle: Optional[float] = None,
+    box: Optional[int] = None,
+    flat_tolerance: Optional[float] = None,
+    flat_cells: Optional[float] = None,
+    min_region: int = 1,
+    margin: float = 0.0,
+    box_efficiency: float = 0.7,
+    max_box_size: int = 64,
+    blocking_factor: int = 8,
+    ratio: int = 2,
+    base_spacing: Optional[float] = None,
+    progress: Progress = None,
+) -> Detection:
+    """Feature flags, surface types and refinement regions of a curvature result, as ``curvkit
+    detect`` finds them. ``detector`` is ``"curvature"`` (the default rule: a radius of
+    curvature below ``cells`` sample spacings, 4 by default, or with ``threshold=T`` |H| > T or
+    |K| > T², ``threshold="auto"`` for one derived from the field) or ``"normal-angle"`` (the
+    baseline: a neighbour's normal more than ``angle`` degrees off, in a ``box`` of 3 or 5).
+    The other keywords are the command's options of the same names (``gaussian_test=False`` is
+    ``--no-gaussian-test``); options of the other detector raise ``ValueError``.
+
+    >>> import numpy as np, curvkit
+    >>> x = np.linspace(-3, 3, 61)
+    >>> X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    >>> cube = np.maximum(np.maximum(abs(X), abs(Y)), abs(Z)) - 2.0   # edges and corners
+    >>> found = curvkit.detect(curvkit.curvature_grid(cube, spacing=0.1, origin=(-3, -3, -3)))
+    >>> flagged = found.field.feature_markers == 1
+    >>> bool(flagged.any()), bool(flagged.all())
+    (True, False)
+    >>> found.regions["regions"][0]["id"]
+    1
+    """
+    if not isinstance(result, CurvatureResult):
+        raise ValueError(f"detect takes a CurvatureResult, got {type(result).__name__}")
+    if detector not in ("curvature", "normal-angle"):
+        raise ValueError(f'detector must be "curvature" or "normal-angle", got {detector!r}')
+    auto = isinstance(threshold, str)
+    if auto and threshold != "auto":
+        raise ValueError(f'threshold must be a number or "auto", got {threshold!r}')
+    optional = lambda v: None if v is None else float(v)  # noqa: E731
+    field, regions = _curvkit.detect(
+        field=result,
+        normal_angle=detector == "normal-angle",
+        threshold=None if auto else optional(threshold),
+        auto_threshold=auto,
+        cells=optional(cells),
+        gaussian_test=bool(gaussian_test),
+        angle=optional(angle),
+        box_size=None if box is None else _count(box, "box"),
+        flat_tolerance=optional(flat_tolerance),
+        flat_cells=optional(flat_cells),
+        min_region=_count(min_region, "min_region"),
+        margin=float(margin),
+        box_efficiency=float(box_efficiency),
+        max_box_size=_count(max_box_size, "max_box_size"),
+        blocking_factor=_count(blocking_factor, "blocking_factor"),
+        ratio=_count(ratio, "ratio"),
+        base_spacing=optional(base_spacing),
+        progress=progress,
+    )
+    return Detection(field, json.loads(regions))
 
 
 def _count(value: Any, name: str) -> int:
