@@ -44,7 +44,7 @@ pub struct DetectParams {
     /// Tolerances of the surface types.
     pub surface_types: SurfaceTypeParams,
     /// Components, margin and boxes. Its `cells`, the N of the suggested spacing, should be the
-    /// detector's N when the threshold is [`Threshold::Cells`](crate::classify::Threshold::Cells)
+    /// detector's N when the threshold is [`Threshold::Cells`]
     /// (`curvkit detect --cells` sets both).
     pub regions: RegionParams,
 }
