@@ -375,6 +375,80 @@ fn detect(
     Ok((Field::new(labelled), regions))
 }
 
+/// A level-set curvature result rebuilt from the columns of its samples and the grid's frame,
+/// for `curvkit.dask.detect`: the merged chunks' samples are those of the whole grid, and their
+/// grid indices with the frame give the adjacency that detection's flags, components and boxes
+/// need. The field is checked as the library checks its own.
+#[pyfunction]
+#[pyo3(signature = (*, method, dimension, origin, spacing, positions, normals, mean, gaussian,
+                    first, second, quality, grid_index, directions, sample_positions))]
+#[allow(clippy::too_many_arguments)]
+fn grid_field(
+    method: String,
+    dimension: u8,
+    origin: [f64; 3],
+    spacing: f64,
+    positions: PyReadonlyArray2<'_, f64>,
+    normals: PyReadonlyArray2<'_, f64>,
+    mean: PyReadonlyArray1<'_, f64>,
+    gaussian: PyReadonlyArray1<'_, f64>,
+    first: PyReadonlyArray1<'_, f64>,
+    second: PyReadonlyArray1<'_, f64>,
+    quality: PyReadonlyArray1<'_, u32>,
+    grid_index: PyReadonlyArray2<'_, i64>,
+    directions: Option<(PyReadonlyArray2<'_, f64>, PyReadonlyArray2<'_, f64>)>,
+    sample_positions: Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<Field> {
+    if !(dimension == 2 || dimension == 3) {
+        return Err(PyValueError::new_err(format!(
+            "dimension must be 2 or 3, got {dimension}"
+        )));
+    }
+    if grid_index.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "grid_index must have shape (n, 3), got {:?}",
+            grid_index.shape()
+        )));
+    }
+    let directions = match directions {
+        Some((d1, d2)) => Some(curvkit::field::PrincipalDirections {
+            first: vec3s(&d1)?,
+            second: vec3s(&d2)?,
+        }),
+        None => None,
+    };
+    let field = curvkit::CurvatureField {
+        dimension,
+        positions: vec3s(&positions)?,
+        sample_positions: sample_positions.as_ref().map(vec3s).transpose()?,
+        normals: vec3s(&normals)?,
+        mean: contiguous(&mean)?.to_vec(),
+        gaussian: contiguous(&gaussian)?.to_vec(),
+        principal_first: contiguous(&first)?.to_vec(),
+        principal_second: contiguous(&second)?.to_vec(),
+        directions,
+        quality: contiguous(&quality)?
+            .iter()
+            .map(|&q| curvkit::Quality::from_bits_retain(q))
+            .collect(),
+        extra: Vec::new(),
+        labels: Vec::new(),
+        method,
+        adjacency: curvkit::SampleAdjacency::Grid(curvkit::adjacency::GridSamples {
+            frame: curvkit::adjacency::GridFrame {
+                origin: Vec3::from(origin),
+                spacing,
+            },
+            indices: contiguous(&grid_index)?
+                .chunks_exact(3)
+                .map(|i| [i[0], i[1], i[2]])
+                .collect(),
+        }),
+    };
+    field.validate().map_err(to_py)?;
+    Ok(Field::new(field))
+}
+
 /// The compiled module; `curvkit/__init__.py` re-exports it with signatures and docstrings.
 #[pymodule]
 fn _curvkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -385,6 +459,7 @@ fn _curvkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(curvature_grid, m)?)?;
     m.add_function(wrap_pyfunction!(normals, m)?)?;
     m.add_function(wrap_pyfunction!(detect, m)?)?;
+    m.add_function(wrap_pyfunction!(grid_field, m)?)?;
     files::register(m)?;
     m.add("QUALITY_INVALID", curvkit::Quality::INVALID.bits())?;
     m.add("STENCIL_HALO", level_set::STENCIL_HALO)?;

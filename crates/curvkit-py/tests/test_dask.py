@@ -63,3 +63,40 @@ def test_no_surface_and_bad_input(client):
         curvkit.dask.curvature_grid(da.ones((20, 20, 20), chunks=10), 0.1, (0, 0, 0)).compute()
     with pytest.raises(ValueError, match="origin is required"):
         curvkit.dask.curvature_grid(da.ones((20, 20, 20), chunks=10), 0.1, None)
+
+
+@pytest.mark.parametrize("chunks", [(16, 16, 16), (13, 20, 9), (61, 2, 7)])
+def test_detect_across_chunks_equals_one_machine(client, chunks):
+    """Edges and corners of a cube cross chunk borders and corners; the regions' components,
+    the automatic threshold and the boxes come out as on the whole grid."""
+    x = np.arange(-3, 3.001, 0.1)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    cube = np.maximum(np.maximum(abs(X - 0.05), abs(Y)), abs(Z + 0.05)) - 2.0
+    origin = (-3, -3, -3)
+    lazy = curvkit.dask.curvature_grid(da.from_array(cube, chunks=chunks), 0.1, origin)
+    whole = curvkit.curvature_grid(cube, 0.1, origin)
+    for keywords in ({}, {"threshold": "auto", "margin": 0.3}, {"detector": "normal-angle"}):
+        found = curvkit.dask.detect(lazy, **keywords).compute()
+        one = curvkit.detect(whole, **keywords)
+        assert found.regions == one.regions, keywords
+        assert len(found.regions["regions"]) >= 1
+        for name in ("feature_markers", "region_id", "surface_type"):
+            np.testing.assert_array_equal(found.field[name], one.field[name], err_msg=name)
+        for name in ("shape_index", "curvedness"):
+            np.testing.assert_allclose(found.field[name], one.field[name], rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_detect_refuses_what_is_not_a_lazy_result_or_a_keyword(client):
+    phi, origin = sphere_grid(radius=1.3, spacing=0.1, half=2.0)
+    with pytest.raises(ValueError, match="curvature_grid"):
+        curvkit.dask.detect(phi)
+    lazy = curvkit.dask.curvature_grid(da.from_array(phi, chunks=9), 0.1, origin)
+    with pytest.raises(ValueError, match="treshold"):
+        curvkit.dask.detect(lazy, treshold=1.0)
+
+
+def test_docstring_examples_run(client):
+    import doctest
+
+    failures, tried = doctest.testmod(curvkit.dask, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert tried >= 10 and failures == 0

@@ -32,7 +32,7 @@ import numpy as np
 from . import _curvkit, _floats, _origin
 from ._curvkit import STENCIL_HALO, TILE
 
-__all__ = ["GridResult", "LazyGridResult", "curvature_grid"]
+__all__ = ["GridResult", "LazyDetection", "LazyGridResult", "curvature_grid", "detect"]
 
 # A chunk's block must have the 3 points per axis the stencil needs wherever it lies, and a
 # chunk at the edge of the grid has a halo on one side only.
@@ -85,8 +85,11 @@ class LazyGridResult:
     ``dask.compute``) runs the chunks on the scheduler in use, a ``dask.distributed`` cluster
     included."""
 
-    def __init__(self, delayed: Any):
+    def __init__(self, delayed: Any, origin: np.ndarray, spacing: float):
         self._delayed = delayed
+        # the whole grid's frame, which `detect` gives the merged samples
+        self.origin = origin
+        self.spacing = spacing
 
     def compute(self, **kwargs: Any) -> GridResult:
         return self._delayed.compute(**kwargs)
@@ -210,4 +213,81 @@ def curvature_grid(
             owned.append((chunk_start - block_start, chunk_start - block_start + size))
         pieces.append(piece(blocks[block_index], start, owned, spacing, origin, options))
     merged = dask.delayed(_merge, pure=True)(pieces, tuple(darr.shape))
-    return LazyGridResult(merged)
+    return LazyGridResult(merged, origin, spacing)
+
+
+class LazyDetection:
+    """What ``detect`` returns: ``compute()`` gives a ``curvkit.Detection`` whose ``field`` is
+    the merged ``GridResult`` with the detection's columns added."""
+
+    def __init__(self, delayed: Any):
+        self._delayed = delayed
+
+    def compute(self, **kwargs: Any) -> Any:
+        return self._delayed.compute(**kwargs)
+
+    def to_delayed(self) -> Any:
+        return self._delayed
+
+    def __dask_graph__(self) -> Any:
+        return self._delayed.__dask_graph__()
+
+
+_DETECTION_COLUMNS = ("feature_markers", "region_id", "surface_type", "shape_index", "curvedness")
+
+
+def _detect(result: GridResult, origin: np.ndarray, spacing: float, keywords: Dict[str, Any]) -> Any:
+    """The reduce step of ``detect``: the library's detection on the merged samples."""
+    from . import Detection, detect as detect_one
+
+    c = {name: np.ascontiguousarray(values) for name, values in result.to_dict().items()}
+    directions = None
+    if "principal_direction_1" in c:
+        directions = (c["principal_direction_1"], c["principal_direction_2"])
+    frame = np.zeros(3)
+    frame[: len(origin)] = origin
+    field = _curvkit.grid_field(
+        method=result.method, dimension=result.dimension, origin=tuple(float(v) for v in frame),
+        spacing=float(spacing), positions=c["positions"], normals=c["normals"],
+        mean=c["mean_curvature"], gaussian=c["gaussian_curvature"], first=c["principal_curvature_1"],
+        second=c["principal_curvature_2"], quality=c["quality"].astype(np.uint32),
+        grid_index=c["grid_index"].astype(np.int64), directions=directions,
+        sample_positions=c.get("sample_position"))
+    found = detect_one(field, **keywords)
+    columns = result.to_dict()
+    for name in _DETECTION_COLUMNS:
+        columns[name] = np.array(found.field[name])
+    return Detection(GridResult(columns, result.method, result.dimension, result.quality_names), found.regions)
+
+
+def detect(lazy: LazyGridResult, **keywords: Any) -> LazyDetection:
+    """``curvkit.detect`` on the result of ``curvature_grid``, with the same keywords.
+
+    The curvature runs chunk by chunk on the workers as ``curvature_grid`` runs it; detection
+    then runs once, in a reduce step, on the merged samples with the whole grid's frame. Those
+    samples are the whole grid's, value for value, so the flags, the automatic threshold's
+    statistic, the regions' components across chunk borders and the boxes are one machine's:
+    the reduce holds the surface's samples (about 120 bytes each), never the volume.
+
+    >>> import dask.array as da, numpy as np, curvkit, curvkit.dask
+    >>> x = np.linspace(-3, 3, 61)
+    >>> X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    >>> cube = np.maximum(np.maximum(abs(X), abs(Y)), abs(Z)) - 2.0
+    >>> lazy = curvkit.dask.curvature_grid(da.from_array(cube, chunks=16), 0.1, (-3, -3, -3))
+    >>> found = curvkit.dask.detect(lazy).compute()
+    >>> one = curvkit.detect(curvkit.curvature_grid(cube, 0.1, (-3, -3, -3)))
+    >>> bool(np.array_equal(found.field.region_id, one.field.region_id)), found.regions == one.regions
+    (True, True)
+    """
+    if not isinstance(lazy, LazyGridResult):
+        raise ValueError(f"detect takes what curvkit.dask.curvature_grid returns, got {type(lazy).__name__}")
+    import inspect
+
+    from . import detect as detect_one
+
+    try:
+        inspect.signature(detect_one).bind(None, **keywords)
+    except TypeError as error:
+        raise ValueError(f"detect: {error}") from None
+    reduced = dask.delayed(_detect, pure=True)(lazy.to_delayed(), lazy.origin, lazy.spacing, keywords)
+    return LazyDetection(reduced)
