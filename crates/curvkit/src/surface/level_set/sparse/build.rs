@@ -154,25 +154,29 @@ fn tile_index<const D: usize>(c: &[i32; D], l: usize) -> [i64; D] {
     std::array::from_fn(|a| c[a] as i64 * TILE as i64 + p[a] as i64)
 }
 
-/// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the sorted
-/// coordinates.
+/// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the tiles' sorted
+/// Morton keys, computed once: searching the coordinates recomputed a key at every probe, and
+/// the table (27 searches a tile) took a tenth of reading an OpenVDB sphere.
 fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
-    coords
-        .par_iter()
-        .flat_map_iter(|c| {
-            (0..slots(D)).map(move |n| {
+    let keys: Vec<u64> = coords.par_iter().map(key).collect();
+    let mut table = vec![NO_TILE; coords.len() * slots(D)];
+    table
+        .par_chunks_mut(slots(D))
+        .zip(coords.par_iter())
+        .for_each(|(row, c)| {
+            for (n, slot) in row.iter_mut().enumerate() {
                 let mut q = *c;
                 let mut rest = n;
                 for t in q.iter_mut() {
                     *t += (rest % 3) as i32 - 1;
                     rest /= 3;
                 }
-                coords
-                    .binary_search_by_key(&key(&q), key)
-                    .map_or(NO_TILE, |at| at as u32)
-            })
-        })
-        .collect()
+                if let Ok(at) = keys.binary_search(&key(&q)) {
+                    *slot = at as u32;
+                }
+            }
+        });
+    table
 }
 
 impl<const D: usize> SparseGrid<D> {
