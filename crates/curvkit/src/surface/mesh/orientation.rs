@@ -112,7 +112,6 @@ impl TriMesh {
             closed_components: parts.closed.iter().filter(|&&c| c).count(),
             ..OrientationReport::default()
         };
-        // Per component: faces, and faces the propagation reversed.
         let sizes = self.component_sizes(&parts);
         let reverse_all: Vec<bool> = (0..parts.closed.len())
             .map(|c| {
@@ -152,30 +151,15 @@ impl TriMesh {
 
     /// Per component: its number of faces, and how many of them the propagation reversed.
     fn component_sizes(&self, parts: &Components) -> Vec<(usize, usize)> {
-        let count = parts.seeds.len();
-        let tally = |mut sizes: Vec<(usize, usize)>, (&c, &r): (&u32, &bool)| {
+        let mut sizes = vec![(0, 0); parts.seeds.len()];
+        for (&c, &r) in parts.of_face.iter().zip(&parts.reversed) {
             if c != NO_COMPONENT {
                 let size = &mut sizes[c as usize];
                 size.0 += 1;
                 size.1 += usize::from(r);
             }
-            sizes
-        };
-        if count == 1 {
-            let (faces, reversed) = parts
-                .of_face
-                .par_iter()
-                .zip(&parts.reversed)
-                .filter(|(c, _)| **c != NO_COMPONENT)
-                .map(|(_, &r)| (1, usize::from(r)))
-                .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-            return vec![(faces, reversed)];
         }
-        parts
-            .of_face
-            .iter()
-            .zip(&parts.reversed)
-            .fold(vec![(0, 0); count], tally)
+        sizes
     }
 
     /// Whether rule 1's search can be skipped: every edge has exactly two faces traversing it in
@@ -192,8 +176,8 @@ impl TriMesh {
     }
 
     /// Rule 1 on a consistent closed manifold ([`is_consistent_closed_manifold`]): the
-    /// components by a parallel union–find over the faces' vertices, numbered in the order of their lowest
-    /// face as the search numbers them; no face reversed.
+    /// components by a parallel union–find over the faces' vertices, numbered in the order of
+    /// their lowest face as the search numbers them; no face reversed.
     ///
     /// [`is_consistent_closed_manifold`]: TriMesh::is_consistent_closed_manifold
     fn vertex_components(&self) -> Components {
@@ -347,10 +331,13 @@ impl TriMesh {
             if reversed { -det } else { det }
         };
         if reference.len() == 1 {
+            // faces of no component (a repeated index) count neither here nor in the sum
             let reach = self
                 .triangles
                 .par_iter()
-                .map(|t| reach_of(t, 0))
+                .zip(&parts.of_face)
+                .filter(|(_, c)| **c != NO_COMPONENT)
+                .map(|(t, _)| reach_of(t, 0))
                 .reduce(|| 0.0, f64::max);
             let unit = crate::scale::normalising_power_of_two(reach);
             let chunk_sums: Vec<f64> = self
