@@ -282,16 +282,11 @@ fn viennals_files_run_from_the_command_line_and_reinit_widens_their_band() {
     let dir = temp_dir("lvst");
     let script =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../curvkit/tests/python/viennals_inputs.py");
-    let made = std::process::Command::new(common::python())
+    ok(&std::process::Command::new(common::python())
         .arg(&script)
         .arg(&dir)
         .output()
-        .unwrap();
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
-    );
+        .unwrap());
     // the sphere of the script: R = 2 at Δx = 0.25, its band expanded by ViennaLS
     let out = dir.join("sphere.vtp");
     let stdout = ok(&curvkit(&[

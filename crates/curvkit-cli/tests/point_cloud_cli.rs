@@ -168,16 +168,11 @@ fn two_scan_e57(dir: &std::path::Path) -> Option<PathBuf> {
     let path = dir.join("two.e57");
     let script =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../curvkit/tests/python/scan_inputs.py");
-    let out = std::process::Command::new(common::python())
+    ok(&std::process::Command::new(common::python())
         .arg(script)
         .args(["e57", s(&path), "3000"])
         .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .unwrap());
     Some(path)
 }
 
@@ -213,13 +208,17 @@ fn e57_normals_per_scan_face_their_scanners() {
     // The merged cloud orients toward each point's scanner by default: H = +1/R, R = 10.
     let merged = dir.join("merged.vtp");
     ok(&curvkit(&["curvature", s(&input), "-o", s(&merged)]));
-    let h = common::valid_mean_curvature(&merged);
-    let outward = h.iter().filter(|h| (**h - 0.1).abs() < 0.02).count();
-    assert!(
-        outward * 10 > h.len() * 9,
-        "{outward} of {} near 1/R",
-        h.len()
-    );
+    // More than 90% of a file's valid H within 0.02 of 1/R.
+    let assert_mostly_outward = |file: &std::path::Path, what: &str| {
+        let h = common::valid_mean_curvature(file);
+        let outward = h.iter().filter(|h| (**h - 0.1).abs() < 0.02).count();
+        assert!(
+            outward * 10 > h.len() * 9,
+            "{what}: {outward} of {} near 1/R",
+            h.len()
+        );
+    };
+    assert_mostly_outward(&merged, "merged");
     // Curvature per scan: one file each, from the scan's own points, oriented toward its
     // scanner, the scans' points together those of the merged cloud.
     let curvature = dir.join("curvature.vtp");
@@ -234,13 +233,7 @@ fn e57_normals_per_scan_face_their_scanners() {
     let mut points = 0;
     for scan in 0..2 {
         let file = dir.join(format!("curvature-scan{scan}.vtp"));
-        let h = common::valid_mean_curvature(&file);
-        let outward = h.iter().filter(|h| (**h - 0.1).abs() < 0.02).count();
-        assert!(
-            outward * 10 > h.len() * 9,
-            "scan {scan}: {outward} of {}",
-            h.len()
-        );
+        assert_mostly_outward(&file, &format!("scan {scan}"));
         points += vtk::read_poly_data(&file).unwrap().points.len();
     }
     assert_eq!(points, views.len());

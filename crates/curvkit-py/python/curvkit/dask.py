@@ -80,18 +80,14 @@ class GridResult:
         return f"GridResult({len(self)} samples, {self.valid_count} valid, method {self.method!r})"
 
 
-class LazyGridResult:
-    """What ``curvature_grid`` returns: nothing is computed until ``compute()`` (or
-    ``dask.compute``) runs the chunks on the scheduler in use, a ``dask.distributed`` cluster
-    included."""
+class _Lazy:
+    """A delayed result: nothing is computed until ``compute()`` (or ``dask.compute``) runs it
+    on the scheduler in use, a ``dask.distributed`` cluster included."""
 
-    def __init__(self, delayed: Any, origin: np.ndarray, spacing: float):
+    def __init__(self, delayed: Any):
         self._delayed = delayed
-        # the whole grid's frame, which `detect` gives the merged samples
-        self.origin = origin
-        self.spacing = spacing
 
-    def compute(self, **kwargs: Any) -> GridResult:
+    def compute(self, **kwargs: Any) -> Any:
         return self._delayed.compute(**kwargs)
 
     def to_delayed(self) -> Any:
@@ -99,6 +95,16 @@ class LazyGridResult:
 
     def __dask_graph__(self) -> Any:
         return self._delayed.__dask_graph__()
+
+
+class LazyGridResult(_Lazy):
+    """What ``curvature_grid`` returns; ``compute()`` gives a ``GridResult``."""
+
+    def __init__(self, delayed: Any, origin: np.ndarray, spacing: float):
+        super().__init__(delayed)
+        # the whole grid's frame, which `detect` gives the merged samples
+        self.origin = origin
+        self.spacing = spacing
 
 
 def _merged_chunks(chunks: Tuple[int, ...]) -> Tuple[int, ...]:
@@ -216,21 +222,9 @@ def curvature_grid(
     return LazyGridResult(merged, origin, spacing)
 
 
-class LazyDetection:
+class LazyDetection(_Lazy):
     """What ``detect`` returns: ``compute()`` gives a ``curvkit.Detection`` whose ``field`` is
     the merged ``GridResult`` with the detection's columns added."""
-
-    def __init__(self, delayed: Any):
-        self._delayed = delayed
-
-    def compute(self, **kwargs: Any) -> Any:
-        return self._delayed.compute(**kwargs)
-
-    def to_delayed(self) -> Any:
-        return self._delayed
-
-    def __dask_graph__(self) -> Any:
-        return self._delayed.__dask_graph__()
 
 
 _DETECTION_COLUMNS = ("feature_markers", "region_id", "surface_type", "shape_index", "curvedness")
