@@ -16,7 +16,7 @@ mod summary;
 use clap::parser::ValueSource;
 use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand, error::ErrorKind};
 
-use commands::{convert, curvature, detect, normals, reinit, shape};
+use commands::{convert, curvature, detect, normals, reinit, shape, validate};
 
 const LONG_ABOUT: &str = "\
 curvkit measures the curvature of discretized surfaces and writes one result type for all of
@@ -231,6 +231,20 @@ Examples:
   curvkit reinit implicit.vti -o sphere.vti
   curvkit reinit big.vti --band 5 -o big-band.vtu")]
     Reinit(reinit::ReinitArgs),
+    /// Measure every estimator against analytic shapes and check the stored accuracy bounds.
+    #[command(long_about = "\
+Run every estimator (level set: General Formula, Shape Operator, Variation of Normal, on
+signed distances, on |x|² − R² and after reinitialization; mesh: operators, tensor, fit and auto
+on regular, sliver and torus meshes; points: jets of degree 2–4, with and without noise) on
+analytic shapes at a ladder of resolutions. Writes DIR/report.md and DIR/results.csv: mean and
+max errors of H, K, κ1, κ2, principal-direction angle, the convergence order and the speed.
+Exits 1 when an error or order leaves the bounds stored with this version
+(docs/validation.md).
+
+Examples:
+  curvkit validate --quick -o validation
+  curvkit validate -o docs/validation")]
+    Validate(validate::ValidateArgs),
 }
 
 /// Lets a closed stdout end the process as Unix tools end (`curvkit … | head`): Rust ignores
@@ -264,6 +278,7 @@ fn main() {
         Command::Normals(args) => normals::run(args, cli.quiet),
         Command::Convert(args) => convert::run(args, cli.quiet),
         Command::Reinit(args) => reinit::run(args, cli.quiet),
+        Command::Validate(args) => validate::run(args, cli.quiet),
     };
     if cli.verbose {
         match peak_memory() {

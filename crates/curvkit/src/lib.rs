@@ -64,6 +64,7 @@ mod scale;
 pub mod shapes;
 pub mod spatial;
 pub mod surface;
+pub mod validate;
 
 pub use adjacency::{GridFrame, GridSamples, SampleAdjacency, SampleGraph};
 pub use error::{Error, Result};

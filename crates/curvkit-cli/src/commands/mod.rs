@@ -7,6 +7,7 @@ pub mod detect;
 pub mod normals;
 pub mod reinit;
 pub mod shape;
+pub mod validate;
 
 use curvkit::Vec3;
 

@@ -1,0 +1,145 @@
+//! The stored bounds of the validation run: per mode and family, the largest mean and max
+//! |ΔH| allowed at the finest rung and the range its convergence order must stay in. A bound
+//! may also require an error to stay *large*, so that a documented failure (the Shape Operator
+//! on a level set that is no distance) is still reproduced.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::{FamilyResult, Mode, Report};
+use crate::{Error, Result};
+
+/// The bounds of one family; every field is optional.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bound {
+    /// Largest mean |ΔH| allowed at the finest rung.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_mean_h: Option<f64>,
+    /// Largest max |ΔH| allowed at the finest rung.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_max_h: Option<f64>,
+    /// Smallest mean |ΔH| allowed at the finest rung (a failure that must stay visible).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_mean_h: Option<f64>,
+    /// Smallest convergence order allowed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_order: Option<f64>,
+    /// Largest convergence order allowed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_order: Option<f64>,
+}
+
+/// Bounds per mode (`"quick"`, `"full"`) and family name.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Bounds(pub BTreeMap<String, BTreeMap<String, Bound>>);
+
+/// The bounds stored in the repository beside this module.
+const STORED: &str = include_str!("bounds.json");
+
+impl Bounds {
+    /// The bounds stored with this version.
+    pub fn stored() -> Result<Bounds> {
+        Bounds::parse(STORED)
+    }
+
+    /// Bounds from JSON text (the format of `bounds.json`).
+    pub fn parse(text: &str) -> Result<Bounds> {
+        serde_json::from_str(text)
+            .map_err(|e| Error::parameter("bounds", format!("not a valid bounds file: {e}")))
+    }
+
+    /// The broken bounds of `report`, and families of the report that have no bound.
+    pub fn check(&self, report: &Report) -> Vec<Violation> {
+        let empty = BTreeMap::new();
+        let bounds = self.0.get(report.mode.name()).unwrap_or(&empty);
+        let mut out = Vec::new();
+        for family in &report.families {
+            match bounds.get(&family.name) {
+                Some(bound) => out.extend(broken(bound, family)),
+                None => out.push(Violation {
+                    family: family.name.clone(),
+                    what: format!("has no bound in mode {}", report.mode.name()),
+                }),
+            }
+        }
+        out
+    }
+}
+
+/// A broken bound: the family and what is out of bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// The family's name.
+    pub family: String,
+    /// What is out of bounds, with the value and the bound.
+    pub what: String,
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.family, self.what)
+    }
+}
+
+fn broken(bound: &Bound, family: &FamilyResult) -> Vec<Violation> {
+    let mut out = Vec::new();
+    let mut fail = |what: String| {
+        out.push(Violation {
+            family: family.name.clone(),
+            what,
+        })
+    };
+    let Some(finest) = family.rungs.last() else {
+        fail("has no rung".into());
+        return out;
+    };
+    if finest.samples == finest.invalid {
+        fail(format!("no valid sample at h = {:.4}", finest.h));
+    }
+    let checks = [
+        ("mean |ΔH|", finest.mean_h, bound.max_mean_h, true),
+        ("max |ΔH|", finest.max_h, bound.max_max_h, true),
+        ("mean |ΔH|", finest.mean_h, bound.min_mean_h, false),
+    ];
+    for (name, value, limit, upper) in checks {
+        if let Some(limit) = limit {
+            let ok = if upper {
+                value <= limit
+            } else {
+                value >= limit
+            };
+            if !ok || value.is_nan() {
+                let relation = if upper { "above" } else { "below" };
+                fail(format!(
+                    "{name} {value:.3e} at h = {:.4} is {relation} its bound {limit:.3e}",
+                    finest.h
+                ));
+            }
+        }
+    }
+    for (limit, low) in [(bound.min_order, true), (bound.max_order, false)] {
+        let Some(limit) = limit else { continue };
+        match family.order {
+            Some(order) if (low && order >= limit) || (!low && order <= limit) => {}
+            Some(order) => fail(format!(
+                "convergence order {order:.2} is {} its bound {limit:.2}",
+                if low { "below" } else { "above" }
+            )),
+            None => fail("has no measurable convergence order".into()),
+        }
+    }
+    out
+}
+
+impl Mode {
+    /// The mode of a bounds-file key.
+    pub fn from_name(name: &str) -> Option<Mode> {
+        match name {
+            "quick" => Some(Mode::Quick),
+            "full" => Some(Mode::Full),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,321 @@
+//! The families of the validation run: which shape, representation and method, at which
+//! resolutions (docs/validation.md lists them and why each is there).
+
+use crate::convert::{
+    ReinitParams, ShapeGridParams, ShapeValues, reinitialize, sparse_grid_from_shape,
+};
+use crate::curvature::level_set::{self, LevelSetMethod, LevelSetParams};
+use crate::curvature::mesh::{self, MeshMethod, MeshParams};
+use crate::curvature::point_cloud::{self, PointCloudCurvatureParams};
+use crate::shapes::mesh::{icosphere, split_edges, torus as torus_mesh};
+use crate::shapes::sample::{Parametric, add_noise, uniform};
+use crate::shapes::{Shape3, Sphere, Torus};
+use crate::spatial::Neighbourhood;
+use crate::surface::mesh::TriMesh;
+use crate::surface::point_cloud::PointCloud;
+use crate::{NoProgress, Result, Vec3};
+
+use super::{Estimated, Mode, timed};
+
+/// One family: a shape, how it is represented, the method, and its rungs. `estimate` builds
+/// the input of one level (a grid spacing, a mesh frequency or a point count) and runs the
+/// method on it.
+pub struct Family {
+    /// The exact surface.
+    pub shape: Box<dyn Shape3>,
+    /// How the shape is given to the method.
+    pub representation: &'static str,
+    /// The method and its settings.
+    pub method: String,
+    /// One level per rung, coarsest first.
+    pub levels: Vec<f64>,
+    /// Builds the input of a level and runs the method on it.
+    pub estimate: Box<dyn Fn(f64) -> Result<Estimated>>,
+}
+
+impl Family {
+    /// `shape / representation / method`.
+    pub fn name(&self) -> String {
+        format!(
+            "{} / {} / {}",
+            self.shape.name(),
+            self.representation,
+            self.method
+        )
+    }
+}
+
+/// Centre of the unit sphere, off the grid's symmetry planes.
+const CENTRE: Vec3 = Vec3::new(0.0123, -0.0311, 0.0217);
+
+fn sphere() -> Sphere {
+    Sphere {
+        center: CENTRE,
+        radius: 1.0,
+    }
+}
+
+/// The torus of the meshes: around the z axis, major radius 1, minor radius 0.4.
+fn torus() -> Torus {
+    Torus {
+        major: 1.0,
+        minor: 0.4,
+    }
+}
+
+/// Rungs: the quick mode's three, or the full mode's five, each `ratio` finer than the last.
+fn ladder(mode: Mode, coarsest: f64, ratio: f64) -> Vec<f64> {
+    let n = match mode {
+        Mode::Quick => 3,
+        Mode::Full => 5,
+    };
+    (0..n).map(|i| coarsest * ratio.powi(i)).collect()
+}
+
+/// Every family of `mode`, in report order.
+pub fn families(mode: Mode) -> Vec<Family> {
+    let mut out = Vec::new();
+    level_set_families(mode, &mut out);
+    mesh_families(mode, &mut out);
+    point_families(mode, &mut out);
+    out
+}
+
+fn level_set_family(
+    shape: impl Shape3 + Copy + 'static,
+    representation: &'static str,
+    method: LevelSetMethod,
+    values: ShapeValues,
+    reinitialized: bool,
+    levels: Vec<f64>,
+) -> Family {
+    let estimate = move |h: f64| {
+        let params = ShapeGridParams {
+            values,
+            ..Default::default()
+        };
+        let mut grid = sparse_grid_from_shape(&shape, h, &params)?;
+        if reinitialized {
+            grid = reinitialize(&grid, &ReinitParams::default())?.0;
+        }
+        let params = LevelSetParams {
+            method,
+            ..Default::default()
+        };
+        timed(h, || level_set::estimate(&grid, &params, &NoProgress))
+    };
+    Family {
+        shape: Box::new(shape),
+        representation,
+        method: method.name().to_string(),
+        levels,
+        estimate: Box::new(estimate),
+    }
+}
+
+fn level_set_families(mode: Mode, out: &mut Vec<Family>) {
+    let spheres = ladder(mode, 0.2, 0.5);
+    for method in [
+        LevelSetMethod::General,
+        LevelSetMethod::ShapeOperator,
+        LevelSetMethod::VariationOfNormal,
+    ] {
+        out.push(level_set_family(
+            sphere(),
+            "level set, signed distance",
+            method,
+            ShapeValues::SignedDistance,
+            false,
+            spheres.clone(),
+        ));
+    }
+    for (method, reinitialized, representation) in [
+        (LevelSetMethod::General, false, "level set, |x|² − R²"),
+        (LevelSetMethod::ShapeOperator, false, "level set, |x|² − R²"),
+        (
+            LevelSetMethod::ShapeOperator,
+            true,
+            "level set, |x|² − R² reinitialized",
+        ),
+    ] {
+        out.push(level_set_family(
+            sphere(),
+            representation,
+            method,
+            ShapeValues::Implicit,
+            reinitialized,
+            spheres.clone(),
+        ));
+    }
+    out.push(level_set_family(
+        torus(),
+        "level set, signed distance",
+        LevelSetMethod::General,
+        ShapeValues::SignedDistance,
+        false,
+        ladder(mode, 0.08, 0.5),
+    ));
+}
+
+/// Mean edge length of a mesh.
+fn mean_edge_length(mesh: &TriMesh) -> f64 {
+    let p = mesh.positions();
+    let total: f64 = mesh
+        .triangles()
+        .iter()
+        .map(|t| {
+            (0..3)
+                .map(|i| (p[t[i] as usize] - p[t[(i + 1) % 3] as usize]).norm())
+                .sum::<f64>()
+        })
+        .sum();
+    total / (3 * mesh.face_count()).max(1) as f64
+}
+
+fn mesh_family(
+    shape: impl Shape3 + Copy + 'static,
+    representation: &'static str,
+    method: MeshMethod,
+    levels: Vec<f64>,
+    build: impl Fn(f64) -> Result<TriMesh> + 'static,
+) -> Family {
+    let estimate = move |level: f64| {
+        let mesh = build(level)?;
+        let params = MeshParams {
+            method,
+            ..Default::default()
+        };
+        timed(mean_edge_length(&mesh), || {
+            mesh::estimate(&mesh, &params, &NoProgress)
+        })
+    };
+    Family {
+        shape: Box::new(shape),
+        representation,
+        method: method.name().to_string(),
+        levels,
+        estimate: Box::new(estimate),
+    }
+}
+
+fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
+    let frequencies = ladder(mode, 6.0, 2.0);
+    let s = sphere();
+    let geodesic = move |f: f64| icosphere(CENTRE, 1.0, f as usize);
+    for method in [
+        MeshMethod::Operators,
+        MeshMethod::Tensor,
+        MeshMethod::Fit,
+        MeshMethod::Auto,
+    ] {
+        out.push(mesh_family(
+            s,
+            "mesh, icosphere",
+            method,
+            frequencies.clone(),
+            geodesic,
+        ));
+    }
+    // a tenth of the faces' edges split at 1 % of their length, the new vertices on the sphere
+    let slivers = move |f: f64| {
+        let base = geodesic(f)?;
+        let count = base.face_count() / 10;
+        split_edges(&base, count, 0.01, 7, |p| s.closest_point(p))
+    };
+    for method in [MeshMethod::Operators, MeshMethod::Auto] {
+        out.push(mesh_family(
+            s,
+            "mesh, icosphere with slivers",
+            method,
+            frequencies.clone(),
+            slivers,
+        ));
+    }
+    let t = torus();
+    for method in [
+        MeshMethod::Operators,
+        MeshMethod::Tensor,
+        MeshMethod::Fit,
+        MeshMethod::Auto,
+    ] {
+        out.push(mesh_family(
+            t,
+            "mesh, torus grid",
+            method,
+            ladder(mode, 24.0, 2.0),
+            |n: f64| torus_mesh(1.0, 0.4, n as usize, (0.4 * n).round() as usize),
+        ));
+    }
+}
+
+fn point_family(
+    shape: impl Shape3 + Parametric + Copy + 'static,
+    area: f64,
+    representation: &'static str,
+    degree: usize,
+    k: usize,
+    noise: f64,
+    levels: Vec<f64>,
+) -> Family {
+    let estimate = move |n: f64| {
+        let mut points = uniform(&shape, n as usize);
+        let spacing = (area / points.len().max(1) as f64).sqrt();
+        add_noise(&mut points, noise * spacing, 11);
+        let cloud = PointCloud::from_points(&points)?;
+        let params = PointCloudCurvatureParams {
+            neighbourhood: Neighbourhood::Nearest { k },
+            degree,
+            ..Default::default()
+        };
+        timed(spacing, || {
+            point_cloud::estimate(&cloud, &params, &NoProgress)
+        })
+    };
+    let noisy = if noise > 0.0 {
+        format!(", noise {noise}h")
+    } else {
+        String::new()
+    };
+    Family {
+        shape: Box::new(shape),
+        representation,
+        method: format!("jet d = {degree}, k = {k}{noisy}"),
+        levels,
+        estimate: Box::new(estimate),
+    }
+}
+
+fn point_families(mode: Mode, out: &mut Vec<Family>) {
+    let counts = ladder(mode, 2000.0, 4.0);
+    let sphere_area = 4.0 * std::f64::consts::PI;
+    for (degree, k) in [(2, 20), (3, 30), (4, 40)] {
+        out.push(point_family(
+            sphere(),
+            sphere_area,
+            "points, uniform",
+            degree,
+            k,
+            0.0,
+            counts.clone(),
+        ));
+    }
+    out.push(point_family(
+        sphere(),
+        sphere_area,
+        "points, uniform",
+        2,
+        20,
+        0.1,
+        counts.clone(),
+    ));
+    let torus_area = 4.0 * std::f64::consts::PI.powi(2) * 0.4;
+    out.push(point_family(
+        torus(),
+        torus_area,
+        "points, uniform",
+        2,
+        20,
+        0.0,
+        counts,
+    ));
+}
