@@ -33,7 +33,10 @@ fn the_quick_validation_holds_its_stored_bounds() {
         .map(|r| fields(r))
         .find(|f| f[0] == "torus / mesh, torus grid / tensor")
         .unwrap();
-    assert!(tensor_torus[13].parse::<f64>().unwrap() < 10.0, "{tensor_torus:?}");
+    assert!(
+        tensor_torus[13].parse::<f64>().unwrap() < 10.0,
+        "{tensor_torus:?}"
+    );
 }
 
 /// The fields of a CSV row, quoted fields unquoted.

@@ -34,6 +34,22 @@ pub struct Family {
 }
 
 impl Family {
+    fn new(
+        shape: impl Shape3 + 'static,
+        representation: &'static str,
+        method: String,
+        levels: Vec<f64>,
+        estimate: impl Fn(f64) -> Result<Estimated> + 'static,
+    ) -> Family {
+        Family {
+            shape: Box::new(shape),
+            representation,
+            method,
+            levels,
+            estimate: Box::new(estimate),
+        }
+    }
+
     /// `shape / representation / method`.
     pub fn name(&self) -> String {
         format!(
@@ -104,13 +120,13 @@ fn level_set_family(
         };
         timed(h, || level_set::estimate(&grid, &params, &NoProgress))
     };
-    Family {
-        shape: Box::new(shape),
+    Family::new(
+        shape,
         representation,
-        method: method.name().to_string(),
+        method.name().to_string(),
         levels,
-        estimate: Box::new(estimate),
-    }
+        estimate,
+    )
 }
 
 fn level_set_families(mode: Mode, out: &mut Vec<Family>) {
@@ -189,13 +205,13 @@ fn mesh_family(
             mesh::estimate(&mesh, &params, &NoProgress)
         })
     };
-    Family {
-        shape: Box::new(shape),
+    Family::new(
+        shape,
         representation,
-        method: method.name().to_string(),
+        method.name().to_string(),
         levels,
-        estimate: Box::new(estimate),
-    }
+        estimate,
+    )
 }
 
 fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
@@ -276,13 +292,8 @@ fn point_family(
     } else {
         String::new()
     };
-    Family {
-        shape: Box::new(shape),
-        representation,
-        method: format!("jet d = {degree}, k = {k}{noisy}"),
-        levels,
-        estimate: Box::new(estimate),
-    }
+    let method = format!("jet d = {degree}, k = {k}{noisy}");
+    Family::new(shape, representation, method, levels, estimate)
 }
 
 fn point_families(mode: Mode, out: &mut Vec<Family>) {
