@@ -63,7 +63,7 @@ fn a_broken_bound_fails_the_command_and_names_the_family() {
     .unwrap();
     let mut bounds: serde_json::Value = serde_json::from_str(&stored).unwrap();
     let family = "sphere / level set, signed distance / general";
-    bounds["quick"][family]["max_mean_h"] = serde_json::json!(1e-9);
+    bounds["families"]["quick"][family]["max_mean_h"] = serde_json::json!(1e-9);
     let path = dir.join("tight.json");
     std::fs::write(&path, bounds.to_string()).unwrap();
     let out = curvkit(&[
@@ -85,7 +85,7 @@ fn a_broken_bound_fails_the_command_and_names_the_family() {
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("**out of bounds:**"));
     // a bounds file that is not one is bad input, not a pass
-    std::fs::write(&path, "{\"quick\": 3}").unwrap();
+    std::fs::write(&path, "{\"families\": 3}").unwrap();
     let out = curvkit(&["validate", "--quick", "-o", s(&dir), "--bounds", s(&path)]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("tight.json"));

@@ -16,8 +16,7 @@ use curvkit::shapes::FeatureShape;
 use curvkit::surface::point_cloud::PointCloud;
 use curvkit::{CurvatureField, NoProgress, Vec3};
 
-mod detection_score;
-use detection_score::{Score, score as score_with};
+use curvkit::validate::{Score, score as score_with};
 
 /// The sample spacing every representation is built at.
 const H: f64 = 0.1;
@@ -55,6 +54,7 @@ fn field_of(shape: &FeatureShape, representation: Representation) -> CurvatureFi
 /// Precision and recall of `flags` against the shape's exact feature set.
 fn score(shape: &FeatureShape, field: &CurvatureField, flags: &FeatureFlags) -> Score {
     score_with(field, &flags.flags, H, |p| shape.feature_distance(p))
+        .expect("samples near the shape's features")
 }
 
 /// Rotated about z (walls stay vertical, edges leave the grid planes), and for the oblique case

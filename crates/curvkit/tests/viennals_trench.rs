@@ -20,8 +20,7 @@ use curvkit::shapes::FeatureShape;
 use curvkit::surface::level_set::DenseGrid3;
 use curvkit::{NoProgress, Vec3};
 
-mod detection_score;
-use detection_score::{Score, score};
+use curvkit::validate::{Score, score};
 
 /// ViennaLS's default `DetectFeatures` threshold (world units).
 const THRESHOLD: f64 = 1.0;
@@ -296,9 +295,12 @@ fn default_detection_finds_the_edges_of_a_viennals_trench() {
         let centre = Vec3::new(0.0, 0.0, -d / 2.0);
         let field = estimate(&grid, &LevelSetParams::default(), &NoProgress).unwrap();
         let flags = curvature_features(&field, &FeatureParams::default()).unwrap();
-        let Score { precision, recall } = score(&field, &flags.flags, h, |p| {
+        let Score {
+            precision, recall, ..
+        } = score(&field, &flags.flags, h, |p| {
             pit.feature_distance(p - centre)
-        });
+        })
+        .expect("samples near the pit's edges");
         eprintln!(
             "{name}: precision {precision:.3}, recall {recall:.3} ({} flagged)",
             flags.flagged

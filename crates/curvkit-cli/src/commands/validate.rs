@@ -16,7 +16,7 @@ pub struct ValidateArgs {
     /// The quick ladder (three coarse rungs per family, seconds): what CI runs.
     #[arg(long)]
     pub quick: bool,
-    /// Folder for report.md and results.csv (created when missing).
+    /// Folder for report.md, results.csv and detection.csv (created when missing).
     #[arg(short, long, value_name = "DIR", default_value = "validation")]
     pub output: PathBuf,
     /// Bounds file to check against instead of the stored one (the format of
@@ -61,6 +61,10 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), Failure> {
     );
     write(&args.output.join("results.csv"), report.csv().as_bytes())?;
     write(
+        &args.output.join("detection.csv"),
+        report.detection_csv().as_bytes(),
+    )?;
+    write(
         &args.output.join("report.md"),
         report.markdown(&violations, &header).as_bytes(),
     )?;
@@ -73,10 +77,10 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), Failure> {
     for v in &violations {
         eprintln!("curvkit: out of bounds: {v}");
     }
+    let checked = report.families.len() + report.detection.iter().filter(|r| r.default).count();
     Err(Failure::message(format!(
-        "{} of {} families out of their bounds",
+        "{} of {checked} families and detection rows out of their bounds",
         count_families(&violations),
-        report.families.len()
     )))
 }
 

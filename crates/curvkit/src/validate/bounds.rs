@@ -31,9 +31,30 @@ pub struct Bound {
     pub max_order: Option<f64>,
 }
 
-/// Bounds per mode (`"quick"`, `"full"`) and family name.
+/// The bounds of one feature-detection row (a shape, representation and default detector).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Bounds(pub BTreeMap<String, BTreeMap<String, Bound>>);
+#[serde(deny_unknown_fields)]
+pub struct DetectionBound {
+    /// Smallest precision allowed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_precision: Option<f64>,
+    /// Smallest recall allowed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_recall: Option<f64>,
+}
+
+/// Bounds per mode (`"quick"`, `"full"`): of each family by name, and of each detection row
+/// of a default detector by `shape / representation / detector`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Family bounds per mode.
+    #[serde(default)]
+    pub families: BTreeMap<String, BTreeMap<String, Bound>>,
+    /// Detection bounds per mode.
+    #[serde(default)]
+    pub detection: BTreeMap<String, BTreeMap<String, DetectionBound>>,
+}
 
 /// The bounds stored in the repository beside this module.
 const STORED: &str = include_str!("bounds.json");
@@ -50,18 +71,39 @@ impl Bounds {
             .map_err(|e| Error::parameter("bounds", format!("not a valid bounds file: {e}")))
     }
 
-    /// The broken bounds of `report`, and families of the report that have no bound.
+    /// The broken bounds of `report`, and the families and default-detector rows of the
+    /// report that have no bound (so nothing new goes unchecked).
     pub fn check(&self, report: &Report) -> Vec<Violation> {
-        let empty = BTreeMap::new();
-        let bounds = self.0.get(report.mode.name()).unwrap_or(&empty);
+        let mode = report.mode.name();
+        let no_bound = |name: String| Violation {
+            family: name,
+            what: format!("has no bound in mode {mode}"),
+        };
         let mut out = Vec::new();
+        let families = self.families.get(mode);
         for family in &report.families {
-            match bounds.get(&family.name) {
+            match families.and_then(|b| b.get(&family.name)) {
                 Some(bound) => out.extend(broken(bound, family)),
-                None => out.push(Violation {
-                    family: family.name.clone(),
-                    what: format!("has no bound in mode {}", report.mode.name()),
-                }),
+                None => out.push(no_bound(family.name.clone())),
+            }
+        }
+        let detection = self.detection.get(mode);
+        for row in report.detection.iter().filter(|r| r.default) {
+            let name = row.name();
+            let Some(bound) = detection.and_then(|b| b.get(&name)) else {
+                out.push(no_bound(name));
+                continue;
+            };
+            for (what, value, limit) in [
+                ("precision", row.score.precision, bound.min_precision),
+                ("recall", row.score.recall, bound.min_recall),
+            ] {
+                if let Some(limit) = limit.filter(|&l| value < l || value.is_nan()) {
+                    out.push(Violation {
+                        family: name.clone(),
+                        what: format!("{what} {value:.3} is below its bound {limit:.3}"),
+                    });
+                }
             }
         }
         out

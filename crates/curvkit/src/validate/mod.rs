@@ -9,12 +9,14 @@
 //! spacing, the mean edge length or the mean point spacing.
 
 mod bounds;
+mod detection;
 mod families;
 mod report;
 
 use std::time::Instant;
 
-pub use bounds::{Bound, Bounds, Violation};
+pub use bounds::{Bound, Bounds, DetectionBound, Violation};
+pub use detection::{DETECTION_SPACING, DetectionRow, Score, detection_table, score};
 pub use families::families;
 
 use crate::shapes::Shape3;
@@ -204,9 +206,12 @@ pub struct Report {
     pub mode: Mode,
     /// One result per family.
     pub families: Vec<FamilyResult>,
+    /// The feature-detection table.
+    pub detection: Vec<DetectionRow>,
 }
 
-/// Runs every family of `mode`, calling `done` after each one (for progress lines).
+/// Runs every family of `mode`, calling `done` after each one (for progress lines), then the
+/// feature-detection table.
 pub fn run(mode: Mode, mut done: impl FnMut(&FamilyResult)) -> Result<Report> {
     let mut results = Vec::new();
     for family in families(mode) {
@@ -229,6 +234,7 @@ pub fn run(mode: Mode, mut done: impl FnMut(&FamilyResult)) -> Result<Report> {
     Ok(Report {
         mode,
         families: results,
+        detection: detection_table(mode)?,
     })
 }
 

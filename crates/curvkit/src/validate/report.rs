@@ -43,6 +43,80 @@ impl Report {
         out
     }
 
+    /// The feature-detection table, one CSV row per shape, representation and detector.
+    pub fn detection_csv(&self) -> String {
+        let mut out = String::from(
+            "shape,representation,detector,default,precision,recall,flagged_fraction\n",
+        );
+        for r in &self.detection {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{:.4},{:.4},{:.4}",
+                quote(&r.shape),
+                quote(r.representation),
+                quote(&r.detector),
+                r.default,
+                r.score.precision,
+                r.score.recall,
+                r.score.flagged_fraction
+            );
+        }
+        out
+    }
+
+    /// The detection section of the report: per shape and representation, precision / recall
+    /// of each detector.
+    fn detection_markdown(&self, out: &mut String) {
+        let mut detectors: Vec<&str> = Vec::new();
+        for r in &self.detection {
+            if !detectors.contains(&r.detector.as_str()) {
+                detectors.push(&r.detector);
+            }
+        }
+        let _ = writeln!(
+            out,
+            "\n## Feature detection\n\nPrecision / recall of each detector at spacing h = {} \
+             (recall: valid samples within h of an exact edge or corner that are flagged; \
+             precision: flagged samples within 3h of one; docs/detection.md). The defaults are \
+             the curvature rule with N = 4 and the normal angle 30°.\n",
+            super::DETECTION_SPACING
+        );
+        let _ = writeln!(
+            out,
+            "| shape | representation | {} |",
+            detectors.join(" | ")
+        );
+        let _ = writeln!(out, "|---|---|{}", "---|".repeat(detectors.len()));
+        let mut keys: Vec<(&str, &str)> = Vec::new();
+        for r in &self.detection {
+            if !keys.contains(&(r.shape.as_str(), r.representation)) {
+                keys.push((&r.shape, r.representation));
+            }
+        }
+        for (shape, representation) in keys {
+            let cells: Vec<String> = detectors
+                .iter()
+                .map(|d| {
+                    self.detection
+                        .iter()
+                        .find(|r| {
+                            r.shape == shape
+                                && r.representation == representation
+                                && r.detector == *d
+                        })
+                        .map_or("–".into(), |r| {
+                            format!("{:.2} / {:.2}", r.score.precision, r.score.recall)
+                        })
+                })
+                .collect();
+            let _ = writeln!(
+                out,
+                "| {shape} | {representation} | {} |",
+                cells.join(" | ")
+            );
+        }
+    }
+
     /// The Markdown report: per family its rungs, order and speed, then the verdict of the
     /// bounds (`violations`, empty when every bound holds).
     pub fn markdown(&self, violations: &[Violation], header: &str) -> String {
@@ -91,6 +165,7 @@ impl Report {
                 );
             }
         }
+        self.detection_markdown(&mut out);
         let _ = writeln!(out, "\n## Bounds\n");
         if violations.is_empty() {
             let _ = writeln!(out, "Every family is within its stored bounds.");

@@ -36,23 +36,54 @@ fn report(rungs: Vec<Rung>) -> Report {
             order: convergence_order(&rungs),
             rungs,
         }],
+        detection: vec![DetectionRow {
+            shape: "box 0°".into(),
+            representation: "mesh",
+            detector: "curvature, N = 4".into(),
+            default: true,
+            score: Score {
+                precision: 0.9,
+                recall: 0.8,
+                flagged_fraction: 0.1,
+            },
+        }],
     }
 }
 
 #[test]
 fn bounds_catch_errors_orders_and_missing_families() {
     let r = report(vec![rung(0.2, 0.04), rung(0.1, 0.01)]);
-    let bounds = |json: &str| Bounds::parse(json).unwrap().check(&r);
-    let ok = r#"{"quick": {"sphere / test / m": {"max_mean_h": 0.02, "min_order": 1.8}}}"#;
-    assert!(bounds(ok).is_empty());
-    let tight = r#"{"quick": {"sphere / test / m": {"max_mean_h": 0.005}}}"#;
-    assert!(bounds(tight)[0].what.contains("above its bound"));
-    let order = r#"{"quick": {"sphere / test / m": {"min_order": 2.5}}}"#;
-    assert!(bounds(order)[0].what.contains("order 2.00 is below"));
-    let failure = r#"{"quick": {"sphere / test / m": {"min_mean_h": 0.5}}}"#;
-    assert!(bounds(failure)[0].what.contains("below its bound"));
-    assert!(bounds(r#"{"quick": {}}"#)[0].what.contains("no bound"));
-    assert!(Bounds::parse(r#"{"quick": {"x": {"max_mean": 1}}}"#).is_err());
+    let detection = r#""detection": {"quick": {"box 0° / mesh / curvature, N = 4":
+        {"min_precision": 0.85, "min_recall": 0.75}}}"#;
+    let bounds = |families: &str| {
+        let json = format!(r#"{{"families": {{"quick": {{{families}}}}}, {detection}}}"#);
+        Bounds::parse(&json).unwrap().check(&r)
+    };
+    let family = r#""sphere / test / m""#;
+    assert!(
+        bounds(&format!(
+            r#"{family}: {{"max_mean_h": 0.02, "min_order": 1.8}}"#
+        ))
+        .is_empty()
+    );
+    let tight = bounds(&format!(r#"{family}: {{"max_mean_h": 0.005}}"#));
+    assert!(tight[0].what.contains("above its bound"));
+    let order = bounds(&format!(r#"{family}: {{"min_order": 2.5}}"#));
+    assert!(order[0].what.contains("order 2.00 is below"));
+    let failure = bounds(&format!(r#"{family}: {{"min_mean_h": 0.5}}"#));
+    assert!(failure[0].what.contains("below its bound"));
+    assert!(bounds("")[0].what.contains("no bound"));
+    assert!(Bounds::parse(r#"{"families": {"quick": {"x": {"max_mean": 1}}}}"#).is_err());
+    // detection: a recall below its bound, and a default row without a bound
+    let strict = r#"{"families": {"quick": {"sphere / test / m": {}}}, "detection": {"quick":
+        {"box 0° / mesh / curvature, N = 4": {"min_recall": 0.9}}}}"#;
+    let v = Bounds::parse(strict).unwrap().check(&r);
+    assert!(
+        v[0].what.contains("recall 0.800 is below its bound 0.900"),
+        "{v:?}"
+    );
+    let none = Bounds::parse(r#"{"families": {"quick": {"sphere / test / m": {}}}}"#).unwrap();
+    assert!(none.check(&r)[0].what.contains("no bound"));
 }
 
 #[test]
