@@ -10,13 +10,15 @@ mod commands;
 mod failure;
 mod formats;
 mod output;
+mod plots;
 mod progress;
+mod raster;
 mod summary;
 
 use clap::parser::ValueSource;
 use clap::{ArgMatches, CommandFactory, FromArgMatches, Parser, Subcommand, error::ErrorKind};
 
-use commands::{convert, curvature, detect, normals, reinit, shape, validate};
+use commands::{convert, curvature, detect, normals, reinit, render, shape, validate};
 
 const LONG_ABOUT: &str = "\
 curvkit measures the curvature of discretized surfaces and writes one result type for all of
@@ -245,6 +247,20 @@ Examples:
   curvkit validate --quick -o validation
   curvkit validate -o docs/validation")]
     Validate(validate::ValidateArgs),
+    /// Draw a curvkit output as a PNG, coloured by a field, without ParaView.
+    #[command(long_about = "\
+Draw a curvkit output (.vtp mesh or points, .ply mesh) as a PNG: a perspective, shaded view,
+coloured by a point-data field (default MeanCurvature) with a diverging map centred on zero and
+a labelled colour bar; FeatureMarkers drawn as dark dots, and with --regions the refinement
+boxes of `curvkit detect --regions` as outlines. Meshes are shaded triangles, points (and
+level-set samples) shaded splats. Runs headless.
+
+Examples:
+  curvkit curvature examples/data/bunny.ply -o bunny.vtp
+  curvkit render bunny.vtp -o bunny.png
+  curvkit detect examples/data/trench.vti -o trench.vtp --regions trench.json
+  curvkit render trench.vtp --regions trench.json --view 30,40 -o trench.png")]
+    Render(render::RenderArgs),
 }
 
 /// Lets a closed stdout end the process as Unix tools end (`curvkit … | head`): Rust ignores
@@ -279,6 +295,7 @@ fn main() {
         Command::Convert(args) => convert::run(args, cli.quiet),
         Command::Reinit(args) => reinit::run(args, cli.quiet),
         Command::Validate(args) => validate::run(args, cli.quiet),
+        Command::Render(args) => render::run(args, cli.quiet),
     };
     if cli.verbose {
         match peak_memory() {

@@ -6,6 +6,7 @@ pub mod curvature;
 pub mod detect;
 pub mod normals;
 pub mod reinit;
+pub mod render;
 pub mod shape;
 pub mod validate;
 

@@ -68,8 +68,13 @@ pub fn run(args: &ValidateArgs, quiet: bool) -> Result<(), Failure> {
         &args.output.join("report.md"),
         report.markdown(&violations, &header).as_bytes(),
     )?;
+    let pictures = crate::plots::write_plots(&report, &args.output)?;
     if !quiet {
-        println!("{header} Wrote {}.", args.output.display());
+        println!(
+            "{header} Wrote {}: report.md, results.csv, detection.csv, {}.",
+            args.output.display(),
+            pictures.join(", ")
+        );
     }
     if violations.is_empty() {
         return Ok(());
