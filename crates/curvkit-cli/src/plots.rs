@@ -87,30 +87,12 @@ fn error_plot(families: &[&FamilyResult], title: &str, path: &Path) -> Plotted {
             (label, positive(f.rungs.iter().map(|r| (r.h, r.mean_h))))
         })
         .collect();
-    let xs = log_range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
-    let ys = log_range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{title}: mean |ΔH| against resolution"),
-            ("sans-serif", 24),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(75)
-        .build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("h (grid spacing, mean edge length, point spacing)")
-        .y_desc("mean |ΔH|")
-        .label_style(("sans-serif", 15))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()?;
-    draw_series(&mut chart, &series)?;
-    root.present()?;
-    Ok(())
+    let axes = (
+        "h (grid spacing, mean edge length, point spacing)",
+        "mean |ΔH|",
+    );
+    let caption = format!("{title}: mean |ΔH| against resolution");
+    log_log_chart(path, SIZE, &caption, axes, &series)
 }
 
 fn timing_plot(families: &[&FamilyResult], path: &Path) -> Plotted {
@@ -118,34 +100,48 @@ fn timing_plot(families: &[&FamilyResult], path: &Path) -> Plotted {
         .iter()
         .map(|f| {
             let points = f.rungs.iter().map(|r| (r.samples as f64, r.seconds));
-            (
-                format!("{}: {}, {}", f.shape, f.representation, f.method),
-                positive(points),
-            )
+            let label = format!("{}: {}, {}", f.shape, f.representation, f.method);
+            (label, positive(points))
         })
         .collect();
+    let caption = "Estimator run time against sample count";
+    log_log_chart(
+        path,
+        (SIZE.0, SIZE.1 + 300),
+        caption,
+        ("samples", "seconds"),
+        &series,
+    )
+}
+
+/// A log–log chart of `series` (label, points) written to `path`: axes fitted to the points,
+/// a grid, one coloured line with markers per series and the legend.
+fn log_log_chart(
+    path: &Path,
+    size: (u32, u32),
+    caption: &str,
+    (x_desc, y_desc): (&str, &str),
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Plotted {
     let xs = log_range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
     let ys = log_range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
-    let root = BitMapBackend::new(path, (SIZE.0, SIZE.1 + 300)).into_drawing_area();
+    let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Estimator run time against sample count",
-            ("sans-serif", 24),
-        )
+        .caption(caption, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(75)
         .build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
     chart
         .configure_mesh()
-        .x_desc("samples")
-        .y_desc("seconds")
+        .x_desc(x_desc)
+        .y_desc(y_desc)
         .label_style(("sans-serif", 15))
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
         .draw()?;
-    draw_series(&mut chart, &series)?;
+    draw_series(&mut chart, series)?;
     root.present()?;
     Ok(())
 }

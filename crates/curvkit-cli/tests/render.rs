@@ -23,6 +23,27 @@ fn pixel(rgb: &[u8], width: u32, x: u32, y: u32) -> [u8; 3] {
     [rgb[i], rgb[i + 1], rgb[i + 2]]
 }
 
+/// Pixels of the plot area (left of the colour bar's margin) that are not background.
+fn covered(rgb: &[u8], w: u32, h: u32) -> usize {
+    (0..h)
+        .flat_map(|y| (0..w - 170).map(move |x| (x, y)))
+        .filter(|&(x, y)| pixel(rgb, w, x, y) != [255, 255, 255])
+        .count()
+}
+
+/// `curvkit curvature` of a bundled example into `dir`, as .vtp.
+fn curvature_of(example_name: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    let vtp = dir.join(format!("{example_name}.vtp"));
+    ok(&curvkit(&[
+        "curvature",
+        s(&example(example_name)),
+        "-o",
+        s(&vtp),
+        "-q",
+    ]));
+    vtp
+}
+
 /// The largest |value| of a point-data array of a .vtp file.
 fn largest(path: &std::path::Path, name: &str) -> f64 {
     let data = read_poly_data(path).unwrap();
@@ -54,12 +75,9 @@ fn a_mesh_picture_shows_the_surface_and_a_colour_bar_over_the_field_range() {
     ]));
     let (w, h, rgb) = decode(&png);
     assert_eq!((w, h), (800, 600));
-    // not blank: the surface covers a good part of the plot area (the left 630 columns)
-    let covered = (0..h)
-        .flat_map(|y| (0..630).map(move |x| (x, y)))
-        .filter(|&(x, y)| pixel(&rgb, w, x, y) != [255, 255, 255])
-        .count();
-    assert!(covered > 630 * 600 / 20, "{covered} pixels drawn");
+    // not blank: the surface covers a good part of the plot area
+    let drawn = covered(&rgb, w, h);
+    assert!(drawn > 630 * 600 / 20, "{drawn} pixels drawn");
     // the bar: red at the top (+L), blue at the bottom (−L), grey in the middle
     let bar_x = w - 170 + 35;
     let [r, g, b] = pixel(&rgb, w, bar_x, 61);
@@ -86,14 +104,7 @@ fn a_mesh_picture_shows_the_surface_and_a_colour_bar_over_the_field_range() {
 #[test]
 fn points_become_splats_and_views_and_ranges_are_honoured() {
     let dir = temp_dir("points");
-    let vtp = dir.join("cloud.vtp");
-    ok(&curvkit(&[
-        "curvature",
-        s(&example("bunny.xyz")),
-        "-o",
-        s(&vtp),
-        "-q",
-    ]));
+    let vtp = curvature_of("bunny.xyz", &dir);
     for view in ["x", "y", "z", "20,-30"] {
         let png = dir.join(format!("cloud-{view}.png"));
         let out = ok(&curvkit(&[
@@ -113,25 +124,15 @@ fn points_become_splats_and_views_and_ranges_are_honoured() {
             "{out}"
         );
         let (w, h, rgb) = decode(&png);
-        let covered = (0..h)
-            .flat_map(|y| (0..w - 170).map(move |x| (x, y)))
-            .filter(|&(x, y)| pixel(&rgb, w, x, y) != [255, 255, 255])
-            .count();
-        assert!(covered > 10_000, "{view}: {covered}");
+        let drawn = covered(&rgb, w, h);
+        assert!(drawn > 10_000, "{view}: {drawn}");
     }
 }
 
 #[test]
 fn bad_options_and_missing_fields_are_clear_errors() {
     let dir = temp_dir("bad");
-    let vtp = dir.join("bunny.vtp");
-    ok(&curvkit(&[
-        "curvature",
-        s(&example("bunny.ply")),
-        "-o",
-        s(&vtp),
-        "-q",
-    ]));
+    let vtp = curvature_of("bunny.ply", &dir);
     let png = dir.join("x.png");
     let run = |extra: &[&str]| {
         let mut args = vec!["render", s(&vtp), "-o", s(&png)];
