@@ -54,15 +54,8 @@ fn largest(path: &std::path::Path, name: &str) -> f64 {
 #[test]
 fn a_mesh_picture_shows_the_surface_and_a_colour_bar_over_the_field_range() {
     let dir = temp_dir("mesh");
-    let vtp = dir.join("bunny.vtp");
+    let vtp = curvature_of("bunny.ply", &dir);
     let png = dir.join("bunny.png");
-    ok(&curvkit(&[
-        "curvature",
-        s(&example("bunny.ply")),
-        "-o",
-        s(&vtp),
-        "-q",
-    ]));
     let out = ok(&curvkit(&[
         "render",
         s(&vtp),

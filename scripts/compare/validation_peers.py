@@ -1,0 +1,204 @@
+#!/usr/bin/env python3
+"""The validation report's side-by-side (issue 11): the same inputs through the tools people use
+today and through curvkit's Python package, with the error against the exact sphere and the
+computation time of each, on one machine in one run. Writes a Markdown table.
+
+Requirements (a virtual environment with the curvkit wheel installed):
+
+    pip install libigl trimesh viennals==5.10.0 numpy
+    python scripts/compare/validation_peers.py --out docs/validation/peers.md
+
+Cases:
+
+* an icosphere of radius 1 (trimesh's, 5 subdivisions, 10,242 vertices): curvkit's mesh
+  methods against libigl's Meyer operator (cotmatrix + Voronoi massmatrix, H = |HN|/2) and
+  libigl's quadric fit (principal_curvature, default radius 5);
+* the marching-cubes sphere ViennaLS itself makes (R = 10, grid delta 0.25, ToSurfaceMesh; the
+  committed fixture crates/curvkit/tests/data/viennals/sphere_r10_dx025_surface.ply): the same
+  methods;
+* ViennaLS's level-set sphere (MakeGeometry R = 10, delta 0.25, Expand to 5 layers): ViennaLS's
+  CalculateCurvatures against curvkit's General Formula on the same values, both at ViennaLS's
+  active points (|φ| ≤ Δx/2, curvkit's sampling="viennals") and at curvkit's default samples.
+
+Errors are |H − 1/R| / (1/R) over all samples. Each method's sign is aligned to the outward
+convention by the sign of its median (the tools differ in the normal's orientation). Times are
+the best of three runs of the computation alone (no file reading), on every core.
+
+Not run here, and why: CGAL's jet estimation needs a C++ harness (Debian's libcgal-dev; its
+time on the 1M-point benchmark is in ANCHORS and docs/performance.md), Open3D has no curvature
+estimator, and OpenVDB's CurvatureStencil is timed by scripts/compare/openvdb_curvature.cpp
+(docs/performance.md).
+"""
+
+import argparse
+import datetime
+import os
+import platform
+import time
+
+import curvkit
+import igl
+import numpy as np
+import trimesh
+import viennals
+import viennals.d3 as vls
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+MC_SPHERE = os.path.join(REPO, "crates/curvkit/tests/data/viennals/sphere_r10_dx025_surface.ply")
+
+
+# the Quality bits that make a sample unusable (the library's Quality::INVALID)
+INVALID = ["degenerate", "small-gradient", "incomplete-stencil", "non-manifold",
+           "too-few-neighbours", "non-finite-input", "non-finite-result"]
+
+
+def valid_mean(result):
+    """The mean curvature of the usable samples of a curvkit result."""
+    mask = sum(result.quality_names[name] for name in INVALID)
+    return result.mean_curvature[(result.quality & mask) == 0]
+
+
+def best_of(runs, f):
+    """The result of `f` and its best wall time over `runs` calls."""
+    best, out = float("inf"), None
+    for _ in range(runs):
+        start = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - start)
+    return out, best
+
+
+def errors(h, exact):
+    """Median, 99th percentile and max of |H − exact|/|exact|, the sign aligned first."""
+    h = np.asarray(h, dtype=np.float64)
+    h = h[np.isfinite(h)]
+    if np.median(h) < 0:
+        h = -h
+    e = np.abs(h - exact) / abs(exact)
+    return np.median(e), np.percentile(e, 99), e.max(), len(h)
+
+
+def libigl_meyer(v, f):
+    laplacian = igl.cotmatrix(v, f)
+    mass = igl.massmatrix(v, f, igl.MASSMATRIX_TYPE_VORONOI)
+    hn = -(laplacian @ v) / mass.diagonal()[:, None]
+    return 0.5 * np.linalg.norm(hn, axis=1)
+
+
+def libigl_quadric(v, f):
+    _, _, k1, k2 = igl.principal_curvature(v, f)[:4]
+    return 0.5 * (k1 + k2)
+
+
+def mesh_rows(name, v, f, exact, runs):
+    rows = []
+    for method in ["auto", "operators", "fit"]:
+        r, t = best_of(runs, lambda: curvkit.curvature_mesh(v, f, method=method))
+        rows.append((name, f"curvkit {method}", *errors(valid_mean(r), exact), t))
+    h, t = best_of(runs, lambda: libigl_meyer(v, f))
+    rows.append((name, "libigl cotmatrix + massmatrix", *errors(h, exact), t))
+    h, t = best_of(runs, lambda: libigl_quadric(v, f))
+    rows.append((name, "libigl principal_curvature (radius 5)", *errors(h, exact), t))
+    return rows
+
+
+def viennals_sphere(radius, dx):
+    bounds = (-1.5 * radius, 1.5 * radius) * 3
+    bc = [viennals.BoundaryConditionEnum.INFINITE_BOUNDARY] * 3
+    domain = vls.Domain(bounds, bc, dx)
+    vls.MakeGeometry(domain, vls.Sphere((0.0, 0.0, 0.0), radius)).apply()
+    vls.Expand(domain, 5).apply()
+    return domain
+
+
+def viennals_points(domain, dx, only_active):
+    mesh = viennals.Mesh()
+    vls.ToMesh(domain, mesh, True, only_active).apply()
+    nodes = np.asarray(mesh.getNodes())
+    data = mesh.getCellData()
+    arrays = {
+        data.getScalarDataLabel(i): np.asarray(data.getScalarData(i))
+        for i in range(data.getScalarDataSize())
+    }
+    return np.rint(nodes / dx).astype(np.int64), arrays
+
+
+def dense_phi(index, values, dx, radius):
+    """φ (world units) of ViennaLS's defined points in a dense array; the undefined points
+    take ± the band's largest |φ| by their side of the sphere (outside the band the side is all
+    a stencil needs)."""
+    lo = index.min(axis=0) - 1
+    shape = tuple(index.max(axis=0) - lo + 2)
+    grid = np.indices(shape).reshape(3, -1).T + lo
+    side = np.sign(np.linalg.norm(grid * dx, axis=1) - radius).reshape(shape)
+    phi = side * np.abs(values).max() * dx
+    local = index - lo
+    phi[local[:, 0], local[:, 1], local[:, 2]] = values * dx
+    return phi, lo * dx
+
+
+def level_set_rows(radius, dx, runs):
+    name = f"ViennaLS level-set sphere R = {radius:g}, Δx = {dx:g}"
+    exact = 1.0 / radius
+    domain = viennals_sphere(radius, dx)
+    index, arrays = viennals_points(domain, dx, only_active=False)
+    phi, origin = dense_phi(index, arrays["LSValues"], dx, radius)
+
+    def viennals_curvature():
+        d = viennals_sphere(radius, dx)
+        start = time.perf_counter()
+        vls.CalculateCurvatures(d, viennals.CurvatureEnum.MEAN_CURVATURE).apply()
+        return d, time.perf_counter() - start
+
+    timings = [viennals_curvature() for _ in range(runs)]
+    d = timings[-1][0]
+    _, active = viennals_points(d, dx, only_active=True)
+    rows = [(name, "ViennaLS CalculateCurvatures", *errors(active["MeanCurvatures"], exact),
+             min(t for _, t in timings))]
+    for sampling in ["viennals", "crossing"]:
+        r, t = best_of(runs, lambda: curvkit.curvature_grid(phi, dx, origin, sampling=sampling))
+        label = f"curvkit General Formula, sampling={sampling}"
+        rows.append((name, label, *errors(valid_mean(r), exact), t))
+    return rows
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="peers.md")
+    parser.add_argument("--runs", type=int, default=3)
+    args = parser.parse_args()
+    rows = []
+    ico = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+    v = np.ascontiguousarray(ico.vertices, dtype=np.float64)
+    f = np.ascontiguousarray(ico.faces, dtype=np.int64)
+    rows += mesh_rows(f"icosphere R = 1 ({len(v)} vertices)", v, f, 1.0, args.runs)
+    mc = trimesh.load(MC_SPHERE, process=False)
+    v = np.ascontiguousarray(mc.vertices, dtype=np.float64)
+    f = np.ascontiguousarray(mc.faces, dtype=np.int64)
+    rows += mesh_rows(f"ViennaLS marching-cubes sphere R = 10 ({len(v)} vertices)", v, f, 0.1,
+                      args.runs)
+    rows += level_set_rows(10.0, 0.25, args.runs)
+
+    lines = [
+        "# curvkit beside the tools people use today",
+        "",
+        f"Run on {datetime.date.today().isoformat()} on {platform.machine()} "
+        f"({os.cpu_count()} cores), Python {platform.python_version()}, libigl "
+        f"{getattr(igl, '__version__', '?')}, trimesh {trimesh.__version__}, ViennaLS "
+        f"{getattr(viennals, '__version__', '?')}, by `scripts/compare/validation_peers.py` "
+        "(its docstring says what each case is and what was not run).",
+        "",
+        "| input | method | samples | median rel. error of H | 99th pct | max | seconds |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, method, median, p99, worst, n, t in rows:
+        lines.append(f"| {name} | {method} | {n} | {median:.2e} | {p99:.2e} | {worst:.2e} | "
+                     f"{t:.4f} |")
+    text = "\n".join(lines) + "\n"
+    with open(args.out, "w") as out:
+        out.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
