@@ -2,7 +2,8 @@
 //! resolutions (docs/validation.md lists them and why each is there).
 
 use crate::convert::{
-    ReinitParams, ShapeGridParams, ShapeValues, reinitialize, sparse_grid_from_shape,
+    ReinitParams, ShapeGridParams, ShapeValues, marching_cubes, reinitialize,
+    sparse_grid_from_shape,
 };
 use crate::curvature::level_set::{self, LevelSetMethod, LevelSetParams};
 use crate::curvature::mesh::{self, MeshMethod, MeshParams};
@@ -247,6 +248,21 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
             slivers,
         ));
     }
+    // curvkit's own marching cubes of the exact signed distance, at grid spacing 1/level:
+    // irregular sampling and slivers, the meshes that level-set simulators export
+    let marched = move |cells: f64| {
+        let grid = sparse_grid_from_shape(&s, 1.0 / cells, &ShapeGridParams::default())?;
+        marching_cubes(&grid)
+    };
+    for method in [MeshMethod::Operators, MeshMethod::Auto] {
+        out.push(mesh_family(
+            s,
+            "mesh, marching cubes",
+            method,
+            ladder(mode, 5.0, 2.0),
+            marched,
+        ));
+    }
     let t = torus();
     for method in [
         MeshMethod::Operators,
@@ -299,7 +315,7 @@ fn point_family(
 fn point_families(mode: Mode, out: &mut Vec<Family>) {
     let counts = ladder(mode, 2000.0, 4.0);
     let sphere_area = 4.0 * std::f64::consts::PI;
-    for (degree, k) in [(2, 20), (3, 30), (4, 40)] {
+    for (degree, k) in [(2, 10), (2, 20), (2, 40), (3, 30), (4, 40)] {
         out.push(point_family(
             sphere(),
             sphere_area,
