@@ -18,22 +18,26 @@ Cases:
   methods;
 * ViennaLS's level-set sphere (MakeGeometry R = 10, delta 0.25, Expand to 5 layers): ViennaLS's
   CalculateCurvatures against curvkit's General Formula on the same values, both at ViennaLS's
-  active points (|φ| ≤ Δx/2, curvkit's sampling="viennals") and at curvkit's default samples.
+  active points (|φ| ≤ Δx/2, curvkit's sampling="viennals") and at curvkit's default samples;
+* a Fibonacci sphere of 100,000 points, radius 1: curvkit's jets (d = 2, k = 20) against CGAL's
+  Monge_via_jet_fitting with the same k and degree, through scripts/compare/cgal_jets.cpp
+  (built as its header says; `--cgal PATH`, skipped when absent). CGAL's time is the harness's
+  own count of the neighbour search and the fits, on every core.
 
 Errors are |H − 1/R| / (1/R) over all samples. Each method's sign is aligned to the outward
 convention by the sign of its median (the tools differ in the normal's orientation). Times are
 the best of three runs of the computation alone (no file reading), on every core.
 
-Not run here, and why: CGAL's jet estimation needs a C++ harness (Debian's libcgal-dev; its
-time on the 1M-point benchmark is in ANCHORS and docs/performance.md), Open3D has no curvature
-estimator, and OpenVDB's CurvatureStencil is timed by scripts/compare/openvdb_curvature.cpp
-(docs/performance.md).
+Not run here, and why: Open3D has no curvature estimator, and OpenVDB's CurvatureStencil is
+timed by scripts/compare/openvdb_curvature.cpp (docs/performance.md).
 """
 
 import argparse
 import datetime
 import os
 import platform
+import subprocess
+import tempfile
 import time
 
 import curvkit
@@ -162,10 +166,46 @@ def level_set_rows(radius, dx, runs):
     return rows
 
 
+def fibonacci_sphere(n):
+    """n points spread evenly over the unit sphere."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    r = np.sqrt(1.0 - z * z)
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * i
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def point_rows(n, k, degree, cgal, runs):
+    name = f"Fibonacci sphere R = 1 ({n} points)"
+    points = fibonacci_sphere(n)
+    r, t = best_of(runs, lambda: curvkit.curvature_points(points, k=k, degree=degree))
+    rows = [(name, f"curvkit jet d = {degree}, k = {k}", *errors(valid_mean(r), 1.0), t)]
+    if not (cgal and os.path.exists(cgal)):
+        print(f"CGAL harness not found ({cgal}): its row is left out")
+        return rows
+    with tempfile.TemporaryDirectory() as folder:
+        xyz, out = os.path.join(folder, "in.xyz"), os.path.join(folder, "out.txt")
+        np.savetxt(xyz, points, fmt="%.17g")
+        times = []
+        for _ in range(runs):
+            run = subprocess.run([cgal, xyz, out, str(k), str(degree)], check=True,
+                                 capture_output=True, text=True)
+            times.append(float(run.stdout.split()[-1]))
+        k1k2 = np.loadtxt(out)
+    # the Monge form's normal is the unoriented PCA normal, so its sign is arbitrary per point:
+    # compared unsigned (a user orients it separately, as curvkit does for its own)
+    h = np.abs(0.5 * (k1k2[:, 0] + k1k2[:, 1]))
+    label = f"CGAL Monge_via_jet_fitting d = {degree}, k = {k} (unsigned)"
+    rows.append((name, label, *errors(h, 1.0), min(times)))
+    return rows
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="peers.md")
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--cgal", default="/tmp/cgal_jets",
+                        help="the built scripts/compare/cgal_jets.cpp")
     args = parser.parse_args()
     rows = []
     ico = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
@@ -178,6 +218,7 @@ def main():
     rows += mesh_rows(f"ViennaLS marching-cubes sphere R = 10 ({len(v)} vertices)", v, f, 0.1,
                       args.runs)
     rows += level_set_rows(10.0, 0.25, args.runs)
+    rows += point_rows(100_000, 20, 2, args.cgal, args.runs)
 
     lines = [
         "# curvkit beside the tools people use today",
