@@ -8,9 +8,11 @@ use crate::convert::{
 use crate::curvature::level_set::{self, LevelSetMethod, LevelSetParams};
 use crate::curvature::mesh::{self, MeshMethod, MeshParams};
 use crate::curvature::point_cloud::{self, PointCloudCurvatureParams};
-use crate::shapes::mesh::{icosphere, split_edges, torus as torus_mesh};
+use crate::shapes::mesh::{
+    ellipsoid as ellipsoid_mesh, icosphere, split_edges, torus as torus_mesh,
+};
 use crate::shapes::sample::{Parametric, add_noise, uniform};
-use crate::shapes::{Shape3, Sphere, Torus};
+use crate::shapes::{Ellipsoid, Shape3, Sphere, Torus};
 use crate::spatial::Neighbourhood;
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
@@ -77,6 +79,14 @@ fn torus() -> Torus {
     Torus {
         major: 1.0,
         minor: 0.4,
+    }
+}
+
+/// The ellipsoid with semi-axes 1, 0.8, 0.6: three distinct curvatures, umbilics only at four
+/// points, so principal directions are defined almost everywhere.
+fn ellipsoid() -> Ellipsoid {
+    Ellipsoid {
+        semi_axes: Vec3::new(1.0, 0.8, 0.6),
     }
 }
 
@@ -172,6 +182,14 @@ fn level_set_families(mode: Mode, out: &mut Vec<Family>) {
         false,
         ladder(mode, 0.08, 0.5),
     ));
+    out.push(level_set_family(
+        ellipsoid(),
+        "level set, signed distance",
+        LevelSetMethod::General,
+        ShapeValues::SignedDistance,
+        false,
+        ladder(mode, 0.1, 0.5),
+    ));
 }
 
 /// Mean edge length of a mesh.
@@ -246,6 +264,16 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
             method,
             frequencies.clone(),
             slivers,
+        ));
+    }
+    let e = ellipsoid();
+    for method in [MeshMethod::Operators, MeshMethod::Fit, MeshMethod::Auto] {
+        out.push(mesh_family(
+            e,
+            "mesh, scaled icosphere",
+            method,
+            frequencies.clone(),
+            move |f: f64| ellipsoid_mesh(e.semi_axes, f as usize),
         ));
     }
     // curvkit's own marching cubes of the exact signed distance, at grid spacing 1/level:
@@ -333,6 +361,22 @@ fn point_families(mode: Mode, out: &mut Vec<Family>) {
         2,
         20,
         0.1,
+        counts.clone(),
+    ));
+    // Knud Thomsen's approximation of the ellipsoid's area (within about 1 %): only the
+    // resolution h depends on it
+    let [a, b, c] = [1.0f64, 0.8, 0.6];
+    let p = 1.6075;
+    let ellipsoid_area = 4.0
+        * std::f64::consts::PI
+        * (((a * b).powf(p) + (a * c).powf(p) + (b * c).powf(p)) / 3.0).powf(1.0 / p);
+    out.push(point_family(
+        ellipsoid(),
+        ellipsoid_area,
+        "points, uniform",
+        2,
+        20,
+        0.0,
         counts.clone(),
     ));
     let torus_area = 4.0 * std::f64::consts::PI.powi(2) * 0.4;
