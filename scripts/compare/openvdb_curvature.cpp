@@ -7,7 +7,8 @@
 // build: c++ -O3 -std=c++17 scripts/compare/openvdb_curvature.cpp -lopenvdb -ltbb -lImath-3_1 \
 //            -o /tmp/openvdb_curvature
 // usage: /tmp/openvdb_curvature write OUT.vdb RADIUS VOXEL    (a float sphere, half-width 3)
-//        /tmp/openvdb_curvature time IN.vdb RUNS              (read + CurvatureStencil, best of)
+//        /tmp/openvdb_curvature time IN.vdb RUNS [OUT.txt]    (read + CurvatureStencil, best of;
+//                                                              OUT: "i j k H" per surface voxel)
 //
 // A surface voxel is one with |φ| ≤ Δx/2 (the voxels ViennaLS and curvkit's `viennals`
 // sampling evaluate; curvkit's default takes the voxels next to a sign change, about as many).
@@ -20,6 +21,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -42,10 +44,13 @@ int main(int argc, char** argv) {
         file.close();
         return 0;
     }
-    if (mode != "time" || argc != 4) {
-        std::cerr << "usage: openvdb_curvature write OUT.vdb RADIUS VOXEL | time IN.vdb RUNS\n";
+    if (mode != "time" || (argc != 4 && argc != 5)) {
+        std::cerr << "usage: openvdb_curvature write OUT.vdb RADIUS VOXEL | time IN.vdb RUNS "
+                     "[OUT.txt]\n";
         return 2;
     }
+    std::vector<openvdb::Coord> coords;
+    std::vector<double> last_mean;
     const int runs = std::stoi(argv[3]);
     double best_read = 1e30, best_curvature = 1e30;
     size_t surface = 0;
@@ -72,6 +77,7 @@ int main(int argc, char** argv) {
         std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
         const size_t count = offsets.back();
         std::vector<double> mean(count), gauss(count);
+        coords.assign(count, openvdb::Coord());
         tbb::enumerable_thread_specific<openvdb::math::CurvatureStencil<openvdb::FloatGrid>>
             stencils([&] { return openvdb::math::CurvatureStencil<openvdb::FloatGrid>(*grid); });
         tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()), [&](auto& r) {
@@ -85,6 +91,7 @@ int main(int argc, char** argv) {
                     stencil.curvatures(h, g);
                     mean[k] = h;
                     gauss[k] = g;
+                    coords[k] = v.getCoord();
                     ++k;
                 }
             }
@@ -95,6 +102,15 @@ int main(int argc, char** argv) {
         surface = count;
         mean_sum = 0.0;
         for (double h : mean) mean_sum += h;
+        last_mean = std::move(mean);
+    }
+    if (argc == 5) {
+        std::ofstream out(argv[4]);
+        out.precision(9);
+        for (size_t i = 0; i < coords.size(); ++i) {
+            out << coords[i].x() << ' ' << coords[i].y() << ' ' << coords[i].z() << ' '
+                << last_mean[i] << '\n';
+        }
     }
     std::cout << "surface voxels " << surface << ", mean H " << mean_sum / double(surface)
               << "\nread " << best_read << " s, CurvatureStencil " << best_curvature << " s ("

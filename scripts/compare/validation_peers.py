@@ -19,6 +19,11 @@ Cases:
 * ViennaLS's level-set sphere (MakeGeometry R = 10, delta 0.25, Expand to 5 layers): ViennaLS's
   CalculateCurvatures against curvkit's General Formula on the same values, both at ViennaLS's
   active points (|φ| ≤ Δx/2, curvkit's sampling="viennals") and at curvkit's default samples;
+* OpenVDB's level-set sphere (createLevelSetSphere R = 10, voxel 0.25, half-width 3: a true
+  signed distance, stored in float): OpenVDB's math::CurvatureStencil at the voxels with
+  |φ| ≤ Δx/2, through scripts/compare/openvdb_curvature.cpp (`--openvdb PATH`, skipped when
+  absent; its time includes no file reading), against curvkit's General Formula on the same
+  .vdb read with curvkit.read, at the same voxels (sampling="viennals");
 * a Fibonacci sphere of 100,000 points, radius 1: curvkit's jets (d = 2, k = 20) against CGAL's
   Monge_via_jet_fitting with the same k and degree, through scripts/compare/cgal_jets.cpp
   (built as its header says; `--cgal PATH`, skipped when absent). CGAL's time is the harness's
@@ -28,8 +33,7 @@ Errors are |H − 1/R| / (1/R) over all samples. Each method's sign is aligned t
 convention by the sign of its median (the tools differ in the normal's orientation). Times are
 the best of three runs of the computation alone (no file reading), on every core.
 
-Not run here, and why: Open3D has no curvature estimator, and OpenVDB's CurvatureStencil is
-timed by scripts/compare/openvdb_curvature.cpp (docs/performance.md).
+Not run here, and why: Open3D has no curvature estimator.
 """
 
 import argparse
@@ -166,6 +170,33 @@ def level_set_rows(radius, dx, runs):
     return rows
 
 
+def openvdb_rows(radius, dx, harness, runs):
+    name = f"OpenVDB level-set sphere R = {radius:g}, voxel {dx:g}"
+    if not (harness and os.path.exists(harness)):
+        print(f"OpenVDB harness not found ({harness}): its rows are left out")
+        return []
+    exact = 1.0 / radius
+    with tempfile.TemporaryDirectory() as folder:
+        vdb, out = os.path.join(folder, "sphere.vdb"), os.path.join(folder, "h.txt")
+        subprocess.run([harness, "write", vdb, str(radius), str(dx)], check=True)
+        run = subprocess.run([harness, "time", vdb, str(runs), out], check=True,
+                             capture_output=True, text=True)
+        # "... CurvatureStencil T s (...)": the stencil's time, best of runs
+        stencil_time = float(run.stdout.split("CurvatureStencil ")[1].split()[0])
+        openvdb_h = np.loadtxt(out)[:, 3]
+        band = curvkit.read(vdb)
+        if isinstance(band, curvkit.NarrowBand):
+            phi, origin = dense_phi(band.indices, band.values / dx, dx, radius)
+            origin = origin + np.asarray(band.origin)
+        else:
+            phi, origin = band.phi, band.origin
+    rows = [(name, "OpenVDB math::CurvatureStencil", *errors(openvdb_h, exact), stencil_time)]
+    r, t = best_of(runs, lambda: curvkit.curvature_grid(phi, dx, origin, sampling="viennals"))
+    rows.append((name, "curvkit General Formula, sampling=viennals", *errors(valid_mean(r), exact),
+                 t))
+    return rows
+
+
 def fibonacci_sphere(n):
     """n points spread evenly over the unit sphere."""
     i = np.arange(n) + 0.5
@@ -206,6 +237,8 @@ def main():
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--cgal", default="/tmp/cgal_jets",
                         help="the built scripts/compare/cgal_jets.cpp")
+    parser.add_argument("--openvdb", default="/tmp/openvdb_curvature",
+                        help="the built scripts/compare/openvdb_curvature.cpp")
     args = parser.parse_args()
     rows = []
     ico = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
@@ -218,6 +251,7 @@ def main():
     rows += mesh_rows(f"ViennaLS marching-cubes sphere R = 10 ({len(v)} vertices)", v, f, 0.1,
                       args.runs)
     rows += level_set_rows(10.0, 0.25, args.runs)
+    rows += openvdb_rows(10.0, 0.25, args.openvdb, args.runs)
     rows += point_rows(100_000, 20, 2, args.cgal, args.runs)
 
     lines = [
