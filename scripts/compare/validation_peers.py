@@ -11,8 +11,11 @@ Requirements (a virtual environment with the curvkit wheel installed):
 Cases:
 
 * an icosphere of radius 1 (trimesh's, 5 subdivisions, 10,242 vertices): curvkit's mesh
-  methods against libigl's Meyer operator (cotmatrix + Voronoi massmatrix, H = |HN|/2) and
-  libigl's quadric fit (principal_curvature, default radius 5);
+  methods against libigl's Meyer operator (cotmatrix + Voronoi massmatrix, H = |HN|/2),
+  libigl's quadric fit (principal_curvature, default radius 5) and trimesh's normal-cycle
+  measure (discrete_mean_curvature_measure over a ball of two mean edge lengths, divided by
+  πr², the area a ball of radius r cuts from a smooth surface to leading order; trimesh also
+  needs `pip install rtree`);
 * the marching-cubes sphere ViennaLS itself makes (R = 10, grid delta 0.25, ToSurfaceMesh; the
   committed fixture crates/curvkit/tests/data/viennals/sphere_r10_dx025_surface.ply): the same
   methods;
@@ -107,7 +110,15 @@ def mesh_rows(name, v, f, exact, runs):
     rows.append((name, "libigl cotmatrix + massmatrix", *errors(h, exact), t))
     h, t = best_of(runs, lambda: libigl_quadric(v, f))
     rows.append((name, "libigl principal_curvature (radius 5)", *errors(h, exact), t))
+    h, t = best_of(runs, lambda: trimesh_measure(v, f))
+    rows.append((name, "trimesh discrete_mean_curvature_measure / πr²", *errors(h, exact), t))
     return rows
+
+
+def trimesh_measure(v, f):
+    mesh = trimesh.Trimesh(v, f, process=False)
+    r = 2.0 * mesh.edges_unique_length.mean()
+    return trimesh.curvature.discrete_mean_curvature_measure(mesh, v, r) / (np.pi * r * r)
 
 
 def viennals_sphere(radius, dx):
