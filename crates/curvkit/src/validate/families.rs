@@ -9,10 +9,11 @@ use crate::curvature::level_set::{self, LevelSetMethod, LevelSetParams};
 use crate::curvature::mesh::{self, MeshMethod, MeshParams};
 use crate::curvature::point_cloud::{self, PointCloudCurvatureParams};
 use crate::shapes::mesh::{
-    ellipsoid as ellipsoid_mesh, icosphere, split_edges, torus as torus_mesh,
+    ellipsoid as ellipsoid_mesh, icosphere, open_cylinder, saddle_patch, split_edges,
+    torus as torus_mesh,
 };
 use crate::shapes::sample::{Parametric, add_noise, uniform};
-use crate::shapes::{Ellipsoid, Shape3, Sphere, Torus};
+use crate::shapes::{Cylinder, Ellipsoid, Plane, Saddle, Shape3, Sphere, Torus};
 use crate::spatial::Neighbourhood;
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
@@ -87,6 +88,31 @@ fn torus() -> Torus {
 fn ellipsoid() -> Ellipsoid {
     Ellipsoid {
         semi_axes: Vec3::new(1.0, 0.8, 0.6),
+    }
+}
+
+/// The open surfaces, where boundaries matter: a cylinder of radius 0.5 and length 2 around z,
+/// the saddle z = (x² − y²)/2 over [−1, 1]², and a plane through the origin at an angle to
+/// every grid axis.
+fn cylinder() -> Cylinder {
+    Cylinder {
+        radius: 0.5,
+        half_length: 1.0,
+    }
+}
+
+fn saddle() -> Saddle {
+    Saddle {
+        c: 1.0,
+        half_extent: 1.0,
+    }
+}
+
+fn plane() -> Plane {
+    Plane {
+        point: Vec3::zeros(),
+        normal: Vec3::new(1.0, 2.0, 3.0).normalize(),
+        half_extent: 1.0,
     }
 }
 
@@ -190,6 +216,22 @@ fn level_set_families(mode: Mode, out: &mut Vec<Family>) {
         false,
         ladder(mode, 0.1, 0.5),
     ));
+    out.push(level_set_family(
+        cylinder(),
+        "level set, signed distance",
+        LevelSetMethod::General,
+        ShapeValues::SignedDistance,
+        false,
+        ladder(mode, 0.1, 0.5),
+    ));
+    out.push(level_set_family(
+        saddle(),
+        "level set, signed distance",
+        LevelSetMethod::General,
+        ShapeValues::SignedDistance,
+        false,
+        ladder(mode, 0.1, 0.5),
+    ));
 }
 
 /// Mean edge length of a mesh.
@@ -274,6 +316,29 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
             method,
             frequencies.clone(),
             move |f: f64| ellipsoid_mesh(e.semi_axes, f as usize),
+        ));
+    }
+    // open meshes: boundary vertices take the one-sided fit
+    let c = cylinder();
+    let cylinder_grid =
+        move |n: f64| open_cylinder(c.radius, c.half_length, n as usize, n as usize);
+    let sd = saddle();
+    let saddle_grid = move |n: f64| saddle_patch(sd.c, sd.half_extent, n as usize);
+    for method in [MeshMethod::Operators, MeshMethod::Auto] {
+        let levels = ladder(mode, 16.0, 2.0);
+        out.push(mesh_family(
+            c,
+            "mesh, open grid",
+            method,
+            levels.clone(),
+            cylinder_grid,
+        ));
+        out.push(mesh_family(
+            sd,
+            "mesh, open grid",
+            method,
+            levels,
+            saddle_grid,
         ));
     }
     // curvkit's own marching cubes of the exact signed distance, at grid spacing 1/level:
@@ -379,6 +444,17 @@ fn point_families(mode: Mode, out: &mut Vec<Family>) {
         0.0,
         counts.clone(),
     ));
+    // the saddle's area over [−1, 1]² is 4.93 (numerically); only h depends on it
+    for (shape, area) in [
+        (
+            Box::new(cylinder()) as Box<dyn OpenShape>,
+            2.0 * std::f64::consts::PI,
+        ),
+        (Box::new(saddle()), 4.93),
+        (Box::new(plane()), 4.0),
+    ] {
+        out.push(shape.point_family(area, counts.clone()));
+    }
     let torus_area = 4.0 * std::f64::consts::PI.powi(2) * 0.4;
     out.push(point_family(
         torus(),
@@ -389,4 +465,15 @@ fn point_families(mode: Mode, out: &mut Vec<Family>) {
         0.0,
         counts,
     ));
+}
+
+/// The open shapes' point families, one way for the three shape types.
+trait OpenShape {
+    fn point_family(&self, area: f64, levels: Vec<f64>) -> Family;
+}
+
+impl<S: Shape3 + Parametric + Copy + 'static> OpenShape for S {
+    fn point_family(&self, area: f64, levels: Vec<f64>) -> Family {
+        point_family(*self, area, "points, uniform", 2, 20, 0.0, levels)
+    }
 }
