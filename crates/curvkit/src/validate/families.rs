@@ -18,6 +18,7 @@ use crate::spatial::Neighbourhood;
 use crate::surface::mesh::TriMesh;
 use crate::surface::point_cloud::PointCloud;
 use crate::{NoProgress, Result, Vec3};
+use std::sync::Arc;
 
 use super::{Estimated, Mode, timed};
 
@@ -26,7 +27,7 @@ use super::{Estimated, Mode, timed};
 /// method on it.
 pub struct Family {
     /// The exact surface.
-    pub shape: Box<dyn Shape3>,
+    pub shape: Arc<dyn Shape3>,
     /// How the shape is given to the method.
     pub representation: &'static str,
     /// The method and its settings.
@@ -39,14 +40,14 @@ pub struct Family {
 
 impl Family {
     fn new(
-        shape: impl Shape3 + 'static,
+        shape: Arc<dyn Shape3>,
         representation: &'static str,
         method: String,
         levels: Vec<f64>,
         estimate: impl Fn(f64) -> Result<Estimated> + 'static,
     ) -> Family {
         Family {
-            shape: Box::new(shape),
+            shape,
             representation,
             method,
             levels,
@@ -135,19 +136,20 @@ pub fn families(mode: Mode) -> Vec<Family> {
 }
 
 fn level_set_family(
-    shape: impl Shape3 + Copy + 'static,
+    shape: Arc<dyn Shape3>,
     representation: &'static str,
     method: LevelSetMethod,
     values: ShapeValues,
     reinitialized: bool,
     levels: Vec<f64>,
 ) -> Family {
+    let exact = Arc::clone(&shape);
     let estimate = move |h: f64| {
         let params = ShapeGridParams {
             values,
             ..Default::default()
         };
-        let mut grid = sparse_grid_from_shape(&shape, h, &params)?;
+        let mut grid = sparse_grid_from_shape(exact.as_ref(), h, &params)?;
         if reinitialized {
             grid = reinitialize(&grid, &ReinitParams::default())?.0;
         }
@@ -168,70 +170,50 @@ fn level_set_family(
 
 fn level_set_families(mode: Mode, out: &mut Vec<Family>) {
     let spheres = ladder(mode, 0.2, 0.5);
-    for method in [
-        LevelSetMethod::General,
-        LevelSetMethod::ShapeOperator,
-        LevelSetMethod::VariationOfNormal,
-    ] {
-        out.push(level_set_family(
-            sphere(),
-            "level set, signed distance",
-            method,
-            ShapeValues::SignedDistance,
-            false,
-            spheres.clone(),
-        ));
-    }
-    for (method, reinitialized, representation) in [
-        (LevelSetMethod::General, false, "level set, |x|² − R²"),
-        (LevelSetMethod::ShapeOperator, false, "level set, |x|² − R²"),
+    let signed_distance = "level set, signed distance";
+    let implicit = "level set, |x|² − R²";
+    // (method, values, reinitialized, representation) on the sphere
+    use LevelSetMethod::{General, ShapeOperator, VariationOfNormal};
+    use ShapeValues::{Implicit, SignedDistance};
+    for (method, values, reinitialized, representation) in [
+        (General, SignedDistance, false, signed_distance),
+        (ShapeOperator, SignedDistance, false, signed_distance),
+        (VariationOfNormal, SignedDistance, false, signed_distance),
+        (General, Implicit, false, implicit),
+        (ShapeOperator, Implicit, false, implicit),
         (
-            LevelSetMethod::ShapeOperator,
+            ShapeOperator,
+            Implicit,
             true,
             "level set, |x|² − R² reinitialized",
         ),
     ] {
         out.push(level_set_family(
-            sphere(),
+            Arc::new(sphere()),
             representation,
             method,
-            ShapeValues::Implicit,
+            values,
             reinitialized,
             spheres.clone(),
         ));
     }
-    out.push(level_set_family(
-        torus(),
-        "level set, signed distance",
-        LevelSetMethod::General,
-        ShapeValues::SignedDistance,
-        false,
-        ladder(mode, 0.08, 0.5),
-    ));
-    out.push(level_set_family(
-        ellipsoid(),
-        "level set, signed distance",
-        LevelSetMethod::General,
-        ShapeValues::SignedDistance,
-        false,
-        ladder(mode, 0.1, 0.5),
-    ));
-    out.push(level_set_family(
-        cylinder(),
-        "level set, signed distance",
-        LevelSetMethod::General,
-        ShapeValues::SignedDistance,
-        false,
-        ladder(mode, 0.1, 0.5),
-    ));
-    out.push(level_set_family(
-        saddle(),
-        "level set, signed distance",
-        LevelSetMethod::General,
-        ShapeValues::SignedDistance,
-        false,
-        ladder(mode, 0.1, 0.5),
-    ));
+    // the other shapes' signed distances, each from the coarsest spacing that resolves it
+    let others: [(Arc<dyn Shape3>, f64); 4] = [
+        (Arc::new(torus()), 0.08),
+        (Arc::new(ellipsoid()), 0.1),
+        (Arc::new(cylinder()), 0.1),
+        (Arc::new(saddle()), 0.1),
+    ];
+    for (shape, coarsest) in others {
+        out.push(level_set_family(
+            shape,
+            signed_distance,
+            General,
+            SignedDistance,
+            false,
+            ladder(mode, coarsest, 0.5),
+        ));
+    }
 }
 
 /// Mean edge length of a mesh.
@@ -250,7 +232,7 @@ fn mean_edge_length(mesh: &TriMesh) -> f64 {
 }
 
 fn mesh_family(
-    shape: impl Shape3 + Copy + 'static,
+    shape: Arc<dyn Shape3>,
     representation: &'static str,
     method: MeshMethod,
     levels: Vec<f64>,
@@ -286,7 +268,7 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
         MeshMethod::Auto,
     ] {
         out.push(mesh_family(
-            s,
+            Arc::new(s),
             "mesh, icosphere",
             method,
             frequencies.clone(),
@@ -301,7 +283,7 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
     };
     for method in [MeshMethod::Operators, MeshMethod::Auto] {
         out.push(mesh_family(
-            s,
+            Arc::new(s),
             "mesh, icosphere with slivers",
             method,
             frequencies.clone(),
@@ -311,7 +293,7 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
     let e = ellipsoid();
     for method in [MeshMethod::Operators, MeshMethod::Fit, MeshMethod::Auto] {
         out.push(mesh_family(
-            e,
+            Arc::new(e),
             "mesh, scaled icosphere",
             method,
             frequencies.clone(),
@@ -327,14 +309,14 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
     for method in [MeshMethod::Operators, MeshMethod::Auto] {
         let levels = ladder(mode, 16.0, 2.0);
         out.push(mesh_family(
-            c,
+            Arc::new(c),
             "mesh, open grid",
             method,
             levels.clone(),
             cylinder_grid,
         ));
         out.push(mesh_family(
-            sd,
+            Arc::new(sd),
             "mesh, open grid",
             method,
             levels,
@@ -349,7 +331,7 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
     };
     for method in [MeshMethod::Operators, MeshMethod::Auto] {
         out.push(mesh_family(
-            s,
+            Arc::new(s),
             "mesh, marching cubes",
             method,
             ladder(mode, 5.0, 2.0),
@@ -364,7 +346,7 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
         MeshMethod::Auto,
     ] {
         out.push(mesh_family(
-            t,
+            Arc::new(t),
             "mesh, torus grid",
             method,
             ladder(mode, 24.0, 2.0),
@@ -374,16 +356,16 @@ fn mesh_families(mode: Mode, out: &mut Vec<Family>) {
 }
 
 fn point_family(
-    shape: impl Shape3 + Parametric + Copy + 'static,
+    shape: Arc<dyn SampledShape>,
     area: f64,
-    representation: &'static str,
     degree: usize,
     k: usize,
     noise: f64,
     levels: Vec<f64>,
 ) -> Family {
+    let sampled = Arc::clone(&shape);
     let estimate = move |n: f64| {
-        let mut points = uniform(&shape, n as usize);
+        let mut points = uniform(sampled.as_ref(), n as usize);
         let spacing = (area / points.len().max(1) as f64).sqrt();
         add_noise(&mut points, noise * spacing, 11);
         let cloud = PointCloud::from_points(&points)?;
@@ -402,78 +384,57 @@ fn point_family(
         String::new()
     };
     let method = format!("jet d = {degree}, k = {k}{noisy}");
-    Family::new(shape, representation, method, levels, estimate)
+    Family::new(shape.exact(), "points, uniform", method, levels, estimate)
 }
 
 fn point_families(mode: Mode, out: &mut Vec<Family>) {
+    use std::f64::consts::PI;
     let counts = ladder(mode, 2000.0, 4.0);
-    let sphere_area = 4.0 * std::f64::consts::PI;
-    for (degree, k) in [(2, 10), (2, 20), (2, 40), (3, 30), (4, 40)] {
+    // on the sphere, the degree and k ladders, then noise of a tenth of the spacing
+    for (degree, k, noise) in [
+        (2, 10, 0.0),
+        (2, 20, 0.0),
+        (2, 40, 0.0),
+        (3, 30, 0.0),
+        (4, 40, 0.0),
+        (2, 20, 0.1),
+    ] {
         out.push(point_family(
-            sphere(),
-            sphere_area,
-            "points, uniform",
+            Arc::new(sphere()),
+            4.0 * PI,
             degree,
             k,
-            0.0,
+            noise,
             counts.clone(),
         ));
     }
-    out.push(point_family(
-        sphere(),
-        sphere_area,
-        "points, uniform",
-        2,
-        20,
-        0.1,
-        counts.clone(),
-    ));
-    // Knud Thomsen's approximation of the ellipsoid's area (within about 1 %): only the
-    // resolution h depends on it
+    // The areas set only the resolution h. The ellipsoid's is Knud Thomsen's approximation
+    // (within about 1 %); the saddle's over [−1, 1]² is 4.93 (numerically).
     let [a, b, c] = [1.0f64, 0.8, 0.6];
     let p = 1.6075;
-    let ellipsoid_area = 4.0
-        * std::f64::consts::PI
-        * (((a * b).powf(p) + (a * c).powf(p) + (b * c).powf(p)) / 3.0).powf(1.0 / p);
-    out.push(point_family(
-        ellipsoid(),
-        ellipsoid_area,
-        "points, uniform",
-        2,
-        20,
-        0.0,
-        counts.clone(),
-    ));
-    // the saddle's area over [−1, 1]² is 4.93 (numerically); only h depends on it
-    for (shape, area) in [
-        (
-            Box::new(cylinder()) as Box<dyn OpenShape>,
-            2.0 * std::f64::consts::PI,
-        ),
-        (Box::new(saddle()), 4.93),
-        (Box::new(plane()), 4.0),
-    ] {
-        out.push(shape.point_family(area, counts.clone()));
+    let ellipsoid_area =
+        4.0 * PI * (((a * b).powf(p) + (a * c).powf(p) + (b * c).powf(p)) / 3.0).powf(1.0 / p);
+    let others: [(Arc<dyn SampledShape>, f64); 5] = [
+        (Arc::new(ellipsoid()), ellipsoid_area),
+        (Arc::new(cylinder()), 2.0 * PI),
+        (Arc::new(saddle()), 4.93),
+        (Arc::new(plane()), 4.0),
+        (Arc::new(torus()), 4.0 * PI * PI * 0.4),
+    ];
+    for (shape, area) in others {
+        out.push(point_family(shape, area, 2, 20, 0.0, counts.clone()));
     }
-    let torus_area = 4.0 * std::f64::consts::PI.powi(2) * 0.4;
-    out.push(point_family(
-        torus(),
-        torus_area,
-        "points, uniform",
-        2,
-        20,
-        0.0,
-        counts,
-    ));
 }
 
-/// The open shapes' point families, one way for the three shape types.
-trait OpenShape {
-    fn point_family(&self, area: f64, levels: Vec<f64>) -> Family;
+/// A shape the point families sample: its exact geometry and its parametrisation.
+trait SampledShape: Shape3 + Parametric {
+    /// The same shape as exact geometry alone: `Arc<dyn SampledShape>` does not coerce to
+    /// `Arc<dyn Shape3>` before Rust 1.86, and the crate supports 1.85.
+    fn exact(self: Arc<Self>) -> Arc<dyn Shape3>;
 }
 
-impl<S: Shape3 + Parametric + Copy + 'static> OpenShape for S {
-    fn point_family(&self, area: f64, levels: Vec<f64>) -> Family {
-        point_family(*self, area, "points, uniform", 2, 20, 0.0, levels)
+impl<S: Shape3 + Parametric + 'static> SampledShape for S {
+    fn exact(self: Arc<Self>) -> Arc<dyn Shape3> {
+        self
     }
 }

@@ -32,9 +32,8 @@ impl Report {
                     r.max_k,
                     r.max_k1,
                     r.max_k2,
-                    r.mean_direction_degrees
-                        .map_or(String::new(), |d| format!("{d:.4}")),
-                    f.order.map_or(String::new(), |o| format!("{o:.3}")),
+                    optional(r.mean_direction_degrees, 4, ""),
+                    optional(f.order, 3, ""),
                     r.seconds,
                     r.samples_per_second(),
                 );
@@ -159,8 +158,7 @@ impl Report {
                     r.max_h,
                     r.mean_k,
                     r.max_k,
-                    r.mean_direction_degrees
-                        .map_or("–".to_string(), |d| format!("{d:.2}")),
+                    optional(r.mean_direction_degrees, 2, "–"),
                     r.samples_per_second(),
                 );
             }
@@ -176,6 +174,11 @@ impl Report {
         }
         out
     }
+}
+
+/// `value` with `digits` decimals, or `missing` (blank in the CSV, a dash in Markdown).
+fn optional(value: Option<f64>, digits: usize, missing: &str) -> String {
+    value.map_or_else(|| missing.to_string(), |v| format!("{v:.digits$}"))
 }
 
 /// A CSV field, quoted when it holds a comma or a quote.
