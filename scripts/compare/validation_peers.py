@@ -27,6 +27,16 @@ Cases:
   |φ| ≤ Δx/2, through scripts/compare/openvdb_curvature.cpp (`--openvdb PATH`, skipped when
   absent; its time includes no file reading), against curvkit's General Formula on the same
   .vdb read with curvkit.read, at the same voxels (sampling="viennals");
+* feature detection on ViennaLS's own trench (scripts/viennals/make_trenches.py's `trench`: a
+  plane with a 3 × 6 × 2 box cut out, grid delta 0.05, reflective x, y boundaries, exported to a
+  dense φ by that script's `export`): ViennaLS's DetectFeatures (curvature method and normals
+  method, each at its default threshold 1) against `curvkit.detect` on the same values at the
+  same active points (sampling="viennals", no offset correction): the same rule (|H| > 1 or
+  |K| > 1), curvkit's default (a radius of curvature under 4 cells) and its normal-angle
+  baseline. Scored as the validation report scores detection: recall over the active points
+  within Δx of a box edge, precision counting a flag right within 3Δx of one; the Jaccard index
+  against ViennaLS's curvature method's flags. ViennaLS's time is DetectFeatures alone on the
+  expanded level set, curvkit's the curvature and the detection;
 * a Fibonacci sphere of 100,000 points, radius 1: curvkit's jets (d = 2, k = 20) against CGAL's
   Monge_via_jet_fitting with the same k and degree, through scripts/compare/cgal_jets.cpp
   (built as its header says; `--cgal PATH`, skipped when absent). CGAL's time is the harness's
@@ -41,9 +51,11 @@ Not run here, and why: Open3D has no curvature estimator.
 
 import argparse
 import datetime
+import json
 import os
 import platform
 import subprocess
+import sys
 import tempfile
 import time
 
@@ -55,6 +67,9 @@ import viennals
 import viennals.d3 as vls
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "scripts/viennals"))
+import make_trenches  # noqa: E402
+
 MC_SPHERE = os.path.join(REPO, "crates/curvkit/tests/data/viennals/sphere_r10_dx025_surface.ply")
 
 
@@ -208,6 +223,90 @@ def openvdb_rows(radius, dx, harness, runs):
     return rows
 
 
+def box_edge_distance(p, width, length, depth):
+    """Distance of points `p` (n, 3) from the nearest edge of the trench box: its rim (z = 0),
+    its bottom (z = −depth) and its four vertical edges."""
+    hx, hy = width / 2, length / 2
+    best = np.full(len(p), np.inf)
+
+    def segment(a, b):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        t = np.clip((p - a) @ (b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+        return np.linalg.norm(p - (a + t[:, None] * (b - a)), axis=1)
+
+    corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+    for z in (0.0, -depth):
+        for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1]):
+            best = np.minimum(best, segment((x0, y0, z), (x1, y1, z)))
+    for x, y in corners:
+        best = np.minimum(best, segment((x, y, 0.0), (x, y, -depth)))
+    return best
+
+
+def detection_score(flags, distance, dx, reference):
+    """Precision, recall and flagged fraction as the validation report counts them, and the
+    Jaccard index against `reference`."""
+    near = distance <= dx
+    precision = (flags & (distance <= 3 * dx)).sum() / max(flags.sum(), 1)
+    recall = (flags & near).sum() / near.sum()
+    union = (flags | reference).sum()
+    jaccard = (flags & reference).sum() / union if union else 1.0
+    return precision, recall, flags.mean(), jaccard
+
+
+def detection_rows(dx, runs):
+    extent, geometry = 5.0, dict(width=3.0, length=6.0, depth=2.0)
+    level_set = make_trenches.trench(dx, extent, **geometry)
+    with tempfile.TemporaryDirectory() as out:
+        make_trenches.export(level_set, "trench", dx, extent, out, {"case": "trench"})
+        phi = np.load(os.path.join(out, "trench.npy"))
+        features = np.load(os.path.join(out, "trench_features.npy"))
+        with open(os.path.join(out, "trench.json")) as f:
+            meta = json.load(f)
+    origin = np.asarray(meta["origin"])
+    index = features[:, :3]
+    position = origin + index * dx
+    distance = box_edge_distance(position, **geometry)
+    viennals_flags = {}
+    for label, method in [("curvature", viennals.FeatureDetectionEnum.CURVATURE),
+                          ("normals", viennals.FeatureDetectionEnum.NORMALS_ANGLE)]:
+        d = make_trenches.trench(dx, extent, **geometry)
+        vls.Expand(d, make_trenches.BAND).apply()
+        detector = vls.DetectFeatures(d, 1.0, method)
+        _, t = best_of(runs, detector.apply)
+        active_index, active = make_trenches.points(d, dx, only_active=True)
+        by_index = {tuple(i): m for i, m in zip(active_index - meta["index_of_element_0"],
+                                                active["FeatureMarkers"])}
+        flags = np.array([by_index[tuple(i)] > 0.5 for i in index])
+        viennals_flags[label] = (flags, t)
+    reference = viennals_flags["curvature"][0]
+    name = f"ViennaLS trench, Δx = {dx:g} ({len(index)} active points)"
+    rows = []
+    for label in ["curvature", "normals"]:
+        flags, t = viennals_flags[label]
+        method = f"ViennaLS DetectFeatures, {label} method, threshold 1"
+        rows.append((name, method, *detection_score(flags, distance, dx, reference), t))
+
+    def curvkit_flags(**options):
+        result = curvkit.curvature_grid(phi, dx, origin, sampling="viennals",
+                                        offset_correction=False)
+        return result, curvkit.detect(result, **options).field
+
+    wanted = {tuple(i) for i in index}
+    for label, options in [("threshold 1 (ViennaLS's rule)", dict(threshold=1.0)),
+                           ("default (radius of curvature < 4 cells)", {}),
+                           ("normal-angle baseline", dict(detector="normal-angle"))]:
+        (result, field), t = best_of(runs, lambda: curvkit_flags(**options))
+        grid = np.rint((np.asarray(field.sample_position) - origin) / dx).astype(np.int64)
+        marked = {tuple(g): m for g, m in zip(grid, field.feature_markers) if tuple(g) in wanted}
+        missing = len(wanted) - len(marked)
+        assert missing == 0, f"{missing} of ViennaLS's active points are not curvkit samples"
+        flags = np.array([marked[tuple(i)] == 1 for i in index])
+        rows.append((name, f"curvkit detect, {label}",
+                     *detection_score(flags, distance, dx, reference), t))
+    return rows
+
+
 def fibonacci_sphere(n):
     """n points spread evenly over the unit sphere."""
     i = np.arange(n) + 0.5
@@ -264,6 +363,7 @@ def main():
     rows += level_set_rows(10.0, 0.25, args.runs)
     rows += openvdb_rows(10.0, 0.25, args.openvdb, args.runs)
     rows += point_rows(100_000, 20, 2, args.cgal, args.runs)
+    detection = detection_rows(0.05, args.runs)
 
     lines = [
         "# curvkit beside the tools people use today",
@@ -280,6 +380,17 @@ def main():
     for name, method, median, p99, worst, n, t in rows:
         lines.append(f"| {name} | {method} | {n} | {median:.2e} | {p99:.2e} | {worst:.2e} | "
                      f"{t:.4f} |")
+    lines += [
+        "",
+        "Feature detection (precision: flags within 3Δx of a box edge; recall: over the points "
+        "within Δx of one; Jaccard: against ViennaLS's curvature method):",
+        "",
+        "| input | detector | precision | recall | flagged | Jaccard | seconds |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, method, precision, recall, flagged, jaccard, t in detection:
+        lines.append(f"| {name} | {method} | {precision:.3f} | {recall:.3f} | {flagged:.3f} | "
+                     f"{jaccard:.3f} | {t:.4f} |")
     text = "\n".join(lines) + "\n"
     with open(args.out, "w") as out:
         out.write(text)
