@@ -70,6 +70,35 @@ pub(super) fn gather(mesh: &TriMesh, v: usize, cot_limit: f64) -> VertexSums {
     s
 }
 
+/// The angle-weighted unit normal of vertex `v` alone, bitwise as [`gather`] computes it, without
+/// the operators' cotangents, mixed areas and angle sum; `None` where [`gather`] might find it
+/// undefined (the caller then asks [`gather`]). The length test uses the sum of the approximate
+/// angles, within 10⁻⁴ of the exact sum, at twice [`gather`]'s tolerance, so a normal this
+/// accepts is one [`gather`] accepts.
+pub(super) fn vertex_normal_only(mesh: &TriMesh, v: usize) -> Option<Vec3> {
+    let triangles = mesh.triangles();
+    let positions = mesh.positions();
+    let degenerate = mesh.degenerate_faces();
+    let mut normal = Vec3::zeros();
+    let mut weights = 0.0f64;
+    for &f in mesh.faces_of(v) {
+        if degenerate[f as usize] {
+            continue;
+        }
+        let (_, [i, j, k]) = rotate_to(triangles[f as usize], v as u32);
+        let xi = positions[i as usize];
+        let a = positions[j as usize] - xi;
+        let b = positions[k as usize] - xi;
+        let n = a.cross(&b);
+        let twice_area = n.norm();
+        let weight = approx_angle((a.dot(&b), twice_area));
+        normal += weight * (n * (1.0 / twice_area));
+        weights += weight;
+    }
+    let len = normal.norm();
+    (len > 2e-12 * weights.max(f64::MIN_POSITIVE) && len.is_finite()).then(|| normal / len)
+}
+
 /// The angle-weighted unit normal of vertex `v`, `None` where it is undefined (isolated vertex,
 /// zero-area faces, faces whose normals cancel): what mesh → point conversion attaches.
 pub(crate) fn vertex_normal(mesh: &TriMesh, v: usize) -> Option<Vec3> {
@@ -185,6 +214,39 @@ mod tests {
             q.add((0.0, 2.0));
             assert!((q.total() - k as f64 * PI / 2.0).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn the_normal_alone_is_the_gathered_normal() {
+        use crate::shapes::mesh::{icosphere, split_edges};
+        let sphere = icosphere(Vec3::zeros(), 1.0, 8).unwrap();
+        let count = sphere.face_count() / 3;
+        let slivers = split_edges(&sphere, count, 1e-4, 3, |p| p.normalize()).unwrap();
+        let mut accepted = 0;
+        for v in 0..slivers.vertex_count() {
+            let full = gather(&slivers, v, f64::INFINITY).normal;
+            match vertex_normal_only(&slivers, v) {
+                Some(n) => {
+                    assert_eq!(n, full, "vertex {v}");
+                    accepted += 1;
+                }
+                None => assert_eq!(full, Vec3::zeros(), "vertex {v}"),
+            }
+        }
+        assert_eq!(accepted, slivers.vertex_count());
+        // An isolated vertex has no normal.
+        let lonely = TriMesh::new(
+            vec![
+                Vec3::zeros(),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(5.0, 5.0, 5.0),
+            ],
+            vec![[0, 1, 2]],
+        )
+        .unwrap();
+        assert!(vertex_normal_only(&lonely, 0).is_some());
+        assert_eq!(vertex_normal_only(&lonely, 3), None);
     }
 
     #[test]

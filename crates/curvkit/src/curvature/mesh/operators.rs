@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::fit::{FitWorkspace, VertexFit, VertexLinks};
-use super::normals::{VertexSums, gather};
+use super::normals::{VertexSums, gather, vertex_normal_only};
 use super::well_shaped::{self, FitChoice};
 use super::{
     CHUNK, INTEGRATED_GAUSSIAN_CURVATURE, INTEGRATED_MEAN_CURVATURE, VERTEX_AREA, layout,
@@ -99,6 +99,17 @@ pub(super) fn fit_everywhere(
 ) -> CurvatureField {
     let links = VertexLinks::build(mesh);
     fill(mesh, "mesh/fit", true, integrated, progress, |v, ws| {
+        // Without the integrated measures the fit needs only the vertex normal of the 1-ring,
+        // not the operators' cotangents, areas and angle sum (a seventh of the fit's time).
+        let topology = mesh.vertex_flags()[v] - Quality::DEGENERATE;
+        let normal = if integrated || !topology.is_valid() {
+            None
+        } else {
+            vertex_normal_only(mesh, v)
+        };
+        if let Some(normal) = normal {
+            return fit_at(mesh, Some(&links), v, normal, 0.0, topology, fit, ws);
+        }
         let sums = gather(mesh, v, f64::INFINITY);
         fitted_sample(mesh, Some(&links), v, &sums, fit, ws)
     })
@@ -176,10 +187,30 @@ fn fitted_sample(
         let (sample, _, _) = operator_sample(position, sums);
         return (sample, 0.0, 0.0);
     }
-    let (mut sample, _) = fit.fit(mesh, links, v, sums.normal, ws);
+    fit_at(mesh, links, v, sums.normal, sums.area, topology, fit, ws)
+}
+
+/// The fit's sample at vertex `v` in the frame of its unit `normal`, with the vertex's
+/// `topology` flags and [`Quality::FITTED`], its mixed area (0 when unknown or not positive) and
+/// `K·A`.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the parts of one vertex's fit, each used once"
+)]
+fn fit_at(
+    mesh: &TriMesh,
+    links: Option<&VertexLinks>,
+    v: usize,
+    normal: Vec3,
+    area: f64,
+    topology: Quality,
+    fit: VertexFit,
+    ws: &mut FitWorkspace,
+) -> (Sample, f64, f64) {
+    let (mut sample, _) = fit.fit(mesh, links, v, normal, ws);
     sample.quality |= topology | Quality::FITTED;
-    let area = if sums.area > 0.0 && sums.area.is_finite() {
-        sums.area
+    let area = if area > 0.0 && area.is_finite() {
+        area
     } else {
         0.0
     };
