@@ -52,6 +52,7 @@ Not run here, and why: Open3D has no curvature estimator.
 import argparse
 import datetime
 import json
+from importlib.metadata import version
 import os
 import platform
 import subprocess
@@ -341,6 +342,18 @@ def point_rows(n, k, degree, cgal, runs):
     return rows
 
 
+def cpu_model():
+    """The processor's model name as Linux reports it, or "unknown processor"."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown processor"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="peers.md")
@@ -368,10 +381,10 @@ def main():
     lines = [
         "# curvkit beside the tools people use today",
         "",
-        f"Run on {datetime.date.today().isoformat()} on {platform.machine()} "
+        f"Run on {datetime.date.today().isoformat()} on {cpu_model()}, {platform.machine()} "
         f"({os.cpu_count()} cores), Python {platform.python_version()}, libigl "
-        f"{getattr(igl, '__version__', '?')}, trimesh {trimesh.__version__}, ViennaLS "
-        f"{getattr(viennals, '__version__', '?')}, by `scripts/compare/validation_peers.py` "
+        f"{version('libigl')}, trimesh {version('trimesh')}, ViennaLS "
+        f"{version('viennals')}, by `scripts/compare/validation_peers.py` "
         "(its docstring says what each case is and what was not run).",
         "",
         "| input | method | samples | median rel. error of H | 99th pct | max | seconds |",
