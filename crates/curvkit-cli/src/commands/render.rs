@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use curvkit::io::atomic::write_atomically;
 use curvkit::io::mesh_formats::read_mesh;
-use curvkit::io::vtk::read_poly_data;
+use curvkit::io::vtk::{DataArray, read_poly_data};
 use curvkit::{Vec3, detect};
 use plotters::prelude::*;
 
@@ -90,12 +90,7 @@ struct Loaded {
 
 fn load_vtp(path: &Path) -> Result<Loaded, Failure> {
     let data = read_poly_data(path).for_file(path)?;
-    let normals = data.normals().map(|a| {
-        a.values
-            .chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect()
-    });
+    let normals = data.normals().map(DataArray::vectors);
     let arrays = data
         .point_data
         .iter()
@@ -127,19 +122,15 @@ fn load_ply(path: &Path) -> Result<Loaded, Failure> {
 
 /// The scene of a curvkit output file and the name of its colouring field.
 fn read_scene(path: &Path, field: Option<&str>) -> Result<(Scene, Option<String>), Failure> {
-    let extension = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
     let wanted = field.unwrap_or(curvkit::io::vtk::names::MEAN);
     let Loaded {
         positions,
         triangles,
         normals,
         arrays,
-    } = match extension.as_deref() {
-        Some("vtp") => load_vtp(path)?,
-        Some("ply") => load_ply(path)?,
+    } = match curvkit::io::extension(path).as_str() {
+        "vtp" => load_vtp(path)?,
+        "ply" => load_ply(path)?,
         _ => {
             return Err(Failure::usage(format!(
                 "{}: render reads curvkit's .vtp and .ply outputs",

@@ -122,7 +122,7 @@ pub(super) fn mesh_from_poly(poly: PolyData, format: &str) -> Result<MeshData> {
             poly.vertex_count
         )));
     }
-    let normals = poly.normals().map(vectors);
+    let normals = poly.normals().map(DataArray::vectors);
     let vertex_properties = fields(&poly)?;
     Ok(MeshData {
         positions: poly.points,
@@ -141,7 +141,7 @@ pub(super) fn cloud_from_poly(poly: PolyData, format: &str) -> Result<PointCloud
         return Err(Error::Empty(format!("the .{format} file has no points")));
     }
     let mut cloud = PointCloud::from_points(&poly.points)?;
-    if let Some(n) = poly.normals().map(vectors) {
+    if let Some(n) = poly.normals().map(DataArray::vectors) {
         if !n.contains(&Vec3::zeros()) {
             cloud = cloud.with_normals(&n)?;
         }
@@ -150,14 +150,6 @@ pub(super) fn cloud_from_poly(poly: PolyData, format: &str) -> Result<PointCloud
         cloud = cloud.with_field(f.name, f.values)?;
     }
     Ok(cloud)
-}
-
-fn vectors(array: &DataArray) -> Vec<Vec3> {
-    array
-        .values
-        .chunks_exact(3)
-        .map(|c| Vec3::new(c[0], c[1], c[2]))
-        .collect()
 }
 
 /// The point data other than the normals, one field per component.

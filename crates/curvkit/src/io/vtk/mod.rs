@@ -57,6 +57,16 @@ pub struct DataArray {
     pub values: Vec<f64>,
 }
 
+impl DataArray {
+    /// The values as one 3-vector per point, for arrays of three components (normals, points).
+    pub fn vectors(&self) -> Vec<Vec3> {
+        self.values
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect()
+    }
+}
+
 /// How array data is stored in a written file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Encoding {

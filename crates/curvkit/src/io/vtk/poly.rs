@@ -400,11 +400,7 @@ fn stored_points_and_data(
     if points.components != 3 {
         return Err(Error::format(format, "Points must have 3 components"));
     }
-    let points = points
-        .values
-        .chunks_exact(3)
-        .map(|c| Vec3::new(c[0], c[1], c[2]))
-        .collect();
+    let points = points.vectors();
     let (point_data, normals) = match piece.child("PointData") {
         Some(pd) => (
             arrays(file, pd, n)?,
