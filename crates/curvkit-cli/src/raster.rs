@@ -61,6 +61,14 @@ pub fn diverging(t: f64) -> [f64; 3] {
     std::array::from_fn(|c| MAP[i][c] * (1.0 - f) + MAP[i + 1][c] * f)
 }
 
+/// The lower and upper corners of the box around `positions`.
+fn bounding_box(positions: &[Vec3]) -> (Vec3, Vec3) {
+    positions.iter().fold(
+        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
+}
+
 /// A pinhole camera looking at the scene's bounding sphere.
 struct Camera {
     eye: Vec3,
@@ -74,10 +82,7 @@ struct Camera {
 
 impl Camera {
     fn new(positions: &[Vec3], view: View, plot: (u32, u32)) -> Camera {
-        let (lo, hi) = positions.iter().fold(
-            (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
-            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-        );
+        let (lo, hi) = bounding_box(positions);
         let centre = (lo + hi) * 0.5;
         let radius = ((hi - lo).norm() * 0.5).max(1e-12);
         let (az, el) = (view.azimuth.to_radians(), view.elevation.to_radians());
@@ -216,9 +221,13 @@ pub fn render(scene: &Scene, view: View, size: (u32, u32), limit: f64) -> Image 
     if scene.triangles.is_empty() {
         draw_splats(scene, &camera, &projected, limit, light, &mut frame, plot);
     } else {
+        let computed;
         let normals = match &scene.normals {
-            Some(n) => n.clone(),
-            None => vertex_normals(&scene.positions, &scene.triangles),
+            Some(n) => n,
+            None => {
+                computed = vertex_normals(&scene.positions, &scene.triangles);
+                &computed
+            }
         };
         for t in &scene.triangles {
             let Some(corners) = t
@@ -286,10 +295,7 @@ fn draw_splats(
     plot: (u32, u32),
 ) {
     let n = scene.positions.len().max(1) as f64;
-    let (lo, hi) = scene.positions.iter().fold(
-        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
+    let (lo, hi) = bounding_box(&scene.positions);
     let e = hi - lo;
     // a surface filling its box has about the box's surface area
     let area = 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
