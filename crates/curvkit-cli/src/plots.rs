@@ -4,7 +4,7 @@
 //! in `assets/fonts` (Bitstream Vera licence beside it), since a fresh machine may have no font.
 
 use std::path::Path;
-use std::sync::Once;
+use std::sync::OnceLock;
 
 use curvkit::validate::{FamilyResult, Report};
 use plotters::prelude::*;
@@ -15,15 +15,19 @@ use crate::failure::Failure;
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (1000, 700);
 
-/// Registers the shipped font as "sans-serif" once per process.
+/// Registers the shipped font as "sans-serif" once per process; every call reports whether
+/// that worked (a `Once` told only its first caller).
 pub fn register_shipped_font() -> Result<(), Failure> {
-    static REGISTER: Once = Once::new();
-    let mut result = Ok(());
-    REGISTER.call_once(|| {
-        result = register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| Failure::message("the shipped font DejaVuSans.ttf could not be read"));
-    });
-    result
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let registered =
+        *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    if registered {
+        Ok(())
+    } else {
+        Err(Failure::message(
+            "the shipped font DejaVuSans.ttf could not be read",
+        ))
+    }
 }
 
 /// The picture files of `report` written into `folder`, with their file names.
