@@ -58,8 +58,12 @@ if [[ -n $base ]]; then
         $base $args --quiet
         mv "${args##*-o }" "$out/before.vtp"
         $new $args $extra --quiet
+        # a dense level set is estimated on its tiles near the surface since issue 17: the
+        # same samples in tile order, values rounded as f32 storage rounds them
+        check=same-arrays
+        [[ $name == *level-set ]] && check=same-samples
         python3 crates/curvkit-cli/tests/python/vtk_check.py \
-            same-arrays "$out/before.vtp" "${args##*-o }" | tail -1 | sed "s/^/$name: /"
+            $check "$out/before.vtp" "${args##*-o }" | tail -1 | sed "s/^/$name: /"
     done
 fi
 

@@ -6,6 +6,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use curvkit::convert::{ShapeGridParams, sparse_grid_from_shape};
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, estimate, estimate_into};
 use curvkit::shapes::Sphere;
+use curvkit::surface::level_set::{DenseGrid3, SparseGrid3};
 use curvkit::{CurvatureField, NoProgress, Vec3};
 
 fn level_set(c: &mut Criterion) {
@@ -42,6 +43,15 @@ fn level_set(c: &mut Criterion) {
     build.throughput(Throughput::Elements(grid.active_count() as u64));
     build.bench_function("sparse_sphere_r50_dx0.25", |b| {
         b.iter(|| sparse_grid_from_shape(&sphere, 0.25, &ShapeGridParams::default()))
+    });
+    // a dense volume's tiles near the surface, as `curvkit curvature` reads a .vti or .npy:
+    // throughput in volume points (the 416³ volume `curvkit shape` writes for this sphere)
+    let n = 416;
+    let origin = Vec3::repeat(-0.5 * (n - 1) as f64 * 0.25);
+    let mut dense = DenseGrid3::from_fn([n; 3], origin, 0.25, |p| p.norm() - 50.0).expect("dense");
+    build.throughput(Throughput::Elements((n * n * n) as u64));
+    build.bench_function("from_slabs_dense_416", |b| {
+        b.iter(|| SparseGrid3::from_slabs(&mut dense, origin, 0.25).expect("tiles"))
     });
     build.finish();
 }

@@ -207,8 +207,38 @@ def same_arrays(path_a, path_b):
                f"{name} decodes to the same {a[name].shape} values")
 
 
+def same_samples(path_a, path_b):
+    """Two level-set outputs hold the same samples, matched by their grid points
+    (`SamplePosition`) whatever their order, with the same flags (but for whether H² − K
+    rounded below zero) and values equal to a relative 10⁻⁴ of each array's largest: what
+    estimating a dense volume on its tiles near the surface (f32 storage) must give against
+    the dense grid."""
+    a = arrays_of(read(vtkXMLPolyDataReader, path_a))
+    b = arrays_of(read(vtkXMLPolyDataReader, path_b))
+    expect(sorted(a) == sorted(b), f"{path_a} and {path_b} hold the same arrays")
+    order_a = np.lexsort(a["point:SamplePosition"].T)
+    order_b = np.lexsort(b["point:SamplePosition"].T)
+    expect(np.array_equal(a["point:SamplePosition"][order_a], b["point:SamplePosition"][order_b]),
+           f"the same {len(order_a)} grid points are samples")
+    for name in sorted(a):
+        x, y = a[name], b[name]
+        if name.startswith(("field:", "Verts:", "Polys:")):
+            expect(np.array_equal(x, y), f"{name} is the same")
+            continue
+        x, y = x[order_a], y[order_b]
+        if name == "point:Quality":
+            rounding = np.uint32(1 << 5)
+            expect(np.array_equal(x & ~rounding, y & ~rounding), f"{name} is the same")
+            continue
+        scale = max(float(np.max(np.abs(x))), 1e-300)
+        worst = float(np.max(np.abs(x - y))) / scale
+        expect(worst <= 1e-4, f"{name} agrees to {worst:.1e} of its largest value")
+    print(f"ok: {path_a} and {path_b} hold the same samples")
+
+
 COMMANDS = {
     "same-arrays": same_arrays,
+    "same-samples": same_samples,
     "check-vti": lambda f, r, h, b: check_vti(f, float(r), float(h), float(b)),
     "check-sphere": lambda f, r: check_sphere(f, float(r)),
     "check-torus": lambda f, major, minor: check_torus(f, float(major), float(minor)),

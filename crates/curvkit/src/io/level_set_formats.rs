@@ -108,6 +108,65 @@ pub fn write_level_set(
     }
 }
 
+/// A level set read for estimating: a 3D one as the tiles near its surface, a 2D one whole.
+#[derive(Debug, Clone)]
+pub enum SurfaceGrid {
+    /// The tiles of a volume near its surface ([`SparseGrid3::from_slabs`]), with the volume's
+    /// points per axis.
+    D3 {
+        /// The kept tiles.
+        grid: SparseGrid3,
+        /// Points per axis of the volume in the file.
+        dims: [usize; 3],
+    },
+    /// A one-layer image or a 2D array.
+    D2(DenseGrid2),
+}
+
+/// Reads a level-set grid (`.vti`, `.npy`, legacy VTK `STRUCTURED_POINTS`) for estimating: a
+/// volume becomes the tiles near its surface ([`SparseGrid3::from_slabs`]), so that the
+/// estimators visit only those and memory follows the surface. `.vti` arrays are decoded and
+/// `.npy` files read slab by slab: neither is ever whole in memory as f64 (a `.vti` file's
+/// bytes are, compressed as they are stored). The estimate equals that of the dense grid
+/// [`read_level_set`] reads, up to the `f32` storage of the values.
+///
+/// Errors: as [`read_level_set`].
+pub fn read_level_set_surface(path: &Path, options: &LevelSetReadOptions) -> Result<SurfaceGrid> {
+    let extension = super::extension(path);
+    let band = match extension.as_str() {
+        "vti" => {
+            let bytes = vtk::read_bytes(path)?;
+            match vtk::parse_image_band(&bytes, options.array.as_deref())? {
+                Some(band) => Some(band),
+                None => {
+                    return surface_of(grid_from_image(vtk::parse_image_data(&bytes)?, options)?);
+                }
+            }
+        }
+        "npy" => {
+            let spacing = npy_spacing(options)?;
+            npy::read_npy_band(path, options.npy_origin, spacing, options.npy_axes)?
+        }
+        _ => None,
+    };
+    match band {
+        Some((grid, dims)) => Ok(SurfaceGrid::D3 { grid, dims }),
+        None => surface_of(read_level_set(path, options)?),
+    }
+}
+
+fn surface_of(grid: LevelSetGrid) -> Result<SurfaceGrid> {
+    match grid {
+        LevelSetGrid::D2(g) => Ok(SurfaceGrid::D2(g)),
+        LevelSetGrid::D3(mut g) => {
+            let dims = g.dims();
+            let (origin, spacing) = (g.origin(), g.spacing());
+            let grid = SparseGrid3::from_slabs(&mut g, origin, spacing)?;
+            Ok(SurfaceGrid::D3 { grid, dims })
+        }
+    }
+}
+
 pub(super) fn read_vti_grid(path: &Path, options: &LevelSetReadOptions) -> Result<LevelSetGrid> {
     grid_from_image(vtk::read_image_data(path)?, options)
 }

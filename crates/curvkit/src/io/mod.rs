@@ -29,7 +29,7 @@ pub use formats::{
     extensions, format_for,
 };
 pub use level_set_formats::{
-    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, read_level_set,
-    write_level_set,
+    LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, SurfaceGrid,
+    read_level_set, read_level_set_surface, write_level_set,
 };
 pub use mesh_formats::write_mesh;

@@ -14,11 +14,11 @@
 //! the values to the grid's x-fastest layout. Arrays indexed `phi[k, j, i]` (image stacks,
 //! `indexing="xy"`-style volumes) use [`AxisOrder::Zyx`].
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 use super::text::quote;
-use crate::surface::level_set::{DenseGrid2, DenseGrid3};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3, DenseSlabs, SparseGrid3};
 use crate::{Error, Result, Vec2, Vec3};
 
 const FORMAT: &str = "npy";
@@ -171,7 +171,7 @@ fn dict_value<'a>(header: &'a str, key: &str) -> Result<&'a str> {
     ))
 }
 
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 enum Kind {
     Float,
     Int,
@@ -195,29 +195,213 @@ fn element_count(shape: &[usize]) -> Result<usize> {
     }
 }
 
-/// Parses the bytes of a `.npy` file.
-pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
+/// The element type of a `.npy` array.
+#[derive(Debug, Clone, Copy)]
+struct Dtype {
+    kind: Kind,
+    size: usize,
+    big_endian: bool,
+}
+
+impl Dtype {
+    /// The values of `data` (whole elements) as f64, into `out`, in parallel.
+    fn convert_into(self, data: &[u8], out: &mut [f64]) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 1 << 14;
+        out.par_chunks_mut(CHUNK)
+            .zip(data.par_chunks(CHUNK * self.size))
+            .for_each(|(out, data)| {
+                for (slot, c) in out.iter_mut().zip(data.chunks_exact(self.size)) {
+                    *slot = self.value(c);
+                }
+            });
+    }
+
+    fn value(self, c: &[u8]) -> f64 {
+        let size = self.size;
+        let mut b = [0u8; 8];
+        if self.big_endian {
+            b[8 - size..].copy_from_slice(c);
+            b.reverse();
+        } else {
+            b[..size].copy_from_slice(c);
+        }
+        let bits = u64::from_le_bytes(b);
+        match (self.kind, size) {
+            (Kind::Float, 4) => f32::from_bits(bits as u32) as f64,
+            (Kind::Float, _) => f64::from_bits(bits),
+            (Kind::UInt, _) => bits as f64,
+            (Kind::Int, s) => {
+                // Sign-extend from `s` bytes.
+                let shift = 64 - 8 * s as u32;
+                (((bits << shift) as i64) >> shift) as f64
+            }
+        }
+    }
+}
+
+/// What a `.npy` header says: the array's shape, order and element type, and where its data
+/// starts.
+#[derive(Debug, Clone)]
+struct Header {
+    shape: Vec<usize>,
+    fortran_order: bool,
+    dtype: Dtype,
+    /// Byte offset of the data in the file.
+    data_start: usize,
+    /// Bytes of data the shape and dtype need.
+    data_len: usize,
+}
+
+impl Header {
+    /// Fails unless the file's data after the header is exactly what the shape needs.
+    fn check_data_len(&self, available: u64) -> Result<()> {
+        let needed = self.data_len as u64;
+        if available == needed {
+            return Ok(());
+        }
+        let prefix = if available < needed {
+            "truncated: "
+        } else {
+            ""
+        };
+        Err(Error::format(
+            FORMAT,
+            format!(
+                "{prefix}shape {:?} needs {needed} bytes of data, the file holds {available}",
+                self.shape
+            ),
+        ))
+    }
+}
+
+/// Bytes before the header dict: enough to read the header's length in every version.
+const PREAMBLE: usize = 12;
+
+/// Longest header read from a file. NumPy pads headers to a multiple of 64 bytes and writes a
+/// few hundred; a length field of gigabytes is a forged or broken file.
+const MAX_HEADER: usize = 1 << 24;
+
+/// Reads the header of an open `.npy` file of `file_len` bytes, and checks the data's length.
+fn read_header(file: &mut std::fs::File, file_len: u64, path: &Path) -> Result<Header> {
+    let io = |e| Error::io(path, e);
+    let mut bytes = vec![0u8; PREAMBLE.min(usize::try_from(file_len).unwrap_or(PREAMBLE))];
+    file.read_exact(&mut bytes).map_err(io)?;
+    if !bytes.starts_with(MAGIC) {
+        return parse_header(&bytes);
+    }
+    let (len, start) = header_extent(&bytes)?;
+    if len > MAX_HEADER {
+        return Err(Error::format(
+            FORMAT,
+            format!("the header claims {len} bytes, more than any .npy writer puts there"),
+        ));
+    }
+    let end = (start + len).min(usize::try_from(file_len).unwrap_or(usize::MAX));
+    if end > bytes.len() {
+        let read = bytes.len();
+        bytes.resize(end, 0);
+        file.read_exact(&mut bytes[read..]).map_err(io)?;
+    }
+    let header = parse_header(&bytes)?;
+    header.check_data_len(file_len - header.data_start as u64)?;
+    Ok(header)
+}
+
+/// A 3D `.npy` file read slab by slab ([`DenseSlabs`]): a slab is a run of whole slices along
+/// the array's slowest axis in memory (axis 0 in C order, the last in Fortran order), read from
+/// the file when asked for.
+struct NpySlabs<'p> {
+    file: std::fs::File,
+    path: &'p Path,
+    header: Header,
+    dims: [usize; 3],
+    axes: [usize; 3],
+    bytes: Vec<u8>,
+}
+
+impl DenseSlabs for NpySlabs<'_> {
+    fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    fn storage_axes(&self) -> [usize; 3] {
+        self.axes
+    }
+
+    fn read_slices(&mut self, first: usize, out: &mut [f64]) -> Result<()> {
+        use std::io::{Seek, SeekFrom};
+        let size = self.header.dtype.size;
+        let start = self.header.data_start as u64
+            + first as u64 * (self.dims[self.axes[1]] * self.dims[self.axes[2]] * size) as u64;
+        self.bytes.resize(out.len() * size, 0);
+        let io = |e| Error::io(self.path, e);
+        self.file.seek(SeekFrom::Start(start)).map_err(io)?;
+        self.file.read_exact(&mut self.bytes).map_err(io)?;
+        self.header.dtype.convert_into(&self.bytes, out);
+        Ok(())
+    }
+}
+
+/// Reads a 3D `.npy` file into the tiles near its surface ([`SparseGrid3::from_slabs`]), slab by
+/// slab from the file, so that the whole array is never in memory; element `[0, 0, 0]` sits at
+/// `origin`, with the grid's points per axis. `None` for a 2D array, which is read whole.
+///
+/// Errors: as [`parse_npy`] and [`NpyArray::to_dense_grid3`], and reading the file.
+pub(crate) fn read_npy_band(
+    path: &Path,
+    origin: Vec3,
+    spacing: f64,
+    axes: AxisOrder,
+) -> Result<Option<(SparseGrid3, [usize; 3])>> {
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let header = read_header(&mut file, file_len, path)?;
+    if header.shape.len() == 2 {
+        return Ok(None);
+    }
+    if header.shape.len() != 3 {
+        return Err(Error::InvalidInput(format!(
+            "npy array has shape {:?}; a level set needs 2 or 3 axes",
+            header.shape
+        )));
+    }
+    // Grid axis of array axis a, and the array axes from slowest to fastest in memory.
+    let grid_axis = |a: usize| match axes {
+        AxisOrder::Xyz => a,
+        AxisOrder::Zyx => 2 - a,
+    };
+    let memory_order = if header.fortran_order {
+        [2, 1, 0]
+    } else {
+        [0, 1, 2]
+    };
+    let mut dims = [0; 3];
+    for a in 0..3 {
+        dims[grid_axis(a)] = header.shape[a];
+    }
+    let mut slabs = NpySlabs {
+        file,
+        path,
+        header,
+        dims,
+        axes: memory_order.map(grid_axis),
+        bytes: Vec::new(),
+    };
+    let grid = SparseGrid3::from_slabs(&mut slabs, origin, spacing)?;
+    Ok(Some((grid, dims)))
+}
+
+/// Parses the header at the start of `bytes`, which must hold at least the whole header.
+fn parse_header(bytes: &[u8]) -> Result<Header> {
     if !bytes.starts_with(MAGIC) {
         return Err(Error::format(
             FORMAT,
             "not a .npy file (no \\x93NUMPY magic)",
         ));
     }
+    let (header_len, header_start) = header_extent(bytes)?;
     let truncated = || Error::format(FORMAT, "truncated: the file ends inside its header");
-    let major = *bytes.get(6).ok_or_else(truncated)?;
-    let (len_bytes, header_start): (usize, usize) = match major {
-        1 => (2, 10),
-        2 | 3 => (4, 12),
-        v => {
-            return Err(Error::Unsupported(format!("npy format version {v}")));
-        }
-    };
-    let len_field = bytes.get(8..8 + len_bytes).ok_or_else(truncated)?;
-    let header_len = if len_bytes == 2 {
-        u16::from_le_bytes([len_field[0], len_field[1]]) as usize
-    } else {
-        u32::from_le_bytes([len_field[0], len_field[1], len_field[2], len_field[3]]) as usize
-    };
     let header_bytes = bytes
         .get(header_start..header_start.saturating_add(header_len))
         .ok_or_else(truncated)?;
@@ -235,7 +419,41 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
             ));
         }
     };
-    let shape_text = dict_value(header, "shape")?;
+    let shape = parse_shape(dict_value(header, "shape")?)?;
+    let dtype = parse_dtype(descr)?;
+    let data_len = element_count(&shape)?
+        .checked_mul(dtype.size)
+        .ok_or_else(|| Error::format(FORMAT, "shape too large"))?;
+    Ok(Header {
+        shape,
+        fortran_order,
+        dtype,
+        data_start: header_start + header_len,
+        data_len,
+    })
+}
+
+/// The header dict's length and start, from the version and length fields.
+fn header_extent(bytes: &[u8]) -> Result<(usize, usize)> {
+    let truncated = || Error::format(FORMAT, "truncated: the file ends inside its header");
+    let major = *bytes.get(6).ok_or_else(truncated)?;
+    let (len_bytes, header_start): (usize, usize) = match major {
+        1 => (2, 10),
+        2 | 3 => (4, 12),
+        v => {
+            return Err(Error::Unsupported(format!("npy format version {v}")));
+        }
+    };
+    let len_field = bytes.get(8..8 + len_bytes).ok_or_else(truncated)?;
+    let header_len = if len_bytes == 2 {
+        u16::from_le_bytes([len_field[0], len_field[1]]) as usize
+    } else {
+        u32::from_le_bytes([len_field[0], len_field[1], len_field[2], len_field[3]]) as usize
+    };
+    Ok((header_len, header_start))
+}
+
+fn parse_shape(shape_text: &str) -> Result<Vec<usize>> {
     let inner = shape_text
         .strip_prefix('(')
         .and_then(|s| s.strip_suffix(')'))
@@ -245,7 +463,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
                 format!("shape {} is not a tuple", quote(shape_text)),
             )
         })?;
-    let shape: Vec<usize> = inner
+    inner
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
@@ -256,13 +474,15 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
                 FORMAT,
                 format!("shape {} is not a tuple of sizes", quote(shape_text)),
             )
-        })?;
+        })
+}
 
+fn parse_dtype(descr: &str) -> Result<Dtype> {
     let mut chars = descr.chars();
     let order = chars.next().unwrap_or(' ');
     let kind = chars.next().unwrap_or(' ');
     let size: usize = chars.as_str().parse().unwrap_or(0);
-    let big = match order {
+    let big_endian = match order {
         '<' | '|' | '=' => false,
         '>' => true,
         _ => return Err(Error::Unsupported(format!("npy dtype {}", quote(descr)))),
@@ -278,57 +498,23 @@ pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
             )));
         }
     };
-    let count = element_count(&shape)?;
-    let data = &bytes[header_start + header_len..];
-    let needed = count
-        .checked_mul(size)
-        .ok_or_else(|| Error::format(FORMAT, "shape too large"))?;
-    if data.len() < needed {
-        return Err(Error::format(
-            FORMAT,
-            format!(
-                "truncated: shape {shape:?} of {} needs {needed} bytes of data, the file holds {}",
-                quote(descr),
-                data.len()
-            ),
-        ));
-    }
-    if data.len() > needed {
-        return Err(Error::format(
-            FORMAT,
-            format!(
-                "shape {shape:?} of {} needs {needed} bytes of data, the file holds {}",
-                quote(descr),
-                data.len()
-            ),
-        ));
-    }
-    let values = data[..needed]
-        .chunks_exact(size)
-        .map(|c| {
-            let mut b = [0u8; 8];
-            if big {
-                b[8 - size..].copy_from_slice(c);
-                b.reverse();
-            } else {
-                b[..size].copy_from_slice(c);
-            }
-            let bits = u64::from_le_bytes(b);
-            match (kind, size) {
-                (Kind::Float, 4) => f32::from_bits(bits as u32) as f64,
-                (Kind::Float, _) => f64::from_bits(bits),
-                (Kind::UInt, _) => bits as f64,
-                (Kind::Int, s) => {
-                    // Sign-extend from `s` bytes.
-                    let shift = 64 - 8 * s as u32;
-                    (((bits << shift) as i64) >> shift) as f64
-                }
-            }
-        })
-        .collect();
+    Ok(Dtype {
+        kind,
+        size,
+        big_endian,
+    })
+}
+
+/// Parses the bytes of a `.npy` file.
+pub fn parse_npy(bytes: &[u8]) -> Result<NpyArray> {
+    let header = parse_header(bytes)?;
+    let data = &bytes[header.data_start..];
+    header.check_data_len(data.len() as u64)?;
+    let mut values = vec![0.0; data.len() / header.dtype.size];
+    header.dtype.convert_into(data, &mut values);
     Ok(NpyArray {
-        shape,
-        fortran_order,
+        shape: header.shape,
+        fortran_order: header.fortran_order,
         values,
     })
 }

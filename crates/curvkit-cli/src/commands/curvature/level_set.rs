@@ -7,8 +7,8 @@ use clap::{Args, ValueEnum};
 use curvkit::curvature::level_set::{LevelSetMethod, LevelSetParams, Sampling, estimate};
 use curvkit::io::formats::SparseLevelSetReader;
 use curvkit::io::npy::AxisOrder;
-use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions, SparseLevelSet};
-use curvkit::surface::level_set::Grid;
+use curvkit::io::{Format, LevelSetGrid, LevelSetReadOptions, SparseLevelSet, SurfaceGrid};
+use curvkit::surface::level_set::{DenseGrid2, Grid};
 use curvkit::{CurvatureField, Progress, Vec3};
 
 use super::{CurvatureArgs, Method, Outcome};
@@ -89,6 +89,31 @@ pub struct LevelSetArgs {
 /// Reads the grid through the library. A bad `--npy-spacing` is bad usage (exit 2), reported
 /// in the option's terms; everything else is a problem with the file.
 pub fn read(path: &Path, format: &Format, ls: &LevelSetInputArgs) -> Result<LevelSetGrid, Failure> {
+    let options = read_options(path, format, ls)?;
+    let read = format
+        .reader
+        .and_then(|r| r.level_set())
+        .ok_or_else(|| Failure::file(path, format!("{} holds no level set", format.name)))?;
+    read(path, &options).map_err(|e| read_failure(e, path, ls))
+}
+
+/// Reads the grid for estimating: a volume as the tiles near its surface, read slab by slab
+/// ([`curvkit::io::read_level_set_surface`]); errors as [`read`].
+fn read_surface(
+    path: &Path,
+    format: &Format,
+    ls: &LevelSetInputArgs,
+) -> Result<SurfaceGrid, Failure> {
+    let options = read_options(path, format, ls)?;
+    curvkit::io::read_level_set_surface(path, &options).map_err(|e| read_failure(e, path, ls))
+}
+
+/// The library's read options from the command line's.
+fn read_options(
+    path: &Path,
+    format: &Format,
+    ls: &LevelSetInputArgs,
+) -> Result<LevelSetReadOptions, Failure> {
     let is_npy = format.extensions.contains(&"npy");
     // A .npy array has no coordinates: a silent origin of 0,0,0 would put the surface wherever
     // the user did not mean it.
@@ -103,11 +128,7 @@ pub fn read(path: &Path, format: &Format, ls: &LevelSetInputArgs) -> Result<Leve
         }
         None => Vec3::zeros(),
     };
-    let read = format
-        .reader
-        .and_then(|r| r.level_set())
-        .ok_or_else(|| Failure::file(path, format!("{} holds no level set", format.name)))?;
-    let options = LevelSetReadOptions {
+    Ok(LevelSetReadOptions {
         array: ls.array.clone(),
         npy_origin,
         npy_spacing: ls.npy_spacing,
@@ -115,8 +136,12 @@ pub fn read(path: &Path, format: &Format, ls: &LevelSetInputArgs) -> Result<Leve
             NpyAxes::Xyz => AxisOrder::Xyz,
             NpyAxes::Zyx => AxisOrder::Zyx,
         },
-    };
-    read(path, &options).map_err(|e| match (e, ls.npy_spacing) {
+    })
+}
+
+/// A read error in the command line's terms: a bad or missing `--npy-spacing` is bad usage.
+fn read_failure(e: curvkit::Error, path: &Path, ls: &LevelSetInputArgs) -> Failure {
+    match (e, ls.npy_spacing) {
         (
             curvkit::Error::InvalidParameter {
                 name: "npy_spacing",
@@ -137,7 +162,7 @@ pub fn read(path: &Path, format: &Format, ls: &LevelSetInputArgs) -> Result<Leve
             short(spacing)
         )),
         (other, _) => Failure::file(path, other),
-    })
+    }
 }
 
 /// The level-set estimator's parameters from the options.
@@ -187,15 +212,17 @@ pub fn describe(path: &Path, grid: &LevelSetGrid) -> String {
                 short(g.spacing())
             )
         }
-        LevelSetGrid::D2(g) => {
-            let [nx, ny] = g.dims();
-            format!(
-                "{} ({nx}×{ny} 2D grid, Δx = {})",
-                path.display(),
-                short(g.spacing())
-            )
-        }
+        LevelSetGrid::D2(g) => describe_2d(path, g),
     }
+}
+
+fn describe_2d(path: &Path, grid: &DenseGrid2) -> String {
+    let [nx, ny] = grid.dims();
+    format!(
+        "{} ({nx}×{ny} 2D grid, Δx = {})",
+        path.display(),
+        short(grid.spacing())
+    )
 }
 
 pub fn run(
@@ -209,21 +236,37 @@ pub fn run(
     }
     let start = Instant::now();
     progress.spinner("reading");
-    let grid = read(&args.input, format, &args.level_set.input)?;
+    let surface = read_surface(&args.input, format, &args.level_set.input)?;
     progress.finish();
     let read_time = start.elapsed();
     let start = Instant::now();
     let path = &args.input;
-    let field = match &grid {
-        LevelSetGrid::D3(g) => estimate(g, &params, progress),
-        LevelSetGrid::D2(g) => estimate(g, &params, progress),
+    let field = match &surface {
+        SurfaceGrid::D3 { grid, .. } => estimate(grid, &params, progress),
+        SurfaceGrid::D2(g) => estimate(g, &params, progress),
     }
     .for_file(path)?;
     Ok(Outcome {
         field,
-        input: describe(path, &grid),
+        input: describe_surface(path, &surface),
         timings: vec![("read", read_time), ("estimate", start.elapsed())],
     })
+}
+
+/// A one-line description of a grid read for estimating, for summaries.
+fn describe_surface(path: &Path, surface: &SurfaceGrid) -> String {
+    match surface {
+        SurfaceGrid::D3 { grid, dims } => {
+            let [nx, ny, nz] = dims;
+            format!(
+                "{} ({nx}×{ny}×{nz} grid, Δx = {}; {} tiles near the surface)",
+                path.display(),
+                short(grid.spacing()),
+                grid.tile_count()
+            )
+        }
+        SurfaceGrid::D2(g) => describe_2d(path, g),
+    }
 }
 
 /// The level-set arm for files that store a narrow band of defined points (`.lvst`, `.vdb`,

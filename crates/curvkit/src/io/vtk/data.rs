@@ -338,15 +338,30 @@ fn read_word(bytes: &[u8], at: usize, layout: Layout) -> Option<u64> {
     })
 }
 
-fn decode_binary(
+/// Where one binary array's values lie in its bytes, checked against its header.
+pub(crate) enum Stored {
+    /// Uncompressed: the byte range of the values.
+    Plain(Range<usize>),
+    /// Compressed: each block's byte range; every block inflates to `block_size` bytes but the
+    /// last, which inflates to `last_len`.
+    Blocks {
+        block_size: usize,
+        last_len: usize,
+        blocks: Vec<Range<usize>>,
+    },
+}
+
+/// Locates the `count` values of type `ty` in an array's binary `bytes` (header first), checking
+/// the header against the count and against what the bytes can hold before anything is
+/// allocated.
+fn locate_binary(
     bytes: &[u8],
     ty: ScalarType,
     count: usize,
     layout: Layout,
     format: &'static str,
     what: &str,
-    spend: impl Fn() -> Result<()>,
-) -> Result<Vec<f64>> {
+) -> Result<Stored> {
     let truncated = |detail: &str| Error::format(format, format!("truncated: {what} {detail}"));
     let expected = count
         .checked_mul(ty.size())
@@ -359,33 +374,30 @@ fn decode_binary(
         if nbytes != expected {
             return Err(count_mismatch(format, what, nbytes / ty.size(), count));
         }
-        let data = bytes.get(h..h.saturating_add(nbytes)).ok_or_else(|| {
-            truncated(&format!(
+        if bytes.len().saturating_sub(h) < nbytes {
+            return Err(truncated(&format!(
                 "needs {nbytes} bytes, the file holds {}",
                 bytes.len().saturating_sub(h)
-            ))
-        })?;
-        spend()?;
-        return Ok(convert(data, ty, layout.byte_order));
+            )));
+        }
+        return Ok(Stored::Plain(h..h + nbytes));
     }
     let word = |i: usize| read_word(bytes, i * h, layout).map(to_usize);
     let header_missing = || truncated("has an incomplete compression header");
     let blocks = word(0).ok_or_else(header_missing)?;
     let block_size = word(1).ok_or_else(header_missing)?;
     let last_size = word(2).ok_or_else(header_missing)?;
+    let last_len = if last_size == 0 {
+        block_size
+    } else {
+        last_size
+    };
     let total = match blocks {
         0 => 0,
-        n => {
-            let last = if last_size == 0 {
-                block_size
-            } else {
-                last_size
-            };
-            (n - 1)
-                .checked_mul(block_size)
-                .and_then(|t| t.checked_add(last))
-                .unwrap_or(usize::MAX)
-        }
+        n => (n - 1)
+            .checked_mul(block_size)
+            .and_then(|t| t.checked_add(last_len))
+            .unwrap_or(usize::MAX),
     };
     if total != expected {
         return Err(count_mismatch(format, what, total / ty.size(), count));
@@ -396,59 +408,231 @@ fn decode_binary(
             format!("{what}: inconsistent compression header"),
         ));
     }
+    // Locate every block before allocating, so a forged header cannot make us reserve memory the
+    // file could never fill: zlib inflates at most ~1032:1.
     let mut sizes = Vec::with_capacity(blocks.min(bytes.len() / h));
     for i in 0..blocks {
         sizes.push(word(3 + i).ok_or_else(header_missing)?);
     }
-    // Locate every block before allocating, so a forged header cannot make us reserve memory the
-    // file could never fill: zlib inflates at most ~1032:1.
+    // every size word was there, so the header's length fits in `bytes`
     let mut at = (3 + blocks) * h;
-    let mut slices = Vec::with_capacity(sizes.len());
+    let mut ranges = Vec::with_capacity(sizes.len());
     for (i, &size) in sizes.iter().enumerate() {
-        let block = bytes
-            .get(at..at.saturating_add(size))
-            .ok_or_else(|| truncated(&format!("ends inside compressed block {i}")))?;
-        slices.push(block);
+        if bytes.len().saturating_sub(at) < size {
+            return Err(truncated(&format!("ends inside compressed block {i}")));
+        }
+        ranges.push(at..at + size);
         at += size;
     }
-    let compressed_total: usize = sizes.iter().sum();
+    let compressed_total = at - (3 + blocks) * h;
     if expected / 1032 > compressed_total + blocks {
         return Err(Error::format(
             format,
             format!("{what}: {compressed_total} compressed bytes cannot inflate to {expected}"),
         ));
     }
+    Ok(Stored::Blocks {
+        block_size,
+        last_len,
+        blocks: ranges,
+    })
+}
+
+fn decode_binary(
+    bytes: &[u8],
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    format: &'static str,
+    what: &str,
+    spend: impl Fn() -> Result<()>,
+) -> Result<Vec<f64>> {
+    let stored = locate_binary(bytes, ty, count, layout, format, what)?;
     spend()?;
+    let (block_size, blocks) = match stored {
+        Stored::Plain(range) => return Ok(convert(&bytes[range], ty, layout.byte_order)),
+        Stored::Blocks {
+            block_size, blocks, ..
+        } => (block_size, blocks),
+    };
+    let expected = count * ty.size();
     if expected == 0 {
         return Ok(Vec::new());
     }
     if block_size % ty.size() != 0 {
         // Blocks that split values: inflate all bytes first, then convert (twice the memory).
         let mut out = vec![0u8; expected];
-        out.par_chunks_mut(block_size.max(1))
-            .zip(slices.par_iter())
+        out.par_chunks_mut(block_size)
+            .zip(blocks.par_iter())
             .enumerate()
             .try_for_each(|(i, (target, block))| {
-                inflate_block(block, target, layout.compressor, i, format, what)
+                inflate_block(
+                    &bytes[block.clone()],
+                    target,
+                    layout.compressor,
+                    i,
+                    format,
+                    what,
+                )
             })?;
         return Ok(convert(&out, ty, layout.byte_order));
     }
     // Blocks inflate independently, in parallel, each through a buffer of one block straight
     // into its values: peak memory is the f64 output plus a block per thread, never the
-    // inflated bytes of the whole array beside it. `total == expected` above makes the chunks
-    // of `values` match the block sizes (the last one `last_size` when that is not 0).
+    // inflated bytes of the whole array beside it. The header's sizes matched `expected`, so
+    // the chunks of `values` match the blocks.
     let mut values = vec![0.0f64; count];
     values
         .par_chunks_mut(block_size / ty.size())
-        .zip(slices.par_iter())
+        .zip(blocks.par_iter())
         .enumerate()
         .try_for_each_init(Vec::new, |buffer, (i, (target, block))| {
             buffer.resize(target.len() * ty.size(), 0);
-            inflate_block(block, buffer, layout.compressor, i, format, what)?;
+            inflate_block(
+                &bytes[block.clone()],
+                buffer,
+                layout.compressor,
+                i,
+                format,
+                what,
+            )?;
             convert_into(buffer, ty, layout.byte_order, target);
             Ok::<(), Error>(())
         })?;
     Ok(values)
+}
+
+/// One array's values, decoded range by range when asked for: a volume read slab by slab
+/// never holds all of its values as f64. Compressed blocks overlapping a range are inflated in
+/// parallel (a block on the boundary of two ranges is inflated for each); ascii text, and
+/// compressed blocks that split values, are decoded in full up front.
+pub(crate) struct LazyValues<'a> {
+    bytes: std::borrow::Cow<'a, [u8]>,
+    stored: Option<Stored>,
+    decoded: Vec<f64>,
+    ty: ScalarType,
+    layout: Layout,
+    count: usize,
+    format: &'static str,
+    what: String,
+}
+
+/// The values of an array in `source` (see [`decode_within`]), to be decoded range by range.
+pub(crate) fn lazy_values<'a>(
+    source: Source<'a>,
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    format: &'static str,
+    what: &str,
+) -> Result<LazyValues<'a>> {
+    let mut lazy = LazyValues {
+        bytes: std::borrow::Cow::Borrowed(&[]),
+        stored: None,
+        decoded: Vec::new(),
+        ty,
+        layout,
+        count,
+        format,
+        what: what.to_string(),
+    };
+    let budget = Cell::new(super::MAX_VTK_VALUES);
+    lazy.bytes = match source {
+        Source::Ascii(_) => {
+            lazy.decoded = decode_within(source, ty, count, layout, &budget, format, what)?;
+            return Ok(lazy);
+        }
+        Source::Base64(text) => {
+            let complete = |decoded: &[u8]| {
+                binary_length(decoded, layout).is_some_and(|needed| decoded.len() >= needed)
+            };
+            let bytes = decode_base64(text, complete)
+                .map_err(|m| Error::format(format, format!("{what}: {m}")))?;
+            bytes.into()
+        }
+        Source::Raw(bytes) => bytes.into(),
+    };
+    let stored = locate_binary(&lazy.bytes, ty, count, layout, format, what)?;
+    if let Stored::Blocks { block_size, .. } = stored {
+        if block_size % ty.size() != 0 {
+            lazy.decoded = decode_binary(&lazy.bytes, ty, count, layout, format, what, || {
+                spend(&budget, count, what)
+            })?;
+            return Ok(lazy);
+        }
+    }
+    lazy.stored = Some(stored);
+    Ok(lazy)
+}
+
+impl LazyValues<'_> {
+    /// Fills `out` with the values `first..first + out.len()`.
+    ///
+    /// Errors: a range beyond the array, a corrupt compressed block.
+    pub fn read(&self, first: usize, out: &mut [f64]) -> Result<()> {
+        if first
+            .checked_add(out.len())
+            .is_none_or(|end| end > self.count)
+        {
+            return Err(Error::InvalidInput(format!(
+                "{}: values {first}.. are beyond its {} values",
+                self.what, self.count
+            )));
+        }
+        let size = self.ty.size();
+        let order = self.layout.byte_order;
+        let (block_size, last_len, blocks) = match &self.stored {
+            None => {
+                out.copy_from_slice(&self.decoded[first..first + out.len()]);
+                return Ok(());
+            }
+            Some(Stored::Plain(range)) => {
+                const CHUNK: usize = 1 << 14;
+                let bytes = &self.bytes[range.start + first * size..][..out.len() * size];
+                out.par_chunks_mut(CHUNK)
+                    .zip(bytes.par_chunks(CHUNK * size))
+                    .for_each(|(out, bytes)| convert_into(bytes, self.ty, order, out));
+                return Ok(());
+            }
+            Some(Stored::Blocks {
+                block_size,
+                last_len,
+                blocks,
+            }) => (*block_size, *last_len, blocks),
+        };
+        let per_block = block_size / size;
+        let mut pieces = Vec::new();
+        let (mut rest, mut at) = (out, first);
+        while !rest.is_empty() {
+            let (block, skip) = (at / per_block, at % per_block);
+            let (piece, tail) = rest.split_at_mut((per_block - skip).min(rest.len()));
+            pieces.push((block, skip, piece));
+            (rest, at) = (tail, at + per_block - skip);
+        }
+        pieces
+            .into_par_iter()
+            .try_for_each_init(Vec::new, |buffer, (block, skip, target)| {
+                let len = if block + 1 == blocks.len() {
+                    last_len
+                } else {
+                    block_size
+                };
+                buffer.resize(len, 0);
+                let compressed = &self.bytes[blocks[block].clone()];
+                let (format, what) = (self.format, self.what.as_str());
+                inflate_block(
+                    compressed,
+                    buffer,
+                    self.layout.compressor,
+                    block,
+                    format,
+                    what,
+                )?;
+                let wanted = &buffer[skip * size..(skip + target.len()) * size];
+                convert_into(wanted, self.ty, order, target);
+                Ok(())
+            })
+    }
 }
 
 /// Inflates block `index`, compressed by `compressor`, into exactly `target.len()` bytes.
@@ -486,10 +670,33 @@ fn inflate_block(
     Ok(())
 }
 
-/// [`convert`] into an existing slice of `data.len() / ty.size()` values.
+/// [`convert`] into an existing slice of `data.len() / ty.size()` values, one loop per type
+/// (the boxed iterator of [`convert`] costs a call per value, a tenth of a second on a 416³
+/// volume).
 fn convert_into(data: &[u8], ty: ScalarType, order: ByteOrder, target: &mut [f64]) {
-    for (slot, value) in target.iter_mut().zip(convert_iter(data, ty, order)) {
-        *slot = value;
+    macro_rules! each {
+        ($t:ty, $n:expr) => {
+            for (slot, c) in target.iter_mut().zip(data.chunks_exact($n)) {
+                let mut b = [0u8; $n];
+                b.copy_from_slice(c);
+                *slot = (match order {
+                    ByteOrder::Little => <$t>::from_le_bytes(b),
+                    ByteOrder::Big => <$t>::from_be_bytes(b),
+                }) as f64;
+            }
+        };
+    }
+    match ty {
+        ScalarType::Int8 => each!(i8, 1),
+        ScalarType::UInt8 => each!(u8, 1),
+        ScalarType::Int16 => each!(i16, 2),
+        ScalarType::UInt16 => each!(u16, 2),
+        ScalarType::Int32 => each!(i32, 4),
+        ScalarType::UInt32 => each!(u32, 4),
+        ScalarType::Int64 => each!(i64, 8),
+        ScalarType::UInt64 => each!(u64, 8),
+        ScalarType::Float32 => each!(f32, 4),
+        ScalarType::Float64 => each!(f64, 8),
     }
 }
 

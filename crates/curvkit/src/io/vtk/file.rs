@@ -133,6 +133,39 @@ impl<'a> VtkFile<'a> {
     /// The values of a `<DataArray>`, checked to hold `tuples` tuples. Returns the array with its
     /// name and component count.
     pub fn array(&self, element: &Element, tuples: usize) -> Result<DataArray> {
+        let found = self.locate(element, tuples)?;
+        let (ty, count, layout) = (found.ty, found.count, self.layout);
+        let (format, what) = (self.format, found.what.as_str());
+        let values =
+            data::decode_within(found.source, ty, count, layout, &self.budget, format, what)?;
+        Ok(DataArray {
+            name: found.name,
+            components: found.components,
+            values,
+        })
+    }
+
+    /// A `<DataArray>` of `tuples` tuples whose values are decoded range by range when asked for
+    /// ([`data::LazyValues`]), with its name and component count.
+    pub fn lazy_array<'s>(
+        &'s self,
+        element: &'s Element,
+        tuples: usize,
+    ) -> Result<(String, usize, data::LazyValues<'s>)> {
+        let found = self.locate(element, tuples)?;
+        let values = data::lazy_values(
+            found.source,
+            found.ty,
+            found.count,
+            self.layout,
+            self.format,
+            &found.what,
+        )?;
+        Ok((found.name, found.components, values))
+    }
+
+    /// Where a `<DataArray>`'s values are and how they are stored.
+    fn locate<'s>(&'s self, element: &'s Element, tuples: usize) -> Result<Located<'s>> {
         let format = self.format;
         let name = element.attribute("Name").unwrap_or("").to_string();
         let what = if name.is_empty() {
@@ -206,14 +239,25 @@ impl<'a> VtkFile<'a> {
                 ));
             }
         };
-        let values =
-            data::decode_within(source, ty, count, self.layout, &self.budget, format, &what)?;
-        Ok(DataArray {
+        Ok(Located {
             name,
+            what,
+            ty,
             components,
-            values,
+            count,
+            source,
         })
     }
+}
+
+/// A `<DataArray>` found in a file: its name (and how errors name it), type, shape and data.
+struct Located<'a> {
+    name: String,
+    what: String,
+    ty: ScalarType,
+    components: usize,
+    count: usize,
+    source: Source<'a>,
 }
 
 /// Reads a whole file, naming it in the error.

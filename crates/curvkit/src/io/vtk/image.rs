@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
+use super::data::LazyValues;
 use super::file::{VtkFile, Writer, read_bytes};
 use super::{DataArray, VtkWriteOptions};
 use crate::io::text::{excerpt, quote, quote_list};
-use crate::surface::level_set::{DenseGrid2, DenseGrid3};
+use crate::surface::level_set::{DenseGrid2, DenseGrid3, DenseSlabs, SparseGrid3};
 use crate::{Error, Result, Vec3};
 
 const FORMAT: &str = "vti";
@@ -94,52 +95,12 @@ impl ImageData {
     /// else the only single-component array. Fails when it has several components or holds NaN
     /// (±∞ pass: some tools store the background of a narrow band that way).
     pub fn scalars(&self, name: Option<&str>) -> Result<&DataArray> {
-        let names = || quote_list(self.point_data.iter().map(|a| a.name.as_str()));
-        let array = if let Some(name) = name {
-            self.point_data
-                .iter()
-                .find(|a| a.name == name)
-                .ok_or_else(|| {
-                    Error::InvalidInput(format!(
-                        "no point data array {} (the file has {})",
-                        quote(name),
-                        names()
-                    ))
-                })?
-        } else if let Some(active) = self
-            .active_scalars
-            .as_deref()
-            .and_then(|s| self.point_data.iter().find(|a| a.name == s))
-        {
-            active
-        } else {
-            let scalars: Vec<&DataArray> = self
-                .point_data
-                .iter()
-                .filter(|a| a.components == 1)
-                .collect();
-            match scalars.as_slice() {
-                [only] => *only,
-                [] => {
-                    return Err(Error::Empty(
-                        "the file holds no single-component point data array".into(),
-                    ));
-                }
-                _ => {
-                    return Err(Error::InvalidInput(format!(
-                        "several point data arrays ({}) and none marked active; name one",
-                        names()
-                    )));
-                }
-            }
-        };
-        if array.components != 1 {
-            return Err(Error::InvalidInput(format!(
-                "point data array {} has {} components, a level set needs 1",
-                quote(&array.name),
-                array.components
-            )));
-        }
+        let entries: Vec<(&str, usize)> = self
+            .point_data
+            .iter()
+            .map(|a| (a.name.as_str(), a.components))
+            .collect();
+        let array = &self.point_data[pick_scalars(&entries, self.active_scalars.as_deref(), name)?];
         if let Some(at) = array.values.iter().position(|v| v.is_nan()) {
             let [nx, ny, _] = self.dims();
             let (e, nx, ny) = (self.extent, nx.max(1), ny.max(1));
@@ -154,6 +115,52 @@ impl ImageData {
         }
         Ok(array)
     }
+}
+
+/// Which of the arrays `entries` (name, components) holds the level set: the one called
+/// `name`, else the active scalars `active`, else the only single-component array; it must have
+/// one component.
+fn pick_scalars(
+    entries: &[(&str, usize)],
+    active: Option<&str>,
+    name: Option<&str>,
+) -> Result<usize> {
+    let names = || quote_list(entries.iter().map(|e| e.0));
+    let at = if let Some(name) = name {
+        entries.iter().position(|e| e.0 == name).ok_or_else(|| {
+            Error::InvalidInput(format!(
+                "no point data array {} (the file has {})",
+                quote(name),
+                names()
+            ))
+        })?
+    } else if let Some(at) = active.and_then(|s| entries.iter().position(|e| e.0 == s)) {
+        at
+    } else {
+        let scalars: Vec<usize> = (0..entries.len()).filter(|&i| entries[i].1 == 1).collect();
+        match scalars.as_slice() {
+            [only] => *only,
+            [] => {
+                return Err(Error::Empty(
+                    "the file holds no single-component point data array".into(),
+                ));
+            }
+            _ => {
+                return Err(Error::InvalidInput(format!(
+                    "several point data arrays ({}) and none marked active; name one",
+                    names()
+                )));
+            }
+        }
+    };
+    let (name, components) = entries[at];
+    if components != 1 {
+        return Err(Error::InvalidInput(format!(
+            "point data array {} has {components} components, a level set needs 1",
+            quote(name)
+        )));
+    }
+    Ok(at)
 }
 
 /// Reads a `.vti` file.
@@ -267,6 +274,22 @@ fn refuse_cell_data_only(piece: &super::xml::Element) -> Result<()> {
 /// Parses the bytes of a `.vti` file.
 pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
     let file = VtkFile::parse(bytes, FORMAT, "ImageData")?;
+    let (mut result, piece) = geometry(&file)?;
+    let points = result.checked_point_count()?;
+    if let Some(point_data) = piece.child("PointData") {
+        result.active_scalars = point_data.attribute("Scalars").map(str::to_string);
+        for element in point_data.children.iter().filter(|c| c.name == "DataArray") {
+            result.point_data.push(file.array(element, points)?);
+        }
+    }
+    if result.point_data.is_empty() {
+        refuse_cell_data_only(piece)?;
+    }
+    Ok(result)
+}
+
+/// The image of a parsed `.vti` file without its arrays, and its one `<Piece>`.
+fn geometry<'f>(file: &'f VtkFile<'_>) -> Result<(ImageData, &'f super::xml::Element)> {
     let image = file.dataset("ImageData")?;
     let whole = extent(image, "WholeExtent")?
         .ok_or_else(|| Error::format(FORMAT, "<ImageData> has no WholeExtent"))?;
@@ -304,24 +327,80 @@ pub fn parse_image_data(bytes: &[u8]) -> Result<ImageData> {
             )));
         }
     }
-    let mut result = ImageData {
+    let result = ImageData {
         extent: whole,
         origin: Vec3::from(origin),
         spacing,
         point_data: Vec::new(),
         active_scalars: None,
     };
-    let points = result.checked_point_count()?;
-    if let Some(point_data) = piece.child("PointData") {
-        result.active_scalars = point_data.attribute("Scalars").map(str::to_string);
-        for element in point_data.children.iter().filter(|c| c.name == "DataArray") {
-            result.point_data.push(file.array(element, points)?);
-        }
+    Ok((result, piece))
+}
+
+/// A `.vti` volume whose level-set array is decoded slab by slab ([`DenseSlabs`]): VTK stores
+/// x fastest, so slabs are ranges of z.
+struct ImageSlabs<'a> {
+    dims: [usize; 3],
+    values: LazyValues<'a>,
+}
+
+impl DenseSlabs for ImageSlabs<'_> {
+    fn dims(&self) -> [usize; 3] {
+        self.dims
     }
-    if result.point_data.is_empty() {
+
+    fn storage_axes(&self) -> [usize; 3] {
+        [2, 1, 0]
+    }
+
+    fn read_slices(&mut self, first: usize, out: &mut [f64]) -> Result<()> {
+        self.values.read(first * self.dims[0] * self.dims[1], out)
+    }
+}
+
+/// The level set of a 3D `.vti` file's bytes as the tiles near its surface
+/// ([`SparseGrid3::from_slabs`]), its array chosen as [`ImageData::scalars`] chooses it and
+/// decoded slab by slab, with the image's points per axis; `None` for a one-layer (2D) image,
+/// which is read whole.
+pub(crate) fn parse_image_band(
+    bytes: &[u8],
+    name: Option<&str>,
+) -> Result<Option<(SparseGrid3, [usize; 3])>> {
+    let file = VtkFile::parse(bytes, FORMAT, "ImageData")?;
+    let (image, piece) = geometry(&file)?;
+    let dims = image.dims();
+    if dims[2] == 1 {
+        return Ok(None);
+    }
+    let points = image.checked_point_count()?;
+    let elements: Vec<&super::xml::Element> = piece
+        .child("PointData")
+        .map(|p| {
+            p.children
+                .iter()
+                .filter(|c| c.name == "DataArray")
+                .collect()
+        })
+        .unwrap_or_default();
+    if elements.is_empty() {
         refuse_cell_data_only(piece)?;
     }
-    Ok(result)
+    let entries = elements
+        .iter()
+        .map(|e| {
+            let what = e.attribute("Name").unwrap_or("");
+            Ok((what, file.components(e, what)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let active = piece
+        .child("PointData")
+        .and_then(|p| p.attribute("Scalars"));
+    let chosen = elements[pick_scalars(&entries, active, name)?];
+    let spacing = image.uniform_spacing()?;
+    let (_, _, values) = file.lazy_array(chosen, points)?;
+    let mut slabs = ImageSlabs { dims, values };
+    let grid = SparseGrid3::from_slabs(&mut slabs, image.first_point(), spacing)?;
+    Ok(Some((grid, dims)))
 }
 
 /// Writes `image` as a `.vti` file, the point data in the encoding `options` chooses.

@@ -25,6 +25,7 @@ mod xml;
 pub use band::{BAND_ARRAY, BAND_INDEX_ARRAY, band_vtu, write_band_vtu};
 pub use data::{Compressor, HeaderType, ScalarType};
 pub(crate) use file::read_bytes;
+pub(crate) use image::parse_image_band;
 pub use image::{ImageData, MAX_VTK_VALUES, parse_image_data, read_image_data, write_image_data};
 pub use legacy::{LegacyVtk, legacy_dataset, parse_legacy_vtk, read_legacy_vtk};
 pub use poly::{

@@ -43,7 +43,7 @@ fn format_index(index: &[usize]) -> String {
     format!("({})", parts.join(", "))
 }
 
-fn check_dims(dims: &[usize]) -> Result<usize> {
+pub(super) fn check_dims(dims: &[usize]) -> Result<usize> {
     if let Some(axis) = dims.iter().position(|&n| n < MIN_POINTS_PER_AXIS) {
         return Err(Error::InvalidInput(format!(
             "grid of dimensions {dims:?} is too small for the curvature stencil: axis {axis} has \

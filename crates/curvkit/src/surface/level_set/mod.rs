@@ -23,7 +23,7 @@ mod sparse;
 
 pub use dense::{DenseGrid, DenseGrid2, DenseGrid3, MIN_POINTS_PER_AXIS};
 pub(crate) use sparse::tile_key;
-pub use sparse::{BandValue, SparseGrid, SparseGrid2, SparseGrid3};
+pub use sparse::{BandValue, DenseSlabs, SparseGrid, SparseGrid2, SparseGrid3};
 
 use std::ops::Range;
 use std::sync::OnceLock;

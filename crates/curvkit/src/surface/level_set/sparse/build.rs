@@ -53,7 +53,7 @@ fn to_f32(v: f64, index: impl Fn() -> String) -> Result<f32> {
     }
 }
 
-fn check_coords<const D: usize>(candidates: &[[i32; D]]) -> Result<()> {
+pub(super) fn check_coords<const D: usize>(candidates: &[[i32; D]]) -> Result<()> {
     match candidates
         .iter()
         .find(|c| c.iter().any(|&t| t <= -COORD_LIMIT || t >= COORD_LIMIT - 1))
@@ -157,7 +157,7 @@ fn tile_index<const D: usize>(c: &[i32; D], l: usize) -> [i64; D] {
 /// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the tiles' sorted
 /// Morton keys, computed once: searching the coordinates recomputed a key at every probe, and
 /// the table (27 searches a tile) took a tenth of reading an OpenVDB sphere.
-fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
+pub(super) fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
     let keys: Vec<u64> = coords.par_iter().map(key).collect();
     let mut table = vec![NO_TILE; coords.len() * slots(D)];
     table

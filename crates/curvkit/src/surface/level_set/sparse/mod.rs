@@ -11,11 +11,13 @@
 //! Values are stored as `f32`, like OpenVDB: near the surface |φ| is a few Δx, so the rounding
 //! (≈ 6·10⁻⁸ |φ|) stays far below the truncation error of the stencils, and memory halves.
 //!
-//! Building ([`SparseGrid::from_fn`], [`SparseGrid::map_active`]) is in `build`, the block
-//! gather in `gather`, the conversion to a dense grid in `to_dense`.
+//! Building ([`SparseGrid::from_fn`], [`SparseGrid::map_active`]) is in `build`, building from
+//! a dense volume read slab by slab ([`SparseGrid3::from_slabs`]) in `slabs`, the block gather in
+//! `gather`, the conversion to a dense grid in `to_dense`.
 
 mod build;
 mod gather;
+mod slabs;
 mod to_dense;
 
 use nalgebra::SVector;
@@ -23,6 +25,7 @@ use nalgebra::SVector;
 use super::{Grid, MaskCache, TILE, TileMask, TileSigns, local, tile_len};
 
 pub use build::BandValue;
+pub use slabs::DenseSlabs;
 
 const NO_TILE: u32 = u32::MAX;
 
