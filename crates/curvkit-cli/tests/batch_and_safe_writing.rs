@@ -354,6 +354,18 @@ fn usage_errors_exit_2_with_one_line_before_any_work() {
         s(&out),
         "-q",
     ]));
+    // a level set under another extension is read as the format it is given
+    let bare_grid = dir.join("phi.dat");
+    std::fs::copy(&level_set, &bare_grid).unwrap();
+    ok(&curvkit(&[
+        "curvature",
+        s(&bare_grid),
+        "--input-format",
+        "vti",
+        "-o",
+        s(&out),
+        "-q",
+    ]));
     // a missing output folder is reported at once
     let started = Instant::now();
     let output = curvkit(&["curvature", s(&mesh), "-o", s(&dir.join("no/such/out.vtp"))]);

@@ -456,3 +456,95 @@ fn a_truncated_npy_file_is_an_error_before_anything_is_read() {
     assert!(read_level_set_surface(&path, &options).is_err());
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn a_file_read_as_a_named_format_ignores_its_extension() {
+    let dense = grid([20, 21, 22], 0.1, sphere_sdf);
+    let dir = temp_dir("named");
+    let path = dir.join("phi.npy");
+    write_level_set(
+        &path,
+        &LevelSetGrid::D3(dense.clone()),
+        &LevelSetWriteOptions::default(),
+    )
+    .unwrap();
+    let renamed = dir.join("phi.dat");
+    std::fs::rename(&path, &renamed).unwrap();
+    let options = LevelSetReadOptions {
+        npy_origin: dense.origin(),
+        npy_spacing: Some(0.1),
+        ..LevelSetReadOptions::default()
+    };
+    let npy = curvkit::io::format_for(&path).unwrap();
+    let read = curvkit::io::read_level_set_surface_as(&renamed, npy, &options).unwrap();
+    assert!(matches!(
+        read,
+        SurfaceGrid::D3 {
+            dims: [20, 21, 22],
+            ..
+        }
+    ));
+    assert!(read_level_set_surface(&renamed, &options).is_err());
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_storage_order_that_is_not_a_permutation_is_refused() {
+    struct Twice;
+    impl DenseSlabs for Twice {
+        fn dims(&self) -> [usize; 3] {
+            [10, 10, 10]
+        }
+        fn storage_axes(&self) -> [usize; 3] {
+            [0, 0, 1]
+        }
+        fn read_slices(&mut self, _: usize, _: &mut [f64]) -> curvkit::Result<()> {
+            panic!("never read")
+        }
+    }
+    assert!(matches!(
+        SparseGrid3::from_slabs(&mut Twice, Vec3::zeros(), 0.1),
+        Err(Error::InvalidParameter { .. })
+    ));
+}
+
+#[test]
+fn a_vti_file_declaring_more_values_than_the_cap_is_refused_before_any_slab_is_read() {
+    // a zlib .vti whose header declares 1024 × 1024 × 512 Int8 points (2²⁹, twice the cap) in
+    // blocks that are all the same few bytes: the reader must refuse it, not hold slabs of it
+    let dir = temp_dir("cap");
+    let path = dir.join("bomb.vti");
+    let block = {
+        use std::io::Write;
+        let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::best());
+        e.write_all(&vec![1u8; 1 << 15]).unwrap();
+        e.finish().unwrap()
+    };
+    let blocks: u64 = (1 << 29) / (1 << 15);
+    let mut data = Vec::new();
+    for word in [blocks, 1 << 15, 1 << 15] {
+        data.extend_from_slice(&word.to_le_bytes());
+    }
+    for _ in 0..blocks {
+        data.extend_from_slice(&(block.len() as u64).to_le_bytes());
+    }
+    for _ in 0..blocks {
+        data.extend_from_slice(&block);
+    }
+    let mut file = "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" \
+         byte_order=\"LittleEndian\" header_type=\"UInt64\" \
+         compressor=\"vtkZLibDataCompressor\">\n<ImageData WholeExtent=\"0 1023 0 1023 0 511\" \
+         Origin=\"0 0 0\" Spacing=\"1 1 1\">\n<Piece Extent=\"0 1023 0 1023 0 511\">\n\
+         <PointData Scalars=\"phi\">\n<DataArray type=\"Int8\" Name=\"phi\" format=\"appended\" \
+         offset=\"0\"/>\n</PointData>\n</Piece>\n</ImageData>\n<AppendedData encoding=\"raw\">\n_"
+        .as_bytes()
+        .to_vec();
+    file.extend_from_slice(&data);
+    file.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
+    std::fs::write(&path, &file).unwrap();
+    match read_level_set_surface(&path, &LevelSetReadOptions::default()) {
+        Err(e) => assert!(e.to_string().contains("more"), "{e}"),
+        Ok(_) => panic!("a file over the cap was read"),
+    }
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use super::formats::{format_for, not_a};
+use super::formats::{Format, format_for, not_a};
 use super::npy::{self, AxisOrder};
 use super::vtk::{self, VtkWriteOptions};
 use super::vtk_band::BandFile;
@@ -125,33 +125,50 @@ pub enum SurfaceGrid {
 
 /// Reads a level-set grid (`.vti`, `.npy`, legacy VTK `STRUCTURED_POINTS`) for estimating: a
 /// volume becomes the tiles near its surface ([`SparseGrid3::from_slabs`]), so that the
-/// estimators visit only those and memory follows the surface. `.vti` arrays are decoded and
-/// `.npy` files read slab by slab: neither is ever whole in memory as f64 (a `.vti` file's
-/// bytes are, compressed as they are stored). The estimate equals that of the dense grid
-/// [`read_level_set`] reads, up to the `f32` storage of the values.
+/// estimators visit only those and memory follows the surface. A `.npy` file is read from disk
+/// slab by slab and never held whole; a `.vti` array stored binary (raw or base64, compressed or
+/// not) is decoded slab by slab, so its values are never all in memory as f64 (the file's bytes
+/// are, and base64 text is decoded to bytes first; ascii arrays, and compressed blocks that
+/// split values or exceed 4 MiB, are decoded whole). The estimate equals that of the dense grid
+/// [`read_level_set`] reads, up to the `f32` storage of the values. The format is chosen by
+/// extension, as [`read_level_set`] chooses it.
 ///
 /// Errors: as [`read_level_set`].
 pub fn read_level_set_surface(path: &Path, options: &LevelSetReadOptions) -> Result<SurfaceGrid> {
-    let extension = super::extension(path);
-    let band = match extension.as_str() {
-        "vti" => {
-            let bytes = vtk::read_bytes(path)?;
-            match vtk::parse_image_band(&bytes, options.array.as_deref())? {
-                Some(band) => Some(band),
-                None => {
-                    return surface_of(grid_from_image(vtk::parse_image_data(&bytes)?, options)?);
-                }
-            }
+    read_level_set_surface_as(path, format_for(path)?, options)
+}
+
+/// [`read_level_set_surface`] reading the file as `format`, whatever its extension (a
+/// command line's `--input-format`).
+///
+/// Errors: as [`read_level_set`], and a format that holds no level set.
+pub fn read_level_set_surface_as(
+    path: &Path,
+    format: &Format,
+    options: &LevelSetReadOptions,
+) -> Result<SurfaceGrid> {
+    let is = |extension: &str| format.extensions.contains(&extension);
+    let band = if is("vti") {
+        let bytes = vtk::read_bytes(path)?;
+        match vtk::parse_image_band(&bytes, options.array.as_deref())? {
+            Some(band) => Some(band),
+            None => return surface_of(grid_from_image(vtk::parse_image_data(&bytes)?, options)?),
         }
-        "npy" => {
-            let spacing = npy_spacing(options)?;
-            npy::read_npy_band(path, options.npy_origin, spacing, options.npy_axes)?
-        }
-        _ => None,
+    } else if is("npy") {
+        let spacing = npy_spacing(options)?;
+        npy::read_npy_band(path, options.npy_origin, spacing, options.npy_axes)?
+    } else {
+        None
     };
-    match band {
-        Some((grid, dims)) => Ok(SurfaceGrid::D3 { grid, dims }),
-        None => surface_of(read_level_set(path, options)?),
+    if let Some((grid, dims)) = band {
+        return Ok(SurfaceGrid::D3 { grid, dims });
+    }
+    match format.reader.and_then(|r| r.level_set()) {
+        Some(read) => surface_of(read(path, options)?),
+        None => Err(Error::InvalidInput(format!(
+            "{} holds no level set",
+            format.name
+        ))),
     }
 }
 

@@ -30,6 +30,6 @@ pub use formats::{
 };
 pub use level_set_formats::{
     LevelSetGrid, LevelSetReadOptions, LevelSetWriteOptions, SparseLevelSet, SurfaceGrid,
-    read_level_set, read_level_set_surface, write_level_set,
+    read_level_set, read_level_set_surface, read_level_set_surface_as, write_level_set,
 };
 pub use mesh_formats::write_mesh;

@@ -366,6 +366,12 @@ pub(crate) fn read_npy_band(
             header.shape
         )));
     }
+    if header.data_len == 0 {
+        return Err(Error::Empty(format!(
+            "npy array of shape {:?} holds no values",
+            header.shape
+        )));
+    }
     // Grid axis of array axis a, and the array axes from slowest to fastest in memory.
     let grid_axis = |a: usize| match axes {
         AxisOrder::Xyz => a,

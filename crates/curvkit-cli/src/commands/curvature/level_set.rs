@@ -105,7 +105,8 @@ fn read_surface(
     ls: &LevelSetInputArgs,
 ) -> Result<SurfaceGrid, Failure> {
     let options = read_options(path, format, ls)?;
-    curvkit::io::read_level_set_surface(path, &options).map_err(|e| read_failure(e, path, ls))
+    curvkit::io::read_level_set_surface_as(path, format, &options)
+        .map_err(|e| read_failure(e, path, ls))
 }
 
 /// The library's read options from the command line's.

@@ -505,7 +505,8 @@ fn decode_binary(
 /// One array's values, decoded range by range when asked for: a volume read slab by slab
 /// never holds all of its values as f64. Compressed blocks overlapping a range are inflated in
 /// parallel (a block on the boundary of two ranges is inflated for each); ascii text, and
-/// compressed blocks that split values, are decoded in full up front.
+/// compressed blocks that split values or are larger than [`WHOLE_DECODE_BLOCK`], are decoded
+/// in full up front.
 pub(crate) struct LazyValues<'a> {
     bytes: std::borrow::Cow<'a, [u8]>,
     stored: Option<Stored>,
@@ -517,7 +518,14 @@ pub(crate) struct LazyValues<'a> {
     what: String,
 }
 
-/// The values of an array in `source` (see [`decode_within`]), to be decoded range by range.
+/// Compressed blocks larger than this are decoded whole by [`lazy_values`]: a range inflates
+/// every block it overlaps from its start, so a file written as one huge block (some writers do)
+/// would be inflated once per slab. VTK writes 32 KiB blocks.
+const WHOLE_DECODE_BLOCK: usize = 1 << 22;
+
+/// The values of an array in `source` (see [`decode_within`]), to be decoded range by range;
+/// the array's values count against [`MAX_VTK_VALUES`](super::MAX_VTK_VALUES) as a whole decode
+/// would.
 pub(crate) fn lazy_values<'a>(
     source: Source<'a>,
     ty: ScalarType,
@@ -553,11 +561,12 @@ pub(crate) fn lazy_values<'a>(
         Source::Raw(bytes) => bytes.into(),
     };
     let stored = locate_binary(&lazy.bytes, ty, count, layout, format, what)?;
+    // the cap on what one file may declare holds as for a whole decode: a small file must not
+    // make the reader hold slabs and tiles for a volume it could never fill
+    spend(&budget, count, what)?;
     if let Stored::Blocks { block_size, .. } = stored {
-        if block_size % ty.size() != 0 {
-            lazy.decoded = decode_binary(&lazy.bytes, ty, count, layout, format, what, || {
-                spend(&budget, count, what)
-            })?;
+        if block_size % ty.size() != 0 || block_size > WHOLE_DECODE_BLOCK {
+            lazy.decoded = decode_binary(&lazy.bytes, ty, count, layout, format, what, || Ok(()))?;
             return Ok(lazy);
         }
     }

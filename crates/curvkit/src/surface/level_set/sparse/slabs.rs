@@ -10,7 +10,9 @@
 //! stencil reads its tile and a one-point halo, so every value it reads is the file's own and the
 //! estimate equals the dense grid's up to the `f32` storage of the values. Points past the far
 //! edges of the volume are inactive with the side of the nearest point, as in
-//! [`SparseGrid::from_dense`]; values too large for `f32` are inactive with their sign.
+//! [`SparseGrid::from_dense`]. A finite value too large for `f32` (a far-field marker such as
+//! 1e300) is inactive with its sign: a stencil that reads one is flagged incomplete-stencil
+//! where the dense grid would compute with the marker.
 //!
 //! **Window.** Tiles are made one *layer* (8 slices along the storage's slowest axis) at a time,
 //! in parallel over the layer's tiles. Whether a tile is on the surface needs the layers beside
@@ -142,6 +144,12 @@ impl SparseGrid3 {
         check_spacing(spacing)?;
         check_origin(&origin)?;
         let axes = source.storage_axes();
+        if !(0..3).all(|g| axes.contains(&g)) {
+            return Err(Error::parameter(
+                "storage_axes",
+                format!("{axes:?} is not an order of the grid axes 0, 1, 2"),
+            ));
+        }
         let points = axes.map(|g| dims[g]);
         let shape = Shape {
             points,
@@ -624,10 +632,10 @@ impl Kept {
 
 /// The neighbour table of [`SparseGrid`] for tiles that all lie in a box of `tiles` tiles from
 /// the origin, through a lookup table over the box: one load per neighbour instead of a
-/// binary search (a third of building the grid of a 416³ volume). A box too large for a table
-/// of a few hundred megabytes takes the binary searches.
+/// binary search. A box of more than 2²⁴ tiles (a table of 64 MiB, a 2048³ volume) takes the
+/// binary searches instead.
 fn neighbours_in(coords: &[[i32; 3]], tiles: [usize; 3]) -> Vec<u32> {
-    const MAX_TABLE: usize = 1 << 26;
+    const MAX_TABLE: usize = 1 << 24;
     let cells = tiles.iter().try_fold(1usize, |n, &t| n.checked_mul(t));
     if cells.is_none_or(|n| n > MAX_TABLE) {
         return neighbours(coords);
