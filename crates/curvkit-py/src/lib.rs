@@ -22,6 +22,7 @@ use curvkit::io::LevelSetGrid;
 use curvkit::io::npy::NpyArray;
 use curvkit::io::regions::regions_json;
 use curvkit::spatial::Neighbourhood;
+use curvkit::surface::level_set::SparseGrid3;
 use curvkit::surface::mesh::TriMesh;
 use curvkit::surface::point_cloud::PointCloud;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -295,9 +296,15 @@ fn curvature_grid(
     let params = level_set_params(method, clamp_to_resolution, offset_correction, sampling)?;
     let grid = grid(&phi, spacing, contiguous(&origin)?, axes)?;
     let field = run(py, progress, move |p| {
-        let field = match &grid {
-            LevelSetGrid::D2(g) => level_set::estimate(g, &params, p),
-            LevelSetGrid::D3(g) => level_set::estimate(g, &params, p),
+        // a volume is estimated on its tiles near the surface, as `curvkit curvature` estimates
+        // a volume file (docs/formats.md), so that both give the same numbers bit for bit
+        let field = match grid {
+            LevelSetGrid::D2(g) => level_set::estimate(&g, &params, p),
+            LevelSetGrid::D3(mut g) => {
+                let (origin, spacing) = (g.origin(), g.spacing());
+                SparseGrid3::from_slabs(&mut g, origin, spacing)
+                    .and_then(|band| level_set::estimate(&band, &params, p))
+            }
         };
         match field {
             // A piece of a grid split for Dask may hold no surface; the whole grid decides.

@@ -124,13 +124,18 @@ pub fn run<T: Send>(
                     if pending.is_some() {
                         return;
                     }
-                    let result = py.check_signals().and_then(|()| match &callback {
-                        Some(f) => watch
-                            .drain(&mut last)
-                            .into_iter()
-                            .try_for_each(|event| f.call1(py, event).map(drop)),
-                        None => Ok(()),
-                    });
+                    // signals again after the callback: one raised while it ran (or by it)
+                    // would otherwise wait for the next tick, and the last report has none
+                    let result = py
+                        .check_signals()
+                        .and_then(|()| match &callback {
+                            Some(f) => watch
+                                .drain(&mut last)
+                                .into_iter()
+                                .try_for_each(|event| f.call1(py, event).map(drop)),
+                            None => Ok(()),
+                        })
+                        .and_then(|()| py.check_signals());
                     if let Err(e) = result {
                         watch.cancel.store(true, Ordering::Relaxed);
                         *pending = Some(e);

@@ -402,17 +402,17 @@ fn vti_files_in_every_encoding_read_slab_by_slab_give_the_dense_estimate() {
     std::fs::remove_dir_all(dir).ok();
 }
 
+fn write_npy(dense: &DenseGrid3, path: &std::path::Path) {
+    let grid = LevelSetGrid::D3(dense.clone());
+    write_level_set(path, &grid, &LevelSetWriteOptions::default()).unwrap();
+}
+
 #[test]
 fn npy_files_read_slab_by_slab_give_the_dense_estimate_in_both_axis_orders() {
     let dense = grid([33, 30, 36], 0.05, sphere_sdf);
     let dir = temp_dir("npy");
     let path = dir.join("phi.npy");
-    write_level_set(
-        &path,
-        &LevelSetGrid::D3(dense.clone()),
-        &LevelSetWriteOptions::default(),
-    )
-    .unwrap();
+    write_npy(&dense, &path);
     let options = LevelSetReadOptions {
         npy_origin: dense.origin(),
         npy_spacing: Some(dense.spacing()),
@@ -462,12 +462,7 @@ fn a_file_read_as_a_named_format_ignores_its_extension() {
     let dense = grid([20, 21, 22], 0.1, sphere_sdf);
     let dir = temp_dir("named");
     let path = dir.join("phi.npy");
-    write_level_set(
-        &path,
-        &LevelSetGrid::D3(dense.clone()),
-        &LevelSetWriteOptions::default(),
-    )
-    .unwrap();
+    write_npy(&dense, &path);
     let renamed = dir.join("phi.dat");
     std::fs::rename(&path, &renamed).unwrap();
     let options = LevelSetReadOptions {

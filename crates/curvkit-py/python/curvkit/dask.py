@@ -150,9 +150,21 @@ def _piece(block: np.ndarray, start: Sequence[int], owned: Sequence[Tuple[int, i
             "quality_names": result.quality_names}
 
 
+def _spread3(v: np.ndarray) -> np.ndarray:
+    """The low 21 bits of ``v`` spread to every third bit (the library's Morton key)."""
+    x = v.astype(np.uint64) & np.uint64(0x1F_FFFF)
+    for shift, mask in ((32, 0x001F_0000_0000_FFFF), (16, 0x001F_0000_FF00_00FF),
+                        (8, 0x100F_00F0_0F00_F00F), (4, 0x10C3_0C30_C30C_30C3),
+                        (2, 0x1249_2492_4924_9249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
 def _merge(pieces: List[Optional[Dict[str, Any]]], shape: Tuple[int, ...]) -> GridResult:
-    """The pieces' samples in the library's order: tiles of ``TILE`` points per axis in grid
-    order (x fastest), points x fastest within a tile."""
+    """The pieces' samples in the library's order: tiles of ``TILE`` points per axis, a volume's
+    in Morton order of their tile coordinates (x in the lowest bit), as the sparse grid a volume
+    is estimated on keeps them, a 2D grid's in grid order (x fastest); points x fastest within a
+    tile."""
     found = [p for p in pieces if p is not None]
     if not found:
         raise ValueError("empty input: no surface point in the grid (phi changes sign nowhere and is zero nowhere)")
@@ -165,6 +177,9 @@ def _merge(pieces: List[Optional[Dict[str, Any]]], shape: Tuple[int, ...]) -> Gr
     for axis in reversed(range(len(shape))):
         tile_key = tile_key * tiles[axis] + index[:, axis] // TILE
         local_key = local_key * TILE + index[:, axis] % TILE
+    if len(shape) == 3:
+        t = index // TILE
+        tile_key = _spread3(t[:, 0]) | (_spread3(t[:, 1]) << np.uint64(1)) | (_spread3(t[:, 2]) << np.uint64(2))
     order = np.lexsort((local_key, tile_key))
     columns = {n: v[order] for n, v in columns.items()}
     first = found[0]

@@ -679,9 +679,8 @@ fn inflate_block(
     Ok(())
 }
 
-/// [`convert`] into an existing slice of `data.len() / ty.size()` values, one loop per type
-/// (the boxed iterator of [`convert`] costs a call per value, a tenth of a second on a 416³
-/// volume).
+/// [`convert`] into an existing slice of `data.len() / ty.size()` values, one loop per type (a
+/// boxed iterator over the types cost a call per value, a tenth of a second on a 416³ volume).
 fn convert_into(data: &[u8], ty: ScalarType, order: ByteOrder, target: &mut [f64]) {
     macro_rules! each {
         ($t:ty, $n:expr) => {
@@ -709,40 +708,11 @@ fn convert_into(data: &[u8], ty: ScalarType, order: ByteOrder, target: &mut [f64
     }
 }
 
-pub(crate) fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
-    convert_iter(data, ty, order).collect()
-}
-
 /// The values of `data`, stored as `ty` in byte order `order`, as f64.
-fn convert_iter(
-    data: &[u8],
-    ty: ScalarType,
-    order: ByteOrder,
-) -> Box<dyn Iterator<Item = f64> + '_> {
-    macro_rules! each {
-        ($t:ty, $n:expr) => {
-            Box::new(data.chunks_exact($n).map(move |c| {
-                let mut b = [0u8; $n];
-                b.copy_from_slice(c);
-                (match order {
-                    ByteOrder::Little => <$t>::from_le_bytes(b),
-                    ByteOrder::Big => <$t>::from_be_bytes(b),
-                }) as f64
-            }))
-        };
-    }
-    match ty {
-        ScalarType::Int8 => Box::new(data.iter().map(|&b| b as i8 as f64)),
-        ScalarType::UInt8 => Box::new(data.iter().map(|&b| b as f64)),
-        ScalarType::Int16 => each!(i16, 2),
-        ScalarType::UInt16 => each!(u16, 2),
-        ScalarType::Int32 => each!(i32, 4),
-        ScalarType::UInt32 => each!(u32, 4),
-        ScalarType::Int64 => each!(i64, 8),
-        ScalarType::UInt64 => each!(u64, 8),
-        ScalarType::Float32 => each!(f32, 4),
-        ScalarType::Float64 => each!(f64, 8),
-    }
+pub(crate) fn convert(data: &[u8], ty: ScalarType, order: ByteOrder) -> Vec<f64> {
+    let mut values = vec![0.0; data.len() / ty.size()];
+    convert_into(data, ty, order, &mut values);
+    values
 }
 
 /// Values to write, in the type they are written as, borrowed from the field where they live:
