@@ -188,8 +188,14 @@ def test_ctrl_c_stops_the_work_within_half_a_second():
             sent.append(time.perf_counter())
             os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        curvkit.curvature_points(points, progress=progress)
+    # A process started in the background by a shell without job control inherits SIGINT
+    # ignored, and Python then installs no KeyboardInterrupt handler: install it here.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            curvkit.curvature_points(points, progress=progress)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     stopped = time.perf_counter()
     assert sent, "the work ended before the interrupt"
     assert stopped - sent[0] < 0.5, stopped - sent[0]
