@@ -436,12 +436,7 @@ fn a_truncated_npy_file_is_an_error_before_anything_is_read() {
     let dense = grid([20, 21, 22], 0.1, sphere_sdf);
     let dir = temp_dir("npy-bad");
     let path = dir.join("phi.npy");
-    write_level_set(
-        &path,
-        &LevelSetGrid::D3(dense),
-        &LevelSetWriteOptions::default(),
-    )
-    .unwrap();
+    write_npy(&dense, &path);
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
     let options = LevelSetReadOptions {

@@ -171,15 +171,14 @@ def _merge(pieces: List[Optional[Dict[str, Any]]], shape: Tuple[int, ...]) -> Gr
     names = found[0]["columns"].keys()
     columns = {n: np.concatenate([p["columns"][n] for p in found]) for n in names}
     index = columns["grid_index"][:, : len(shape)]
-    tiles = [-(-n // TILE) for n in shape]
-    tile_key = np.zeros(len(index), dtype=np.int64)
+    tile = index // TILE
     local_key = np.zeros(len(index), dtype=np.int64)
     for axis in reversed(range(len(shape))):
-        tile_key = tile_key * tiles[axis] + index[:, axis] // TILE
         local_key = local_key * TILE + index[:, axis] % TILE
     if len(shape) == 3:
-        t = index // TILE
-        tile_key = _spread3(t[:, 0]) | (_spread3(t[:, 1]) << np.uint64(1)) | (_spread3(t[:, 2]) << np.uint64(2))
+        tile_key = _spread3(tile[:, 0]) | (_spread3(tile[:, 1]) << np.uint64(1)) | (_spread3(tile[:, 2]) << np.uint64(2))
+    else:
+        tile_key = tile[:, 1] * -(-shape[0] // TILE) + tile[:, 0]
     order = np.lexsort((local_key, tile_key))
     columns = {n: v[order] for n, v in columns.items()}
     first = found[0]

@@ -50,19 +50,7 @@ impl NpyArray {
     /// (`index = i + nx·(j + ny·k)`), for a 2D or 3D array.
     pub fn to_x_fastest(&self, axes: AxisOrder) -> Result<(Vec<usize>, Vec<f64>)> {
         let d = self.shape.len();
-        if !(d == 2 || d == 3) {
-            return Err(Error::InvalidInput(format!(
-                "npy array has shape {:?}; a level set needs 2 or 3 axes",
-                self.shape
-            )));
-        }
-        let count = element_count(&self.shape)?;
-        if count == 0 {
-            return Err(Error::Empty(format!(
-                "npy array of shape {:?} holds no values",
-                self.shape
-            )));
-        }
+        let count = level_set_count(&self.shape)?;
         if count != self.values.len() {
             return Err(Error::InvalidInput(format!(
                 "npy array of shape {:?} holds {} values",
@@ -357,20 +345,9 @@ pub(crate) fn read_npy_band(
     let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let header = read_header(&mut file, file_len, path)?;
+    level_set_count(&header.shape)?;
     if header.shape.len() == 2 {
         return Ok(None);
-    }
-    if header.shape.len() != 3 {
-        return Err(Error::InvalidInput(format!(
-            "npy array has shape {:?}; a level set needs 2 or 3 axes",
-            header.shape
-        )));
-    }
-    if header.data_len == 0 {
-        return Err(Error::Empty(format!(
-            "npy array of shape {:?} holds no values",
-            header.shape
-        )));
     }
     // Grid axis of array axis a, and the array axes from slowest to fastest in memory.
     let grid_axis = |a: usize| match axes {
@@ -509,6 +486,22 @@ fn parse_dtype(descr: &str) -> Result<Dtype> {
         size,
         big_endian,
     })
+}
+
+/// The number of elements of an array of `shape` that can be a level set: 2 or 3 axes, and not
+/// empty.
+fn level_set_count(shape: &[usize]) -> Result<usize> {
+    if !(shape.len() == 2 || shape.len() == 3) {
+        return Err(Error::InvalidInput(format!(
+            "npy array has shape {shape:?}; a level set needs 2 or 3 axes"
+        )));
+    }
+    match element_count(shape)? {
+        0 => Err(Error::Empty(format!(
+            "npy array of shape {shape:?} holds no values"
+        ))),
+        count => Ok(count),
+    }
 }
 
 /// Parses the bytes of a `.npy` file.

@@ -449,165 +449,69 @@ fn decode_binary(
 ) -> Result<Vec<f64>> {
     let stored = locate_binary(bytes, ty, count, layout, format, what)?;
     spend()?;
-    let (block_size, blocks) = match stored {
-        Stored::Plain(range) => return Ok(convert(&bytes[range], ty, layout.byte_order)),
-        Stored::Blocks {
-            block_size, blocks, ..
-        } => (block_size, blocks),
-    };
     let expected = count * ty.size();
-    if expected == 0 {
-        return Ok(Vec::new());
+    if let Stored::Blocks {
+        block_size, blocks, ..
+    } = &stored
+    {
+        if expected > 0 && block_size % ty.size() != 0 {
+            // Blocks that split values: inflate all bytes first, then convert (twice the memory).
+            let mut out = vec![0u8; expected];
+            out.par_chunks_mut(*block_size)
+                .zip(blocks.par_iter())
+                .enumerate()
+                .try_for_each(|(i, (target, block))| {
+                    inflate_block(
+                        &bytes[block.clone()],
+                        target,
+                        layout.compressor,
+                        i,
+                        format,
+                        what,
+                    )
+                })?;
+            return Ok(convert(&out, ty, layout.byte_order));
+        }
     }
-    if block_size % ty.size() != 0 {
-        // Blocks that split values: inflate all bytes first, then convert (twice the memory).
-        let mut out = vec![0u8; expected];
-        out.par_chunks_mut(block_size)
-            .zip(blocks.par_iter())
-            .enumerate()
-            .try_for_each(|(i, (target, block))| {
-                inflate_block(
-                    &bytes[block.clone()],
-                    target,
-                    layout.compressor,
-                    i,
-                    format,
-                    what,
-                )
-            })?;
-        return Ok(convert(&out, ty, layout.byte_order));
-    }
-    // Blocks inflate independently, in parallel, each through a buffer of one block straight
-    // into its values: peak memory is the f64 output plus a block per thread, never the
-    // inflated bytes of the whole array beside it. The header's sizes matched `expected`, so
-    // the chunks of `values` match the blocks.
+    // Compressed blocks inflate independently, in parallel, each through a buffer of one block
+    // straight into its values: peak memory is the f64 output plus a block per thread, never
+    // the inflated bytes of the whole array beside it.
     let mut values = vec![0.0f64; count];
-    values
-        .par_chunks_mut(block_size / ty.size())
-        .zip(blocks.par_iter())
-        .enumerate()
-        .try_for_each_init(Vec::new, |buffer, (i, (target, block))| {
-            buffer.resize(target.len() * ty.size(), 0);
-            inflate_block(
-                &bytes[block.clone()],
-                buffer,
-                layout.compressor,
-                i,
-                format,
-                what,
-            )?;
-            convert_into(buffer, ty, layout.byte_order, target);
-            Ok::<(), Error>(())
-        })?;
+    stored.read_into(bytes, ty, layout, (format, what), 0, &mut values)?;
     Ok(values)
 }
 
-/// One array's values, decoded range by range when asked for: a volume read slab by slab
-/// never holds all of its values as f64. Compressed blocks overlapping a range are inflated in
-/// parallel (a block on the boundary of two ranges is inflated for each); ascii text, and
-/// compressed blocks that split values or are larger than [`WHOLE_DECODE_BLOCK`], are decoded
-/// in full up front.
-pub(crate) struct LazyValues<'a> {
-    bytes: std::borrow::Cow<'a, [u8]>,
-    stored: Option<Stored>,
-    decoded: Vec<f64>,
-    ty: ScalarType,
-    layout: Layout,
-    count: usize,
-    format: &'static str,
-    what: String,
-}
-
-/// Compressed blocks larger than this are decoded whole by [`lazy_values`]: a range inflates
-/// every block it overlaps from its start, so a file written as one huge block (some writers do)
-/// would be inflated once per slab. VTK writes 32 KiB blocks.
-const WHOLE_DECODE_BLOCK: usize = 1 << 22;
-
-/// The values of an array in `source` (see [`decode_within`]), to be decoded range by range;
-/// the array's values count against [`MAX_VTK_VALUES`](super::MAX_VTK_VALUES) as a whole decode
-/// would.
-pub(crate) fn lazy_values<'a>(
-    source: Source<'a>,
-    ty: ScalarType,
-    count: usize,
-    layout: Layout,
-    format: &'static str,
-    what: &str,
-) -> Result<LazyValues<'a>> {
-    let mut lazy = LazyValues {
-        bytes: std::borrow::Cow::Borrowed(&[]),
-        stored: None,
-        decoded: Vec::new(),
-        ty,
-        layout,
-        count,
-        format,
-        what: what.to_string(),
-    };
-    let budget = Cell::new(super::MAX_VTK_VALUES);
-    lazy.bytes = match source {
-        Source::Ascii(_) => {
-            lazy.decoded = decode_within(source, ty, count, layout, &budget, format, what)?;
-            return Ok(lazy);
-        }
-        Source::Base64(text) => {
-            let complete = |decoded: &[u8]| {
-                binary_length(decoded, layout).is_some_and(|needed| decoded.len() >= needed)
-            };
-            let bytes = decode_base64(text, complete)
-                .map_err(|m| Error::format(format, format!("{what}: {m}")))?;
-            bytes.into()
-        }
-        Source::Raw(bytes) => bytes.into(),
-    };
-    let stored = locate_binary(&lazy.bytes, ty, count, layout, format, what)?;
-    // the cap on what one file may declare holds as for a whole decode: a small file must not
-    // make the reader hold slabs and tiles for a volume it could never fill
-    spend(&budget, count, what)?;
-    if let Stored::Blocks { block_size, .. } = stored {
-        if block_size % ty.size() != 0 || block_size > WHOLE_DECODE_BLOCK {
-            lazy.decoded = decode_binary(&lazy.bytes, ty, count, layout, format, what, || Ok(()))?;
-            return Ok(lazy);
-        }
-    }
-    lazy.stored = Some(stored);
-    Ok(lazy)
-}
-
-impl LazyValues<'_> {
-    /// Fills `out` with the values `first..first + out.len()`.
-    ///
-    /// Errors: a range beyond the array, a corrupt compressed block.
-    pub fn read(&self, first: usize, out: &mut [f64]) -> Result<()> {
-        if first
-            .checked_add(out.len())
-            .is_none_or(|end| end > self.count)
-        {
-            return Err(Error::InvalidInput(format!(
-                "{}: values {first}.. are beyond its {} values",
-                self.what, self.count
-            )));
-        }
-        let size = self.ty.size();
-        let order = self.layout.byte_order;
-        let (block_size, last_len, blocks) = match &self.stored {
-            None => {
-                out.copy_from_slice(&self.decoded[first..first + out.len()]);
-                return Ok(());
-            }
-            Some(Stored::Plain(range)) => {
+impl Stored {
+    /// Fills `out` with the values `first..first + out.len()` of the array stored in `bytes`,
+    /// converted from `ty`; compressed blocks must hold whole values. The blocks a range
+    /// overlaps inflate in parallel, each through a buffer of one block straight into its part
+    /// of `out` (a block on the boundary of two ranges is inflated for each). `(format, what)`
+    /// name the file's format and the array in errors.
+    fn read_into(
+        &self,
+        bytes: &[u8],
+        ty: ScalarType,
+        layout: Layout,
+        (format, what): (&'static str, &str),
+        first: usize,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let size = ty.size();
+        let order = layout.byte_order;
+        let (block_size, last_len, blocks) = match self {
+            Stored::Plain(range) => {
                 const CHUNK: usize = 1 << 14;
-                let bytes = &self.bytes[range.start + first * size..][..out.len() * size];
+                let bytes = &bytes[range.start + first * size..][..out.len() * size];
                 out.par_chunks_mut(CHUNK)
                     .zip(bytes.par_chunks(CHUNK * size))
-                    .for_each(|(out, bytes)| convert_into(bytes, self.ty, order, out));
+                    .for_each(|(out, bytes)| convert_into(bytes, ty, order, out));
                 return Ok(());
             }
-            Some(Stored::Blocks {
+            Stored::Blocks {
                 block_size,
                 last_len,
                 blocks,
-            }) => (*block_size, *last_len, blocks),
+            } => (*block_size, *last_len, blocks),
         };
         let per_block = block_size / size;
         let mut pieces = Vec::new();
@@ -627,20 +531,118 @@ impl LazyValues<'_> {
                     block_size
                 };
                 buffer.resize(len, 0);
-                let compressed = &self.bytes[blocks[block].clone()];
-                let (format, what) = (self.format, self.what.as_str());
-                inflate_block(
-                    compressed,
-                    buffer,
-                    self.layout.compressor,
-                    block,
-                    format,
-                    what,
-                )?;
+                let compressed = &bytes[blocks[block].clone()];
+                inflate_block(compressed, buffer, layout.compressor, block, format, what)?;
                 let wanted = &buffer[skip * size..(skip + target.len()) * size];
-                convert_into(wanted, self.ty, order, target);
+                convert_into(wanted, ty, order, target);
                 Ok(())
             })
+    }
+}
+
+/// One array's values, decoded range by range when asked for: a volume read slab by slab
+/// never holds all of its values as f64. Compressed blocks overlapping a range are inflated in
+/// parallel (a block on the boundary of two ranges is inflated for each); ascii text, and
+/// compressed blocks that split values or are larger than [`WHOLE_DECODE_BLOCK`], are decoded
+/// in full up front.
+pub(crate) struct LazyValues<'a> {
+    held: Held<'a>,
+    ty: ScalarType,
+    layout: Layout,
+    count: usize,
+    format: &'static str,
+    what: String,
+}
+
+/// What a [`LazyValues`] reads from.
+enum Held<'a> {
+    /// Decoded up front.
+    Decoded(Vec<f64>),
+    /// The array's binary bytes (borrowed from the file, or decoded from base64) and where its
+    /// values are in them.
+    Stored {
+        bytes: std::borrow::Cow<'a, [u8]>,
+        stored: Stored,
+    },
+}
+
+/// Compressed blocks larger than this are decoded whole by [`lazy_values`]: a range inflates
+/// every block it overlaps from its start, so a file written as one huge block (some writers do)
+/// would be inflated once per slab. VTK writes 32 KiB blocks.
+const WHOLE_DECODE_BLOCK: usize = 1 << 22;
+
+/// The values of an array in `source` (see [`decode_within`]), to be decoded range by range;
+/// the array's values count against [`MAX_VTK_VALUES`](super::MAX_VTK_VALUES) as a whole decode
+/// would.
+pub(crate) fn lazy_values<'a>(
+    source: Source<'a>,
+    ty: ScalarType,
+    count: usize,
+    layout: Layout,
+    format: &'static str,
+    what: &str,
+) -> Result<LazyValues<'a>> {
+    let budget = Cell::new(super::MAX_VTK_VALUES);
+    let lazy = |held| LazyValues {
+        held,
+        ty,
+        layout,
+        count,
+        format,
+        what: what.to_string(),
+    };
+    let bytes: std::borrow::Cow<'a, [u8]> = match source {
+        Source::Ascii(_) => {
+            let values = decode_within(source, ty, count, layout, &budget, format, what)?;
+            return Ok(lazy(Held::Decoded(values)));
+        }
+        Source::Base64(text) => {
+            let complete = |decoded: &[u8]| {
+                binary_length(decoded, layout).is_some_and(|needed| decoded.len() >= needed)
+            };
+            let bytes = decode_base64(text, complete)
+                .map_err(|m| Error::format(format, format!("{what}: {m}")))?;
+            bytes.into()
+        }
+        Source::Raw(bytes) => bytes.into(),
+    };
+    let stored = locate_binary(&bytes, ty, count, layout, format, what)?;
+    // the cap on what one file may declare holds as for a whole decode: a small file must not
+    // make the reader hold slabs and tiles for a volume it could never fill
+    spend(&budget, count, what)?;
+    if let Stored::Blocks { block_size, .. } = stored {
+        if block_size % ty.size() != 0 || block_size > WHOLE_DECODE_BLOCK {
+            let values = decode_binary(&bytes, ty, count, layout, format, what, || Ok(()))?;
+            return Ok(lazy(Held::Decoded(values)));
+        }
+    }
+    Ok(lazy(Held::Stored { bytes, stored }))
+}
+
+impl LazyValues<'_> {
+    /// Fills `out` with the values `first..first + out.len()`.
+    ///
+    /// Errors: a range beyond the array, a corrupt compressed block.
+    pub fn read(&self, first: usize, out: &mut [f64]) -> Result<()> {
+        if first
+            .checked_add(out.len())
+            .is_none_or(|end| end > self.count)
+        {
+            return Err(Error::InvalidInput(format!(
+                "{}: values {first}.. are beyond its {} values",
+                self.what, self.count
+            )));
+        }
+        match &self.held {
+            Held::Decoded(values) => {
+                out.copy_from_slice(&values[first..first + out.len()]);
+                Ok(())
+            }
+            Held::Stored { bytes, stored } => {
+                let named = (self.format, self.what.as_str());
+                stored.read_into(bytes, self.ty, self.layout, named, first, out)
+            }
+        }
     }
 }
 

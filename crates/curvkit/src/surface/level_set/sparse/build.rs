@@ -154,10 +154,73 @@ fn tile_index<const D: usize>(c: &[i32; D], l: usize) -> [i64; D] {
     std::array::from_fn(|a| c[a] as i64 * TILE as i64 + p[a] as i64)
 }
 
-/// The neighbour slots of every tile (see [`SparseGrid`]), by binary search in the tiles' sorted
-/// Morton keys, computed once: searching the coordinates recomputed a key at every probe, and
-/// the table (27 searches a tile) took a tenth of reading an OpenVDB sphere.
+/// Most cells of the lookup table [`neighbours`] builds over the tiles' bounding box (64 MiB);
+/// a larger box (tiles spread over a 2048³ volume) takes the binary searches.
+const MAX_NEIGHBOUR_TABLE: usize = 1 << 24;
+
+/// The neighbour slots of every tile (see [`SparseGrid`]): through a lookup table over the
+/// tiles' bounding box, one load per neighbour, where that table is small enough; else by
+/// binary search in the tiles' sorted Morton keys ([`searched_neighbours`]). The searches took
+/// a tenth of reading an OpenVDB sphere and a fifth of building the tiles of a dense volume.
 pub(super) fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
+    let Some((lo, extent)) = table_box(coords) else {
+        return searched_neighbours(coords);
+    };
+    let at = |c: [i32; D]| -> Option<usize> {
+        let mut index = 0;
+        for a in (0..D).rev() {
+            let t = usize::try_from(i64::from(c[a]) - i64::from(lo[a]))
+                .ok()
+                .filter(|&t| t < extent[a])?;
+            index = index * extent[a] + t;
+        }
+        Some(index)
+    };
+    let mut table = vec![NO_TILE; extent.iter().product()];
+    for (t, c) in coords.iter().enumerate() {
+        if let Some(i) = at(*c) {
+            table[i] = t as u32;
+        }
+    }
+    let mut out = vec![NO_TILE; coords.len() * slots(D)];
+    out.par_chunks_mut(slots(D))
+        .zip(coords.par_iter())
+        .for_each(|(row, c)| {
+            for (n, slot) in row.iter_mut().enumerate() {
+                let mut q = *c;
+                let mut rest = n;
+                for t in q.iter_mut() {
+                    *t += (rest % 3) as i32 - 1;
+                    rest /= 3;
+                }
+                if let Some(i) = at(q) {
+                    *slot = table[i];
+                }
+            }
+        });
+    out
+}
+
+/// The lowest tile coordinates and the tiles per axis of the tiles' bounding box, when a table
+/// over it has at most [`MAX_NEIGHBOUR_TABLE`] cells.
+fn table_box<const D: usize>(coords: &[[i32; D]]) -> Option<([i32; D], [usize; D])> {
+    let first = coords.first()?;
+    let (mut lo, mut hi) = (*first, *first);
+    for c in coords {
+        for a in 0..D {
+            lo[a] = lo[a].min(c[a]);
+            hi[a] = hi[a].max(c[a]);
+        }
+    }
+    let extent: [usize; D] =
+        std::array::from_fn(|a| (i64::from(hi[a]) - i64::from(lo[a]) + 1) as usize);
+    let cells = extent.iter().try_fold(1usize, |n, &e| n.checked_mul(e))?;
+    (cells <= MAX_NEIGHBOUR_TABLE).then_some((lo, extent))
+}
+
+/// [`neighbours`] by binary search in the tiles' sorted Morton keys, computed once (searching
+/// the coordinates recomputed a key at every probe).
+fn searched_neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
     let keys: Vec<u64> = coords.par_iter().map(key).collect();
     let mut table = vec![NO_TILE; coords.len() * slots(D)];
     table
@@ -427,5 +490,32 @@ impl<const D: usize> SparseGrid<D> {
             neighbours: self.neighbours.clone(),
             cache: MaskCache::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lookup_table_gives_the_binary_searches_neighbours() {
+        // two of every three tiles of a 7 × 5 × 6 box straddling the origin, in Morton order
+        let mut coords: Vec<[i32; 3]> = (0..7 * 5 * 6)
+            .filter(|n| n % 3 != 1)
+            .map(|n| [n % 7 - 3, n / 7 % 5 - 2, n / 35])
+            .collect();
+        coords.sort_by_key(key);
+        assert!(table_box(&coords).is_some());
+        assert_eq!(neighbours(&coords), searched_neighbours(&coords));
+        let mut flat: Vec<[i32; 2]> = (0..40).map(|n| [n % 8 - 4, n / 8]).collect();
+        flat.sort_by_key(key);
+        assert_eq!(neighbours(&flat), searched_neighbours(&flat));
+        // tiles spread over a box too large for a table take the searches
+        let mut far = coords.clone();
+        far.push([COORD_LIMIT - 3, COORD_LIMIT - 3, 0]);
+        far.sort_by_key(key);
+        assert!(table_box(&far).is_none());
+        assert_eq!(neighbours(&far), searched_neighbours(&far));
+        assert!(neighbours::<3>(&[]).is_empty());
     }
 }

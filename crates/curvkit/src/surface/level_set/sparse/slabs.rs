@@ -24,7 +24,7 @@ use std::collections::VecDeque;
 use rayon::prelude::*;
 
 use super::build::{check_coords, key, neighbours};
-use super::{Masks, NO_TILE, SparseGrid, SparseGrid3};
+use super::{Masks, SparseGrid, SparseGrid3};
 use crate::surface::level_set::DenseGrid3;
 use crate::surface::level_set::dense::check_dims;
 use crate::surface::level_set::{MaskCache, TILE, check_origin, check_spacing, tile_len};
@@ -182,15 +182,12 @@ impl SparseGrid3 {
                 kept.take(&shape, &window, at)?;
                 spare.push(std::mem::take(&mut window[at].slices));
             }
-            while window
-                .front()
-                .is_some_and(|f| f.index + 3 <= l && f.slices.is_empty())
-            {
+            // layer l − 3 was taken at step l − 1; it was still needed above for its surface
+            while window.front().is_some_and(|f| f.index + 3 <= l) {
                 window.pop_front();
             }
         }
-        let tiles = dims.map(|n| n.div_ceil(TILE));
-        Ok(kept.into_grid(origin, spacing, tiles))
+        Ok(kept.into_grid(origin, spacing))
     }
 }
 
@@ -539,8 +536,6 @@ struct Kept {
     coords: Vec<[i32; 3]>,
     values: Vec<Vec<f32>>,
     masks: Vec<Masks>,
-    /// Per tile, its block of `values` and its place in it.
-    place: Vec<(u32, u32)>,
 }
 
 impl Kept {
@@ -577,9 +572,6 @@ impl Kept {
             })
             .collect::<Result<Vec<Masks>>>()?;
         self.masks.extend(masks);
-        let block = self.values.len() as u32;
-        self.place
-            .extend((0..keep.len() as u32).map(|i| (block, i)));
         self.values.push(values);
         self.coords.extend(
             keep.iter()
@@ -588,22 +580,32 @@ impl Kept {
         Ok(())
     }
 
-    /// The grid of the kept tiles, in Morton order, its background beyond its largest value;
-    /// `tiles` is the volume's tiles per grid axis.
-    fn into_grid(self, origin: Vec3, spacing: f64, tiles: [usize; 3]) -> SparseGrid3 {
+    /// The grid of the kept tiles, in Morton order, its background beyond its largest value.
+    fn into_grid(self, origin: Vec3, spacing: f64) -> SparseGrid3 {
         let len = tile_len(3);
         let mut order: Vec<usize> = (0..self.coords.len()).collect();
         order.par_sort_unstable_by_key(|&t| key(&self.coords[t]));
         let coords: Vec<[i32; 3]> = order.iter().map(|&t| self.coords[t]).collect();
         let masks = order.iter().map(|&t| self.masks[t]).collect();
+        // the tiles' values where they were made: block b (a layer) holds tiles
+        // starts[b]..starts[b + 1]
+        let starts: Vec<usize> = self
+            .values
+            .iter()
+            .scan(0, |start, block| {
+                let first = *start;
+                *start += block.len() / len;
+                Some(first)
+            })
+            .collect();
         let mut values = vec![0.0f32; self.coords.len() * len];
         values
             .par_chunks_mut(len)
             .zip(order.par_iter())
             .for_each(|(out, &t)| {
-                let (block, i) = self.place[t];
-                let i = i as usize;
-                out.copy_from_slice(&self.values[block as usize][i * len..(i + 1) * len]);
+                let block = starts.partition_point(|&first| first <= t) - 1;
+                let i = t - starts[block];
+                out.copy_from_slice(&self.values[block][i * len..(i + 1) * len]);
             });
         drop(self.values);
         // NaN (an inactive point) compares false and is passed over; plain loops over chunks
@@ -616,7 +618,7 @@ impl Kept {
                     .fold(0.0f32, |m, v| if v.abs() > m { v.abs() } else { m })
             })
             .reduce(|| 0.0, f32::max);
-        let neighbours = neighbours_in(&coords, tiles);
+        let neighbours = neighbours(&coords);
         SparseGrid {
             origin,
             spacing,
@@ -627,65 +629,5 @@ impl Kept {
             neighbours,
             cache: MaskCache::default(),
         }
-    }
-}
-
-/// The neighbour table of [`SparseGrid`] for tiles that all lie in a box of `tiles` tiles from
-/// the origin, through a lookup table over the box: one load per neighbour instead of a
-/// binary search. A box of more than 2²⁴ tiles (a table of 64 MiB, a 2048³ volume) takes the
-/// binary searches instead.
-fn neighbours_in(coords: &[[i32; 3]], tiles: [usize; 3]) -> Vec<u32> {
-    const MAX_TABLE: usize = 1 << 24;
-    let cells = tiles.iter().try_fold(1usize, |n, &t| n.checked_mul(t));
-    if cells.is_none_or(|n| n > MAX_TABLE) {
-        return neighbours(coords);
-    }
-    let at = |c: [i32; 3]| -> Option<usize> {
-        let mut index = 0;
-        for a in (0..3).rev() {
-            let t = usize::try_from(c[a]).ok().filter(|&t| t < tiles[a])?;
-            index = index * tiles[a] + t;
-        }
-        Some(index)
-    };
-    let mut table = vec![NO_TILE; cells.unwrap_or(0)];
-    for (t, c) in coords.iter().enumerate() {
-        if let Some(i) = at(*c) {
-            table[i] = t as u32;
-        }
-    }
-    let slots = 27;
-    let mut out = vec![NO_TILE; coords.len() * slots];
-    out.par_chunks_mut(slots)
-        .zip(coords.par_iter())
-        .for_each(|(row, c)| {
-            for (n, slot) in row.iter_mut().enumerate() {
-                let d = [n % 3, n / 3 % 3, n / 9].map(|d| d as i32 - 1);
-                if let Some(i) = at([c[0] + d[0], c[1] + d[1], c[2] + d[2]]) {
-                    *slot = table[i];
-                }
-            }
-        });
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_lookup_table_gives_the_binary_searches_neighbours() {
-        // every third tile of a 7 × 5 × 6 box, in Morton order as a grid keeps them
-        let mut coords: Vec<[i32; 3]> = (0..7 * 5 * 6)
-            .filter(|n| n % 3 != 1)
-            .map(|n| [n % 7, n / 7 % 5, n / 35])
-            .collect();
-        coords.sort_by_key(key);
-        assert_eq!(neighbours_in(&coords, [7, 5, 6]), neighbours(&coords));
-        // a box too large for a table takes the searches
-        assert_eq!(
-            neighbours_in(&coords, [1 << 20, 1 << 20, 7]),
-            neighbours(&coords)
-        );
     }
 }
