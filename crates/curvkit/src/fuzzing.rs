@@ -127,10 +127,26 @@ fn check_mesh_data(data: crate::Result<MeshData>) {
     }
 }
 
-/// `.vti` bytes to a grid, as `curvkit curvature x.vti` reads them.
+/// `.vti` bytes to a grid, as `curvkit convert x.vti` reads them, and to the tiles near the
+/// surface, as `curvkit curvature x.vti` reads them slab by slab: where the whole read gives a
+/// volume, the slab read gives tiles holding exactly its values (as `f32`).
 pub fn vti(data: &[u8]) {
-    if let Ok(grid) = level_set_formats::parse_vti_grid(data, &LevelSetReadOptions::default()) {
-        assert_finite_grid(&grid);
+    let whole = level_set_formats::parse_vti_grid(data, &LevelSetReadOptions::default());
+    if let Ok(grid) = &whole {
+        assert_finite_grid(grid);
+    }
+    let band = crate::io::vtk::parse_image_band(data, None);
+    if let Ok(LevelSetGrid::D3(grid)) = &whole {
+        let Ok(Some((band, dims))) = band else {
+            panic!("the whole read gives a volume, the slab read {band:?}")
+        };
+        assert_eq!(dims, grid.dims(), "volume size");
+        assert!(band.background().is_finite(), "background not finite");
+        for (index, value) in band.active_points() {
+            let at = index.map(|i| usize::try_from(i).unwrap_or(usize::MAX));
+            let expected = grid.value(at).map(|v| f64::from(v as f32));
+            assert_eq!(Some(value), expected, "value at {index:?}");
+        }
     }
 }
 
