@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::time::Duration;
 
 use curvkit::{CurvatureField, Quality};
+use rayon::prelude::*;
 
 /// Minimum, percentiles 1, 50 and 99, maximum and mean of a set of values: the percentiles
 /// show where most samples lie when a few outliers stretch min and max.
@@ -27,7 +28,10 @@ impl Stats {
         if sorted.is_empty() {
             return None;
         }
-        sorted.sort_unstable_by(f64::total_cmp);
+        // In parallel: a serial sort of a million values took 60 ms, after the estimate and
+        // the write, outside the timings the summary prints. Values equal under `total_cmp`
+        // have the same bits, so the sorted order (and the running mean over it) is unique.
+        sorted.par_sort_unstable_by(f64::total_cmp);
         // A running mean: a plain sum of values near f64::MAX would overflow to inf.
         let mut mean = 0.0;
         for (n, v) in sorted.iter().enumerate() {
@@ -72,9 +76,36 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// The counts and the H and K statistics of a field over its valid samples, computed once for
+/// the printed summary and the `--summary` table (each computed them, a sort of every column
+/// twice).
+pub struct FieldStats {
+    pub valid: usize,
+    pub mean: Option<Stats>,
+    pub gaussian: Option<Stats>,
+    pub flagged: usize,
+}
+
+impl FieldStats {
+    pub fn of(field: &CurvatureField) -> FieldStats {
+        let valid: Vec<usize> = (0..field.len())
+            .filter(|&i| field.quality[i].is_valid())
+            .collect();
+        let column = |values: &[f64]| Stats::of(valid.iter().map(|&i| values[i]));
+        let (mean, gaussian) = rayon::join(|| column(&field.mean), || column(&field.gaussian));
+        FieldStats {
+            valid: valid.len(),
+            mean,
+            gaussian,
+            flagged: field.quality.iter().filter(|q| !q.is_good()).count(),
+        }
+    }
+}
+
 /// What a run did, ready to print.
 pub struct Summary<'a> {
     field: &'a CurvatureField,
+    stats: &'a FieldStats,
     /// What was read, e.g. `sphere.vti (88×88×88 dense grid, Δx = 0.25)`.
     pub input: String,
     /// Where the result went.
@@ -86,9 +117,15 @@ pub struct Summary<'a> {
 }
 
 impl<'a> Summary<'a> {
-    pub fn new(field: &'a CurvatureField, input: String, output: String) -> Self {
+    pub fn new(
+        field: &'a CurvatureField,
+        stats: &'a FieldStats,
+        input: String,
+        output: String,
+    ) -> Self {
         Summary {
             field,
+            stats,
             input,
             output,
             timings: Vec::new(),
@@ -99,7 +136,7 @@ impl<'a> Summary<'a> {
     /// The summary as text, one fact per line.
     pub fn render(&self) -> String {
         let f = self.field;
-        let valid: Vec<usize> = (0..f.len()).filter(|&i| f.quality[i].is_valid()).collect();
+        let stats = self.stats;
         let mut out = String::new();
         // Writing to a String cannot fail.
         let _ = writeln!(out, "input      {}", self.input);
@@ -108,12 +145,10 @@ impl<'a> Summary<'a> {
             out,
             "samples    {} ({} valid, {} invalid)",
             f.len(),
-            valid.len(),
-            f.len() - valid.len()
+            stats.valid,
+            f.len() - stats.valid
         );
-        let row = |out: &mut String, label: &str, values: &[f64]| match Stats::of(
-            valid.iter().map(|&i| values[i]),
-        ) {
+        let row = |out: &mut String, label: &str, stats: &Option<Stats>| match stats {
             Some(s) => {
                 let _ = writeln!(
                     out,
@@ -131,13 +166,12 @@ impl<'a> Summary<'a> {
             }
         };
         if f.dimension == 2 {
-            row(&mut out, "κ", &f.mean);
+            row(&mut out, "κ", &stats.mean);
         } else {
-            row(&mut out, "H", &f.mean);
-            row(&mut out, "K", &f.gaussian);
+            row(&mut out, "H", &stats.mean);
+            row(&mut out, "K", &stats.gaussian);
         }
-        let flagged = f.quality.iter().filter(|q| !q.is_good()).count();
-        let _ = writeln!(out, "flagged    {flagged}");
+        let _ = writeln!(out, "flagged    {}", stats.flagged);
         for (bit, name) in Quality::NAMES {
             let count = f.quality.iter().filter(|q| q.contains(bit)).count();
             if count > 0 {
@@ -190,7 +224,8 @@ mod tests {
             field.principal_second.push(h);
             field.quality.push(q);
         }
-        let mut summary = Summary::new(&field, "in.vti".into(), "out.vtp".into());
+        let stats = FieldStats::of(&field);
+        let mut summary = Summary::new(&field, &stats, "in.vti".into(), "out.vtp".into());
         summary
             .timings
             .push(("estimate", Duration::from_millis(1500)));

@@ -334,22 +334,25 @@ fn run_one(
     })();
     commit(&staged, written)?;
     progress.finish();
+    let write_time = start.elapsed();
+    let run = batch::RunStats::of(&field);
     if !quiet {
         let mut summary = Summary::new(
             &field,
+            run.stats(),
             outcome.input,
             staged[0].target.display().to_string(),
         );
         summary.timings = outcome.timings;
         summary.timings.push(("detect", detect_time));
-        summary.timings.push(("write", start.elapsed()));
+        summary.timings.push(("write", write_time));
         print!("{}", summary.render());
         print!(
             "{}",
             render_detection(&field, &detection, args, &job.outputs)
         );
     }
-    Ok(batch::RunStats::of(&field))
+    Ok(run)
 }
 
 /// A coordinate or length for the summary: four significant decimals, without trailing zeros

@@ -11,32 +11,28 @@ use serde_json::{Value, json};
 use super::InputKind;
 use super::plan::Job;
 use crate::failure::{Failure, ForFile};
-use crate::summary::{Stats, short};
+use crate::summary::{FieldStats, Stats, short};
 
 /// What the summary table keeps of a successful run.
 pub struct RunStats {
     method: String,
     samples: usize,
-    valid: usize,
-    mean: Option<Stats>,
-    gaussian: Option<Stats>,
-    flagged: usize,
+    stats: FieldStats,
 }
 
 impl RunStats {
     /// The counts and statistics of `field` (H and K over its valid samples).
     pub fn of(field: &CurvatureField) -> RunStats {
-        let valid: Vec<usize> = (0..field.len())
-            .filter(|&i| field.quality[i].is_valid())
-            .collect();
         RunStats {
             method: field.method.clone(),
             samples: field.len(),
-            valid: valid.len(),
-            mean: Stats::of(valid.iter().map(|&i| field.mean[i])),
-            gaussian: Stats::of(valid.iter().map(|&i| field.gaussian[i])),
-            flagged: field.quality.iter().filter(|q| !q.is_good()).count(),
+            stats: FieldStats::of(field),
         }
+    }
+
+    /// The statistics, for the printed summary.
+    pub fn stats(&self) -> &FieldStats {
+        &self.stats
     }
 }
 
@@ -176,11 +172,11 @@ impl Row {
             Ok(s) => {
                 cells.push(s.method.clone());
                 cells.push(s.samples.to_string());
-                cells.push(s.valid.to_string());
-                for stats in [s.mean, s.gaussian] {
+                cells.push(s.stats.valid.to_string());
+                for stats in [s.stats.mean, s.stats.gaussian] {
                     cells.extend(quantiles(stats).map(number));
                 }
-                cells.push(s.flagged.to_string());
+                cells.push(s.stats.flagged.to_string());
             }
             Err(_) => cells.extend(std::iter::repeat_n(String::new(), 14)),
         }
@@ -201,10 +197,10 @@ impl Row {
         let stats = self.result.as_ref().ok();
         object.insert("method".into(), json!(stats.map(|s| &s.method)));
         object.insert("samples".into(), json!(stats.map(|s| s.samples)));
-        object.insert("valid_samples".into(), json!(stats.map(|s| s.valid)));
+        object.insert("valid_samples".into(), json!(stats.map(|s| s.stats.valid)));
         for (prefix, values) in [
-            ("h", stats.and_then(|s| s.mean)),
-            ("k", stats.and_then(|s| s.gaussian)),
+            ("h", stats.and_then(|s| s.stats.mean)),
+            ("k", stats.and_then(|s| s.stats.gaussian)),
         ] {
             for (name, value) in ["min", "p1", "p50", "p99", "max"]
                 .iter()
@@ -213,7 +209,7 @@ impl Row {
                 object.insert(format!("{prefix}_{name}"), json!(value));
             }
         }
-        object.insert("flagged".into(), json!(stats.map(|s| s.flagged)));
+        object.insert("flagged".into(), json!(stats.map(|s| s.stats.flagged)));
         object.insert("seconds".into(), json!(self.seconds));
         object.insert(
             "status".into(),

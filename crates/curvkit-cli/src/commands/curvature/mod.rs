@@ -282,14 +282,21 @@ fn run_one(
     let start = Instant::now();
     output::write_field(output, &outcome.field, &args.vtk)?;
     progress.finish();
-    let mut summary = Summary::new(&outcome.field, outcome.input, output.display().to_string());
+    let write_time = start.elapsed();
+    let run = batch::RunStats::of(&outcome.field);
+    let mut summary = Summary::new(
+        &outcome.field,
+        run.stats(),
+        outcome.input,
+        output.display().to_string(),
+    );
     summary.timings = outcome.timings;
-    summary.timings.push(("write", start.elapsed()));
+    summary.timings.push(("write", write_time));
     summary.hint = hints::no_valid_samples(&args, kind, &outcome.field);
     if !quiet {
         print!("{}", summary.render());
     }
-    Ok(batch::RunStats::of(&outcome.field))
+    Ok(run)
 }
 
 /// `--per-scan`: every scan of the E57 input estimated on its own points and written to `out`
@@ -310,13 +317,15 @@ fn run_per_scan(args: &CurvatureArgs, out: &Path, quiet: bool) -> Result<batch::
         let start = Instant::now();
         output::write_field(output, &field, &args.vtk)?;
         progress.finish();
+        let write_time = start.elapsed();
         let input = point_cloud::describe(Path::new(name), cloud);
-        let mut summary = Summary::new(&field, input, output.display().to_string());
-        summary.timings = vec![("estimate", estimate_time), ("write", start.elapsed())];
+        let run = batch::RunStats::of(&field);
+        let mut summary = Summary::new(&field, run.stats(), input, output.display().to_string());
+        summary.timings = vec![("estimate", estimate_time), ("write", write_time)];
         if !quiet {
             print!("{}", summary.render());
         }
-        last = Some(batch::RunStats::of(&field));
+        last = Some(run);
     }
     last.ok_or_else(|| {
         Failure::message(format!("{}: the file holds no scan", args.input.display()))
