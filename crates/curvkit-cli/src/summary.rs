@@ -6,7 +6,6 @@ use std::fmt::Write as _;
 use std::time::Duration;
 
 use curvkit::{CurvatureField, Quality};
-use rayon::prelude::*;
 
 /// Minimum, percentiles 1, 50 and 99, maximum and mean of a set of values: the percentiles
 /// show where most samples lie when a few outliers stretch min and max.
@@ -24,26 +23,44 @@ impl Stats {
     /// `None` when there are no values. Percentiles are nearest-rank: the sorted value at
     /// index round(p/100 · (n − 1)), always one of the values.
     pub fn of(values: impl Iterator<Item = f64>) -> Option<Stats> {
-        let mut sorted: Vec<f64> = values.collect();
-        if sorted.is_empty() {
+        let mut values: Vec<f64> = values.collect();
+        if values.is_empty() {
             return None;
         }
-        // In parallel: a serial sort of a million values took 60 ms, after the estimate and
-        // the write, outside the timings the summary prints. Values equal under `total_cmp`
-        // have the same bits, so the sorted order (and the running mean over it) is unique.
-        sorted.par_sort_unstable_by(f64::total_cmp);
+        let smaller = |a: f64, b: f64| if b.total_cmp(&a).is_lt() { b } else { a };
+        let larger = |a: f64, b: f64| if b.total_cmp(&a).is_gt() { b } else { a };
+        let min = values.iter().copied().fold(values[0], smaller);
+        let max = values.iter().copied().fold(values[0], larger);
         // A running mean: a plain sum of values near f64::MAX would overflow to inf.
         let mut mean = 0.0;
-        for (n, v) in sorted.iter().enumerate() {
+        for (n, v) in values.iter().enumerate() {
             mean += (v - mean) / (n + 1) as f64;
         }
-        let at = |p: f64| sorted[(p / 100.0 * (sorted.len() - 1) as f64).round() as usize];
+        // Selection, not a sort: the value at a rank of the order `total_cmp` gives is unique
+        // (values it calls equal have the same bits), so these are the sorted array's values at
+        // those ranks, in linear time. Sorting a million values took 60 ms per column, after
+        // the write and outside the timings the summary prints.
+        let rank = |p: f64| (p / 100.0 * (values.len() - 1) as f64).round() as usize;
+        let (r1, r50, r99) = (rank(1.0), rank(50.0), rank(99.0));
+        let (below, &mut p50, above) = values.select_nth_unstable_by(r50, f64::total_cmp);
+        let p1 = if r1 < r50 {
+            *below.select_nth_unstable_by(r1, f64::total_cmp).1
+        } else {
+            p50
+        };
+        let p99 = if r99 > r50 {
+            *above
+                .select_nth_unstable_by(r99 - r50 - 1, f64::total_cmp)
+                .1
+        } else {
+            p50
+        };
         Some(Stats {
-            min: sorted[0],
-            p1: at(1.0),
-            p50: at(50.0),
-            p99: at(99.0),
-            max: sorted[sorted.len() - 1],
+            min,
+            p1,
+            p50,
+            p99,
+            max,
             mean,
         })
     }
@@ -255,6 +272,34 @@ mod tests {
             text.contains("time       1.500 s (estimate 1.500 s)"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn percentiles_are_the_sorted_values_at_their_ranks() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            // few distinct values, both zeros among them: ties and -0 < +0 under total_cmp
+            ((state >> 33) % 41) as f64 - 20.0
+        };
+        for n in [1, 2, 3, 7, 100, 101, 1000] {
+            let mut values: Vec<f64> = (0..n).map(|_| next()).collect();
+            values.extend([-0.0, 0.0]);
+            let stats = Stats::of(values.iter().copied()).expect("values");
+            let mut sorted = values.clone();
+            sorted.sort_by(f64::total_cmp);
+            let at = |p: f64| sorted[(p / 100.0 * (sorted.len() - 1) as f64).round() as usize];
+            let bits = |v: f64| v.to_bits();
+            assert_eq!(bits(stats.min), bits(sorted[0]), "{n}");
+            assert_eq!(bits(stats.max), bits(sorted[sorted.len() - 1]), "{n}");
+            for (p, got) in [(1.0, stats.p1), (50.0, stats.p50), (99.0, stats.p99)] {
+                assert_eq!(bits(got), bits(at(p)), "p{p} of {n}");
+            }
+            let mean = values.iter().sum::<f64>() / values.len() as f64;
+            assert!((stats.mean - mean).abs() < 1e-12, "{n}");
+        }
     }
 
     #[test]
