@@ -229,6 +229,75 @@ end_header\r\n"
         assert!(d.normals.is_none());
     }
 
+    /// A binary little-endian PLY of 3003 vertices on a grid and `faces` (uchar counts, int
+    /// indices), the list preceded by the face property `flags` when `extra_face_property`, and
+    /// an edge element after the faces.
+    fn binary_triangles(faces: &[Vec<i32>], extra_face_property: bool) -> Vec<u8> {
+        let vertices = 3003;
+        let mut bytes = format!(
+            "ply\nformat binary_little_endian 1.0\nelement vertex {vertices}\nproperty float x\n\
+             property float y\nproperty float z\nelement face {}\n{}\
+             property list uchar int vertex_indices\nelement edge 1\nproperty int a\n\
+             property int b\nend_header\n",
+            faces.len(),
+            if extra_face_property {
+                "property uchar flags\n"
+            } else {
+                ""
+            }
+        )
+        .into_bytes();
+        for i in 0..vertices {
+            for c in [(i % 3) as f32, (i / 3) as f32, 0.0] {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for face in faces {
+            if extra_face_property {
+                bytes.push(9);
+            }
+            bytes.push(face.len() as u8);
+            for v in face {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        bytes.extend_from_slice(&[0; 8]);
+        bytes
+    }
+
+    #[test]
+    fn triangle_only_faces_read_in_parallel_as_the_sequential_pass_reads_them() {
+        let triangles: Vec<Vec<i32>> = (0..3000).map(|k| vec![k, k + 1 + k % 2, k + 3]).collect();
+        // Only the vertex list: the parallel path. A face property besides it: the sequential.
+        let parallel = parse_ply(&binary_triangles(&triangles, false)).unwrap();
+        let sequential = parse_ply(&binary_triangles(&triangles, true)).unwrap();
+        assert_eq!(parallel.faces.len(), 3000);
+        assert_eq!(parallel, sequential);
+        // A quad among triangles, and a bad index late in the file: the sequential pass reads
+        // the element, splits the quad and names the first bad face.
+        let mut mixed = triangles.clone();
+        mixed[1500] = vec![0, 1, 4, 3];
+        let d = parse_ply(&binary_triangles(&mixed, false)).unwrap();
+        assert_eq!((d.faces.len(), d.triangulated_polygons), (3001, 1));
+        assert_eq!(d.faces[1500..1502], [[0, 1, 4], [0, 4, 3]]);
+        let mut bad = triangles.clone();
+        bad[2000][1] = -1;
+        bad[2500][2] = 1 << 30;
+        let e = parse_ply(&binary_triangles(&bad, false))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("vertex index -1") && e.contains("face 2000"),
+            "{e}"
+        );
+        // Cut inside the faces: truncated, from either path.
+        let whole = binary_triangles(&triangles, false);
+        let e = parse_ply(&whole[..whole.len() - 20])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("truncated"), "{e}");
+    }
+
     #[test]
     fn point_cloud_without_faces_is_fine() {
         let text = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\n\

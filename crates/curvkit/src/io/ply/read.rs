@@ -1,8 +1,10 @@
-//! Decoding a PLY body: fixed-stride vertex records in parallel, faces in one sequential pass.
+//! Decoding a PLY body: fixed-stride vertex records in parallel; faces in parallel when the face
+//! element holds only its vertex lists and every face is a triangle, in one sequential pass
+//! otherwise.
 
 use rayon::prelude::*;
 
-use super::header::{Element, Header, PropertyKind, parse_header};
+use super::header::{Element, Header, PropertyKind, Scalar, parse_header};
 use super::{FMT, PlyData, PlyFormat};
 use crate::io::text::quote;
 use crate::{Error, Result, ScalarField, Vec3};
@@ -295,6 +297,21 @@ fn parse_binary(
             continue;
         }
         let nv = header.elements[vertex_el].count;
+        if let ([only], Some(0)) = (el.properties.as_slice(), face_list) {
+            if let PropertyKind::List { count, item } = only.kind {
+                if let Some(triangles) =
+                    triangles_at_fixed_stride(&bytes[pos..], count, item, el.count, nv, big)
+                {
+                    pos += el.count * (count.size() + 3 * item.size());
+                    if data.faces.is_empty() {
+                        data.faces = triangles;
+                    } else {
+                        data.faces.extend(triangles);
+                    }
+                    continue;
+                }
+            }
+        }
         if face_list.is_some() {
             // At least one count byte and three indices per face.
             data.faces.reserve(el.count.min((bytes.len() - pos) / 4));
@@ -352,6 +369,41 @@ fn parse_binary(
         }
     }
     Ok(data)
+}
+
+/// The `faces` records at the start of `body` of a face element whose only property is its
+/// vertex list (`count`-typed length, `item`-typed indices), when every record is a triangle:
+/// each then takes the same bytes, and checking the lengths at those strides proves it (record
+/// k starts where k triangles end). Decoded and checked in parallel; `None` when a record is
+/// not a triangle, an index is not one of the `vertices` or the body is short, and the
+/// sequential pass then reads the element (and names the first bad face). Why: that pass was
+/// a tenth of a second of one core for a 2M-face mesh while the other waited.
+fn triangles_at_fixed_stride(
+    body: &[u8],
+    count: Scalar,
+    item: Scalar,
+    faces: usize,
+    vertices: usize,
+    big: bool,
+) -> Option<Vec<[u32; 3]>> {
+    let (head, size) = (count.size(), item.size());
+    let stride = head + 3 * size;
+    let records = body.get(..faces.checked_mul(stride)?)?;
+    let index = |bytes: &[u8]| {
+        let c = item.decode(bytes, big);
+        let valid = c.fract() == 0.0 && c >= 0.0 && c < vertices as f64 && c <= f64::from(u32::MAX);
+        valid.then_some(c as u32)
+    };
+    records
+        .par_chunks_exact(stride)
+        .map(|record| {
+            if count.decode(record, big) != 3.0 {
+                return None;
+            }
+            let corner = |k: usize| index(&record[head + k * size..]);
+            Some([corner(0)?, corner(1)?, corner(2)?])
+        })
+        .collect()
 }
 
 fn decode_vertices(
