@@ -182,6 +182,15 @@ pub(super) fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
             table[i] = t as u32;
         }
     }
+    neighbour_slots(coords, |q| at(q).map(|i| table[i]))
+}
+
+/// Every tile's neighbour slots, slot `n` holding `find` of the tile `n` names (digits of `n`
+/// in base 3 are the offsets −1, 0, 1 per axis, x first), or [`NO_TILE`] where `find` finds none.
+fn neighbour_slots<const D: usize>(
+    coords: &[[i32; D]],
+    find: impl Fn([i32; D]) -> Option<u32> + Sync,
+) -> Vec<u32> {
     let mut out = vec![NO_TILE; coords.len() * slots(D)];
     out.par_chunks_mut(slots(D))
         .zip(coords.par_iter())
@@ -193,8 +202,8 @@ pub(super) fn neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
                     *t += (rest % 3) as i32 - 1;
                     rest /= 3;
                 }
-                if let Some(i) = at(q) {
-                    *slot = table[i];
+                if let Some(tile) = find(q) {
+                    *slot = tile;
                 }
             }
         });
@@ -222,24 +231,9 @@ fn table_box<const D: usize>(coords: &[[i32; D]]) -> Option<([i32; D], [usize; D
 /// the coordinates recomputed a key at every probe).
 fn searched_neighbours<const D: usize>(coords: &[[i32; D]]) -> Vec<u32> {
     let keys: Vec<u64> = coords.par_iter().map(key).collect();
-    let mut table = vec![NO_TILE; coords.len() * slots(D)];
-    table
-        .par_chunks_mut(slots(D))
-        .zip(coords.par_iter())
-        .for_each(|(row, c)| {
-            for (n, slot) in row.iter_mut().enumerate() {
-                let mut q = *c;
-                let mut rest = n;
-                for t in q.iter_mut() {
-                    *t += (rest % 3) as i32 - 1;
-                    rest /= 3;
-                }
-                if let Ok(at) = keys.binary_search(&key(&q)) {
-                    *slot = at as u32;
-                }
-            }
-        });
-    table
+    neighbour_slots(coords, |q| {
+        keys.binary_search(&key(&q)).ok().map(|at| at as u32)
+    })
 }
 
 impl<const D: usize> SparseGrid<D> {
