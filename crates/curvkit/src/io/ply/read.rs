@@ -98,6 +98,13 @@ fn face_list_index(el: &Element) -> Result<Option<usize>> {
     }
 }
 
+/// `c` as the index of one of `vertices` vertices: `None` when it is not an integer (NaN and
+/// the infinities included) or is outside `0..vertices`.
+fn vertex_index(c: f64, vertices: usize) -> Option<u32> {
+    let valid = c.fract() == 0.0 && c >= 0.0 && c < vertices as f64 && c <= f64::from(u32::MAX);
+    valid.then_some(c as u32)
+}
+
 /// Appends the polygon `corners` as a fan, checking indices.
 fn push_polygon(
     corners: &[f64],
@@ -115,21 +122,14 @@ fn push_polygon(
     }
     let mut idx = [0u32; 3];
     let check = |c: f64| -> Result<u32> {
-        if !c.is_finite() || c.fract() != 0.0 {
-            Err(Error::format_at(
-                FMT,
-                format!("vertex index {c} is not an integer"),
-                format!("face {face}"),
-            ))
-        } else if c >= 0.0 && (c as usize) < vertices && c <= f64::from(u32::MAX) {
-            Ok(c as u32)
-        } else {
-            Err(Error::format_at(
-                FMT,
-                format!("vertex index {c} is outside 0..{vertices}"),
-                format!("face {face}"),
-            ))
-        }
+        vertex_index(c, vertices).ok_or_else(|| {
+            let fault = if c.fract() != 0.0 {
+                format!("vertex index {c} is not an integer")
+            } else {
+                format!("vertex index {c} is outside 0..{vertices}")
+            };
+            Error::format_at(FMT, fault, format!("face {face}"))
+        })
     };
     idx[0] = check(corners[0])?;
     let mut prev = check(corners[1])?;
@@ -299,10 +299,10 @@ fn parse_binary(
         let nv = header.elements[vertex_el].count;
         if let ([only], Some(0)) = (el.properties.as_slice(), face_list) {
             if let PropertyKind::List { count, item } = only.kind {
-                if let Some(triangles) =
+                if let Some((triangles, length)) =
                     triangles_at_fixed_stride(&bytes[pos..], count, item, el.count, nv, big)
                 {
-                    pos += el.count * (count.size() + 3 * item.size());
+                    pos += length;
                     if data.faces.is_empty() {
                         data.faces = triangles;
                     } else {
@@ -372,7 +372,8 @@ fn parse_binary(
 }
 
 /// The `faces` records at the start of `body` of a face element whose only property is its
-/// vertex list (`count`-typed length, `item`-typed indices), when every record is a triangle:
+/// vertex list (`count`-typed length, `item`-typed indices), and their length in bytes, when
+/// every record is a triangle:
 /// each then takes the same bytes, and checking the lengths at those strides proves it (record
 /// k starts where k triangles end). Decoded and checked in parallel; `None` when a record is
 /// not a triangle, an index is not one of the `vertices` or the body is short, and the
@@ -385,16 +386,12 @@ fn triangles_at_fixed_stride(
     faces: usize,
     vertices: usize,
     big: bool,
-) -> Option<Vec<[u32; 3]>> {
+) -> Option<(Vec<[u32; 3]>, usize)> {
     let (head, size) = (count.size(), item.size());
     let stride = head + 3 * size;
     let records = body.get(..faces.checked_mul(stride)?)?;
-    let index = |bytes: &[u8]| {
-        let c = item.decode(bytes, big);
-        let valid = c.fract() == 0.0 && c >= 0.0 && c < vertices as f64 && c <= f64::from(u32::MAX);
-        valid.then_some(c as u32)
-    };
-    records
+    let index = |bytes: &[u8]| vertex_index(item.decode(bytes, big), vertices);
+    let triangles = records
         .par_chunks_exact(stride)
         .map(|record| {
             if count.decode(record, big) != 3.0 {
@@ -403,7 +400,8 @@ fn triangles_at_fixed_stride(
             let corner = |k: usize| index(&record[head + k * size..]);
             Some([corner(0)?, corner(1)?, corner(2)?])
         })
-        .collect()
+        .collect::<Option<_>>()?;
+    Some((triangles, records.len()))
 }
 
 fn decode_vertices(
