@@ -8,12 +8,13 @@
 //! `MESH` is a mesh file (`.ply`, `.obj`, `.off`, `.stl`) or `icosphere:F` (unit geodesic
 //! sphere of frequency F, 20·F² triangles). Writes to `OUT_DIR`: `vertices.npy` (n × 3),
 //! `triangles.npy` (m × 3, as f64), `band.npy` (rows i, j, k, φ for up to 200 000 band points,
-//! evenly strided) and `timing.json` (seconds, band points, band points per second).
+//! evenly strided) and `timing.json` (seconds, band points, band points per second: the best of
+//! `REPEATS` timed runs, default 3, after one untimed warm-up).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use curvkit::convert::{MeshLevelSetParams, mesh_to_level_set};
+use curvkit::convert::{MeshLevelSet, MeshLevelSetParams, mesh_to_level_set};
 use curvkit::io::mesh_formats::read_mesh;
 use curvkit::io::npy::write_npy;
 use curvkit::io::stl::WeldTolerance;
@@ -54,12 +55,23 @@ fn main() -> Result<()> {
         band_half_width: number(band, "band")?,
         ..Default::default()
     };
-    // one untimed run warms the allocator and the thread pool, as the criterion benchmark does
+    // one untimed run warms the allocator and the thread pool, as the criterion benchmark does;
+    // then the best of REPEATS timed runs (default 3), as the OpenVDB script takes
     mesh_to_level_set(&mesh, &params)?;
-    let (start, cpu_start) = (Instant::now(), cpu_seconds());
-    let result = mesh_to_level_set(&mesh, &params)?;
-    let seconds = start.elapsed().as_secs_f64();
-    let cpu = cpu_seconds().map(|end| end - cpu_start.unwrap_or(end));
+    let repeats = std::env::var("REPEATS")
+        .ok()
+        .and_then(|r| r.parse::<usize>().ok())
+        .unwrap_or(3)
+        .max(1);
+    let (result, mut seconds, mut cpu) = timed(&mesh, &params)?;
+    for _ in 1..repeats {
+        let (_, run_seconds, run_cpu) = timed(&mesh, &params)?;
+        seconds = seconds.min(run_seconds);
+        cpu = match (cpu, run_cpu) {
+            (Some(best), Some(run)) => Some(best.min(run)),
+            (best, run) => run.or(best),
+        };
+    }
     let points = result.report.band_points;
     println!(
         "{} triangles, spacing {}, band {}: {points} band points in {seconds:.3} s = {:.3e} \
@@ -104,6 +116,15 @@ fn main() -> Result<()> {
     );
     let path = out.join("timing.json");
     std::fs::write(&path, timing).map_err(|e| Error::io(&path, e))
+}
+
+/// One conversion, with its wall and CPU seconds.
+fn timed(mesh: &TriMesh, params: &MeshLevelSetParams) -> Result<(MeshLevelSet, f64, Option<f64>)> {
+    let (start, cpu_start) = (Instant::now(), cpu_seconds());
+    let result = mesh_to_level_set(mesh, params)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let cpu = cpu_seconds().map(|end| end - cpu_start.unwrap_or(end));
+    Ok((result, seconds, cpu))
 }
 
 /// CPU time of this process so far (all threads, user + system), from `/proc/self/stat` at

@@ -197,22 +197,22 @@ fn unpack(k: u64) -> [i32; 3] {
     std::array::from_fn(|a| (((k >> (21 * a)) & PACK_MASK) as i64 - PACK_BIAS) as i32)
 }
 
-/// Working memory of one thread: the triangles near the tile, the nearest squared distance
-/// and triangle of each point, the flood-fill queue.
+/// Working memory of one thread: the triangles near the tile and their sort keys, the nearest
+/// squared distance and triangle of each point.
 struct Scratch {
     near: Vec<u32>,
+    keys: Vec<u64>,
     best: Vec<f64>,
     triangle: Vec<u32>,
-    queue: Vec<u16>,
 }
 
 impl Scratch {
     fn new() -> Scratch {
         Scratch {
             near: Vec::new(),
+            keys: Vec::new(),
             best: vec![0.0; TILE_POINTS],
             triangle: vec![NONE; TILE_POINTS],
-            queue: Vec::with_capacity(TILE_POINTS),
         }
     }
 }
@@ -223,13 +223,132 @@ fn local_index(x: usize, y: usize, z: usize) -> usize {
     x + TILE * (y + TILE * z)
 }
 
+/// A plane `normal·p + offset`, with `slack` ≥ 0 covering how far the triangle's own corners
+/// stray to the far side of it in floating point.
+#[derive(Debug, Clone, Copy, Default)]
+struct Plane {
+    normal: Vec3,
+    offset: f64,
+    slack: f64,
+}
+
+impl Plane {
+    /// The plane through `origin` with unit normal `normal`, its slack the largest of
+    /// `reach(normal·(v − origin))` over the corners.
+    fn new(normal: Vec3, origin: &Vec3, corners: &[Vec3; 3], reach: fn(f64) -> f64) -> Plane {
+        let offset = -normal.dot(origin);
+        let slack = corners
+            .iter()
+            .map(|v| reach(normal.dot(v) + offset))
+            .fold(0.0, f64::max);
+        Plane {
+            normal,
+            offset,
+            slack,
+        }
+    }
+
+    /// `offset` plus the y and z terms of the plane at a grid row: the x term is added per point.
+    #[inline]
+    fn at_row(&self, y: f64, z: f64) -> f64 {
+        self.normal.y * y + self.normal.z * z + self.offset
+    }
+}
+
+/// Lower bounds of the distance from a point to one triangle that cost a few flops, for
+/// rejecting most candidate points before the exact distance.
+///
+/// Two bounds, the larger one used: the distance to the triangle's box, and the distance to the
+/// infinite prism over the triangle, `√(s² + e²)`, where `s` is the distance to the triangle's
+/// plane and `e` the largest distance outside its three edge lines, measured in the plane
+/// (each edge's outward unit normal `(v₁ − v₀) × n̂` is orthogonal to `n̂`, so the projection
+/// need not be formed). The prism bound is the exact distance wherever the closest point lies
+/// on the face or an edge, and below it near a corner, since the triangle lies inside each edge's
+/// half-plane. Each plane's slack makes the bound hold in floating point, also for slivers
+/// whose computed normal is inaccurate; a triangle without a normal keeps the box bound alone.
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    box_lo: Vec3,
+    box_hi: Vec3,
+    face: Plane,
+    edges: [Plane; 3],
+}
+
+impl Bounds {
+    fn new(corners: &[Vec3; 3]) -> Bounds {
+        let [a, b, c] = *corners;
+        let normal = (b - a).cross(&(c - a));
+        let len = normal.norm();
+        let (face, edges) = if len > 0.0 && len.is_finite() {
+            let unit = normal / len;
+            let face = Plane::new(unit, &a, corners, f64::abs);
+            let edges = std::array::from_fn(|k| {
+                let (from, to) = (corners[k], corners[(k + 1) % 3]);
+                let outward = (to - from).cross(&unit);
+                let length = outward.norm();
+                if length > 0.0 && length.is_finite() {
+                    Plane::new(outward / length, &from, corners, |v| v.max(0.0))
+                } else {
+                    Plane::default()
+                }
+            });
+            (face, edges)
+        } else {
+            (Plane::default(), [Plane::default(); 3])
+        };
+        Bounds {
+            box_lo: a.inf(&b).inf(&c),
+            box_hi: a.sup(&b).sup(&c),
+            face,
+            edges,
+        }
+    }
+
+    /// The distance from `v` to `[lo, hi]` on one axis.
+    #[inline]
+    fn gap(v: f64, lo: f64, hi: f64) -> f64 {
+        larger(larger(lo - v, v - hi), 0.0)
+    }
+
+    /// The squared lower bound at the points `(xs[i], y, z)` of one tile row, `row` being the
+    /// squared box distance in y and z.
+    #[inline]
+    fn row(&self, xs: &[f64; TILE], y: f64, z: f64, row: f64) -> [f64; TILE] {
+        let face = self.face.at_row(y, z);
+        let edges = self.edges.map(|e| e.at_row(y, z));
+        std::array::from_fn(|i| {
+            let x = xs[i];
+            let gx = Bounds::gap(x, self.box_lo.x, self.box_hi.x);
+            let s = larger((face + self.face.normal.x * x).abs() - self.face.slack, 0.0);
+            let e = (0..3).fold(0.0, |e, k| {
+                let edge = &self.edges[k];
+                larger(e, edges[k] + edge.normal.x * x - edge.slack)
+            });
+            larger(gx * gx + row, s * s + e * e)
+        })
+    }
+}
+
+/// `max(a, b)` for values known not to be NaN: a plain comparison, which vectorises where
+/// `f64::max`'s NaN handling costs extra instructions.
+#[inline]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
 /// Lowers `s.best` and sets `s.triangle` at every point of the tile at `base` that tree
 /// triangle `i` is nearer to than the current best.
+///
+/// The tile is walked row by row (x fastest) over the triangle's widened box; each row's eight
+/// lower bounds are computed together (branch-free, so they vectorise) and only the points
+/// whose bound is below their current best get the exact distance. A point is within the
+/// widened boxes of about 10² triangles, but only a few are nearly as near as its nearest.
 fn scatter_triangle(
     s: &mut Scratch,
     distance: &MeshDistance,
     lattice: &Lattice,
     base: [i64; 3],
+    xs: &[f64; TILE],
     i: u32,
 ) {
     let t = distance.bvh.corners(i);
@@ -240,93 +359,36 @@ fn scatter_triangle(
         return;
     }
     let [a, b, c] = *t;
-    // two lower bounds of the distance to the triangle, the distance to its box and to its
-    // plane, reject most points with a few flops: a point is near about 10² triangles' widened
-    // boxes but only a few triangles are nearly as near as its nearest
-    let n = (b - a).cross(&(c - a));
-    let len = n.norm();
-    let unit = if len > 0.0 { n / len } else { Vec3::zeros() };
-    let box_lo = a.inf(&b).inf(&c);
-    let box_hi = a.sup(&b).sup(&c);
-    let gap = |v: f64, axis: usize| (box_lo[axis] - v).max(v - box_hi[axis]).max(0.0);
+    let bounds = Bounds::new(t);
     let w2 = lattice.width * lattice.width;
     let h = lattice.spacing;
-    let slab = Slab::new(&unit, &a, (box_lo.x, box_hi.x), lattice);
     for z in lo[2]..=hi[2] {
-        let gz = gap(z as f64 * h, 2);
+        let pz = z as f64 * h;
+        let gz = Bounds::gap(pz, bounds.box_lo.z, bounds.box_hi.z);
         for y in lo[1]..=hi[1] {
-            let gy = gap(y as f64 * h, 1);
+            let py = y as f64 * h;
+            let gy = Bounds::gap(py, bounds.box_lo.y, bounds.box_hi.y);
             let row = gy * gy + gz * gz;
             if row >= w2 {
                 continue;
             }
-            let Some((x0, x1)) = slab.span(y as f64 * h, z as f64 * h, w2 - row) else {
-                continue;
-            };
-            for x in x0.max(lo[0])..=x1.min(hi[0]) {
-                let l = local_index(
-                    (x - base[0]) as usize,
-                    (y - base[1]) as usize,
-                    (z - base[2]) as usize,
-                );
-                let p = lattice.point([x, y, z]);
-                let gx = gap(p.x, 0);
-                let plane = unit.dot(&(p - a));
-                if (gx * gx + row).max(plane * plane) >= s.best[l] {
-                    continue;
-                }
+            let first = local_index(0, (y - base[1]) as usize, (z - base[2]) as usize);
+            let best = &mut s.best[first..first + TILE];
+            let bound = bounds.row(xs, py, pz, row);
+            // points outside the widened box in x have bounds ≥ W²Δx² ≥ their best
+            let mut candidates =
+                (0..TILE).fold(0u32, |m, k| m | u32::from(bound[k] < best[k]) << k);
+            while candidates != 0 {
+                let k = candidates.trailing_zeros() as usize;
+                candidates &= candidates - 1;
+                let p = Vec3::new(xs[k], py, pz);
                 let d2 = (p - closest_point(p, a, b, c).0).norm_squared();
-                if d2 < s.best[l] {
-                    s.best[l] = d2;
-                    s.triangle[l] = i;
+                if d2 < best[k] {
+                    best[k] = d2;
+                    s.triangle[first + k] = i;
                 }
             }
         }
-    }
-}
-
-/// What [`Slab::span`] needs of one triangle: its x extent, and its plane as x as a function of
-/// the offset from the plane (`None` for planes nearly parallel to the x axis).
-struct Slab {
-    box_x: (f64, f64),
-    /// (1/n.x, n.y/n.x, n.z/n.x, a) for the unit normal n through corner a.
-    plane: Option<(f64, f64, f64, Vec3)>,
-    inverse_spacing: f64,
-    width: f64,
-}
-
-impl Slab {
-    fn new(unit: &Vec3, a: &Vec3, box_x: (f64, f64), lattice: &Lattice) -> Slab {
-        Slab {
-            box_x,
-            plane: (unit.x.abs() > 1e-6).then(|| {
-                let inv = 1.0 / unit.x;
-                (inv, unit.y * inv, unit.z * inv, *a)
-            }),
-            inverse_spacing: 1.0 / lattice.spacing,
-            width: lattice.width,
-        }
-    }
-
-    /// The x indices of the row at world `(y, z)` that can be within the band: within
-    /// `sqrt(room)` of the x extent (`room` = W²Δx² less the row's squared distance to the box
-    /// in y and z) and within W·Δx of the plane. `None` when the span is empty.
-    #[inline]
-    fn span(&self, y: f64, z: f64, room: f64) -> Option<(i64, i64)> {
-        let r = room.sqrt();
-        let (mut lo, mut hi) = (self.box_x.0 - r, self.box_x.1 + r);
-        if let Some((inv, ky, kz, a)) = self.plane {
-            // n·(p − a) = ±W·Δx solved for x
-            let centre = a.x - ky * (y - a.y) - kz * (z - a.z);
-            let half = (self.width * inv).abs();
-            lo = lo.max(centre - half);
-            hi = hi.min(centre + half);
-        }
-        let (x0, x1) = (
-            ceil_index(lo * self.inverse_spacing),
-            floor_index(hi * self.inverse_spacing),
-        );
-        (x0 <= x1).then_some((x0, x1))
     }
 }
 
@@ -343,6 +405,25 @@ fn ceil_index(v: f64) -> i64 {
 fn floor_index(v: f64) -> i64 {
     let t = v as i64;
     t - i64::from((t as f64) > v)
+}
+
+/// Orders the tree triangles `near` by the distance of their centroids from `centre`, so that
+/// the tile's points meet their nearest triangles early and the bounds reject more of the
+/// rest (a fifth fewer exact distances on an icosphere). The order changes neither a point's
+/// distance (equally near triangles give the same one) nor its side: the pseudo-normal at any
+/// closest point of a closed mesh gives the true side (Bærentzen and Aanæs 2005), and the
+/// winding number does not depend on the triangle.
+fn nearest_first(near: &mut Vec<u32>, keys: &mut Vec<u64>, distance: &MeshDistance, centre: Vec3) {
+    keys.clear();
+    keys.extend(near.iter().map(|&i| {
+        let [a, b, c] = distance.bvh.corners(i);
+        let d2 = ((a + b + c) / 3.0 - centre).norm_squared() as f32;
+        // non-negative floats order as their bits: the key sorts by distance, then index
+        (d2.to_bits() as u64) << 32 | i as u64
+    }));
+    keys.sort_unstable();
+    near.clear();
+    near.extend(keys.iter().map(|&k| k as u32));
 }
 
 /// Fills one candidate tile: distances and signs of its band points, sides of the others.
@@ -364,9 +445,11 @@ fn fill_tile(
         .overlapping(&lo.into(), &hi.into(), &mut s.near);
     s.best.fill(lattice.width * lattice.width);
     s.triangle.fill(NONE);
+    let xs: [f64; TILE] = std::array::from_fn(|k| (base[0] + k as i64) as f64 * lattice.spacing);
+    nearest_first(&mut s.near, &mut s.keys, distance, (lo + hi) * 0.5);
     let near = std::mem::take(&mut s.near);
     for &i in &near {
-        scatter_triangle(s, distance, lattice, base, i);
+        scatter_triangle(s, distance, lattice, base, &xs, i);
     }
     s.near = near;
     for (l, value) in band.iter_mut().enumerate() {
@@ -390,52 +473,61 @@ fn fill_tile(
         };
         *value = BandValue::Active(distance.side(p, &nearest) * s.best[l].sqrt());
     }
-    fill_sides(&mut s.queue, band);
+    fill_sides(band);
 }
 
 /// Gives every point outside the band the side of a band point it connects to through
 /// face-neighbours in the tile. Exact for W > 1: two face-neighbours on opposite sides have
 /// distances summing to at most Δx, so both are in the band, and a band point next to a point
-/// outside it has |φ| ≥ (W − 1)·Δx > 0 with that point's sign (φ is 1-Lipschitz).
-fn fill_sides(queue: &mut Vec<u16>, band: &mut [BandValue]) {
-    queue.clear();
-    queue.extend(
-        (0..band.len() as u16).filter(|&l| matches!(band[l as usize], BandValue::Active(_))),
-    );
-    let mut known = [false; TILE_POINTS];
-    for &l in queue.iter() {
-        known[l as usize] = true;
-    }
-    let mut head = 0;
-    while let Some(&l) = queue.get(head) {
-        head += 1;
-        let l = l as usize;
-        let inside = match band[l] {
-            BandValue::Active(v) => v < 0.0,
-            BandValue::Inside => true,
-            BandValue::Outside => false,
-        };
-        let (x, y, z) = (l % TILE, (l / TILE) % TILE, l / (TILE * TILE));
-        let neighbours = [
-            (x > 0).then(|| l - 1),
-            (x + 1 < TILE).then(|| l + 1),
-            (y > 0).then(|| l - TILE),
-            (y + 1 < TILE).then(|| l + TILE),
-            (z > 0).then(|| l - TILE * TILE),
-            (z + 1 < TILE).then(|| l + TILE * TILE),
-        ];
-        for m in neighbours.into_iter().flatten() {
-            if !known[m] {
-                known[m] = true;
-                band[m] = if inside {
-                    BandValue::Inside
-                } else {
-                    BandValue::Outside
-                };
-                queue.push(m as u16);
+/// outside it has |φ| ≥ (W − 1)·Δx > 0 with that point's sign (φ is 1-Lipschitz). So every
+/// connected set of points outside the band has one side: the inside is found by flooding it
+/// from the negative band points, and every other point is outside.
+///
+/// The flood runs on bit sets, one 64-bit word per z slice of the tile (bit `x + 8y`, the
+/// layout of the sparse grid's masks): a step to all six neighbours is a few shifts per word.
+fn fill_sides(band: &mut [BandValue]) {
+    const _: () = assert!(TILE * TILE == 64 && TILE_POINTS == 64 * TILE);
+    let mut active = [0u64; TILE];
+    let mut inside = [0u64; TILE];
+    for (l, value) in band.iter().enumerate() {
+        if let BandValue::Active(v) = value {
+            active[l / 64] |= 1 << (l % 64);
+            if *v < 0.0 {
+                inside[l / 64] |= 1 << (l % 64);
             }
         }
     }
+    loop {
+        let grown: [u64; TILE] = std::array::from_fn(|z| {
+            let step = face_neighbours(&inside, z);
+            inside[z] | (step & !active[z])
+        });
+        if grown == inside {
+            break;
+        }
+        inside = grown;
+    }
+    for (l, value) in band.iter_mut().enumerate() {
+        if !matches!(value, BandValue::Active(_)) {
+            *value = if inside[l / 64] >> (l % 64) & 1 == 1 {
+                BandValue::Inside
+            } else {
+                BandValue::Outside
+            };
+        }
+    }
+}
+
+/// The points of z slice `z` that have a face-neighbour in `set` (bit `x + 8y` of word `z`).
+#[inline]
+fn face_neighbours(set: &[u64; TILE], z: usize) -> u64 {
+    /// Bits with x > 0, and with x < 7: where a shift along x lands without wrapping rows.
+    const NOT_FIRST_X: u64 = 0xFEFE_FEFE_FEFE_FEFE;
+    const NOT_LAST_X: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    let w = set[z];
+    let below = if z > 0 { set[z - 1] } else { 0 };
+    let above = if z + 1 < TILE { set[z + 1] } else { 0 };
+    ((w << 1) & NOT_FIRST_X) | ((w >> 1) & NOT_LAST_X) | (w << TILE) | (w >> TILE) | below | above
 }
 
 /// Converts a closed, oriented triangle mesh to a narrow-band signed distance on a sparse grid
@@ -475,4 +567,143 @@ pub fn mesh_to_level_set(mesh: &TriMesh, params: &MeshLevelSetParams) -> Result<
         warnings: distance.warnings,
     };
     Ok(MeshLevelSet { grid, report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift64*), uniform in [−1, 1).
+    struct Noise(u64);
+
+    impl Noise {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let bits = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
+            bits as f64 / (1u64 << 52) as f64 - 1.0
+        }
+
+        fn point(&mut self, scale: f64) -> Vec3 {
+            Vec3::new(self.next(), self.next(), self.next()) * scale
+        }
+    }
+
+    /// Triangles of every shape the bounds must survive: ordinary ones, slivers whose third
+    /// corner sits 10⁻⁴ to 10⁻¹⁸ of their length off the line of the others (where the computed
+    /// normal is inaccurate), and corners that are collinear or coincide.
+    fn triangles(noise: &mut Noise) -> Vec<[Vec3; 3]> {
+        let mut out = Vec::new();
+        for _ in 0..200 {
+            let (a, b) = (noise.point(1.0), noise.point(1.0));
+            out.push([a, b, noise.point(1.0)]);
+            for exponent in [4, 8, 12, 15, 16, 17, 18] {
+                let t = 0.5 * (noise.next() + 1.0);
+                let off = noise.point(10f64.powi(-exponent) * (b - a).norm());
+                out.push([a, b, a + (b - a) * t + off]);
+            }
+            out.push([a, b, a + (b - a) * 0.3]);
+            out.push([a, a, b]);
+            out.push([a, a, a]);
+        }
+        out
+    }
+
+    #[test]
+    fn row_bounds_never_exceed_the_exact_distance() {
+        let mut noise = Noise(0x9E37_79B9_7F4A_7C15);
+        let mut tight = 0usize;
+        let mut total = 0usize;
+        for t in triangles(&mut noise) {
+            let bounds = Bounds::new(&t);
+            for _ in 0..20 {
+                let spacing = 10f64.powi(-(noise.next().abs() * 3.0) as i32) * 0.2;
+                let start = noise.point(1.5);
+                let xs: [f64; TILE] = std::array::from_fn(|k| start.x + k as f64 * spacing);
+                let gy = Bounds::gap(start.y, bounds.box_lo.y, bounds.box_hi.y);
+                let gz = Bounds::gap(start.z, bounds.box_lo.z, bounds.box_hi.z);
+                let row = bounds.row(&xs, start.y, start.z, gy * gy + gz * gz);
+                for (k, &bound) in row.iter().enumerate() {
+                    let p = Vec3::new(xs[k], start.y, start.z);
+                    let exact = (p - closest_point(p, t[0], t[1], t[2]).0).norm_squared();
+                    assert!(
+                        bound <= exact * (1.0 + 1e-12) + 1e-300,
+                        "bound {bound:e} above the exact {exact:e} at {p:?} for {t:?}"
+                    );
+                    total += 1;
+                    tight += usize::from(bound >= exact * (1.0 - 1e-9));
+                }
+            }
+        }
+        // the prism bound is exact over the face and edge regions: a bound that was always
+        // zero would pass the check above
+        assert!(tight * 4 > total, "{tight} of {total} bounds exact");
+    }
+
+    /// A tile crossed by a sphere of radius 3 (in points) about its centre: the points within
+    /// 1.2 of it are band points with the sign of `r − 3`.
+    fn shell_tile(centre: [f64; 3]) -> (Vec<BandValue>, Vec<f64>) {
+        let radius: Vec<f64> = (0..TILE_POINTS)
+            .map(|l| {
+                let p = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
+                (0..3)
+                    .map(|a| (p[a] as f64 - centre[a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+                    - 3.0
+            })
+            .collect();
+        let band = radius
+            .iter()
+            .map(|&d| {
+                if d.abs() < 1.2 {
+                    BandValue::Active(d)
+                } else {
+                    BandValue::Outside
+                }
+            })
+            .collect();
+        (band, radius)
+    }
+
+    #[test]
+    fn sides_outside_the_band_follow_the_shell() {
+        // centred, and pushed against a corner so the shell leaves the tile
+        for centre in [[3.5, 3.5, 3.5], [1.0, 6.0, 0.5], [7.0, 7.0, 7.0]] {
+            let (mut band, radius) = shell_tile(centre);
+            fill_sides(&mut band);
+            for (l, (value, &d)) in band.iter().zip(&radius).enumerate() {
+                let expected = match d {
+                    d if d.abs() < 1.2 => BandValue::Active(d),
+                    d if d < 0.0 => BandValue::Inside,
+                    _ => BandValue::Outside,
+                };
+                assert_eq!(*value, expected, "point {l} at centre {centre:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn band_points_wall_the_flood_in() {
+        // slice z = 1 is a wall of positive band points; one negative band point in slice 4
+        let slice = |l: usize| l / (TILE * TILE);
+        let mut band: Vec<BandValue> = (0..TILE_POINTS)
+            .map(|l| match slice(l) {
+                1 => BandValue::Active(0.5),
+                _ => BandValue::Outside,
+            })
+            .collect();
+        band[4 * TILE * TILE + 9] = BandValue::Active(-0.5);
+        fill_sides(&mut band);
+        for (l, value) in band.iter().enumerate() {
+            let expected = match slice(l) {
+                _ if l == 4 * TILE * TILE + 9 => BandValue::Active(-0.5),
+                0 => BandValue::Outside,
+                1 => BandValue::Active(0.5),
+                _ => BandValue::Inside,
+            };
+            assert_eq!(*value, expected, "point {l}");
+        }
+    }
 }

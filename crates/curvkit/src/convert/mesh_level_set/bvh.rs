@@ -110,32 +110,45 @@ fn box_distance_squared(p: &Vec3, lo: &[f64; 3], hi: &[f64; 3]) -> f64 {
     d2
 }
 
-/// A triangle while the tree is built: its corners and mesh face index, moved together.
+/// A triangle while the tree is built: its centroid and mesh face index, moved together (the
+/// corners stay put and are gathered into tree order at the end).
 #[derive(Clone, Copy)]
 struct Prim {
-    corners: [Vec3; 3],
+    centroid: [f64; 3],
     face: u32,
 }
 
-fn box_of_prims(prims: &[Prim]) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for t in prims {
-        let (tl, th) = box_of(std::slice::from_ref(&t.corners));
-        for a in 0..3 {
-            lo[a] = lo[a].min(tl[a]);
-            hi[a] = hi[a].max(th[a]);
-        }
-    }
-    (lo, hi)
+fn union(a: &Node, b: &Node) -> ([f64; 3], [f64; 3]) {
+    (
+        std::array::from_fn(|k| a.lo[k].min(b.lo[k])),
+        std::array::from_fn(|k| a.hi[k].max(b.hi[k])),
+    )
 }
 
 /// Builds the subtree over `prims` into `nodes`; `base` is the index of `nodes[0]` in the
-/// whole tree and `offset` that of `prims[0]` in the triangle order.
-fn build(nodes: &mut [Node], prims: &mut [Prim], base: usize, offset: usize) {
-    let (lo, hi) = box_of_prims(prims);
+/// whole tree and `offset` that of `prims[0]` in the triangle order. A leaf's box is that of its
+/// corners, an inner node's the union of its children's.
+fn build(
+    nodes: &mut [Node],
+    prims: &mut [Prim],
+    corners: &[[Vec3; 3]],
+    base: usize,
+    offset: usize,
+) {
     let n = prims.len();
     if n <= LEAF {
+        let (lo, hi) = prims
+            .iter()
+            .map(|p| box_of(std::slice::from_ref(&corners[p.face as usize])))
+            .fold(
+                ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+                |(lo, hi), (tl, th)| {
+                    (
+                        std::array::from_fn(|k| lo[k].min(tl[k])),
+                        std::array::from_fn(|k| hi[k].max(th[k])),
+                    )
+                },
+            );
         nodes[0] = Node {
             lo,
             hi,
@@ -146,40 +159,40 @@ fn build(nodes: &mut [Node], prims: &mut [Prim], base: usize, offset: usize) {
     }
     let axis = longest_centroid_axis(prims);
     let mid = n / 2;
-    prims.select_nth_unstable_by(mid, |p, q| {
-        centroid(&p.corners)[axis].total_cmp(&centroid(&q.corners)[axis])
-    });
+    prims.select_nth_unstable_by(mid, |p, q| p.centroid[axis].total_cmp(&q.centroid[axis]));
     let left_nodes = node_count(mid);
     let (node, rest) = nodes.split_at_mut(1);
     let (left, right) = rest.split_at_mut(left_nodes);
-    node[0] = Node {
-        lo,
-        hi,
-        first: (base + 1 + left_nodes) as u32,
-        count: 0,
-    };
     let (lp, rp) = prims.split_at_mut(mid);
     let right_base = base + 1 + left_nodes;
     if n > PARALLEL_BUILD {
         rayon::join(
-            || build(left, lp, base + 1, offset),
-            || build(right, rp, right_base, offset + mid),
+            || build(left, lp, corners, base + 1, offset),
+            || build(right, rp, corners, right_base, offset + mid),
         );
     } else {
-        build(left, lp, base + 1, offset);
-        build(right, rp, right_base, offset + mid);
+        build(left, lp, corners, base + 1, offset);
+        build(right, rp, corners, right_base, offset + mid);
     }
+    let (lo, hi) = union(&left[0], &right[0]);
+    node[0] = Node {
+        lo,
+        hi,
+        first: right_base as u32,
+        count: 0,
+    };
 }
 
 fn longest_centroid_axis(prims: &[Prim]) -> usize {
-    let mut lo = Vec3::repeat(f64::INFINITY);
-    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-    for t in prims {
-        let c = centroid(&t.corners);
-        lo = lo.inf(&c);
-        hi = hi.sup(&c);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in prims {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p.centroid[a]);
+            hi[a] = hi[a].max(p.centroid[a]);
+        }
     }
-    (hi - lo).imax()
+    Vec3::from_fn(|a, _| hi[a] - lo[a]).imax()
 }
 
 impl Bvh {
@@ -188,9 +201,12 @@ impl Bvh {
     pub(crate) fn new(corners: Vec<[Vec3; 3]>, winding: bool) -> Bvh {
         let n = corners.len();
         let mut prims: Vec<Prim> = corners
-            .into_iter()
-            .zip(0u32..)
-            .map(|(corners, face)| Prim { corners, face })
+            .par_iter()
+            .enumerate()
+            .map(|(face, t)| Prim {
+                centroid: centroid(t).into(),
+                face: face as u32,
+            })
             .collect();
         let empty = Node {
             lo: [0.0; 3],
@@ -200,13 +216,13 @@ impl Bvh {
         };
         let mut nodes = vec![empty; if n == 0 { 0 } else { node_count(n) }];
         if n > 0 {
-            build(&mut nodes, &mut prims, 0, 0);
+            build(&mut nodes, &mut prims, &corners, 0, 0);
         }
         let mut bvh = Bvh {
             nodes,
             dipoles: Vec::new(),
-            corners: prims.iter().map(|p| p.corners).collect(),
-            faces: prims.iter().map(|p| p.face).collect(),
+            corners: prims.par_iter().map(|p| corners[p.face as usize]).collect(),
+            faces: prims.par_iter().map(|p| p.face).collect(),
         };
         if winding {
             bvh.dipoles = bvh.dipoles();

@@ -24,10 +24,15 @@ pub(crate) enum Feature {
 /// The point of triangle `(a, b, c)` closest to `p`, and its feature.
 ///
 /// A degenerate triangle (collinear or coincident corners) has no face region: its closest
-/// point is the closest point of its three edges, which Ericson's edge and vertex tests already
-/// find; a query that reaches the face region of such a triangle (zero denominator) takes the
-/// nearest of the three edges instead.
+/// point is the closest point of its three edges. For collinear corners Ericson's edge and
+/// vertex tests already find it, and a query that reaches the face region (zero denominator)
+/// takes the nearest of the three edges instead. Two coincident corners make an edge of zero
+/// length, whose region test would divide zero by zero: such a triangle goes to the three
+/// edges directly.
 pub(crate) fn closest_point(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (Vec3, Feature) {
+    if a == b || b == c || c == a {
+        return nearest_edge_point(p, [a, b, c]);
+    }
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
@@ -174,5 +179,16 @@ mod tests {
         let (q, f) = closest_point(Vec3::zeros(), z, z, z);
         assert_eq!(q, z);
         assert!(matches!(f, Feature::Vertex(_)));
+        // two coincident corners, in each position: the segment between the distinct ones
+        for [a, b, c] in [[a, a, c], [a, c, a], [c, a, a]] {
+            for p in [Vec3::new(2.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)] {
+                let (q, _) = closest_point(p, a, b, c);
+                let expected = Vec3::new(p.x.clamp(0.0, 3.0), 0.0, 0.0);
+                assert!(
+                    (q - expected).norm() < 1e-15,
+                    "{p:?}: {q:?} for {a:?} {b:?} {c:?}"
+                );
+            }
+        }
     }
 }
