@@ -147,8 +147,30 @@ fn the_band_grows_and_shrinks_to_the_requested_width() {
         } else {
             assert!(report.band_points_after < report.band_points_before);
         }
-        // points outside the new band keep their side
+        // points outside the new band keep their side, also where the band grew into tiles
+        // the input did not store
         assert_eq!(out.probe([0, 0, 0]), None);
+        let dense = out.to_dense().unwrap();
+        let dims = dense.dims();
+        let mut checked = 0;
+        for (n, v) in dense.values().iter().enumerate() {
+            let index = [
+                n % dims[0],
+                (n / dims[0]) % dims[1],
+                n / (dims[0] * dims[1]),
+            ];
+            let p = dense.origin() + Vec3::from(index.map(|i| i as f64)) * h;
+            let d = s.signed_distance(p);
+            if d.abs() > h {
+                assert_eq!(
+                    v.signum(),
+                    d.signum(),
+                    "w = {w}: side at {p:?} (distance {d})"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000);
         let inside = estimate(&out, &LevelSetParams::default(), &NoProgress).unwrap();
         assert!(inside.len() > 1000);
     }

@@ -25,8 +25,6 @@ mod domain;
 mod interface;
 mod march;
 
-use std::collections::VecDeque;
-
 use rayon::prelude::*;
 
 use crate::convert::redistance::NormalLine;
@@ -265,22 +263,43 @@ fn fast_marching<const D: usize>(
 }
 
 /// Gives the points whose side nobody knows (tiles the old grid did not store, not reached by
-/// the march) the side of the nearest points that have one, by a breadth-first flood.
+/// the march) the side of the nearest points of their tile that have one, by a breadth-first
+/// flood inside each tile, the tiles in parallel.
+///
+/// The tile is enough. Two face-neighbours on opposite sides of the zero set both lie within
+/// Δx of it, so the march (whose limit is above Δx) accepts both and sets their sides: the
+/// points left unknown form connected sets, each on one side, bordered by known points of that
+/// side. In a tile with a known point, every such set of its unknown points touches a known
+/// point of the tile (the tile's points are connected), so the flood inside the tile reaches it
+/// with the right side. A tile without a known point holds no accepted point, hence no band
+/// point, and the output does not store it. Most tiles have no unknown point and cost a scan.
 fn settle_unknown_sides<const D: usize>(domain: &mut Domain<D>) {
-    if !domain.side.contains(&UNKNOWN) {
+    domain
+        .side
+        .par_chunks_mut(tile_len(D))
+        .for_each_init(Vec::new, settle_tile::<D>);
+}
+
+/// The flood of [`settle_unknown_sides`] in one tile's sides (x fastest), `queue` its scratch.
+fn settle_tile<const D: usize>(queue: &mut Vec<u16>, side: &mut [i8]) {
+    if !side.contains(&UNKNOWN) {
         return;
     }
-    let mut queue: VecDeque<usize> = (0..domain.len())
-        .filter(|&p| domain.side[p] != UNKNOWN)
-        .collect();
-    while let Some(p) = queue.pop_front() {
+    queue.clear();
+    queue.extend((0..side.len() as u16).filter(|&l| side[usize::from(l)] != UNKNOWN));
+    let mut head = 0;
+    while let Some(&l) = queue.get(head) {
+        head += 1;
+        let l = usize::from(l);
         for a in 0..D {
-            for forward in [false, true] {
-                if let Some(q) = domain.neighbour(p, a, forward)
-                    && domain.side[q] == UNKNOWN
-                {
-                    domain.side[q] = domain.side[p];
-                    queue.push_back(q);
+            let stride = TILE.pow(a as u32);
+            let x = (l / stride) % TILE;
+            let below = (x > 0).then(|| l - stride);
+            let above = (x + 1 < TILE).then(|| l + stride);
+            for m in [below, above].into_iter().flatten() {
+                if side[m] == UNKNOWN {
+                    side[m] = side[l];
+                    queue.push(m as u16);
                 }
             }
         }
