@@ -127,7 +127,7 @@ fn the_band_grows_and_shrinks_to_the_requested_width() {
     let s = sphere();
     let h = 0.05;
     let grid = sparse_grid_from_shape(&s, h, &ShapeGridParams::default()).unwrap();
-    for w in [1.5, 6.0] {
+    for w in [1.5, 6.0, 10.0] {
         let params = ReinitParams {
             band_half_width: w,
             ..Default::default()
@@ -137,9 +137,25 @@ fn the_band_grows_and_shrinks_to_the_requested_width() {
         let widest = points.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
         eprintln!("w = {w}: {report:?}, widest {widest}");
         assert!(widest <= w * h * (1.0 + 1e-6) && widest > (w - 0.5) * h);
-        // the exact distance decides membership, up to the march's error at the band's edge
+        // the exact distance decides membership, up to the march's error at the band's edge,
+        // both ways: no point beyond the band, none within it missing (also where the band grew
+        // into tiles the input did not store)
         for (ijk, _) in &points {
             assert!(s.signed_distance(position(*ijk, h)).abs() < (w + 0.05) * h);
+        }
+        let reach = ((1.0 + w * h) / h).ceil() as i64 + 2;
+        for i in -reach..=reach {
+            for j in -reach..=reach {
+                for k in -reach..=reach {
+                    let d = s.signed_distance(position([i, j, k], h));
+                    if d.abs() < (w - 0.05) * h {
+                        assert!(
+                            out.probe([i, j, k]).is_some(),
+                            "w = {w}: {d} at {i} {j} {k}"
+                        );
+                    }
+                }
+            }
         }
         assert!(report.after.max < 0.02, "{report:?}");
         if w > 3.0 {

@@ -15,8 +15,10 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+use rayon::prelude::*;
+
 use super::ReinitOrder;
-use super::domain::{Domain, UNKNOWN};
+use super::domain::{Domain, INSIDE, UNKNOWN};
 
 /// A heap entry, ordered so that the smallest distance comes out first.
 #[derive(Clone, Copy)]
@@ -51,11 +53,46 @@ pub(super) struct Arrivals {
     pub accepted: Vec<bool>,
 }
 
+/// Accepted points with their unsigned distances.
+type Seeds = Vec<(usize, f64)>;
+
 /// Marches out from the accepted `seeds` (point, unsigned distance) until every point within
-/// `limit` of the interface is accepted. Points of unknown side take the side of the neighbours
-/// that reach them first.
+/// `limit` of the interface is accepted: the inside and the outside side by side, each from the
+/// seeds on its side. Every point's side must be known (not [`UNKNOWN`]); points of unknown
+/// side are never reached.
 pub(super) fn march<const D: usize>(
-    domain: &mut Domain<D>,
+    domain: &Domain<D>,
+    seeds: &[(usize, f64)],
+    spacing: f64,
+    order: ReinitOrder,
+    limit: f64,
+) -> Arrivals {
+    let (inside, outside): (Seeds, Seeds) = seeds
+        .iter()
+        .filter(|(p, _)| domain.side[*p] != UNKNOWN)
+        .partition(|(p, _)| domain.side[*p] == INSIDE);
+    let (mut arrivals, outside) = rayon::join(
+        || march_side(domain, &inside, spacing, order, limit),
+        || march_side(domain, &outside, spacing, order, limit),
+    );
+    // the inside's arrays take the outside's values on its side
+    arrivals
+        .distance
+        .par_iter_mut()
+        .zip(arrivals.accepted.par_iter_mut())
+        .zip(domain.side.par_iter())
+        .enumerate()
+        .filter(|(_, (_, side))| **side != INSIDE)
+        .for_each(|(p, ((distance, accepted), _))| {
+            *distance = outside.distance[p];
+            *accepted = outside.accepted[p];
+        });
+    arrivals
+}
+
+/// The march of one side, from `seeds` all on that side.
+fn march_side<const D: usize>(
+    domain: &Domain<D>,
     seeds: &[(usize, f64)],
     spacing: f64,
     order: ReinitOrder,
@@ -88,7 +125,7 @@ pub(super) fn march<const D: usize>(
 
 /// Recomputes the distance of every star neighbour of the newly accepted point `p` on its side.
 fn update_neighbours<const D: usize>(
-    domain: &mut Domain<D>,
+    domain: &Domain<D>,
     state: &mut Arrivals,
     heap: &mut BinaryHeap<Trial>,
     p: usize,
@@ -101,10 +138,9 @@ fn update_neighbours<const D: usize>(
             let Some(q) = domain.neighbour(p, a, forward) else {
                 continue;
             };
-            if state.accepted[q] || (domain.side[q] != side && domain.side[q] != UNKNOWN) {
+            if state.accepted[q] || domain.side[q] != side {
                 continue;
             }
-            domain.side[q] = side;
             let t = arrival(domain, state, q, spacing, order);
             if t < state.distance[q] {
                 state.distance[q] = t;

@@ -11,12 +11,12 @@
 //!    stays where it was to a small fraction of a spacing, and smooth, so the curvature stencils
 //!    of the surface points, which read only these points, converge. These points are fixed.
 //! 2. *March.* Fast marching (Sethian 1996; Sethian 1999, ch. 8; Chopp 2001), first- or
-//!    second-order upwind, carries the distance outwards on each side separately until it passes
-//!    the new band's half-width. It runs on the tiles within reach of the interface tiles, so
-//!    the band may grow past the old one or shrink.
+//!    second-order upwind, carries the distance outwards on each side separately (the two sides
+//!    in parallel) until it passes the new band's half-width. It runs on the tiles within reach
+//!    of the interface tiles, so the band may grow past the old one or shrink; points of tiles
+//!    the old grid did not store first take the side of the nearest stored points.
 //! 3. *Band.* The new grid holds exactly the points with |d| ≤ W·Δx. Points outside it keep the
-//!    side they had: the old grid's values and inside/outside masks tell it, and points of tiles
-//!    the old grid did not store take the side of the points the march reached them from.
+//!    side they had: the old grid's values and inside/outside masks tell it.
 //!
 //! [`ReinitMethod::Local`] is the local redistancing alone: fast, exact where φ is quadratic
 //! along normal lines, but it cannot grow the band and shrinks it by the stencil.
@@ -244,8 +244,8 @@ fn fast_marching<const D: usize>(
             seeds.push((p, d.abs()));
         }
     }
-    let arrivals = march::march(&mut domain, &seeds, h, order, limit);
-    settle_unknown_sides(&mut domain);
+    settle_unstored_sides(&mut domain);
+    let arrivals = march::march(&domain, &seeds, h, order, limit);
     let domain = &domain;
     SparseGrid::from_fn(
         grid.origin(),
@@ -262,46 +262,47 @@ fn fast_marching<const D: usize>(
     )
 }
 
-/// Gives the points whose side nobody knows (tiles the old grid did not store, not reached by
-/// the march) the side of the nearest points of their tile that have one, by a breadth-first
-/// flood inside each tile, the tiles in parallel.
+/// Gives every tile the old grid did not store, whole, the side of the stored (or already
+/// settled) point next to one of its faces, before the march: the two sides can then march
+/// apart.
 ///
-/// The tile is enough. Two face-neighbours on opposite sides of the zero set both lie within
-/// Δx of it, so the march (whose limit is above Δx) accepts both and sets their sides: the
-/// points left unknown form connected sets, each on one side, bordered by known points of that
-/// side. In a tile with a known point, every such set of its unknown points touches a known
-/// point of the tile (the tile's points are connected), so the flood inside the tile reaches it
-/// with the right side. A tile without a known point holds no accepted point, hence no band
-/// point, and the output does not store it. Most tiles have no unknown point and cost a scan.
-fn settle_unknown_sides<const D: usize>(domain: &mut Domain<D>) {
-    domain
-        .side
-        .par_chunks_mut(tile_len(D))
-        .for_each_init(Vec::new, settle_tile::<D>);
-}
-
-/// The flood of [`settle_unknown_sides`] in one tile's sides (x fastest), `queue` its scratch.
-fn settle_tile<const D: usize>(queue: &mut Vec<u16>, side: &mut [i8]) {
-    if !side.contains(&UNKNOWN) {
-        return;
-    }
-    queue.clear();
-    queue.extend((0..side.len() as u16).filter(|&l| side[usize::from(l)] != UNKNOWN));
-    let mut head = 0;
-    while let Some(&l) = queue.get(head) {
-        head += 1;
-        let l = usize::from(l);
-        for a in 0..D {
-            let stride = TILE.pow(a as u32);
-            let x = (l / stride) % TILE;
-            let below = (x > 0).then(|| l - stride);
-            let above = (x + 1 < TILE).then(|| l + stride);
-            for m in [below, above].into_iter().flatten() {
-                if side[m] == UNKNOWN {
-                    side[m] = side[l];
-                    queue.push(m as u16);
+/// Such a tile held no band point, while two face-neighbours on opposite sides of the zero set
+/// both lie within Δx of it and so in any band over one spacing wide: no two neighbouring
+/// points of the tile, and no point of it and a stored point next to it, lie on opposite sides.
+/// So the tile lies on one side, that of any point next to it. Tiles settle in passes over the
+/// unsettled ones (a tile next to a settled tile settles in the next pass at the latest), a
+/// few per band width; the work is per tile, not per point.
+fn settle_unstored_sides<const D: usize>(domain: &mut Domain<D>) {
+    let len = tile_len(D);
+    let mut unsettled: Vec<usize> = (0..domain.len() / len)
+        .filter(|&t| domain.side[t * len] == UNKNOWN)
+        .collect();
+    while !unsettled.is_empty() {
+        let before = unsettled.len();
+        unsettled.retain(|&t| {
+            let side = (0..2 * D).find_map(|face| {
+                let (a, forward) = (face / 2, face % 2 == 1);
+                // a point of the tile on that face: local 0, or the last along the axis
+                let p = t * len
+                    + if forward {
+                        (TILE - 1) * TILE.pow(a as u32)
+                    } else {
+                        0
+                    };
+                let q = domain.neighbour(p, a, forward)?;
+                (domain.side[q] != UNKNOWN).then_some(domain.side[q])
+            });
+            match side {
+                Some(side) => {
+                    domain.side[t * len..(t + 1) * len].fill(side);
+                    false
                 }
+                None => true,
             }
+        });
+        // tiles cut off from every stored one keep no side; they hold no band point
+        if unsettled.len() == before {
+            break;
         }
     }
 }
