@@ -369,7 +369,9 @@ fn complete_cells(block: &Block) -> [bool; SPAN * SPAN * SPAN] {
     complete
 }
 
-/// Creates a vertex on every owned edge that crosses and borders a complete cell.
+/// Creates a vertex on every owned edge that crosses and borders a complete cell: first the
+/// edge mask, then the vertices into storage of their exact number (grown push by push, the
+/// per-tile vectors cost about a third of the extraction in reallocations and page faults).
 fn make_vertices(
     grid: &SparseGrid3,
     tile: usize,
@@ -377,8 +379,53 @@ fn make_vertices(
     complete: &[bool; SPAN * SPAN * SPAN],
     out: &mut TileMesh,
 ) {
+    mark_vertex_edges(block, complete, &mut out.mask);
+    let mut running = 0;
+    for (rank, word) in out.rank.iter_mut().zip(&out.mask) {
+        *rank = running;
+        running += word.count_ones();
+    }
+    out.edge_vertices = running;
+    // a closed surface has about two triangles per vertex; centre vertices are rare
+    out.positions.reserve_exact(running as usize + MAX_CENTRES);
+    out.sources.reserve_exact(running as usize + MAX_CENTRES);
+    out.triangles.reserve(2 * running as usize + 8);
     let origin = grid.tile_origin(tile);
     let spacing = grid.spacing();
+    for (w, &word) in out.mask.iter().enumerate() {
+        let mut bits = word;
+        while bits != 0 {
+            let slot = 64 * w + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let (l, axis) = (slot / 3, slot % 3);
+            let p = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
+            let [x, y, z] = p.map(|c| c + 1);
+            let a = block[at(x, y, z)];
+            let b = block[at(x, y, z) + AXIS_STRIDE[axis]];
+            let t = (a / (a - b)).clamp(END_GAP, 1.0 - END_GAP);
+            let lower = std::array::from_fn(|k| origin[k] + p[k] as i64);
+            let mut position = grid.world(lower);
+            position[axis] += t * spacing;
+            out.positions.push(position);
+            out.sources.push(VertexSource::Edge(EdgeVertex {
+                lower,
+                axis: axis as u8,
+                t,
+            }));
+        }
+    }
+}
+
+/// Block strides of one step along x, y, z.
+const AXIS_STRIDE: [usize; 3] = [1, BLOCK, BLOCK * BLOCK];
+
+/// Sets the mask bit (slot `3·local point + axis`) of every owned edge whose ends have values on
+/// opposite sides and that borders a complete cell.
+fn mark_vertex_edges(
+    block: &Block,
+    complete: &[bool; SPAN * SPAN * SPAN],
+    mask: &mut [u64; EDGE_WORDS],
+) {
     let cell = |x: usize, y: usize, z: usize| complete[x + SPAN * (y + SPAN * z)];
     for l in 0..tile_len(3) {
         let p = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
@@ -387,13 +434,8 @@ fn make_vertices(
         if a.is_nan() {
             continue;
         }
-        for axis in 0..3 {
-            let step = [
-                usize::from(axis == 0),
-                usize::from(axis == 1),
-                usize::from(axis == 2),
-            ];
-            let b = block[at(x + step[0], y + step[1], z + step[2])];
+        for (axis, stride) in AXIS_STRIDE.iter().enumerate() {
+            let b = block[at(x, y, z) + stride];
             if b.is_nan() || (a < 0.0) == (b < 0.0) {
                 continue;
             }
@@ -410,29 +452,12 @@ fn make_vertices(
                     z - i * du[2] - j * dv[2],
                 )
             });
-            if !used {
-                continue;
+            if used {
+                let slot = 3 * l + axis;
+                mask[slot / 64] |= 1 << (slot % 64);
             }
-            let slot = 3 * l + axis;
-            out.mask[slot / 64] |= 1 << (slot % 64);
-            let t = (a / (a - b)).clamp(END_GAP, 1.0 - END_GAP);
-            let lower = std::array::from_fn(|k| origin[k] + p[k] as i64);
-            let mut position = grid.world(lower);
-            position[axis] += t * spacing;
-            out.positions.push(position);
-            out.sources.push(VertexSource::Edge(EdgeVertex {
-                lower,
-                axis: axis as u8,
-                t,
-            }));
         }
     }
-    let mut running = 0;
-    for (rank, word) in out.rank.iter_mut().zip(&out.mask) {
-        *rank = running;
-        running += word.count_ones();
-    }
-    out.edge_vertices = running;
 }
 
 /// Appends the triangles (as vertex references) of the tile's complete cells, and the centre
