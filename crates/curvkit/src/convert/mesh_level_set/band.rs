@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use super::bvh::centroid;
 use super::triangle::closest_point;
 use super::{MeshDistance, MeshLevelSet, MeshLevelSetParams, MeshLevelSetReport, Nearest};
 use crate::surface::level_set::{BandValue, SparseGrid3, TILE, spacing_problem};
@@ -416,8 +417,7 @@ fn floor_index(v: f64) -> i64 {
 fn nearest_first(near: &mut Vec<u32>, keys: &mut Vec<u64>, distance: &MeshDistance, centre: Vec3) {
     keys.clear();
     keys.extend(near.iter().map(|&i| {
-        let [a, b, c] = distance.bvh.corners(i);
-        let d2 = ((a + b + c) / 3.0 - centre).norm_squared() as f32;
+        let d2 = (centroid(distance.bvh.corners(i)) - centre).norm_squared() as f32;
         // non-negative floats order as their bits: the key sorts by distance, then index
         (d2.to_bits() as u64) << 32 | i as u64
     }));

@@ -81,7 +81,7 @@ fn node_count(n: usize) -> usize {
     }
 }
 
-fn box_of(corners: &[[Vec3; 3]]) -> ([f64; 3], [f64; 3]) {
+fn box_of(corners: &[[Vec3; 3]]) -> Box3 {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for t in corners {
@@ -95,7 +95,8 @@ fn box_of(corners: &[[Vec3; 3]]) -> ([f64; 3], [f64; 3]) {
     (lo, hi)
 }
 
-fn centroid(t: &[Vec3; 3]) -> Vec3 {
+/// The centroid of a triangle: the tree splits by it, and tiles order their triangles by it.
+pub(super) fn centroid(t: &[Vec3; 3]) -> Vec3 {
     (t[0] + t[1] + t[2]) / 3.0
 }
 
@@ -118,10 +119,17 @@ struct Prim {
     face: u32,
 }
 
-fn union(a: &Node, b: &Node) -> ([f64; 3], [f64; 3]) {
+/// An axis-aligned box as its lower and upper corners.
+type Box3 = ([f64; 3], [f64; 3]);
+
+/// The box holding nothing: the identity of [`union`].
+const EMPTY_BOX: Box3 = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+
+/// The smallest box holding both boxes.
+fn union(a: Box3, b: Box3) -> Box3 {
     (
-        std::array::from_fn(|k| a.lo[k].min(b.lo[k])),
-        std::array::from_fn(|k| a.hi[k].max(b.hi[k])),
+        std::array::from_fn(|k| a.0[k].min(b.0[k])),
+        std::array::from_fn(|k| a.1[k].max(b.1[k])),
     )
 }
 
@@ -140,15 +148,7 @@ fn build(
         let (lo, hi) = prims
             .iter()
             .map(|p| box_of(std::slice::from_ref(&corners[p.face as usize])))
-            .fold(
-                ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-                |(lo, hi), (tl, th)| {
-                    (
-                        std::array::from_fn(|k| lo[k].min(tl[k])),
-                        std::array::from_fn(|k| hi[k].max(th[k])),
-                    )
-                },
-            );
+            .fold(EMPTY_BOX, union);
         nodes[0] = Node {
             lo,
             hi,
@@ -174,7 +174,7 @@ fn build(
         build(left, lp, corners, base + 1, offset);
         build(right, rp, corners, right_base, offset + mid);
     }
-    let (lo, hi) = union(&left[0], &right[0]);
+    let (lo, hi) = union((left[0].lo, left[0].hi), (right[0].lo, right[0].hi));
     node[0] = Node {
         lo,
         hi,

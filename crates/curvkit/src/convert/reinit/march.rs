@@ -53,9 +53,6 @@ pub(super) struct Arrivals {
     pub accepted: Vec<bool>,
 }
 
-/// Accepted points with their unsigned distances.
-type Seeds = Vec<(usize, f64)>;
-
 /// Marches out from the accepted `seeds` (point, unsigned distance) until every point within
 /// `limit` of the interface is accepted: the inside and the outside side by side, each from the
 /// seeds on its side. Every point's side must be known (not [`UNKNOWN`]); points of unknown
@@ -67,7 +64,7 @@ pub(super) fn march<const D: usize>(
     order: ReinitOrder,
     limit: f64,
 ) -> Arrivals {
-    let (inside, outside): (Seeds, Seeds) = seeds
+    let (inside, outside): (Vec<_>, Vec<_>) = seeds
         .iter()
         .filter(|(p, _)| domain.side[*p] != UNKNOWN)
         .partition(|(p, _)| domain.side[*p] == INSIDE);

@@ -297,20 +297,18 @@ fn parse_binary(
             continue;
         }
         let nv = header.elements[vertex_el].count;
-        if let ([only], Some(0)) = (el.properties.as_slice(), face_list) {
-            if let PropertyKind::List { count, item } = only.kind {
-                if let Some((triangles, length)) =
-                    triangles_at_fixed_stride(&bytes[pos..], count, item, el.count, nv, big)
-                {
-                    pos += length;
-                    if data.faces.is_empty() {
-                        data.faces = triangles;
-                    } else {
-                        data.faces.extend(triangles);
-                    }
-                    continue;
-                }
+        if let ([only], Some(0)) = (el.properties.as_slice(), face_list)
+            && let PropertyKind::List { count, item } = only.kind
+            && let Some((triangles, length)) =
+                triangles_at_fixed_stride(&bytes[pos..], count, item, el.count, nv, big)
+        {
+            pos += length;
+            if data.faces.is_empty() {
+                data.faces = triangles;
+            } else {
+                data.faces.extend(triangles);
             }
+            continue;
         }
         if face_list.is_some() {
             // At least one count byte and three indices per face.
