@@ -72,7 +72,7 @@ pub enum SampleAdjacency {
     /// Samples are neighbours when they share an edge. Shared with the
     /// [`TriMesh`](crate::surface::mesh::TriMesh) the field came from, so estimating a mesh does
     /// not copy its faces.
-    Triangles(Arc<[[u32; 3]]>),
+    Triangles(Arc<Vec<[u32; 3]>>),
     /// Point clouds: each sample's neighbour list, itself first, nearest first, as the
     /// estimator queried it. Samples are neighbours when either lists the other.
     Neighbours(Neighbours),

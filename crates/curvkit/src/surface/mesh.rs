@@ -96,7 +96,7 @@ impl MeshReport {
 pub struct TriMesh {
     positions: Vec<Vec3>,
     /// Shared with the curvature fields of the mesh (their adjacency).
-    triangles: Arc<[[u32; 3]]>,
+    triangles: Arc<Vec<[u32; 3]>>,
     face_offsets: Vec<u32>,
     vertex_faces: Vec<u32>,
     vertex_flags: Vec<Quality>,
@@ -147,7 +147,7 @@ impl TriMesh {
         }
         let largest = triangles
             .par_chunks(CHUNK)
-            .map(|c| c.iter().flatten().copied().max().unwrap_or(0))
+            .map(|c| c.iter().fold(0, |m, t| m.max(t[0]).max(t[1]).max(t[2])))
             .max()
             .unwrap_or(0);
         if largest as usize >= n {
@@ -171,7 +171,7 @@ impl TriMesh {
 
         let mut mesh = TriMesh {
             positions,
-            triangles: triangles.into(),
+            triangles: Arc::new(triangles),
             face_offsets,
             vertex_faces,
             vertex_flags: Vec::new(),
@@ -409,12 +409,13 @@ impl TriMesh {
 
     /// Consumes the mesh and returns its positions and triangles.
     pub fn into_parts(self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        (self.positions, self.triangles.to_vec())
+        let triangles = Arc::try_unwrap(self.triangles).unwrap_or_else(|shared| (*shared).clone());
+        (self.positions, triangles)
     }
 
     /// The triangles as the shared array a curvature field's
     /// [`SampleAdjacency::Triangles`](crate::SampleAdjacency::Triangles) holds.
-    pub fn shared_triangles(&self) -> Arc<[[u32; 3]]> {
+    pub fn shared_triangles(&self) -> Arc<Vec<[u32; 3]>> {
         Arc::clone(&self.triangles)
     }
 }
@@ -566,33 +567,37 @@ impl VertexStats {
     }
 }
 
+#[inline]
 fn face_is_degenerate(positions: &[Vec3], t: &[u32; 3]) -> bool {
     if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
         return true;
     }
-    let p0 = positions[t[0] as usize];
-    let p1 = positions[t[1] as usize];
-    let p2 = positions[t[2] as usize];
-    // The test compares squared lengths, which overflow for edges near 1e155 and underflow near
-    // 1e-155: the edges are first brought near 1 by a power of two, which leaves the outcome of
-    // every other face bitwise as it was.
-    let edge_scale = [p1 - p0, p2 - p0]
-        .iter()
-        .map(|e| e.amax())
-        .fold(0.0f64, f64::max);
-    if edge_scale == 0.0 {
-        return true;
-    }
-    let unit = crate::scale::normalising_power_of_two(edge_scale);
-    let e0 = (p1 - p0) * unit;
-    let e1 = (p2 - p0) * unit;
-    let e2 = (p2 - p1) * unit;
+    let [p0, p1, p2] = t.map(|v| positions[v as usize]);
+    let (e0, e1, e2) = (p1 - p0, p2 - p0, p2 - p1);
     let longest = e0
         .norm_squared()
         .max(e1.norm_squared())
         .max(e2.norm_squared());
-    let twice_area = e0.cross(&e1).norm();
-    longest == 0.0 || twice_area <= DEGENERATE_RATIO * longest
+    // Squared lengths overflow for edges near 1e155 and underflow near 1e-155. Within
+    // 2^±200 neither happens, nor can an underflowed product move the comparison, so the test
+    // runs on the coordinates as they are; outside it the edges are first brought near 1 by a
+    // power of two (an exact scaling, which leaves the outcome as it would be unscaled).
+    const SAFE: std::ops::RangeInclusive<f64> =
+        f64::from_bits((1023 - 400) << 52)..=f64::from_bits((1023 + 400) << 52);
+    if SAFE.contains(&longest) {
+        return e0.cross(&e1).norm() <= DEGENERATE_RATIO * longest;
+    }
+    let edge_scale = [e0.amax(), e1.amax()].into_iter().fold(0.0f64, f64::max);
+    if edge_scale == 0.0 {
+        return true;
+    }
+    let unit = crate::scale::normalising_power_of_two(edge_scale);
+    let (e0, e1, e2) = (e0 * unit, e1 * unit, e2 * unit);
+    let longest = e0
+        .norm_squared()
+        .max(e1.norm_squared())
+        .max(e2.norm_squared());
+    longest == 0.0 || e0.cross(&e1).norm() <= DEGENERATE_RATIO * longest
 }
 
 /// Finest weld tolerance the hash grid resolves for `positions`: 2⁻⁴⁶ of the largest coordinate
@@ -714,70 +719,77 @@ pub fn weld_vertices(
 
 /// The vertex → face lists (CSR offsets and entries) of `triangles` over `n` vertices, faces in
 /// ascending order in every list; a face with a repeated index lists itself once per distinct
-/// vertex. A counting sort made parallel: the counts and the scatter go through relaxed atomics
-/// (each face claims a slot of its vertices' lists; the threads are joined before the entries are
-/// read), which leaves each list in an order that depends on the threads, so every list is then
-/// sorted, in parallel chunks of vertices. On a 1M-vertex mesh whose faces visit the vertices
-/// out of order the serial version's two passes were cache misses on one core.
+/// vertex. A counting sort made parallel by splitting the vertices, not the faces: each worker
+/// owns a contiguous range of vertices, scans every face and counts, then scatters, only the
+/// corners in its range. Reading the faces once per worker is cheap next to what it replaces
+/// (an atomic increment per corner in each pass, then a sort of every list to undo the scatter's
+/// arbitrary order): a worker scatters in face order, so its lists come out ascending, and its
+/// entries form one contiguous slice of the result that it alone writes.
 fn vertex_face_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
-    use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
-    const CHUNK: usize = 1 << 14;
-    let distinct = |t: &[u32; 3], c: usize| !t[..c].contains(&t[c]);
-    let counts: Vec<AtomicU32> = (0..=n).into_par_iter().map(|_| AtomicU32::new(0)).collect();
-    triangles.par_chunks(CHUNK).for_each(|chunk| {
-        for t in chunk {
-            for c in 0..3 {
-                if distinct(t, c) {
-                    counts[t[c] as usize + 1].fetch_add(1, Relaxed);
-                }
-            }
-        }
-    });
-    let mut face_offsets: Vec<u32> = counts.into_iter().map(AtomicU32::into_inner).collect();
-    for i in 0..n {
-        face_offsets[i + 1] += face_offsets[i];
-    }
-    let cursors: Vec<AtomicU32> = face_offsets[..n]
+    /// Fewer vertices than this per worker are not worth another scan of the faces.
+    const MIN_RANGE: usize = 1 << 14;
+    let workers = rayon::current_num_threads().clamp(1, n.div_ceil(MIN_RANGE).max(1));
+    let ranges: Vec<std::ops::Range<usize>> = (0..workers)
+        .map(|k| k * n / workers..(k + 1) * n / workers)
+        .collect();
+    let counts: Vec<Vec<u32>> = ranges
         .par_iter()
-        .map(|&o| AtomicU32::new(o))
+        .map(|range| corner_counts(range.clone(), triangles))
         .collect();
-    let slots: Vec<AtomicU32> = (0..face_offsets[n])
-        .into_par_iter()
-        .map(|_| AtomicU32::new(0))
-        .collect();
-    triangles
-        .par_chunks(CHUNK)
-        .enumerate()
-        .for_each(|(chunk, faces)| {
-            for (k, t) in faces.iter().enumerate() {
-                let f = (chunk * CHUNK + k) as u32;
-                for c in 0..3 {
-                    if distinct(t, c) {
-                        let slot = cursors[t[c] as usize].fetch_add(1, Relaxed);
-                        slots[slot as usize].store(f, Relaxed);
-                    }
-                }
-            }
-        });
-    let mut vertex_faces: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
-    // Cut the entries at vertex boundaries, CHUNK vertices a piece, and sort each list.
-    let mut pieces = Vec::with_capacity(n.div_ceil(CHUNK));
+    let mut face_offsets = Vec::with_capacity(n + 1);
+    let mut total = 0u32;
+    face_offsets.push(0);
+    for c in counts.iter().flatten() {
+        total += c;
+        face_offsets.push(total);
+    }
+    let mut vertex_faces = vec![0u32; total as usize];
+    let mut pieces = Vec::with_capacity(workers);
     let mut rest = &mut vertex_faces[..];
-    for first in (0..n).step_by(CHUNK) {
-        let last = (first + CHUNK).min(n);
-        let len = (face_offsets[last] - face_offsets[first]) as usize;
+    for range in &ranges {
+        let len = (face_offsets[range.end] - face_offsets[range.start]) as usize;
         let (piece, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        pieces.push((first..last, piece));
+        pieces.push((range.clone(), piece));
         rest = tail;
     }
-    pieces.into_par_iter().for_each(|(vertices, piece)| {
-        let base = face_offsets[vertices.start];
-        for v in vertices {
-            let list = (face_offsets[v] - base) as usize..(face_offsets[v + 1] - base) as usize;
-            piece[list].sort_unstable();
-        }
+    pieces.into_par_iter().for_each(|(range, piece)| {
+        let base = face_offsets[range.start];
+        let mut cursors: Vec<u32> = face_offsets[range.clone()]
+            .iter()
+            .map(|&o| o - base)
+            .collect();
+        for_owned_corners(range, triangles, |local, f| {
+            piece[cursors[local] as usize] = f;
+            cursors[local] += 1;
+        });
     });
     (face_offsets, vertex_faces)
+}
+
+/// How many faces list each vertex of `range` (distinct corners only).
+fn corner_counts(range: std::ops::Range<usize>, triangles: &[[u32; 3]]) -> Vec<u32> {
+    let mut counts = vec![0u32; range.len()];
+    for_owned_corners(range, triangles, |local, _| counts[local] += 1);
+    counts
+}
+
+/// Calls `visit(v − range.start, f)` for every distinct corner `v` in `range` of every face `f`,
+/// in face order.
+#[inline(always)]
+fn for_owned_corners(
+    range: std::ops::Range<usize>,
+    triangles: &[[u32; 3]],
+    mut visit: impl FnMut(usize, u32),
+) {
+    let (start, len) = (range.start, range.len());
+    for (f, t) in triangles.iter().enumerate() {
+        for c in 0..3 {
+            let local = (t[c] as usize).wrapping_sub(start);
+            if local < len && !t[..c].contains(&t[c]) {
+                visit(local, f as u32);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -894,5 +906,82 @@ mod tests {
         assert_eq!(w0.len(), 5);
         assert_eq!(wt0[1], [3, 4, 2]);
         assert!(weld_vertices(&p, &t, f64::NAN).is_err());
+    }
+
+    /// The lists split across workers must be what one pass over the faces in order gives, at
+    /// every thread count: the same faces, ascending, a repeated corner listed once.
+    #[test]
+    fn vertex_face_lists_are_a_plain_count_at_every_thread_count() {
+        let n = 40_000;
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            ((state >> 33) as usize % m) as u32
+        };
+        let triangles: Vec<[u32; 3]> = (0..100_000)
+            .map(|f| {
+                let t = [next(n), next(n), next(n)];
+                // every 97th face repeats a corner
+                if f % 97 == 0 { [t[0], t[1], t[0]] } else { t }
+            })
+            .collect();
+        let mut expected = vec![Vec::new(); n];
+        for (f, t) in triangles.iter().enumerate() {
+            for (c, &v) in t.iter().enumerate() {
+                if !t[..c].contains(&v) {
+                    expected[v as usize].push(f as u32);
+                }
+            }
+        }
+        for threads in [1, 2, 3, 5] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (offsets, entries) = pool.install(|| vertex_face_lists(n, &triangles));
+            assert_eq!(offsets.len(), n + 1);
+            for (v, list) in expected.iter().enumerate() {
+                let got = &entries[offsets[v] as usize..offsets[v + 1] as usize];
+                assert_eq!(got, &list[..], "vertex {v} at {threads} threads");
+            }
+        }
+    }
+
+    /// Whether a face is degenerate is a property of its shape: scaling it by a power of two
+    /// (exact) never changes the verdict, on either side of the range where the test runs on
+    /// the coordinates unscaled.
+    #[test]
+    fn degenerate_verdicts_do_not_depend_on_the_scale() {
+        let shapes = [
+            (Vec3::new(0.5, 0.8, 0.0), false),
+            (Vec3::new(0.5, 2e-12, 0.0), false),
+            (Vec3::new(0.5, 0.5e-12, 0.0), true),
+            (Vec3::new(0.3, 0.0, 0.0), true),
+            (Vec3::new(0.0, 0.0, 0.0), true),
+            (Vec3::new(1.0, 0.0, 0.0), true),
+        ];
+        for (apex, degenerate) in shapes {
+            for k in [
+                -700, -401, -400, -399, -200, -1, 0, 1, 200, 399, 400, 401, 700,
+            ] {
+                let s = 2f64.powi(k);
+                let p = [Vec3::zeros(), Vec3::new(1.0, 0.0, 0.0), apex].map(|q| q * s);
+                let offset = Vec3::new(3.0, -5.0, 7.0) * s;
+                let shifted = p.map(|q| q + offset);
+                assert_eq!(
+                    face_is_degenerate(&p, &[0, 1, 2]),
+                    degenerate,
+                    "{apex:?} scaled by 2^{k}"
+                );
+                assert_eq!(
+                    face_is_degenerate(&shifted, &[2, 0, 1]),
+                    degenerate,
+                    "{apex:?} scaled by 2^{k}, shifted"
+                );
+            }
+        }
+        assert!(face_is_degenerate(&[Vec3::zeros(); 3], &[0, 1, 1]));
     }
 }
