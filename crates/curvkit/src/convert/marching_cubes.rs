@@ -14,9 +14,9 @@
 use rayon::prelude::*;
 
 use super::cube_table::{
-    EDGES, FACES, MAX_CENTRES, cube_table, edge_corners, face_corners, negatives_connect,
+    CubeTable, EDGES, FACES, MAX_CENTRES, cube_table, edge_corners, face_corners, negatives_connect,
 };
-use crate::surface::level_set::{BLOCK, Block, Grid, SparseGrid3, TILE, tile_len};
+use crate::surface::level_set::{BLOCK, Block, Grid, SparseGrid3, TILE};
 use crate::surface::mesh::TriMesh;
 use crate::{Error, Result, Vec3};
 
@@ -190,7 +190,8 @@ impl IsoSurface {
 /// The iso-surface φ = 0 of a sparse grid as a closed (where the band allows), welded,
 /// outward-oriented triangle mesh. See [`marching_cubes_with`].
 pub fn marching_cubes(grid: &SparseGrid3) -> Result<TriMesh> {
-    Ok(marching_cubes_with(grid, &MarchingCubesParams::default())?.mesh)
+    let (mesh, _) = extract(grid, &MarchingCubesParams::default(), false)?;
+    Ok(mesh)
 }
 
 /// Marching cubes with the asymptotic decider on a sparse grid: one vertex per grid edge whose
@@ -204,6 +205,18 @@ pub fn marching_cubes(grid: &SparseGrid3) -> Result<TriMesh> {
 /// Errors: `iso` not finite, no cell crossing `iso` ([`Error::Empty`]), more than `u32::MAX`
 /// vertices.
 pub fn marching_cubes_with(grid: &SparseGrid3, params: &MarchingCubesParams) -> Result<IsoSurface> {
+    let (mesh, sources) = extract(grid, params, true)?;
+    Ok(IsoSurface { mesh, sources })
+}
+
+/// The mesh of [`marching_cubes_with`], and its vertices' sources when `with_sources` is set
+/// (empty otherwise: they are 48 bytes a vertex, more than the mesh itself, and most callers
+/// want the mesh alone).
+fn extract(
+    grid: &SparseGrid3,
+    params: &MarchingCubesParams,
+    with_sources: bool,
+) -> Result<(TriMesh, Vec<VertexSource>)> {
     if !params.iso.is_finite() {
         return Err(Error::parameter(
             "iso",
@@ -215,42 +228,49 @@ pub fn marching_cubes_with(grid: &SparseGrid3, params: &MarchingCubesParams) -> 
         .into_par_iter()
         .map_init(
             || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
-            |block, tile| march_tile(grid, tile, iso, block),
+            |block, tile| march_tile(grid, tile, iso, with_sources, block),
         )
         .collect();
-    let mut first_vertex = Vec::with_capacity(tiles.len() + 1);
-    let mut total = 0usize;
-    for t in &tiles {
-        first_vertex.push(total);
-        total += t.positions.len();
-    }
+    let first_vertex = prefix_sums(tiles.iter().map(|t| t.positions.len()));
+    let first_triangle = prefix_sums(tiles.iter().map(|t| t.triangles.len()));
+    let total = first_vertex[tiles.len()];
     if total > u32::MAX as usize {
         return Err(Error::InvalidInput(format!(
             "the iso-surface has {total} vertices, more than {} a mesh holds",
             u32::MAX
         )));
     }
-    let triangles: Vec<[u32; 3]> = tiles
-        .par_iter()
-        .enumerate()
-        .map(|(tile, t)| resolve_triangles(grid, &tiles, &first_vertex, tile, t))
-        .collect::<Result<Vec<_>>>()?
-        .concat();
-    if triangles.is_empty() {
+    if first_triangle[tiles.len()] == 0 {
         return Err(Error::Empty(format!(
             "no grid cell with all corners in the band crosses the iso value {iso}"
         )));
     }
-    let mut positions = Vec::with_capacity(total);
-    let mut sources = Vec::with_capacity(total);
-    for t in tiles {
-        positions.extend(t.positions);
-        sources.extend(t.sources);
-    }
-    Ok(IsoSurface {
-        mesh: TriMesh::new(positions, triangles)?,
-        sources,
-    })
+    // Every tile writes its own slices of the final arrays, all tiles at once.
+    let mut triangles = vec![[0u32; 3]; first_triangle[tiles.len()]];
+    let mut positions = vec![Vec3::zeros(); total];
+    split_by(&mut triangles, &first_triangle)
+        .into_par_iter()
+        .zip(split_by(&mut positions, &first_vertex))
+        .enumerate()
+        .try_for_each(|(tile, (triangles, positions))| {
+            positions.copy_from_slice(&tiles[tile].positions);
+            resolve_triangles(grid, &tiles, &first_vertex, tile, triangles)
+        })?;
+    let sources = if with_sources {
+        let unset = VertexSource::CellCentre {
+            lower: [0; 3],
+            offset: [0.0; 3],
+        };
+        let mut sources = vec![unset; total];
+        split_by(&mut sources, &first_vertex)
+            .into_par_iter()
+            .zip(&tiles)
+            .for_each(|(sources, t)| sources.copy_from_slice(&t.sources));
+        sources
+    } else {
+        Vec::new()
+    };
+    Ok((TriMesh::new(positions, triangles)?, sources))
 }
 
 /// What one tile contributes before vertices get their global numbers.
@@ -262,7 +282,10 @@ struct TileMesh {
     rank: [u32; EDGE_WORDS],
     /// Edge vertices (in slot order), then centre vertices.
     positions: Vec<Vec3>,
+    /// The vertices' sources, in the order of `positions`; empty unless `with_sources`.
     sources: Vec<VertexSource>,
+    /// Whether the caller wants the sources.
+    with_sources: bool,
     /// Edge vertices: the centre vertices' numbers start here.
     edge_vertices: u32,
     /// Triangles as vertex references ([`edge_ref`], or [`CENTRE`] | tile-local centre number).
@@ -304,8 +327,17 @@ fn edge_ref(p: [usize; 3], axis: usize) -> u32 {
 }
 
 /// Extracts the vertices and triangles of one tile from its gathered block.
-fn march_tile(grid: &SparseGrid3, tile: usize, iso: f64, block: &mut Block) -> TileMesh {
-    let mut out = TileMesh::default();
+fn march_tile(
+    grid: &SparseGrid3,
+    tile: usize,
+    iso: f64,
+    with_sources: bool,
+    block: &mut Block,
+) -> TileMesh {
+    let mut out = TileMesh {
+        with_sources,
+        ..TileMesh::default()
+    };
     if !tile_has_crossing(grid, tile, iso) {
         return out;
     }
@@ -313,9 +345,9 @@ fn march_tile(grid: &SparseGrid3, tile: usize, iso: f64, block: &mut Block) -> T
     for v in block.iter_mut() {
         *v -= iso;
     }
-    let complete = complete_cells(block);
-    make_vertices(grid, tile, block, &complete, &mut out);
-    make_triangles(grid, tile, block, &complete, &mut out);
+    let rows = RowMasks::of(block);
+    make_vertices(grid, tile, block, &rows, &mut out);
+    make_triangles(grid, tile, block, &rows, &mut out);
     out
 }
 
@@ -353,21 +385,84 @@ fn tile_has_crossing(grid: &SparseGrid3, tile: usize, iso: f64) -> bool {
     false
 }
 
-/// Per cell with lowest block corner `(x, y, z)` ∈ `0..SPAN`³: whether all eight corners have
-/// values.
-fn complete_cells(block: &Block) -> [bool; SPAN * SPAN * SPAN] {
-    let mut complete = [false; SPAN * SPAN * SPAN];
-    for z in 0..SPAN {
-        for y in 0..SPAN {
-            for x in 0..SPAN {
-                let base = at(x, y, z);
-                complete[x + SPAN * (y + SPAN * z)] =
-                    CORNER_OFFSETS.iter().all(|&o| !block[base + o].is_nan());
+/// The block's signs and cells as bit rows along x (bit `x` of row `[z][y]`), so that finding the
+/// few crossing cells and edges of a tile is a handful of word operations per row instead of a
+/// test per cell and edge (most of a tile's cells do not cross).
+struct RowMasks {
+    /// The block point has a value (is not NaN).
+    has: [[u16; BLOCK]; BLOCK],
+    /// The block point's value is negative (below the iso value).
+    negative: [[u16; BLOCK]; BLOCK],
+    /// The cell with lowest block corner `(x, y, z)` ∈ `0..SPAN`³ has all eight corners.
+    complete: [[u16; SPAN]; SPAN],
+}
+
+impl RowMasks {
+    fn of(block: &Block) -> RowMasks {
+        let mut has = [[0u16; BLOCK]; BLOCK];
+        let mut negative = [[0u16; BLOCK]; BLOCK];
+        for z in 0..BLOCK {
+            for y in 0..BLOCK {
+                for x in 0..BLOCK {
+                    let v = block[at(x, y, z)];
+                    has[z][y] |= u16::from(!v.is_nan()) << x;
+                    negative[z][y] |= u16::from(v < 0.0) << x;
+                }
             }
         }
+        let mut complete = [[0u16; SPAN]; SPAN];
+        for z in 0..SPAN {
+            for y in 0..SPAN {
+                let four = has[z][y] & has[z][y + 1] & has[z + 1][y] & has[z + 1][y + 1];
+                complete[z][y] = four & four >> 1 & CELL_BITS;
+            }
+        }
+        RowMasks {
+            has,
+            negative,
+            complete,
+        }
     }
-    complete
+
+    /// Bit `x` set for the cells with lowest block corner `(x, y, z)` that are complete and
+    /// whose corners are not all on one side.
+    fn crossing_cells(&self, y: usize, z: usize) -> u16 {
+        let n = &self.negative;
+        let all = n[z][y] & n[z][y + 1] & n[z + 1][y] & n[z + 1][y + 1];
+        let any = n[z][y] | n[z][y + 1] | n[z + 1][y] | n[z + 1][y + 1];
+        self.complete[z][y] & (any | any >> 1) & !(all & all >> 1)
+    }
+
+    /// Bit `x` set for the edges from block point `(x, y, z)` one step along `axis` whose ends
+    /// both have values on opposite sides and that border a complete cell.
+    fn vertex_edges(&self, y: usize, z: usize, axis: usize) -> u16 {
+        let (h, n, c) = (&self.has, &self.negative, &self.complete);
+        // the other end's row, and the cells around the edge: lowest corners at the point
+        // less 0 or 1 along each of the other two axes
+        let (far_has, far_negative, cells) = match axis {
+            0 => (
+                h[z][y] >> 1,
+                n[z][y] >> 1,
+                c[z][y] | c[z][y - 1] | c[z - 1][y] | c[z - 1][y - 1],
+            ),
+            1 => {
+                let c = c[z][y] | c[z - 1][y];
+                (h[z][y + 1], n[z][y + 1], c | c << 1)
+            }
+            _ => {
+                let c = c[z][y] | c[z][y - 1];
+                (h[z + 1][y], n[z + 1][y], c | c << 1)
+            }
+        };
+        h[z][y] & far_has & (n[z][y] ^ far_negative) & cells
+    }
 }
+
+/// Row bits of the block's cells, `x` ∈ `0..SPAN`.
+const CELL_BITS: u16 = (1 << SPAN) - 1;
+
+/// Row bits of the tile's own points (block `x` ∈ `1..=TILE`).
+const TILE_BITS: u16 = ((1 << TILE) - 1) << 1;
 
 /// Creates a vertex on every owned edge that crosses and borders a complete cell: first the
 /// edge mask, then the vertices into storage of their exact number (grown push by push, the
@@ -376,10 +471,10 @@ fn make_vertices(
     grid: &SparseGrid3,
     tile: usize,
     block: &Block,
-    complete: &[bool; SPAN * SPAN * SPAN],
+    rows: &RowMasks,
     out: &mut TileMesh,
 ) {
-    mark_vertex_edges(block, complete, &mut out.mask);
+    mark_vertex_edges(rows, &mut out.mask);
     let mut running = 0;
     for (rank, word) in out.rank.iter_mut().zip(&out.mask) {
         *rank = running;
@@ -388,7 +483,9 @@ fn make_vertices(
     out.edge_vertices = running;
     // a closed surface has about two triangles per vertex; centre vertices are rare
     out.positions.reserve_exact(running as usize + MAX_CENTRES);
-    out.sources.reserve_exact(running as usize + MAX_CENTRES);
+    if out.with_sources {
+        out.sources.reserve_exact(running as usize + MAX_CENTRES);
+    }
     out.triangles.reserve(2 * running as usize + 8);
     let origin = grid.tile_origin(tile);
     let spacing = grid.spacing();
@@ -407,11 +504,13 @@ fn make_vertices(
             let mut position = grid.world(lower);
             position[axis] += t * spacing;
             out.positions.push(position);
-            out.sources.push(VertexSource::Edge(EdgeVertex {
-                lower,
-                axis: axis as u8,
-                t,
-            }));
+            if out.with_sources {
+                out.sources.push(VertexSource::Edge(EdgeVertex {
+                    lower,
+                    axis: axis as u8,
+                    t,
+                }));
+            }
         }
     }
 }
@@ -421,40 +520,18 @@ const AXIS_STRIDE: [usize; 3] = [1, BLOCK, BLOCK * BLOCK];
 
 /// Sets the mask bit (slot `3·local point + axis`) of every owned edge whose ends have values on
 /// opposite sides and that borders a complete cell.
-fn mark_vertex_edges(
-    block: &Block,
-    complete: &[bool; SPAN * SPAN * SPAN],
-    mask: &mut [u64; EDGE_WORDS],
-) {
-    let cell = |x: usize, y: usize, z: usize| complete[x + SPAN * (y + SPAN * z)];
-    for l in 0..tile_len(3) {
-        let p = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
-        let [x, y, z] = p.map(|c| c + 1);
-        let a = block[at(x, y, z)];
-        if a.is_nan() {
-            continue;
-        }
-        for (axis, stride) in AXIS_STRIDE.iter().enumerate() {
-            let b = block[at(x, y, z) + stride];
-            if b.is_nan() || (a < 0.0) == (b < 0.0) {
-                continue;
-            }
-            // the four cells around the edge: lowest corners at p − {0, 1} on the other axes
-            let (du, dv) = match axis {
-                0 => ([0, 1, 0], [0, 0, 1]),
-                1 => ([1, 0, 0], [0, 0, 1]),
-                _ => ([1, 0, 0], [0, 1, 0]),
-            };
-            let used = [(0, 0), (1, 0), (0, 1), (1, 1)].iter().any(|&(i, j)| {
-                cell(
-                    x - i * du[0] - j * dv[0],
-                    y - i * du[1] - j * dv[1],
-                    z - i * du[2] - j * dv[2],
-                )
-            });
-            if used {
-                let slot = 3 * l + axis;
-                mask[slot / 64] |= 1 << (slot % 64);
+fn mark_vertex_edges(rows: &RowMasks, mask: &mut [u64; EDGE_WORDS]) {
+    for z in 1..=TILE {
+        for y in 1..=TILE {
+            for axis in 0..3 {
+                let mut bits = rows.vertex_edges(y, z, axis) & TILE_BITS;
+                while bits != 0 {
+                    let x = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let l = (x - 1) + TILE * ((y - 1) + TILE * (z - 1));
+                    let slot = 3 * l + axis;
+                    mask[slot / 64] |= 1 << (slot % 64);
+                }
             }
         }
     }
@@ -466,52 +543,65 @@ fn make_triangles(
     grid: &SparseGrid3,
     tile: usize,
     block: &Block,
-    complete: &[bool; SPAN * SPAN * SPAN],
+    rows: &RowMasks,
     out: &mut TileMesh,
 ) {
     let origin = grid.tile_origin(tile);
     let table = cube_table();
-    for l in 0..tile_len(3) {
-        let p = [l % TILE, (l / TILE) % TILE, l / (TILE * TILE)];
-        let [x, y, z] = p.map(|c| c + 1);
-        if !complete[x + SPAN * (y + SPAN * z)] {
-            continue;
+    let cells = (1..=TILE).flat_map(|z| (1..=TILE).map(move |y| (y, z)));
+    for (y, z) in cells {
+        let mut bits = rows.crossing_cells(y, z) & TILE_BITS;
+        while bits != 0 {
+            let x = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            march_cell(grid, origin, table, block, [x, y, z], out);
         }
-        let base = at(x, y, z);
-        let values: [f64; 8] = std::array::from_fn(|c| block[base + CORNER_OFFSETS[c]]);
-        let case = (0..8).fold(0, |case, c| case | usize::from(values[c] < 0.0) << c);
-        if case == 0 || case == 255 {
-            continue;
-        }
-        let ambiguous = table.ambiguous_faces(case);
-        let mut connected = 0u8;
-        for f in (0..FACES).filter(|f| ambiguous >> f & 1 == 1) {
-            let q = face_corners(f).map(|c| values[c]);
-            connected |= u8::from(negatives_connect(q)) << f;
-        }
-        let refs: [u32; EDGES] = std::array::from_fn(|e| {
-            let (lo, _) = edge_corners(e);
-            let corner = [p[0] + (lo & 1), p[1] + (lo >> 1 & 1), p[2] + (lo >> 2 & 1)];
-            edge_ref(corner, e / 4)
-        });
-        let triangles = table.triangles(case, connected);
-        let mut centre_refs = [0u32; MAX_CENTRES];
-        for (k, centre_ref) in centre_refs.iter_mut().enumerate() {
-            let Some(offset) = centre_offset(&values, triangles, EDGES + k) else {
-                break;
-            };
-            let lower = std::array::from_fn(|a| origin[a] + p[a] as i64);
-            let position = grid.world(lower) + Vec3::from(offset) * grid.spacing();
-            *centre_ref = CENTRE | (out.positions.len() as u32 - out.edge_vertices);
-            out.positions.push(position);
+    }
+}
+
+/// Appends the triangles of the crossing cell with lowest block corner `[x, y, z]`.
+fn march_cell(
+    grid: &SparseGrid3,
+    origin: [i64; 3],
+    table: &CubeTable,
+    block: &Block,
+    [x, y, z]: [usize; 3],
+    out: &mut TileMesh,
+) {
+    let p = [x - 1, y - 1, z - 1];
+    let base = at(x, y, z);
+    let values: [f64; 8] = std::array::from_fn(|c| block[base + CORNER_OFFSETS[c]]);
+    let case = (0..8).fold(0, |case, c| case | usize::from(values[c] < 0.0) << c);
+    let ambiguous = table.ambiguous_faces(case);
+    let mut connected = 0u8;
+    for f in (0..FACES).filter(|f| ambiguous >> f & 1 == 1) {
+        let q = face_corners(f).map(|c| values[c]);
+        connected |= u8::from(negatives_connect(q)) << f;
+    }
+    let refs: [u32; EDGES] = std::array::from_fn(|e| {
+        let (lo, _) = edge_corners(e);
+        let corner = [p[0] + (lo & 1), p[1] + (lo >> 1 & 1), p[2] + (lo >> 2 & 1)];
+        edge_ref(corner, e / 4)
+    });
+    let triangles = table.triangles(case, connected);
+    let mut centre_refs = [0u32; MAX_CENTRES];
+    for (k, centre_ref) in centre_refs.iter_mut().enumerate() {
+        let Some(offset) = centre_offset(&values, triangles, EDGES + k) else {
+            break;
+        };
+        let lower = std::array::from_fn(|a| origin[a] + p[a] as i64);
+        let position = grid.world(lower) + Vec3::from(offset) * grid.spacing();
+        *centre_ref = CENTRE | (out.positions.len() as u32 - out.edge_vertices);
+        out.positions.push(position);
+        if out.with_sources {
             out.sources.push(VertexSource::CellCentre { lower, offset });
         }
-        for tri in triangles {
-            out.triangles.push(tri.map(|e| match usize::from(e) {
-                e if e < EDGES => refs[e],
-                e => centre_refs[(e - EDGES).min(MAX_CENTRES - 1)],
-            }));
-        }
+    }
+    for tri in triangles {
+        out.triangles.push(tri.map(|e| match usize::from(e) {
+            e if e < EDGES => refs[e],
+            e => centre_refs[(e - EDGES).min(MAX_CENTRES - 1)],
+        }));
     }
 }
 
@@ -548,8 +638,9 @@ fn resolve_triangles(
     tiles: &[TileMesh],
     first_vertex: &[usize],
     tile: usize,
-    mesh: &TileMesh,
-) -> Result<Vec<[u32; 3]>> {
+    out: &mut [[u32; 3]],
+) -> Result<()> {
+    let mesh = &tiles[tile];
     // the tile's +x, +y, +z neighbours by owner bits
     let owners: [Option<usize>; 8] = std::array::from_fn(|bits| {
         if bits == 0 {
@@ -581,8 +672,102 @@ fn resolve_triangles(
             ))
         })
     };
-    mesh.triangles
-        .iter()
-        .map(|t| Ok([vertex(t[0])?, vertex(t[1])?, vertex(t[2])?]))
-        .collect()
+    for (o, t) in out.iter_mut().zip(&mesh.triangles) {
+        *o = [vertex(t[0])?, vertex(t[1])?, vertex(t[2])?];
+    }
+    Ok(())
+}
+
+/// `[0, a₀, a₀ + a₁, …]`: where each part starts, and the total last.
+fn prefix_sums(lengths: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut starts = vec![0];
+    let mut total = 0;
+    for len in lengths {
+        total += len;
+        starts.push(total);
+    }
+    starts
+}
+
+/// `all` cut into the consecutive parts that start at `starts` (as from [`prefix_sums`]).
+fn split_by<'a, T>(mut all: &'a mut [T], starts: &[usize]) -> Vec<&'a mut [T]> {
+    let mut parts = Vec::with_capacity(starts.len().saturating_sub(1));
+    for pair in starts.windows(2) {
+        let (part, rest) = std::mem::take(&mut all).split_at_mut(pair[1] - pair[0]);
+        parts.push(part);
+        all = rest;
+    }
+    parts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The row masks must name exactly the cells and edges the per-cell definitions do, on
+    /// blocks with values missing (NaN) and values exactly at the iso value.
+    #[test]
+    fn row_masks_find_the_cells_and_edges_a_test_per_cell_finds() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for missing in [0.0, 0.05, 0.3] {
+            let mut block: Block = [0.0; BLOCK * BLOCK * BLOCK];
+            for v in block.iter_mut() {
+                let r = next();
+                *v = if r < missing {
+                    f64::NAN
+                } else if r < missing + 0.05 {
+                    0.0
+                } else {
+                    next() - 0.5
+                };
+            }
+            let rows = RowMasks::of(&block);
+            let value = |x: usize, y: usize, z: usize| block[at(x, y, z)];
+            let complete = |x: usize, y: usize, z: usize| {
+                CORNER_OFFSETS
+                    .iter()
+                    .all(|&o| !block[at(x, y, z) + o].is_nan())
+            };
+            for z in 1..=TILE {
+                for y in 1..=TILE {
+                    let cells = rows.crossing_cells(y, z);
+                    for x in 1..=TILE {
+                        let negatives = CORNER_OFFSETS
+                            .iter()
+                            .filter(|&&o| block[at(x, y, z) + o] < 0.0)
+                            .count();
+                        let crossing = complete(x, y, z) && negatives % 8 != 0;
+                        assert_eq!(cells >> x & 1 == 1, crossing, "cell {x} {y} {z}");
+                    }
+                    for (axis, stride) in AXIS_STRIDE.iter().enumerate() {
+                        let edges = rows.vertex_edges(y, z, axis);
+                        for x in 1..=TILE {
+                            let (a, b) = (value(x, y, z), block[at(x, y, z) + stride]);
+                            let sides = !a.is_nan() && !b.is_nan() && (a < 0.0) != (b < 0.0);
+                            let mut p = [x, y, z];
+                            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                            let bordered =
+                                [(0, 0), (1, 0), (0, 1), (1, 1)].iter().any(|&(i, j)| {
+                                    p = [x, y, z];
+                                    p[u] -= i;
+                                    p[v] -= j;
+                                    complete(p[0], p[1], p[2])
+                                });
+                            assert_eq!(
+                                edges >> x & 1 == 1,
+                                sides && bordered,
+                                "edge {x} {y} {z} axis {axis}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
