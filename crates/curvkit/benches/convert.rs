@@ -1,6 +1,6 @@
 //! Conversion throughput on the sparse signed-distance sphere R = 50, Δx = 0.25 (band
 //! half-width 3 voxels, as in benches/level_set.rs), in band (active) points per second:
-//! marching cubes (with and without the mesh connectivity build) and level set → points.
+//! marching cubes (the mesh connectivity build included) and level set → points.
 //! Target: ≥ 2·10⁷ band points/s on 2 cores (docs/conversions.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
