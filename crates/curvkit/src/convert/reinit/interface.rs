@@ -26,30 +26,93 @@ fn local<const D: usize>(l: usize) -> [usize; D] {
     std::array::from_fn(|a| (l / TILE.pow(a as u32)) % TILE)
 }
 
-/// The points of `grid` near the interface, tile by tile in storage order.
-pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Vec<InterfacePoint<D>> {
+/// A sign-change edge from grid point `index` one step along +`axis` whose ends' |φ| sum to Δx
+/// (to single-precision rounding, [`CONSISTENT`]): where the values are distances along the
+/// grid lines, the crossing lies exactly `offset` along it (see `axis_distances`). `rising`: φ
+/// increases along the edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ConsistentEdge<const D: usize> {
+    pub index: [i64; D],
+    pub axis: usize,
+    pub offset: f64,
+    pub rising: bool,
+}
+
+/// Edges count as consistent when |φ(p)| + |φ(q)| is within this fraction of Δx of it: a few
+/// rounding steps of the band's single-precision values (2⁻²⁴ relative each).
+const CONSISTENT: f64 = 1e-6;
+
+/// What the interface pass finds: the points near the interface, tile by tile in storage order,
+/// the consistent sign-change edges, and the number of all sign-change edges.
+pub(super) struct Interface<const D: usize> {
+    pub points: Vec<InterfacePoint<D>>,
+    pub consistent: Vec<ConsistentEdge<D>>,
+    pub edges: usize,
+}
+
+/// The points of `grid` near the interface and its sign-change edges.
+pub(super) fn interface_points<const D: usize>(grid: &SparseGrid<D>) -> Interface<D> {
     let h = grid.spacing();
-    (0..grid.tile_count())
+    let tiles: Vec<Interface<D>> = (0..grid.tile_count())
         .into_par_iter()
         .map_init(
             || Box::new([0.0; BLOCK * BLOCK * BLOCK]),
             |block, t| {
                 grid.gather(t, block);
                 let origin = grid.tile_origin(t);
-                let mut out = Vec::new();
+                let mut out = Interface {
+                    points: Vec::new(),
+                    consistent: Vec::new(),
+                    edges: 0,
+                };
                 for l in 0..tile_len(D) {
                     let p = local::<D>(l);
                     let c: usize = (0..D).map(|a| (p[a] + 1) * STRIDE[a]).sum();
+                    let index = std::array::from_fn(|a| origin[a] + p[a] as i64);
                     if let Some((d, interface)) = interface_distance::<D>(block, c, h) {
-                        let index = std::array::from_fn(|a| origin[a] + p[a] as i64);
-                        out.push((index, d, interface));
+                        out.points.push((index, d, interface));
                     }
+                    sign_change_edges::<D>(block, c, h, index, &mut out);
                 }
                 out
             },
         )
-        .flatten()
-        .collect()
+        .collect();
+    Interface {
+        edges: tiles.iter().map(|t| t.edges).sum(),
+        consistent: tiles
+            .iter()
+            .flat_map(|t| t.consistent.iter().copied())
+            .collect(),
+        points: tiles.into_iter().flat_map(|t| t.points).collect(),
+    }
+}
+
+/// Counts the sign-change edges from block point `c` along +x, +y, +z and records the
+/// consistent ones.
+fn sign_change_edges<const D: usize>(
+    b: &Block,
+    c: usize,
+    h: f64,
+    index: [i64; D],
+    out: &mut Interface<D>,
+) {
+    let v = b[c];
+    for axis in 0..D {
+        let w = b[c + STRIDE[axis]];
+        if v.is_nan() || w.is_nan() || (v < 0.0) == (w < 0.0) {
+            continue;
+        }
+        out.edges += 1;
+        if ((v.abs() + w.abs()) - h).abs() <= CONSISTENT * h {
+            out.consistent.push(ConsistentEdge {
+                index,
+                axis,
+                offset: v.abs(),
+                rising: w > v,
+            });
+        }
+    }
 }
 
 /// How far from the zero set, in spacings, points take their Taylor root rather than the march:

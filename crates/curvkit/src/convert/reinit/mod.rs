@@ -21,6 +21,7 @@
 //! [`ReinitMethod::Local`] is the local redistancing alone: fast, exact where φ is quadratic
 //! along normal lines, but it cannot grow the band and shrinks it by the stencil.
 
+mod axis_distances;
 mod domain;
 mod interface;
 mod march;
@@ -219,7 +220,9 @@ fn fast_marching<const D: usize>(
     limit: f64,
 ) -> Result<SparseGrid<D>> {
     let h = grid.spacing();
-    let interface = interface::interface_points(grid);
+    let mut found = interface::interface_points(grid);
+    refine_axis_distances(grid, &mut found);
+    let interface = found.points;
     if !interface.iter().any(|p| p.2) {
         return Err(Error::Empty(
             "the level set has no sign change in its band: no zero level set to measure \
@@ -260,6 +263,23 @@ fn fast_marching<const D: usize>(
             _ => BandValue::Outside,
         },
     )
+}
+
+/// Where a 3D band holds distances along grid lines, the interface distances from a fit to the
+/// surface points those values name exactly (`axis_distances`); 2D bands, and bands of other
+/// values, keep their Taylor roots.
+fn refine_axis_distances<const D: usize>(
+    grid: &SparseGrid<D>,
+    interface: &mut interface::Interface<D>,
+) {
+    let grid: &dyn std::any::Any = grid;
+    let interface: &mut dyn std::any::Any = interface;
+    if let (Some(grid), Some(points)) = (
+        grid.downcast_ref::<SparseGrid<3>>(),
+        interface.downcast_mut::<interface::Interface<3>>(),
+    ) {
+        axis_distances::refine(grid, points);
+    }
 }
 
 /// Gives every tile the old grid did not store, whole, the side of the stored (or already
