@@ -23,6 +23,7 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 use rayon::prelude::*;
 
 use super::interface::{Interface, NEAR};
+use crate::curvature::point_cloud::eigen::tangent_basis;
 use crate::surface::level_set::{Grid, SparseGrid};
 
 /// The band is taken for axis distances when at least this share of its sign-change edges is
@@ -153,13 +154,7 @@ struct Frame {
 
 impl Frame {
     fn new(origin: Vector3<f64>, normal: Vector3<f64>, h: f64) -> Frame {
-        let helper = if normal.x.abs() < 0.6 {
-            Vector3::x()
-        } else {
-            Vector3::y()
-        };
-        let t1 = normal.cross(&helper).normalize();
-        let t2 = normal.cross(&t1);
+        let (t1, t2) = tangent_basis(normal);
         Frame {
             origin,
             t1,
