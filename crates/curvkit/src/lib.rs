@@ -58,6 +58,7 @@ pub mod field;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod io;
+mod parts;
 pub mod progress;
 pub mod regions;
 mod scale;

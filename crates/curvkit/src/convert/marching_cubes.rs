@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use super::cube_table::{
     CubeTable, EDGES, FACES, MAX_CENTRES, cube_table, edge_corners, face_corners, negatives_connect,
 };
+use crate::parts::{prefix_sums, split_by};
 use crate::surface::level_set::{BLOCK, Block, Grid, SparseGrid3, TILE};
 use crate::surface::mesh::TriMesh;
 use crate::{Error, Result, Vec3};
@@ -676,28 +677,6 @@ fn resolve_triangles(
         *o = [vertex(t[0])?, vertex(t[1])?, vertex(t[2])?];
     }
     Ok(())
-}
-
-/// `[0, a₀, a₀ + a₁, …]`: where each part starts, and the total last.
-fn prefix_sums(lengths: impl Iterator<Item = usize>) -> Vec<usize> {
-    let mut starts = vec![0];
-    let mut total = 0;
-    for len in lengths {
-        total += len;
-        starts.push(total);
-    }
-    starts
-}
-
-/// `all` cut into the consecutive parts that start at `starts` (as from [`prefix_sums`]).
-fn split_by<'a, T>(mut all: &'a mut [T], starts: &[usize]) -> Vec<&'a mut [T]> {
-    let mut parts = Vec::with_capacity(starts.len().saturating_sub(1));
-    for pair in starts.windows(2) {
-        let (part, rest) = std::mem::take(&mut all).split_at_mut(pair[1] - pair[0]);
-        parts.push(part);
-        all = rest;
-    }
-    parts
 }
 
 #[cfg(test)]

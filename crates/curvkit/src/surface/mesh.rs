@@ -37,6 +37,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use crate::parts::split_by;
 use crate::{Error, Quality, Result, Vec3};
 
 /// Relative area below which a face counts as degenerate (zero area): `2·area ≤ DEGENERATE_RATIO
@@ -744,25 +745,24 @@ fn vertex_face_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
         face_offsets.push(total);
     }
     let mut vertex_faces = vec![0u32; total as usize];
-    let mut pieces = Vec::with_capacity(workers);
-    let mut rest = &mut vertex_faces[..];
-    for range in &ranges {
-        let len = (face_offsets[range.end] - face_offsets[range.start]) as usize;
-        let (piece, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        pieces.push((range.clone(), piece));
-        rest = tail;
-    }
-    pieces.into_par_iter().for_each(|(range, piece)| {
-        let base = face_offsets[range.start];
-        let mut cursors: Vec<u32> = face_offsets[range.clone()]
-            .iter()
-            .map(|&o| o - base)
-            .collect();
-        for_owned_corners(range, triangles, |local, f| {
-            piece[cursors[local] as usize] = f;
-            cursors[local] += 1;
+    let starts: Vec<usize> = std::iter::once(0)
+        .chain(ranges.iter().map(|r| face_offsets[r.end] as usize))
+        .collect();
+    let pieces = split_by(&mut vertex_faces, &starts);
+    ranges
+        .into_par_iter()
+        .zip(pieces)
+        .for_each(|(range, piece)| {
+            let base = face_offsets[range.start];
+            let mut cursors: Vec<u32> = face_offsets[range.clone()]
+                .iter()
+                .map(|&o| o - base)
+                .collect();
+            for_owned_corners(range, triangles, |local, f| {
+                piece[cursors[local] as usize] = f;
+                cursors[local] += 1;
+            });
         });
-    });
     (face_offsets, vertex_faces)
 }
 
