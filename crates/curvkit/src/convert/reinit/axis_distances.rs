@@ -22,7 +22,7 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Matrix6, Vector3, Vector6};
 use rayon::prelude::*;
 
-use super::interface::{Interface, NEAR};
+use super::interface::{ConsistentEdge, Interface, NEAR};
 use crate::curvature::point_cloud::eigen::tangent_basis;
 use crate::surface::level_set::{Grid, SparseGrid};
 
@@ -40,15 +40,6 @@ const MAX_MOVE: f64 = 0.8;
 /// Fewer crossings than this leave the point's Taylor root as it is.
 const MIN_CROSSINGS: usize = 12;
 
-/// A consistent crossing: where the surface meets a grid edge, in world coordinates, and the
-/// sign of φ's change along the edge's axis.
-#[derive(Debug, Clone, Copy)]
-struct Crossing {
-    position: [f64; 3],
-    axis: usize,
-    rising: bool,
-}
-
 /// When the band holds axis distances, replaces `points` by the band points within
 /// [`NEAR`] spacings of the fitted surface with their distances to it (interface points whose
 /// fit fails keep their value); leaves them otherwise. Returns whether it did.
@@ -63,21 +54,9 @@ pub(super) fn refine(grid: &SparseGrid<3>, interface: &mut Interface<3>) -> bool
     if found < MIN_CROSSINGS || (found as f64) < MIN_SHARE * interface.edges as f64 {
         return false;
     }
-    let crossings: Vec<Crossing> = interface
-        .consistent
-        .iter()
-        .map(|e| {
-            let mut position: [f64; 3] = grid.world(e.index).into();
-            position[e.axis] += e.offset;
-            Crossing {
-                position,
-                axis: e.axis,
-                rising: e.rising,
-            }
-        })
-        .collect();
+    let edges = &interface.consistent;
+    let positions: Vec<[f64; 3]> = edges.iter().map(|e| crossing(grid, e)).collect();
     let points = &mut interface.points;
-    let positions: Vec<[f64; 3]> = crossings.iter().map(|c| c.position).collect();
     let Ok(tree) = ImmutableKdTree::<f64, 3>::new_from_slice(&positions) else {
         return false;
     };
@@ -96,7 +75,7 @@ pub(super) fn refine(grid: &SparseGrid<3>, interface: &mut Interface<3>) -> bool
         .filter_map(|&(index, v)| {
             let interface = before.get(&index).copied();
             let start = interface.unwrap_or(v);
-            match fitted_distance(grid, &tree, &crossings, index, start, h) {
+            match fitted_distance(grid, &tree, edges, &positions, index, start, h) {
                 Some(d) if interface.is_some() || d.abs() <= NEAR * h => {
                     Some((index, d, interface.is_some()))
                 }
@@ -116,7 +95,8 @@ pub(super) fn refine(grid: &SparseGrid<3>, interface: &mut Interface<3>) -> bool
 fn fitted_distance(
     grid: &SparseGrid<3>,
     tree: &ImmutableKdTree<f64, 3>,
-    crossings: &[Crossing],
+    edges: &[ConsistentEdge<3>],
+    positions: &[[f64; 3]],
     index: [i64; 3],
     d: f64,
     h: f64,
@@ -127,7 +107,7 @@ fn fitted_distance(
     let mut fitted = d;
     for _ in 0..2 {
         let frame = Frame::new(foot, normal, h);
-        let quadric = fit(tree, crossings, &frame)?;
+        let quadric = fit(tree, edges, positions, &frame)?;
         let local = frame.local(&p);
         let (u, v, signed) = closest_on_quadric(&quadric, local)?;
         fitted = h * signed;
@@ -178,7 +158,8 @@ impl Frame {
 /// least squares to the crossings within [`FIT_RADIUS`] of its origin that face its normal.
 fn fit(
     tree: &ImmutableKdTree<f64, 3>,
-    crossings: &[Crossing],
+    edges: &[ConsistentEdge<3>],
+    positions: &[[f64; 3]],
     frame: &Frame,
 ) -> Option<Vector6<f64>> {
     let radius = FIT_RADIUS * frame.h;
@@ -192,12 +173,12 @@ fn fit(
     let mut rhs = Vector6::zeros();
     let mut used = 0;
     for hit in found.iter() {
-        let c = crossings[hit.item as usize];
+        let (edge, position) = (edges[hit.item as usize], positions[hit.item as usize]);
         // φ rises along the edge as along the normal: the same face of the surface
-        if (frame.normal[c.axis] > 0.0) != c.rising {
+        if (frame.normal[edge.axis] > 0.0) != edge.rising {
             continue;
         }
-        let x = frame.local(&Vector3::from(c.position));
+        let x = frame.local(&Vector3::from(position));
         let r = x.norm() / FIT_RADIUS;
         let weight = (1.0 - r).max(0.0).powi(4) * (4.0 * r + 1.0);
         let basis = Vector6::new(1.0, x.x, x.y, x.x * x.x, x.x * x.y, x.y * x.y);
@@ -245,6 +226,13 @@ fn closest_on_quadric(c: &Vector6<f64>, x: Vector3<f64>) -> Option<(f64, f64, f6
     let gap = x.z - quadric_height(c, u, v);
     let distance = ((u - x.x).powi(2) + (v - x.y).powi(2) + gap * gap).sqrt();
     distance.is_finite().then(|| (u, v, distance.copysign(gap)))
+}
+
+/// Where the consistent edge `e` meets the surface, in world coordinates.
+fn crossing(grid: &SparseGrid<3>, e: &ConsistentEdge<3>) -> [f64; 3] {
+    let mut position: [f64; 3] = grid.world(e.index).into();
+    position[e.axis] += e.offset;
+    position
 }
 
 /// The unit gradient of φ at a grid point by central differences, where both neighbours on
